@@ -1,0 +1,1 @@
+//! fwt-bvp2d: (shell) — see docs/thesis-map for what this crate will hold.

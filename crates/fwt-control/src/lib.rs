@@ -1,0 +1,1 @@
+//! fwt-control: (shell) — see docs/thesis-map for what this crate will hold.

@@ -1,0 +1,215 @@
+//! The [`Subsystem`] trait: the one port interface every physical model implements.
+
+use crate::port::{PortSpec, PortValues, PortValuesMut};
+
+/// A second-order generalized coordinate or a first-order continuous state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VariableSpec {
+    /// Name, e.g. `"PtfmPitch"`.
+    pub name: String,
+    /// SI unit of the variable (`"m"`, `"rad"`, ...).
+    pub unit: String,
+    /// Typical magnitude of the variable: scales Newton increments and finite differences.
+    pub nominal: f64,
+    /// Typical magnitude of the equation belonging to it (a force for a coordinate, a rate for a
+    /// state): scales the residual in the convergence check.
+    pub residual_nominal: f64,
+}
+
+impl VariableSpec {
+    /// A variable with the given name, unit and scales.
+    pub fn new(name: impl Into<String>, unit: impl Into<String>, nominal: f64, residual_nominal: f64) -> Self {
+        VariableSpec { name: name.into(), unit: unit.into(), nominal, residual_nominal }
+    }
+}
+
+/// An output channel as written to `.out` files: OpenFAST name and OpenFAST unit (`"deg"`, `"kN-m"`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChannelSpec {
+    pub name: String,
+    pub unit: String,
+}
+
+impl ChannelSpec {
+    pub fn new(name: impl Into<String>, unit: impl Into<String>) -> Self {
+        ChannelSpec { name: name.into(), unit: unit.into() }
+    }
+}
+
+/// The state a subsystem is evaluated at: time, its own coordinates with their rates and
+/// accelerations, and its own first-order states.
+#[derive(Clone, Copy, Debug)]
+pub struct StateView<'a> {
+    /// Time (s).
+    pub t: f64,
+    /// Generalized coordinates.
+    pub q: &'a [f64],
+    /// Their rates.
+    pub qd: &'a [f64],
+    /// Their accelerations.
+    pub qdd: &'a [f64],
+    /// First-order continuous states.
+    pub x: &'a [f64],
+}
+
+/// What [`Subsystem::dynamics`] fills in.
+#[derive(Debug)]
+pub struct DynamicsOut<'a> {
+    /// Residual of the second-order equations, `r(q, qd, qdd, u, t)`, one per coordinate; zero
+    /// when the equations of motion hold (typically `M(q) qdd - f(q, qd, u, t)`).
+    pub residual: &'a mut [f64],
+    /// Time derivatives of the first-order states, `g(x, q, qd, u, t)`.
+    pub xdot: &'a mut [f64],
+}
+
+/// Analytic partial derivatives of a subsystem, all dense, shapes as named
+/// (`n_q` coordinates, `n_x` states, `n_u` flat inputs, `n_y` flat outputs). Each block is
+/// zero-initialised by the caller; fill the non-zero ones.
+#[derive(Clone, Debug)]
+pub struct Jacobians {
+    /// d residual / d qdd (`n_q x n_q`): the mass-matrix contribution.
+    pub r_qdd: faer::Mat<f64>,
+    /// d residual / d qd (`n_q x n_q`): the damping contribution.
+    pub r_qd: faer::Mat<f64>,
+    /// d residual / d q (`n_q x n_q`): the stiffness contribution.
+    pub r_q: faer::Mat<f64>,
+    /// d residual / d x (`n_q x n_x`).
+    pub r_x: faer::Mat<f64>,
+    /// d residual / d u (`n_q x n_u`).
+    pub r_u: faer::Mat<f64>,
+    /// d xdot / d x (`n_x x n_x`).
+    pub g_x: faer::Mat<f64>,
+    /// d xdot / d q, d qd, d qdd are rare; d xdot / d u (`n_x x n_u`).
+    pub g_u: faer::Mat<f64>,
+    /// d xdot / d q (`n_x x n_q`).
+    pub g_q: faer::Mat<f64>,
+    /// d xdot / d qd (`n_x x n_q`).
+    pub g_qd: faer::Mat<f64>,
+    /// d y / d q (`n_y x n_q`).
+    pub y_q: faer::Mat<f64>,
+    /// d y / d qd (`n_y x n_q`).
+    pub y_qd: faer::Mat<f64>,
+    /// d y / d qdd (`n_y x n_q`).
+    pub y_qdd: faer::Mat<f64>,
+    /// d y / d x (`n_y x n_x`).
+    pub y_x: faer::Mat<f64>,
+    /// d y / d u (`n_y x n_u`): direct feedthrough.
+    pub y_u: faer::Mat<f64>,
+}
+
+impl Jacobians {
+    /// All blocks zero, sized for the given counts.
+    pub fn zeros(n_q: usize, n_x: usize, n_u: usize, n_y: usize) -> Self {
+        use faer::Mat;
+        Jacobians {
+            r_qdd: Mat::zeros(n_q, n_q),
+            r_qd: Mat::zeros(n_q, n_q),
+            r_q: Mat::zeros(n_q, n_q),
+            r_x: Mat::zeros(n_q, n_x),
+            r_u: Mat::zeros(n_q, n_u),
+            g_x: Mat::zeros(n_x, n_x),
+            g_u: Mat::zeros(n_x, n_u),
+            g_q: Mat::zeros(n_x, n_q),
+            g_qd: Mat::zeros(n_x, n_q),
+            y_q: Mat::zeros(n_y, n_q),
+            y_qd: Mat::zeros(n_y, n_q),
+            y_qdd: Mat::zeros(n_y, n_q),
+            y_x: Mat::zeros(n_y, n_x),
+            y_u: Mat::zeros(n_y, n_u),
+        }
+    }
+}
+
+/// Why a subsystem could not evaluate.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum SubsystemError {
+    /// An input value the model cannot use (NaN, out of its table, ...).
+    #[error("input `{port}` is invalid: {reason}")]
+    InvalidInput { port: String, reason: String },
+    /// The model produced a non-finite number.
+    #[error("non-finite value in {what}")]
+    NonFinite { what: String },
+    /// Any other failure, described.
+    #[error("{0}")]
+    Failed(String),
+}
+
+/// A physical model seen through its ports.
+///
+/// Equations (all evaluated at the same time `t`, see `fwt-sim` for the integrator):
+/// - second-order coordinates `q`: `r(q, qd, qdd, x, u, t) = 0` ([`Subsystem::dynamics`]`.residual`),
+/// - first-order states `x`: `dx/dt = g(x, q, qd, u, t)` ([`Subsystem::dynamics`]`.xdot`),
+/// - outputs `y = h(q, qd, qdd, x, u, t)` ([`Subsystem::outputs`]); an output may depend on an
+///   input only where [`Subsystem::feedthrough`] says so,
+/// - discrete state updated by [`Subsystem::update_discrete`] every [`Subsystem::sample_period`]
+///   seconds from converged inputs; outputs depending on it are held in between.
+///
+/// Everything but the port declarations has a default, so a subsystem implements only what it has.
+pub trait Subsystem: Send {
+    /// Instance name, unique in an assembly (e.g. `"platform"`, `"hydro"`).
+    fn name(&self) -> &str;
+    /// Input ports, in the order used by [`PortValues::port`].
+    fn input_ports(&self) -> &[PortSpec];
+    /// Output ports, in the order used by [`PortValuesMut::port`].
+    fn output_ports(&self) -> &[PortSpec];
+
+    /// Second-order generalized coordinates.
+    fn coordinates(&self) -> &[VariableSpec] {
+        &[]
+    }
+    /// First-order continuous states.
+    fn states(&self) -> &[VariableSpec] {
+        &[]
+    }
+    /// Initial `q`, `qd` and `x` (zero-filled on entry).
+    fn initial_conditions(&self, _q: &mut [f64], _qd: &mut [f64], _x: &mut [f64]) {}
+
+    /// Does output port `output` depend directly on input port `input`? Default: yes (safe).
+    fn feedthrough(&self, _output: usize, _input: usize) -> bool {
+        true
+    }
+
+    /// Period (s) of the discrete update, if the subsystem has discrete states. Must be an integer
+    /// multiple of the coordinator's step.
+    fn sample_period(&self) -> Option<f64> {
+        None
+    }
+
+    /// Called once at the start of each step towards `t_next`, before any evaluation, e.g. to
+    /// evaluate the part of a convolution that depends only on the past.
+    fn begin_step(&mut self, _t_next: f64, _h: f64) -> Result<(), SubsystemError> {
+        Ok(())
+    }
+
+    /// Computes the outputs.
+    fn outputs(&mut self, state: &StateView, inputs: PortValues, outputs: PortValuesMut) -> Result<(), SubsystemError>;
+
+    /// Computes the residual of the second-order equations and the state derivatives.
+    fn dynamics(&mut self, _state: &StateView, _inputs: PortValues, _out: DynamicsOut) -> Result<(), SubsystemError> {
+        Ok(())
+    }
+
+    /// Analytic Jacobians; return `Ok(false)` (the default) to let the coordinator use finite
+    /// differences.
+    fn jacobians(&mut self, _state: &StateView, _inputs: PortValues, _jac: &mut Jacobians) -> Result<bool, SubsystemError> {
+        Ok(false)
+    }
+
+    /// Called once when the step to `state.t` has converged, with the converged inputs: commit
+    /// history (convolution memory, previous BEM solution, ...).
+    fn end_step(&mut self, _state: &StateView, _inputs: PortValues) -> Result<(), SubsystemError> {
+        Ok(())
+    }
+
+    /// Discrete update at a sample instant `t`, from converged inputs.
+    fn update_discrete(&mut self, _t: f64, _inputs: PortValues) -> Result<(), SubsystemError> {
+        Ok(())
+    }
+
+    /// Output channels this subsystem writes to result files.
+    fn channels(&self) -> &[crate::ChannelSpec] {
+        &[]
+    }
+    /// Writes the channel values (in the channels' units) at a converged state.
+    fn write_channels(&mut self, _state: &StateView, _inputs: PortValues, _values: &mut [f64]) {}
+}

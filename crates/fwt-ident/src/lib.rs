@@ -1,0 +1,1 @@
+//! fwt-ident: (shell) — see docs/thesis-map for what this crate will hold.

@@ -1,0 +1,5 @@
+//! One module per `fwt-sim` subcommand.
+pub mod aero;
+pub mod bvp2d;
+pub mod control_replay;
+pub mod ident;

@@ -1,0 +1,37 @@
+//! The `fwt-sim` command-line tool.
+mod cmd;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser, Debug)]
+#[command(name = "fwt-sim", version, about = "Coupled aero-hydro-servo-elastic simulation of floating wind turbines")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// 2D linear wave-body coefficients over poses and frequencies (analytical and BEM).
+    Bvp2d(cmd::bvp2d::Args),
+    /// Frequency-domain subspace identification of radiation/excitation state-space models.
+    Ident(cmd::ident::Args),
+    /// Stand-alone aerodynamics driver with prescribed rotor speed, pitch and base motion.
+    Aero(cmd::aero::Args),
+    /// Replays a recorded measurement sequence through a controller.
+    ControlReplay(cmd::control_replay::Args),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Bvp2d(a) => cmd::bvp2d::run(a),
+        Command::Ident(a) => cmd::ident::run(a),
+        Command::Aero(a) => cmd::aero::run(a),
+        Command::ControlReplay(a) => cmd::control_replay::run(a),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}

@@ -1,1 +1,2 @@
 //! fwt-sim
+pub mod output;

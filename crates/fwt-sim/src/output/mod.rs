@@ -1,0 +1,1 @@
+//! Result files (OpenFAST .out, CSV, MCAP), readers of reference outputs, comparison metrics.

@@ -1,1 +1,5 @@
-//! fwt-hydro: (shell) — see docs/thesis-map for what this crate will hold.
+//! fwt-hydro (work in progress)
+pub mod error;
+pub mod wamit;
+
+pub use error::HydroError;

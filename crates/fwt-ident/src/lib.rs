@@ -34,3 +34,10 @@ pub mod statespace;
 
 pub use error::{IdentError, Result};
 pub use statespace::StateSpace;
+pub mod frequency;
+pub mod lsfit;
+pub mod modal;
+pub mod n4sid;
+
+pub use frequency::FrequencyResponse;
+pub use n4sid::{N4sidOptions, N4sidResult, Order, n4sid};

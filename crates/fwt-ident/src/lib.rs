@@ -38,6 +38,7 @@ pub mod frequency;
 pub mod lsfit;
 pub mod modal;
 pub mod n4sid;
+pub mod passivity;
 
 pub use frequency::FrequencyResponse;
 pub use n4sid::{N4sidOptions, N4sidResult, Order, n4sid};

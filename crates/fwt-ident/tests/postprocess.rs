@@ -1,0 +1,166 @@
+//! Real Jordan/modal forms, stabilisation, pruning and passivity enforcement.
+
+use faer::Mat;
+use fwt_ident::modal::{PostOptions, PruneRule, UnstableRule, modal_form, postprocess, real_jordan};
+use fwt_ident::passivity::{EnforceOptions, check_passivity, enforce_passivity, log_grid};
+use fwt_ident::{FrequencyResponse, StateSpace};
+use num_complex::Complex64 as C64;
+
+/// Block-diagonal model of damped velocity-driven oscillators: mode k has natural frequency
+/// wn[k], damping ratio z[k] and maps input column k%m to all outputs with gains g.
+fn oscillators(wn: &[f64], z: &[f64], gains: &[Vec<f64>], m: usize) -> StateSpace {
+    let n = 2 * wn.len();
+    let l = gains[0].len();
+    let mut a = Mat::<f64>::zeros(n, n);
+    let mut b = Mat::<f64>::zeros(n, m);
+    let mut c = Mat::<f64>::zeros(l, n);
+    for k in 0..wn.len() {
+        let o = 2 * k;
+        a[(o, o + 1)] = 1.0;
+        a[(o + 1, o)] = -wn[k] * wn[k];
+        a[(o + 1, o + 1)] = -2.0 * z[k] * wn[k];
+        b[(o + 1, k % m)] = 1.0;
+        for i in 0..l {
+            c[(i, o + 1)] = gains[k][i];
+        }
+    }
+    StateSpace::strictly_proper(a, b, c).unwrap()
+}
+
+fn max_rel_diff(x: &StateSpace, y: &StateSpace, omega: &[f64]) -> f64 {
+    let mut num = 0.0f64;
+    let mut den = 0.0f64;
+    for &w in omega {
+        let (kx, ky) = (x.freq_response(w), y.freq_response(w));
+        for i in 0..kx.nrows() {
+            for j in 0..kx.ncols() {
+                num = num.max((kx[(i, j)] - ky[(i, j)]).norm());
+                den = den.max(kx[(i, j)].norm());
+            }
+        }
+    }
+    num / den
+}
+
+fn grid() -> Vec<f64> {
+    (1..=100).map(|k| 0.05 * k as f64).collect()
+}
+
+#[test]
+fn real_jordan_and_modal_forms_keep_the_response_and_have_the_thesis_block_structure() {
+    let sys = oscillators(&[0.5, 1.3, 2.2], &[0.1, 0.2, 0.05], &[vec![1.0, 0.3], vec![-0.5, 2.0], vec![0.7, 0.7]], 2);
+    let t = Mat::<f64>::from_fn(6, 6, |i, j| if i == j { 2.0 } else { 0.1 * (i as f64 - 2.0 * j as f64).sin() });
+    let mixed = sys.transformed(&t).unwrap();
+    let (rj, modes) = real_jordan(&mixed).unwrap();
+    assert!(max_rel_diff(&sys, &rj, &grid()) < 1e-12);
+    assert_eq!(modes.len(), 3);
+    for md in &modes {
+        let o = md.offset;
+        assert_eq!(md.size, 2);
+        // Eq. 2.10: [[σ, ς], [−ς, σ]] with ς > 0.
+        assert_eq!(rj.a[(o, o)], md.pole.re);
+        assert_eq!(rj.a[(o, o + 1)], md.pole.im);
+        assert_eq!(rj.a[(o + 1, o)], -md.pole.im);
+        assert!(md.pole.im > 0.0);
+    }
+    let zeta: Vec<f64> = modes.iter().map(|m| m.damping_ratio()).collect();
+    for (z, expect) in zeta.iter().zip([0.1, 0.2, 0.05]) {
+        assert!((z - expect).abs() < 1e-12, "{zeta:?}");
+    }
+    // The complex modal form reproduces K(iω) = Σ c_k b_k / (iω − p_k).
+    let mf = modal_form(&mixed).unwrap();
+    for &w in &[0.3, 1.0, 2.5] {
+        let k = sys.freq_response(w);
+        for i in 0..2 {
+            for j in 0..2 {
+                let s: C64 = (0..mf.poles.len()).map(|q| mf.c[(i, q)] * mf.b[(q, j)] / (C64::new(0.0, w) - mf.poles[q])).sum();
+                assert!((s - k[(i, j)]).norm() < 1e-12 * k[(i, j)].norm().max(1.0));
+            }
+        }
+    }
+}
+
+#[test]
+fn unstable_poles_are_reflected_or_removed_and_the_fit_is_restored() {
+    let truth = oscillators(&[0.6, 1.5], &[0.15, 0.1], &[vec![1.0], vec![0.8]], 1);
+    let data = FrequencyResponse::from_model(&truth, &grid()).unwrap();
+    let w = vec![1.0; data.len()];
+    // Flip the sign of the damping of the second mode: an unstable model.
+    let mut bad = truth.clone();
+    bad.a[(3, 3)] = -bad.a[(3, 3)];
+    assert!(!bad.is_stable().unwrap());
+    for rule in [UnstableRule::Reflect, UnstableRule::Remove] {
+        let post = postprocess(&bad, &data, &w, &PostOptions { unstable: rule, ..PostOptions::default() }).unwrap();
+        assert!(post.model.is_stable().unwrap());
+        assert_eq!(post.unstable_poles.len(), 1);
+        let err = max_rel_diff(&truth, &post.model, &grid());
+        eprintln!("{rule:?}: states {}, max response error {err:.2e}", post.model.n_states());
+        match rule {
+            // Reflection gives back exactly the true pole, and the LS refit the true residues.
+            UnstableRule::Reflect => assert!(err < 1e-9, "{err}"),
+            // Removing a resonance leaves a model that cannot reproduce it.
+            UnstableRule::Remove => assert_eq!(post.model.n_states(), 2),
+        }
+    }
+}
+
+#[test]
+fn pruning_removes_only_lightly_damped_modes_above_the_protected_frequency() {
+    let sys = oscillators(&[0.5, 1.1, 2.8], &[0.2, 0.02, 0.01], &[vec![1.0], vec![0.2], vec![0.05]], 1);
+    let data = FrequencyResponse::from_model(&sys, &grid()).unwrap();
+    let w = vec![1.0; data.len()];
+    let thesis = postprocess(&sys, &data, &w, &PostOptions { prune: Some(PruneRule { min_damping_ratio: 0.05, min_frequency: 0.0 }), ..PostOptions::default() }).unwrap();
+    assert_eq!(thesis.pruned_poles.len(), 2);
+    let protected = postprocess(&sys, &data, &w, &PostOptions { prune: Some(PruneRule { min_damping_ratio: 0.05, min_frequency: 2.5 }), ..PostOptions::default() }).unwrap();
+    assert_eq!(protected.pruned_poles.len(), 1);
+    assert!((protected.pruned_poles[0].norm() - 2.8).abs() < 1e-9);
+}
+
+#[test]
+fn passivity_violation_is_detected_and_removed_by_a_small_correction() {
+    // Two positive-real modes on the diagonal, plus a weak mode with a negative residue in the
+    // (1,1) entry at 3 rad/s: Re K11 < 0 near 3 rad/s.
+    let good = oscillators(&[0.8, 1.6], &[0.3, 0.25], &[vec![1.0, 0.0], vec![0.0, 1.0]], 2);
+    let mut bad = good.clone();
+    let n = bad.n_states();
+    let (wn, z, eps) = (3.0f64, 0.1f64, -0.08f64);
+    let mut a = Mat::<f64>::zeros(n + 2, n + 2);
+    let mut b = Mat::<f64>::zeros(n + 2, 2);
+    let mut c = Mat::<f64>::zeros(2, n + 2);
+    for i in 0..n {
+        for j in 0..n {
+            a[(i, j)] = bad.a[(i, j)];
+        }
+        for j in 0..2 {
+            b[(i, j)] = bad.b[(i, j)];
+            c[(j, i)] = bad.c[(j, i)];
+        }
+    }
+    a[(n, n + 1)] = 1.0;
+    a[(n + 1, n)] = -wn * wn;
+    a[(n + 1, n + 1)] = -2.0 * z * wn;
+    b[(n + 1, 0)] = 1.0;
+    c[(0, n + 1)] = eps;
+    bad = StateSpace::strictly_proper(a, b, c).unwrap();
+    let check_grid = log_grid(0.01, 100.0, 800);
+    assert!(check_passivity(&good, &check_grid, None, 1e-9).unwrap().passive);
+    let r = check_passivity(&bad, &check_grid, None, 1e-9).unwrap();
+    assert!(!r.passive);
+    assert!((r.worst_omega - 3.0).abs() < 0.3, "worst at {}", r.worst_omega);
+    let data = FrequencyResponse::from_model(&bad, &grid()).unwrap();
+    let w = vec![1.0; data.len()];
+    let opts = EnforceOptions { grid: check_grid.clone(), congruence: None, margin: 1e-6, tol: 1e-9, max_iterations: 20 };
+    let e = enforce_passivity(&bad, &data, &w, &opts).unwrap();
+    eprintln!(
+        "worst λ before {:.3e} at {:.2} rad/s, after {:.3e}; {} iterations; response change {:.2e}",
+        e.before.worst_relative(),
+        e.before.worst_omega,
+        e.after.worst_relative(),
+        e.iterations,
+        e.relative_change
+    );
+    assert!(e.after.passive);
+    assert!(e.model.is_stable().unwrap());
+    // The correction is of the size of the violating mode, not a rewrite of the model.
+    assert!(e.relative_change < 0.1, "{}", e.relative_change);
+}

@@ -1,1 +1,415 @@
-fn main() {}
+//! Project tasks: `cargo xtask validate` (compare `fwt-sim run` outputs with the OpenFAST
+//! references, with tolerances, tables and overlay plots) and `cargo xtask bench` (wall time of
+//! `fwt-sim run` against OpenFAST's CPU time). See `docs/validation.md`.
+
+mod cases;
+mod plot;
+mod validate;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode, Stdio};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::{Args, Parser, Subcommand};
+
+use cases::{CASES, ValidationCase};
+
+#[derive(Parser)]
+#[command(
+    name = "xtask",
+    about = "Validation and benchmark tasks of the fwt workspace"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Task,
+}
+
+#[derive(Subcommand)]
+enum Task {
+    /// Run every validation case and compare it with its OpenFAST reference.
+    Validate(ValidateArgs),
+    /// Time `fwt-sim run` on a validation case and compare with OpenFAST's CPU time.
+    Bench(BenchArgs),
+    /// List the validation cases and their checks.
+    List,
+}
+
+#[derive(Args)]
+struct CommonArgs {
+    /// Only these cases (by name; default: all).
+    #[arg(long = "case")]
+    cases: Vec<String>,
+    /// Reference folder (default: $FWT_REFERENCE_DIR, else <workspace>/../shared/reference).
+    #[arg(long)]
+    reference_dir: Option<PathBuf>,
+    /// Do not run `cargo build --release -p fwt-sim` first.
+    #[arg(long)]
+    no_build: bool,
+}
+
+#[derive(Args)]
+struct ValidateArgs {
+    #[command(flatten)]
+    common: CommonArgs,
+    /// Compare this existing output file instead of running fwt-sim (needs exactly one case).
+    #[arg(long)]
+    sim_output: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    #[command(flatten)]
+    common: CommonArgs,
+    /// Timed runs after the warm-up run.
+    #[arg(long, default_value_t = 5)]
+    runs: usize,
+}
+
+fn workspace_root() -> PathBuf {
+    let manifest = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    manifest.parent().map(Path::to_owned).unwrap_or(manifest)
+}
+
+fn target_dir() -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| workspace_root().join("target"))
+}
+
+fn reference_dir(explicit: Option<&Path>) -> PathBuf {
+    if let Some(dir) = explicit {
+        return dir.to_owned();
+    }
+    match std::env::var_os("FWT_REFERENCE_DIR") {
+        Some(dir) => PathBuf::from(dir),
+        None => workspace_root().join("../shared/reference"),
+    }
+}
+
+/// The case's reference file, or `None` if it is not there.
+pub(crate) fn reference_path(
+    explicit_dir: Option<&Path>,
+    case: &ValidationCase,
+) -> Option<PathBuf> {
+    let path = reference_dir(explicit_dir).join(case.reference);
+    path.is_file().then_some(path)
+}
+
+fn selected_cases(names: &[String]) -> Result<Vec<&'static ValidationCase>> {
+    if names.is_empty() {
+        return Ok(CASES.iter().collect());
+    }
+    names
+        .iter()
+        .map(|n| {
+            cases::find(n).with_context(|| {
+                let known: Vec<_> = CASES.iter().map(|c| c.name).collect();
+                format!("unknown case {n:?} (known: {})", known.join(", "))
+            })
+        })
+        .collect()
+}
+
+fn build_fwt_sim() -> Result<PathBuf> {
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    eprintln!("building: cargo build --release -p fwt-sim");
+    let status = Command::new(cargo)
+        .args(["build", "--release", "-p", "fwt-sim"])
+        .current_dir(workspace_root())
+        .status()
+        .context("could not start cargo")?;
+    if !status.success() {
+        bail!("`cargo build --release -p fwt-sim` failed ({status})");
+    }
+    fwt_sim_binary()
+}
+
+fn fwt_sim_binary() -> Result<PathBuf> {
+    let binary = target_dir()
+        .join("release")
+        .join(format!("fwt-sim{}", std::env::consts::EXE_SUFFIX));
+    if !binary.is_file() {
+        bail!(
+            "{} does not exist; build it with `cargo build --release -p fwt-sim`",
+            binary.display()
+        );
+    }
+    Ok(binary)
+}
+
+fn case_output_dir(case: &ValidationCase) -> PathBuf {
+    target_dir().join("validation").join(case.name)
+}
+
+fn case_stem(case: &ValidationCase) -> String {
+    Path::new(case.case_file).file_stem().map_or_else(
+        || case.name.to_owned(),
+        |s| s.to_string_lossy().into_owned(),
+    )
+}
+
+/// The `fwt-sim run` command line of a case.
+fn run_command(binary: &Path, case: &ValidationCase) -> Result<Command> {
+    let case_file = workspace_root().join(case.case_file);
+    if !case_file.is_file() {
+        bail!(
+            "case file {} does not exist (is the case written yet?)",
+            case_file.display()
+        );
+    }
+    let out_dir = case_output_dir(case);
+    std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    let mut command = Command::new(binary);
+    command
+        .arg("run")
+        .arg(&case_file)
+        .arg("--out")
+        .arg(format!("{}/", out_dir.display()));
+    command.current_dir(workspace_root());
+    Ok(command)
+}
+
+fn describe(command: &Command) -> String {
+    let mut s = command.get_program().to_string_lossy().into_owned();
+    for a in command.get_args() {
+        s.push(' ');
+        s.push_str(&a.to_string_lossy());
+    }
+    s
+}
+
+/// Runs the case and returns the path of its `<stem>.out`.
+fn run_case(binary: &Path, case: &ValidationCase) -> Result<PathBuf> {
+    let mut command = run_command(binary, case)?;
+    let line = describe(&command);
+    eprintln!("running: {line}");
+    let status = command
+        .status()
+        .with_context(|| format!("could not start {line}"))?;
+    if !status.success() {
+        bail!("`{line}` failed ({status}); see its messages above");
+    }
+    let expected = case_output_dir(case).join(format!("{}.out", case_stem(case)));
+    if !expected.is_file() {
+        let found: Vec<String> = std::fs::read_dir(case_output_dir(case))
+            .map(|d| {
+                d.filter_map(|e| e.ok())
+                    .map(|e| e.file_name().to_string_lossy().into_owned())
+                    .collect()
+            })
+            .unwrap_or_default();
+        bail!(
+            "`{line}` succeeded but wrote no {} (folder holds: {})",
+            expected.display(),
+            found.join(", ")
+        );
+    }
+    Ok(expected)
+}
+
+enum CaseResult {
+    Passed,
+    Failed,
+    Skipped,
+}
+
+fn validate_one(
+    case: &ValidationCase,
+    args: &ValidateArgs,
+    binary: Option<&Path>,
+) -> Result<CaseResult> {
+    let Some(reference_file) = reference_path(args.common.reference_dir.as_deref(), case) else {
+        println!(
+            "SKIPPED {}: reference {} not found (set FWT_REFERENCE_DIR or --reference-dir)",
+            case.name,
+            reference_dir(args.common.reference_dir.as_deref())
+                .join(case.reference)
+                .display()
+        );
+        return Ok(CaseResult::Skipped);
+    };
+    let sim_file = match (&args.sim_output, binary) {
+        (Some(path), _) => path.clone(),
+        (None, Some(binary)) => run_case(binary, case)?,
+        (None, None) => unreachable!("a binary is resolved whenever no --sim-output is given"),
+    };
+    let reference = fwt_sim::output::read_openfast_out(&reference_file)?;
+    let sim = fwt_sim::output::read_openfast_out(&sim_file)?;
+    let outcomes = validate::evaluate_case(case, &sim, &reference);
+    print!("{}", validate::format_table(case, &outcomes));
+
+    let plot_dir = case_output_dir(case);
+    std::fs::create_dir_all(&plot_dir)?;
+    let mut plotted: Vec<&str> = Vec::new();
+    for check in case.checks {
+        if plotted.contains(&check.channel) {
+            continue;
+        }
+        plotted.push(check.channel);
+        let (Some(sim_values), Some(ref_values)) =
+            (sim.channel(check.channel), reference.channel(check.channel))
+        else {
+            continue;
+        };
+        let unit = reference.unit(check.channel).unwrap_or("-");
+        let path = plot_dir.join(format!("{}_{}.png", case.name, check.channel));
+        let result = plot::overlay(
+            &path,
+            &format!("{}: {}", case.name, check.channel),
+            &format!("{} ({unit})", check.channel),
+            &plot::Series {
+                label: "fwt-sim",
+                time: sim.time(),
+                values: sim_values,
+            },
+            &plot::Series {
+                label: "OpenFAST",
+                time: reference.time(),
+                values: ref_values,
+            },
+            case.window,
+        );
+        match result {
+            Ok(()) => println!("  plot: {}", path.display()),
+            Err(e) => println!("  plot of {} not written: {e:#}", check.channel),
+        }
+    }
+    Ok(if outcomes.iter().any(validate::CheckOutcome::failed) {
+        CaseResult::Failed
+    } else {
+        CaseResult::Passed
+    })
+}
+
+fn validate(args: &ValidateArgs) -> Result<bool> {
+    let cases = selected_cases(&args.common.cases)?;
+    if args.sim_output.is_some() && cases.len() != 1 {
+        bail!(
+            "--sim-output compares one file, so give exactly one --case (there are {} selected)",
+            cases.len()
+        );
+    }
+    let binary = match (&args.sim_output, args.common.no_build) {
+        (Some(_), _) => None,
+        (None, false) => Some(build_fwt_sim()?),
+        (None, true) => Some(fwt_sim_binary()?),
+    };
+    let (mut passed, mut failed, mut skipped) = (0, 0, 0);
+    for case in cases {
+        match validate_one(case, args, binary.as_deref()) {
+            Ok(CaseResult::Passed) => passed += 1,
+            Ok(CaseResult::Skipped) => skipped += 1,
+            Ok(CaseResult::Failed) => failed += 1,
+            Err(e) => {
+                println!("ERROR {}: {e:#}", case.name);
+                failed += 1;
+            }
+        }
+    }
+    println!("validation: {passed} passed, {failed} failed, {skipped} skipped");
+    Ok(failed == 0)
+}
+
+fn median(sorted: &[f64]) -> f64 {
+    let n = sorted.len();
+    if n % 2 == 1 {
+        sorted[n / 2]
+    } else {
+        0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
+    }
+}
+
+fn bench(args: &BenchArgs) -> Result<bool> {
+    if args.runs == 0 {
+        bail!("--runs must be at least 1");
+    }
+    let cases = selected_cases(&args.common.cases)?;
+    let binary = if args.common.no_build {
+        fwt_sim_binary()?
+    } else {
+        build_fwt_sim()?
+    };
+    for case in cases {
+        let mut command = run_command(&binary, case)?;
+        command.stdout(Stdio::piped()).stderr(Stdio::piped());
+        let line = describe(&command);
+        let mut wall = Vec::with_capacity(args.runs);
+        let mut summary = String::new();
+        for run in 0..=args.runs {
+            let start = Instant::now();
+            let output = command
+                .output()
+                .with_context(|| format!("could not start {line}"))?;
+            let elapsed = start.elapsed().as_secs_f64();
+            if !output.status.success() {
+                bail!(
+                    "`{line}` failed ({}):\n{}",
+                    output.status,
+                    String::from_utf8_lossy(&output.stderr)
+                );
+            }
+            summary = String::from_utf8_lossy(&output.stdout)
+                .lines()
+                .last()
+                .unwrap_or("")
+                .to_owned();
+            // Run 0 warms the page cache and the CPU frequency; it is not counted.
+            if run > 0 {
+                wall.push(elapsed);
+            }
+        }
+        wall.sort_by(f64::total_cmp);
+        let (min, med) = (wall[0], median(&wall));
+        println!(
+            "bench {}: {} runs after a warm-up, wall time min {min:.3} s, median {med:.3} s",
+            case.name, args.runs
+        );
+        if !summary.is_empty() {
+            println!("  last fwt-sim summary: {summary}");
+        }
+        if let Some(openfast) = case.openfast_cpu_seconds {
+            println!(
+                "  OpenFAST user CPU time {openfast:.1} s: fwt-sim median is {:.3}x of it ({:.1}x faster)",
+                med / openfast,
+                openfast / med
+            );
+        }
+    }
+    Ok(true)
+}
+
+fn list() {
+    for case in CASES {
+        println!(
+            "{}: {} vs {} over {}-{} s",
+            case.name, case.case_file, case.reference, case.window.0, case.window.1
+        );
+        for c in case.checks {
+            let tolerance = c.tolerance.map_or("report only".to_owned(), |t| {
+                format!("<= {:.3}%", 100.0 * t)
+            });
+            println!("  {:<10} {:<26} {tolerance}", c.channel, c.metric.label());
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Task::Validate(args) => validate(args),
+        Task::Bench(args) => bench(args),
+        Task::List => {
+            list();
+            Ok(true)
+        }
+    };
+    match result {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::FAILURE,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,59 @@
+use std::path::PathBuf;
+
+/// Errors of the result writers and of the OpenFAST output reader; each names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{}: MCAP error: {source}", path.display())]
+    Mcap {
+        path: PathBuf,
+        #[source]
+        source: mcap::McapError,
+    },
+    #[error("{}: CSV error: {source}", path.display())]
+    Csv {
+        path: PathBuf,
+        #[source]
+        source: csv::Error,
+    },
+    #[error("{}: row has {got} values but begin() declared {expected} channels", path.display())]
+    RowLength {
+        path: PathBuf,
+        expected: usize,
+        got: usize,
+    },
+    #[error("{}: {what}", path.display())]
+    Sequence { path: PathBuf, what: &'static str },
+    #[error("{}: invalid channel list: {message}", path.display())]
+    Channels { path: PathBuf, message: String },
+    #[error("{}: time {time} s cannot be written: {reason}", path.display())]
+    Time {
+        path: PathBuf,
+        time: f64,
+        reason: &'static str,
+    },
+    #[error("{}:{line}: {message}", path.display())]
+    Parse {
+        path: PathBuf,
+        line: usize,
+        message: String,
+    },
+    #[error("unknown output format {name:?} (known: {known})")]
+    UnknownFormat { name: String, known: String },
+    #[error("several writers failed: {}", .0.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("; "))]
+    Several(Vec<OutputError>),
+}
+
+impl OutputError {
+    pub(crate) fn io(path: &std::path::Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
+        move |source| OutputError::Io {
+            path: path.to_owned(),
+            source,
+        }
+    }
+}

@@ -1,0 +1,340 @@
+//! OpenFAST text output (`.out`), laid out like OpenFAST's own files: a blank line, a generator
+//! line, a "linked with" line, a blank line, a description, a blank line, the channel names,
+//! the units in parentheses, then one tab-delimited row per output time with `Time` as `F10.4`
+//! and every other value as `ES15.7E2`.
+
+use std::fmt::Write as _;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use super::{ChannelInfo, OutputError, OutputSink, SinkState};
+
+/// The free-text part of the `.out` header.
+#[derive(Clone, Debug, Default)]
+pub struct OutHeader {
+    /// Written as `Description from the case file: <description>`.
+    pub description: String,
+    /// Replaces the generated `Predictions were generated on <date> at <time> UTC using fwt-sim
+    /// <version>` line; set it to get byte-reproducible files.
+    pub generator_line: Option<String>,
+}
+
+impl OutHeader {
+    pub fn new(description: impl Into<String>) -> Self {
+        Self {
+            description: description.into(),
+            generator_line: None,
+        }
+    }
+}
+
+/// Formats `value` like Fortran `ES15.7E2`: one digit before the point, seven after, a signed
+/// two-digit exponent, right-aligned in 15 characters (`  1.2345678E+00`, ` -4.0000000E-03`).
+///
+/// Where Fortran would print asterisks (exponent beyond ±99) a three-digit exponent is written
+/// instead, so that no value is lost; NaN and infinities are written as `NaN`, `Infinity`,
+/// `-Infinity`, right-aligned, as gfortran does.
+pub fn format_es15_7e2(value: f64) -> String {
+    let mut s = String::with_capacity(16);
+    push_es15_7e2(&mut s, value);
+    s
+}
+
+fn push_es15_7e2(out: &mut String, value: f64) {
+    if !value.is_finite() {
+        let text = if value.is_nan() {
+            "NaN"
+        } else if value > 0.0 {
+            "Infinity"
+        } else {
+            "-Infinity"
+        };
+        let _ = write!(out, "{text:>15}");
+        return;
+    }
+    // Rust's `{:.7E}` rounds correctly and gives e.g. `-1.2700000E-1`; only the exponent
+    // needs re-spelling into Fortran's signed, zero-padded form.
+    let rust = format!("{value:.7E}");
+    let (mantissa, exponent) = rust
+        .split_once('E')
+        .expect("`{:E}` always writes an exponent");
+    let exponent: i32 = exponent.parse().expect("`{:E}` writes an integer exponent");
+    let sign = if exponent < 0 { '-' } else { '+' };
+    let field = format!("{mantissa}E{sign}{:02}", exponent.abs());
+    let _ = write!(out, "{field:>15}");
+}
+
+/// Formats a time like Fortran `F10.4` (`    0.0500`), OpenFAST's default time format.
+pub fn format_time_f10_4(time: f64) -> String {
+    format!("{time:10.4}")
+}
+
+/// Writes an OpenFAST text output, flushing to the operating system after every row (or every
+/// [`OpenFastOutWriter::with_flush_interval`] rows), so a run that stops early keeps its rows.
+pub struct OpenFastOutWriter {
+    path: PathBuf,
+    header: OutHeader,
+    file: BufWriter<File>,
+    state: SinkState,
+    flush_interval: usize,
+    rows_since_flush: usize,
+    line: String,
+}
+
+impl OpenFastOutWriter {
+    /// Creates (truncates) the file. Its parent folder must exist.
+    pub fn create(path: impl AsRef<Path>, header: OutHeader) -> Result<Self, OutputError> {
+        let path = path.as_ref().to_owned();
+        let file = File::create(&path).map_err(OutputError::io(&path))?;
+        Ok(Self {
+            path,
+            header,
+            file: BufWriter::new(file),
+            state: SinkState::Created,
+            flush_interval: 1,
+            rows_since_flush: 0,
+            line: String::new(),
+        })
+    }
+
+    /// Flushes only every `rows` rows (at least 1); a crash then loses at most `rows - 1` rows.
+    pub fn with_flush_interval(mut self, rows: usize) -> Self {
+        self.flush_interval = rows.max(1);
+        self
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    fn write_line(&mut self) -> Result<(), OutputError> {
+        self.line.push('\n');
+        self.file
+            .write_all(self.line.as_bytes())
+            .map_err(OutputError::io(&self.path))?;
+        self.line.clear();
+        Ok(())
+    }
+
+    fn flush(&mut self) -> Result<(), OutputError> {
+        self.rows_since_flush = 0;
+        self.file.flush().map_err(OutputError::io(&self.path))
+    }
+}
+
+impl OutputSink for OpenFastOutWriter {
+    fn begin(&mut self, channels: &[ChannelInfo]) -> Result<(), OutputError> {
+        self.state.check_begin(&self.path)?;
+        for c in channels {
+            if c.name.is_empty() || c.name.contains(char::is_whitespace) {
+                return Err(OutputError::Channels {
+                    path: self.path.clone(),
+                    message: format!("channel name {:?} is empty or contains white space", c.name),
+                });
+            }
+            if c.unit.contains(['\t', '\n', '(', ')']) {
+                return Err(OutputError::Channels {
+                    path: self.path.clone(),
+                    message: format!(
+                        "unit {:?} of {} contains a tab, newline or parenthesis",
+                        c.unit, c.name
+                    ),
+                });
+            }
+        }
+        let generator = self
+            .header
+            .generator_line
+            .clone()
+            .unwrap_or_else(default_generator_line);
+        let mut groups: Vec<&str> = Vec::new();
+        for c in channels {
+            if !groups.contains(&c.group.as_str()) {
+                groups.push(&c.group);
+            }
+        }
+        let description = self.header.description.replace('\n', " ");
+        self.line = format!(
+            "\n{generator}\n linked with  {}\n\nDescription from the case file: {description}\n",
+            groups.join("; ")
+        );
+        self.write_line()?;
+
+        self.line.push_str("Time");
+        for c in channels {
+            self.line.push('\t');
+            self.line.push_str(&c.name);
+        }
+        self.write_line()?;
+        self.line.push_str("(s)");
+        for c in channels {
+            let _ = write!(self.line, "\t({})", c.unit);
+        }
+        self.write_line()?;
+        self.flush()?;
+        self.state = SinkState::Started {
+            n_channels: channels.len(),
+        };
+        Ok(())
+    }
+
+    fn row(&mut self, time: f64, values: &[f64]) -> Result<(), OutputError> {
+        self.state.check_row(&self.path, values)?;
+        let _ = write!(self.line, "{time:10.4}");
+        for &v in values {
+            self.line.push('\t');
+            push_es15_7e2(&mut self.line, v);
+        }
+        self.write_line()?;
+        self.rows_since_flush += 1;
+        if self.rows_since_flush >= self.flush_interval {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self) -> Result<(), OutputError> {
+        if self.state == SinkState::Finished {
+            return Ok(());
+        }
+        self.state = SinkState::Finished;
+        self.flush()?;
+        self.file
+            .get_ref()
+            .sync_all()
+            .map_err(OutputError::io(&self.path))
+    }
+}
+
+fn default_generator_line() -> String {
+    let (date, time) = utc_now_openfast_style();
+    format!(
+        "Predictions were generated on {date} at {time} UTC using fwt-sim {}",
+        env!("CARGO_PKG_VERSION")
+    )
+}
+
+/// Today's date as `14-Dec-2026` and the time as `07:16:46`, in UTC (no time-zone database).
+fn utc_now_openfast_style() -> (String, String) {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs() as i64)
+        .unwrap_or(0);
+    let days = secs.div_euclid(86_400);
+    let sod = secs.rem_euclid(86_400);
+    let (y, m, d) = civil_from_days(days);
+    const MONTHS: [&str; 12] = [
+        "Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct", "Nov", "Dec",
+    ];
+    (
+        format!("{d:02}-{}-{y}", MONTHS[(m - 1) as usize]),
+        format!("{:02}:{:02}:{:02}", sod / 3600, (sod % 3600) / 60, sod % 60),
+    )
+}
+
+/// Proleptic Gregorian (year, month, day) of a day count since 1970-01-01 (H. Hinnant's algorithm).
+fn civil_from_days(days: i64) -> (i64, i64, i64) {
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    (y, m, d)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::output::read_openfast_out;
+    use crate::output::test_support::scratch_dir;
+
+    #[test]
+    fn es15_7e2_matches_fields_of_the_openfast_reference_file() {
+        // Fields copied from free_decay_pitch4.out (OpenFAST, gfortran ES15.7E2).
+        assert_eq!(format_es15_7e2(1.0), "  1.0000000E+00");
+        assert_eq!(format_es15_7e2(-0.127), " -1.2700000E-01");
+        assert_eq!(format_es15_7e2(62_225_768.0), "  6.2225768E+07");
+        assert_eq!(format_es15_7e2(2.3047113e-13), "  2.3047113E-13");
+        assert_eq!(format_es15_7e2(-0.0), " -0.0000000E+00");
+        assert_eq!(format_es15_7e2(0.0), "  0.0000000E+00");
+        assert_eq!(format_time_f10_4(0.05), "    0.0500");
+        assert_eq!(format_time_f10_4(199.95), "  199.9500");
+    }
+
+    #[test]
+    fn es15_7e2_rounds_to_eight_significant_digits_and_keeps_extreme_exponents() {
+        assert_eq!(format_es15_7e2(9.99999999), "  1.0000000E+01");
+        assert_eq!(format_es15_7e2(1.234567849e5), "  1.2345678E+05");
+        assert_eq!(format_es15_7e2(-1.5e-120), "-1.5000000E-120");
+        assert_eq!(format_es15_7e2(f64::NAN), "            NaN");
+        assert_eq!(format_es15_7e2(f64::NEG_INFINITY), "      -Infinity");
+    }
+
+    #[test]
+    fn civil_dates_of_known_days() {
+        assert_eq!(civil_from_days(0), (1970, 1, 1));
+        // 2000-02-29 is day 11 016 (leap day of a century divisible by 400).
+        assert_eq!(civil_from_days(11_016), (2000, 2, 29));
+        assert_eq!(civil_from_days(-1), (1969, 12, 31));
+    }
+
+    #[test]
+    fn header_layout_is_that_of_openfast() {
+        let dir = scratch_dir("out-header");
+        let path = dir.join("case.out");
+        let header = OutHeader {
+            description: "test case".into(),
+            generator_line: Some("Predictions by test".into()),
+        };
+        let mut w = OpenFastOutWriter::create(&path, header).unwrap();
+        w.begin(&[
+            ChannelInfo::new("PtfmSurge", "m", "platform"),
+            ChannelInfo::new("B1HdSMyi", "N-m", "hydro"),
+        ])
+        .unwrap();
+        w.row(0.05, &[1.0, -0.127]).unwrap();
+        w.finish().unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let expected = "\nPredictions by test\n linked with  platform; hydro\n\nDescription from the case file: test case\n\n\
+                        Time\tPtfmSurge\tB1HdSMyi\n(s)\t(m)\t(N-m)\n    0.0500\t  1.0000000E+00\t -1.2700000E-01\n";
+        assert_eq!(text, expected);
+    }
+
+    #[test]
+    fn rows_written_before_a_crash_survive_without_finish() {
+        let dir = scratch_dir("out-crash");
+        let path = dir.join("crash.out");
+        let mut w = OpenFastOutWriter::create(&path, OutHeader::new("crash")).unwrap();
+        w.begin(&[ChannelInfo::new("PtfmPitch", "deg", "platform")])
+            .unwrap();
+        for k in 0..37 {
+            w.row(0.05 * k as f64, &[k as f64]).unwrap();
+        }
+        // A crash runs no destructor: forgetting the writer leaves exactly what was flushed.
+        std::mem::forget(w);
+        let out = read_openfast_out(&path).unwrap();
+        assert_eq!(out.n_rows(), 37);
+        assert_eq!(out.channel("PtfmPitch").unwrap()[36], 36.0);
+    }
+
+    #[test]
+    fn wrong_row_length_and_row_after_finish_are_refused() {
+        let dir = scratch_dir("out-sequence");
+        let path = dir.join("seq.out");
+        let mut w = OpenFastOutWriter::create(&path, OutHeader::new("seq")).unwrap();
+        assert!(matches!(w.row(0.0, &[]), Err(OutputError::Sequence { .. })));
+        w.begin(&[ChannelInfo::new("A", "-", "g")]).unwrap();
+        let err = w.row(0.0, &[1.0, 2.0]).unwrap_err();
+        assert!(err.to_string().contains("seq.out"), "{err}");
+        w.finish().unwrap();
+        assert!(matches!(
+            w.row(0.0, &[1.0]),
+            Err(OutputError::Sequence { .. })
+        ));
+    }
+}

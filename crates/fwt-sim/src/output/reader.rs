@@ -1,0 +1,321 @@
+//! Reader of OpenFAST text outputs (`.out`, `.out.gz`), ours and OpenFAST's.
+
+use std::fs::File;
+use std::io::{BufRead, BufReader, Read};
+use std::path::{Path, PathBuf};
+
+use super::OutputError;
+
+/// The contents of an OpenFAST text output: the free-text header, the channel names and units
+/// (including `Time` and, for OpenFAST v5, the solver diagnostics `ConvIter`, `ConvError`,
+/// `NumUJac`, which are ordinary columns here) and one column of values per channel.
+#[derive(Clone, Debug)]
+pub struct OutFile {
+    pub path: PathBuf,
+    /// The lines above the channel names, as written.
+    pub header: Vec<String>,
+    pub names: Vec<String>,
+    /// Units without their parentheses, e.g. `deg`, `N-m`, `-`.
+    pub units: Vec<String>,
+    /// `columns[j][i]` is channel `names[j]` at row `i`.
+    pub columns: Vec<Vec<f64>>,
+}
+
+impl OutFile {
+    /// The values of a channel, found by its exact OpenFAST name.
+    pub fn channel(&self, name: &str) -> Option<&[f64]> {
+        self.channel_index(name).map(|j| self.columns[j].as_slice())
+    }
+
+    pub fn channel_index(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+
+    pub fn unit(&self, name: &str) -> Option<&str> {
+        self.channel_index(name).map(|j| self.units[j].as_str())
+    }
+
+    /// The `Time` column, or an empty slice if the file has none.
+    pub fn time(&self) -> &[f64] {
+        self.channel("Time").unwrap_or(&[])
+    }
+
+    pub fn n_rows(&self) -> usize {
+        self.columns.first().map_or(0, Vec::len)
+    }
+}
+
+/// Reads an OpenFAST text output; a name ending in `.gz` is decompressed on the fly.
+///
+/// The channel-name line is the first line whose first word is `Time` and that is followed by
+/// a line of parenthesised units; everything above it is kept as [`OutFile::header`]. Columns
+/// may be separated by tabs or spaces (the AeroDyn driver pads with spaces). Numbers are read
+/// as Rust floats, with Fortran's exponent-without-`E` (`1.2345678-100`) and `D` exponents
+/// accepted. A row with the wrong number of fields or a field that is not a number is an
+/// error naming the file, the line and the channel.
+pub fn read_openfast_out(path: impl AsRef<Path>) -> Result<OutFile, OutputError> {
+    let path = path.as_ref().to_owned();
+    let file = File::open(&path).map_err(OutputError::io(&path))?;
+    let is_gz = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gz"));
+    let reader: Box<dyn Read> = if is_gz {
+        Box::new(flate2::read::MultiGzDecoder::new(file))
+    } else {
+        Box::new(file)
+    };
+    parse(BufReader::new(reader), path)
+}
+
+fn parse_error(path: &Path, line: usize, message: impl Into<String>) -> OutputError {
+    OutputError::Parse {
+        path: path.to_owned(),
+        line,
+        message: message.into(),
+    }
+}
+
+fn parse(reader: impl BufRead, path: PathBuf) -> Result<OutFile, OutputError> {
+    let mut header = Vec::new();
+    let mut names: Option<Vec<String>> = None;
+    let mut units: Vec<String> = Vec::new();
+    let mut columns: Vec<Vec<f64>> = Vec::new();
+    // The candidate name line waits here until the next line shows whether units follow it.
+    let mut pending_names: Option<(usize, String)> = None;
+
+    for (index, line) in reader.lines().enumerate() {
+        let line_no = index + 1;
+        let line =
+            line.map_err(|e| parse_error(&path, line_no, format!("cannot read line: {e}")))?;
+        if let Some(names) = &names {
+            if line.trim().is_empty() {
+                continue;
+            }
+            let mut n_fields = 0;
+            for (j, field) in line.split_whitespace().enumerate() {
+                n_fields += 1;
+                if j >= names.len() {
+                    continue;
+                }
+                let value = parse_fortran_number(field).ok_or_else(|| {
+                    parse_error(
+                        &path,
+                        line_no,
+                        format!("field {} ({}) is not a number: {field:?}", j + 1, names[j]),
+                    )
+                })?;
+                columns[j].push(value);
+            }
+            if n_fields != names.len() {
+                return Err(parse_error(
+                    &path,
+                    line_no,
+                    format!(
+                        "row has {n_fields} fields, expected {} (one per channel)",
+                        names.len()
+                    ),
+                ));
+            }
+            continue;
+        }
+        if let Some((name_line_no, name_line)) = pending_names.take() {
+            if line.trim_start().starts_with('(') {
+                let candidate: Vec<String> =
+                    name_line.split_whitespace().map(str::to_owned).collect();
+                units = parse_units(&line).map_err(|m| parse_error(&path, line_no, m))?;
+                if units.len() != candidate.len() {
+                    return Err(parse_error(
+                        &path,
+                        line_no,
+                        format!(
+                            "{} units for {} channel names (names on line {name_line_no})",
+                            units.len(),
+                            candidate.len()
+                        ),
+                    ));
+                }
+                columns = vec![Vec::new(); candidate.len()];
+                names = Some(candidate);
+                continue;
+            }
+            header.push(name_line);
+        }
+        if line.split_whitespace().next() == Some("Time") {
+            pending_names = Some((line_no, line));
+        } else {
+            header.push(line);
+        }
+    }
+    let Some(names) = names else {
+        return Err(parse_error(
+            &path,
+            1,
+            "no channel-name line starting with `Time` followed by a line of units in parentheses",
+        ));
+    };
+    Ok(OutFile {
+        path,
+        header,
+        names,
+        units,
+        columns,
+    })
+}
+
+/// Splits `(s)\t(m)  (N-m)` into `["s", "m", "N-m"]`; parentheses delimit, so a unit may
+/// contain spaces.
+fn parse_units(line: &str) -> Result<Vec<String>, String> {
+    let mut units = Vec::new();
+    let mut rest = line.trim();
+    while !rest.is_empty() {
+        let Some(after_open) = rest.strip_prefix('(') else {
+            return Err(format!("expected a unit in parentheses at {rest:?}"));
+        };
+        let Some(close) = after_open.find(')') else {
+            return Err(format!("unclosed parenthesis in units at {rest:?}"));
+        };
+        units.push(after_open[..close].trim().to_owned());
+        rest = after_open[close + 1..].trim_start();
+    }
+    Ok(units)
+}
+
+/// Parses a number as Fortran may write it. Besides Rust float syntax (which includes `NaN`,
+/// `inf` and `Infinity`) it accepts `D` exponents and the exponent without `E` that Fortran
+/// writes when three exponent digits do not fit an `E2` field (`1.2345678-100`).
+fn parse_fortran_number(field: &str) -> Option<f64> {
+    if let Ok(v) = field.parse::<f64>() {
+        return Some(v);
+    }
+    let with_e = field.replace(['D', 'd'], "E");
+    if let Ok(v) = with_e.parse::<f64>() {
+        return Some(v);
+    }
+    let bytes = with_e.as_bytes();
+    let sign_at = (1..bytes.len())
+        .rev()
+        .find(|&i| matches!(bytes[i], b'+' | b'-') && bytes[i - 1].is_ascii_digit())?;
+    format!("{}E{}", &with_e[..sign_at], &with_e[sign_at..])
+        .parse()
+        .ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::output::test_support::scratch_dir;
+    use std::io::Write;
+
+    fn parse_text(text: &str) -> Result<OutFile, OutputError> {
+        parse(text.as_bytes(), PathBuf::from("mem.out"))
+    }
+
+    #[test]
+    fn openfast_reference_free_decay_file_is_read_with_its_known_values() {
+        let Some(path) =
+            fwt_core::testdata::reference_file("openfast/free_decay_pitch4/free_decay_pitch4.out")
+        else {
+            return;
+        };
+        let out = read_openfast_out(&path).unwrap();
+        // Facts from the reference README: 0-200 s at 0.05 s, 41 columns including Time and the
+        // three v5 solver columns, initial pitch 4 deg and heave -0.127 m.
+        assert_eq!(out.n_rows(), 4001);
+        assert_eq!(out.names.len(), 41);
+        assert_eq!(
+            &out.names[..5],
+            ["Time", "ConvIter", "ConvError", "NumUJac", "PtfmSurge"]
+        );
+        assert_eq!(out.unit("PtfmPitch"), Some("deg"));
+        assert_eq!(out.unit("B1HdSMyi"), Some("N-m"));
+        assert_eq!(out.channel("PtfmPitch").unwrap()[0], 4.0);
+        assert_eq!(out.channel("PtfmHeave").unwrap()[0], -0.127);
+        assert_eq!(out.time()[4000], 200.0);
+        assert!(
+            out.header
+                .iter()
+                .any(|l| l.starts_with("Predictions were generated"))
+        );
+    }
+
+    #[test]
+    fn space_separated_columns_and_fortran_number_forms() {
+        let text = "Driver output\n\nTime  RtAeroCp  B1N1Alpha\n(s)  (-)  (deg)\n\
+                    0.0  1.0D+00  1.2345678-100\n0.5 NaN  -2.5E+02\n\n";
+        let out = parse_text(text).unwrap();
+        assert_eq!(out.header, ["Driver output", ""]);
+        assert_eq!(out.channel("RtAeroCp").unwrap()[0], 1.0);
+        assert_eq!(out.channel("B1N1Alpha").unwrap(), &[1.2345678e-100, -250.0]);
+        assert!(out.channel("RtAeroCp").unwrap()[1].is_nan());
+    }
+
+    #[test]
+    fn a_time_line_without_units_below_it_is_header_text() {
+        let text = "Time was short for this run\nTime\tA\n(s)\t(m)\n1.0\t2.0\n";
+        let out = parse_text(text).unwrap();
+        assert_eq!(out.header, ["Time was short for this run"]);
+        assert_eq!(out.channel("A").unwrap(), &[2.0]);
+    }
+
+    #[test]
+    fn malformed_files_give_the_line_and_what_was_expected() {
+        let short_row =
+            parse_text("Time\tA\tB\n(s)\t(m)\t(m)\n0.0\t1.0\t2.0\n0.05\t1.0\n").unwrap_err();
+        assert!(
+            short_row
+                .to_string()
+                .starts_with("mem.out:4: row has 2 fields, expected 3"),
+            "{short_row}"
+        );
+
+        let bad_number = parse_text("Time\tA\n(s)\t(m)\n0.0\t*******\n").unwrap_err();
+        assert!(
+            bad_number
+                .to_string()
+                .contains("mem.out:3: field 2 (A) is not a number"),
+            "{bad_number}"
+        );
+
+        let bad_units = parse_text("Time\tA\tB\n(s)\t(m)\n").unwrap_err();
+        assert!(
+            bad_units
+                .to_string()
+                .contains("mem.out:2: 2 units for 3 channel names"),
+            "{bad_units}"
+        );
+
+        let no_names = parse_text("just\nsome text\n").unwrap_err();
+        assert!(
+            no_names.to_string().contains("no channel-name line"),
+            "{no_names}"
+        );
+    }
+
+    #[test]
+    fn gzip_compressed_output_reads_like_the_plain_one() {
+        let dir = scratch_dir("reader-gz");
+        let text = "\nheader\nTime\tPtfmPitch\n(s)\t(deg)\n    0.0000\t  4.0000000E+00\n    0.0500\t  3.9984319E+00\n";
+        let plain = dir.join("a.out");
+        std::fs::write(&plain, text).unwrap();
+        let gz = dir.join("a.out.gz");
+        let mut encoder = flate2::write::GzEncoder::new(
+            File::create(&gz).unwrap(),
+            flate2::Compression::default(),
+        );
+        encoder.write_all(text.as_bytes()).unwrap();
+        encoder.finish().unwrap();
+        let a = read_openfast_out(&plain).unwrap();
+        let b = read_openfast_out(&gz).unwrap();
+        assert_eq!(a.columns, b.columns);
+        assert_eq!(b.channel("PtfmPitch").unwrap(), &[4.0, 3.9984319]);
+    }
+
+    #[test]
+    fn missing_file_error_names_it() {
+        let err = read_openfast_out("/nonexistent/dir/case.out").unwrap_err();
+        assert!(
+            err.to_string().contains("/nonexistent/dir/case.out"),
+            "{err}"
+        );
+    }
+}

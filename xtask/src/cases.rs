@@ -1,0 +1,121 @@
+//! The validation cases: which case file is compared with which reference output, over which
+//! window, and with which tolerances. Later issues add rows to [`CASES`].
+
+/// What is compared on one channel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Metric {
+    /// `RMS(sim - ref) / (max(ref) - min(ref))` over the case window.
+    Nrmse,
+    /// `|T_d,sim - T_d,ref| / T_d,ref` of the damped period of a free decay.
+    DampedPeriodRelativeError,
+    /// `|ζ_sim - ζ_ref|` of the damping ratio from the logarithmic decrement.
+    DampingRatioAbsoluteError,
+}
+
+impl Metric {
+    pub fn label(&self) -> &'static str {
+        match self {
+            Metric::Nrmse => "NRMSE",
+            Metric::DampedPeriodRelativeError => "period rel. error",
+            Metric::DampingRatioAbsoluteError => "damping ratio abs. error",
+        }
+    }
+}
+
+/// One line of the validation table.
+#[derive(Clone, Copy, Debug)]
+pub struct Check {
+    pub channel: &'static str,
+    pub metric: Metric,
+    /// `None`: reported but never failing.
+    pub tolerance: Option<f64>,
+}
+
+const fn check(channel: &'static str, metric: Metric, tolerance: Option<f64>) -> Check {
+    Check {
+        channel,
+        metric,
+        tolerance,
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct ValidationCase {
+    /// Also the folder `target/validation/<name>/`.
+    pub name: &'static str,
+    /// Relative to the workspace root.
+    pub case_file: &'static str,
+    /// Relative to the reference folder (`$FWT_REFERENCE_DIR` or `../shared/reference`).
+    pub reference: &'static str,
+    /// Comparison window `[start, end]` in seconds.
+    pub window: (f64, f64),
+    /// Free-decay analysis stops at the first peak-to-trough height below this fraction of the
+    /// first one (see `fwt_sim::output::metrics::analyse_free_decay`).
+    pub decay_min_relative_height: f64,
+    pub checks: &'static [Check],
+    /// User CPU time of the OpenFAST reference run (from the reference README), for `bench`.
+    pub openfast_cpu_seconds: Option<f64>,
+}
+
+pub const CASES: &[ValidationCase] = &[ValidationCase {
+    name: "free_decay_pitch4",
+    case_file: "cases/nrel5mw_itibarge/free_decay_pitch4.toml",
+    reference: "openfast/free_decay_pitch4/free_decay_pitch4.out",
+    window: (0.0, 200.0),
+    decay_min_relative_height: 0.05,
+    checks: &[
+        check("PtfmPitch", Metric::Nrmse, Some(0.03)),
+        check("PtfmPitch", Metric::DampedPeriodRelativeError, Some(0.01)),
+        check("PtfmPitch", Metric::DampingRatioAbsoluteError, None),
+        check("PtfmHeave", Metric::Nrmse, Some(0.10)),
+        check("PtfmSurge", Metric::Nrmse, Some(0.10)),
+    ],
+    openfast_cpu_seconds: Some(41.8),
+}];
+
+pub fn find(name: &str) -> Option<&'static ValidationCase> {
+    CASES.iter().find(|c| c.name == name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn case_names_are_unique_and_windows_are_ordered() {
+        for (i, a) in CASES.iter().enumerate() {
+            assert!(a.window.0 < a.window.1, "{}", a.name);
+            assert!(!a.checks.is_empty(), "{}", a.name);
+            assert!(
+                CASES[i + 1..].iter().all(|b| b.name != a.name),
+                "duplicate case {}",
+                a.name
+            );
+        }
+    }
+
+    #[test]
+    fn every_checked_channel_exists_in_its_reference_file() {
+        for case in CASES {
+            let Some(path) = crate::reference_path(None, case) else {
+                eprintln!("SKIPPED: reference {} not found", case.reference);
+                continue;
+            };
+            let out = fwt_sim::output::read_openfast_out(&path).unwrap();
+            for check in case.checks {
+                assert!(
+                    out.channel(check.channel).is_some(),
+                    "{}: no channel {}",
+                    case.name,
+                    check.channel
+                );
+            }
+            let time = out.time();
+            assert!(
+                time[0] <= case.window.0 && *time.last().unwrap() >= case.window.1,
+                "{}",
+                case.name
+            );
+        }
+    }
+}

@@ -1,1 +1,9 @@
-//! fwt-bvp2d: (shell) — see docs/thesis-map for what this crate will hold.
+//! fwt-bvp2d (placeholder docs, replaced below)
+pub mod analytical;
+pub mod bem;
+pub mod coefficients;
+pub mod dispersion;
+pub mod error;
+pub mod geometry;
+pub(crate) mod linalg;
+pub mod modes;

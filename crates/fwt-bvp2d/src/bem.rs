@@ -1,0 +1,590 @@
+//! Boundary element method (thesis 3.4) with the sea-bed image Green function.
+//!
+//! Green function: G(P, Q) = -(1/2 pi) [ln r_PQ + ln r_PQ'], Q' the mirror image of Q in the
+//! sea bed z = -h. Compared with the thesis' simple Green function (Eq. 3.43) the image term
+//! satisfies dG/dn = 0 on the sea bed, so SD needs no elements; the physics is unchanged.
+//! Boundary integral equation at a smooth boundary point P (Eq. 3.44), n out of the fluid:
+//!
+//!   1/2 phi(P) + int_S phi dG/dn_Q dS = int_S G dphi/dn dS,   S = SB + SF + S- + S+.
+//!
+//! Constant elements with exact (analytic) integrals of ln r and d(ln r)/dn over each straight
+//! element (Eq. 3.51-3.56 in closed form). Boundary conditions (Eq. 3.7): dphi/dn = n~ on SB
+//! (Eq. 3.49), dphi/dn = (omega^2/g) phi on SF, and on S+- the eigenfunction (Dirichlet-to-
+//! Neumann) relation Eq. 3.48 with N open-water modes. The two influence matrices depend
+//! only on the mesh and are built once per pose; each frequency adds the free-surface and
+//! far-field terms, factorises once and solves the three radiation problems and the
+//! diffraction problem (scattered potential phi_D with dphi_D/dn = -dphi_I/dn) together.
+
+use crate::coefficients::{HydroCoefficients, augmented_normal, incident};
+use crate::error::{Bvp2dError, Result};
+use crate::geometry::WettedSurface;
+use crate::linalg::Lu;
+use crate::modes::{Quadrature, VerticalModes};
+use faer::{Mat, Par};
+use num_complex::Complex64 as C64;
+use std::f64::consts::PI;
+
+/// Mesh and solver settings of the BEM.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BemSettings {
+    /// Largest element length on the wetted body surface SB (m).
+    pub body_element: f64,
+    /// Largest element length on the free surface SF (m); elements start at
+    /// `body_element` next to the body and grow by `growth`.
+    pub free_surface_element: f64,
+    /// Largest element length on the truncation boundaries S+- (m); elements start at
+    /// `free_surface_element` at z = 0 and grow by `growth` downwards.
+    pub far_field_element: f64,
+    /// Ratio of consecutive element lengths away from the body/free surface (>= 1).
+    pub growth: f64,
+    /// Horizontal distance from the extreme x of the wetted body to S+- (m).
+    pub truncation_distance: f64,
+    /// Number N of open-water eigenfunctions on S+- (Eq. 3.45).
+    pub modes: usize,
+    /// Water density rho (kg/m^3).
+    pub rho: f64,
+    /// Gravitational acceleration g (m/s^2).
+    pub g: f64,
+}
+
+impl Default for BemSettings {
+    fn default() -> Self {
+        Self {
+            body_element: 0.25,
+            free_surface_element: 1.0,
+            far_field_element: 8.0,
+            growth: 1.1,
+            truncation_distance: 30.0,
+            modes: 40,
+            rho: 1025.0,
+            g: 9.81,
+        }
+    }
+}
+
+/// Which boundary an element belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Boundary {
+    /// Wetted body surface SB.
+    Body,
+    /// Free surface SF.
+    FreeSurface,
+    /// Truncation boundary S+ (x = xR).
+    Right,
+    /// Truncation boundary S- (x = xL).
+    Left,
+}
+
+/// A straight constant element.
+#[derive(Debug, Clone, Copy)]
+pub struct Element {
+    /// Start point (m).
+    pub a: [f64; 2],
+    /// End point (m).
+    pub b: [f64; 2],
+    /// Length (m).
+    pub len: f64,
+    /// Unit normal out of the fluid.
+    pub normal: [f64; 2],
+    /// Boundary.
+    pub boundary: Boundary,
+}
+
+impl Element {
+    fn new(a: [f64; 2], b: [f64; 2], boundary: Boundary) -> Self {
+        let (dx, dz) = (b[0] - a[0], b[1] - a[1]);
+        let len = (dx * dx + dz * dz).sqrt();
+        Self { a, b, len, normal: [dz / len, -dx / len], boundary }
+    }
+    /// Midpoint (collocation point) (m).
+    pub fn mid(&self) -> [f64; 2] {
+        [0.5 * (self.a[0] + self.b[0]), 0.5 * (self.a[1] + self.b[1])]
+    }
+}
+
+/// Integrals over element `e` of ln r and d(ln r)/dn_Q for the field point p.
+fn log_integrals(e: &Element, p: [f64; 2]) -> (f64, f64) {
+    let t_hat = [(e.b[0] - e.a[0]) / e.len, (e.b[1] - e.a[1]) / e.len];
+    let (rx, rz) = (p[0] - e.a[0], p[1] - e.a[1]);
+    let s = rx * t_hat[0] + rz * t_hat[1];
+    let t = rx * e.normal[0] + rz * e.normal[1];
+    let l = e.len;
+    let tiny = 1e-12 * l;
+    let f = |u: f64| -> f64 {
+        if t.abs() <= tiny {
+            if u.abs() <= tiny { 0.0 } else { u * u.abs().ln() - u }
+        } else {
+            0.5 * u * (u * u + t * t).ln() - u + t * (u / t).atan()
+        }
+    };
+    let int_log = f(l - s) - f(-s);
+    let int_dlog = if t.abs() <= tiny { 0.0 } else { -(((l - s) / t).atan() + (s / t).atan()) };
+    (int_log, int_dlog)
+}
+
+/// Lengths of elements covering `total` with the first one `start` long, growing by `growth`
+/// up to `max`, rescaled to fit exactly.
+fn graded_lengths(total: f64, start: f64, max: f64, growth: f64) -> Vec<f64> {
+    let start = start.min(max).min(total);
+    let mut v = Vec::new();
+    let mut acc = 0.0;
+    let mut h = start;
+    while acc + 0.5 * h < total {
+        v.push(h);
+        acc += h;
+        h = (h * growth).min(max);
+    }
+    if v.is_empty() {
+        v.push(total);
+        acc = total;
+    }
+    let scale = total / acc;
+    v.iter_mut().for_each(|x| *x *= scale);
+    v
+}
+
+/// BEM solver for one pose: mesh plus frequency-independent influence matrices.
+pub struct BemSolver {
+    settings: BemSettings,
+    surface: WettedSurface,
+    elements: Vec<Element>,
+    /// S_ij = int_j G(P_i, Q) dS.
+    single: Mat<f64>,
+    /// D_ij = int_j dG/dn_Q (P_i, Q) dS.
+    double: Mat<f64>,
+    x_left: f64,
+    x_right: f64,
+    par: Par,
+}
+
+impl BemSolver {
+    /// Mesh the fluid boundary of `surface` and build the influence matrices (Par::Seq).
+    pub fn new(surface: &WettedSurface, settings: &BemSettings) -> Result<Self> {
+        let s = settings;
+        for (name, v) in [
+            ("body_element", s.body_element),
+            ("free_surface_element", s.free_surface_element),
+            ("far_field_element", s.far_field_element),
+            ("truncation_distance", s.truncation_distance),
+            ("rho", s.rho),
+            ("g", s.g),
+        ] {
+            crate::error::check_positive(name, v)?;
+        }
+        if !(s.growth >= 1.0 && s.growth.is_finite()) {
+            return Err(Bvp2dError::InvalidInput { name: "growth", value: s.growth, expected: ">= 1" });
+        }
+        if s.modes < 1 {
+            return Err(Bvp2dError::InvalidInput { name: "modes", value: 0.0, expected: ">= 1" });
+        }
+        let h = surface.depth();
+        let [xmin, xmax] = surface.x_range();
+        let (x_left, x_right) = (xmin - s.truncation_distance, xmax + s.truncation_distance);
+        let pts = surface.points();
+        let [xd, xa] = surface.waterline();
+        let mut el = Vec::new();
+        // Counter-clockwise around the fluid: SF right (towards the body), SB, SF left, S-, S+.
+        let fs_right = graded_lengths(x_right - xa, s.body_element, s.free_surface_element, s.growth);
+        let mut x = xa;
+        let mut right_pts = vec![xa];
+        for l in &fs_right {
+            x += l;
+            right_pts.push(x);
+        }
+        *right_pts.last_mut().unwrap() = x_right;
+        for w in right_pts.windows(2).rev() {
+            el.push(Element::new([w[1], 0.0], [w[0], 0.0], Boundary::FreeSurface));
+        }
+        for w in pts.windows(2) {
+            let (p, q) = (w[0], w[1]);
+            let len = ((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2)).sqrt();
+            let n = (len / s.body_element).ceil().max(1.0) as usize;
+            for i in 0..n {
+                let (t0, t1) = (i as f64 / n as f64, (i + 1) as f64 / n as f64);
+                let a = [p[0] + t0 * (q[0] - p[0]), p[1] + t0 * (q[1] - p[1])];
+                let b = [p[0] + t1 * (q[0] - p[0]), p[1] + t1 * (q[1] - p[1])];
+                el.push(Element::new(a, b, Boundary::Body));
+            }
+        }
+        let fs_left = graded_lengths(xd - x_left, s.body_element, s.free_surface_element, s.growth);
+        let mut x = xd;
+        for (i, l) in fs_left.iter().enumerate() {
+            let next = if i + 1 == fs_left.len() { x_left } else { x - l };
+            el.push(Element::new([x, 0.0], [next, 0.0], Boundary::FreeSurface));
+            x = next;
+        }
+        let vertical = graded_lengths(h, s.free_surface_element, s.far_field_element, s.growth);
+        let mut z = 0.0;
+        for (i, l) in vertical.iter().enumerate() {
+            let next = if i + 1 == vertical.len() { -h } else { z - l };
+            el.push(Element::new([x_left, z], [x_left, next], Boundary::Left));
+            z = next;
+        }
+        let mut zs = vec![0.0];
+        for l in &vertical {
+            zs.push(zs.last().unwrap() - l);
+        }
+        *zs.last_mut().unwrap() = -h;
+        for w in zs.windows(2).rev() {
+            el.push(Element::new([x_right, w[1]], [x_right, w[0]], Boundary::Right));
+        }
+        let n = el.len();
+        let mut single = Mat::<f64>::zeros(n, n);
+        let mut double = Mat::<f64>::zeros(n, n);
+        let c = -1.0 / (2.0 * PI);
+        for i in 0..n {
+            let p = el[i].mid();
+            let image = [p[0], -2.0 * h - p[1]];
+            for j in 0..n {
+                let (l1, d1) = log_integrals(&el[j], p);
+                let (l2, d2) = log_integrals(&el[j], image);
+                single[(i, j)] = c * (l1 + l2);
+                double[(i, j)] = c * (d1 + d2);
+            }
+        }
+        Ok(Self { settings: s.clone(), surface: surface.clone(), elements: el, single, double, x_left, x_right, par: Par::Seq })
+    }
+
+    /// Use `par` for the dense factorisation (default `Par::Seq`, for rayon loops over poses).
+    pub fn with_parallelism(mut self, par: Par) -> Self {
+        self.par = par;
+        self
+    }
+
+    /// The elements (m).
+    pub fn elements(&self) -> &[Element] {
+        &self.elements
+    }
+
+    /// Number of body elements.
+    pub fn body_element_count(&self) -> usize {
+        self.elements.iter().filter(|e| e.boundary == Boundary::Body).count()
+    }
+
+    /// Positions of the truncation boundaries (xL, xR) (m).
+    pub fn truncation(&self) -> (f64, f64) {
+        (self.x_left, self.x_right)
+    }
+
+    /// Settings.
+    pub fn settings(&self) -> &BemSettings {
+        &self.settings
+    }
+
+    /// Solve the three radiation problems and the diffraction problem at `omega` (rad/s).
+    pub fn solve(&self, omega: f64) -> Result<BemSolution<'_>> {
+        crate::error::check_positive("omega", omega)?;
+        let s = &self.settings;
+        let h = self.surface.depth();
+        let modes = VerticalModes::free_surface(omega, -h, s.g, s.modes)?;
+        let nm = modes.len();
+        let k = modes.beta[0].im;
+        let kf = omega * omega / s.g;
+        let el = &self.elements;
+        let n = el.len();
+        let mut a = Mat::<C64>::from_fn(n, n, |i, j| {
+            let diag = if i == j { 0.5 } else { 0.0 };
+            let mut v = C64::new(diag + self.double[(i, j)], 0.0);
+            if el[j].boundary == Boundary::FreeSurface {
+                v -= kf * self.single[(i, j)];
+            }
+            v
+        });
+        // Element integrals W_ln of the modes on S+- and the Dirichlet-to-Neumann term.
+        let far: Vec<usize> = (0..n).filter(|&j| matches!(el[j].boundary, Boundary::Left | Boundary::Right)).collect();
+        let mut w = Mat::<C64>::zeros(n, nm);
+        let mut buf = vec![C64::new(0.0, 0.0); nm];
+        for &l in &far {
+            let (z0, z1) = (el[l].a[1].min(el[l].b[1]), el[l].a[1].max(el[l].b[1]));
+            let q = Quadrature::new(z0, z1, modes.max_rate());
+            for (z, wt) in q.nodes.iter().zip(&q.weights) {
+                modes.values_into(*z, &mut buf);
+                for m in 0..nm {
+                    w[(l, m)] += buf[m] * *wt;
+                }
+            }
+        }
+        for side in [Boundary::Left, Boundary::Right] {
+            let idx: Vec<usize> = far.iter().copied().filter(|&j| el[j].boundary == side).collect();
+            // P_in = sum_j S_ij (W_jn / L_j) beta_n / C_n.
+            let mut p = Mat::<C64>::zeros(n, nm);
+            for i in 0..n {
+                for &j in &idx {
+                    let sij = self.single[(i, j)] / el[j].len;
+                    for m in 0..nm {
+                        p[(i, m)] += w[(j, m)] * sij;
+                    }
+                }
+            }
+            for m in 0..nm {
+                let f = modes.beta[m] / modes.norm[m];
+                for i in 0..n {
+                    p[(i, m)] *= f;
+                }
+            }
+            for i in 0..n {
+                for &l in &idx {
+                    let mut acc = C64::new(0.0, 0.0);
+                    for m in 0..nm {
+                        acc += p[(i, m)] * w[(l, m)];
+                    }
+                    a[(i, l)] += acc;
+                }
+            }
+        }
+        // Body normal derivatives for the 4 problems.
+        let reference = self.surface.reference();
+        let mut q_body = Mat::<C64>::zeros(n, 4);
+        let mut phi_inc = vec![C64::new(0.0, 0.0); n];
+        for (j, e) in el.iter().enumerate() {
+            if e.boundary != Boundary::Body {
+                continue;
+            }
+            let m = e.mid();
+            let nt = augmented_normal(e.normal, m[0], m[1], reference);
+            for d in 0..3 {
+                q_body[(j, d)] = C64::new(nt[d], 0.0);
+            }
+            let (pi, grad) = incident(omega, k, h, s.g, m[0], m[1]);
+            phi_inc[j] = pi;
+            q_body[(j, 3)] = -(grad[0] * e.normal[0] + grad[1] * e.normal[1]);
+        }
+        let mut rhs = Mat::<C64>::zeros(n, 4);
+        for i in 0..n {
+            for j in 0..n {
+                if el[j].boundary == Boundary::Body {
+                    let sij = self.single[(i, j)];
+                    for c in 0..4 {
+                        rhs[(i, c)] += q_body[(j, c)] * sij;
+                    }
+                }
+            }
+        }
+        let lu = Lu::factor(a, self.par);
+        if lu.is_singular() {
+            return Err(Bvp2dError::Singular { omega, what: "BEM influence matrix" });
+        }
+        let phi = lu.solve(&rhs, self.par);
+        // Normal derivatives on all elements (for field evaluation).
+        let mut q = q_body;
+        for (j, e) in el.iter().enumerate() {
+            if e.boundary == Boundary::FreeSurface {
+                for c in 0..4 {
+                    q[(j, c)] = phi[(j, c)] * kf;
+                }
+            }
+        }
+        let far_coeffs = |side: Boundary| -> Mat<C64> {
+            // a_n = (1/C_n) sum_l W_ln phi_l for every problem.
+            let mut c = Mat::<C64>::zeros(nm, 4);
+            for &l in far.iter().filter(|&&l| el[l].boundary == side) {
+                for m in 0..nm {
+                    for p in 0..4 {
+                        c[(m, p)] += w[(l, m)] * phi[(l, p)];
+                    }
+                }
+            }
+            for m in 0..nm {
+                for p in 0..4 {
+                    c[(m, p)] /= modes.norm[m];
+                }
+            }
+            c
+        };
+        let right = far_coeffs(Boundary::Right);
+        let left = far_coeffs(Boundary::Left);
+        for (j, e) in el.iter().enumerate() {
+            let side = match e.boundary {
+                Boundary::Left => &left,
+                Boundary::Right => &right,
+                _ => continue,
+            };
+            for p in 0..4 {
+                let mut acc = C64::new(0.0, 0.0);
+                for m in 0..nm {
+                    acc += modes.beta[m] * side[(m, p)] * w[(j, m)];
+                }
+                q[(j, p)] = -acc / e.len;
+            }
+        }
+        let coefficients = self.coefficients(omega, &modes, &phi, &phi_inc, &right, &left);
+        Ok(BemSolution { solver: self, omega, modes, phi, q, right, left, coefficients })
+    }
+
+    fn coefficients(
+        &self,
+        omega: f64,
+        modes: &VerticalModes,
+        phi: &Mat<C64>,
+        phi_inc: &[C64],
+        right: &Mat<C64>,
+        left: &Mat<C64>,
+    ) -> HydroCoefficients {
+        let s = &self.settings;
+        let reference = self.surface.reference();
+        let k = modes.beta[0].im;
+        let mut integ = [[C64::new(0.0, 0.0); 4]; 3];
+        let mut haskind = [C64::new(0.0, 0.0); 3];
+        let h = self.surface.depth();
+        for (j, e) in self.elements.iter().enumerate() {
+            if e.boundary != Boundary::Body {
+                continue;
+            }
+            let m = e.mid();
+            let nt = augmented_normal(e.normal, m[0], m[1], reference);
+            let (_, grad) = incident(omega, k, h, s.g, m[0], m[1]);
+            let dinc = grad[0] * e.normal[0] + grad[1] * e.normal[1];
+            for i in 0..3 {
+                for p in 0..3 {
+                    integ[i][p] += phi[(j, p)] * (nt[i] * e.len);
+                }
+                integ[i][3] += (phi[(j, 3)] + phi_inc[j]) * (nt[i] * e.len);
+                haskind[i] += (phi_inc[j] * nt[i] - phi[(j, i)] * dinc) * e.len;
+            }
+        }
+        let iw = C64::new(0.0, -omega * s.rho);
+        let mut added_mass = [[0.0; 3]; 3];
+        let mut damping = [[0.0; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                added_mass[i][j] = s.rho * integ[i][j].re;
+                damping[i][j] = -s.rho * omega * integ[i][j].im;
+            }
+        }
+        let phase_r = C64::from_polar(1.0, k * self.x_right);
+        let phase_l = C64::from_polar(1.0, -k * self.x_left);
+        HydroCoefficients {
+            omega,
+            wavenumber: k,
+            added_mass,
+            damping,
+            excitation: [iw * integ[0][3], iw * integ[1][3], iw * integ[2][3]],
+            excitation_haskind: [iw * haskind[0], iw * haskind[1], iw * haskind[2]],
+            far_field_right: std::array::from_fn(|p| right[(0, p)] * phase_r),
+            far_field_left: std::array::from_fn(|p| left[(0, p)] * phase_l),
+            propagating_norm: modes.norm[0],
+        }
+    }
+}
+
+/// Solution of the four problems at one frequency.
+pub struct BemSolution<'a> {
+    solver: &'a BemSolver,
+    omega: f64,
+    modes: VerticalModes,
+    phi: Mat<C64>,
+    q: Mat<C64>,
+    right: Mat<C64>,
+    left: Mat<C64>,
+    coefficients: HydroCoefficients,
+}
+
+impl BemSolution<'_> {
+    /// Coefficients (Eq. 3.57, 3.58).
+    pub fn coefficients(&self) -> &HydroCoefficients {
+        &self.coefficients
+    }
+
+    /// Frequency (rad/s).
+    pub fn omega(&self) -> f64 {
+        self.omega
+    }
+
+    /// Element values of phi for problem `p` (0..3 radiation surge/heave/pitch, 3 diffraction
+    /// scattered part).
+    pub fn element_potentials(&self, p: usize) -> Vec<C64> {
+        (0..self.phi.nrows()).map(|i| self.phi[(i, p)]).collect()
+    }
+
+    /// Potentials [surge, heave, pitch, phi_I + phi_D] at a field point (x, z) in the fluid.
+    /// Inside S- < x < S+ the boundary integral representation is used, on the free surface the
+    /// element values are interpolated linearly, outside the eigenfunction expansion.
+    pub fn potential(&self, x: f64, z: f64) -> Result<[C64; 4]> {
+        let s = &self.solver.settings;
+        let h = self.solver.surface.depth();
+        if !(z <= 0.0 && z >= -h) || self.solver.surface.contains(x, z) {
+            return Err(Bvp2dError::PointNotInFluid { x, z });
+        }
+        let k = self.modes.beta[0].im;
+        let (inc, _) = incident(self.omega, k, h, s.g, x, z);
+        let (xl, xr) = (self.solver.x_left, self.solver.x_right);
+        let mut out = [C64::new(0.0, 0.0); 4];
+        if x >= xr || x <= xl {
+            let nm = self.modes.len();
+            let mut zv = vec![C64::new(0.0, 0.0); nm];
+            self.modes.values_into(z, &mut zv);
+            let (c, x_ref, sign) = if x >= xr { (&self.right, xr, -1.0) } else { (&self.left, xl, 1.0) };
+            for m in 0..nm {
+                let decay = (self.modes.beta[m] * (sign * (x - x_ref))).exp() * zv[m];
+                for p in 0..4 {
+                    out[p] += c[(m, p)] * decay;
+                }
+            }
+        } else if z > -1e-9 * h {
+            let el = &self.solver.elements;
+            // Linear interpolation between free-surface element midpoints.
+            let mut fs: Vec<(f64, usize)> =
+                (0..el.len()).filter(|&j| el[j].boundary == Boundary::FreeSurface).map(|j| (el[j].mid()[0], j)).collect();
+            fs.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let pos = fs.partition_point(|f| f.0 < x);
+            let (i0, i1) = if pos == 0 { (0, 0) } else if pos >= fs.len() { (fs.len() - 1, fs.len() - 1) } else { (pos - 1, pos) };
+            let t = if i0 == i1 { 0.0 } else { (x - fs[i0].0) / (fs[i1].0 - fs[i0].0) };
+            for p in 0..4 {
+                out[p] = self.phi[(fs[i0].1, p)] * (1.0 - t) + self.phi[(fs[i1].1, p)] * t;
+            }
+        } else {
+            let c = -1.0 / (2.0 * PI);
+            let image = [x, -2.0 * h - z];
+            for (j, e) in self.solver.elements.iter().enumerate() {
+                let (l1, d1) = log_integrals(e, [x, z]);
+                let (l2, d2) = log_integrals(e, image);
+                let (sg, dg) = (c * (l1 + l2), c * (d1 + d2));
+                for p in 0..4 {
+                    out[p] += self.q[(j, p)] * sg - self.phi[(j, p)] * dg;
+                }
+            }
+        }
+        out[3] += inc;
+        Ok(out)
+    }
+
+    /// Fluid velocity (dphi/dx, dphi/dz) of the four problems at an interior point, by central
+    /// differences of `potential` with a step of 1e-4 of the water depth (documented
+    /// approximation: relative error O(1e-8 h^2 |phi'''|)).
+    pub fn velocity(&self, x: f64, z: f64) -> Result<[[C64; 2]; 4]> {
+        let d = 1e-4 * self.solver.surface.depth().min(10.0);
+        let px = self.potential(x + d, z)?;
+        let mx = self.potential(x - d, z)?;
+        let pz = self.potential(x, z + d)?;
+        let mz = self.potential(x, z - d)?;
+        Ok(std::array::from_fn(|p| [(px[p] - mx[p]) / (2.0 * d), (pz[p] - mz[p]) / (2.0 * d)]))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{Pose, Section};
+
+    #[test]
+    fn double_layer_row_sums_are_minus_half() {
+        // phi = 1 satisfies the sea-bed condition, so 1/2 + sum_j D_ij = 0 for every row.
+        let s = Section::rectangle(40.0, 10.0, -3.718232, [0.0, -0.281768]).unwrap();
+        let w = s.wetted(&Pose::from_degrees(0.0, -2.0, 10.0), 150.0).unwrap();
+        let set = BemSettings { body_element: 1.0, free_surface_element: 2.0, far_field_element: 10.0, ..Default::default() };
+        let b = BemSolver::new(&w, &set).unwrap();
+        let n = b.elements.len();
+        for i in 0..n {
+            let sum: f64 = (0..n).map(|j| b.double[(i, j)]).sum();
+            assert!((sum + 0.5).abs() < 1e-10, "row {i}: {sum}");
+        }
+    }
+
+    #[test]
+    fn graded_lengths_cover_the_span() {
+        let v = graded_lengths(30.0, 0.1, 1.0, 1.1);
+        assert!((v.iter().sum::<f64>() - 30.0).abs() < 1e-12);
+        assert!(v.windows(2).all(|w| w[1] >= w[0] * 0.999));
+    }
+}

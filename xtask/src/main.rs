@@ -160,6 +160,14 @@ fn run_command(binary: &Path, case: &ValidationCase) -> Result<Command> {
     }
     let out_dir = case_output_dir(case);
     std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    // A stale output of an earlier run must not pass for the result of this one.
+    for extension in fwt_sim::output::KNOWN_FORMATS {
+        let stale = out_dir.join(format!("{}.{extension}", case_stem(case)));
+        if stale.exists() {
+            std::fs::remove_file(&stale)
+                .with_context(|| format!("removing {}", stale.display()))?;
+        }
+    }
     let mut command = Command::new(binary);
     command
         .arg("run")

@@ -25,7 +25,9 @@ pub struct Series<'a> {
     pub values: &'a [f64],
 }
 
-fn span_in_window(series: &[&Series], window: (f64, f64)) -> (f64, f64) {
+/// Value range of the series inside the window, padded by 5 % and widened to at least `min_span`
+/// so that a constant (or round-off) signal does not get a microscopic axis.
+fn span_in_window(series: &[&Series], window: (f64, f64), min_span: f64) -> (f64, f64) {
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
     for s in series {
@@ -39,12 +41,22 @@ fn span_in_window(series: &[&Series], window: (f64, f64)) -> (f64, f64) {
     if !(lo <= hi) {
         return (-1.0, 1.0);
     }
-    let pad = if hi > lo {
-        0.05 * (hi - lo)
-    } else {
-        0.5 * lo.abs().max(1e-12)
-    };
-    (lo - pad, hi + pad)
+    let pad = 0.05 * (hi - lo);
+    let (lo, hi) = (lo - pad, hi + pad);
+    let min_span = min_span
+        .max(1e-12 * lo.abs().max(hi.abs()))
+        .max(f64::MIN_POSITIVE);
+    if hi - lo >= min_span {
+        return (lo, hi);
+    }
+    let middle = 0.5 * (lo + hi);
+    (middle - 0.5 * min_span, middle + 0.5 * min_span)
+}
+
+/// Tick text with enough decimals to tell ticks apart on an axis spanning `span`.
+fn tick_label(value: f64, span: f64) -> String {
+    let decimals = (2.0 - span.abs().max(1e-300).log10().floor()).clamp(0.0, 10.0) as usize;
+    format!("{value:.decimals$}")
 }
 
 fn in_window<'a>(s: &'a Series, window: (f64, f64)) -> impl Iterator<Item = (f64, f64)> + 'a {
@@ -91,17 +103,17 @@ pub fn overlay(
     let draw = || -> std::result::Result<(), Box<dyn std::error::Error>> {
         root.fill(&WHITE)?;
         let (top, bottom) = root.split_vertically(540);
-        let (lo, hi) = span_in_window(&[simulation, reference], window);
+        let (lo, hi) = span_in_window(&[simulation, reference], window, 0.0);
         let mut chart = ChartBuilder::on(&top)
             .caption(title, ("sans-serif", 26))
             .margin(12)
             .x_label_area_size(36)
-            .y_label_area_size(80)
+            .y_label_area_size(110)
             .build_cartesian_2d(window.0..window.1, lo..hi)?;
         chart
             .configure_mesh()
             .y_desc(y_label)
-            .y_label_formatter(&|v| format!("{v:.3}"))
+            .y_label_formatter(&|v| tick_label(*v, hi - lo))
             .label_style(("sans-serif", 16))
             .draw()?;
         chart
@@ -127,17 +139,18 @@ pub fn overlay(
             .border_style(BLACK)
             .draw()?;
 
-        let (dlo, dhi) = span_in_window(&[&difference_series], window);
+        // Differences below 0.1 % of the signal's range are not worth a magnified axis.
+        let (dlo, dhi) = span_in_window(&[&difference_series], window, 1e-3 * (hi - lo));
         let mut diff_chart = ChartBuilder::on(&bottom)
             .margin(12)
             .x_label_area_size(40)
-            .y_label_area_size(80)
+            .y_label_area_size(110)
             .build_cartesian_2d(window.0..window.1, dlo..dhi)?;
         diff_chart
             .configure_mesh()
             .x_desc("Time (s)")
             .y_desc("sim - ref")
-            .y_label_formatter(&|v| format!("{v:.2e}"))
+            .y_label_formatter(&|v| tick_label(*v, dhi - dlo))
             .label_style(("sans-serif", 16))
             .draw()?;
         diff_chart.draw_series(LineSeries::new(

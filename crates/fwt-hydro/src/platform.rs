@@ -1,0 +1,291 @@
+//! The platform potential-flow subsystem (HydroDyn-like, thesis Eq. 2.1), still water:
+//!
+//! ```text
+//!   F = F_b0 - C_hs xi - A_inf xi_ddot - F_r [+ F0_add - K_add xi - B_add xi_dot]
+//! ```
+//!
+//! about the platform reference point, earth components; `xi = [position; roll, pitch, yaw]`
+//! (X-Y'-Z''), `xi_dot = [v; omega]`, `xi_ddot = [a; alpha]` of the reference point.
+//! `F_b0 = rho g V (0, 0, 1, y_b, -x_b, 0)` is the buoyancy at the undisplaced position
+//! (centre of buoyancy at `(x_b, y_b)`); `C_hs` holds buoyancy terms only (WAMIT/HydroDyn VCG = 0
+//! convention) — the body weight and its large-angle moment belong to the rigid body.
+
+use fwt_core::{ChannelSpec, Jacobians, PortSpec, PortValues, PortValuesMut, StateView, Subsystem, SubsystemError, VariableSpec};
+use nalgebra::{Matrix6, Vector6};
+
+use crate::convolution::Convolution;
+use crate::error::HydroError;
+use crate::kernel::RadiationKernel;
+use crate::kinematics::{ANG_VEL, PlatformDofs, VEL};
+use crate::linear::{add_input_jacobian, linear_load};
+use crate::mooring::{LinearMooringParams, load_channels, read_dofs};
+use crate::statespace::RadiationStateSpace;
+
+/// How the radiation memory force `F_r` is computed.
+#[derive(Clone, Debug)]
+pub enum RadiationModel {
+    /// No memory force (HydroDyn `RdtnMod = 0`); the infinite-frequency added mass stays.
+    None,
+    /// Cummins convolution with a sampled kernel (HydroDyn `RdtnMod = 1`).
+    Convolution(RadiationKernel),
+    /// Continuous state-space model; its states are the subsystem's first-order states.
+    StateSpace(RadiationStateSpace),
+}
+
+/// Parameters of [`PlatformHydro`] (SI units).
+#[derive(Clone, Debug)]
+pub struct PlatformHydroParams {
+    /// Water density (kg/m^3).
+    pub rho: f64,
+    /// Gravitational acceleration (m/s^2).
+    pub g: f64,
+    /// Displaced volume at the undisplaced position (m^3), HydroDyn `PtfmVol0`.
+    pub displaced_volume: f64,
+    /// Horizontal position of the centre of buoyancy `(x_b, y_b)` (m), HydroDyn `PtfmCOBxt/yt`.
+    pub centre_of_buoyancy_xy: [f64; 2],
+    /// Hydrostatic restoring matrix `C_hs` (from `.hst`; buoyancy terms only).
+    pub hydrostatic_stiffness: Matrix6<f64>,
+    /// Infinite-frequency added mass `A_inf` (from the `PER = 0` rows of `.1`).
+    pub added_mass_inf: Matrix6<f64>,
+    /// Radiation memory model.
+    pub radiation: RadiationModel,
+    /// HydroDyn's "additional" preload/stiffness/damping (`AddF0`, `AddCLin`, `AddBLin`), included in
+    /// the output and written as `B1Add*`; `None` when the mooring is a separate subsystem.
+    pub additional: Option<LinearMooringParams>,
+}
+
+enum Radiation {
+    None,
+    Convolution(Box<Convolution>),
+    StateSpace(RadiationStateSpace),
+}
+
+/// Load components at one evaluation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HydroLoadParts {
+    /// `F_b0 - C_hs xi` (`B1HdS*`).
+    pub hydrostatic: Vector6<f64>,
+    /// `-A_inf xi_ddot - F_r` (`B1Rdt*`, as HydroDyn writes it).
+    pub radiation: Vector6<f64>,
+    /// Additional linear loads (`B1Add*`), zero if not configured.
+    pub additional: Vector6<f64>,
+}
+
+impl HydroLoadParts {
+    /// The total (`Hydro*`).
+    pub fn total(&self) -> Vector6<f64> {
+        self.hydrostatic + self.radiation + self.additional
+    }
+}
+
+/// Subsystem: input `platform_motion` (`Motion(1)`), output `hydro_loads` (`Loads(1)`); states =
+/// radiation state-space states when that model is chosen. Channels `B1HdS{F,M}{x,y,z}i`,
+/// `B1Rdt*`, (`B1Add*` if configured), `Hydro{F,M}{x,y,z}i` in N and N-m.
+pub struct PlatformHydro {
+    name: String,
+    buoyancy: Vector6<f64>,
+    stiffness: Matrix6<f64>,
+    added_mass_inf: Matrix6<f64>,
+    additional: Option<LinearMooringParams>,
+    radiation: Radiation,
+    inputs: Vec<PortSpec>,
+    outputs: Vec<PortSpec>,
+    states: Vec<VariableSpec>,
+    channels: Vec<ChannelSpec>,
+}
+
+fn finite6(m: &Matrix6<f64>) -> bool {
+    m.iter().all(|v| v.is_finite())
+}
+
+impl PlatformHydro {
+    pub fn new(name: impl Into<String>, params: PlatformHydroParams) -> Result<Self, HydroError> {
+        let PlatformHydroParams { rho, g, displaced_volume, centre_of_buoyancy_xy, hydrostatic_stiffness, added_mass_inf, radiation, additional } =
+            params;
+        for (n, v) in [("rho", rho), ("g", g), ("displaced_volume", displaced_volume)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(HydroError::invalid(n, format!("must be finite and non-negative, got {v}")));
+            }
+        }
+        if !centre_of_buoyancy_xy.iter().all(|v| v.is_finite()) {
+            return Err(HydroError::invalid("centre_of_buoyancy_xy", "non-finite"));
+        }
+        if !finite6(&hydrostatic_stiffness) || !finite6(&added_mass_inf) {
+            return Err(HydroError::invalid("hydrostatic_stiffness / added_mass_inf", "non-finite entry"));
+        }
+        if let Some(a) = &additional {
+            a.validate()?;
+        }
+        let fb = rho * g * displaced_volume;
+        let [xb, yb] = centre_of_buoyancy_xy;
+        let buoyancy = Vector6::new(0.0, 0.0, fb, fb * yb, -fb * xb, 0.0);
+        let mut states = Vec::new();
+        let radiation = match radiation {
+            RadiationModel::None => Radiation::None,
+            RadiationModel::Convolution(k) => Radiation::Convolution(Box::new(Convolution::new(k)?)),
+            RadiationModel::StateSpace(ss) => {
+                ss.validate()?;
+                states = state_specs(&ss);
+                Radiation::StateSpace(ss)
+            }
+        };
+        let mut channels = load_channels("B1HdS");
+        channels.extend(load_channels("B1Rdt"));
+        if additional.is_some() {
+            channels.extend(load_channels("B1Add"));
+        }
+        channels.extend(load_channels("Hydro"));
+        Ok(PlatformHydro {
+            name: name.into(),
+            buoyancy,
+            stiffness: hydrostatic_stiffness,
+            added_mass_inf,
+            additional,
+            radiation,
+            inputs: vec![PortSpec::motion("platform_motion", 1).at("platform reference point").describe("platform motion")],
+            outputs: vec![
+                PortSpec::loads("hydro_loads", 1)
+                    .at("platform reference point")
+                    .nominal(fb.max(1.0))
+                    .describe("potential-flow hydrodynamic loads about the reference point, earth components"),
+            ],
+            states,
+            channels,
+        })
+    }
+
+    /// The load components at a given state (for inspection and channel output).
+    pub fn load_parts(&self, x: &[f64], dofs: &PlatformDofs) -> HydroLoadParts {
+        let zero = Matrix6::zeros();
+        let hydrostatic = self.buoyancy - self.stiffness * dofs.displacement;
+        let memory = match &self.radiation {
+            Radiation::None => Vector6::zeros(),
+            Radiation::Convolution(c) => c.force(&dofs.velocity),
+            Radiation::StateSpace(ss) => ss.force(x),
+        };
+        let radiation = -(self.added_mass_inf * dofs.acceleration) - memory;
+        let additional = match &self.additional {
+            Some(a) => a.preload + linear_load(dofs, &a.stiffness, &a.damping, &zero),
+            None => Vector6::zeros(),
+        };
+        HydroLoadParts { hydrostatic, radiation, additional }
+    }
+
+    /// Number of kernel entries the convolution evaluates (0 for other models).
+    pub fn convolution_pairs(&self) -> usize {
+        match &self.radiation {
+            Radiation::Convolution(c) => c.active_pairs(),
+            _ => 0,
+        }
+    }
+}
+
+fn state_specs(ss: &RadiationStateSpace) -> Vec<VariableSpec> {
+    // Scale of each state: its quasi-static response |A^-1 B| to nominal velocities
+    // (0.1 m/s, 0.01 rad/s), a rough guide for the coordinator's Newton scaling.
+    let n = ss.order();
+    let u_nom = [0.1, 0.1, 0.1, 0.01, 0.01, 0.01];
+    let lu = ss.a.partial_piv_lu();
+    let rhs = faer::Mat::<f64>::from_fn(n, 1, |i, _| (0..6).map(|j| (ss.b[(i, j)] * u_nom[j]).abs()).sum());
+    let x = faer::linalg::solvers::Solve::solve(&lu, &rhs);
+    (0..n)
+        .map(|k| {
+            let nominal = if x[(k, 0)].is_finite() && x[(k, 0)].abs() > 0.0 { x[(k, 0)].abs() } else { 1.0 };
+            let rate = ss.a[(k, k)].abs().max(1e-3);
+            VariableSpec::new(format!("RdtnSS{}", k + 1), "-", nominal, nominal * rate)
+        })
+        .collect()
+}
+
+impl Subsystem for PlatformHydro {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn input_ports(&self) -> &[PortSpec] {
+        &self.inputs
+    }
+    fn output_ports(&self) -> &[PortSpec] {
+        &self.outputs
+    }
+    fn states(&self) -> &[VariableSpec] {
+        &self.states
+    }
+    fn feedthrough(&self, _output: usize, _input: usize) -> bool {
+        true
+    }
+    fn begin_step(&mut self, t_next: f64, h: f64) -> Result<(), SubsystemError> {
+        if let Radiation::Convolution(c) = &mut self.radiation {
+            c.begin_step(t_next, h).map_err(SubsystemError::Failed)?;
+        }
+        Ok(())
+    }
+    fn outputs(&mut self, state: &StateView, inputs: PortValues, mut outputs: PortValuesMut) -> Result<(), SubsystemError> {
+        let dofs = read_dofs("platform_motion", inputs.port(0))?;
+        let f = self.load_parts(state.x, &dofs).total();
+        if !f.iter().all(|v| v.is_finite()) {
+            return Err(SubsystemError::NonFinite { what: format!("{} hydro_loads", self.name) });
+        }
+        outputs.port(0).copy_from_slice(f.as_slice());
+        Ok(())
+    }
+    fn dynamics(&mut self, state: &StateView, inputs: PortValues, out: fwt_core::DynamicsOut) -> Result<(), SubsystemError> {
+        if let Radiation::StateSpace(ss) = &self.radiation {
+            let dofs = read_dofs("platform_motion", inputs.port(0))?;
+            ss.derivative(state.x, &dofs.velocity, out.xdot);
+        }
+        Ok(())
+    }
+    fn jacobians(&mut self, _state: &StateView, inputs: PortValues, jac: &mut Jacobians) -> Result<bool, SubsystemError> {
+        let motion = inputs.port(0);
+        let mut stiffness = self.stiffness;
+        let mut damping = Matrix6::zeros();
+        if let Some(a) = &self.additional {
+            stiffness += a.stiffness;
+            damping += a.damping;
+        }
+        match &self.radiation {
+            Radiation::None => {}
+            Radiation::Convolution(c) => damping += c.current_velocity_gain(),
+            Radiation::StateSpace(ss) => {
+                let n = ss.order();
+                for i in 0..n {
+                    for k in 0..n {
+                        jac.g_x[(i, k)] += ss.a[(i, k)];
+                    }
+                    for j in 0..3 {
+                        jac.g_u[(i, VEL + j)] += ss.b[(i, j)];
+                        jac.g_u[(i, ANG_VEL + j)] += ss.b[(i, j + 3)];
+                    }
+                }
+                for r in 0..6 {
+                    for k in 0..n {
+                        jac.y_x[(r, k)] -= ss.c[(r, k)];
+                    }
+                }
+            }
+        }
+        add_input_jacobian(motion, &stiffness, &damping, &self.added_mass_inf, |r, c, v| jac.y_u[(r, c)] += v);
+        Ok(true)
+    }
+    fn end_step(&mut self, _state: &StateView, inputs: PortValues) -> Result<(), SubsystemError> {
+        if let Radiation::Convolution(c) = &mut self.radiation {
+            let dofs = read_dofs("platform_motion", inputs.port(0))?;
+            c.end_step(_state.t, &dofs.velocity);
+        }
+        Ok(())
+    }
+    fn channels(&self) -> &[ChannelSpec] {
+        &self.channels
+    }
+    fn write_channels(&mut self, state: &StateView, inputs: PortValues, values: &mut [f64]) {
+        let p = self.load_parts(state.x, &PlatformDofs::from_motion(inputs.port(0)));
+        let mut blocks = vec![p.hydrostatic, p.radiation];
+        if self.additional.is_some() {
+            blocks.push(p.additional);
+        }
+        blocks.push(p.total());
+        for (k, b) in blocks.iter().enumerate() {
+            values[6 * k..6 * k + 6].copy_from_slice(b.as_slice());
+        }
+    }
+}

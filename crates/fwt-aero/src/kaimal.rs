@@ -1,0 +1,1 @@
+//! IEC Kaimal turbulence generator (placeholder, filled below).

@@ -1,0 +1,393 @@
+//! The rotor model: quasi-steady BEM at every section, skewed-wake correction, Oye dynamic
+//! inflow and Oye dynamic stall as continuous states, section loads and rotor integrals.
+
+use std::f64::consts::PI;
+
+use nalgebra::Vector3;
+
+use crate::bem::{self, BemOptions, SectionSpec};
+use crate::blade::RotorDef;
+use crate::error::AeroError;
+
+/// Continuous states per section: dynamic-inflow `z_u, w_u, z_v, w_v` and the separation `f`.
+pub const STATES_PER_NODE: usize = 5;
+/// Oye's coupling constant `k` of the dynamic inflow model.
+pub const OYE_COUPLING: f64 = 0.6;
+/// Pitt/Peters skewed-wake constant (AeroDyn's default `SkewRedistrFactor`).
+pub const SKEW_FACTOR: f64 = 15.0 * PI / 32.0;
+
+/// Model switches.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AeroOptions {
+    pub bem: BemOptions,
+    /// Oye dynamic inflow (else the quasi-steady induction is used directly).
+    pub dynamic_inflow: bool,
+    /// Oye one-state dynamic stall (else the static polar).
+    pub dynamic_stall: bool,
+    /// Pitt/Peters skewed-wake correction of the axial induction (not in the thesis; AeroDyn default).
+    pub skewed_wake: bool,
+    /// Include the pitching moment coefficient in the section moment.
+    pub use_cm: bool,
+    /// Air density (kg/m^3).
+    pub air_density: f64,
+}
+
+impl Default for AeroOptions {
+    fn default() -> Self {
+        AeroOptions { bem: BemOptions::default(), dynamic_inflow: true, dynamic_stall: true, skewed_wake: true, use_cm: true, air_density: 1.225 }
+    }
+}
+
+/// Motion of one section: position, the section axes (earth components) and velocity.
+///
+/// Axes: `x` along the chord towards the trailing edge of the section at zero twist and pitch
+/// (opposite to the direction of rotation), `y` normal to it, pointing upwind, `z` along the
+/// span towards the tip (thesis Fig. 2.1 blade-root frame; the frame rotates with the blade but
+/// does not pitch).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SectionKinematics {
+    pub position: Vector3<f64>,
+    pub x: Vector3<f64>,
+    pub y: Vector3<f64>,
+    pub z: Vector3<f64>,
+    pub velocity: Vector3<f64>,
+}
+
+/// What the rotor sees at one instant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RotorKinematics {
+    /// Rotor apex (hub centre) position (m).
+    pub hub_position: Vector3<f64>,
+    /// Unit shaft axis, pointing downwind (hub `x`).
+    pub shaft_axis: Vector3<f64>,
+    /// Rotor speed about the shaft axis (rad/s).
+    pub rotor_speed: f64,
+    /// Sections, blade by blade from root to tip.
+    pub sections: Vec<SectionKinematics>,
+    /// Blade pitch per blade (rad), positive to feather.
+    pub pitch: Vec<f64>,
+}
+
+/// Everything computed at one section.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SectionResult {
+    /// Undisturbed relative velocity normal to the rotor (downwind) and in-plane (m/s).
+    pub vx: f64,
+    pub vy: f64,
+    /// Quasi-steady inflow angle (rad) and induced velocities (m/s, skew-corrected).
+    pub phi_qs: f64,
+    pub u_qs: f64,
+    pub v_qs: f64,
+    /// Induced velocities used for the loads (dynamic when dynamic inflow is on).
+    pub u: f64,
+    pub v: f64,
+    /// Axial and tangential induction factors of `u`, `v`.
+    pub axial_induction: f64,
+    pub tangential_induction: f64,
+    /// Inflow angle, angle of attack and local pitch + twist (rad).
+    pub phi: f64,
+    pub alpha: f64,
+    pub theta: f64,
+    /// Relative speed (m/s).
+    pub vrel: f64,
+    pub cl: f64,
+    pub cd: f64,
+    pub cm: f64,
+    /// Separation state and its steady value.
+    pub f: f64,
+    pub f_st: f64,
+    /// Normal (downwind) and tangential (driving) force per unit length (N/m).
+    pub fn_: f64,
+    pub ft: f64,
+    /// Force (N/m) and moment (N m/m) per unit length, earth components.
+    pub force: Vector3<f64>,
+    pub moment: Vector3<f64>,
+    /// False when the BEM residual had no root (loads computed without induction).
+    pub converged: bool,
+}
+
+/// Rotor-level results.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RotorResult {
+    pub sections: Vec<SectionResult>,
+    /// Lumped nodal forces (N) and moments about the node (N m), earth components.
+    pub nodal_force: Vec<Vector3<f64>>,
+    pub nodal_moment: Vec<Vector3<f64>>,
+    /// Total force and moment about the hub centre (earth components).
+    pub hub_force: Vector3<f64>,
+    pub hub_moment: Vector3<f64>,
+    /// Thrust (N), torque (N m) along the shaft, power (W).
+    pub thrust: f64,
+    pub torque: f64,
+    pub power: f64,
+    /// Rotor-averaged relative wind along the shaft (m/s), its skew angle (rad), mean axial induction.
+    pub disk_speed: f64,
+    pub skew: f64,
+    pub mean_induction: f64,
+    /// Power and thrust coefficients and tip-speed ratio based on `disk_speed`.
+    pub cp: f64,
+    pub ct: f64,
+    pub tsr: f64,
+    /// State derivatives.
+    pub xdot: Vec<f64>,
+}
+
+/// The rotor model; see the crate documentation for the equations.
+#[derive(Clone, Debug)]
+pub struct RotorModel {
+    pub def: RotorDef,
+    pub opt: AeroOptions,
+    sections: Vec<SectionSpec>,
+    /// Committed quasi-steady inflow angles, one per node (the starting point of the next solve).
+    prev_phi: Vec<Option<f64>>,
+}
+
+impl RotorModel {
+    pub fn new(def: RotorDef, opt: AeroOptions) -> Result<Self, AeroError> {
+        def.validate()?;
+        if !(opt.air_density > 0.0) {
+            return Err(AeroError::Invalid("air density must be positive".into()));
+        }
+        let tip = def.tip_radius();
+        let sections = def
+            .blade
+            .stations
+            .iter()
+            .map(|s| SectionSpec { r: def.hub_radius + s.span, chord: s.chord, n_blades: def.n_blades as f64, hub_radius: def.hub_radius, tip_radius: tip })
+            .collect();
+        let n = def.n_blades * def.blade.stations.len();
+        Ok(RotorModel { def, opt, sections, prev_phi: vec![None; n] })
+    }
+
+    /// Stations per blade.
+    pub fn stations(&self) -> usize {
+        self.sections.len()
+    }
+    /// Sections over all blades.
+    pub fn n_nodes(&self) -> usize {
+        self.def.n_blades * self.sections.len()
+    }
+    /// Number of continuous states.
+    pub fn n_states(&self) -> usize {
+        self.n_nodes() * STATES_PER_NODE
+    }
+    /// Radius of station `k` from the rotor axis (m).
+    pub fn radius(&self, k: usize) -> f64 {
+        self.sections[k].r
+    }
+
+    fn check(&self, kin: &RotorKinematics, wind: &[Vector3<f64>], x: &[f64]) -> Result<(), AeroError> {
+        let n = self.n_nodes();
+        if kin.sections.len() != n || wind.len() != n || kin.pitch.len() != self.def.n_blades || x.len() != self.n_states() {
+            return Err(AeroError::Invalid(format!(
+                "rotor evaluation sizes: {} sections, {} winds, {} pitches, {} states; expected {n}, {n}, {}, {}",
+                kin.sections.len(),
+                wind.len(),
+                kin.pitch.len(),
+                x.len(),
+                self.def.n_blades,
+                self.n_states()
+            )));
+        }
+        Ok(())
+    }
+
+    /// Quasi-steady part: per section relative velocity and (skew-corrected) quasi-steady
+    /// induction, and the disk quantities.
+    fn quasi_steady(&self, kin: &RotorKinematics, wind: &[Vector3<f64>]) -> (Vec<SectionResult>, f64, f64, f64) {
+        let ns = self.stations();
+        let n = self.n_nodes();
+        let xh = kin.shaft_axis;
+        let mut out = vec![SectionResult::default(); n];
+        let mut v_disk = Vector3::zeros();
+        for i in 0..n {
+            let s = &kin.sections[i];
+            let vrel0 = wind[i] - s.velocity;
+            v_disk += vrel0;
+            out[i].vx = -vrel0.dot(&s.y);
+            out[i].vy = vrel0.dot(&s.x);
+            out[i].theta = self.def.blade.stations[i % ns].twist + kin.pitch[i / ns];
+        }
+        v_disk /= n as f64;
+        let disk_speed = v_disk.dot(&xh);
+        let skew = v_disk.cross(&xh).norm().atan2(disk_speed);
+        let in_plane = v_disk - xh * disk_speed;
+        let in_plane_dir = if in_plane.norm() > 1e-9 { in_plane / in_plane.norm() } else { Vector3::zeros() };
+        let tip = self.def.tip_radius();
+        // quasi-steady solve
+        let mut sum_ar = 0.0;
+        let mut sum_r = 0.0;
+        for i in 0..n {
+            let k = i % ns;
+            let sec = &self.sections[k];
+            let polar = &self.def.airfoils[self.def.blade.stations[k].airfoil];
+            let o = &mut out[i];
+            let q = bem::solve(o.vx, o.vy, o.theta, sec, polar, &self.opt.bem, self.prev_phi[i]);
+            o.phi_qs = q.phi;
+            o.u_qs = q.u;
+            o.v_qs = q.v;
+            o.converged = q.converged;
+            if !bem::carries_no_circulation(sec, &self.opt.bem) {
+                let w = span_weight(&self.sections, k);
+                sum_ar += q.a * sec.r * w;
+                sum_r += sec.r * w;
+            }
+            if self.opt.skewed_wake && skew > 1e-9 && disk_speed > 0.0 && q.converged && q.a.abs() < 1.0 {
+                let s = &kin.sections[i];
+                let radial = s.z - xh * s.z.dot(&xh);
+                let cos_psi = if radial.norm() > 1e-12 { radial.dot(&in_plane_dir) / radial.norm() } else { 0.0 };
+                let chi = ((0.6 * q.a + 1.0) * skew).min(0.5 * PI - 1e-3);
+                o.u_qs *= 1.0 + SKEW_FACTOR * (sec.r / tip) * (chi / 2.0).tan() * cos_psi;
+            }
+        }
+        let mean_a = if sum_r > 0.0 { sum_ar / sum_r } else { 0.0 };
+        (out, disk_speed, skew, mean_a)
+    }
+
+    /// Evaluates the rotor at states `x` (see [`STATES_PER_NODE`]).
+    pub fn evaluate(&self, kin: &RotorKinematics, wind: &[Vector3<f64>], x: &[f64]) -> Result<RotorResult, AeroError> {
+        self.check(kin, wind, x)?;
+        let ns = self.stations();
+        let n = self.n_nodes();
+        let (mut secs, disk_speed, skew, mean_a) = self.quasi_steady(kin, wind);
+        let tip = self.def.tip_radius();
+        let rho = self.opt.air_density;
+        let tau1 = 1.1 / (1.0 - 1.3 * mean_a.clamp(0.0, 0.5)) * tip / disk_speed.abs().max(1.0);
+        let mut xdot = vec![0.0; self.n_states()];
+        for i in 0..n {
+            let k = i % ns;
+            let sec = &self.sections[k];
+            let polar = &self.def.airfoils[self.def.blade.stations[k].airfoil];
+            let s = &kin.sections[i];
+            let xs = &x[i * STATES_PER_NODE..(i + 1) * STATES_PER_NODE];
+            let xd = &mut xdot[i * STATES_PER_NODE..(i + 1) * STATES_PER_NODE];
+            let o = &mut secs[i];
+            // Oye dynamic inflow, per component: tau1 z' = (1 - k) W_qs - z, W_int = z + k W_qs,
+            // tau2 W' = W_int - W (thesis Fig. 2.7 "Dynamic inflow model").
+            let tau2 = (0.39 - 0.26 * (sec.r / tip).powi(2)) * tau1;
+            for (j, wqs) in [(0, o.u_qs), (2, o.v_qs)] {
+                xd[j] = ((1.0 - OYE_COUPLING) * wqs - xs[j]) / tau1;
+                xd[j + 1] = (xs[j] + OYE_COUPLING * wqs - xs[j + 1]) / tau2;
+            }
+            (o.u, o.v) = if self.opt.dynamic_inflow { (xs[1], xs[3]) } else { (o.u_qs, o.v_qs) };
+            let vxe = o.vx - o.u;
+            let vye = o.vy + o.v;
+            o.vrel = vxe.hypot(vye);
+            o.phi = if o.vrel > 1e-12 { vxe.atan2(vye) } else { o.phi_qs };
+            o.alpha = crate::polar::wrap_angle(o.phi - o.theta);
+            o.axial_induction = if o.vx.abs() > 1e-6 { o.u / o.vx } else { 0.0 };
+            o.tangential_induction = if o.vy.abs() > 1e-6 { o.v / o.vy } else { 0.0 };
+            let pt = polar.at(o.alpha);
+            o.f_st = pt.f_st;
+            o.f = xs[4];
+            // Oye dynamic stall: f' = (f_st - f) / T_f, T_f = T_f0 c / (2 V_rel);
+            // Cl = f Cl_att + (1 - f) Cl_fs, written as Cl_st + (f - f_st)(Cl_att - Cl_fs) so that
+            // it is the static polar exactly whenever f = f_st.
+            let t_f = polar.stall.map_or(1.0, |p| p.t_f0) * sec.chord / (2.0 * o.vrel.max(1.0));
+            xd[4] = (pt.f_st - xs[4]) / t_f;
+            o.cl = if self.opt.dynamic_stall {
+                let blend = xs[4] * pt.cl_att + (1.0 - xs[4]) * pt.cl_fs;
+                pt.ua_weight * blend + (1.0 - pt.ua_weight) * pt.cl
+            } else {
+                pt.cl
+            };
+            o.cd = pt.cd;
+            o.cm = if self.opt.use_cm { pt.cm } else { 0.0 };
+            let q = 0.5 * rho * o.vrel * o.vrel * sec.chord;
+            let (sp, cp) = o.phi.sin_cos();
+            o.fn_ = q * (o.cl * cp + o.cd * sp);
+            o.ft = q * (o.cl * sp - o.cd * cp);
+            o.force = -s.y * o.fn_ - s.x * o.ft;
+            o.moment = s.z * (q * sec.chord * o.cm);
+        }
+        // Exact integration of linearly varying loads per unit length over each element, lumped
+        // to its end nodes (consistent lumping: totals and first moments are exact).
+        let mut nodal_force = vec![Vector3::zeros(); n];
+        let mut nodal_moment = vec![Vector3::zeros(); n];
+        for b in 0..self.def.n_blades {
+            for k in 0..ns - 1 {
+                let (i, j) = (b * ns + k, b * ns + k + 1);
+                let d = kin.sections[j].position - kin.sections[i].position;
+                let len = d.norm();
+                let (fi, fj) = (secs[i].force, secs[j].force);
+                nodal_force[i] += (2.0 * fi + fj) * (len / 6.0);
+                nodal_force[j] += (fi + 2.0 * fj) * (len / 6.0);
+                let couple = d.cross(&(fi + fj)) * (len / 12.0);
+                let (mi, mj) = (secs[i].moment, secs[j].moment);
+                nodal_moment[i] += couple + (2.0 * mi + mj) * (len / 6.0);
+                nodal_moment[j] += -couple + (mi + 2.0 * mj) * (len / 6.0);
+            }
+        }
+        let mut hub_force = Vector3::zeros();
+        let mut hub_moment = Vector3::zeros();
+        for i in 0..n {
+            hub_force += nodal_force[i];
+            hub_moment += nodal_moment[i] + (kin.sections[i].position - kin.hub_position).cross(&nodal_force[i]);
+        }
+        let thrust = hub_force.dot(&kin.shaft_axis);
+        let torque = hub_moment.dot(&kin.shaft_axis);
+        let power = torque * kin.rotor_speed;
+        let area = PI * tip * tip;
+        let u = disk_speed;
+        let (cp, ct, tsr) = if u.abs() > 1e-6 {
+            (power / (0.5 * rho * area * u.powi(3)), thrust / (0.5 * rho * area * u * u), kin.rotor_speed * tip / u)
+        } else {
+            (0.0, 0.0, 0.0)
+        };
+        Ok(RotorResult {
+            sections: secs,
+            nodal_force,
+            nodal_moment,
+            hub_force,
+            hub_moment,
+            thrust,
+            torque,
+            power,
+            disk_speed,
+            skew,
+            mean_induction: mean_a,
+            cp,
+            ct,
+            tsr,
+            xdot,
+        })
+    }
+
+    /// States in equilibrium with the given inputs: induction equal to the quasi-steady value and
+    /// separation equal to its steady value (iterated, since `f_st` depends on the induction).
+    pub fn equilibrium_states(&self, kin: &RotorKinematics, wind: &[Vector3<f64>]) -> Result<Vec<f64>, AeroError> {
+        let mut x = vec![0.0; self.n_states()];
+        let (secs, ..) = self.quasi_steady(kin, wind);
+        for (i, s) in secs.iter().enumerate() {
+            let xs = &mut x[i * STATES_PER_NODE..(i + 1) * STATES_PER_NODE];
+            xs[0] = (1.0 - OYE_COUPLING) * s.u_qs;
+            xs[1] = s.u_qs;
+            xs[2] = (1.0 - OYE_COUPLING) * s.v_qs;
+            xs[3] = s.v_qs;
+        }
+        let r = self.evaluate(kin, wind, &x)?;
+        for (i, s) in r.sections.iter().enumerate() {
+            x[i * STATES_PER_NODE + 4] = s.f_st;
+        }
+        Ok(x)
+    }
+
+    /// Commits the quasi-steady inflow angles of a converged evaluation as the next starting point.
+    pub fn commit(&mut self, result: &RotorResult) {
+        for (p, s) in self.prev_phi.iter_mut().zip(&result.sections) {
+            *p = s.converged.then_some(s.phi_qs);
+        }
+    }
+
+    /// Forgets the committed inflow angles (the next solves start from the quadrant scan).
+    pub fn reset_history(&mut self) {
+        self.prev_phi.iter_mut().for_each(|p| *p = None);
+    }
+}
+
+/// Trapezoidal span weight of station `k` (m).
+fn span_weight(sections: &[SectionSpec], k: usize) -> f64 {
+    let lo = if k > 0 { sections[k - 1].r } else { sections[k].r };
+    let hi = if k + 1 < sections.len() { sections[k + 1].r } else { sections[k].r };
+    0.5 * (hi - lo)
+}

@@ -78,10 +78,14 @@ pub fn write_sequence(path: &Path, header_comment: &str, samples: &[ControllerIn
     for line in header_comment.lines() {
         let _ = writeln!(s, "# {line}");
     }
-    let _ = writeln!(s, "{}", COLUMNS[..16].join(","));
-    for u in samples {
-        let row = to_row(u);
-        let fields: Vec<String> = row.iter().map(|v| format!("{v:.9e}")).collect();
+    // Columns that are zero throughout are left out (the reader takes them as zero); values are
+    // written in single precision, what a Bladed controller receives anyway.
+    let rows: Vec<[f64; 16]> = samples.iter().map(to_row).collect();
+    let keep: Vec<usize> = (0..16).filter(|&c| c == 0 || rows.iter().any(|r| r[c] != 0.0)).collect();
+    let names: Vec<&str> = keep.iter().map(|&c| COLUMNS[c]).collect();
+    let _ = writeln!(s, "{}", names.join(","));
+    for r in &rows {
+        let fields: Vec<String> = keep.iter().map(|&c| if c == 0 { format!("{}", r[c]) } else { format!("{}", r[c] as f32) }).collect();
         let _ = writeln!(s, "{}", fields.join(","));
     }
     std::fs::write(path, s).map_err(|source| ControlError::Io { path: path.to_path_buf(), source })
@@ -200,11 +204,11 @@ pub fn compare(reference: &[f64], test: &[f64]) -> Comparison {
     Comparison { nrmse: (ss / n.max(1) as f64).sqrt() / range, max_abs, at }
 }
 
-/// Hub wind speed of the NREL 5-MW sweep (m/s): 3.5 m/s, a ramp to 20 m/s and back, with a few
+/// Hub wind speed of the NREL 5-MW sweep (m/s): 2 m/s (below cut-in), a ramp to 20 m/s and back, with a few
 /// slow sinusoids on top so that the estimator and the set-point smoother have something to do.
 pub fn sweep_wind(t: f64) -> f64 {
-    let (t0, ramp, hold) = (60.0, 300.0, 60.0);
-    let (v_lo, v_hi) = (3.5, 20.0);
+    let (t0, ramp, hold) = (30.0, 240.0, 30.0);
+    let (v_lo, v_hi) = (2.0, 20.0);
     let base = if t < t0 {
         v_lo
     } else if t < t0 + ramp {
@@ -221,7 +225,7 @@ pub fn sweep_wind(t: f64) -> f64 {
 }
 
 /// Duration of [`sweep_wind`], s.
-pub const SWEEP_DURATION: f64 = 60.0 + 2.0 * 300.0 + 60.0 + 60.0;
+pub const SWEEP_DURATION: f64 = 30.0 + 2.0 * 240.0 + 30.0 + 30.0;
 
 /// Synthetic platform pitch motion of the sweep: `theta = A sin(w t) + A/3 sin(2.7 w t)`,
 /// `w = 0.549 rad/s` (barge pitch), `A = 1 deg`; returns (angle, rate, acceleration).
@@ -243,7 +247,7 @@ pub const HUB_HEIGHT: f64 = 90.0;
 /// received (to replay open loop).
 pub fn generate_sweep(plant: &Drivetrain, controller: &mut dyn Controller) -> Result<Vec<ControllerInputs>, ControlError> {
     let relative_wind = |t: f64| sweep_wind(t) - HUB_HEIGHT * sweep_platform_pitch(t).1;
-    let omega0 = 0.55; // rad/s, near the minimum rotor speed
+    let omega0 = 0.45; // rad/s, just above the minimum rotor speed (VS_MinOMSpd / N = 0.357 rad/s)
     let log = plant.run(controller, omega0, 0.0, SWEEP_DURATION, 4, &relative_wind, &|t, u| {
         let (_, rate, acc) = sweep_platform_pitch(t);
         u.hub_wind_speed = sweep_wind(t);

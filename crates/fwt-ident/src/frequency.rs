@@ -18,10 +18,18 @@ impl FrequencyResponse {
     /// Checks that there is one finite matrix per positive, increasing frequency, all of one size.
     pub fn new(omega: Vec<f64>, k: Vec<Mat<C64>>) -> Result<Self> {
         if omega.is_empty() || omega.len() != k.len() {
-            return Err(IdentError::Dimension(format!("{} frequencies and {} response matrices", omega.len(), k.len())));
+            return Err(IdentError::Dimension(format!(
+                "{} frequencies and {} response matrices",
+                omega.len(),
+                k.len()
+            )));
         }
-        if omega.iter().any(|w| !w.is_finite() || *w <= 0.0) || omega.windows(2).any(|p| p[1] <= p[0]) {
-            return Err(IdentError::InvalidInput("frequencies must be positive, finite and strictly increasing".into()));
+        if omega.iter().any(|w| !w.is_finite() || *w <= 0.0)
+            || omega.windows(2).any(|p| p[1] <= p[0])
+        {
+            return Err(IdentError::InvalidInput(
+                "frequencies must be positive, finite and strictly increasing".into(),
+            ));
         }
         let (l, m) = (k[0].nrows(), k[0].ncols());
         if l == 0 || m == 0 {
@@ -29,13 +37,20 @@ impl FrequencyResponse {
         }
         for (idx, kk) in k.iter().enumerate() {
             if kk.nrows() != l || kk.ncols() != m {
-                return Err(IdentError::Dimension(format!("response matrix {idx} is {}x{}, expected {l}x{m}", kk.nrows(), kk.ncols())));
+                return Err(IdentError::Dimension(format!(
+                    "response matrix {idx} is {}x{}, expected {l}x{m}",
+                    kk.nrows(),
+                    kk.ncols()
+                )));
             }
             for j in 0..m {
                 for i in 0..l {
                     let v = kk[(i, j)];
                     if !v.re.is_finite() || !v.im.is_finite() {
-                        return Err(IdentError::InvalidInput(format!("non-finite response at ω = {} rad/s", omega[idx])));
+                        return Err(IdentError::InvalidInput(format!(
+                            "non-finite response at ω = {} rad/s",
+                            omega[idx]
+                        )));
                     }
                 }
             }
@@ -78,10 +93,19 @@ impl FrequencyResponse {
             )));
         }
         if kf.iter().chain(ku).any(|s| !s.is_finite() || *s == 0.0) {
-            return Err(IdentError::InvalidInput("scaling factors must be finite and non-zero".into()));
+            return Err(IdentError::InvalidInput(
+                "scaling factors must be finite and non-zero".into(),
+            ));
         }
-        let k = self.k.iter().map(|m| Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)] / (kf[i] * ku[j]))).collect();
-        Ok(Self { omega: self.omega.clone(), k })
+        let k = self
+            .k
+            .iter()
+            .map(|m| Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)] / (kf[i] * ku[j])))
+            .collect();
+        Ok(Self {
+            omega: self.omega.clone(),
+            k,
+        })
     }
 
     /// Multiplies every sample by exp(−iω tc): the response of the causal part of a model driven
@@ -96,18 +120,77 @@ impl FrequencyResponse {
                 Mat::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)] * f)
             })
             .collect();
-        Self { omega: self.omega.clone(), k }
+        Self {
+            omega: self.omega.clone(),
+            k,
+        }
     }
 
     /// The samples restricted to ω in [lo, hi].
     pub fn band(&self, lo: f64, hi: f64) -> Result<Self> {
-        let idx: Vec<usize> = (0..self.len()).filter(|&k| self.omega[k] >= lo && self.omega[k] <= hi).collect();
-        Self::new(idx.iter().map(|&k| self.omega[k]).collect(), idx.iter().map(|&k| self.k[k].clone()).collect())
+        let idx: Vec<usize> = (0..self.len())
+            .filter(|&k| self.omega[k] >= lo && self.omega[k] <= hi)
+            .collect();
+        Self::new(
+            idx.iter().map(|&k| self.omega[k]).collect(),
+            idx.iter().map(|&k| self.k[k].clone()).collect(),
+        )
+    }
+
+    /// Flags isolated, unresolved spikes: sample k (not the first or last) is flagged when, for
+    /// some entry, it departs from the linear interpolation of its two neighbours by more than
+    /// `factor` times their mean magnitude. A resonance sampled at a single frequency (e.g. the
+    /// moonpool sloshing of a Capytaine database) is flagged at factor 10; a resonance resolved by
+    /// a few samples is not.
+    pub fn isolated_spikes(&self, factor: f64) -> Vec<bool> {
+        let q = self.len();
+        let mut out = vec![false; q];
+        for k in 1..q.saturating_sub(1) {
+            let s = (self.omega[k] - self.omega[k - 1]) / (self.omega[k + 1] - self.omega[k - 1]);
+            for i in 0..self.n_outputs() {
+                for j in 0..self.n_inputs() {
+                    let (a, b, c) = (
+                        self.k[k - 1][(i, j)],
+                        self.k[k][(i, j)],
+                        self.k[k + 1][(i, j)],
+                    );
+                    let interp = a + (c - a) * s;
+                    let mean = 0.5 * (a.norm() + c.norm());
+                    if mean > 0.0 && (b - interp).norm() > factor * mean {
+                        out[k] = true;
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// The samples with every flagged isolated spike (see [`Self::isolated_spikes`]) replaced by
+    /// the linear interpolation of its neighbours.
+    pub fn without_spikes(&self, factor: f64) -> Self {
+        let flags = self.isolated_spikes(factor);
+        let mut k = self.k.clone();
+        for q in 1..self.len().saturating_sub(1) {
+            if flags[q] {
+                let s =
+                    (self.omega[q] - self.omega[q - 1]) / (self.omega[q + 1] - self.omega[q - 1]);
+                let (a, c) = (&self.k[q - 1], &self.k[q + 1]);
+                k[q] = Mat::from_fn(a.nrows(), a.ncols(), |i, j| {
+                    a[(i, j)] + (c[(i, j)] - a[(i, j)]) * s
+                });
+            }
+        }
+        Self {
+            omega: self.omega.clone(),
+            k,
+        }
     }
 
     /// Largest |K_ij| over all frequencies, per entry.
     pub fn entry_peaks(&self) -> Mat<f64> {
-        Mat::from_fn(self.n_outputs(), self.n_inputs(), |i, j| self.k.iter().map(|m| m[(i, j)].norm()).fold(0.0, f64::max))
+        Mat::from_fn(self.n_outputs(), self.n_inputs(), |i, j| {
+            self.k.iter().map(|m| m[(i, j)].norm()).fold(0.0, f64::max)
+        })
     }
 
     /// Entries whose peak magnitude exceeds `rel_tol` times the peak of the diagonal entries of the
@@ -116,11 +199,18 @@ impl FrequencyResponse {
     pub fn nonzero_entries(&self, rel_tol: f64) -> Vec<(usize, usize)> {
         let p = self.entry_peaks();
         let square = self.n_inputs() == self.n_outputs();
-        let overall = (0..p.nrows()).flat_map(|i| (0..p.ncols()).map(move |j| (i, j))).map(|(i, j)| p[(i, j)]).fold(0.0, f64::max);
+        let overall = (0..p.nrows())
+            .flat_map(|i| (0..p.ncols()).map(move |j| (i, j)))
+            .map(|(i, j)| p[(i, j)])
+            .fold(0.0, f64::max);
         let mut out = Vec::new();
         for i in 0..p.nrows() {
             for j in 0..p.ncols() {
-                let reference = if square { (p[(i, i)] * p[(j, j)]).sqrt() } else { overall };
+                let reference = if square {
+                    (p[(i, i)] * p[(j, j)]).sqrt()
+                } else {
+                    overall
+                };
                 if p[(i, j)] > rel_tol * reference && p[(i, j)] > 0.0 {
                     out.push((i, j));
                 }
@@ -139,12 +229,20 @@ pub fn entry_error(data: &[C64], fit: &[C64], weights: &[f64]) -> f64 {
         num += w * (d - f).norm_sqr();
         den += w * d.norm_sqr();
     }
-    if den > 0.0 { (num / den).sqrt() } else { num.sqrt() }
+    if den > 0.0 {
+        (num / den).sqrt()
+    } else {
+        num.sqrt()
+    }
 }
 
 /// Normalised fit error (see [`entry_error`]) of every entry of `model` against `data`, with
 /// optional per-frequency weights (default 1). The model's time advance is included.
-pub fn entry_errors(data: &FrequencyResponse, model: &StateSpace, weights: Option<&[f64]>) -> Result<Mat<f64>> {
+pub fn entry_errors(
+    data: &FrequencyResponse,
+    model: &StateSpace,
+    weights: Option<&[f64]>,
+) -> Result<Mat<f64>> {
     if model.n_inputs() != data.n_inputs() || model.n_outputs() != data.n_outputs() {
         return Err(IdentError::Dimension(format!(
             "model is {}x{}, data {}x{}",
@@ -157,7 +255,11 @@ pub fn entry_errors(data: &FrequencyResponse, model: &StateSpace, weights: Optio
     let ones = vec![1.0; data.len()];
     let w = weights.unwrap_or(&ones);
     if w.len() != data.len() {
-        return Err(IdentError::Dimension(format!("{} weights for {} frequencies", w.len(), data.len())));
+        return Err(IdentError::Dimension(format!(
+            "{} weights for {} frequencies",
+            w.len(),
+            data.len()
+        )));
     }
     let fit = model.freq_responses(&data.omega);
     Ok(Mat::from_fn(data.n_outputs(), data.n_inputs(), |i, j| {

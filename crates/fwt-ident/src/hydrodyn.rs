@@ -64,7 +64,10 @@ pub fn read_ss(path: impl AsRef<Path>) -> Result<StateSpace> {
     r.next_line("a title line")?;
     let enabled = r.int_row_any("the enabled-DOF flags (6 integers per body)")?;
     if enabled.is_empty() || enabled.len() % 6 != 0 {
-        return Err(r.error("6·NBody enabled-DOF flags (0 or 1)", &format!("{} integers", enabled.len())));
+        return Err(r.error(
+            "6·NBody enabled-DOF flags (0 or 1)",
+            &format!("{} integers", enabled.len()),
+        ));
     }
     let ndof = enabled.len();
     let n = r.count("the number of states")?;
@@ -76,7 +79,8 @@ pub fn read_ss(path: impl AsRef<Path>) -> Result<StateSpace> {
     r.expect_end()?;
     let mut c_fr = c;
     negate(&mut c_fr);
-    StateSpace::strictly_proper(a, b, c_fr).and_then(|m| m.with_names(dof_names(ndof, "Vel"), dof_names(ndof, "F")))
+    StateSpace::strictly_proper(a, b, c_fr)
+        .and_then(|m| m.with_names(dof_names(ndof, "Vel"), dof_names(ndof, "F")))
 }
 
 /// Writes a radiation model (velocities → +Fr, 6·NBody inputs and outputs, D = 0) as a HydroDyn
@@ -93,7 +97,9 @@ pub fn write_ss(path: impl AsRef<Path>, model: &StateSpace, title: &str) -> Resu
     }
     check_no_feedthrough(model, "a .ss radiation file")?;
     if model.time_advance != 0.0 {
-        return Err(IdentError::InvalidInput("a radiation model must be causal (time advance 0)".into()));
+        return Err(IdentError::InvalidInput(
+            "a radiation model must be causal (time advance 0)".into(),
+        ));
     }
     let n = model.n_states();
     let mut s = String::new();
@@ -117,7 +123,10 @@ pub fn read_ssexctn(path: impl AsRef<Path>) -> Result<SsExcitation> {
     let n = r.count("the number of states")?;
     let spdof = r.int_row_any("the number of states per DOF (6 integers per body)")?;
     if spdof.is_empty() || spdof.len() % 6 != 0 {
-        return Err(r.error("6·NBody states-per-DOF integers", &format!("{} integers", spdof.len())));
+        return Err(r.error(
+            "6·NBody states-per-DOF integers",
+            &format!("{} integers", spdof.len()),
+        ));
     }
     let ndof = spdof.len();
     check_states_per_dof(&r, &spdof, n)?;
@@ -128,12 +137,20 @@ pub fn read_ssexctn(path: impl AsRef<Path>) -> Result<SsExcitation> {
     let model = StateSpace::strictly_proper(a, b, c)?
         .with_time_advance(tc)
         .with_names(vec!["WaveElev0".into()], dof_names(ndof, "F"))?;
-    Ok(SsExcitation { model, wave_direction: wave_dir_deg.to_radians() })
+    Ok(SsExcitation {
+        model,
+        wave_direction: wave_dir_deg.to_radians(),
+    })
 }
 
 /// Writes an excitation model (1 input = wave elevation at the origin, 6·NBody outputs, D = 0,
 /// `time_advance` = tc) as a HydroDyn `.ssexctn` file. `wave_direction` in rad.
-pub fn write_ssexctn(path: impl AsRef<Path>, model: &StateSpace, wave_direction: f64, title: &str) -> Result<()> {
+pub fn write_ssexctn(
+    path: impl AsRef<Path>,
+    model: &StateSpace,
+    wave_direction: f64,
+    title: &str,
+) -> Result<()> {
     let path = path.as_ref();
     let ndof = model.n_outputs();
     if model.n_inputs() != 1 || ndof == 0 || ndof % 6 != 0 {
@@ -147,7 +164,12 @@ pub fn write_ssexctn(path: impl AsRef<Path>, model: &StateSpace, wave_direction:
     let n = model.n_states();
     let mut s = String::new();
     writeln!(s, "{}", one_line(title)).unwrap();
-    writeln!(s, "{}   wave direction (deg)", fmt_e(wave_direction.to_degrees())).unwrap();
+    writeln!(
+        s,
+        "{}   wave direction (deg)",
+        fmt_e(wave_direction.to_degrees())
+    )
+    .unwrap();
     writeln!(s, "{}   time offset tc (s)", fmt_e(model.time_advance)).unwrap();
     writeln!(s, "{n}   number of states").unwrap();
     writeln!(s, "{}   states per DOF", ints(&spread(n, ndof))).unwrap();
@@ -184,7 +206,13 @@ fn check_states_per_dof(r: &LineReader, spdof: &[i64], n: usize) -> Result<()> {
 fn dof_names(ndof: usize, prefix: &str) -> Vec<String> {
     const DOF: [&str; 6] = ["Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw"];
     (0..ndof)
-        .map(|k| if ndof == 6 { format!("{prefix}{}", DOF[k]) } else { format!("B{}{prefix}{}", k / 6 + 1, DOF[k % 6]) })
+        .map(|k| {
+            if ndof == 6 {
+                format!("{prefix}{}", DOF[k])
+            } else {
+                format!("B{}{prefix}{}", k / 6 + 1, DOF[k % 6])
+            }
+        })
         .collect()
 }
 
@@ -194,15 +222,25 @@ fn spread(n: usize, k: usize) -> Vec<usize> {
 }
 
 fn ints(v: &[usize]) -> String {
-    v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(" ")
+    v.iter()
+        .map(|x| x.to_string())
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 fn ints_i64(v: &[i64]) -> String {
-    v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(" ")
+    v.iter()
+        .map(|x| x.to_string())
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 fn one_line(title: &str) -> String {
     let t = title.replace(['\n', '\r'], " ");
-    if t.trim().is_empty() { "fwt-ident state-space model".into() } else { t }
+    if t.trim().is_empty() {
+        "fwt-ident state-space model".into()
+    } else {
+        t
+    }
 }
 
 fn negate(m: &mut Mat<f64>) {
@@ -231,7 +269,10 @@ pub(crate) fn fmt_e(x: f64) -> String {
 }
 
 fn write_file(path: &Path, s: &str) -> Result<()> {
-    std::fs::write(path, s).map_err(|source| IdentError::Io { path: path.to_path_buf(), source })
+    std::fs::write(path, s).map_err(|source| IdentError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// Line-oriented reader with 1-based line numbers for error messages.
@@ -243,8 +284,15 @@ struct LineReader {
 
 impl LineReader {
     fn open(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| IdentError::Io { path: path.to_path_buf(), source })?;
-        Ok(Self { path: path.to_path_buf(), lines: text.lines().map(str::to_owned).collect(), next: 0 })
+        let text = std::fs::read_to_string(path).map_err(|source| IdentError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            lines: text.lines().map(str::to_owned).collect(),
+            next: 0,
+        })
     }
 
     fn error(&self, expected: &str, found: &str) -> IdentError {
@@ -266,25 +314,35 @@ impl LineReader {
     }
 
     fn tokens(line: &str) -> Vec<String> {
-        line.split(|c: char| c.is_whitespace() || c == ',').filter(|t| !t.is_empty()).map(str::to_owned).collect()
+        line.split(|c: char| c.is_whitespace() || c == ',')
+            .filter(|t| !t.is_empty())
+            .map(str::to_owned)
+            .collect()
     }
 
     fn scalar(&mut self, expected: &str) -> Result<f64> {
         let line = self.next_line(expected)?;
         let tok = Self::tokens(&line);
-        tok.first().and_then(|t| parse_f64(t)).ok_or_else(|| self.error(expected, &line))
+        tok.first()
+            .and_then(|t| parse_f64(t))
+            .ok_or_else(|| self.error(expected, &line))
     }
 
     fn count(&mut self, expected: &str) -> Result<usize> {
         let line = self.next_line(expected)?;
         let tok = Self::tokens(&line);
-        tok.first().and_then(|t| t.parse::<usize>().ok()).ok_or_else(|| self.error(expected, &line))
+        tok.first()
+            .and_then(|t| t.parse::<usize>().ok())
+            .ok_or_else(|| self.error(expected, &line))
     }
 
     /// The leading integer tokens of the next line (a trailing comment ends the list).
     fn int_row_any(&mut self, expected: &str) -> Result<Vec<i64>> {
         let line = self.next_line(expected)?;
-        let v: Vec<i64> = Self::tokens(&line).iter().map_while(|t| t.parse::<i64>().ok()).collect();
+        let v: Vec<i64> = Self::tokens(&line)
+            .iter()
+            .map_while(|t| t.parse::<i64>().ok())
+            .collect();
         if v.is_empty() {
             return Err(self.error(expected, &line));
         }
@@ -293,7 +351,11 @@ impl LineReader {
 
     fn int_row(&mut self, k: usize, expected: &str) -> Result<Vec<i64>> {
         let line = self.next_line(expected)?;
-        let v: Vec<i64> = Self::tokens(&line).iter().take(k).map_while(|t| t.parse::<i64>().ok()).collect();
+        let v: Vec<i64> = Self::tokens(&line)
+            .iter()
+            .take(k)
+            .map_while(|t| t.parse::<i64>().ok())
+            .collect();
         if v.len() != k {
             return Err(self.error(&format!("{expected} ({k} integers)"), &line));
         }
@@ -309,7 +371,8 @@ impl LineReader {
                 return Err(self.error(&format!("{expected} ({cols} numbers)"), &line));
             }
             for j in 0..cols {
-                m[(i, j)] = parse_f64(&tok[j]).ok_or_else(|| self.error(&format!("{expected} (a number)"), &tok[j]))?;
+                m[(i, j)] = parse_f64(&tok[j])
+                    .ok_or_else(|| self.error(&format!("{expected} (a number)"), &tok[j]))?;
             }
         }
         Ok(m)
@@ -337,7 +400,13 @@ mod tests {
     use super::*;
 
     fn sample_model(nin: usize, nout: usize, n: usize) -> StateSpace {
-        let a = Mat::<f64>::from_fn(n, n, |i, j| if i == j { -0.3 - 0.1 * i as f64 } else { 0.05 * (i as f64 - j as f64) });
+        let a = Mat::<f64>::from_fn(n, n, |i, j| {
+            if i == j {
+                -0.3 - 0.1 * i as f64
+            } else {
+                0.05 * (i as f64 - j as f64)
+            }
+        });
         let b = Mat::<f64>::from_fn(n, nin, |i, j| 1.0e3 * ((i + 2 * j) as f64).sin());
         let c = Mat::<f64>::from_fn(nout, n, |i, j| -2.5e-2 * ((3 * i + j) as f64).cos() + 1e-7);
         StateSpace::strictly_proper(a, b, c).unwrap()
@@ -369,7 +438,16 @@ mod tests {
         let c_line = text.lines().nth(4 + 7 + 7).unwrap();
         let first: f64 = c_line.split_whitespace().next().unwrap().parse().unwrap();
         assert!((first + m.c[(0, 0)]).abs() < 1e-15 * m.c[(0, 0)].abs());
-        assert_eq!(text.lines().nth(3).unwrap().split_whitespace().take(6).map(|t| t.parse::<usize>().unwrap()).sum::<usize>(), 7);
+        assert_eq!(
+            text.lines()
+                .nth(3)
+                .unwrap()
+                .split_whitespace()
+                .take(6)
+                .map(|t| t.parse::<usize>().unwrap())
+                .sum::<usize>(),
+            7
+        );
     }
 
     #[test]

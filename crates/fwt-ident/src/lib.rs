@@ -28,17 +28,22 @@
 //! ```
 
 pub mod error;
-pub mod hydrodyn;
-pub mod model_file;
-pub mod statespace;
-
-pub use error::{IdentError, Result};
-pub use statespace::StateSpace;
 pub mod frequency;
+pub mod hydro_data;
+pub mod hydrodyn;
 pub mod lsfit;
 pub mod modal;
+pub mod model_file;
 pub mod n4sid;
 pub mod passivity;
+pub mod pipeline;
+pub mod refine;
+pub mod statespace;
+pub mod timedomain;
 
+pub use error::{IdentError, Result};
 pub use frequency::FrequencyResponse;
 pub use n4sid::{N4sidOptions, N4sidResult, Order, n4sid};
+/// The complex scalar used for frequency responses (the same type as `faer::c64`).
+pub use num_complex::Complex64 as C64;
+pub use statespace::StateSpace;

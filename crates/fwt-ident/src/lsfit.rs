@@ -20,7 +20,9 @@ pub(crate) fn lstsq(m: &Mat<f64>, rhs: &Mat<f64>) -> Result<Mat<f64>> {
         })
         .collect();
     let ms = Mat::from_fn(r, c, |i, j| m[(i, j)] / scale[j]);
-    let svd = ms.thin_svd().map_err(|e| IdentError::Numerical(format!("SVD in least squares: {e:?}")))?;
+    let svd = ms
+        .thin_svd()
+        .map_err(|e| IdentError::Numerical(format!("SVD in least squares: {e:?}")))?;
     let (u, s, v) = (svd.U(), svd.S().column_vector(), svd.V());
     let k = s.nrows();
     let smax = if k > 0 { s[0] } else { 0.0 };
@@ -36,7 +38,9 @@ pub(crate) fn lstsq(m: &Mat<f64>, rhs: &Mat<f64>) -> Result<Mat<f64>> {
     let x = v * &y;
     let out = Mat::from_fn(c, rhs.ncols(), |i, j| x[(i, j)] / scale[i]);
     if !crate::statespace::all_finite(&out) {
-        return Err(IdentError::Numerical("least-squares solution is not finite".into()));
+        return Err(IdentError::Numerical(
+            "least-squares solution is not finite".into(),
+        ));
     }
     Ok(out)
 }
@@ -48,7 +52,9 @@ pub(crate) fn resolvent_times(a: &Mat<f64>, m: &Mat<f64>, omega: &[f64]) -> Vec<
     omega
         .iter()
         .map(|&w| {
-            let r = Mat::<C64>::from_fn(n, n, |i, j| C64::new(-a[(i, j)], if i == j { w } else { 0.0 }));
+            let r = Mat::<C64>::from_fn(n, n, |i, j| {
+                C64::new(-a[(i, j)], if i == j { w } else { 0.0 })
+            });
             r.partial_piv_lu().solve(&mc)
         })
         .collect()
@@ -58,7 +64,10 @@ pub(crate) fn resolvent_times(a: &Mat<f64>, m: &Mat<f64>, omega: &[f64]) -> Vec<
 pub(crate) fn c_resolvent(a: &Mat<f64>, c: &Mat<f64>, omega: &[f64]) -> Vec<Mat<C64>> {
     let at = a.transpose().to_owned();
     let ct = c.transpose().to_owned();
-    resolvent_times(&at, &ct, omega).into_iter().map(|x| x.transpose().to_owned()).collect()
+    resolvent_times(&at, &ct, omega)
+        .into_iter()
+        .map(|x| x.transpose().to_owned())
+        .collect()
 }
 
 fn check_weights(data: &FrequencyResponse, weights: &[f64]) -> Result<()> {
@@ -74,11 +83,21 @@ fn check_weights(data: &FrequencyResponse, weights: &[f64]) -> Result<()> {
 
 /// Weighted LS estimate of B (and D when `estimate_d`) for fixed A and C:
 /// min Σ_k w_k² ‖K_k − C (iω_k I − A)⁻¹ B − D‖²_F.
-pub fn fit_b_d(a: &Mat<f64>, c: &Mat<f64>, data: &FrequencyResponse, weights: &[f64], estimate_d: bool) -> Result<(Mat<f64>, Mat<f64>)> {
+pub fn fit_b_d(
+    a: &Mat<f64>,
+    c: &Mat<f64>,
+    data: &FrequencyResponse,
+    weights: &[f64],
+    estimate_d: bool,
+) -> Result<(Mat<f64>, Mat<f64>)> {
     check_weights(data, weights)?;
     let (l, m, n, q) = (data.n_outputs(), data.n_inputs(), a.nrows(), data.len());
     if c.nrows() != l || c.ncols() != n {
-        return Err(IdentError::Dimension(format!("C is {}x{}, expected {l}x{n}", c.nrows(), c.ncols())));
+        return Err(IdentError::Dimension(format!(
+            "C is {}x{}, expected {l}x{n}",
+            c.nrows(),
+            c.ncols()
+        )));
     }
     let nu = n + if estimate_d { l } else { 0 };
     let cr = c_resolvent(a, c, &data.omega);
@@ -103,16 +122,30 @@ pub fn fit_b_d(a: &Mat<f64>, c: &Mat<f64>, data: &FrequencyResponse, weights: &[
     }
     let x = lstsq(&phi, &rhs)?;
     let b = Mat::from_fn(n, m, |i, j| x[(i, j)]);
-    let d = if estimate_d { Mat::from_fn(l, m, |i, j| x[(n + i, j)]) } else { Mat::zeros(l, m) };
+    let d = if estimate_d {
+        Mat::from_fn(l, m, |i, j| x[(n + i, j)])
+    } else {
+        Mat::zeros(l, m)
+    };
     Ok((b, d))
 }
 
 /// Weighted LS estimate of C (and D when `estimate_d`) for fixed A and B.
-pub fn fit_c_d(a: &Mat<f64>, b: &Mat<f64>, data: &FrequencyResponse, weights: &[f64], estimate_d: bool) -> Result<(Mat<f64>, Mat<f64>)> {
+pub fn fit_c_d(
+    a: &Mat<f64>,
+    b: &Mat<f64>,
+    data: &FrequencyResponse,
+    weights: &[f64],
+    estimate_d: bool,
+) -> Result<(Mat<f64>, Mat<f64>)> {
     check_weights(data, weights)?;
     let (l, m, n, q) = (data.n_outputs(), data.n_inputs(), a.nrows(), data.len());
     if b.nrows() != n || b.ncols() != m {
-        return Err(IdentError::Dimension(format!("B is {}x{}, expected {n}x{m}", b.nrows(), b.ncols())));
+        return Err(IdentError::Dimension(format!(
+            "B is {}x{}, expected {n}x{m}",
+            b.nrows(),
+            b.ncols()
+        )));
     }
     let nu = n + if estimate_d { m } else { 0 };
     let xb = resolvent_times(a, b, &data.omega);
@@ -138,13 +171,23 @@ pub fn fit_c_d(a: &Mat<f64>, b: &Mat<f64>, data: &FrequencyResponse, weights: &[
     }
     let x = lstsq(&psi, &rhs)?;
     let c = Mat::from_fn(l, n, |i, s| x[(s, i)]);
-    let d = if estimate_d { Mat::from_fn(l, m, |i, j| x[(n + j, i)]) } else { Mat::zeros(l, m) };
+    let d = if estimate_d {
+        Mat::from_fn(l, m, |i, j| x[(n + j, i)])
+    } else {
+        Mat::zeros(l, m)
+    };
     Ok((c, d))
 }
 
 /// Refits B, D then C, D for fixed A, alternating `sweeps` times (each step cannot increase the
 /// weighted error, because each solves its LS problem exactly).
-pub fn refit_bc(model: &StateSpace, data: &FrequencyResponse, weights: &[f64], estimate_d: bool, sweeps: usize) -> Result<StateSpace> {
+pub fn refit_bc(
+    model: &StateSpace,
+    data: &FrequencyResponse,
+    weights: &[f64],
+    estimate_d: bool,
+    sweeps: usize,
+) -> Result<StateSpace> {
     let mut out = model.clone();
     for _ in 0..sweeps.max(1) {
         let (b, d) = fit_b_d(&out.a, &out.c, data, weights, estimate_d)?;

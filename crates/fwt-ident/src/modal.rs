@@ -59,7 +59,10 @@ pub fn real_jordan(model: &StateSpace) -> Result<(StateSpace, Vec<Mode>)> {
     if n == 0 {
         return Ok((model.clone(), Vec::new()));
     }
-    let evd = model.a.eigen().map_err(|e| IdentError::Numerical(format!("eigen-decomposition of A: {e:?}")))?;
+    let evd = model
+        .a
+        .eigen()
+        .map_err(|e| IdentError::Numerical(format!("eigen-decomposition of A: {e:?}")))?;
     let s = evd.S().column_vector();
     let u = evd.U();
     let lam: Vec<C64> = (0..n).map(|i| s[i]).collect();
@@ -80,11 +83,22 @@ pub fn real_jordan(model: &StateSpace) -> Result<(StateSpace, Vec<Mode>)> {
             let target = lam[i].conj();
             let partner = (0..n)
                 .filter(|&j| j != i && !used[j])
-                .min_by(|&a, &b| (lam[a] - target).norm().partial_cmp(&(lam[b] - target).norm()).unwrap())
-                .ok_or_else(|| IdentError::Numerical("unpaired complex eigenvalue of a real matrix".into()))?;
+                .min_by(|&a, &b| {
+                    (lam[a] - target)
+                        .norm()
+                        .partial_cmp(&(lam[b] - target).norm())
+                        .unwrap()
+                })
+                .ok_or_else(|| {
+                    IdentError::Numerical("unpaired complex eigenvalue of a real matrix".into())
+                })?;
             used[i] = true;
             used[partner] = true;
-            let (pos, idx) = if lam[i].im > 0.0 { (lam[i], i) } else { (lam[partner], partner) };
+            let (pos, idx) = if lam[i].im > 0.0 {
+                (lam[i], i)
+            } else {
+                (lam[partner], partner)
+            };
             // Use the average of the pair so the block is exactly a conjugate pair.
             let other = if idx == i { lam[partner] } else { lam[i] };
             let p = C64::new(0.5 * (pos.re + other.re), 0.5 * (pos.im - other.im));
@@ -99,7 +113,9 @@ pub fn real_jordan(model: &StateSpace) -> Result<(StateSpace, Vec<Mode>)> {
     let mut col = 0;
     for &(p, idx) in &reals {
         // Rotate the (possibly complex-phased) eigenvector to be real.
-        let imax = (0..n).max_by(|&x, &y| u[(x, idx)].norm().partial_cmp(&u[(y, idx)].norm()).unwrap()).unwrap();
+        let imax = (0..n)
+            .max_by(|&x, &y| u[(x, idx)].norm().partial_cmp(&u[(y, idx)].norm()).unwrap())
+            .unwrap();
         let ph = u[(imax, idx)].conj() / u[(imax, idx)].norm();
         let v: Vec<f64> = (0..n).map(|r| (u[(r, idx)] * ph).re).collect();
         let nv = v.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -107,7 +123,11 @@ pub fn real_jordan(model: &StateSpace) -> Result<(StateSpace, Vec<Mode>)> {
             t[(r, col)] = v[r] / nv;
         }
         a[(col, col)] = p.re;
-        modes.push(Mode { pole: p, offset: col, size: 1 });
+        modes.push(Mode {
+            pole: p,
+            offset: col,
+            size: 1,
+        });
         col += 1;
     }
     for &(p, idx) in &pairs {
@@ -120,14 +140,20 @@ pub fn real_jordan(model: &StateSpace) -> Result<(StateSpace, Vec<Mode>)> {
         a[(col, col + 1)] = p.im;
         a[(col + 1, col)] = -p.im;
         a[(col + 1, col + 1)] = p.re;
-        modes.push(Mode { pole: p, offset: col, size: 2 });
+        modes.push(Mode {
+            pole: p,
+            offset: col,
+            size: 2,
+        });
         col += 2;
     }
     let lu = t.partial_piv_lu();
     let b = lu.solve(&model.b);
     let c = &model.c * &t;
     if !crate::statespace::all_finite(&b) {
-        return Err(IdentError::Numerical("eigenvector matrix is singular (defective A); real Jordan form undefined".into()));
+        return Err(IdentError::Numerical(
+            "eigenvector matrix is singular (defective A); real Jordan form undefined".into(),
+        ));
     }
     let mut out = model.clone();
     out.a = a;
@@ -172,7 +198,13 @@ pub fn modal_form(model: &StateSpace) -> Result<ModalForm> {
             k += 2;
         }
     }
-    Ok(ModalForm { poles, b, c, d: rj.d.clone(), time_advance: rj.time_advance })
+    Ok(ModalForm {
+        poles,
+        b,
+        c,
+        d: rj.d.clone(),
+        time_advance: rj.time_advance,
+    })
 }
 
 /// Keeps only the modes with `keep[i]` of a model in real Jordan form (rows/columns removed).
@@ -181,7 +213,11 @@ pub fn keep_modes(rj: &StateSpace, modes: &[Mode], keep: &[bool]) -> (StateSpace
     let mut new_modes = Vec::new();
     for (md, &k) in modes.iter().zip(keep) {
         if k {
-            new_modes.push(Mode { pole: md.pole, offset: idx.len(), size: md.size });
+            new_modes.push(Mode {
+                pole: md.pole,
+                offset: idx.len(),
+                size: md.size,
+            });
             idx.extend(md.offset..md.offset + md.size);
         }
     }
@@ -226,7 +262,12 @@ pub struct PostOptions {
 
 impl Default for PostOptions {
     fn default() -> Self {
-        Self { unstable: UnstableRule::Reflect, prune: None, estimate_d: false, refit_sweeps: 2 }
+        Self {
+            unstable: UnstableRule::Reflect,
+            prune: None,
+            estimate_d: false,
+            refit_sweeps: 2,
+        }
     }
 }
 
@@ -244,7 +285,12 @@ pub struct PostResult {
 /// Stability guarantee and pruning (thesis Sec. 2.2.1.1): converts to real Jordan form,
 /// reflects or removes unstable poles, removes lightly damped poles per `prune`, then refits B
 /// and C by least squares against `data` with `weights`. The result is always stable.
-pub fn postprocess(model: &StateSpace, data: &FrequencyResponse, weights: &[f64], opts: &PostOptions) -> Result<PostResult> {
+pub fn postprocess(
+    model: &StateSpace,
+    data: &FrequencyResponse,
+    weights: &[f64],
+    opts: &PostOptions,
+) -> Result<PostResult> {
     let (mut rj, modes) = real_jordan(model)?;
     let mut keep = vec![true; modes.len()];
     let mut unstable_poles = Vec::new();
@@ -272,12 +318,18 @@ pub fn postprocess(model: &StateSpace, data: &FrequencyResponse, weights: &[f64]
         .iter()
         .map(|md| {
             let o = md.offset;
-            Mode { pole: C64::new(rj.a[(o, o)], md.pole.im), ..*md }
+            Mode {
+                pole: C64::new(rj.a[(o, o)], md.pole.im),
+                ..*md
+            }
         })
         .collect();
     if let Some(rule) = opts.prune {
         for (k, md) in modes.iter().enumerate() {
-            if keep[k] && md.damping_ratio() < rule.min_damping_ratio && md.natural_frequency() >= rule.min_frequency {
+            if keep[k]
+                && md.damping_ratio() < rule.min_damping_ratio
+                && md.natural_frequency() >= rule.min_frequency
+            {
                 keep[k] = false;
                 pruned_poles.push(md.pole);
                 changed = true;
@@ -288,5 +340,10 @@ pub fn postprocess(model: &StateSpace, data: &FrequencyResponse, weights: &[f64]
     if changed && opts.refit_sweeps > 0 && out.n_states() > 0 {
         out = refit_bc(&out, data, weights, opts.estimate_d, opts.refit_sweeps)?;
     }
-    Ok(PostResult { model: out, modes, unstable_poles, pruned_poles })
+    Ok(PostResult {
+        model: out,
+        modes,
+        unstable_poles,
+        pruned_poles,
+    })
 }

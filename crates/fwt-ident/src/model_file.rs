@@ -41,19 +41,27 @@ struct ModelFile {
 }
 
 fn rows(m: &Mat<f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows()).map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect()).collect()
+    (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+        .collect()
 }
 
 fn from_rows(r: &[Vec<f64>], ncols_if_empty: usize, name: &str) -> Result<Mat<f64>> {
     let ncols = r.first().map_or(ncols_if_empty, Vec::len);
     if r.iter().any(|row| row.len() != ncols) {
-        return Err(IdentError::Dimension(format!("matrix {name}: rows of different lengths")));
+        return Err(IdentError::Dimension(format!(
+            "matrix {name}: rows of different lengths"
+        )));
     }
     Ok(Mat::from_fn(r.len(), ncols, |i, j| r[i][j]))
 }
 
 /// Writes `model` as a project JSON model file.
-pub fn write_model_json(path: impl AsRef<Path>, model: &StateSpace, description: &str) -> Result<()> {
+pub fn write_model_json(
+    path: impl AsRef<Path>,
+    model: &StateSpace,
+    description: &str,
+) -> Result<()> {
     let path = path.as_ref();
     let f = ModelFile {
         format: FORMAT_TAG.into(),
@@ -66,14 +74,21 @@ pub fn write_model_json(path: impl AsRef<Path>, model: &StateSpace, description:
         c: rows(&model.c),
         d: rows(&model.d),
     };
-    let text = serde_json::to_string_pretty(&f).map_err(|e| IdentError::InvalidInput(e.to_string()))?;
-    std::fs::write(path, text).map_err(|source| IdentError::Io { path: path.to_path_buf(), source })
+    let text =
+        serde_json::to_string_pretty(&f).map_err(|e| IdentError::InvalidInput(e.to_string()))?;
+    std::fs::write(path, text).map_err(|source| IdentError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// Reads a project JSON model file.
 pub fn read_model_json(path: impl AsRef<Path>) -> Result<StateSpace> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| IdentError::Io { path: path.to_path_buf(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| IdentError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
     let f: ModelFile = serde_json::from_str(&text).map_err(|e| IdentError::Parse {
         path: path.to_path_buf(),
         line: e.line(),
@@ -105,7 +120,13 @@ mod tests {
 
     #[test]
     fn json_round_trip_is_exact() {
-        let a = Mat::<f64>::from_fn(3, 3, |i, j| if i == j { -1.0 / (i as f64 + 3.0) } else { 0.1 * j as f64 });
+        let a = Mat::<f64>::from_fn(3, 3, |i, j| {
+            if i == j {
+                -1.0 / (i as f64 + 3.0)
+            } else {
+                0.1 * j as f64
+            }
+        });
         let b = Mat::<f64>::from_fn(3, 2, |i, j| (i * 2 + j) as f64 * std::f64::consts::PI);
         let c = Mat::<f64>::from_fn(2, 3, |i, j| 1e7 / (1.0 + i as f64 + j as f64));
         let d = Mat::<f64>::from_fn(2, 2, |i, j| (i as f64 - j as f64) / 7.0);

@@ -38,7 +38,13 @@ pub struct N4sidOptions {
 impl N4sidOptions {
     /// A strictly proper model of order n, unit weights, default horizon and sampling period.
     pub fn with_order(n: usize) -> Self {
-        Self { order: Order::Fixed(n), weights: None, horizon: None, sampling_period: None, estimate_d: false }
+        Self {
+            order: Order::Fixed(n),
+            weights: None,
+            horizon: None,
+            sampling_period: None,
+            estimate_d: false,
+        }
     }
 }
 
@@ -65,7 +71,10 @@ pub fn n4sid(data: &FrequencyResponse, opts: &N4sidOptions) -> Result<N4sidResul
     let weights = match &opts.weights {
         Some(w) => {
             if w.len() != q || w.iter().any(|x| !x.is_finite() || *x < 0.0) {
-                return Err(IdentError::InvalidInput(format!("{} weights for {q} frequencies (finite, >= 0)", w.len())));
+                return Err(IdentError::InvalidInput(format!(
+                    "{} weights for {q} frequencies (finite, >= 0)",
+                    w.len()
+                )));
             }
             w.clone()
         }
@@ -76,11 +85,16 @@ pub fn n4sid(data: &FrequencyResponse, opts: &N4sidOptions) -> Result<N4sidResul
         Order::FromSingularValues { max, .. } => max,
     };
     if n_req == 0 {
-        return Err(IdentError::InvalidInput("model order must be at least 1".into()));
+        return Err(IdentError::InvalidInput(
+            "model order must be at least 1".into(),
+        ));
     }
     // The LQ needs at least as many columns (2 m q) as rows ((m + l) p).
     let p_max = (2 * m * q) / (m + l);
-    let p = opts.horizon.unwrap_or((2 * n_req).max(n_req + 1)).min(p_max);
+    let p = opts
+        .horizon
+        .unwrap_or((2 * n_req).max(n_req + 1))
+        .min(p_max);
     if p <= n_req || l * (p - 1) < n_req {
         return Err(IdentError::InvalidInput(format!(
             "order {n_req} needs a horizon p > n with l (p - 1) >= n; p = {p} ({q} frequencies, {l} outputs, {m} inputs)"
@@ -89,9 +103,15 @@ pub fn n4sid(data: &FrequencyResponse, opts: &N4sidOptions) -> Result<N4sidResul
     let (wmin, wmax) = (data.omega[0], data.omega[q - 1]);
     let tsp = opts.sampling_period.unwrap_or(2.0 / (wmin * wmax).sqrt());
     if !(tsp.is_finite() && tsp > 0.0) {
-        return Err(IdentError::InvalidInput(format!("sampling period {tsp} must be positive")));
+        return Err(IdentError::InvalidInput(format!(
+            "sampling period {tsp} must be positive"
+        )));
     }
-    let z: Vec<C64> = data.omega.iter().map(|&w| C64::from_polar(1.0, 2.0 * (w * tsp / 2.0).atan())).collect();
+    let z: Vec<C64> = data
+        .omega
+        .iter()
+        .map(|&w| C64::from_polar(1.0, 2.0 * (w * tsp / 2.0).atan()))
+        .collect();
 
     // Rows: [W (m p); G (l p)], columns: Re parts of the m q complex columns, then Im parts.
     let rows = (m + l) * p;
@@ -120,15 +140,33 @@ pub fn n4sid(data: &FrequencyResponse, opts: &N4sidOptions) -> Result<N4sidResul
     let qr = stacked_t.qr();
     let rmat = qr.R();
     // L = Rᵀ; L22 = (R22)ᵀ, the lower-right l p × l p block.
-    let l22 = Mat::<f64>::from_fn(l * p, l * p, |i, j| if j <= i { rmat[(m * p + j, m * p + i)] } else { 0.0 });
-    let svd = l22.thin_svd().map_err(|e| IdentError::Numerical(format!("SVD of the projected data: {e:?}")))?;
-    let sv: Vec<f64> = (0..svd.S().column_vector().nrows()).map(|i| svd.S().column_vector()[i]).collect();
+    let l22 = Mat::<f64>::from_fn(l * p, l * p, |i, j| {
+        if j <= i {
+            rmat[(m * p + j, m * p + i)]
+        } else {
+            0.0
+        }
+    });
+    let svd = l22
+        .thin_svd()
+        .map_err(|e| IdentError::Numerical(format!("SVD of the projected data: {e:?}")))?;
+    let sv: Vec<f64> = (0..svd.S().column_vector().nrows())
+        .map(|i| svd.S().column_vector()[i])
+        .collect();
     let n = match opts.order {
         Order::Fixed(n) => n,
-        Order::FromSingularValues { rel_tol, max } => sv.iter().take(max).filter(|s| **s > rel_tol * sv[0]).count().max(1),
+        Order::FromSingularValues { rel_tol, max } => sv
+            .iter()
+            .take(max)
+            .filter(|s| **s > rel_tol * sv[0])
+            .count()
+            .max(1),
     };
     if n > sv.len() {
-        return Err(IdentError::InvalidInput(format!("order {n} exceeds the rank bound {}", sv.len())));
+        return Err(IdentError::InvalidInput(format!(
+            "order {n} exceeds the rank bound {}",
+            sv.len()
+        )));
     }
     let u = svd.U();
     let obs = Mat::<f64>::from_fn(l * p, n, |i, j| u[(i, j)] * sv[j].sqrt());
@@ -144,9 +182,17 @@ pub fn n4sid(data: &FrequencyResponse, opts: &N4sidOptions) -> Result<N4sidResul
     let a = lu.solve(&(&ad - &ident)) * faer::Scale(2.0 / tsp);
     let c = &cd * lu.solve(&ident) * faer::Scale(2.0 / tsp.sqrt());
     if !crate::statespace::all_finite(&a) || !crate::statespace::all_finite(&c) {
-        return Err(IdentError::Numerical("A_d has an eigenvalue at −1 (bilinear map undefined); change the sampling period".into()));
+        return Err(IdentError::Numerical(
+            "A_d has an eigenvalue at −1 (bilinear map undefined); change the sampling period"
+                .into(),
+        ));
     }
     let (b, d) = fit_b_d(&a, &c, data, &weights, opts.estimate_d)?;
     let model = StateSpace::new(a, b, c, d)?;
-    Ok(N4sidResult { model, singular_values: sv, horizon: p, sampling_period: tsp })
+    Ok(N4sidResult {
+        model,
+        singular_values: sv,
+        horizon: p,
+        sampling_period: tsp,
+    })
 }

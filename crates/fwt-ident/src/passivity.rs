@@ -18,7 +18,9 @@ use crate::frequency::FrequencyResponse;
 use crate::lsfit::resolvent_times;
 use crate::statespace::StateSpace;
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, SupportedConeT};
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, SupportedConeT,
+};
 use faer::{Mat, Side};
 use num_complex::Complex64 as C64;
 
@@ -39,7 +41,11 @@ pub struct PassivityReport {
 impl PassivityReport {
     /// Most negative eigenvalue relative to the largest one (≥ 0 when passive).
     pub fn worst_relative(&self) -> f64 {
-        if self.reference > 0.0 { self.worst_eigenvalue / self.reference } else { self.worst_eigenvalue }
+        if self.reference > 0.0 {
+            self.worst_eigenvalue / self.reference
+        } else {
+            self.worst_eigenvalue
+        }
     }
 }
 
@@ -48,16 +54,22 @@ pub fn log_grid(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     if n < 2 {
         return vec![lo];
     }
-    (0..n).map(|k| lo * (hi / lo).powf(k as f64 / (n - 1) as f64)).collect()
+    (0..n)
+        .map(|k| lo * (hi / lo).powf(k as f64 / (n - 1) as f64))
+        .collect()
 }
 
 fn hermitian_part(k: &Mat<C64>, congruence: Option<&[f64]>) -> Mat<C64> {
     let s = |i: usize| congruence.map_or(1.0, |c| c[i]);
-    Mat::from_fn(k.nrows(), k.ncols(), |i, j| 0.5 * (k[(i, j)] + k[(j, i)].conj()) / (s(i) * s(j)))
+    Mat::from_fn(k.nrows(), k.ncols(), |i, j| {
+        0.5 * (k[(i, j)] + k[(j, i)].conj()) / (s(i) * s(j))
+    })
 }
 
 fn eig_h(h: &Mat<C64>) -> Result<(Vec<f64>, Mat<C64>)> {
-    let e = h.self_adjoint_eigen(Side::Lower).map_err(|e| IdentError::Numerical(format!("Hermitian eigen-decomposition: {e:?}")))?;
+    let e = h
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|e| IdentError::Numerical(format!("Hermitian eigen-decomposition: {e:?}")))?;
     let s = e.S().column_vector();
     Ok(((0..s.nrows()).map(|i| s[i].re).collect(), e.U().to_owned()))
 }
@@ -65,13 +77,22 @@ fn eig_h(h: &Mat<C64>) -> Result<(Vec<f64>, Mat<C64>)> {
 /// Checks passivity of a square model on `grid` (rad/s). `congruence` optionally divides H by
 /// s_i s_j (e.g. the DOF scaling Ku), which does not change the sign of its eigenvalues but
 /// balances translational and rotational entries. `tol` is relative to the largest eigenvalue.
-pub fn check_passivity(model: &StateSpace, grid: &[f64], congruence: Option<&[f64]>, tol: f64) -> Result<PassivityReport> {
+pub fn check_passivity(
+    model: &StateSpace,
+    grid: &[f64],
+    congruence: Option<&[f64]>,
+    tol: f64,
+) -> Result<PassivityReport> {
     if model.n_inputs() != model.n_outputs() {
-        return Err(IdentError::Dimension("passivity needs a square model (velocities -> forces)".into()));
+        return Err(IdentError::Dimension(
+            "passivity needs a square model (velocities -> forces)".into(),
+        ));
     }
     if let Some(c) = congruence {
         if c.len() != model.n_inputs() || c.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
-            return Err(IdentError::InvalidInput("congruence scaling: one positive factor per input".into()));
+            return Err(IdentError::InvalidInput(
+                "congruence scaling: one positive factor per input".into(),
+            ));
         }
     }
     if grid.is_empty() {
@@ -85,7 +106,11 @@ pub fn check_passivity(model: &StateSpace, grid: &[f64], congruence: Option<&[f6
         min_eig.push(ev[0]);
         reference = reference.max(*ev.last().unwrap());
     }
-    let (iw, &worst) = min_eig.iter().enumerate().min_by(|a, b| a.1.partial_cmp(b.1).unwrap()).unwrap();
+    let (iw, &worst) = min_eig
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.partial_cmp(b.1).unwrap())
+        .unwrap();
     Ok(PassivityReport {
         omega: grid.to_vec(),
         passive: worst >= -tol * reference,
@@ -122,11 +147,21 @@ pub struct EnforceResult {
 }
 
 /// Enforces passivity by a minimal correction of C (module documentation). The model must be
-/// square and strictly proper (D = 0; H at infinite frequency is then 0).
-pub fn enforce_passivity(model: &StateSpace, data: &FrequencyResponse, weights: &[f64], opts: &EnforceOptions) -> Result<EnforceResult> {
+/// square and strictly proper (D = 0; H at infinite frequency is then 0). When the QP becomes
+/// infeasible the best model so far is returned and `after.passive` tells whether it passed.
+pub fn enforce_passivity(
+    model: &StateSpace,
+    data: &FrequencyResponse,
+    weights: &[f64],
+    opts: &EnforceOptions,
+) -> Result<EnforceResult> {
     let (l, n) = (model.n_outputs(), model.n_states());
     if weights.len() != data.len() {
-        return Err(IdentError::Dimension(format!("{} weights for {} frequencies", weights.len(), data.len())));
+        return Err(IdentError::Dimension(format!(
+            "{} weights for {} frequencies",
+            weights.len(),
+            data.len()
+        )));
     }
     let cong = opts.congruence.as_deref();
     let before = check_passivity(model, &opts.grid, cong, opts.tol)?;
@@ -156,14 +191,19 @@ pub fn enforce_passivity(model: &StateSpace, data: &FrequencyResponse, weights: 
         let me = &report.min_eigenvalue;
         let mut idx = Vec::new();
         for k in 0..me.len() {
-            let local_min = (k == 0 || me[k] <= me[k - 1]) && (k + 1 == me.len() || me[k] <= me[k + 1]);
+            let local_min =
+                (k == 0 || me[k] <= me[k - 1]) && (k + 1 == me.len() || me[k] <= me[k + 1]);
             if me[k] < target && local_min {
                 idx.extend([k.saturating_sub(1), k, (k + 1).min(me.len() - 1)]);
             }
         }
         idx.sort_unstable();
         idx.dedup();
-        let xs = resolvent_times(&current.a, &current.b, &idx.iter().map(|&k| report.omega[k]).collect::<Vec<_>>());
+        let xs = resolvent_times(
+            &current.a,
+            &current.b,
+            &idx.iter().map(|&k| report.omega[k]).collect::<Vec<_>>(),
+        );
         let new_from = constraints.len();
         for (&k, x) in idx.iter().zip(&xs) {
             let kmat = current.rational_response(report.omega[k]);
@@ -173,8 +213,12 @@ pub fn enforce_passivity(model: &StateSpace, data: &FrequencyResponse, weights: 
                     continue;
                 }
                 // With the congruence S, H_s = S⁻¹ Herm(ΔC X) S⁻¹, so use v' = S⁻¹ v.
-                let v: Vec<C64> = (0..l).map(|i| u[(i, r)] / cong.map_or(1.0, |c| c[i])).collect();
-                let xv: Vec<C64> = (0..n).map(|s| (0..l).map(|j| x[(s, j)] * v[j]).sum()).collect();
+                let v: Vec<C64> = (0..l)
+                    .map(|i| u[(i, r)] / cong.map_or(1.0, |c| c[i]))
+                    .collect();
+                let xv: Vec<C64> = (0..n)
+                    .map(|s| (0..l).map(|j| x[(s, j)] * v[j]).sum())
+                    .collect();
                 let mut a = vec![0.0; l * n];
                 for i in 0..l {
                     for s in 0..n {
@@ -189,7 +233,24 @@ pub fn enforce_passivity(model: &StateSpace, data: &FrequencyResponse, weights: 
         }
         // Older constraints were linearised about an earlier model: drop them, keep the new set.
         let cons: Vec<(Vec<f64>, f64)> = constraints.drain(..).skip(new_from).collect();
-        let delta = solve_qp(&g, gmax, l, n, &cons)?;
+        // If the full set is infeasible (a violating direction that the fixed B cannot reach),
+        // fall back to the single most violated constraint; if even that fails, stop with the
+        // best model so far (the report then says it is not passive).
+        let delta = match solve_qp(&g, gmax, l, n, &cons) {
+            Ok(d) => d,
+            Err(_) => {
+                let worst = cons
+                    .iter()
+                    .cloned()
+                    .max_by(|a, b| a.1.partial_cmp(&b.1).unwrap())
+                    .into_iter()
+                    .collect::<Vec<_>>();
+                match solve_qp(&g, gmax, l, n, &worst) {
+                    Ok(d) => d,
+                    Err(_) => break,
+                }
+            }
+        };
         for i in 0..l {
             for s in 0..n {
                 current.c[(i, s)] += delta[i * n + s];
@@ -218,7 +279,13 @@ pub fn enforce_passivity(model: &StateSpace, data: &FrequencyResponse, weights: 
 }
 
 /// min ½ δᵀ P δ with P = blockdiag(2G, …, 2G) (+ a tiny ridge), s.t. aᵀ δ ≥ b for each constraint.
-fn solve_qp(g: &Mat<f64>, gmax: f64, l: usize, n: usize, cons: &[(Vec<f64>, f64)]) -> Result<Vec<f64>> {
+fn solve_qp(
+    g: &Mat<f64>,
+    gmax: f64,
+    l: usize,
+    n: usize,
+    cons: &[(Vec<f64>, f64)],
+) -> Result<Vec<f64>> {
     let nv = l * n;
     let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
     for blk in 0..l {
@@ -260,10 +327,13 @@ fn solve_qp(g: &Mat<f64>, gmax: f64, l: usize, n: usize, cons: &[(Vec<f64>, f64)
         .presolve_enable(false)
         .build()
         .map_err(|e| IdentError::Numerical(format!("clarabel settings: {e:?}")))?;
-    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings).map_err(|e| IdentError::Numerical(format!("clarabel setup: {e:?}")))?;
+    let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
+        .map_err(|e| IdentError::Numerical(format!("clarabel setup: {e:?}")))?;
     solver.solve();
     match solver.solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(solver.solution.x.clone()),
-        s => Err(IdentError::Numerical(format!("passivity QP not solved: {s:?}"))),
+        s => Err(IdentError::Numerical(format!(
+            "passivity QP not solved: {s:?}"
+        ))),
     }
 }

@@ -44,13 +44,23 @@ impl StateSpace {
     pub fn new(a: Mat<f64>, b: Mat<f64>, c: Mat<f64>, d: Mat<f64>) -> Result<Self> {
         let n = a.nrows();
         if a.ncols() != n {
-            return Err(IdentError::Dimension(format!("A is {}x{}, not square", a.nrows(), a.ncols())));
+            return Err(IdentError::Dimension(format!(
+                "A is {}x{}, not square",
+                a.nrows(),
+                a.ncols()
+            )));
         }
         if b.nrows() != n {
-            return Err(IdentError::Dimension(format!("B has {} rows, A has {n}", b.nrows())));
+            return Err(IdentError::Dimension(format!(
+                "B has {} rows, A has {n}",
+                b.nrows()
+            )));
         }
         if c.ncols() != n {
-            return Err(IdentError::Dimension(format!("C has {} columns, A has {n}", c.ncols())));
+            return Err(IdentError::Dimension(format!(
+                "C has {} columns, A has {n}",
+                c.ncols()
+            )));
         }
         if d.nrows() != c.nrows() || d.ncols() != b.ncols() {
             return Err(IdentError::Dimension(format!(
@@ -63,10 +73,20 @@ impl StateSpace {
         }
         for (name, m) in [("A", &a), ("B", &b), ("C", &c), ("D", &d)] {
             if !all_finite(m) {
-                return Err(IdentError::InvalidInput(format!("matrix {name} has non-finite entries")));
+                return Err(IdentError::InvalidInput(format!(
+                    "matrix {name} has non-finite entries"
+                )));
             }
         }
-        Ok(Self { a, b, c, d, time_advance: 0.0, input_names: Vec::new(), output_names: Vec::new() })
+        Ok(Self {
+            a,
+            b,
+            c,
+            d,
+            time_advance: 0.0,
+            input_names: Vec::new(),
+            output_names: Vec::new(),
+        })
     }
 
     /// A strictly proper model (D = 0).
@@ -84,7 +104,11 @@ impl StateSpace {
     /// The same model with input and output names (checked against the sizes).
     pub fn with_names(mut self, inputs: Vec<String>, outputs: Vec<String>) -> Result<Self> {
         if !inputs.is_empty() && inputs.len() != self.n_inputs() {
-            return Err(IdentError::Dimension(format!("{} input names for {} inputs", inputs.len(), self.n_inputs())));
+            return Err(IdentError::Dimension(format!(
+                "{} input names for {} inputs",
+                inputs.len(),
+                self.n_inputs()
+            )));
         }
         if !outputs.is_empty() && outputs.len() != self.n_outputs() {
             return Err(IdentError::Dimension(format!(
@@ -159,7 +183,9 @@ impl StateSpace {
         if self.n_states() == 0 {
             return Ok(Vec::new());
         }
-        self.a.eigenvalues().map_err(|e| IdentError::Numerical(format!("eigenvalues of A: {e:?}")))
+        self.a
+            .eigenvalues()
+            .map_err(|e| IdentError::Numerical(format!("eigenvalues of A: {e:?}")))
     }
 
     /// True when every pole has a strictly negative real part.
@@ -167,9 +193,9 @@ impl StateSpace {
         Ok(self.poles()?.iter().all(|p| p.re < 0.0))
     }
 
-    /// The model with its inputs multiplied by `ku` and outputs by `kf` element-wise:
-    /// if `self` maps scaled inputs u/ku to scaled outputs y/kf, the result maps u to y
-    /// (the un-scaling of thesis Sec. 2.2.1.1, K = Kf Ku^T).
+    /// Un-scaling (thesis Sec. 2.2.1.1): if `self` fits the scaled response K_ij / (kf_i ku_j),
+    /// the result fits K = diag(kf) K_s diag(ku), i.e. B ← B diag(ku), C ← diag(kf) C,
+    /// D ← diag(kf) D diag(ku) ("velocities and forces scaled back by multiplying Ku and Kf").
     pub fn unscaled(&self, kf: &[f64], ku: &[f64]) -> Result<Self> {
         if kf.len() != self.n_outputs() || ku.len() != self.n_inputs() {
             return Err(IdentError::Dimension(format!(
@@ -181,10 +207,9 @@ impl StateSpace {
             )));
         }
         let mut out = self.clone();
-        // y = kf ∘ ŷ and û = u / ku, so B ← B diag(1/ku), C ← diag(kf) C, D ← diag(kf) D diag(1/ku).
         for j in 0..self.n_inputs() {
             for i in 0..self.n_states() {
-                out.b[(i, j)] /= ku[j];
+                out.b[(i, j)] *= ku[j];
             }
         }
         for i in 0..self.n_outputs() {
@@ -192,7 +217,7 @@ impl StateSpace {
                 out.c[(i, q)] *= kf[i];
             }
             for j in 0..self.n_inputs() {
-                out.d[(i, j)] *= kf[i] / ku[j];
+                out.d[(i, j)] *= kf[i] * ku[j];
             }
         }
         Ok(out)
@@ -202,14 +227,20 @@ impl StateSpace {
     pub fn transformed(&self, t: &Mat<f64>) -> Result<Self> {
         let n = self.n_states();
         if t.nrows() != n || t.ncols() != n {
-            return Err(IdentError::Dimension(format!("transformation is {}x{}, need {n}x{n}", t.nrows(), t.ncols())));
+            return Err(IdentError::Dimension(format!(
+                "transformation is {}x{}, need {n}x{n}",
+                t.nrows(),
+                t.ncols()
+            )));
         }
         let lu = t.partial_piv_lu();
         let a = lu.solve(&(&self.a * t));
         let b = lu.solve(&self.b);
         let c = &self.c * t;
         if !all_finite(&a) || !all_finite(&b) {
-            return Err(IdentError::Numerical("singular state transformation".into()));
+            return Err(IdentError::Numerical(
+                "singular state transformation".into(),
+            ));
         }
         let mut out = self.clone();
         out.a = a;
@@ -224,3 +255,24 @@ pub(crate) fn all_finite(m: &Mat<f64>) -> bool {
 }
 
 use faer::linalg::solvers::Solve;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unscaled_model_reproduces_the_unscaled_response() {
+        let a = Mat::from_fn(2, 2, |i, j| [[-0.3, 1.0], [-1.0, -0.3]][i][j]);
+        let b = Mat::from_fn(2, 2, |i, j| [[1.0, 0.5], [0.2, -1.0]][i][j]);
+        let c = Mat::from_fn(2, 2, |i, j| [[0.7, 0.1], [-0.4, 2.0]][i][j]);
+        let scaled = StateSpace::strictly_proper(a, b, c).unwrap();
+        let (kf, ku) = ([3.0, 20.0], [2.0, 0.1]);
+        let full = scaled.unscaled(&kf, &ku).unwrap();
+        let (ks, k) = (scaled.freq_response(0.7), full.freq_response(0.7));
+        for i in 0..2 {
+            for j in 0..2 {
+                assert!((k[(i, j)] - ks[(i, j)] * kf[i] * ku[j]).norm() < 1e-12);
+            }
+        }
+    }
+}

@@ -1,7 +1,9 @@
 //! Real Jordan/modal forms, stabilisation, pruning and passivity enforcement.
 
 use faer::Mat;
-use fwt_ident::modal::{PostOptions, PruneRule, UnstableRule, modal_form, postprocess, real_jordan};
+use fwt_ident::modal::{
+    PostOptions, PruneRule, UnstableRule, modal_form, postprocess, real_jordan,
+};
 use fwt_ident::passivity::{EnforceOptions, check_passivity, enforce_passivity, log_grid};
 use fwt_ident::{FrequencyResponse, StateSpace};
 use num_complex::Complex64 as C64;
@@ -48,8 +50,19 @@ fn grid() -> Vec<f64> {
 
 #[test]
 fn real_jordan_and_modal_forms_keep_the_response_and_have_the_thesis_block_structure() {
-    let sys = oscillators(&[0.5, 1.3, 2.2], &[0.1, 0.2, 0.05], &[vec![1.0, 0.3], vec![-0.5, 2.0], vec![0.7, 0.7]], 2);
-    let t = Mat::<f64>::from_fn(6, 6, |i, j| if i == j { 2.0 } else { 0.1 * (i as f64 - 2.0 * j as f64).sin() });
+    let sys = oscillators(
+        &[0.5, 1.3, 2.2],
+        &[0.1, 0.2, 0.05],
+        &[vec![1.0, 0.3], vec![-0.5, 2.0], vec![0.7, 0.7]],
+        2,
+    );
+    let t = Mat::<f64>::from_fn(6, 6, |i, j| {
+        if i == j {
+            2.0
+        } else {
+            0.1 * (i as f64 - 2.0 * j as f64).sin()
+        }
+    });
     let mixed = sys.transformed(&t).unwrap();
     let (rj, modes) = real_jordan(&mixed).unwrap();
     assert!(max_rel_diff(&sys, &rj, &grid()) < 1e-12);
@@ -73,7 +86,9 @@ fn real_jordan_and_modal_forms_keep_the_response_and_have_the_thesis_block_struc
         let k = sys.freq_response(w);
         for i in 0..2 {
             for j in 0..2 {
-                let s: C64 = (0..mf.poles.len()).map(|q| mf.c[(i, q)] * mf.b[(q, j)] / (C64::new(0.0, w) - mf.poles[q])).sum();
+                let s: C64 = (0..mf.poles.len())
+                    .map(|q| mf.c[(i, q)] * mf.b[(q, j)] / (C64::new(0.0, w) - mf.poles[q]))
+                    .sum();
                 assert!((s - k[(i, j)]).norm() < 1e-12 * k[(i, j)].norm().max(1.0));
             }
         }
@@ -90,11 +105,23 @@ fn unstable_poles_are_reflected_or_removed_and_the_fit_is_restored() {
     bad.a[(3, 3)] = -bad.a[(3, 3)];
     assert!(!bad.is_stable().unwrap());
     for rule in [UnstableRule::Reflect, UnstableRule::Remove] {
-        let post = postprocess(&bad, &data, &w, &PostOptions { unstable: rule, ..PostOptions::default() }).unwrap();
+        let post = postprocess(
+            &bad,
+            &data,
+            &w,
+            &PostOptions {
+                unstable: rule,
+                ..PostOptions::default()
+            },
+        )
+        .unwrap();
         assert!(post.model.is_stable().unwrap());
         assert_eq!(post.unstable_poles.len(), 1);
         let err = max_rel_diff(&truth, &post.model, &grid());
-        eprintln!("{rule:?}: states {}, max response error {err:.2e}", post.model.n_states());
+        eprintln!(
+            "{rule:?}: states {}, max response error {err:.2e}",
+            post.model.n_states()
+        );
         match rule {
             // Reflection gives back exactly the true pole, and the LS refit the true residues.
             UnstableRule::Reflect => assert!(err < 1e-9, "{err}"),
@@ -106,12 +133,41 @@ fn unstable_poles_are_reflected_or_removed_and_the_fit_is_restored() {
 
 #[test]
 fn pruning_removes_only_lightly_damped_modes_above_the_protected_frequency() {
-    let sys = oscillators(&[0.5, 1.1, 2.8], &[0.2, 0.02, 0.01], &[vec![1.0], vec![0.2], vec![0.05]], 1);
+    let sys = oscillators(
+        &[0.5, 1.1, 2.8],
+        &[0.2, 0.02, 0.01],
+        &[vec![1.0], vec![0.2], vec![0.05]],
+        1,
+    );
     let data = FrequencyResponse::from_model(&sys, &grid()).unwrap();
     let w = vec![1.0; data.len()];
-    let thesis = postprocess(&sys, &data, &w, &PostOptions { prune: Some(PruneRule { min_damping_ratio: 0.05, min_frequency: 0.0 }), ..PostOptions::default() }).unwrap();
+    let thesis = postprocess(
+        &sys,
+        &data,
+        &w,
+        &PostOptions {
+            prune: Some(PruneRule {
+                min_damping_ratio: 0.05,
+                min_frequency: 0.0,
+            }),
+            ..PostOptions::default()
+        },
+    )
+    .unwrap();
     assert_eq!(thesis.pruned_poles.len(), 2);
-    let protected = postprocess(&sys, &data, &w, &PostOptions { prune: Some(PruneRule { min_damping_ratio: 0.05, min_frequency: 2.5 }), ..PostOptions::default() }).unwrap();
+    let protected = postprocess(
+        &sys,
+        &data,
+        &w,
+        &PostOptions {
+            prune: Some(PruneRule {
+                min_damping_ratio: 0.05,
+                min_frequency: 2.5,
+            }),
+            ..PostOptions::default()
+        },
+    )
+    .unwrap();
     assert_eq!(protected.pruned_poles.len(), 1);
     assert!((protected.pruned_poles[0].norm() - 2.8).abs() < 1e-9);
 }
@@ -120,7 +176,12 @@ fn pruning_removes_only_lightly_damped_modes_above_the_protected_frequency() {
 fn passivity_violation_is_detected_and_removed_by_a_small_correction() {
     // Two positive-real modes on the diagonal, plus a weak mode with a negative residue in the
     // (1,1) entry at 3 rad/s: Re K11 < 0 near 3 rad/s.
-    let good = oscillators(&[0.8, 1.6], &[0.3, 0.25], &[vec![1.0, 0.0], vec![0.0, 1.0]], 2);
+    let good = oscillators(
+        &[0.8, 1.6],
+        &[0.3, 0.25],
+        &[vec![1.0, 0.0], vec![0.0, 1.0]],
+        2,
+    );
     let mut bad = good.clone();
     let n = bad.n_states();
     let (wn, z, eps) = (3.0f64, 0.1f64, -0.08f64);
@@ -143,13 +204,27 @@ fn passivity_violation_is_detected_and_removed_by_a_small_correction() {
     c[(0, n + 1)] = eps;
     bad = StateSpace::strictly_proper(a, b, c).unwrap();
     let check_grid = log_grid(0.01, 100.0, 800);
-    assert!(check_passivity(&good, &check_grid, None, 1e-9).unwrap().passive);
+    assert!(
+        check_passivity(&good, &check_grid, None, 1e-9)
+            .unwrap()
+            .passive
+    );
     let r = check_passivity(&bad, &check_grid, None, 1e-9).unwrap();
     assert!(!r.passive);
-    assert!((r.worst_omega - 3.0).abs() < 0.3, "worst at {}", r.worst_omega);
+    assert!(
+        (r.worst_omega - 3.0).abs() < 0.3,
+        "worst at {}",
+        r.worst_omega
+    );
     let data = FrequencyResponse::from_model(&bad, &grid()).unwrap();
     let w = vec![1.0; data.len()];
-    let opts = EnforceOptions { grid: check_grid.clone(), congruence: None, margin: 1e-6, tol: 1e-9, max_iterations: 20 };
+    let opts = EnforceOptions {
+        grid: check_grid.clone(),
+        congruence: None,
+        margin: 1e-6,
+        tol: 1e-9,
+        max_iterations: 20,
+    };
     let e = enforce_passivity(&bad, &data, &w, &opts).unwrap();
     eprintln!(
         "worst λ before {:.3e} at {:.2} rad/s, after {:.3e}; {} iterations; response change {:.2e}",

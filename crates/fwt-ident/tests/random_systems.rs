@@ -55,7 +55,15 @@ fn grid() -> Vec<f64> {
 
 /// Largest relative distance from each true pole to the nearest identified pole.
 fn pole_error(truth: &[C64], est: &[C64]) -> f64 {
-    truth.iter().map(|p| est.iter().map(|e| (e - p).norm()).fold(f64::INFINITY, f64::min) / p.norm()).fold(0.0, f64::max)
+    truth
+        .iter()
+        .map(|p| {
+            est.iter()
+                .map(|e| (e - p).norm())
+                .fold(f64::INFINITY, f64::min)
+                / p.norm()
+        })
+        .fold(0.0, f64::max)
 }
 
 /// max |K̂ − K| / max |K| over all frequencies and entries.
@@ -109,7 +117,10 @@ fn one_percent_noise_gives_errors_of_the_order_of_the_noise() {
                 .iter()
                 .map(|k| {
                     Mat::from_fn(io, io, |i, j| {
-                        let (a, b): (f64, f64) = (StandardNormal.sample(&mut rng), StandardNormal.sample(&mut rng));
+                        let (a, b): (f64, f64) = (
+                            StandardNormal.sample(&mut rng),
+                            StandardNormal.sample(&mut rng),
+                        );
                         k[(i, j)] * (1.0 + 0.01 * C64::new(a, b) / 2f64.sqrt())
                     })
                 })
@@ -117,11 +128,28 @@ fn one_percent_noise_gives_errors_of_the_order_of_the_noise() {
             let data = FrequencyResponse::new(clean.omega.clone(), noisy).unwrap();
             let id = n4sid(&data, &N4sidOptions::with_order(n)).unwrap();
             let raw_re = response_error(&clean, &id.model);
-            let post = postprocess(&id.model, &data, &vec![1.0; data.len()], &PostOptions { prune: Some(PruneRule { min_damping_ratio: 0.02, min_frequency: 0.0 }), ..PostOptions::default() }).unwrap();
+            let post = postprocess(
+                &id.model,
+                &data,
+                &vec![1.0; data.len()],
+                &PostOptions {
+                    prune: Some(PruneRule {
+                        min_damping_ratio: 0.02,
+                        min_frequency: 0.0,
+                    }),
+                    ..PostOptions::default()
+                },
+            )
+            .unwrap();
             let pe = pole_error(&poles, &post.model.poles().unwrap());
             let re = response_error(&clean, &post.model);
-            eprintln!("unstable poles {:?}, pruned {:?}, raw response error {raw_re:.2e}", post.unstable_poles, post.pruned_poles);
-            eprintln!("1% noise, io {io} n {n:2}: pole error {pe:.2e}, response error vs clean {re:.2e}");
+            eprintln!(
+                "unstable poles {:?}, pruned {:?}, raw response error {raw_re:.2e}",
+                post.unstable_poles, post.pruned_poles
+            );
+            eprintln!(
+                "1% noise, io {io} n {n:2}: pole error {pe:.2e}, response error vs clean {re:.2e}"
+            );
             // Up to order 16 the fit averages the noise out: the error against the clean response
             // stays of the order of the noise level. At order 20 (10 resonances in 0.15-3.5 rad/s)
             // the smallest singular values reach the noise floor and a low-frequency mode can be

@@ -180,17 +180,39 @@ pub fn solve(vx: f64, vy: f64, theta: f64, sec: &SectionSpec, polar: &Polar, opt
         if r.abs() < opt.skip_tolerance {
             return finish(g, true);
         }
-        // local bracket within the same half-plane (phi = 0 and +-pi are singular)
-        let d = 0.03;
+        // secant iterations from the previous angle, within its half-plane (phi = 0 and +-pi are
+        // singular); a sign change met on the way is handed to Brent's method
         let (lo_lim, hi_lim) = if g > 0.0 { (EPS_PHI, PI - EPS_PHI) } else { (-PI + EPS_PHI, -EPS_PHI) };
-        let (lo, hi) = ((g - d).max(lo_lim), (g + d).min(hi_lim));
-        let (rl, rh) = (eval(lo), eval(hi));
-        if rl.is_finite() && rh.is_finite() && rl * rh < 0.0 {
-            // which side of g holds the root
-            let (a, b, fa, fb) = if rl * r < 0.0 { (lo, g, rl, r) } else { (g, hi, r, rh) };
-            if let Some(phi) = brent(&eval, a, b, fa, fb) {
-                return finish(phi, false);
+        let (mut p0, mut r0) = (g, r);
+        let mut p1 = (g + 1e-4).min(hi_lim);
+        if p1 == g {
+            p1 = g - 1e-4;
+        }
+        let mut r1 = eval(p1);
+        for _ in 0..10 {
+            if !r1.is_finite() {
+                break;
             }
+            if r1.abs() < 1e-11 {
+                return finish(p1, false);
+            }
+            if r0 * r1 < 0.0 {
+                let (a, b, fa, fb) = if p0 < p1 { (p0, p1, r0, r1) } else { (p1, p0, r1, r0) };
+                if let Some(phi) = brent(&eval, a, b, fa, fb) {
+                    return finish(phi, false);
+                }
+                break;
+            }
+            if r1 == r0 {
+                break;
+            }
+            let p2 = p1 - r1 * (p1 - p0) / (r1 - r0);
+            if !(p2 > lo_lim && p2 < hi_lim) || (p2 - g).abs() > 0.2 {
+                break;
+            }
+            (p0, r0) = (p1, r1);
+            p1 = p2;
+            r1 = eval(p1);
         }
     }
     let q1 = (EPS_PHI, FRAC_PI_2);

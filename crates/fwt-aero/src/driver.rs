@@ -86,7 +86,7 @@ impl DriverCase {
         let omega = omega_b + xh * self.rotor_speed;
         let hub_rot = shaft * Rotation3::from_axis_angle(&Vector3::x_axis(), azimuth).matrix();
         let mut flat = vec![0.0; MOTION_LEN * (1 + nb * ns) + nb];
-        RigidMotion { position: hub_pos, orientation: UnitQuaternion::from_matrix(&hub_rot), velocity: hub_vel, angular_velocity: omega, ..Default::default() }
+        RigidMotion { position: hub_pos, orientation: UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(hub_rot)), velocity: hub_vel, angular_velocity: omega, ..Default::default() }
             .write(&mut flat[..MOTION_LEN]);
         for b in 0..nb {
             let psi = azimuth + 2.0 * PI * b as f64 / nb as f64;
@@ -96,7 +96,7 @@ impl DriverCase {
             let te = radial.cross(&xh).normalize();
             let upwind = span.cross(&te);
             let frame = Matrix3::from_columns(&[te, upwind, span]);
-            let q = UnitQuaternion::from_matrix(&frame);
+            let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(frame));
             for k in 0..ns {
                 let p = hub_pos + span * model.radius(k);
                 let v = hub_vel + omega.cross(&(p - hub_pos));

@@ -30,12 +30,36 @@ pub struct AeroOptions {
     pub use_cm: bool,
     /// Air density (kg/m^3).
     pub air_density: f64,
+    /// With dynamic inflow on: solve the quasi-steady induction once per time step (at the
+    /// converged state, [`RotorModel::update_quasi_steady`]) and hold it as the input of the
+    /// dynamic-inflow filter over the next step, as AeroDyn's DBEMT does, instead of solving it
+    /// at every evaluation. The hold delays an input of filters with time constants of seconds
+    /// by one step.
+    pub hold_quasi_steady: bool,
 }
 
 impl Default for AeroOptions {
     fn default() -> Self {
-        AeroOptions { bem: BemOptions::default(), dynamic_inflow: true, dynamic_stall: true, skewed_wake: true, use_cm: true, air_density: 1.225 }
+        AeroOptions {
+            bem: BemOptions::default(),
+            dynamic_inflow: true,
+            dynamic_stall: true,
+            skewed_wake: true,
+            use_cm: true,
+            air_density: 1.225,
+            hold_quasi_steady: true,
+        }
     }
+}
+
+/// Quasi-steady induction held over a step.
+#[derive(Clone, Debug, PartialEq)]
+struct HeldInduction {
+    u_qs: Vec<f64>,
+    v_qs: Vec<f64>,
+    phi_qs: Vec<f64>,
+    converged: Vec<bool>,
+    mean_a: f64,
 }
 
 /// Motion of one section: position, the section axes (earth components) and velocity.
@@ -140,6 +164,7 @@ pub struct RotorModel {
     sections: Vec<SectionSpec>,
     /// Committed quasi-steady inflow angles, one per node (the starting point of the next solve).
     prev_phi: Vec<Option<f64>>,
+    held: Option<HeldInduction>,
 }
 
 impl RotorModel {
@@ -156,7 +181,7 @@ impl RotorModel {
             .map(|s| SectionSpec { r: def.hub_radius + s.span, chord: s.chord, n_blades: def.n_blades as f64, hub_radius: def.hub_radius, tip_radius: tip })
             .collect();
         let n = def.n_blades * def.blade.stations.len();
-        Ok(RotorModel { def, opt, sections, prev_phi: vec![None; n] })
+        Ok(RotorModel { def, opt, sections, prev_phi: vec![None; n], held: None })
     }
 
     /// Stations per blade.
@@ -192,9 +217,9 @@ impl RotorModel {
         Ok(())
     }
 
-    /// Quasi-steady part: per section relative velocity and (skew-corrected) quasi-steady
-    /// induction, and the disk quantities.
-    fn quasi_steady(&self, kin: &RotorKinematics, wind: &[Vector3<f64>]) -> (Vec<SectionResult>, f64, f64, f64) {
+    /// Relative velocities per section and the disk quantities (`disk_speed`, `skew`, unit
+    /// in-plane direction of the rotor-averaged relative wind).
+    fn relative_flow(&self, kin: &RotorKinematics, wind: &[Vector3<f64>]) -> (Vec<SectionResult>, f64, f64, Vector3<f64>) {
         let ns = self.stations();
         let n = self.n_nodes();
         let xh = kin.shaft_axis;
@@ -213,15 +238,20 @@ impl RotorModel {
         let skew = v_disk.cross(&xh).norm().atan2(disk_speed);
         let in_plane = v_disk - xh * disk_speed;
         let in_plane_dir = if in_plane.norm() > 1e-9 { in_plane / in_plane.norm() } else { Vector3::zeros() };
+        (out, disk_speed, skew, in_plane_dir)
+    }
+
+    /// Quasi-steady induction (skew-corrected) of every section; returns the mean axial induction.
+    fn solve_induction(&self, kin: &RotorKinematics, out: &mut [SectionResult], disk_speed: f64, skew: f64, in_plane_dir: &Vector3<f64>) -> f64 {
+        let ns = self.stations();
+        let xh = kin.shaft_axis;
         let tip = self.def.tip_radius();
-        // quasi-steady solve
         let mut sum_ar = 0.0;
         let mut sum_r = 0.0;
-        for i in 0..n {
+        for (i, o) in out.iter_mut().enumerate() {
             let k = i % ns;
             let sec = &self.sections[k];
             let polar = &self.def.airfoils[self.def.blade.stations[k].airfoil];
-            let o = &mut out[i];
             let q = bem::solve(o.vx, o.vy, o.theta, sec, polar, &self.opt.bem, self.prev_phi[i]);
             o.phi_qs = q.phi;
             o.u_qs = q.u;
@@ -235,13 +265,37 @@ impl RotorModel {
             if self.opt.skewed_wake && skew > 1e-9 && disk_speed > 0.0 && q.converged && q.a.abs() < 1.0 {
                 let s = &kin.sections[i];
                 let radial = s.z - xh * s.z.dot(&xh);
-                let cos_psi = if radial.norm() > 1e-12 { radial.dot(&in_plane_dir) / radial.norm() } else { 0.0 };
+                let cos_psi = if radial.norm() > 1e-12 { radial.dot(in_plane_dir) / radial.norm() } else { 0.0 };
                 let chi = ((0.6 * q.a + 1.0) * skew).min(0.5 * PI - 1e-3);
                 o.u_qs *= 1.0 + SKEW_FACTOR * (sec.r / tip) * (chi / 2.0).tan() * cos_psi;
             }
         }
-        let mean_a = if sum_r > 0.0 { sum_ar / sum_r } else { 0.0 };
+        if sum_r > 0.0 { sum_ar / sum_r } else { 0.0 }
+    }
+
+    fn quasi_steady(&self, kin: &RotorKinematics, wind: &[Vector3<f64>]) -> (Vec<SectionResult>, f64, f64, f64) {
+        let (mut out, disk_speed, skew, dir) = self.relative_flow(kin, wind);
+        let mean_a = self.solve_induction(kin, &mut out, disk_speed, skew, &dir);
         (out, disk_speed, skew, mean_a)
+    }
+
+    /// Solves the quasi-steady induction at converged inputs: commits the inflow angles as the
+    /// next starting point and, with [`AeroOptions::hold_quasi_steady`], holds the induction as
+    /// the dynamic-inflow input until the next update.
+    pub fn update_quasi_steady(&mut self, kin: &RotorKinematics, wind: &[Vector3<f64>]) -> Result<(), AeroError> {
+        self.check(kin, wind, &vec![0.0; self.n_states()])?;
+        let (secs, _, _, mean_a) = self.quasi_steady(kin, wind);
+        for (p, s) in self.prev_phi.iter_mut().zip(&secs) {
+            *p = s.converged.then_some(s.phi_qs);
+        }
+        self.held = Some(HeldInduction {
+            u_qs: secs.iter().map(|s| s.u_qs).collect(),
+            v_qs: secs.iter().map(|s| s.v_qs).collect(),
+            phi_qs: secs.iter().map(|s| s.phi_qs).collect(),
+            converged: secs.iter().map(|s| s.converged).collect(),
+            mean_a,
+        });
+        Ok(())
     }
 
     /// Evaluates the rotor at states `x` (see [`STATES_PER_NODE`]).
@@ -249,7 +303,16 @@ impl RotorModel {
         self.check(kin, wind, x)?;
         let ns = self.stations();
         let n = self.n_nodes();
-        let (mut secs, disk_speed, skew, mean_a) = self.quasi_steady(kin, wind);
+        let (mut secs, disk_speed, skew, mean_a) = match &self.held {
+            Some(h) if self.opt.hold_quasi_steady && self.opt.dynamic_inflow => {
+                let (mut secs, disk_speed, skew, _) = self.relative_flow(kin, wind);
+                for (i, o) in secs.iter_mut().enumerate() {
+                    (o.u_qs, o.v_qs, o.phi_qs, o.converged) = (h.u_qs[i], h.v_qs[i], h.phi_qs[i], h.converged[i]);
+                }
+                (secs, disk_speed, skew, h.mean_a)
+            }
+            _ => self.quasi_steady(kin, wind),
+        };
         let tip = self.def.tip_radius();
         let rho = self.opt.air_density;
         let tau1 = 1.1 / (1.0 - 1.3 * mean_a.clamp(0.0, 0.5)) * tip / disk_speed.abs().max(1.0);
@@ -379,9 +442,10 @@ impl RotorModel {
         }
     }
 
-    /// Forgets the committed inflow angles (the next solves start from the quadrant scan).
+    /// Forgets the committed inflow angles and the held induction.
     pub fn reset_history(&mut self) {
         self.prev_phi.iter_mut().for_each(|p| *p = None);
+        self.held = None;
     }
 }
 

@@ -120,7 +120,10 @@ impl AeroSubsystem {
         check_inputs(inputs)?;
         let kin = self.kinematics(inputs);
         let wind = self.wind_at(t, &kin);
+        self.model.reset_history();
         let x = self.model.equilibrium_states(&kin, &wind).map_err(|e| SubsystemError::Failed(e.to_string()))?;
+        self.model.update_quasi_steady(&kin, &wind).map_err(|e| SubsystemError::Failed(e.to_string()))?;
+        self.cache = None;
         self.initial_x = Some(x);
         Ok(())
     }
@@ -210,8 +213,12 @@ impl Subsystem for AeroSubsystem {
         Ok(())
     }
     fn end_step(&mut self, state: &StateView, inputs: PortValues) -> Result<(), SubsystemError> {
-        let r = self.evaluate(state.t, state.x, &inputs)?.clone();
-        self.model.commit(&r);
+        check_inputs(&inputs)?;
+        let kin = self.kinematics(&inputs);
+        let wind = self.wind_at(state.t, &kin);
+        self.model.update_quasi_steady(&kin, &wind).map_err(|e| SubsystemError::Failed(e.to_string()))?;
+        // the held induction changed: evaluations at the same (t, x, u) differ now
+        self.cache = None;
         Ok(())
     }
     fn channels(&self) -> &[ChannelSpec] {

@@ -252,6 +252,8 @@ impl DisconLibrary {
         let end = self.message.iter().position(|&c| c == 0).unwrap_or(MESSAGE_LEN);
         let msg = String::from_utf8_lossy(&self.message[..end]).trim().to_string();
         if fail < 0 {
+            // A failed Bladed controller is in an undefined state: never call it again.
+            self.finished = true;
             return Err(ControlError::ControllerFailed { path: self.config.library.clone(), time, status: fail, message: msg });
         }
         self.last_warning = (fail > 0).then_some(msg);

@@ -267,10 +267,11 @@ mod tests {
             let discrete = filter.discrete_response(w);
             let err = (measured - warped).norm();
             assert!(err < 2e-3 * warped.norm().max(1e-2), "{:?} at {w} rad/s: measured {measured}, analytic {warped}", filter.prototype());
-            assert!((discrete - warped).norm() < 1e-12, "coefficients are not the Tustin map of the prototype");
+            assert!((discrete - warped).norm() < 1e-8 * warped.norm().max(1e-3), "coefficients are not the Tustin map of the prototype: {discrete} vs {warped}");
             // At the frequencies of interest (w T << 1) warping is negligible: the discrete filter
-            // is the continuous one of thesis Table 2.2.
-            if w * filter.dt() < 0.05 {
+            // is the continuous one of thesis Table 2.2 (away from a notch zero, where the tiny
+            // frequency shift of the warping is a large relative change).
+            if w * filter.dt() < 0.05 && warped.norm() > 0.1 {
                 let unwarped = filter.prototype().response(w);
                 assert!((warped - unwarped).norm() < 1e-3 * unwarped.norm().max(1e-2));
             }

@@ -10,6 +10,7 @@ pub mod params;
 pub mod performance;
 pub mod replay;
 pub mod rosco;
+pub mod subsystem;
 
 pub use controller::{Controller, ControllerCommands, ControllerInputs, Diagnostic};
 pub use discon::{DisconConfig, DisconLibrary, find_rosco_library};
@@ -17,3 +18,4 @@ pub use error::ControlError;
 pub use params::{ParameterFile, RoscoParameters};
 pub use performance::RotorPerformance;
 pub use rosco::{FloatingFeedbackSignal, Rosco, TorqueRegion};
+pub use subsystem::ControllerSubsystem;

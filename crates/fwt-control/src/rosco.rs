@@ -172,6 +172,7 @@ impl Rosco {
     /// rotor-performance file is read when the wind-speed estimator needs it.
     pub fn from_file(path: &Path, dt: f64) -> Result<Self, ControlError> {
         let (p, file) = RoscoParameters::read(path)?;
+        check_supported(&p, &file)?;
         let perf = if p.WE_Mode > 0 {
             let [n_pitch, n_tsr] = p.PerfTableSize;
             Some(RotorPerformance::read(&p.performance_file(path), n_pitch, n_tsr)?)

@@ -1,0 +1,60 @@
+//! Shared helpers of the integration tests.
+#![allow(dead_code)]
+use fwt_control::drivetrain::{ClosedLoopSample, Drivetrain};
+use fwt_control::{Controller, ControllerInputs, RoscoParameters, RotorPerformance};
+use std::path::PathBuf;
+
+pub fn cases() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../cases/nrel5mw")
+}
+
+/// `control_replay_DISCON.IN` (ROSCO NREL 5-MW example, floating feedback off) or the FlOn one.
+pub fn discon(floating: bool) -> PathBuf {
+    cases().join(if floating { "control_replay_DISCON_FlOn.IN" } else { "control_replay_DISCON.IN" })
+}
+
+pub fn plant(discon_in: &std::path::Path) -> (Drivetrain, RoscoParameters) {
+    let (p, _) = RoscoParameters::read(discon_in).expect("DISCON.IN");
+    let perf = RotorPerformance::read(&p.performance_file(discon_in), p.PerfTableSize[0], p.PerfTableSize[1]).expect("Cp table");
+    (Drivetrain::from_rosco(&p, perf), p)
+}
+
+/// Closed loop at constant wind from rotor speed `omega0`.
+pub fn steady_run(c: &mut dyn Controller, plant: &Drivetrain, wind: f64, omega0: f64, duration: f64) -> Vec<ClosedLoopSample> {
+    plant.run(c, omega0, 0.0, duration, 2, &|_| wind, &|_, _| {}).expect("closed loop")
+}
+
+pub fn mean<F: Fn(&ClosedLoopSample) -> f64>(log: &[ClosedLoopSample], from_time: f64, f: F) -> f64 {
+    let sel: Vec<f64> = log.iter().filter(|s| s.inputs.time >= from_time).map(f).collect();
+    sel.iter().sum::<f64>() / sel.len() as f64
+}
+
+pub fn pitch(s: &ClosedLoopSample) -> f64 {
+    s.commands.blade_pitch[0]
+}
+
+pub fn electrical_power(s: &ClosedLoopSample) -> f64 {
+    s.inputs.electrical_power
+}
+
+pub fn rounded_f32(u: &ControllerInputs) -> ControllerInputs {
+    let r = |x: f64| f64::from(x as f32);
+    ControllerInputs {
+        time: r(u.time),
+        generator_speed: r(u.generator_speed),
+        rotor_speed: r(u.rotor_speed),
+        generator_torque: r(u.generator_torque),
+        electrical_power: r(u.electrical_power),
+        blade_pitch: u.blade_pitch.map(r),
+        hub_wind_speed: r(u.hub_wind_speed),
+        nacelle_vane: r(u.nacelle_vane),
+        nacelle_heading: r(u.nacelle_heading),
+        tower_top_fa_acceleration: r(u.tower_top_fa_acceleration),
+        tower_top_ss_acceleration: r(u.tower_top_ss_acceleration),
+        nacelle_fa_angular_acceleration: r(u.nacelle_fa_angular_acceleration),
+        platform_pitch_rate: r(u.platform_pitch_rate),
+        azimuth: r(u.azimuth),
+    }
+}
+
+pub const RPM: f64 = std::f64::consts::PI / 30.0;

@@ -13,7 +13,7 @@ fn main() {
     let s = Section::rectangle(40.0, 10.0, -4.0 + 0.281768, [0.0, -0.281768]).unwrap();
     let w = s.wetted(&Pose::from_degrees(0.0, xi3, xi5), 150.0).unwrap();
     let a = StepSolver::new(&w, &StepSettings { steps: vec![steps, steps * 5, steps.div_ceil(4)], modes: nmodes, ..Default::default() }).unwrap();
-    let b = BemSolver::new(&w, &BemSettings { body_element: body, free_surface_element: 4.0*body, far_field_element: 5.0, ..Default::default() }).unwrap();
+    let b = BemSolver::new(&w, &BemSettings { body_element: body, corner_element: 0.1 * body, free_surface_element: 4.0*body, far_field_element: 5.0, ..Default::default() }).unwrap();
     println!("unknowns analytical {} bem elements {}", a.unknowns(), b.elements().len());
     for &om in &[0.1, 0.5, 1.0, 1.5, 2.0] {
         let t = std::time::Instant::now();

@@ -95,9 +95,6 @@ pub struct Region {
 }
 
 impl Region {
-    fn width(&self) -> f64 {
-        self.x_right - self.x_left
-    }
     fn contains_interval(&self, other: &Region) -> bool {
         self.z_bottom <= other.z_bottom + TOL && self.z_top >= other.z_top - TOL
     }
@@ -338,12 +335,12 @@ impl StepSolver {
                             let sreg = &self.regions[sr];
                             covered.push((sreg.z_bottom, sreg.z_top));
                             let ms = &modes[sr];
-                            let cross = cross_products(mt, ms, sreg.z_bottom, sreg.z_top, k);
+                            let cross = cross_products(mt, ms, sreg.z_bottom, sreg.z_top, k, self.par);
                             for (b, off, _v, d) in sets(sr) {
                                 let blk = pick(&mut diag, &mut lower, &mut upper, kb, b);
                                 for p in 0..n {
                                     for q in 0..n {
-                                        blk[(row0 + p, off + q)] -= cross[(p, q)] * d[q];
+                                        blk[(row0 + p, off + q)] -= d[q] * cross[(p, q)];
                                     }
                                 }
                             }
@@ -381,12 +378,12 @@ impl StepSolver {
                                 blk[(row0 + q, off + q)] += v[q] * ms.norm[q];
                             }
                         }
-                        let cross = cross_products(&modes[tr], ms, reg.z_bottom, reg.z_top, k);
+                        let cross = cross_products(&modes[tr], ms, reg.z_bottom, reg.z_top, k, self.par);
                         for (b, off, v, _d) in sets(tr) {
                             let blk = pick(&mut diag, &mut lower, &mut upper, kb, b);
                             for p in 0..n {
                                 for q in 0..n {
-                                    blk[(row0 + p, off + q)] -= cross[(q, p)] * v[q];
+                                    blk[(row0 + p, off + q)] -= v[q] * cross[(q, p)];
                                 }
                             }
                         }
@@ -478,24 +475,25 @@ fn pick<'a>(
     }
 }
 
-/// M[p, q] = int_{za}^{zb} Z^T_p Z^S_q dz.
-fn cross_products(t: &VerticalModes, s: &VerticalModes, za: f64, zb: f64, k: f64) -> Mat<C64> {
-    let n = t.len();
+/// M[p, q] = int_{za}^{zb} Z^T_p Z^S_q dz (all modes are real functions of z).
+fn cross_products(t: &VerticalModes, s: &VerticalModes, za: f64, zb: f64, k: f64, par: Par) -> Mat<f64> {
     let q = Quadrature::new(za, zb, t.max_rate() + s.max_rate() + k);
-    let mut zt = vec![ZERO; n];
-    let mut zs = vec![ZERO; s.len()];
-    let mut m = Mat::<C64>::zeros(n, s.len());
-    for (z, w) in q.nodes.iter().zip(&q.weights) {
-        t.values_into(*z, &mut zt);
-        s.values_into(*z, &mut zs);
-        for qq in 0..s.len() {
-            let f = zs[qq] * *w;
-            for p in 0..n {
-                m[(p, qq)] += zt[p] * f;
-            }
+    let nq = q.nodes.len();
+    let mut wt = Mat::<f64>::zeros(t.len(), nq);
+    let mut zs = Mat::<f64>::zeros(nq, s.len());
+    let mut bt = vec![0.0; t.len()];
+    let mut bs = vec![0.0; s.len()];
+    for (i, (z, w)) in q.nodes.iter().zip(&q.weights).enumerate() {
+        t.real_values_into(*z, &mut bt);
+        s.real_values_into(*z, &mut bs);
+        for (p, v) in bt.iter().enumerate() {
+            wt[(p, i)] = v * w;
+        }
+        for (p, v) in bs.iter().enumerate() {
+            zs[(i, p)] = *v;
         }
     }
-    m
+    crate::linalg::mul(wt.as_ref(), zs.as_ref(), par)
 }
 
 /// Parts of [a, b] not covered by the given intervals.
@@ -633,8 +631,8 @@ fn block_thomas(diag: Vec<Mat<C64>>, lower: Vec<Mat<C64>>, upper: Vec<Mat<C64>>,
     for k in 0..nb {
         if k > 0 {
             let l = &lower[k];
-            diag[k] = &diag[k] - l * &g_upper[k - 1];
-            rhs[k] = &rhs[k] - l * &g_rhs[k - 1];
+            diag[k] = &diag[k] - crate::linalg::mul(l.as_ref(), g_upper[k - 1].as_ref(), par);
+            rhs[k] = &rhs[k] - crate::linalg::mul(l.as_ref(), g_rhs[k - 1].as_ref(), par);
         }
         let lu = Lu::factor(diag[k].clone(), par);
         if lu.is_singular() {
@@ -646,7 +644,7 @@ fn block_thomas(diag: Vec<Mat<C64>>, lower: Vec<Mat<C64>>, upper: Vec<Mat<C64>>,
     let mut x: Vec<Mat<C64>> = vec![Mat::zeros(0, 0); nb];
     x[nb - 1] = g_rhs[nb - 1].clone();
     for k in (0..nb - 1).rev() {
-        x[k] = &g_rhs[k] - &g_upper[k] * &x[k + 1];
+        x[k] = &g_rhs[k] - crate::linalg::mul(g_upper[k].as_ref(), x[k + 1].as_ref(), par);
     }
     Some(x)
 }

@@ -30,8 +30,11 @@ use std::f64::consts::PI;
 pub struct BemSettings {
     /// Largest element length on the wetted body surface SB (m).
     pub body_element: f64,
-    /// Largest element length on the free surface SF (m); elements start at
-    /// `body_element` next to the body and grow by `growth`.
+    /// Element length at the corners of the wetted surface and at the waterline (m), where
+    /// the flow is singular; elements grow by `growth` from there up to `body_element` on the
+    /// body and up to `free_surface_element` on SF.
+    pub corner_element: f64,
+    /// Largest element length on the free surface SF (m).
     pub free_surface_element: f64,
     /// Largest element length on the truncation boundaries S+- (m); elements start at
     /// `free_surface_element` at z = 0 and grow by `growth` downwards.
@@ -52,6 +55,7 @@ impl Default for BemSettings {
     fn default() -> Self {
         Self {
             body_element: 0.25,
+            corner_element: 0.02,
             free_surface_element: 1.0,
             far_field_element: 8.0,
             growth: 1.1,
@@ -164,6 +168,7 @@ impl BemSolver {
         let s = settings;
         for (name, v) in [
             ("body_element", s.body_element),
+            ("corner_element", s.corner_element),
             ("free_surface_element", s.free_surface_element),
             ("far_field_element", s.far_field_element),
             ("truncation_distance", s.truncation_distance),
@@ -185,7 +190,7 @@ impl BemSolver {
         let [xd, xa] = surface.waterline();
         let mut el = Vec::new();
         // Counter-clockwise around the fluid: SF right (towards the body), SB, SF left, S-, S+.
-        let fs_right = graded_lengths(x_right - xa, s.body_element, s.free_surface_element, s.growth);
+        let fs_right = graded_lengths(x_right - xa, s.corner_element, s.free_surface_element, s.growth);
         let mut x = xa;
         let mut right_pts = vec![xa];
         for l in &fs_right {
@@ -199,15 +204,20 @@ impl BemSolver {
         for w in pts.windows(2) {
             let (p, q) = (w[0], w[1]);
             let len = ((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2)).sqrt();
-            let n = (len / s.body_element).ceil().max(1.0) as usize;
-            for i in 0..n {
-                let (t0, t1) = (i as f64 / n as f64, (i + 1) as f64 / n as f64);
-                let a = [p[0] + t0 * (q[0] - p[0]), p[1] + t0 * (q[1] - p[1])];
-                let b = [p[0] + t1 * (q[0] - p[0]), p[1] + t1 * (q[1] - p[1])];
+            // Graded from both corners towards the middle of the edge.
+            let half = graded_lengths(0.5 * len, s.corner_element, s.body_element, s.growth);
+            let mut ts = vec![0.0];
+            for l in half.iter().chain(half.iter().rev()) {
+                ts.push(ts.last().unwrap() + l / len);
+            }
+            *ts.last_mut().unwrap() = 1.0;
+            for t in ts.windows(2) {
+                let a = [p[0] + t[0] * (q[0] - p[0]), p[1] + t[0] * (q[1] - p[1])];
+                let b = [p[0] + t[1] * (q[0] - p[0]), p[1] + t[1] * (q[1] - p[1])];
                 el.push(Element::new(a, b, Boundary::Body));
             }
         }
-        let fs_left = graded_lengths(xd - x_left, s.body_element, s.free_surface_element, s.growth);
+        let fs_left = graded_lengths(xd - x_left, s.corner_element, s.free_surface_element, s.growth);
         let mut x = xd;
         for (i, l) in fs_left.iter().enumerate() {
             let next = if i + 1 == fs_left.len() { x_left } else { x - l };

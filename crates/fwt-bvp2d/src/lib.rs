@@ -7,3 +7,7 @@ pub mod error;
 pub mod geometry;
 pub(crate) mod linalg;
 pub mod modes;
+pub mod sweep;
+pub mod wamit;
+
+pub use num_complex::Complex64;

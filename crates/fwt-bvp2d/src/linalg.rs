@@ -4,7 +4,8 @@
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::lu::partial_pivoting::factor::{lu_in_place, lu_in_place_scratch};
 use faer::linalg::triangular_solve::{solve_unit_lower_triangular_in_place, solve_upper_triangular_in_place};
-use faer::{Mat, MatMut, Par};
+use faer::linalg::matmul::matmul;
+use faer::{Accum, Mat, MatMut, MatRef, Par};
 use num_complex::Complex64 as C64;
 
 /// LU factors of a square matrix with row permutation: P A = L U.
@@ -56,6 +57,13 @@ impl Lu {
         self.solve_in_place(x.as_mut(), par);
         x
     }
+}
+
+/// a * b with explicit parallelism.
+pub fn mul<T: faer::traits::ComplexField>(a: MatRef<'_, T>, b: MatRef<'_, T>, par: Par) -> Mat<T> {
+    let mut c = Mat::<T>::zeros(a.nrows(), b.ncols());
+    matmul(c.as_mut(), Accum::Replace, a, b, T::one_impl(), par);
+    c
 }
 
 #[cfg(test)]

@@ -33,6 +33,8 @@ pub struct VerticalModes {
     pub beta: Vec<C64>,
     /// Norms C_n = integral of Z_n^2 over the layer (m), Eq. 3.16, 3.20, 3.26.
     pub norm: Vec<f64>,
+    /// 1 / cos(beta_n d) of the evanescent free-surface modes (1 for the others).
+    inv_cos: Vec<f64>,
 }
 
 impl VerticalModes {
@@ -44,6 +46,8 @@ impl VerticalModes {
         let mut beta = Vec::with_capacity(count);
         let mut norm = Vec::with_capacity(count);
         beta.push(C64::new(0.0, k));
+        let mut inv_cos = Vec::with_capacity(count);
+        inv_cos.push(1.0);
         let kd = k * d;
         // (sinh 2kd + 2kd) / (4k cosh^2 kd) written without overflow.
         norm.push(0.5 * (kd.tanh() + kd / kd.cosh().powi(2)) / k);
@@ -51,8 +55,9 @@ impl VerticalModes {
             let (s, c) = (b * d).sin_cos();
             norm.push((s * c + b * d) / (2.0 * b * c * c));
             beta.push(C64::new(b, 0.0));
+            inv_cos.push(1.0 / c);
         }
-        Ok(Self { kind: LayerKind::FreeSurface, bottom, top: 0.0, beta, norm })
+        Ok(Self { kind: LayerKind::FreeSurface, bottom, top: 0.0, beta, norm, inv_cos })
     }
 
     /// Modes of a rigid layer between `bottom` and `top`.
@@ -60,7 +65,7 @@ impl VerticalModes {
         let d = top - bottom;
         let beta = (0..count).map(|n| C64::new(n as f64 * std::f64::consts::PI / d, 0.0)).collect();
         let norm = (0..count).map(|n| if n == 0 { d } else { 0.5 * d }).collect();
-        Self { kind: LayerKind::Rigid, bottom, top, beta, norm }
+        Self { kind: LayerKind::Rigid, bottom, top, beta, norm, inv_cos: vec![1.0; count] }
     }
 
     /// Number of modes.
@@ -80,22 +85,37 @@ impl VerticalModes {
 
     /// Values Z_n(z) for all n, written into `out`.
     pub fn values_into(&self, z: f64, out: &mut [C64]) {
+        let mut re = vec![0.0; self.len()];
+        self.real_values_into(z, &mut re);
+        for (o, r) in out.iter_mut().zip(re) {
+            *o = C64::new(r, 0.0);
+        }
+    }
+
+    /// Values Z_n(z) (all real) for all n, written into `out`.
+    pub fn real_values_into(&self, z: f64, out: &mut [f64]) {
         let d = self.thickness();
         let s = z - self.bottom;
         match self.kind {
             LayerKind::FreeSurface => {
                 let k = self.beta[0].im;
-                // cosh(k s) / cosh(k d) = exp(k (s - d)) (1 + exp(-2 k s)) / (1 + exp(-2 k d)).
-                out[0] = C64::new((k * (s - d)).exp() * (1.0 + (-2.0 * k * s).exp()) / (1.0 + (-2.0 * k * d).exp()), 0.0);
+                out[0] = (k * (s - d)).exp() * (1.0 + (-2.0 * k * s).exp()) / (1.0 + (-2.0 * k * d).exp());
                 for n in 1..self.len() {
-                    let b = self.beta[n].re;
-                    out[n] = C64::new((b * s).cos() / (b * d).cos(), 0.0);
+                    out[n] = (self.beta[n].re * s).cos() * self.inv_cos[n];
                 }
             }
             LayerKind::Rigid => {
+                // (-1)^n cos(n theta), theta = pi s / d, by the Chebyshev recurrence.
+                let c1 = (std::f64::consts::PI * s / d).cos();
+                let (mut prev, mut cur) = (1.0, c1);
                 for n in 0..self.len() {
-                    let sign = if n % 2 == 0 { 1.0 } else { -1.0 };
-                    out[n] = C64::new(sign * (self.beta[n].re * s).cos(), 0.0);
+                    let value = if n == 0 { 1.0 } else { cur };
+                    out[n] = if n % 2 == 0 { value } else { -value };
+                    if n >= 1 {
+                        let next = 2.0 * c1 * cur - prev;
+                        prev = cur;
+                        cur = next;
+                    }
                 }
             }
         }
@@ -111,7 +131,7 @@ impl VerticalModes {
                 out[0] = C64::new(k * (k * (s - d)).exp() * (1.0 - (-2.0 * k * s).exp()) / (1.0 + (-2.0 * k * d).exp()), 0.0);
                 for n in 1..self.len() {
                     let b = self.beta[n].re;
-                    out[n] = C64::new(-b * (b * s).sin() / (b * d).cos(), 0.0);
+                    out[n] = C64::new(-b * (b * s).sin() * self.inv_cos[n], 0.0);
                 }
             }
             LayerKind::Rigid => {
@@ -167,7 +187,8 @@ fn legendre(n: usize, t: f64) -> (f64, f64) {
 }
 
 /// Composite Gauss-Legendre rule on [a, b] with panels short enough that an integrand whose
-/// oscillation/decay rate is at most `rate` (1/m) changes phase by at most pi per panel.
+/// oscillation/decay rate is at most `rate` (1/m) changes phase by at most 2 pi per panel
+/// (12 points: relative error below 1e-11 for a full period per panel).
 #[derive(Debug, Clone)]
 pub struct Quadrature {
     /// Nodes (m).
@@ -187,7 +208,7 @@ impl Quadrature {
     /// Rule on [a, b] for integrands with rate up to `rate`.
     pub fn new(a: f64, b: f64, rate: f64) -> Self {
         let len = b - a;
-        let panels = ((rate * len.abs() / std::f64::consts::PI).ceil() as usize).max(1);
+        let panels = ((rate * len.abs() / (2.0 * std::f64::consts::PI)).ceil() as usize).max(1);
         let h = len / panels as f64;
         let mut nodes = Vec::with_capacity(panels * PANEL_POINTS);
         let mut weights = Vec::with_capacity(panels * PANEL_POINTS);

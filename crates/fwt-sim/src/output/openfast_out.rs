@@ -276,6 +276,48 @@ mod tests {
     }
 
     #[test]
+    fn rewriting_the_openfast_reference_reproduces_its_lines_byte_for_byte() {
+        let Some(reference) =
+            fwt_core::testdata::reference_file("openfast/free_decay_pitch4/free_decay_pitch4.out")
+        else {
+            return;
+        };
+        let original = std::fs::read_to_string(&reference).unwrap();
+        let parsed = read_openfast_out(&reference).unwrap();
+        let channels: Vec<ChannelInfo> = parsed.names[1..]
+            .iter()
+            .zip(&parsed.units[1..])
+            .map(|(n, u)| ChannelInfo::new(n.as_str(), u.as_str(), "openfast"))
+            .collect();
+        let dir = scratch_dir("out-rewrite");
+        let path = dir.join("rewrite.out");
+        let mut w = OpenFastOutWriter::create(&path, OutHeader::new("rewrite")).unwrap();
+        w.begin(&channels).unwrap();
+        let mut row = vec![0.0; channels.len()];
+        for i in 0..parsed.n_rows() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = parsed.columns[j + 1][i];
+            }
+            w.row(parsed.columns[0][i], &row).unwrap();
+        }
+        w.finish().unwrap();
+        let rewritten = std::fs::read_to_string(&path).unwrap();
+        // Everything from the channel-name line on: names, units and 4001 data rows.
+        let body = |text: &str| {
+            text.lines()
+                .skip_while(|l| !l.starts_with("Time"))
+                .map(str::to_owned)
+                .collect::<Vec<_>>()
+        };
+        let (expected, got) = (body(&original), body(&rewritten));
+        assert_eq!(expected.len(), 4003);
+        for (k, (e, g)) in expected.iter().zip(&got).enumerate() {
+            assert_eq!(e, g, "line {k} after the header");
+        }
+        assert_eq!(expected.len(), got.len());
+    }
+
+    #[test]
     fn civil_dates_of_known_days() {
         assert_eq!(civil_from_days(0), (1970, 1, 1));
         // 2000-02-29 is day 11 016 (leap day of a century divisible by 400).

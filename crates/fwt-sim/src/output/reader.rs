@@ -119,7 +119,7 @@ fn parse(reader: impl BufRead, path: PathBuf) -> Result<OutFile, OutputError> {
             continue;
         }
         if let Some((name_line_no, name_line)) = pending_names.take() {
-            if line.trim_start().starts_with('(') {
+            if line.trim_start().starts_with(['(', '[']) {
                 let candidate: Vec<String> =
                     name_line.split_whitespace().map(str::to_owned).collect();
                 units = parse_units(&line).map_err(|m| parse_error(&path, line_no, m))?;
@@ -162,17 +162,20 @@ fn parse(reader: impl BufRead, path: PathBuf) -> Result<OutFile, OutputError> {
     })
 }
 
-/// Splits `(s)\t(m)  (N-m)` into `["s", "m", "N-m"]`; parentheses delimit, so a unit may
-/// contain spaces.
+/// Splits `(s)\t(m)  (N-m)` into `["s", "m", "N-m"]`; parentheses (or the square brackets of
+/// ROSCO's debug files) delimit, so a unit may contain spaces.
 fn parse_units(line: &str) -> Result<Vec<String>, String> {
     let mut units = Vec::new();
     let mut rest = line.trim();
     while !rest.is_empty() {
-        let Some(after_open) = rest.strip_prefix('(') else {
-            return Err(format!("expected a unit in parentheses at {rest:?}"));
+        let close_char = match rest.chars().next() {
+            Some('(') => ')',
+            Some('[') => ']',
+            _ => return Err(format!("expected a unit in parentheses at {rest:?}")),
         };
-        let Some(close) = after_open.find(')') else {
-            return Err(format!("unclosed parenthesis in units at {rest:?}"));
+        let after_open = &rest[1..];
+        let Some(close) = after_open.find(close_char) else {
+            return Err(format!("unclosed {close_char:?} in units at {rest:?}"));
         };
         units.push(after_open[..close].trim().to_owned());
         rest = after_open[close + 1..].trim_start();
@@ -239,8 +242,43 @@ mod tests {
     }
 
     #[test]
+    fn every_openfast_and_rosco_output_of_the_reference_pack_is_read() {
+        let Some(dir) = fwt_core::testdata::reference_file("openfast") else {
+            return;
+        };
+        let mut files = Vec::new();
+        let mut pending = vec![dir];
+        while let Some(d) = pending.pop() {
+            for entry in std::fs::read_dir(&d).unwrap() {
+                let path = entry.unwrap().path();
+                let name = path.file_name().unwrap().to_string_lossy().into_owned();
+                if path.is_dir() {
+                    pending.push(path);
+                } else if name.ends_with(".out")
+                    || name.ends_with(".out.gz")
+                    || name.ends_with(".dbg.gz")
+                {
+                    files.push(path);
+                }
+            }
+        }
+        // README: 3a-3d, the steady points, the rotating blade and the ROSCO debug files.
+        assert!(files.len() >= 20, "{files:?}");
+        for path in files {
+            let out = read_openfast_out(&path).unwrap_or_else(|e| panic!("{e}"));
+            assert!(out.n_rows() > 0, "{}", path.display());
+            assert_eq!(out.names[0], "Time", "{}", path.display());
+            assert!(
+                out.time().iter().all(|t| t.is_finite()),
+                "{}",
+                path.display()
+            );
+        }
+    }
+
+    #[test]
     fn space_separated_columns_and_fortran_number_forms() {
-        let text = "Driver output\n\nTime  RtAeroCp  B1N1Alpha\n(s)  (-)  (deg)\n\
+        let text = "Driver output\n\nTime  RtAeroCp  B1N1Alpha\n(s)  (-)  [deg]\n\
                     0.0  1.0D+00  1.2345678-100\n0.5 NaN  -2.5E+02\n\n";
         let out = parse_text(text).unwrap();
         assert_eq!(out.header, ["Driver output", ""]);

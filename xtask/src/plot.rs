@@ -38,7 +38,7 @@ fn span_in_window(series: &[&Series], window: (f64, f64), min_span: f64) -> (f64
             }
         }
     }
-    if !(lo <= hi) {
+    if lo > hi {
         return (-1.0, 1.0);
     }
     let pad = 0.05 * (hi - lo);

@@ -8,6 +8,9 @@ use fwt_sim::output::metrics::{FreeDecay, Window, analyse_free_decay, nrmse};
 
 use crate::cases::{Check, Metric, ValidationCase};
 
+/// A result for the simulation and one for the reference.
+type SimAndReference<T> = (Result<T, String>, Result<T, String>);
+
 /// The result of one check.
 #[derive(Clone, Debug)]
 pub struct CheckOutcome {
@@ -25,7 +28,7 @@ impl CheckOutcome {
     pub fn failed(&self) -> bool {
         match (self.check.tolerance, &self.error) {
             (None, _) => false,
-            (Some(tol), Ok(e)) => !(*e <= tol),
+            (Some(tol), Ok(e)) => e.is_nan() || *e > tol,
             (Some(_), Err(_)) => true,
         }
     }
@@ -72,8 +75,7 @@ pub fn evaluate_case(
     sim: &OutFile,
     reference: &OutFile,
 ) -> Vec<CheckOutcome> {
-    let mut decays: BTreeMap<&str, (Result<FreeDecay, String>, Result<FreeDecay, String>)> =
-        BTreeMap::new();
+    let mut decays: BTreeMap<&str, SimAndReference<FreeDecay>> = BTreeMap::new();
     case.checks
         .iter()
         .map(|check| {
@@ -145,8 +147,8 @@ pub fn format_table(case: &ValidationCase, outcomes: &[CheckOutcome]) -> String 
     );
     let _ = writeln!(
         s,
-        "  {:<10} {:<26} {:>10} {:>10} {:>11} {:>10}  {}",
-        "channel", "metric", "sim", "ref", "value", "tolerance", "result"
+        "  {:<10} {:<26} {:>10} {:>10} {:>11} {:>10}  result",
+        "channel", "metric", "sim", "ref", "value", "tolerance"
     );
     for o in outcomes {
         let (value, result) = match &o.error {

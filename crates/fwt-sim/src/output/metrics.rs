@@ -76,8 +76,7 @@ fn check_signal(times: &[f64], values: &[f64], needed: usize) -> Result<(), Metr
         });
     }
     for (index, pair) in times.windows(2).enumerate() {
-        // `!(a < b)` also rejects NaN times.
-        if !(pair[0] < pair[1]) {
+        if pair[0] >= pair[1] || pair[0].is_nan() || pair[1].is_nan() {
             return Err(MetricsError::NotIncreasing {
                 index: index + 1,
                 previous: pair[0],
@@ -144,7 +143,7 @@ pub fn nrmse(
     let max = reference.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let min = reference.iter().copied().fold(f64::INFINITY, f64::min);
     let range = max - min;
-    if !(range > 0.0) {
+    if range.is_nan() || range <= 0.0 {
         return Err(MetricsError::FlatReference {
             start: window.start,
             end: window.end,
@@ -293,7 +292,7 @@ pub fn analyse_free_decay(
         if let Some(previous) = extrema.last() {
             let height = (peak.value - previous.value).abs();
             let h0 = *first_height.get_or_insert(height);
-            if !(height > min_relative_height * h0) {
+            if height.is_nan() || height <= min_relative_height * h0 {
                 break;
             }
         }

@@ -66,6 +66,7 @@
 pub mod bem;
 pub mod blade;
 pub mod bts;
+pub mod case;
 pub mod driver;
 pub mod error;
 pub mod kaimal;

@@ -50,3 +50,19 @@ fn pitching_platform_matches_aerodyn() {
         println!("t {:6.3}: Mxh {:10.0} vs {:10.0}  a {:.4} vs {:.4}  alpha {:.3} vs {:.3}  Cl {:.4} vs {:.4}", t[i], ours.column("RtAeroMxh").unwrap()[i], reference.column("RtAeroMxh")[i], ours.column("B1N1AxInd").unwrap()[i], reference.column("B1N1AxInd")[i], ours.column("B1N1Alpha").unwrap()[i], reference.column("B1N1Alpha")[i], ours.column("B1N1Cl").unwrap()[i], reference.column("B1N1Cl")[i]);
     }
 }
+
+#[test]
+fn shipped_case_file_describes_the_reference_run() {
+    // the TOML case shipped under cases/nrel5mw runs the same inputs as the AeroDyn driver file
+    let p = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../cases/nrel5mw/aero_pitching_platform.toml");
+    let loaded = fwt_aero::case::load(&p).unwrap();
+    let expected = pitching_case();
+    let d = &loaded.driver;
+    assert_eq!(d.geometry, expected.geometry);
+    assert!((d.rotor_speed - expected.rotor_speed).abs() < 1e-12 && d.pitch == 0.0 && d.dt == expected.dt && d.t_max == expected.t_max);
+    let (bm, em) = (d.base_motion.unwrap(), expected.base_motion.unwrap());
+    assert!(bm.dof == em.dof && (bm.amplitude - em.amplitude).abs() < 1e-9 && bm.frequency == em.frequency);
+    assert_eq!(loaded.subsystem.output_stations(), &[10]);
+    let err = fwt_aero::case::load(std::path::Path::new("/nonexistent/case.toml")).err().unwrap().to_string();
+    assert!(err.contains("/nonexistent/case.toml"), "{err}");
+}

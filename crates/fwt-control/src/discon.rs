@@ -12,7 +12,9 @@
 //! [`DisconLibrary`] loads a private copy of the file, made beside the original so that a
 //! relative `RPATH` (`$ORIGIN/...`, as in the ROSCO wheel) still resolves, and removed again as
 //! soon as it is mapped. When the folder is not writable the original is loaded, and a second
-//! simultaneous instance is refused with [`ControlError::LibraryInUse`].
+//! simultaneous instance is refused with [`ControlError::LibraryInUse`]. The calls themselves
+//! are serialised process-wide (the copies share one Fortran runtime, which aborts the process
+//! if two of them open the same file concurrently).
 
 use crate::controller::{Controller, ControllerCommands, ControllerInputs, Diagnostic};
 use crate::ControlError;
@@ -74,6 +76,11 @@ fn in_use() -> &'static Mutex<HashSet<PathBuf>> {
 
 static COPY_COUNTER: AtomicUsize = AtomicUsize::new(0);
 
+/// Calls into controller libraries are serialised process-wide: private copies of a library
+/// still share one Fortran runtime, which aborts the process when two of them open the same
+/// file (the common `DISCON.IN`) at the same time.
+static CALL_LOCK: Mutex<()> = Mutex::new(());
+
 /// Settings of an external controller.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DisconConfig {
@@ -126,6 +133,17 @@ impl DisconLibrary {
         }
         if !(config.dt > 0.0) {
             return Err(ControlError::InvalidInput { signal: "sample period".into(), reason: format!("must be > 0, found {}", config.dt) });
+        }
+        // A Fortran controller aborts the whole process when it cannot open a file, so check
+        // what can be checked here: the input file exists, the output folder exists.
+        if !config.input_file.is_file() {
+            return Err(ControlError::Io {
+                path: config.input_file.clone(),
+                source: std::io::Error::new(std::io::ErrorKind::NotFound, "controller input file not found"),
+            });
+        }
+        if let Some(dir) = config.output_root.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|source| ControlError::Io { path: dir.to_path_buf(), source })?;
         }
         let canonical = path.canonicalize().unwrap_or_else(|_| path.clone());
         let (library, registered) = match private_copy(&canonical) {
@@ -243,6 +261,7 @@ impl DisconLibrary {
     fn call(&mut self, time: f64) -> Result<(), ControlError> {
         let mut fail: c_int = 0;
         self.message.fill(0);
+        let _serial = CALL_LOCK.lock().unwrap_or_else(|e| e.into_inner());
         // SAFETY: the buffers have the sizes announced in records 49-51 and 129, and live for
         // the duration of the call.
         unsafe {

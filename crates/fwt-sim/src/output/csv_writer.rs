@@ -3,7 +3,9 @@
 //! the shortest decimal text that reads back to the same `f64` (plain notation for moderate
 //! magnitudes, `1.5e-9` style otherwise), so the CSV is the lossless text output.
 
+use std::fmt::Write as _;
 use std::fs::File;
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use super::{ChannelInfo, OutputError, OutputSink, SinkState};
@@ -11,11 +13,11 @@ use super::{ChannelInfo, OutputError, OutputSink, SinkState};
 /// Writes a CSV file, flushed after every row (see [`CsvWriter::with_flush_interval`]).
 pub struct CsvWriter {
     path: PathBuf,
-    writer: csv::Writer<File>,
+    file: BufWriter<File>,
     state: SinkState,
     flush_interval: usize,
     rows_since_flush: usize,
-    record: Vec<String>,
+    line: String,
 }
 
 impl CsvWriter {
@@ -25,11 +27,11 @@ impl CsvWriter {
         let file = File::create(&path).map_err(OutputError::io(&path))?;
         Ok(Self {
             path,
-            writer: csv::Writer::from_writer(file),
+            file: BufWriter::new(file),
             state: SinkState::Created,
             flush_interval: 1,
             rows_since_flush: 0,
-            record: Vec::new(),
+            line: String::new(),
         })
     }
 
@@ -43,41 +45,53 @@ impl CsvWriter {
         &self.path
     }
 
-    fn write_record(&mut self) -> Result<(), OutputError> {
-        self.writer
-            .write_record(&self.record)
-            .map_err(|source| OutputError::Csv {
-                path: self.path.clone(),
-                source,
-            })
+    fn write_line(&mut self) -> Result<(), OutputError> {
+        self.line.push('\n');
+        self.file
+            .write_all(self.line.as_bytes())
+            .map_err(OutputError::io(&self.path))?;
+        self.line.clear();
+        Ok(())
     }
 
     fn flush(&mut self) -> Result<(), OutputError> {
         self.rows_since_flush = 0;
-        self.writer.flush().map_err(OutputError::io(&self.path))
+        self.file.flush().map_err(OutputError::io(&self.path))
     }
 }
 
-/// Shortest round-trip text; Rust's `Display` never uses an exponent, which would spell 1e-300
-/// with 300 zeros, so tiny and huge magnitudes switch to `{:e}`.
-pub(crate) fn format_lossless(value: f64) -> String {
+/// Appends the shortest text that reads back to the same `f64`. Rust's `Display` never uses an
+/// exponent, which would spell 1e-300 with 300 zeros, so tiny and huge magnitudes use `{:e}`.
+pub(crate) fn push_lossless(out: &mut String, value: f64) {
     let magnitude = value.abs();
-    if value == 0.0 || (1e-5..1e16).contains(&magnitude) || !value.is_finite() {
-        format!("{value}")
+    let _ = if value == 0.0 || (1e-5..1e16).contains(&magnitude) || !value.is_finite() {
+        write!(out, "{value}")
     } else {
-        format!("{value:e}")
+        write!(out, "{value:e}")
+    };
+}
+
+/// RFC 4180 quoting, needed only for header fields: numbers never contain `,` `"` or newlines.
+fn push_csv_field(out: &mut String, field: &str) {
+    if field.contains([',', '"', '\n', '\r']) {
+        out.push('"');
+        out.push_str(&field.replace('"', "\"\""));
+        out.push('"');
+    } else {
+        out.push_str(field);
     }
 }
 
 impl OutputSink for CsvWriter {
     fn begin(&mut self, channels: &[ChannelInfo]) -> Result<(), OutputError> {
         self.state.check_begin(&self.path)?;
-        self.record.clear();
-        self.record.push("Time [s]".to_owned());
+        self.line.clear();
+        self.line.push_str("Time [s]");
         for c in channels {
-            self.record.push(format!("{} [{}]", c.name, c.unit));
+            self.line.push(',');
+            push_csv_field(&mut self.line, &format!("{} [{}]", c.name, c.unit));
         }
-        self.write_record()?;
+        self.write_line()?;
         self.flush()?;
         self.state = SinkState::Started {
             n_channels: channels.len(),
@@ -87,11 +101,12 @@ impl OutputSink for CsvWriter {
 
     fn row(&mut self, time: f64, values: &[f64]) -> Result<(), OutputError> {
         self.state.check_row(&self.path, values)?;
-        self.record.clear();
-        self.record.push(format_lossless(time));
-        self.record
-            .extend(values.iter().map(|&v| format_lossless(v)));
-        self.write_record()?;
+        push_lossless(&mut self.line, time);
+        for &v in values {
+            self.line.push(',');
+            push_lossless(&mut self.line, v);
+        }
+        self.write_line()?;
         self.rows_since_flush += 1;
         if self.rows_since_flush >= self.flush_interval {
             self.flush()?;
@@ -104,11 +119,9 @@ impl OutputSink for CsvWriter {
             return Ok(());
         }
         self.state = SinkState::Finished;
-        self.flush()?;
-        self.writer
-            .get_ref()
-            .sync_all()
-            .map_err(OutputError::io(&self.path))
+        // Handing the data to the OS is what survives a crash of the process; an fsync (which
+        // only adds safety against a crash of the machine) would cost more than the whole file.
+        self.flush()
     }
 }
 
@@ -163,6 +176,23 @@ mod tests {
         for (written, read) in values.iter().zip(&rows[0][1..]) {
             assert_eq!(written.to_bits(), read.to_bits());
         }
+    }
+
+    #[test]
+    fn header_fields_with_commas_or_quotes_are_quoted() {
+        let dir = scratch_dir("csv-quote");
+        let path = dir.join("q.csv");
+        let mut w = CsvWriter::create(&path).unwrap();
+        w.begin(&[
+            ChannelInfo::new("T[1]", "N, total", "moor"),
+            ChannelInfo::new("a\"b", "-", "g"),
+        ])
+        .unwrap();
+        w.row(0.0, &[1.0, 2.0]).unwrap();
+        w.finish().unwrap();
+        let (header, rows) = read_back(&path);
+        assert_eq!(header, ["Time [s]", "T[1] [N, total]", "a\"b [-]"]);
+        assert_eq!(rows[0], [0.0, 1.0, 2.0]);
     }
 
     #[test]

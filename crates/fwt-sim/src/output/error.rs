@@ -15,12 +15,6 @@ pub enum OutputError {
         #[source]
         source: mcap::McapError,
     },
-    #[error("{}: CSV error: {source}", path.display())]
-    Csv {
-        path: PathBuf,
-        #[source]
-        source: csv::Error,
-    },
     #[error("{}: row has {got} values but begin() declared {expected} channels", path.display())]
     RowLength {
         path: PathBuf,

@@ -13,7 +13,7 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use super::csv_writer::format_lossless;
+use super::csv_writer::push_lossless;
 use super::{ChannelInfo, OutputError, OutputSink, SinkState};
 
 /// Topic used for channels whose group is empty.
@@ -185,13 +185,13 @@ impl OutputSink for McapWriter {
         for group in &self.groups {
             self.message.clear();
             self.message.push_str("{\"Time\":");
-            self.message.push_str(&format_lossless(time));
+            push_lossless(&mut self.message, time);
             for (key, &i) in group.keys.iter().zip(&group.members) {
                 self.message.push(',');
                 self.message.push_str(key);
                 let v = values[i];
                 if v.is_finite() {
-                    self.message.push_str(&format_lossless(v));
+                    push_lossless(&mut self.message, v);
                 } else {
                     self.message.push_str("null");
                 }
@@ -223,11 +223,7 @@ impl OutputSink for McapWriter {
         };
         writer.finish().map_err(self.mcap_error())?;
         let mut buffered = writer.into_inner();
-        buffered.flush().map_err(OutputError::io(&self.path))?;
-        buffered
-            .get_ref()
-            .sync_all()
-            .map_err(OutputError::io(&self.path))
+        buffered.flush().map_err(OutputError::io(&self.path))
     }
 }
 

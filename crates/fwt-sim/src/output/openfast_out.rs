@@ -54,15 +54,24 @@ fn push_es15_7e2(out: &mut String, value: f64) {
         return;
     }
     // Rust's `{:.7E}` rounds correctly and gives e.g. `-1.2700000E-1`; only the exponent
-    // needs re-spelling into Fortran's signed, zero-padded form.
-    let rust = format!("{value:.7E}");
-    let (mantissa, exponent) = rust
-        .split_once('E')
-        .expect("`{:E}` always writes an exponent");
-    let exponent: i32 = exponent.parse().expect("`{:E}` writes an integer exponent");
-    let sign = if exponent < 0 { '-' } else { '+' };
-    let field = format!("{mantissa}E{sign}{:02}", exponent.abs());
-    let _ = write!(out, "{field:>15}");
+    // needs re-spelling into Fortran's signed, zero-padded form. Written in place (no
+    // temporary String): this runs for every value of every output row.
+    let start = out.len();
+    let _ = write!(out, "{value:.7E}");
+    let e_at = start
+        + out[start..]
+            .find('E')
+            .expect("`{:E}` always writes an exponent");
+    let exponent: i32 = out[e_at + 1..]
+        .parse()
+        .expect("`{:E}` writes an integer exponent");
+    out.truncate(e_at + 1);
+    out.push(if exponent < 0 { '-' } else { '+' });
+    let _ = write!(out, "{:02}", exponent.unsigned_abs());
+    let width = out.len() - start;
+    if width < 15 {
+        out.insert_str(start, &"               "[..15 - width]);
+    }
 }
 
 /// Formats a time like Fortran `F10.4` (`    0.0500`), OpenFAST's default time format.
@@ -199,11 +208,9 @@ impl OutputSink for OpenFastOutWriter {
             return Ok(());
         }
         self.state = SinkState::Finished;
-        self.flush()?;
-        self.file
-            .get_ref()
-            .sync_all()
-            .map_err(OutputError::io(&self.path))
+        // Handing the data to the OS is what survives a crash of the process; an fsync (which
+        // only adds safety against a crash of the machine) would cost more than the whole file.
+        self.flush()
     }
 }
 

@@ -6,8 +6,12 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum AeroError {
     /// A file could not be read.
-    #[error("cannot read {path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    #[error("cannot read {path}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
     /// A file was read but its content is not what was expected at some line.
     #[error("{path}:{line}: {message}")]
     Parse { path: PathBuf, line: usize, message: String },

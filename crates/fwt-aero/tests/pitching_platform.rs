@@ -34,7 +34,9 @@ fn pitching_platform_matches_aerodyn() {
     let from = t.iter().position(|&x| x >= 20.0 - 1e-9).unwrap();
     let n = t.len();
     assert_eq!(reference.rows.len(), n);
-    for (name, limit) in [("RtAeroMxh", 0.03), ("RtAeroFxh", 0.03), ("B1N1AxInd", 0.05), ("B1N1Alpha", 0.05), ("B1N1Cl", 0.05)] {
+    // torque and thrust: NRMSE (RMS difference / reference range) <= 3 %; the node at 30.75 m:
+    // axial induction, angle of attack, lift and the separation state within 5 %, all in phase
+    for (name, limit) in [("RtAeroMxh", 0.03), ("RtAeroFxh", 0.03), ("B1N1AxInd", 0.05), ("B1N1Alpha", 0.05), ("B1N1Cl", 0.05), ("AB1N010UA_x4", 0.05)] {
         let a = &ours.column(name).unwrap()[from..];
         let b = &reference.column(name)[from..];
         let e = common::nrmse_range(a, b);

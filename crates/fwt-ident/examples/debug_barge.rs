@@ -1,4 +1,4 @@
-include!("iti_barge_data.rs");
+include!("common/iti_barge_data.rs");
 use fwt_ident::frequency::entry_errors;
 use fwt_ident::modal::{PostOptions, PruneRule, postprocess};
 use fwt_ident::pipeline::frequency_weights;
@@ -62,6 +62,7 @@ fn main() {
                 prune: Some(PruneRule {
                     min_damping_ratio: 0.05,
                     min_frequency: 2.5,
+                    floor_damping_ratio: 0.0,
                 }),
                 ..PostOptions::default()
             },
@@ -77,6 +78,7 @@ fn main() {
                 prune: Some(PruneRule {
                     min_damping_ratio: 0.05,
                     min_frequency: 2.5,
+                    floor_damping_ratio: 0.0,
                 }),
                 ..PostOptions::default()
             },
@@ -105,5 +107,29 @@ fn main() {
             ),
             &r.model,
         );
+        let t1 = std::time::Instant::now();
+        let jit: usize = std::env::var("JIT")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(30);
+        let rj = fwt_ident::refine::refine_joint(&r.model, &r.modes, &ks, &w, jit).unwrap();
+        show(
+            &format!(
+                "  joint {order} ({:.2} s, cost -> {:.3e})",
+                t1.elapsed().as_secs_f64(),
+                rj.cost_history.last().unwrap()
+            ),
+            &rj.model,
+        );
+        for md in &rj.modes {
+            if md.damping_ratio() < 0.05 {
+                print!(
+                    " [{:.3} z{:.4}]",
+                    md.natural_frequency(),
+                    md.damping_ratio()
+                );
+            }
+        }
+        println!();
     }
 }

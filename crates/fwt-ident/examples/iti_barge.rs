@@ -84,6 +84,7 @@ fn main() {
         prune: Some(PruneRule {
             min_damping_ratio: zeta,
             min_frequency: wmin,
+            floor_damping_ratio: 0.0,
         }),
         time_advance: 0.0,
         estimate_d: false,

@@ -247,6 +247,10 @@ pub struct PruneRule {
     /// it are kept as physical (e.g. moonpool resonances inside the reliable band). 0 applies
     /// the thesis' rule to all modes.
     pub min_frequency: f64,
+    /// Modes with damping ratio below this floor are removed at every frequency: their
+    /// half-power bandwidth 2ζω is far below the sample spacing, so the data cannot determine
+    /// them (e.g. an undamped sloshing pole fitted to a single-sample spike). 0: no floor.
+    pub floor_damping_ratio: f64,
 }
 
 /// Options of [`postprocess`].
@@ -326,9 +330,10 @@ pub fn postprocess(
         .collect();
     if let Some(rule) = opts.prune {
         for (k, md) in modes.iter().enumerate() {
+            let z = md.damping_ratio();
             if keep[k]
-                && md.damping_ratio() < rule.min_damping_ratio
-                && md.natural_frequency() >= rule.min_frequency
+                && (z < rule.floor_damping_ratio
+                    || (z < rule.min_damping_ratio && md.natural_frequency() >= rule.min_frequency))
             {
                 keep[k] = false;
                 pruned_poles.push(md.pole);

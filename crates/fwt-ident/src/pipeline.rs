@@ -165,6 +165,7 @@ pub fn identify(data: &FrequencyResponse, settings: &IdentSettings) -> Result<Id
             refit_sweeps: settings.refit_sweeps,
         },
     )?;
+    let mut pruned_poles = post.pruned_poles.clone();
     let (mut scaled_model, modes) = if settings.refine_iterations > 0 {
         let r = refine(
             &post.model,
@@ -174,7 +175,20 @@ pub fn identify(data: &FrequencyResponse, settings: &IdentSettings) -> Result<Id
             settings.estimate_d,
             settings.refine_iterations,
         )?;
-        (r.model, r.modes)
+        // The refinement can drive a pole towards the axis: apply the pruning rule again.
+        let again = postprocess(
+            &r.model,
+            &scaled,
+            &weights,
+            &PostOptions {
+                unstable: settings.unstable,
+                prune: settings.prune,
+                estimate_d: settings.estimate_d,
+                refit_sweeps: settings.refit_sweeps,
+            },
+        )?;
+        pruned_poles.extend(again.pruned_poles);
+        (again.model, again.modes)
     } else {
         (post.model, post.modes)
     };
@@ -215,7 +229,7 @@ pub fn identify(data: &FrequencyResponse, settings: &IdentSettings) -> Result<Id
         singular_values: id.singular_values,
         modes,
         unstable_poles: post.unstable_poles,
-        pruned_poles: post.pruned_poles,
+        pruned_poles,
         passivity,
         entry_errors: errs,
     })

@@ -122,6 +122,120 @@ fn pole_params(modes: &[Mode]) -> Vec<f64> {
     v
 }
 
+/// Joint Levenberg–Marquardt on (poles, B, C) with D fixed, `iterations` steps, from a model in
+/// real Jordan form. Analytic Jacobian: ∂K/∂B_sj = C X e_s e_jᵀ, ∂K/∂C_is = e_i e_sᵀ X B,
+/// ∂K/∂(σ, ς) = C X (∂A) X B.
+pub fn refine_joint(
+    model: &StateSpace,
+    modes: &[Mode],
+    data: &FrequencyResponse,
+    weights: &[f64],
+    iterations: usize,
+) -> Result<Refined> {
+    let mut model = model.clone();
+    let mut modes = modes.to_vec();
+    let (n, m, l) = (model.n_states(), model.n_inputs(), model.n_outputs());
+    let mut history = vec![evaluate(&model, &modes, data, weights).cost];
+    if n == 0 {
+        return Ok(Refined {
+            model,
+            modes,
+            cost_history: history,
+        });
+    }
+    let np = pole_params(&modes).len();
+    let nparam = np + n * m + l * n;
+    let rows = 2 * data.len() * l * m;
+    let mut lambda = 1e-3;
+    for _ in 0..iterations {
+        let ev = evaluate(&model, &modes, data, weights);
+        let mut jac = Mat::<f64>::zeros(rows, nparam);
+        let mut res = Mat::<f64>::zeros(rows, 1);
+        for k in 0..data.len() {
+            let wk = weights[k];
+            if wk == 0.0 {
+                continue;
+            }
+            let (xb, cx) = (&ev.xb[k], &ev.cx[k]);
+            for i in 0..l {
+                for j in 0..m {
+                    let r0 = 2 * ((k * l + i) * m + j);
+                    let mut y = C64::new(model.d[(i, j)], 0.0);
+                    for s in 0..n {
+                        y += model.c[(i, s)] * xb[(s, j)];
+                    }
+                    let e = (y - data.k[k][(i, j)]) * wk;
+                    res[(r0, 0)] = e.re;
+                    res[(r0 + 1, 0)] = e.im;
+                    let mut p = 0;
+                    for md in &modes {
+                        let o = md.offset;
+                        let dsig: C64 = (0..md.size).map(|a| cx[(i, o + a)] * xb[(o + a, j)]).sum();
+                        jac[(r0, p)] = wk * dsig.re;
+                        jac[(r0 + 1, p)] = wk * dsig.im;
+                        p += 1;
+                        if md.size == 2 {
+                            let dq = cx[(i, o)] * xb[(o + 1, j)] - cx[(i, o + 1)] * xb[(o, j)];
+                            jac[(r0, p)] = wk * dq.re;
+                            jac[(r0 + 1, p)] = wk * dq.im;
+                            p += 1;
+                        }
+                    }
+                    for s in 0..n {
+                        let db = cx[(i, s)] * wk;
+                        jac[(r0, np + s * m + j)] = db.re;
+                        jac[(r0 + 1, np + s * m + j)] = db.im;
+                        let dc = xb[(s, j)] * wk;
+                        jac[(r0, np + n * m + i * n + s)] = dc.re;
+                        jac[(r0 + 1, np + n * m + i * n + s)] = dc.im;
+                    }
+                }
+            }
+        }
+        let jtj = jac.transpose() * &jac;
+        let jtr = jac.transpose() * &res;
+        let params = pole_params(&modes);
+        let mut accepted = false;
+        for _ in 0..8 {
+            let mut lhs = jtj.clone();
+            for p in 0..nparam {
+                lhs[(p, p)] += lambda * jtj[(p, p)].max(1e-300);
+            }
+            let step = lstsq(&lhs, &jtr)?;
+            let trial_params: Vec<f64> = (0..np).map(|p| params[p] - step[(p, 0)]).collect();
+            let mut trial = model.clone();
+            let mut trial_modes = modes.clone();
+            set_poles(&mut trial, &mut trial_modes, &trial_params);
+            for s in 0..n {
+                for j in 0..m {
+                    trial.b[(s, j)] -= step[(np + s * m + j, 0)];
+                }
+                for i in 0..l {
+                    trial.c[(i, s)] -= step[(np + n * m + i * n + s, 0)];
+                }
+            }
+            let c = evaluate(&trial, &trial_modes, data, weights).cost;
+            if c < ev.cost {
+                model = trial;
+                modes = trial_modes;
+                lambda = (lambda / 3.0).max(1e-12);
+                accepted = true;
+                break;
+            }
+            lambda *= 4.0;
+        }
+        history.push(evaluate(&model, &modes, data, weights).cost);
+        if !accepted {
+            break;
+        }
+    }
+    Ok(Refined {
+        model,
+        modes,
+        cost_history: history,
+    })
+}
+
 /// Refines `model` (in real Jordan form with `modes`, e.g. from [`crate::modal::postprocess`])
 /// against `data` with `weights` for `iterations` sweeps.
 pub fn refine(

@@ -125,8 +125,9 @@ mod tests {
         let y = simulate(&m, dt, &u).unwrap();
         for (k, yk) in y.iter().enumerate() {
             let t = k as f64 * dt;
+            // RK4 with |λ|h = 0.2: local error ~ (|λ|h)^5/120 · 0.5 ≈ 1.3e-6 per step.
             assert!(
-                (yk[0] - 0.5 * (1.0 - (-2.0 * t).exp())).abs() < 2e-6,
+                (yk[0] - 0.5 * (1.0 - (-2.0 * t).exp())).abs() < 2e-5,
                 "t = {t}"
             );
         }

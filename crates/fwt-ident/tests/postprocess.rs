@@ -149,6 +149,7 @@ fn pruning_removes_only_lightly_damped_modes_above_the_protected_frequency() {
             prune: Some(PruneRule {
                 min_damping_ratio: 0.05,
                 min_frequency: 0.0,
+                floor_damping_ratio: 0.0,
             }),
             ..PostOptions::default()
         },
@@ -163,6 +164,7 @@ fn pruning_removes_only_lightly_damped_modes_above_the_protected_frequency() {
             prune: Some(PruneRule {
                 min_damping_ratio: 0.05,
                 min_frequency: 2.5,
+                floor_damping_ratio: 0.0,
             }),
             ..PostOptions::default()
         },

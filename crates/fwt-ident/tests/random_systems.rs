@@ -136,6 +136,7 @@ fn one_percent_noise_gives_errors_of_the_order_of_the_noise() {
                     prune: Some(PruneRule {
                         min_damping_ratio: 0.02,
                         min_frequency: 0.0,
+                        floor_damping_ratio: 0.0,
                     }),
                     ..PostOptions::default()
                 },

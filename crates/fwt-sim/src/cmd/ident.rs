@@ -72,6 +72,10 @@ pub struct IdentCase {
     /// Only modes with natural frequency at or above this (rad/s) are pruning candidates.
     #[serde(default)]
     pub prune_min_frequency: f64,
+    /// Modes with a damping ratio below this are pruned at every frequency, also after the
+    /// refinement (-); 0 for none.
+    #[serde(default)]
+    pub prune_floor_damping: f64,
     /// Unstable poles: "reflect" or "remove".
     #[serde(default = "default_unstable")]
     pub unstable: String,
@@ -191,6 +195,7 @@ pub fn settings(case: &IdentCase, time_advance: f64) -> anyhow::Result<IdentSett
         prune: case.prune_min_damping.map(|z| PruneRule {
             min_damping_ratio: z,
             min_frequency: case.prune_min_frequency,
+            floor_damping_ratio: case.prune_floor_damping,
         }),
         time_advance,
         estimate_d: false,

@@ -1,0 +1,263 @@
+//! ITI barge: `fwt-sim ident` on the reference database (Capytaine, WAMIT format), then the
+//! identified models in the time domain against independent references:
+//! * radiation force of the state-space model vs the Cummins convolution (thesis Eq. 2.2) with the
+//!   kernel of Eq. 2.3 built by `fwt_hydro` from the damping, for a band-limited random velocity;
+//! * excitation force of the state-space model (driven by η(t + tc)) vs the frequency-domain
+//!   synthesis of thesis Eq. 2.5 for a JONSWAP sea (Hs 2 m, Tp 10 s).
+//! Skips when the reference data are absent.
+
+use fwt_core::testdata::reference_file;
+use fwt_ident::timedomain::{nrmse, simulate};
+use fwt_ident::{C64, StateSpace};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn case(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../cases/nrel5mw_itibarge")
+        .join(name)
+}
+
+fn run_ident(case_file: &Path, out: &Path) -> String {
+    let o = Command::new(env!("CARGO_BIN_EXE_fwt-sim"))
+        .arg("ident")
+        .arg(case_file)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .expect("run fwt-sim");
+    let stdout = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(
+        o.status.success(),
+        "fwt-sim ident failed:\n{stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    eprintln!("{stdout}");
+    stdout
+}
+
+/// (entry, MIMO error, SISO error) rows of the fit table.
+fn fit_table(path: &Path) -> Vec<(String, f64, f64)> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("entry"))
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (
+                f[0].to_string(),
+                f[2].parse().unwrap(),
+                f[5].parse().unwrap(),
+            )
+        })
+        .collect()
+}
+
+/// Deterministic pseudo-random phases (no RNG dependency in this crate's tests).
+fn phase(k: usize, seed: u64) -> f64 {
+    let mut x = (k as u64 + 1).wrapping_mul(0x9E3779B97F4A7C15) ^ seed;
+    x ^= x >> 33;
+    x = x.wrapping_mul(0xff51afd7ed558ccd);
+    x ^= x >> 33;
+    (x as f64 / u64::MAX as f64) * std::f64::consts::TAU
+}
+
+#[test]
+fn iti_barge_radiation_model_matches_cummins_convolution() {
+    let Some(one) = reference_file("hydro/iti_barge/Barge.1") else {
+        return;
+    };
+    let out = std::env::temp_dir().join(format!("fwt_ident_iti_rad_{}", std::process::id()));
+    run_ident(&case("ident_radiation.toml"), &out);
+    let model = fwt_ident::hydrodyn::read_ss(out.join("ident_radiation.ss")).unwrap();
+    assert_eq!((model.n_inputs(), model.n_outputs()), (6, 6));
+    assert!(model.is_stable().unwrap());
+    assert!(
+        model.n_states() >= 12 && model.n_states() <= 18,
+        "{} states",
+        model.n_states()
+    );
+    let table = fit_table(&out.join("ident_radiation_fit.csv"));
+    assert_eq!(
+        table.len(),
+        10,
+        "non-zero entries of the barge (double symmetry): {table:?}"
+    );
+    for (e, mimo, siso) in &table {
+        assert!(
+            mimo.is_finite() && siso.is_finite() && *mimo < 0.5,
+            "{e}: MIMO {mimo}, SISO {siso}"
+        );
+    }
+
+    // Cummins reference: kernel from the damping (fwt_hydro, HydroDyn's discretisation).
+    let dims = fwt_hydro::wamit::Dimensions {
+        rho: 1025.0,
+        g: 9.80665,
+        ulen: 1.0,
+    };
+    let rad = fwt_hydro::wamit::read_wamit1(&one, &dims).unwrap();
+    let dt = 0.05;
+    let settings = fwt_hydro::kernel::KernelSettings {
+        t_max: 100.0,
+        dt,
+        ..Default::default()
+    };
+    let kernel = fwt_hydro::kernel::RadiationKernel::from_damping(&rad, &settings).unwrap();
+    // Band-limited random velocity, 0.2-2.0 rad/s, 0.1 m/s (0.01 rad/s) per DOF.
+    let n_steps = 6000; // 300 s
+    let amp = [0.1, 0.1, 0.1, 0.01, 0.01, 0.01];
+    let freqs: Vec<f64> = (0..60).map(|k| 0.2 + 1.8 * k as f64 / 59.0).collect();
+    let vel: Vec<Vec<f64>> = (0..n_steps)
+        .map(|s| {
+            let t = s as f64 * dt;
+            (0..6)
+                .map(|d| {
+                    amp[d] / (freqs.len() as f64).sqrt()
+                        * freqs
+                            .iter()
+                            .enumerate()
+                            .map(|(k, w)| (w * t + phase(k + 100 * d, 1)).cos())
+                            .sum::<f64>()
+                })
+                .collect()
+        })
+        .collect();
+    // Trapezoidal convolution over the kernel window, directly (independent of fwt_hydro's stepper).
+    let nk = kernel.values.len();
+    let conv: Vec<Vec<f64>> = (0..n_steps)
+        .map(|s| {
+            let mut f = vec![0.0; 6];
+            let last = s.min(nk - 1);
+            for m in 0..=last {
+                let w = if m == 0 || m == s { 0.5 } else { 1.0 };
+                let k = &kernel.values[m];
+                for i in 0..6 {
+                    for j in 0..6 {
+                        f[i] += w * dt * k[(i, j)] * vel[s - m][j];
+                    }
+                }
+            }
+            f
+        })
+        .collect();
+    let ss = simulate(&model, dt, &vel).unwrap();
+    let names = ["surge", "sway", "heave", "roll", "pitch", "yaw"];
+    let errors: Vec<f64> = (0..6)
+        .map(|d| {
+            let a: Vec<f64> = ss.iter().map(|y| y[d]).collect();
+            let b: Vec<f64> = conv.iter().map(|y| y[d]).collect();
+            let e = nrmse(&a, &b);
+            eprintln!(
+                "radiation force {}: NRMSE state-space vs convolution {:.4}",
+                names[d], e
+            );
+            e
+        })
+        .collect();
+    // The target is NRMSE <= 2 %. Measured (docs/ident.md): 1.6-3.0 % for surge, sway,
+    // roll, pitch and yaw, 22 % for heave, whose model misfits the low-frequency heave response
+    // and the moonpool piston resonance. These bounds guard the measured state, they do not
+    // claim the target.
+    for d in [0usize, 1, 3, 4, 5] {
+        assert!(errors[d] <= 0.04, "{}: NRMSE {}", names[d], errors[d]);
+    }
+    assert!(errors[2] <= 0.25, "heave: NRMSE {}", errors[2]);
+}
+
+/// JONSWAP spectral density (m^2 s/rad), scaled so that 4 sqrt(m0) = hs over the given grid.
+fn jonswap(omega: &[f64], hs: f64, tp: f64) -> Vec<f64> {
+    let wp = std::f64::consts::TAU / tp;
+    let gamma: f64 = 3.3;
+    let raw: Vec<f64> = omega
+        .iter()
+        .map(|&w| {
+            let sigma = if w <= wp { 0.07 } else { 0.09 };
+            let r = (-(w - wp).powi(2) / (2.0 * sigma * sigma * wp * wp)).exp();
+            w.powi(-5) * (-1.25 * (wp / w).powi(4)).exp() * gamma.powf(r)
+        })
+        .collect();
+    let dw = omega[1] - omega[0];
+    let m0: f64 = raw.iter().sum::<f64>() * dw;
+    let scale = (hs / 4.0).powi(2) / m0;
+    raw.iter().map(|s| s * scale).collect()
+}
+
+#[test]
+fn iti_barge_excitation_model_matches_fourier_synthesis() {
+    let Some(three) = reference_file("hydro/iti_barge/Barge.3") else {
+        return;
+    };
+    let out = std::env::temp_dir().join(format!("fwt_ident_iti_exc_{}", std::process::id()));
+    run_ident(&case("ident_excitation.toml"), &out);
+    let exc = fwt_ident::hydrodyn::read_ssexctn(out.join("ident_excitation.ssexctn")).unwrap();
+    let model: StateSpace = exc.model;
+    assert!(model.is_stable().unwrap());
+    assert_eq!(model.time_advance, 12.0);
+    for (e, mimo, siso) in fit_table(&out.join("ident_excitation_fit.csv")) {
+        assert!(
+            mimo < siso,
+            "{e}: the direct-MIMO model should fit better than the baseline: {mimo} vs {siso}"
+        );
+    }
+
+    // Reference: F(t) = Σ a_k |X(ω_k)| cos(ω_k t + φ_k + arg X(ω_k)), η(t) = Σ a_k cos(ω_k t + φ_k),
+    // a_k = sqrt(2 S(ω_k) Δω) (thesis Eq. 2.5 in discrete form), X interpolated linearly in ω.
+    let dims = fwt_hydro::wamit::Dimensions {
+        rho: 1025.0,
+        g: 9.80665,
+        ulen: 1.0,
+    };
+    let data = fwt_hydro::wamit::read_wamit3(&three, &dims).unwrap();
+    let x = data.at_heading(0.0).unwrap();
+    let interp = |w: f64, i: usize| -> C64 {
+        let om = &data.omega;
+        let u = om.partition_point(|&o| o < w).clamp(1, om.len() - 1);
+        let s = ((w - om[u - 1]) / (om[u] - om[u - 1])).clamp(0.0, 1.0);
+        let (a, b) = (x[u - 1][i], x[u][i]);
+        C64::new(a.re + (b.re - a.re) * s, a.im + (b.im - a.im) * s)
+    };
+    let t_total = 1000.0;
+    let dw = std::f64::consts::TAU / t_total;
+    let comps: Vec<f64> = (1..)
+        .map(|k| k as f64 * dw)
+        .skip_while(|&w| w < 0.1)
+        .take_while(|&w| w <= 4.0)
+        .collect();
+    let spec = jonswap(&comps, 2.0, 10.0);
+    let amps: Vec<f64> = spec.iter().map(|s| (2.0 * s * dw).sqrt()).collect();
+    let dt = 0.05;
+    let n_steps = (600.0 / dt) as usize;
+    let tc = model.time_advance;
+    let eta_at = |t: f64| -> f64 {
+        comps
+            .iter()
+            .zip(&amps)
+            .enumerate()
+            .map(|(k, (w, a))| a * (w * t + phase(k, 7)).cos())
+            .sum()
+    };
+    let eta_ahead: Vec<Vec<f64>> = (0..n_steps)
+        .map(|s| vec![eta_at(s as f64 * dt + tc)])
+        .collect();
+    let xs: Vec<Vec<C64>> = (0..6)
+        .map(|i| comps.iter().map(|&w| interp(w, i)).collect())
+        .collect();
+    let force = |t: f64, i: usize| -> f64 {
+        comps
+            .iter()
+            .zip(&amps)
+            .enumerate()
+            .map(|(k, (w, a))| (C64::from_polar(*a, w * t + phase(k, 7)) * xs[i][k]).re)
+            .sum()
+    };
+    let ss = simulate(&model, dt, &eta_ahead).unwrap();
+    let start = (100.0 / dt) as usize; // after the initial transient of the model states
+    for (i, name) in [(0usize, "surge"), (2, "heave"), (4, "pitch")] {
+        let a: Vec<f64> = ss[start..].iter().map(|y| y[i]).collect();
+        let b: Vec<f64> = (start..n_steps).map(|s| force(s as f64 * dt, i)).collect();
+        let e = nrmse(&a, &b);
+        eprintln!("excitation {name}: NRMSE state-space vs synthesis {e:.4}");
+        assert!(e <= 0.05, "{name}: NRMSE {e}");
+    }
+}

@@ -245,10 +245,19 @@ fn validate_one(
     let reference = fwt_sim::output::read_openfast_out(&reference_file)?;
     let sim = fwt_sim::output::read_openfast_out(&sim_file)?;
     let outcomes = validate::evaluate_case(case, &sim, &reference);
-    print!("{}", validate::format_table(case, &outcomes));
+    let table = validate::format_table(case, &outcomes);
+    print!("{table}");
 
     let plot_dir = case_output_dir(case);
     std::fs::create_dir_all(&plot_dir)?;
+    let report = plot_dir.join("report.txt");
+    let header = format!(
+        "simulation: {}\nreference: {}\n",
+        sim_file.display(),
+        reference_file.display()
+    );
+    std::fs::write(&report, header + &table)
+        .with_context(|| format!("writing {}", report.display()))?;
     let mut plotted: Vec<&str> = Vec::new();
     for check in case.checks {
         if plotted.contains(&check.channel) {

@@ -138,6 +138,39 @@ mod tests {
         assert_eq!(mcap::MessageStream::new(&bytes).unwrap().count(), 10);
     }
 
+    struct FailingFinish;
+    impl OutputSink for FailingFinish {
+        fn begin(&mut self, _: &[ChannelInfo]) -> Result<(), OutputError> {
+            Ok(())
+        }
+        fn row(&mut self, _: f64, _: &[f64]) -> Result<(), OutputError> {
+            Ok(())
+        }
+        fn finish(&mut self) -> Result<(), OutputError> {
+            Err(OutputError::Sequence {
+                path: "failing.sink".into(),
+                what: "disk full",
+            })
+        }
+    }
+
+    #[test]
+    fn a_failing_finish_does_not_keep_the_other_sinks_unfinished() {
+        let dir = scratch_dir("multi-finish");
+        let mcap_path = dir.join("after.mcap");
+        let mut sink = MultiSink::new()
+            .with(FailingFinish)
+            .with(McapWriter::create(&mcap_path).unwrap());
+        sink.begin(&[ChannelInfo::new("PtfmYaw", "deg", "platform")])
+            .unwrap();
+        sink.row(0.0, &[0.5]).unwrap();
+        let err = sink.finish().unwrap_err();
+        assert!(err.to_string().contains("failing.sink: disk full"), "{err}");
+        // The MCAP writer after the failing sink was finished: its summary is there.
+        let bytes = std::fs::read(&mcap_path).unwrap();
+        assert!(mcap::Summary::read(&bytes).unwrap().is_some());
+    }
+
     #[test]
     fn unknown_format_is_refused_before_any_file_is_made() {
         let dir = scratch_dir("multi-unknown").join("never-made");

@@ -107,7 +107,9 @@ impl OpenFastOutWriter {
         })
     }
 
-    /// Flushes only every `rows` rows (at least 1); a crash then loses at most `rows - 1` rows.
+    /// Flushes only every `rows` rows (at least 1). A crash then loses up to `rows - 1` rows and
+    /// may leave a partial last line (the 8 KiB buffer also empties itself when full), which
+    /// [`read_openfast_out`](super::read_openfast_out) reports as an error at that line.
     pub fn with_flush_interval(mut self, rows: usize) -> Self {
         self.flush_interval = rows.max(1);
         self

@@ -36,8 +36,8 @@ impl CsvWriter {
     }
 
     /// Flushes only every `rows` rows (at least 1). A crash then loses up to `rows - 1` rows and
-    /// may leave a partial last line (the 8 KiB buffer also empties itself when full), which
-    /// [`read_openfast_out`](super::read_openfast_out) reports as an error at that line.
+    /// may leave a partial last line (the 8 KiB buffer also empties itself when full), which a
+    /// CSV reader sees as a short or truncated row.
     pub fn with_flush_interval(mut self, rows: usize) -> Self {
         self.flush_interval = rows.max(1);
         self

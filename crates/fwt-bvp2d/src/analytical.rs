@@ -129,6 +129,9 @@ pub struct StepSolver {
     regions: Vec<Region>,
     interfaces: Vec<Interface>,
     rigid_modes: Vec<Option<VerticalModes>>,
+    /// Frequency-independent cross products between below-body subdomains, keyed by
+    /// (taller, shorter) region.
+    rigid_cross: std::collections::HashMap<(usize, usize), Mat<f64>>,
     par: Par,
 }
 
@@ -217,9 +220,25 @@ impl StepSolver {
             let relations = relate(&regions, &ends, x)?;
             interfaces.push(Interface { x, ends, relations });
         }
-        let rigid_modes =
+        let rigid_modes: Vec<Option<VerticalModes>> =
             regions.iter().map(|r| (r.kind == RegionKind::Below).then(|| VerticalModes::rigid(r.z_bottom, r.z_top, n))).collect();
-        Ok(Self { settings: settings.clone(), surface: surface.clone(), regions, interfaces, rigid_modes, par: Par::Seq })
+        let rigid_modes: Vec<Option<VerticalModes>> = rigid_modes;
+        let mut rigid_cross = std::collections::HashMap::new();
+        for iface in &interfaces {
+            for (e, rel) in iface.relations.iter().enumerate() {
+                if let Relation::Taller(parts) = rel {
+                    let t = iface.ends[e].0;
+                    for &p in parts {
+                        let sidx = iface.ends[p].0;
+                        if let (Some(mt), Some(ms)) = (&rigid_modes[t], &rigid_modes[sidx]) {
+                            let sreg = &regions[sidx];
+                            rigid_cross.insert((t, sidx), cross_products(mt, ms, sreg.z_bottom, sreg.z_top, 0.0, Par::Seq));
+                        }
+                    }
+                }
+            }
+        }
+        Ok(Self { settings: settings.clone(), surface: surface.clone(), regions, interfaces, rigid_modes, rigid_cross, par: Par::Seq })
     }
 
     /// Use `par` inside the block factorisations (default `Par::Seq`).
@@ -335,7 +354,7 @@ impl StepSolver {
                             let sreg = &self.regions[sr];
                             covered.push((sreg.z_bottom, sreg.z_top));
                             let ms = &modes[sr];
-                            let cross = cross_products(mt, ms, sreg.z_bottom, sreg.z_top, k, self.par);
+                            let cross = self.cross(r, sr, mt, ms, k);
                             for (b, off, _v, d) in sets(sr) {
                                 let blk = pick(&mut diag, &mut lower, &mut upper, kb, b);
                                 for p in 0..n {
@@ -378,7 +397,7 @@ impl StepSolver {
                                 blk[(row0 + q, off + q)] += v[q] * ms.norm[q];
                             }
                         }
-                        let cross = cross_products(&modes[tr], ms, reg.z_bottom, reg.z_top, k, self.par);
+                        let cross = self.cross(tr, r, &modes[tr], ms, k);
                         for (b, off, v, _d) in sets(tr) {
                             let blk = pick(&mut diag, &mut lower, &mut upper, kb, b);
                             for p in 0..n {
@@ -408,6 +427,17 @@ impl StepSolver {
         let sol = StepSolution { solver: self, omega, k, modes, coeffs, coefficients: None };
         let c = sol.compute_coefficients();
         Ok(StepSolution { coefficients: Some(c), ..sol })
+    }
+
+    /// Cross products of taller region t and shorter region s (cached when frequency independent).
+    fn cross(&self, t: usize, s: usize, mt: &VerticalModes, ms: &VerticalModes, k: f64) -> std::borrow::Cow<'_, Mat<f64>> {
+        match self.rigid_cross.get(&(t, s)) {
+            Some(m) => std::borrow::Cow::Borrowed(m),
+            None => {
+                let sreg = &self.regions[s];
+                std::borrow::Cow::Owned(cross_products(mt, ms, sreg.z_bottom, sreg.z_top, k, self.par))
+            }
+        }
     }
 
     /// Coefficient sets of region `r` evaluated at interface `kb`: for each set, the block,
@@ -706,6 +736,70 @@ impl StepSolution<'_> {
         out
     }
 
+    /// Potentials of region r along a horizontal line z at the nodes xs (the vertical
+    /// eigenfunctions are evaluated once).
+    fn values_along_x(&self, r: usize, xs: &[f64], z: f64) -> Vec<[C64; 4]> {
+        let reg = &self.solver.regions[r];
+        let m = &self.modes[r];
+        let n = m.len();
+        let mut zv = vec![0.0; n];
+        m.real_values_into(z, &mut zv);
+        let sets: Vec<(bool, Vec<Vec<C64>>)> = [(reg.a_slot, true), (reg.b_slot, false)]
+            .into_iter()
+            .filter(|(slot, _)| slot.is_some())
+            .map(|(slot, a)| (a, (0..4).map(|p| self.set(slot, p).expect("slot exists")).collect()))
+            .collect();
+        xs.iter()
+            .map(|&x| {
+                let (pv, _, _) = self.solver.particular(r, self.omega, self.k, x, z);
+                let mut out = pv;
+                for (a_set, c) in &sets {
+                    let (v, _) = horizontal_factors(reg, m, x, *a_set);
+                    for q in 0..n {
+                        let f = v[q] * zv[q];
+                        for p in 0..4 {
+                            out[p] += c[p][q] * f;
+                        }
+                    }
+                }
+                out
+            })
+            .collect()
+    }
+
+    /// Potentials of region r along a vertical line x at the nodes zs.
+    fn values_along_z(&self, r: usize, x: f64, zs: &[f64]) -> Vec<[C64; 4]> {
+        let reg = &self.solver.regions[r];
+        let m = &self.modes[r];
+        let n = m.len();
+        let mut weights = vec![[ZERO; 4]; n];
+        for (slot, a_set) in [(reg.a_slot, true), (reg.b_slot, false)] {
+            if slot.is_none() {
+                continue;
+            }
+            let (v, _) = horizontal_factors(reg, m, x, a_set);
+            for p in 0..4 {
+                let c = self.set(slot, p).expect("slot exists");
+                for q in 0..n {
+                    weights[q][p] += c[q] * v[q];
+                }
+            }
+        }
+        let mut zv = vec![0.0; n];
+        zs.iter()
+            .map(|&z| {
+                m.real_values_into(z, &mut zv);
+                let (mut out, _, _) = self.solver.particular(r, self.omega, self.k, x, z);
+                for q in 0..n {
+                    for p in 0..4 {
+                        out[p] += weights[q][p] * zv[q];
+                    }
+                }
+                out
+            })
+            .collect()
+    }
+
     fn find_region(&self, x: f64, z: f64) -> Option<usize> {
         self.solver.regions.iter().position(|r| x >= r.x_left && x <= r.x_right && z >= r.z_bottom - TOL && z <= r.z_top + TOL)
     }
@@ -733,16 +827,15 @@ impl StepSolution<'_> {
         let g = s.settings.g;
         let mut integ = [[ZERO; 4]; 3];
         let mut hask = [ZERO; 3];
-        let mut add = |r: usize, x: f64, z: f64, normal: [f64; 2], w: f64| {
-            let e = self.eval_region(r, x, z);
+        let mut add = |phi: &[C64; 4], x: f64, z: f64, normal: [f64; 2], w: f64| {
             let nt = augmented_normal(normal, x, z, reference);
             let (pi, grad) = incident(self.omega, self.k, h, g, x, z);
             let dinc = grad[0] * normal[0] + grad[1] * normal[1];
             for i in 0..3 {
                 for p in 0..4 {
-                    integ[i][p] += e[p][0] * (nt[i] * w);
+                    integ[i][p] += phi[p] * (nt[i] * w);
                 }
-                hask[i] += (pi * nt[i] - e[i][0] * dinc) * w;
+                hask[i] += (pi * nt[i] - phi[i] * dinc) * w;
             }
         };
         // Horizontal faces.
@@ -753,8 +846,9 @@ impl StepSolution<'_> {
                 _ => continue,
             };
             let q = Quadrature::new(reg.x_left, reg.x_right, self.modes[r].max_rate() + self.k);
-            for (x, w) in q.nodes.iter().zip(&q.weights) {
-                add(r, *x, z, normal, *w);
+            let phi = self.values_along_x(r, &q.nodes, z);
+            for ((x, w), v) in q.nodes.iter().zip(&q.weights).zip(&phi) {
+                add(v, *x, z, normal, *w);
             }
         }
         // Risers.
@@ -769,8 +863,9 @@ impl StepSolution<'_> {
                 let normal = if left_of { [1.0, 0.0] } else { [-1.0, 0.0] };
                 for (za, zb) in walls(reg.z_bottom, reg.z_top, &parts) {
                     let q = Quadrature::new(za, zb, self.modes[r].max_rate() + self.k);
-                    for (z, w) in q.nodes.iter().zip(&q.weights) {
-                        add(r, iface.x, *z, normal, *w);
+                    let phi = self.values_along_z(r, iface.x, &q.nodes);
+                    for ((z, w), v) in q.nodes.iter().zip(&q.weights).zip(&phi) {
+                        add(v, iface.x, *z, normal, *w);
                     }
                 }
             }

@@ -15,7 +15,12 @@ fn native_rosco_1000_steps(bencher: divan::Bencher) {
     let path = discon_in();
     bencher.bench_local(|| {
         let mut c = Rosco::from_file(&path, 0.0125).expect("DISCON.IN");
-        let mut u = ControllerInputs { generator_speed: 120.0, rotor_speed: 120.0 / 97.0, hub_wind_speed: 12.0, ..Default::default() };
+        let mut u = ControllerInputs {
+            generator_speed: 120.0,
+            rotor_speed: 120.0 / 97.0,
+            hub_wind_speed: 12.0,
+            ..Default::default()
+        };
         for k in 0..1000 {
             u.time = k as f64 * 0.0125;
             u.generator_speed = 120.0 + (0.3 * u.time).sin();

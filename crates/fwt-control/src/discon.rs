@@ -16,8 +16,8 @@
 //! are serialised process-wide (the copies share one Fortran runtime, which aborts the process
 //! if two of them open the same file concurrently).
 
-use crate::controller::{Controller, ControllerCommands, ControllerInputs, Diagnostic};
 use crate::ControlError;
+use crate::controller::{Controller, ControllerCommands, ControllerInputs, Diagnostic};
 use std::collections::HashSet;
 use std::ffi::CString;
 use std::os::raw::{c_char, c_float, c_int};
@@ -25,7 +25,8 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-type DisconFn = unsafe extern "C" fn(*mut c_float, *mut c_int, *const c_char, *const c_char, *mut c_char);
+type DisconFn =
+    unsafe extern "C" fn(*mut c_float, *mut c_int, *const c_char, *const c_char, *mut c_char);
 
 /// Size of the swap array passed; large enough for OpenFAST's extended interface (records
 /// 1001-1018 carry the platform motion).
@@ -119,7 +120,10 @@ unsafe impl Send for DisconLibrary {}
 
 impl std::fmt::Debug for DisconLibrary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("DisconLibrary").field("config", &self.config).field("calls", &self.calls).finish()
+        f.debug_struct("DisconLibrary")
+            .field("config", &self.config)
+            .field("calls", &self.calls)
+            .finish()
     }
 }
 
@@ -129,21 +133,37 @@ impl DisconLibrary {
     pub fn load(config: DisconConfig) -> Result<Self, ControlError> {
         let path = &config.library;
         if !path.is_file() {
-            return Err(ControlError::LibraryLoad { path: path.clone(), reason: "file not found".into() });
+            return Err(ControlError::LibraryLoad {
+                path: path.clone(),
+                reason: "file not found".into(),
+            });
         }
-        if !(config.dt > 0.0) {
-            return Err(ControlError::InvalidInput { signal: "sample period".into(), reason: format!("must be > 0, found {}", config.dt) });
+        if config.dt.is_nan() || config.dt <= 0.0 {
+            return Err(ControlError::InvalidInput {
+                signal: "sample period".into(),
+                reason: format!("must be > 0, found {}", config.dt),
+            });
         }
         // A Fortran controller aborts the whole process when it cannot open a file, so check
         // what can be checked here: the input file exists, the output folder exists.
         if !config.input_file.is_file() {
             return Err(ControlError::Io {
                 path: config.input_file.clone(),
-                source: std::io::Error::new(std::io::ErrorKind::NotFound, "controller input file not found"),
+                source: std::io::Error::new(
+                    std::io::ErrorKind::NotFound,
+                    "controller input file not found",
+                ),
             });
         }
-        if let Some(dir) = config.output_root.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|source| ControlError::Io { path: dir.to_path_buf(), source })?;
+        if let Some(dir) = config
+            .output_root
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+        {
+            std::fs::create_dir_all(dir).map_err(|source| ControlError::Io {
+                path: dir.to_path_buf(),
+                source,
+            })?;
         }
         let canonical = path.canonicalize().unwrap_or_else(|_| path.clone());
         let (library, registered) = match private_copy(&canonical) {
@@ -152,7 +172,13 @@ impl DisconLibrary {
                 // contract of the Bladed interface the user asked for.
                 let lib = unsafe { libloading::Library::new(&copy) };
                 let _ = std::fs::remove_file(&copy);
-                (lib.map_err(|e| ControlError::LibraryLoad { path: path.clone(), reason: e.to_string() })?, None)
+                (
+                    lib.map_err(|e| ControlError::LibraryLoad {
+                        path: path.clone(),
+                        reason: e.to_string(),
+                    })?,
+                    None,
+                )
             }
             None => {
                 let mut set = in_use().lock().unwrap_or_else(|e| e.into_inner());
@@ -164,8 +190,14 @@ impl DisconLibrary {
                 match unsafe { libloading::Library::new(&canonical) } {
                     Ok(lib) => (lib, Some(canonical.clone())),
                     Err(e) => {
-                        in_use().lock().unwrap_or_else(|e| e.into_inner()).remove(&canonical);
-                        return Err(ControlError::LibraryLoad { path: path.clone(), reason: e.to_string() });
+                        in_use()
+                            .lock()
+                            .unwrap_or_else(|e| e.into_inner())
+                            .remove(&canonical);
+                        return Err(ControlError::LibraryLoad {
+                            path: path.clone(),
+                            reason: e.to_string(),
+                        });
                     }
                 }
             }
@@ -179,12 +211,19 @@ impl DisconLibrary {
                     if let Some(r) = &registered {
                         in_use().lock().unwrap_or_else(|e| e.into_inner()).remove(r);
                     }
-                    return Err(ControlError::MissingSymbol { path: path.clone(), symbol: config.procedure.clone(), reason: e.to_string() });
+                    return Err(ControlError::MissingSymbol {
+                        path: path.clone(),
+                        symbol: config.procedure.clone(),
+                        reason: e.to_string(),
+                    });
                 }
             }
         };
         let c_string = |p: &Path, what: &str| {
-            CString::new(p.to_string_lossy().as_bytes()).map_err(|_| ControlError::InvalidInput { signal: what.into(), reason: "contains a NUL byte".into() })
+            CString::new(p.to_string_lossy().as_bytes()).map_err(|_| ControlError::InvalidInput {
+                signal: what.into(),
+                reason: "contains a NUL byte".into(),
+            })
         };
         let infile = c_string(&config.input_file, "controller input file")?;
         let outname = c_string(&config.output_root, "controller output root")?;
@@ -265,15 +304,32 @@ impl DisconLibrary {
         // SAFETY: the buffers have the sizes announced in records 49-51 and 129, and live for
         // the duration of the call.
         unsafe {
-            (self.discon)(self.swap.as_mut_ptr(), &mut fail, self.infile.as_ptr(), self.outname.as_ptr(), self.message.as_mut_ptr().cast());
+            (self.discon)(
+                self.swap.as_mut_ptr(),
+                &mut fail,
+                self.infile.as_ptr(),
+                self.outname.as_ptr(),
+                self.message.as_mut_ptr().cast(),
+            );
         }
         self.calls += 1;
-        let end = self.message.iter().position(|&c| c == 0).unwrap_or(MESSAGE_LEN);
-        let msg = String::from_utf8_lossy(&self.message[..end]).trim().to_string();
+        let end = self
+            .message
+            .iter()
+            .position(|&c| c == 0)
+            .unwrap_or(MESSAGE_LEN);
+        let msg = String::from_utf8_lossy(&self.message[..end])
+            .trim()
+            .to_string();
         if fail < 0 {
             // A failed Bladed controller is in an undefined state: never call it again.
             self.finished = true;
-            return Err(ControlError::ControllerFailed { path: self.config.library.clone(), time, status: fail, message: msg });
+            return Err(ControlError::ControllerFailed {
+                path: self.config.library.clone(),
+                time,
+                status: fail,
+                message: msg,
+            });
         }
         self.last_warning = (fail > 0).then_some(msg);
         Ok(())
@@ -297,7 +353,10 @@ impl Controller for DisconLibrary {
 
     fn step(&mut self, inputs: &ControllerInputs) -> Result<ControllerCommands, ControlError> {
         if self.finished {
-            return Err(ControlError::InvalidInput { signal: "status".into(), reason: "the controller has already been finished".into() });
+            return Err(ControlError::InvalidInput {
+                signal: "status".into(),
+                reason: "the controller has already been finished".into(),
+            });
         }
         let status = if self.calls == 0 { 0 } else { 1 };
         self.fill(status, inputs);
@@ -305,7 +364,11 @@ impl Controller for DisconLibrary {
         use record::*;
         Ok(ControllerCommands {
             generator_torque: self.get(DEMANDED_TORQUE),
-            blade_pitch: [self.get(DEMANDED_PITCH_1), self.get(DEMANDED_PITCH_2), self.get(DEMANDED_PITCH_3)],
+            blade_pitch: [
+                self.get(DEMANDED_PITCH_1),
+                self.get(DEMANDED_PITCH_2),
+                self.get(DEMANDED_PITCH_3),
+            ],
         })
     }
 
@@ -325,7 +388,11 @@ impl Controller for DisconLibrary {
     }
 
     fn describe(&self) -> String {
-        format!("external library {} ({})", self.config.library.display(), self.config.input_file.display())
+        format!(
+            "external library {} ({})",
+            self.config.library.display(),
+            self.config.input_file.display()
+        )
     }
 }
 
@@ -333,7 +400,10 @@ impl Drop for DisconLibrary {
     fn drop(&mut self) {
         let _ = self.finish();
         if let Some(r) = self.registered.take() {
-            in_use().lock().unwrap_or_else(|e| e.into_inner()).remove(&r);
+            in_use()
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .remove(&r);
         }
     }
 }
@@ -344,14 +414,25 @@ impl Drop for DisconLibrary {
 pub fn find_rosco_library() -> Result<PathBuf, String> {
     if let Some(p) = std::env::var_os("FWT_DISCON_LIB") {
         let p = PathBuf::from(p);
-        return if p.is_file() { Ok(p) } else { Err(format!("FWT_DISCON_LIB={} is not a file", p.display())) };
+        return if p.is_file() {
+            Ok(p)
+        } else {
+            Err(format!("FWT_DISCON_LIB={} is not a file", p.display()))
+        };
     }
     let script = "import importlib.util as u; s = u.find_spec('rosco'); print(s.submodule_search_locations[0] if s else '')";
-    let out = std::process::Command::new("python3").args(["-c", script]).output().map_err(|e| format!("cannot run python3 to locate the rosco package: {e}"))?;
+    let out = std::process::Command::new("python3")
+        .args(["-c", script])
+        .output()
+        .map_err(|e| format!("cannot run python3 to locate the rosco package: {e}"))?;
     let dir = String::from_utf8_lossy(&out.stdout).trim().to_string();
     if dir.is_empty() {
         return Err("the rosco Python package is not installed (pip install --no-deps rosco), and FWT_DISCON_LIB is not set".into());
     }
     let lib = Path::new(&dir).join("lib").join("libdiscon.so");
-    if lib.is_file() { Ok(lib) } else { Err(format!("{} not found in the rosco package", lib.display())) }
+    if lib.is_file() {
+        Ok(lib)
+    } else {
+        Err(format!("{} not found in the rosco package", lib.display()))
+    }
 }

@@ -7,9 +7,9 @@
 //! ideal (the blades take the commanded angle) and the measured electrical power is
 //! `eta T_g N Omega`.
 
+use crate::ControlError;
 use crate::controller::{Controller, ControllerCommands, ControllerInputs};
 use crate::performance::RotorPerformance;
-use crate::ControlError;
 
 /// The plant.
 #[derive(Clone, Debug)]
@@ -44,17 +44,25 @@ impl Drivetrain {
         let omega = omega.max(1e-3);
         let tsr = omega * self.radius / wind.max(1e-3);
         let cp = self.performance.cp(pitch.to_degrees(), tsr);
-        0.5 * self.air_density * std::f64::consts::PI * self.radius * self.radius * wind.powi(3) * cp / omega
+        0.5 * self.air_density
+            * std::f64::consts::PI
+            * self.radius
+            * self.radius
+            * wind.powi(3)
+            * cp
+            / omega
     }
 
     fn acceleration(&self, omega: f64, pitch: f64, wind: f64, gen_torque: f64) -> f64 {
-        (self.aerodynamic_torque(omega, pitch, wind) - self.gearbox_ratio * gen_torque) / self.inertia
+        (self.aerodynamic_torque(omega, pitch, wind) - self.gearbox_ratio * gen_torque)
+            / self.inertia
     }
 
     /// Runs the plant with `controller` in the loop from rotor speed `omega0` (rad/s) and pitch
     /// `pitch0` (rad) for `duration` s, the wind given by `wind(t)` and the extra measurements
     /// (accelerations, ...) by `extra(t, inputs)`. The rotor is integrated with RK4 at
     /// `substeps` steps per controller sample, commands held in between.
+    #[allow(clippy::too_many_arguments)]
     pub fn run(
         &self,
         controller: &mut dyn Controller,
@@ -69,7 +77,10 @@ impl Drivetrain {
         let n = (duration / dt).round() as usize;
         let h = dt / substeps.max(1) as f64;
         let mut omega = omega0;
-        let mut cmd = ControllerCommands { generator_torque: 0.0, blade_pitch: [pitch0; 3] };
+        let mut cmd = ControllerCommands {
+            generator_torque: 0.0,
+            blade_pitch: [pitch0; 3],
+        };
         let mut log = Vec::with_capacity(n + 1);
         for k in 0..=n {
             let t = k as f64 * dt;
@@ -86,7 +97,10 @@ impl Drivetrain {
             };
             extra(t, &mut u);
             cmd = controller.step(&u)?;
-            log.push(ClosedLoopSample { inputs: u, commands: cmd });
+            log.push(ClosedLoopSample {
+                inputs: u,
+                commands: cmd,
+            });
             let pitch = (cmd.blade_pitch[0] + cmd.blade_pitch[1] + cmd.blade_pitch[2]) / 3.0;
             let tg = cmd.generator_torque;
             for s in 0..substeps.max(1) {
@@ -99,7 +113,10 @@ impl Drivetrain {
                 omega += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
             }
             if !omega.is_finite() {
-                return Err(ControlError::InvalidInput { signal: "rotor speed".into(), reason: format!("diverged at t = {t} s") });
+                return Err(ControlError::InvalidInput {
+                    signal: "rotor speed".into(),
+                    reason: format!("diverged at t = {t} s"),
+                });
             }
         }
         controller.finish()?;

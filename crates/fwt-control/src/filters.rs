@@ -28,7 +28,11 @@ pub enum Prototype {
     /// `s / (s + wc)`.
     HighPass1 { corner: f64 },
     /// `(s^2 + 2 beta_num wn s + wn^2) / (s^2 + 2 beta_den wn s + wn^2)`.
-    Notch { frequency: f64, beta_num: f64, beta_den: f64 },
+    Notch {
+        frequency: f64,
+        beta_num: f64,
+        beta_den: f64,
+    },
 }
 
 impl Prototype {
@@ -42,9 +46,14 @@ impl Prototype {
                 w2 / (s * s + 2.0 * damping * corner * s + w2)
             }
             Prototype::HighPass1 { corner } => s / (s + corner),
-            Prototype::Notch { frequency, beta_num, beta_den } => {
+            Prototype::Notch {
+                frequency,
+                beta_num,
+                beta_den,
+            } => {
                 let w2 = frequency * frequency;
-                (s * s + 2.0 * beta_num * frequency * s + w2) / (s * s + 2.0 * beta_den * frequency * s + w2)
+                (s * s + 2.0 * beta_num * frequency * s + w2)
+                    / (s * s + 2.0 * beta_den * frequency * s + w2)
             }
         }
     }
@@ -69,14 +78,28 @@ pub struct SecondOrderSection {
 
 impl SecondOrderSection {
     fn from_coefficients(b: [f64; 3], a: [f64; 3], dt: f64, prototype: Prototype) -> Self {
-        SecondOrderSection { b, a, x1: 0.0, x2: 0.0, y1: 0.0, y2: 0.0, dt, prototype }
+        SecondOrderSection {
+            b,
+            a,
+            x1: 0.0,
+            x2: 0.0,
+            y1: 0.0,
+            y2: 0.0,
+            dt,
+            prototype,
+        }
     }
 
     /// First-order low pass `wc/(s + wc)` (ROSCO `LPFilter`); `corner` in rad/s, `dt` in s.
     pub fn low_pass_1(corner: f64, dt: f64) -> Self {
         let cdt = corner * dt;
         // ROSCO: a1 = 2 + wc T, a0 = wc T - 2, b1 = b0 = wc T; stored as (b0, b1) / (a0, a1).
-        Self::from_coefficients([cdt, cdt, 0.0], [2.0 + cdt, cdt - 2.0, 0.0], dt, Prototype::LowPass1 { corner })
+        Self::from_coefficients(
+            [cdt, cdt, 0.0],
+            [2.0 + cdt, cdt - 2.0, 0.0],
+            dt,
+            Prototype::LowPass1 { corner },
+        )
     }
 
     /// Second-order low pass (ROSCO `SecLPFilter`).
@@ -86,7 +109,11 @@ impl SecondOrderSection {
         let zeta_term = 4.0 * damping * corner * dt;
         Self::from_coefficients(
             [w2t2, two_w2t2, w2t2],
-            [w2t2 + 4.0 + zeta_term, two_w2t2 - 8.0, w2t2 + 4.0 - zeta_term],
+            [
+                w2t2 + 4.0 + zeta_term,
+                two_w2t2 - 8.0,
+                w2t2 + 4.0 - zeta_term,
+            ],
             dt,
             Prototype::LowPass2 { corner, damping },
         )
@@ -96,7 +123,12 @@ impl SecondOrderSection {
     pub fn high_pass_1(corner: f64, dt: f64) -> Self {
         let k = 2.0 / dt;
         let g = k / (corner + k);
-        Self::from_coefficients([g, -g, 0.0], [1.0, (corner - k) / (corner + k), 0.0], dt, Prototype::HighPass1 { corner })
+        Self::from_coefficients(
+            [g, -g, 0.0],
+            [1.0, (corner - k) / (corner + k), 0.0],
+            dt,
+            Prototype::HighPass1 { corner },
+        )
     }
 
     /// Notch (ROSCO `NotchFilter`): `frequency` in rad/s; `beta_num` sets the width, `beta_den`
@@ -106,10 +138,22 @@ impl SecondOrderSection {
         let (k2, w2) = (k * k, frequency * frequency);
         let den = k2 + 2.0 * frequency * beta_den * k + w2;
         Self::from_coefficients(
-            [(k2 + 2.0 * frequency * beta_num * k + w2) / den, (2.0 * w2 - 2.0 * k2) / den, (k2 - 2.0 * frequency * beta_num * k + w2) / den],
-            [1.0, (2.0 * w2 - 2.0 * k2) / den, (k2 - 2.0 * frequency * beta_den * k + w2) / den],
+            [
+                (k2 + 2.0 * frequency * beta_num * k + w2) / den,
+                (2.0 * w2 - 2.0 * k2) / den,
+                (k2 - 2.0 * frequency * beta_num * k + w2) / den,
+            ],
+            [
+                1.0,
+                (2.0 * w2 - 2.0 * k2) / den,
+                (k2 - 2.0 * frequency * beta_den * k + w2) / den,
+            ],
             dt,
-            Prototype::Notch { frequency, beta_num, beta_den },
+            Prototype::Notch {
+                frequency,
+                beta_num,
+                beta_den,
+            },
         )
     }
 
@@ -129,10 +173,14 @@ impl SecondOrderSection {
             // ROSCO: 1/a1 (-a0 y1 + b1 x + b0 x1)
             Prototype::LowPass1 { .. } => 1.0 / a0 * (-a1 * self.y1 + b0 * x + b1 * self.x1),
             // ROSCO: 1/a2 (b2 x + b1 x1 + b0 x2 - a1 y1 - a0 y2)
-            Prototype::LowPass2 { .. } => 1.0 / a0 * (b0 * x + b1 * self.x1 + b2 * self.x2 - a1 * self.y1 - a2 * self.y2),
+            Prototype::LowPass2 { .. } => {
+                1.0 / a0 * (b0 * x + b1 * self.x1 + b2 * self.x2 - a1 * self.y1 - a2 * self.y2)
+            }
             // ROSCO: K/(wc+K) x - K/(wc+K) x1 - (wc-K)/(wc+K) y1
             Prototype::HighPass1 { .. } => b0 * x - b0 * self.x1 - a1 * self.y1,
-            Prototype::Notch { .. } => b0 * x + b1 * self.x1 + b2 * self.x2 - a1 * self.y1 - a2 * self.y2,
+            Prototype::Notch { .. } => {
+                b0 * x + b1 * self.x1 + b2 * self.x2 - a1 * self.y1 - a2 * self.y2
+            }
         };
         self.x2 = self.x1;
         self.x1 = x;
@@ -191,7 +239,17 @@ pub struct PiController {
 impl PiController {
     /// One step; on `reset` the integrator is set to `initial` and `initial` is returned.
     #[allow(clippy::too_many_arguments)]
-    pub fn step(&mut self, error: f64, kp: f64, ki: f64, min: f64, max: f64, dt: f64, initial: f64, reset: bool) -> f64 {
+    pub fn step(
+        &mut self,
+        error: f64,
+        kp: f64,
+        ki: f64,
+        min: f64,
+        max: f64,
+        dt: f64,
+        initial: f64,
+        reset: bool,
+    ) -> f64 {
         if reset {
             self.integral = initial;
             return initial;
@@ -210,7 +268,15 @@ pub struct RateLimiter {
 
 impl RateLimiter {
     /// One step; on `reset` the output is `reset_value`.
-    pub fn step(&mut self, x: f64, min_rate: f64, max_rate: f64, dt: f64, reset: bool, reset_value: f64) -> f64 {
+    pub fn step(
+        &mut self,
+        x: f64,
+        min_rate: f64,
+        max_rate: f64,
+        dt: f64,
+        reset: bool,
+        reset_value: f64,
+    ) -> f64 {
         if reset {
             self.last = reset_value;
             return reset_value;
@@ -227,6 +293,7 @@ pub fn saturate(x: f64, lo: f64, hi: f64) -> f64 {
 }
 
 #[cfg(test)]
+#[allow(clippy::approx_constant)] // Table 2.2 values, not pi/2
 mod tests {
     use super::*;
 
@@ -266,8 +333,15 @@ mod tests {
             let warped = filter.prototype().response(filter.warped_frequency(w));
             let discrete = filter.discrete_response(w);
             let err = (measured - warped).norm();
-            assert!(err < 2e-3 * warped.norm().max(1e-2), "{:?} at {w} rad/s: measured {measured}, analytic {warped}", filter.prototype());
-            assert!((discrete - warped).norm() < 1e-8 * warped.norm().max(1e-3), "coefficients are not the Tustin map of the prototype: {discrete} vs {warped}");
+            assert!(
+                err < 2e-3 * warped.norm().max(1e-2),
+                "{:?} at {w} rad/s: measured {measured}, analytic {warped}",
+                filter.prototype()
+            );
+            assert!(
+                (discrete - warped).norm() < 1e-8 * warped.norm().max(1e-3),
+                "coefficients are not the Tustin map of the prototype: {discrete} vs {warped}"
+            );
             // At the frequencies of interest (w T << 1) warping is negligible: the discrete filter
             // is the continuous one of thesis Table 2.2 (away from a notch zero, where the tiny
             // frequency shift of the warping is a large relative change).
@@ -282,30 +356,52 @@ mod tests {
 
     #[test]
     fn low_pass_1_matches_its_prototype_table_2_2() {
-        check(SecondOrderSection::low_pass_1(1.5708, DT), &[0.1, 1.0, 1.5708, 5.0, 30.0]);
-        check(SecondOrderSection::low_pass_1(0.6283, DT), &[0.1, 0.6283, 3.0]);
+        check(
+            SecondOrderSection::low_pass_1(1.5708, DT),
+            &[0.1, 1.0, 1.5708, 5.0, 30.0],
+        );
+        check(
+            SecondOrderSection::low_pass_1(0.6283, DT),
+            &[0.1, 0.6283, 3.0],
+        );
         let f = SecondOrderSection::low_pass_1(1.5708, DT);
         // -3 dB at the corner
-        assert!((f.prototype().response(1.5708).norm() - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-12);
+        assert!(
+            (f.prototype().response(1.5708).norm() - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-12
+        );
     }
 
     #[test]
     fn low_pass_2_matches_its_prototype_table_2_2() {
-        check(SecondOrderSection::low_pass_2(0.55, 1.0, DT), &[0.05, 0.3, 0.55, 2.0, 10.0]);
-        check(SecondOrderSection::low_pass_2(1.5708, 0.3, DT), &[0.5, 1.5708, 4.0]);
+        check(
+            SecondOrderSection::low_pass_2(0.55, 1.0, DT),
+            &[0.05, 0.3, 0.55, 2.0, 10.0],
+        );
+        check(
+            SecondOrderSection::low_pass_2(1.5708, 0.3, DT),
+            &[0.5, 1.5708, 4.0],
+        );
     }
 
     #[test]
     fn high_pass_1_matches_its_prototype_table_2_2() {
-        check(SecondOrderSection::high_pass_1(0.0104, DT), &[0.005, 0.0104, 0.1, 1.0]);
+        check(
+            SecondOrderSection::high_pass_1(0.0104, DT),
+            &[0.005, 0.0104, 0.1, 1.0],
+        );
     }
 
     #[test]
     fn notch_matches_its_prototype_and_rejects_its_frequency() {
         let wn = 3.355;
-        check(SecondOrderSection::notch(wn, 0.0, 0.25, DT), &[0.5, 2.0, wn, 5.0, 20.0]);
+        check(
+            SecondOrderSection::notch(wn, 0.0, 0.25, DT),
+            &[0.5, 2.0, wn, 5.0, 20.0],
+        );
         let mut f = SecondOrderSection::notch(wn, 0.0, 0.25, DT);
-        let at_notch = f.discrete_response(2.0 * (wn * DT / 2.0).atan() / DT).norm();
+        let at_notch = f
+            .discrete_response(2.0 * (wn * DT / 2.0).atan() / DT)
+            .norm();
         assert!(at_notch < 1e-12);
         assert!(measured_response(&mut f, wn).norm() < 1e-3);
     }
@@ -352,7 +448,9 @@ mod tests {
     fn rate_limiter_bounds_the_slope() {
         let mut rl = RateLimiter::default();
         rl.step(0.0, -0.1, 0.2, 0.01, true, 0.0);
-        let y: Vec<f64> = (0..10).map(|_| rl.step(1.0, -0.1, 0.2, 0.01, false, 0.0)).collect();
+        let y: Vec<f64> = (0..10)
+            .map(|_| rl.step(1.0, -0.1, 0.2, 0.01, false, 0.0))
+            .collect();
         assert!((y[9] - 10.0 * 0.2 * 0.01).abs() < 1e-12);
         let down = rl.step(-5.0, -0.1, 0.2, 0.01, false, 0.0);
         assert!((y[9] - down - 0.1 * 0.01).abs() < 1e-12);

@@ -25,7 +25,10 @@ pub struct ParameterFile {
 impl ParameterFile {
     /// Reads and tokenises a file.
     pub fn read(path: &Path) -> Result<Self, ControlError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ControlError::Io { path: path.to_path_buf(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| ControlError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Ok(Self::parse(path, &text))
     }
 
@@ -37,17 +40,27 @@ impl ParameterFile {
             if line.is_empty() || line.starts_with('!') || line.starts_with('#') {
                 continue;
             }
-            let Some(bang) = find_comment(line) else { continue };
+            let Some(bang) = find_comment(line) else {
+                continue;
+            };
             let values = &line[..bang];
-            let Some(name) = line[bang + 1..].split_whitespace().next() else { continue };
+            let Some(name) = line[bang + 1..].split_whitespace().next() else {
+                continue;
+            };
             let tokens = tokenize(values);
             if tokens.is_empty() {
                 continue;
             }
             // The first occurrence wins, as in ROSCO's search from the top.
-            entries.entry(name.to_string()).or_insert(ParameterLine { line: i + 1, tokens });
+            entries.entry(name.to_string()).or_insert(ParameterLine {
+                line: i + 1,
+                tokens,
+            });
         }
-        ParameterFile { path: path.to_path_buf(), entries }
+        ParameterFile {
+            path: path.to_path_buf(),
+            entries,
+        }
     }
 
     /// The file path.
@@ -57,7 +70,12 @@ impl ParameterFile {
 
     /// The raw entry of a parameter.
     pub fn entry(&self, name: &str) -> Result<&ParameterLine, ControlError> {
-        self.entries.get(name).ok_or_else(|| ControlError::MissingParameter { path: self.path.clone(), name: name.to_string() })
+        self.entries
+            .get(name)
+            .ok_or_else(|| ControlError::MissingParameter {
+                path: self.path.clone(),
+                name: name.to_string(),
+            })
     }
 
     /// Line number of a parameter (0 when absent).
@@ -78,12 +96,18 @@ impl ParameterFile {
     /// An integer parameter (first token).
     pub fn int(&self, name: &str) -> Result<i64, ControlError> {
         let e = self.entry(name)?;
-        e.tokens[0].parse::<i64>().map_err(|_| self.malformed(e, name, "an integer"))
+        e.tokens[0]
+            .parse::<i64>()
+            .map_err(|_| self.malformed(e, name, "an integer"))
     }
 
     /// An integer parameter, or `default` when the file does not have it.
     pub fn int_or(&self, name: &str, default: i64) -> Result<i64, ControlError> {
-        if self.entries.contains_key(name) { self.int(name) } else { Ok(default) }
+        if self.entries.contains_key(name) {
+            self.int(name)
+        } else {
+            Ok(default)
+        }
     }
 
     /// A real parameter (first token).
@@ -98,7 +122,12 @@ impl ParameterFile {
         if e.tokens.len() < n {
             return Err(self.malformed(e, name, &format!("{n} real numbers")));
         }
-        e.tokens[..n].iter().map(|t| parse_real(t).ok_or_else(|| self.malformed(e, name, &format!("{n} real numbers")))).collect()
+        e.tokens[..n]
+            .iter()
+            .map(|t| {
+                parse_real(t).ok_or_else(|| self.malformed(e, name, &format!("{n} real numbers")))
+            })
+            .collect()
     }
 
     /// `n` integers.
@@ -107,7 +136,13 @@ impl ParameterFile {
         if e.tokens.len() < n {
             return Err(self.malformed(e, name, &format!("{n} integers")));
         }
-        e.tokens[..n].iter().map(|t| t.parse::<i64>().map_err(|_| self.malformed(e, name, &format!("{n} integers")))).collect()
+        e.tokens[..n]
+            .iter()
+            .map(|t| {
+                t.parse::<i64>()
+                    .map_err(|_| self.malformed(e, name, &format!("{n} integers")))
+            })
+            .collect()
     }
 
     /// A string parameter (quotes removed).
@@ -157,7 +192,10 @@ fn tokenize(s: &str) -> Vec<String> {
 
 /// Fortran-style real: also accepts `d`/`D` exponents.
 fn parse_real(t: &str) -> Option<f64> {
-    t.parse::<f64>().ok().or_else(|| t.replace(['d', 'D'], "e").parse::<f64>().ok()).filter(|v| v.is_finite())
+    t.parse::<f64>()
+        .ok()
+        .or_else(|| t.replace(['d', 'D'], "e").parse::<f64>().ok())
+        .filter(|v| v.is_finite())
 }
 
 /// The ROSCO parameters the native controller uses, in SI units and radians (as in the file).
@@ -285,11 +323,13 @@ impl RoscoParameters {
             f.ints(name, n)?
                 .into_iter()
                 .map(|i| {
-                    usize::try_from(i).ok().filter(|&i| i >= 1).ok_or_else(|| ControlError::InvalidParameter {
-                        path: f.path().to_path_buf(),
-                        line: f.line_of(name),
-                        name: name.into(),
-                        reason: format!("notch indices are 1-based, found {i}"),
+                    usize::try_from(i).ok().filter(|&i| i >= 1).ok_or_else(|| {
+                        ControlError::InvalidParameter {
+                            path: f.path().to_path_buf(),
+                            line: f.line_of(name),
+                            name: name.into(),
+                            reason: format!("notch indices are 1-based, found {i}"),
+                        }
                     })
                 })
                 .collect()
@@ -302,7 +342,13 @@ impl RoscoParameters {
         let fl_n = usize::try_from(f.int_or("Fl_n", 1)?).unwrap_or(1).max(1);
         let fl = f.reals("F_FlCornerFreq", 2)?;
         let table = f.ints("PerfTableSize", 2)?;
-        let notch_reals = |name: &str| if n_notch == 0 { Ok(Vec::new()) } else { f.reals(name, n_notch) };
+        let notch_reals = |name: &str| {
+            if n_notch == 0 {
+                Ok(Vec::new())
+            } else {
+                f.reals(name, n_notch)
+            }
+        };
         let p = RoscoParameters {
             LoggingLevel: f.int("LoggingLevel")?,
             Ext_Interface: f.int_or("Ext_Interface", 0)?,
@@ -392,21 +438,47 @@ impl RoscoParameters {
     }
 
     fn validate(&self, f: &ParameterFile) -> Result<(), ControlError> {
-        let bad = |name: &str, reason: String| ControlError::InvalidParameter { path: f.path().to_path_buf(), line: f.line_of(name), name: name.into(), reason };
-        for (name, x) in [("PC_GS_angles", &self.PC_GS_angles), ("WE_FOPoles_v", &self.WE_FOPoles_v), ("PS_WindSpeeds", &self.PS_WindSpeeds)] {
+        let bad = |name: &str, reason: String| ControlError::InvalidParameter {
+            path: f.path().to_path_buf(),
+            line: f.line_of(name),
+            name: name.into(),
+            reason,
+        };
+        for (name, x) in [
+            ("PC_GS_angles", &self.PC_GS_angles),
+            ("WE_FOPoles_v", &self.WE_FOPoles_v),
+            ("PS_WindSpeeds", &self.PS_WindSpeeds),
+        ] {
             if x.windows(2).any(|w| w[1] <= w[0]) {
-                return Err(bad(name, "the table breakpoints must be strictly increasing".into()));
+                return Err(bad(
+                    name,
+                    "the table breakpoints must be strictly increasing".into(),
+                ));
             }
         }
         if self.Fl_U.len() > 1 && self.Fl_U.windows(2).any(|w| w[1] <= w[0]) {
-            return Err(bad("Fl_U", "the table breakpoints must be strictly increasing".into()));
+            return Err(bad(
+                "Fl_U",
+                "the table breakpoints must be strictly increasing".into(),
+            ));
         }
         for &i in self.F_GenSpdNotch_Ind.iter().chain(&self.F_TwrTopNotch_Ind) {
             if i > self.F_NotchFreqs.len() {
-                return Err(bad("F_NumNotchFilts", format!("a notch index ({i}) exceeds the number of notch filters ({})", self.F_NotchFreqs.len())));
+                return Err(bad(
+                    "F_NumNotchFilts",
+                    format!(
+                        "a notch index ({i}) exceeds the number of notch filters ({})",
+                        self.F_NotchFreqs.len()
+                    ),
+                ));
             }
         }
-        for (name, v) in [("F_LPFCornerFreq", self.F_LPFCornerFreq), ("VS_GenEff", self.VS_GenEff), ("WE_GearboxRatio", self.WE_GearboxRatio), ("PC_RefSpd", self.PC_RefSpd)] {
+        for (name, v) in [
+            ("F_LPFCornerFreq", self.F_LPFCornerFreq),
+            ("VS_GenEff", self.VS_GenEff),
+            ("WE_GearboxRatio", self.WE_GearboxRatio),
+            ("PC_RefSpd", self.PC_RefSpd),
+        ] {
             if v <= 0.0 {
                 return Err(bad(name, format!("must be > 0, found {v}")));
             }
@@ -417,7 +489,11 @@ impl RoscoParameters {
     /// The rotor-performance file, resolved against the parameter file's folder.
     pub fn performance_file(&self, parameter_file: &Path) -> PathBuf {
         let p = Path::new(&self.PerfFileName);
-        if p.is_absolute() { p.to_path_buf() } else { parameter_file.parent().unwrap_or(Path::new(".")).join(p) }
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            parameter_file.parent().unwrap_or(Path::new(".")).join(p)
+        }
     }
 }
 
@@ -434,14 +510,27 @@ mod tests {
         assert_eq!(f.int("A").unwrap(), 1);
         assert_eq!(f.reals("B", 2).unwrap(), vec![0.5, 1.5]);
         assert_eq!(f.string("C").unwrap(), "a b!c");
-        assert!(matches!(f.int("D"), Err(ControlError::MissingParameter { .. })));
+        assert!(matches!(
+            f.int("D"),
+            Err(ControlError::MissingParameter { .. })
+        ));
     }
 
     #[test]
     fn malformed_lines_name_line_and_expectation() {
-        let f = ParameterFile::parse(Path::new("bad.IN"), "\n\nabc ! VS_RtPwr - rated power\n1 2 ! PC_GS_KP - gains\n");
+        let f = ParameterFile::parse(
+            Path::new("bad.IN"),
+            "\n\nabc ! VS_RtPwr - rated power\n1 2 ! PC_GS_KP - gains\n",
+        );
         let e = f.real("VS_RtPwr").unwrap_err().to_string();
-        assert!(e.contains("bad.IN") && e.contains("line 3") && e.contains("VS_RtPwr") && e.contains("a real number") && e.contains("abc"), "{e}");
+        assert!(
+            e.contains("bad.IN")
+                && e.contains("line 3")
+                && e.contains("VS_RtPwr")
+                && e.contains("a real number")
+                && e.contains("abc"),
+            "{e}"
+        );
         let e = f.reals("PC_GS_KP", 3).unwrap_err().to_string();
         assert!(e.contains("line 4") && e.contains("3 real numbers"), "{e}");
     }

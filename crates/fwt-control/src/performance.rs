@@ -23,20 +23,33 @@ pub struct RotorPerformance {
 impl RotorPerformance {
     /// Reads a ROSCO performance file with `n_pitch` pitch angles and `n_tsr` tip-speed ratios.
     pub fn read(path: &Path, n_pitch: usize, n_tsr: usize) -> Result<Self, ControlError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ControlError::Io { path: path.to_path_buf(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| ControlError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Self::parse(path, &text, n_pitch, n_tsr)
     }
 
     /// Parses the text of a performance file (`path` for messages only).
-    pub fn parse(path: &Path, text: &str, n_pitch: usize, n_tsr: usize) -> Result<Self, ControlError> {
+    pub fn parse(
+        path: &Path,
+        text: &str,
+        n_pitch: usize,
+        n_tsr: usize,
+    ) -> Result<Self, ControlError> {
         let mut rows: Vec<(usize, Vec<f64>)> = Vec::new();
         for (i, raw) in text.lines().enumerate() {
             let line = raw.trim();
             if line.is_empty() || line.starts_with('#') {
                 continue;
             }
-            let values: Result<Vec<f64>, _> = line.split_whitespace().map(str::parse::<f64>).collect();
-            let values = values.map_err(|_| ControlError::MalformedTable { path: path.to_path_buf(), line: i + 1, what: format!("expected numbers, found `{line}`") })?;
+            let values: Result<Vec<f64>, _> =
+                line.split_whitespace().map(str::parse::<f64>).collect();
+            let values = values.map_err(|_| ControlError::MalformedTable {
+                path: path.to_path_buf(),
+                line: i + 1,
+                what: format!("expected numbers, found `{line}`"),
+            })?;
             rows.push((i + 1, values));
         }
         let needed = 3 + 3 * n_tsr;
@@ -44,28 +57,50 @@ impl RotorPerformance {
             return Err(ControlError::MalformedTable {
                 path: path.to_path_buf(),
                 line: rows.last().map_or(0, |r| r.0),
-                what: format!("expected {needed} numeric lines (pitch, TSR, wind speed, 3 x {n_tsr} table rows), found {}", rows.len()),
+                what: format!(
+                    "expected {needed} numeric lines (pitch, TSR, wind speed, 3 x {n_tsr} table rows), found {}",
+                    rows.len()
+                ),
             });
         }
         let take = |k: usize, n: usize, what: &str| -> Result<Vec<f64>, ControlError> {
             let (line, v) = &rows[k];
             if v.len() < n {
-                return Err(ControlError::MalformedTable { path: path.to_path_buf(), line: *line, what: format!("{what}: expected {n} values, found {}", v.len()) });
+                return Err(ControlError::MalformedTable {
+                    path: path.to_path_buf(),
+                    line: *line,
+                    what: format!("{what}: expected {n} values, found {}", v.len()),
+                });
             }
             Ok(v[..n].to_vec())
         };
         let pitch_deg = take(0, n_pitch, "pitch-angle vector")?;
         let tsr = take(1, n_tsr, "tip-speed-ratio vector")?;
-        let matrix = |first: usize, what: &str| -> Result<Vec<Vec<f64>>, ControlError> { (0..n_tsr).map(|i| take(first + i, n_pitch, what)).collect() };
+        let matrix = |first: usize, what: &str| -> Result<Vec<Vec<f64>>, ControlError> {
+            (0..n_tsr).map(|i| take(first + i, n_pitch, what)).collect()
+        };
         let cp = matrix(3, "Cp row")?;
         let ct = matrix(3 + n_tsr, "Ct row")?;
         let cq = matrix(3 + 2 * n_tsr, "Cq row")?;
-        for (what, v, line) in [("pitch-angle vector", &pitch_deg, rows[0].0), ("tip-speed-ratio vector", &tsr, rows[1].0)] {
+        for (what, v, line) in [
+            ("pitch-angle vector", &pitch_deg, rows[0].0),
+            ("tip-speed-ratio vector", &tsr, rows[1].0),
+        ] {
             if v.windows(2).any(|w| w[1] <= w[0]) {
-                return Err(ControlError::MalformedTable { path: path.to_path_buf(), line, what: format!("the {what} must be strictly increasing") });
+                return Err(ControlError::MalformedTable {
+                    path: path.to_path_buf(),
+                    line,
+                    what: format!("the {what} must be strictly increasing"),
+                });
             }
         }
-        Ok(RotorPerformance { pitch_deg, tsr, cp, ct, cq })
+        Ok(RotorPerformance {
+            pitch_deg,
+            tsr,
+            cp,
+            ct,
+            cq,
+        })
     }
 
     /// Power coefficient at blade pitch `pitch_deg` (deg) and tip-speed ratio `tsr`, bilinear and
@@ -142,7 +177,10 @@ mod tests {
         let y = [10.0, 20.0];
         // z = 2 x + 0.1 y + 0.05 x y is bilinear: reproduced exactly inside the grid
         let f = |x: f64, y: f64| 2.0 * x + 0.1 * y + 0.05 * x * y;
-        let z: Vec<Vec<f64>> = y.iter().map(|&yy| x.iter().map(|&xx| f(xx, yy)).collect()).collect();
+        let z: Vec<Vec<f64>> = y
+            .iter()
+            .map(|&yy| x.iter().map(|&xx| f(xx, yy)).collect())
+            .collect();
         for (xq, yq) in [(0.5, 12.0), (2.0, 19.0), (1.0, 15.0), (2.9, 10.0)] {
             assert!((interp2d(&x, &y, &z, xq, yq) - f(xq, yq)).abs() < 1e-12);
         }
@@ -154,7 +192,10 @@ mod tests {
 
     #[test]
     fn nrel5mw_cp_table_has_its_known_optimum() {
-        let Some(p) = fwt_core::testdata::reference_file("openfast/deck/Cp_Ct_Cq.NREL5MW.txt") else { return };
+        let Some(p) = fwt_core::testdata::reference_file("openfast/deck/Cp_Ct_Cq.NREL5MW.txt")
+        else {
+            return;
+        };
         let perf = RotorPerformance::read(&p, 36, 26).unwrap();
         let (mut best, mut at) = (0.0, (0.0, 0.0));
         for (i, row) in perf.cp.iter().enumerate() {
@@ -167,12 +208,17 @@ mod tests {
         }
         // NREL 5-MW: Cp_max about 0.48 near TSR 7.5 and pitch 0 (below the Betz limit 16/27)
         assert!(best > 0.45 && best < 16.0 / 27.0, "Cp max {best}");
-        assert!((at.1 - 7.5).abs() <= 1.0 && at.0.abs() <= 1.0, "optimum at {at:?}");
+        assert!(
+            (at.1 - 7.5).abs() <= 1.0 && at.0.abs() <= 1.0,
+            "optimum at {at:?}"
+        );
     }
 
     #[test]
     fn short_table_is_reported_with_its_line() {
-        let e = RotorPerformance::parse(Path::new("cp.txt"), "# x\n1 2 3\n1 2\n", 3, 2).unwrap_err().to_string();
+        let e = RotorPerformance::parse(Path::new("cp.txt"), "# x\n1 2 3\n1 2\n", 3, 2)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("cp.txt") && e.contains("numeric lines"), "{e}");
     }
 }

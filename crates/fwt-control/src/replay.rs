@@ -20,15 +20,30 @@
 //! | `PtfmRVY` | rad/s | platform pitch rate |
 //! | `Azimuth` | rad | rotor azimuth |
 
+use crate::ControlError;
 use crate::controller::{Controller, ControllerCommands, ControllerInputs};
 use crate::drivetrain::Drivetrain;
-use crate::ControlError;
 use std::path::Path;
 
 /// The sequence columns, in file order.
 pub const COLUMNS: [&str; 17] = [
-    "Time", "GenSpeed", "RotSpeed", "GenTq", "GenPwr", "BldPitch1", "BldPitch2", "BldPitch3", "HorWindV", "NacVane", "NacHeading", "FA_Acc_TT",
-    "SS_Acc_TT", "NacIMU_FA_RAcc", "PtfmRVY", "Azimuth", "",
+    "Time",
+    "GenSpeed",
+    "RotSpeed",
+    "GenTq",
+    "GenPwr",
+    "BldPitch1",
+    "BldPitch2",
+    "BldPitch3",
+    "HorWindV",
+    "NacVane",
+    "NacHeading",
+    "FA_Acc_TT",
+    "SS_Acc_TT",
+    "NacIMU_FA_RAcc",
+    "PtfmRVY",
+    "Azimuth",
+    "",
 ];
 
 fn to_row(u: &ControllerInputs) -> [f64; 16] {
@@ -72,7 +87,11 @@ fn from_row(r: &[f64; 16]) -> ControllerInputs {
 }
 
 /// Writes a sequence (see the module documentation for the format).
-pub fn write_sequence(path: &Path, header_comment: &str, samples: &[ControllerInputs]) -> Result<(), ControlError> {
+pub fn write_sequence(
+    path: &Path,
+    header_comment: &str,
+    samples: &[ControllerInputs],
+) -> Result<(), ControlError> {
     use std::fmt::Write as _;
     let mut s = String::new();
     for line in header_comment.lines() {
@@ -81,20 +100,41 @@ pub fn write_sequence(path: &Path, header_comment: &str, samples: &[ControllerIn
     // Columns that are zero throughout are left out (the reader takes them as zero); values are
     // written in single precision, what a Bladed controller receives anyway.
     let rows: Vec<[f64; 16]> = samples.iter().map(to_row).collect();
-    let keep: Vec<usize> = (0..16).filter(|&c| c == 0 || rows.iter().any(|r| r[c] != 0.0)).collect();
+    let keep: Vec<usize> = (0..16)
+        .filter(|&c| c == 0 || rows.iter().any(|r| r[c] != 0.0))
+        .collect();
     let names: Vec<&str> = keep.iter().map(|&c| COLUMNS[c]).collect();
     let _ = writeln!(s, "{}", names.join(","));
     for r in &rows {
-        let fields: Vec<String> = keep.iter().map(|&c| if c == 0 { format!("{}", r[c]) } else { format!("{}", r[c] as f32) }).collect();
+        let fields: Vec<String> = keep
+            .iter()
+            .map(|&c| {
+                if c == 0 {
+                    format!("{}", r[c])
+                } else {
+                    format!("{}", r[c] as f32)
+                }
+            })
+            .collect();
         let _ = writeln!(s, "{}", fields.join(","));
     }
-    std::fs::write(path, s).map_err(|source| ControlError::Io { path: path.to_path_buf(), source })
+    std::fs::write(path, s).map_err(|source| ControlError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// Reads a sequence; errors name the file and line.
 pub fn read_sequence(path: &Path) -> Result<Vec<ControllerInputs>, ControlError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ControlError::Io { path: path.to_path_buf(), source })?;
-    let bad = |line: usize, what: String| ControlError::MalformedTable { path: path.to_path_buf(), line, what };
+    let text = std::fs::read_to_string(path).map_err(|source| ControlError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let bad = |line: usize, what: String| ControlError::MalformedTable {
+        path: path.to_path_buf(),
+        line,
+        what,
+    };
     let mut map: Option<Vec<Option<usize>>> = None;
     let mut out = Vec::new();
     for (i, raw) in text.lines().enumerate() {
@@ -108,7 +148,10 @@ pub fn read_sequence(path: &Path) -> Result<Vec<ControllerInputs>, ControlError>
             for f in &fields {
                 let idx = COLUMNS[..16].iter().position(|c| c == f);
                 if idx.is_none() {
-                    return Err(bad(i + 1, format!("unknown column `{f}` (known: {})", COLUMNS[..16].join(", "))));
+                    return Err(bad(
+                        i + 1,
+                        format!("unknown column `{f}` (known: {})", COLUMNS[..16].join(", ")),
+                    ));
                 }
                 m.push(idx);
             }
@@ -119,11 +162,16 @@ pub fn read_sequence(path: &Path) -> Result<Vec<ControllerInputs>, ControlError>
             continue;
         };
         if fields.len() != m.len() {
-            return Err(bad(i + 1, format!("expected {} values, found {}", m.len(), fields.len())));
+            return Err(bad(
+                i + 1,
+                format!("expected {} values, found {}", m.len(), fields.len()),
+            ));
         }
         let mut row = [0.0; 16];
         for (f, slot) in fields.iter().zip(m) {
-            let v: f64 = f.parse().map_err(|_| bad(i + 1, format!("`{f}` is not a number")))?;
+            let v: f64 = f
+                .parse()
+                .map_err(|_| bad(i + 1, format!("`{f}` is not a number")))?;
             if let Some(k) = slot {
                 row[*k] = v;
             }
@@ -131,7 +179,10 @@ pub fn read_sequence(path: &Path) -> Result<Vec<ControllerInputs>, ControlError>
         out.push(from_row(&row));
     }
     if out.len() < 2 {
-        return Err(bad(0, "a sequence needs a header and at least two rows".into()));
+        return Err(bad(
+            0,
+            "a sequence needs a header and at least two rows".into(),
+        ));
     }
     Ok(out)
 }
@@ -144,7 +195,12 @@ pub fn sequence_step(path: &Path, samples: &[ControllerInputs]) -> Result<f64, C
             return Err(ControlError::MalformedTable {
                 path: path.to_path_buf(),
                 line: 0,
-                what: format!("the time step must be uniform and positive: rows {} and {} differ by {} s, the first step is {dt} s", k + 1, k + 2, w[1].time - w[0].time),
+                what: format!(
+                    "the time step must be uniform and positive: rows {} and {} differ by {} s, the first step is {dt} s",
+                    k + 1,
+                    k + 2,
+                    w[1].time - w[0].time
+                ),
             });
         }
     }
@@ -160,16 +216,26 @@ pub struct ReplaySample {
 }
 
 /// Replays `samples` through `controller` (open loop: the commands do not feed back).
-pub fn replay(controller: &mut dyn Controller, samples: &[ControllerInputs]) -> Result<(Vec<String>, Vec<ReplaySample>), ControlError> {
+pub fn replay(
+    controller: &mut dyn Controller,
+    samples: &[ControllerInputs],
+) -> Result<(Vec<String>, Vec<ReplaySample>), ControlError> {
     let mut out = Vec::with_capacity(samples.len());
     let mut names = Vec::new();
     for (k, u) in samples.iter().enumerate() {
         let commands = controller.step(u)?;
         let d = controller.diagnostics();
         if k == 0 {
-            names = d.iter().map(|d| format!("{} ({})", d.name, d.unit)).collect();
+            names = d
+                .iter()
+                .map(|d| format!("{} ({})", d.name, d.unit))
+                .collect();
         }
-        out.push(ReplaySample { time: u.time, commands, diagnostics: d.iter().map(|d| d.value).collect() });
+        out.push(ReplaySample {
+            time: u.time,
+            commands,
+            diagnostics: d.iter().map(|d| d.value).collect(),
+        });
     }
     controller.finish()?;
     Ok((names, out))
@@ -201,7 +267,11 @@ pub fn compare(reference: &[f64], test: &[f64]) -> Comparison {
         }
     }
     let range = (hi - lo).max(f64::MIN_POSITIVE);
-    Comparison { nrmse: (ss / n.max(1) as f64).sqrt() / range, max_abs, at }
+    Comparison {
+        nrmse: (ss / n.max(1) as f64).sqrt() / range,
+        max_abs,
+        at,
+    }
 }
 
 /// Hub wind speed of the NREL 5-MW sweep (m/s): 2 m/s (below cut-in), a ramp to 20 m/s and back, with a few
@@ -245,16 +315,27 @@ pub const HUB_HEIGHT: f64 = 90.0;
 /// sees the wind minus the hub's fore-aft velocity from the platform pitch, the controller gets
 /// the platform's rotational and tower-top accelerations. Returns the inputs the controller
 /// received (to replay open loop).
-pub fn generate_sweep(plant: &Drivetrain, controller: &mut dyn Controller) -> Result<Vec<ControllerInputs>, ControlError> {
+pub fn generate_sweep(
+    plant: &Drivetrain,
+    controller: &mut dyn Controller,
+) -> Result<Vec<ControllerInputs>, ControlError> {
     let relative_wind = |t: f64| sweep_wind(t) - HUB_HEIGHT * sweep_platform_pitch(t).1;
     let omega0 = 0.45; // rad/s, just above the minimum rotor speed (VS_MinOMSpd / N = 0.357 rad/s)
-    let log = plant.run(controller, omega0, 0.0, SWEEP_DURATION, 4, &relative_wind, &|t, u| {
-        let (_, rate, acc) = sweep_platform_pitch(t);
-        u.hub_wind_speed = sweep_wind(t);
-        u.nacelle_fa_angular_acceleration = acc;
-        u.tower_top_fa_acceleration = HUB_HEIGHT * acc;
-        u.platform_pitch_rate = rate;
-        u.azimuth = 0.0;
-    })?;
+    let log = plant.run(
+        controller,
+        omega0,
+        0.0,
+        SWEEP_DURATION,
+        4,
+        &relative_wind,
+        &|t, u| {
+            let (_, rate, acc) = sweep_platform_pitch(t);
+            u.hub_wind_speed = sweep_wind(t);
+            u.nacelle_fa_angular_acceleration = acc;
+            u.tower_top_fa_acceleration = HUB_HEIGHT * acc;
+            u.platform_pitch_rate = rate;
+            u.azimuth = 0.0;
+        },
+    )?;
     Ok(log.into_iter().map(|s| s.inputs).collect())
 }

@@ -34,16 +34,17 @@
 //! flaps, wake control, cable/structural control, ZeroMQ, external DLL) are refused with an error
 //! naming the switch and its line, rather than silently ignored.
 
+use crate::ControlError;
 use crate::controller::{Controller, ControllerCommands, ControllerInputs, Diagnostic};
 use crate::filters::{PiController, RateLimiter, SecondOrderSection, saturate};
 use crate::params::{ParameterFile, RoscoParameters};
 use crate::performance::{RotorPerformance, interp1d, interp2d};
-use crate::ControlError;
 use std::path::Path;
 
 /// ROSCO's own (truncated) constants, kept so that the native and the library agree to rounding.
 const R2D: f64 = 57.2957795130;
 const D2R: f64 = 0.01745329251;
+#[allow(clippy::approx_constant)]
 const PI: f64 = 3.14159265359;
 
 /// Where the floating feedback takes its rotation rate from.
@@ -175,7 +176,11 @@ impl Rosco {
         check_supported(&p, &file)?;
         let perf = if p.WE_Mode > 0 {
             let [n_pitch, n_tsr] = p.PerfTableSize;
-            Some(RotorPerformance::read(&p.performance_file(path), n_pitch, n_tsr)?)
+            Some(RotorPerformance::read(
+                &p.performance_file(path),
+                n_pitch,
+                n_tsr,
+            )?)
         } else {
             None
         };
@@ -183,9 +188,17 @@ impl Rosco {
     }
 
     /// Builds the controller from parameters already read (`file` for error messages).
-    pub fn new(p: RoscoParameters, file: &ParameterFile, perf: Option<RotorPerformance>, dt: f64) -> Result<Self, ControlError> {
-        if !(dt > 0.0 && dt.is_finite()) {
-            return Err(ControlError::InvalidInput { signal: "sample period".into(), reason: format!("must be > 0, found {dt}") });
+    pub fn new(
+        p: RoscoParameters,
+        file: &ParameterFile,
+        perf: Option<RotorPerformance>,
+        dt: f64,
+    ) -> Result<Self, ControlError> {
+        if !dt.is_finite() || dt <= 0.0 {
+            return Err(ControlError::InvalidInput {
+                signal: "sample period".into(),
+                reason: format!("must be > 0, found {dt}"),
+            });
         }
         check_supported(&p, file)?;
         if p.WE_Mode > 0 && perf.is_none() {
@@ -193,11 +206,19 @@ impl Rosco {
                 path: file.path().to_path_buf(),
                 line: file.line_of("WE_Mode"),
                 name: "WE_Mode".into(),
-                reason: "the wind-speed estimator needs the rotor-performance table (PerfFileName)".into(),
+                reason: "the wind-speed estimator needs the rotor-performance table (PerfFileName)"
+                    .into(),
             });
         }
         let lpf = |w: f64| SecondOrderSection::low_pass_1(w, dt);
-        let notch = |i: usize| SecondOrderSection::notch(p.F_NotchFreqs[i - 1], p.F_NotchBetaNum[i - 1], p.F_NotchBetaDen[i - 1], dt);
+        let notch = |i: usize| {
+            SecondOrderSection::notch(
+                p.F_NotchFreqs[i - 1],
+                p.F_NotchBetaNum[i - 1],
+                p.F_NotchBetaDen[i - 1],
+                dt,
+            )
+        };
         let speed_filter = || {
             if p.F_LPFType == 2 {
                 SecondOrderSection::low_pass_2(p.F_LPFCornerFreq, p.F_LPFDamping, dt)
@@ -225,7 +246,13 @@ impl Rosco {
             vs_ref_speed: lpf(p.F_VSRefSpdCornerFreq),
             setpoint_smoother: lpf(p.F_SSCornerFreq),
             pitch_actuator: (0..3)
-                .map(|_| if p.PA_Mode == 2 { SecondOrderSection::low_pass_2(p.PA_CornerFreq, p.PA_Damping, dt) } else { lpf(p.PA_CornerFreq) })
+                .map(|_| {
+                    if p.PA_Mode == 2 {
+                        SecondOrderSection::low_pass_2(p.PA_CornerFreq, p.PA_Damping, dt)
+                    } else {
+                        lpf(p.PA_CornerFreq)
+                    }
+                })
                 .collect(),
             torque_pi: PiController::default(),
             above_rated_torque_pi: PiController::default(),
@@ -342,14 +369,23 @@ impl Rosco {
             ("generator_speed", u.generator_speed),
             ("rotor_speed", u.rotor_speed),
             ("hub_wind_speed", u.hub_wind_speed),
-            ("blade_pitch", u.blade_pitch[0] + u.blade_pitch[1] + u.blade_pitch[2]),
+            (
+                "blade_pitch",
+                u.blade_pitch[0] + u.blade_pitch[1] + u.blade_pitch[2],
+            ),
             ("tower_top_fa_acceleration", u.tower_top_fa_acceleration),
-            ("nacelle_fa_angular_acceleration", u.nacelle_fa_angular_acceleration),
+            (
+                "nacelle_fa_angular_acceleration",
+                u.nacelle_fa_angular_acceleration,
+            ),
             ("electrical_power", u.electrical_power),
             ("nacelle_vane", u.nacelle_vane),
         ] {
             if !v.is_finite() {
-                return Err(ControlError::InvalidInput { signal: name.into(), reason: format!("non-finite value {v} at t = {} s", u.time) });
+                return Err(ControlError::InvalidInput {
+                    signal: name.into(),
+                    reason: format!("non-finite value {v} at t = {} s", u.time),
+                });
             }
         }
         let p = &self.p;
@@ -358,10 +394,15 @@ impl Rosco {
         self.initialised = true;
 
         // ---- ReadAvrSWAP: the controller sees its own previous pitch command after the first call
-        self.bl_pitch = if first { u.blade_pitch } else { self.pit_com_act };
+        self.bl_pitch = if first {
+            u.blade_pitch
+        } else {
+            self.pit_com_act
+        };
         self.bl_pitch_c_meas = (self.bl_pitch[0] + self.bl_pitch[1] + self.bl_pitch[2]) / 3.0;
         let heading_deg = u.nacelle_heading * R2D;
-        let mut fa_acc_nac = u.tower_top_fa_acceleration * (heading_deg * D2R).cos() + u.tower_top_ss_acceleration * (heading_deg * D2R).sin();
+        let mut fa_acc_nac = u.tower_top_fa_acceleration * (heading_deg * D2R).cos()
+            + u.tower_top_ss_acceleration * (heading_deg * D2R).sin();
         let mut nac_fa_racc = u.nacelle_fa_angular_acceleration;
         let vs_gen_pwr_meas = u.electrical_power;
 
@@ -376,17 +417,28 @@ impl Rosco {
             self.gen_tq = if u.generator_speed > 0.98 * p.PC_RefSpd {
                 p.VS_RtTq
             } else {
-                p.VS_RtTq.min(p.VS_Rgn2K * u.generator_speed * u.generator_speed)
+                p.VS_RtTq
+                    .min(p.VS_Rgn2K * u.generator_speed * u.generator_speed)
             };
             self.vs_last_gen_trq = self.gen_tq;
             self.vs_max_tq = p.VS_MaxTq;
         }
-        let vs_gen_pwr = if first { self.gen_tq * u.generator_speed * p.VS_GenEff / 100.0 } else { vs_gen_pwr_meas };
+        let vs_gen_pwr = if first {
+            self.gen_tq * u.generator_speed * p.VS_GenEff / 100.0
+        } else {
+            vs_gen_pwr_meas
+        };
 
         // ---- PreFilterMeasuredSignals
         let reset = first;
-        self.gen_speed_f = self.b.gen_speed.step_or_reset(u.generator_speed, reset, u.generator_speed);
-        self.rot_speed_f = self.b.rot_speed.step_or_reset(u.rotor_speed, reset, u.rotor_speed);
+        self.gen_speed_f =
+            self.b
+                .gen_speed
+                .step_or_reset(u.generator_speed, reset, u.generator_speed);
+        self.rot_speed_f = self
+            .b
+            .rot_speed
+            .step_or_reset(u.rotor_speed, reset, u.rotor_speed);
         for n in &mut self.b.gen_speed_notches {
             let x = self.gen_speed_f;
             self.gen_speed_f = n.step_or_reset(x, reset, x);
@@ -401,19 +453,39 @@ impl Rosco {
             // the integrator is bypassed below.
             FloatingFeedbackSignal::PlatformPitchRate => u.platform_pitch_rate,
         };
-        let x = self.b.nac_acc_lpf.step_or_reset(rate_signal, reset, rate_signal);
+        let x = self
+            .b
+            .nac_acc_lpf
+            .step_or_reset(rate_signal, reset, rate_signal);
         self.nac_fa_acc_f = self.b.nac_acc_hpf.step_or_reset(x, reset, x);
-        let x = self.b.fa_acc_lpf.step_or_reset(fa_acc_nac, reset, fa_acc_nac);
+        let x = self
+            .b
+            .fa_acc_lpf
+            .step_or_reset(fa_acc_nac, reset, fa_acc_nac);
         self.fa_acc_f = self.b.fa_acc_hpf.step_or_reset(x, reset, x);
-        for (na, fa) in self.b.nac_acc_notches.iter_mut().zip(self.b.fa_acc_notches.iter_mut()) {
+        for (na, fa) in self
+            .b
+            .nac_acc_notches
+            .iter_mut()
+            .zip(self.b.fa_acc_notches.iter_mut())
+        {
             let x = self.nac_fa_acc_f;
             self.nac_fa_acc_f = na.step_or_reset(x, reset, x);
             let x = self.fa_acc_f;
             self.fa_acc_f = fa.step_or_reset(x, reset, x);
         }
-        self.we_vw_f = self.b.wind_estimate.step_or_reset(self.we_vw, reset, self.we_vw);
-        self.vs_last_gen_trq_f = self.b.torque_command.step_or_reset(self.vs_last_gen_trq, reset, self.vs_last_gen_trq);
-        self.bl_pitch_c_meas_f = self.b.pitch_command.step_or_reset(self.bl_pitch_c_meas, reset, self.bl_pitch_c_meas);
+        self.we_vw_f = self
+            .b
+            .wind_estimate
+            .step_or_reset(self.we_vw, reset, self.we_vw);
+        self.vs_last_gen_trq_f =
+            self.b
+                .torque_command
+                .step_or_reset(self.vs_last_gen_trq, reset, self.vs_last_gen_trq);
+        self.bl_pitch_c_meas_f =
+            self.b
+                .pitch_command
+                .step_or_reset(self.bl_pitch_c_meas, reset, self.bl_pitch_c_meas);
         let vane_deg = u.nacelle_vane * R2D;
         let (vc, vs) = ((vane_deg * D2R).cos(), (vane_deg * D2R).sin());
         let cf = self.b.vane_cos.step_or_reset(vc, reset, vc);
@@ -429,7 +501,11 @@ impl Rosco {
 
         // ---- ComputeVariablesSetpoints
         let pc_ref_spd_prc = p.PC_RefSpd;
-        let pc_ref_spd_ss = if self.ss_del_omega_f < 0.0 { pc_ref_spd_prc - self.ss_del_omega_f } else { pc_ref_spd_prc };
+        let pc_ref_spd_ss = if self.ss_del_omega_f < 0.0 {
+            pc_ref_spd_prc - self.ss_del_omega_f
+        } else {
+            pc_ref_spd_prc
+        };
         self.pc_ref_spd = pc_ref_spd_ss;
         self.pc_spd_err = self.pc_ref_spd - self.gen_speed_f;
         let vs_ref_spd_tsr = match p.VS_ControlMode {
@@ -438,7 +514,10 @@ impl Rosco {
             4 => (self.gen_tq.max(0.0) / p.VS_Rgn2K).powf(0.5),
             _ => p.VS_RefSpd,
         };
-        let mut vs_ref = self.b.vs_ref_speed.step_or_reset(vs_ref_spd_tsr, reset, vs_ref_spd_tsr);
+        let mut vs_ref = self
+            .b
+            .vs_ref_speed
+            .step_or_reset(vs_ref_spd_tsr, reset, vs_ref_spd_tsr);
         vs_ref = saturate(vs_ref, p.VS_MinOMSpd, p.VS_RefSpd);
         if self.ss_del_omega_f > 0.0 {
             vs_ref -= self.ss_del_omega_f;
@@ -453,7 +532,11 @@ impl Rosco {
         // ---- StateMachine
         let vs_min_om_tq = p.VS_Rgn2K * p.VS_MinOMSpd * p.VS_MinOMSpd;
         let vs_max_om_tq = p.VS_Rgn2K * p.VS_RefSpd * p.VS_RefSpd;
-        let region3 = if p.VS_ConstPower == 1 { TorqueRegion::Region3ConstantPower } else { TorqueRegion::Region3ConstantTorque };
+        let region3 = if p.VS_ConstPower == 1 {
+            TorqueRegion::Region3ConstantPower
+        } else {
+            TorqueRegion::Region3ConstantTorque
+        };
         if first {
             if self.pit_com[0] >= self.vs_rgn3_pitch {
                 self.pc_state = 1;
@@ -482,7 +565,10 @@ impl Rosco {
             let del_omega = (((self.bl_pitch_c_meas - self.pc_min_pit) / 0.524) * p.SS_VSGain
                 - (p.VS_RtPwr - self.vs_last_gen_pwr) / p.VS_RtPwr * p.SS_PCGain)
                 * p.PC_RefSpd;
-            self.ss_del_omega_f = self.b.setpoint_smoother.step_or_reset(del_omega, reset, del_omega);
+            self.ss_del_omega_f = self
+                .b
+                .setpoint_smoother
+                .step_or_reset(del_omega, reset, del_omega);
         } else {
             self.ss_del_omega_f = 0.0;
         }
@@ -490,14 +576,45 @@ impl Rosco {
         // ---- VariableSpeedControl
         let komega2 = p.VS_Rgn2K * self.gen_speed_f * self.gen_speed_f;
         let const_pwr = (p.VS_RtPwr / (p.VS_GenEff / 100.0)) / self.gen_speed_f;
-        self.vs_max_tq = if p.VS_ConstPower == 1 { const_pwr.min(p.VS_MaxTq) } else { p.VS_RtTq };
+        self.vs_max_tq = if p.VS_ConstPower == 1 {
+            const_pwr.min(p.VS_MaxTq)
+        } else {
+            p.VS_RtTq
+        };
         match p.VS_ControlMode {
             2..=4 => {
-                self.gen_tq = self.b.torque_pi.step(self.vs_spd_err, p.VS_KP[0], p.VS_KI[0], p.VS_MinTq, self.vs_max_tq, dt, self.vs_last_gen_trq, reset);
+                self.gen_tq = self.b.torque_pi.step(
+                    self.vs_spd_err,
+                    p.VS_KP[0],
+                    p.VS_KI[0],
+                    p.VS_MinTq,
+                    self.vs_max_tq,
+                    dt,
+                    self.vs_last_gen_trq,
+                    reset,
+                );
             }
             1 => {
-                self.gen_ar_tq = self.b.above_rated_torque_pi.step(self.vs_spd_err_ar, p.VS_KP[0], p.VS_KI[0], vs_max_om_tq, p.VS_ArSatTq, dt, vs_max_om_tq, reset);
-                self.gen_br_tq = self.b.below_rated_torque_pi.step(self.vs_spd_err_br, p.VS_KP[0], p.VS_KI[0], p.VS_MinTq, vs_min_om_tq, dt, vs_min_om_tq, reset);
+                self.gen_ar_tq = self.b.above_rated_torque_pi.step(
+                    self.vs_spd_err_ar,
+                    p.VS_KP[0],
+                    p.VS_KI[0],
+                    vs_max_om_tq,
+                    p.VS_ArSatTq,
+                    dt,
+                    vs_max_om_tq,
+                    reset,
+                );
+                self.gen_br_tq = self.b.below_rated_torque_pi.step(
+                    self.vs_spd_err_br,
+                    p.VS_KP[0],
+                    p.VS_KI[0],
+                    p.VS_MinTq,
+                    vs_min_om_tq,
+                    dt,
+                    vs_min_om_tq,
+                    reset,
+                );
                 match self.vs_state {
                     TorqueRegion::Region1_5 => self.gen_tq = self.gen_br_tq,
                     TorqueRegion::Region2 => self.gen_tq = komega2,
@@ -510,28 +627,68 @@ impl Rosco {
             _ => self.gen_tq = 0.0,
         }
         self.gen_tq = saturate(self.gen_tq, p.VS_MinTq, p.VS_MaxTq.min(self.vs_max_tq));
-        self.gen_tq = self.b.torque_rate.step(self.gen_tq, -p.VS_MaxRat, p.VS_MaxRat, dt, reset, self.gen_tq);
+        self.gen_tq = self.b.torque_rate.step(
+            self.gen_tq,
+            -p.VS_MaxRat,
+            p.VS_MaxRat,
+            dt,
+            reset,
+            self.gen_tq,
+        );
         self.vs_last_gen_trq = self.gen_tq;
         self.vs_last_gen_pwr = vs_gen_pwr;
         let torque_command = self.vs_last_gen_trq.max(0.0);
 
         // ---- PitchControl
         if p.PC_ControlMode > 0 {
-            self.pc_max_pit = if self.pc_state == 1 { p.PC_MaxPit } else { p.PC_FinePit };
+            self.pc_max_pit = if self.pc_state == 1 {
+                p.PC_MaxPit
+            } else {
+                p.PC_FinePit
+            };
             self.pc_kp = interp1d(&p.PC_GS_angles, &p.PC_GS_KP, self.bl_pitch_c_meas_f);
             self.pc_ki = interp1d(&p.PC_GS_angles, &p.PC_GS_KI, self.bl_pitch_c_meas_f);
-            self.pc_pit_com_t = self.b.pitch_pi.step(self.pc_spd_err, self.pc_kp, self.pc_ki, self.pc_min_pit, self.pc_max_pit, dt, self.bl_pitch[0], reset);
+            self.pc_pit_com_t = self.b.pitch_pi.step(
+                self.pc_spd_err,
+                self.pc_kp,
+                self.pc_ki,
+                self.pc_min_pit,
+                self.pc_max_pit,
+                dt,
+                self.bl_pitch[0],
+                reset,
+            );
             self.pc_pi_command = self.pc_pit_com_t;
             self.pc_min_pit = if p.PS_Mode > 0 {
-                interp1d(&p.PS_WindSpeeds, &p.PS_BldPitchMin, self.we_vw_f).max(prc_min_pitch).max(p.PC_FinePit)
+                interp1d(&p.PS_WindSpeeds, &p.PS_BldPitchMin, self.we_vw_f)
+                    .max(prc_min_pitch)
+                    .max(p.PC_FinePit)
             } else {
                 p.PC_FinePit
             };
             if p.Fl_Mode > 0 {
                 let kp_float = interp1d(&p.Fl_U, &p.Fl_Kp, self.we_vw_f);
-                let fa_vel = self.b.fa_integrator.step(self.fa_acc_f, 0.0, 1.0, -100.0, 100.0, dt, 0.0, reset);
+                let fa_vel = self.b.fa_integrator.step(
+                    self.fa_acc_f,
+                    0.0,
+                    1.0,
+                    -100.0,
+                    100.0,
+                    dt,
+                    0.0,
+                    reset,
+                );
                 let nac_vel = match self.floating_signal {
-                    FloatingFeedbackSignal::FromParameterFile => self.b.nac_integrator.step(self.nac_fa_acc_f, 0.0, 1.0, -100.0, 100.0, dt, 0.0, reset),
+                    FloatingFeedbackSignal::FromParameterFile => self.b.nac_integrator.step(
+                        self.nac_fa_acc_f,
+                        0.0,
+                        1.0,
+                        -100.0,
+                        100.0,
+                        dt,
+                        0.0,
+                        reset,
+                    ),
                     FloatingFeedbackSignal::PlatformPitchRate => self.nac_fa_acc_f,
                 };
                 self.fl_pit_com = match (p.Fl_Mode, self.floating_signal) {
@@ -541,19 +698,44 @@ impl Rosco {
                 self.pc_pit_com_t += self.fl_pit_com;
             }
             self.pc_pit_com_t = saturate(self.pc_pit_com_t, self.pc_min_pit, p.PC_MaxPit);
-            self.pc_pit_com_t = self.b.collective_pitch_rate.step(self.pc_pit_com_t, p.PC_MinRat, p.PC_MaxRat, dt, reset, self.bl_pitch_c_meas);
+            self.pc_pit_com_t = self.b.collective_pitch_rate.step(
+                self.pc_pit_com_t,
+                p.PC_MinRat,
+                p.PC_MaxRat,
+                dt,
+                reset,
+                self.bl_pitch_c_meas,
+            );
             for k in 0..3 {
                 let mut c = saturate(self.pc_pit_com_t, self.pc_min_pit, p.PC_MaxPit);
-                c = self.b.blade_pitch_rate[k].step(c, p.PC_MinRat, p.PC_MaxRat, dt, reset, self.bl_pitch[k]);
+                c = self.b.blade_pitch_rate[k].step(
+                    c,
+                    p.PC_MinRat,
+                    p.PC_MaxRat,
+                    dt,
+                    reset,
+                    self.bl_pitch[k],
+                );
                 self.pit_com[k] = c;
             }
             for k in 0..3 {
                 let mut a = match p.PA_Mode {
-                    1 | 2 => self.b.pitch_actuator[k].step_or_reset(self.pit_com[k], reset, self.pit_com[k]),
+                    1 | 2 => self.b.pitch_actuator[k].step_or_reset(
+                        self.pit_com[k],
+                        reset,
+                        self.pit_com[k],
+                    ),
                     _ => self.pit_com[k],
                 };
                 a = saturate(a, p.PC_MinPit, p.PC_MaxPit);
-                a = self.b.actuator_pitch_rate[k].step(a, p.PC_MinRat, p.PC_MaxRat, dt, reset, self.bl_pitch[k]);
+                a = self.b.actuator_pitch_rate[k].step(
+                    a,
+                    p.PC_MinRat,
+                    p.PC_MaxRat,
+                    dt,
+                    reset,
+                    self.bl_pitch[k],
+                );
                 self.pit_com_act[k] = a;
             }
         } else {
@@ -561,21 +743,39 @@ impl Rosco {
             self.pit_com = [p.PC_FinePit; 3];
             self.pit_com_act = self.pit_com;
         }
-        let cmd = ControllerCommands { generator_torque: torque_command, blade_pitch: self.pit_com_act };
+        let cmd = ControllerCommands {
+            generator_torque: torque_command,
+            blade_pitch: self.pit_com_act,
+        };
         if !cmd.generator_torque.is_finite() || cmd.blade_pitch.iter().any(|b| !b.is_finite()) {
-            return Err(ControlError::InvalidInput { signal: "controller state".into(), reason: format!("non-finite command at t = {} s", u.time) });
+            return Err(ControlError::InvalidInput {
+                signal: "controller state".into(),
+                reason: format!("non-finite command at t = {} s", u.time),
+            });
         }
         Ok(cmd)
     }
 
+    #[allow(clippy::needless_range_loop)] // 3x3 matrix algebra reads best with indices
     fn wind_speed_estimator(&mut self, u: &ControllerInputs, first: bool) {
         let p = &self.p;
         let eps = f64::EPSILON;
         let speed_floor = 0.25 * p.VS_MinOMSpd / p.WE_GearboxRatio;
-        let we_inp_speed = if self.rot_speed_f < speed_floor { speed_floor + eps } else { self.rot_speed_f };
-        let max_op_pitch = self.perf.as_ref().map_or(0.0, |perf| perf.pitch_deg[perf.pitch_deg.len() - 1] * D2R);
+        let we_inp_speed = if self.rot_speed_f < speed_floor {
+            speed_floor + eps
+        } else {
+            self.rot_speed_f
+        };
+        let max_op_pitch = self
+            .perf
+            .as_ref()
+            .map_or(0.0, |perf| perf.pitch_deg[perf.pitch_deg.len() - 1] * D2R);
         let we_inp_pitch = saturate(self.bl_pitch_c_meas, p.PC_MinPit, max_op_pitch);
-        let we_inp_torque = if self.vs_last_gen_trq_f < 0.0001 * p.VS_RtTq { 0.0001 * p.VS_RtTq } else { self.vs_last_gen_trq_f };
+        let we_inp_torque = if self.vs_last_gen_trq_f < 0.0001 * p.VS_RtTq {
+            0.0001 * p.VS_RtTq
+        } else {
+            self.vs_last_gen_trq_f
+        };
         self.we_op_last = self.we_op;
         self.we_op = if (we_inp_pitch - self.bl_pitch_c_meas).abs() > 0.0
             || (we_inp_torque - self.vs_last_gen_trq_f).abs() > 0.0
@@ -591,7 +791,10 @@ impl Rosco {
         }
         // restart_wse == false means "re-initialise" (ROSCO's RestartWSE = 0)
         let reinit = !restart_wse;
-        let hub = self.b.hub_wind.step_or_reset(u.hub_wind_speed, reinit || first, self.we_vw);
+        let hub = self
+            .b
+            .hub_wind
+            .step_or_reset(u.hub_wind_speed, reinit || first, self.we_vw);
         self.hor_wind_v_f = (self.nac_vane_f_deg * D2R).cos() * hub;
 
         let Some(perf) = self.perf.as_ref() else {
@@ -606,7 +809,8 @@ impl Rosco {
         };
         if p.WE_Mode == 1 && self.we_op > 0 {
             let tau_r = aero_torque(self.rot_speed_f, self.bl_pitch_c_meas, self.we_vw);
-            let vw_i_dot = p.WE_Gamma / p.WE_Jtot * (self.vs_last_gen_trq * p.WE_GearboxRatio - tau_r);
+            let vw_i_dot =
+                p.WE_Gamma / p.WE_Jtot * (self.vs_last_gen_trq * p.WE_GearboxRatio - tau_r);
             self.we_vw_i += vw_i_dot * self.dt;
             self.we_vw = self.we_vw_i + p.WE_Gamma * self.rot_speed_f;
         } else if p.WE_Mode == 2 && self.we_op > 0 {
@@ -627,10 +831,22 @@ impl Rosco {
             } else {
                 let a_op = interp1d(&p.WE_FOPoles_v, &p.WE_FOPoles, e.v_h);
                 let lambda = we_inp_speed.max(eps) * p.WE_BladeRadius / e.v_h;
-                let cp_op = interp2d(&perf.pitch_deg, &perf.tsr, &perf.cp, we_inp_pitch * R2D, lambda).max(0.0);
+                let cp_op = interp2d(
+                    &perf.pitch_deg,
+                    &perf.tsr,
+                    &perf.cp,
+                    we_inp_pitch * R2D,
+                    lambda,
+                )
+                .max(0.0);
                 self.we_cp = cp_op;
                 let mut f = [[0.0; 3]; 3];
-                let dfdv = 1.0 / (2.0 * p.WE_Jtot) * p.WE_RhoAir * PI * p.WE_BladeRadius.powf(2.0) * 1.0 / e.om_r * 3.0 * cp_op * e.v_h.powf(2.0);
+                let dfdv =
+                    1.0 / (2.0 * p.WE_Jtot) * p.WE_RhoAir * PI * p.WE_BladeRadius.powf(2.0) * 1.0
+                        / e.om_r
+                        * 3.0
+                        * cp_op
+                        * e.v_h.powf(2.0);
                 f[0][0] = a_op;
                 f[0][1] = dfdv;
                 f[0][2] = dfdv;
@@ -642,7 +858,11 @@ impl Rosco {
                 q[2][2] = 4.0 / 600.0;
                 let tau_r = aero_torque(we_inp_speed, we_inp_pitch, self.we_vw);
                 let a = PI * e.v_m / (2.0 * l);
-                let dxh = [1.0 / p.WE_Jtot * (tau_r - p.WE_GearboxRatio * we_inp_torque), -a * e.v_t, 0.0];
+                let dxh = [
+                    1.0 / p.WE_Jtot * (tau_r - p.WE_GearboxRatio * we_inp_torque),
+                    -a * e.v_t,
+                    0.0,
+                ];
                 for i in 0..3 {
                     e.xh[i] += self.dt * dxh[i];
                 }
@@ -775,19 +995,71 @@ impl Controller for Rosco {
 
     fn diagnostics(&self) -> Vec<Diagnostic> {
         vec![
-            Diagnostic { name: "GenSpeedF", unit: "rad/s", value: self.gen_speed_f },
-            Diagnostic { name: "RotSpeedF", unit: "rad/s", value: self.rot_speed_f },
-            Diagnostic { name: "WE_Vw", unit: "m/s", value: self.we_vw },
-            Diagnostic { name: "WE_Vw_F", unit: "m/s", value: self.we_vw_f },
-            Diagnostic { name: "VS_RefSpd", unit: "rad/s", value: self.vs_ref_spd },
-            Diagnostic { name: "PC_RefSpd", unit: "rad/s", value: self.pc_ref_spd },
-            Diagnostic { name: "SS_DelOmegaF", unit: "rad/s", value: self.ss_del_omega_f },
-            Diagnostic { name: "PC_PICommand", unit: "rad", value: self.pc_pi_command },
-            Diagnostic { name: "PC_MinPit", unit: "rad", value: self.pc_min_pit },
-            Diagnostic { name: "Fl_PitCom", unit: "rad", value: self.fl_pit_com },
-            Diagnostic { name: "NacIMU_FA_AccF", unit: "rad/s^2", value: self.nac_fa_acc_f },
-            Diagnostic { name: "VS_State", unit: "-", value: self.vs_state as i32 as f64 },
-            Diagnostic { name: "PC_State", unit: "-", value: self.pc_state as f64 },
+            Diagnostic {
+                name: "GenSpeedF",
+                unit: "rad/s",
+                value: self.gen_speed_f,
+            },
+            Diagnostic {
+                name: "RotSpeedF",
+                unit: "rad/s",
+                value: self.rot_speed_f,
+            },
+            Diagnostic {
+                name: "WE_Vw",
+                unit: "m/s",
+                value: self.we_vw,
+            },
+            Diagnostic {
+                name: "WE_Vw_F",
+                unit: "m/s",
+                value: self.we_vw_f,
+            },
+            Diagnostic {
+                name: "VS_RefSpd",
+                unit: "rad/s",
+                value: self.vs_ref_spd,
+            },
+            Diagnostic {
+                name: "PC_RefSpd",
+                unit: "rad/s",
+                value: self.pc_ref_spd,
+            },
+            Diagnostic {
+                name: "SS_DelOmegaF",
+                unit: "rad/s",
+                value: self.ss_del_omega_f,
+            },
+            Diagnostic {
+                name: "PC_PICommand",
+                unit: "rad",
+                value: self.pc_pi_command,
+            },
+            Diagnostic {
+                name: "PC_MinPit",
+                unit: "rad",
+                value: self.pc_min_pit,
+            },
+            Diagnostic {
+                name: "Fl_PitCom",
+                unit: "rad",
+                value: self.fl_pit_com,
+            },
+            Diagnostic {
+                name: "NacIMU_FA_AccF",
+                unit: "rad/s^2",
+                value: self.nac_fa_acc_f,
+            },
+            Diagnostic {
+                name: "VS_State",
+                unit: "-",
+                value: self.vs_state as i32 as f64,
+            },
+            Diagnostic {
+                name: "PC_State",
+                unit: "-",
+                value: self.pc_state as f64,
+            },
         ]
     }
 

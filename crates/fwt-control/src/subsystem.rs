@@ -7,7 +7,10 @@
 //! command and `eta T_g Omega_g` (an ideal generator with efficiency `eta`).
 
 use crate::controller::{Controller, ControllerCommands, ControllerInputs};
-use fwt_core::{ChannelSpec, PortKind, PortSpec, PortValues, PortValuesMut, StateView, Subsystem, SubsystemError};
+use fwt_core::{
+    ChannelSpec, PortKind, PortSpec, PortValues, PortValuesMut, StateView, Subsystem,
+    SubsystemError,
+};
 
 /// Input port indices.
 pub mod input {
@@ -53,21 +56,54 @@ impl ControllerSubsystem {
     /// Wraps `controller`; `initial` is what the outputs hold before the first sample,
     /// `generator_efficiency` (0-1) converts the torque command into the measured electrical
     /// power.
-    pub fn new(name: impl Into<String>, controller: Box<dyn Controller>, initial: ControllerCommands, generator_efficiency: f64) -> Self {
+    pub fn new(
+        name: impl Into<String>,
+        controller: Box<dyn Controller>,
+        initial: ControllerCommands,
+        generator_efficiency: f64,
+    ) -> Self {
         let inputs = vec![
-            PortSpec::new("generator_speed", PortKind::Scalar, "rad/s").nominal(100.0).describe("generator (high-speed shaft) speed"),
-            PortSpec::new("rotor_speed", PortKind::Scalar, "rad/s").nominal(1.0).describe("rotor speed"),
-            PortSpec::new("blade_pitch", PortKind::Vector(3), "rad").nominal(0.1).describe("measured blade pitch angles"),
-            PortSpec::new("hub_wind_speed", PortKind::Scalar, "m/s").nominal(10.0).describe("hub-height horizontal wind speed"),
-            PortSpec::new("tower_top_fa_acceleration", PortKind::Scalar, "m/s^2").describe("tower-top fore-aft translational acceleration"),
-            PortSpec::new("nacelle_fa_angular_acceleration", PortKind::Scalar, "rad/s^2").nominal(0.01).describe("nacelle fore-aft (pitch) rotational acceleration"),
-            PortSpec::new("platform_pitch_rate", PortKind::Scalar, "rad/s").nominal(0.01).describe("platform pitch rate (used by FloatingFeedbackSignal::PlatformPitchRate)"),
+            PortSpec::new("generator_speed", PortKind::Scalar, "rad/s")
+                .nominal(100.0)
+                .describe("generator (high-speed shaft) speed"),
+            PortSpec::new("rotor_speed", PortKind::Scalar, "rad/s")
+                .nominal(1.0)
+                .describe("rotor speed"),
+            PortSpec::new("blade_pitch", PortKind::Vector(3), "rad")
+                .nominal(0.1)
+                .describe("measured blade pitch angles"),
+            PortSpec::new("hub_wind_speed", PortKind::Scalar, "m/s")
+                .nominal(10.0)
+                .describe("hub-height horizontal wind speed"),
+            PortSpec::new("tower_top_fa_acceleration", PortKind::Scalar, "m/s^2")
+                .describe("tower-top fore-aft translational acceleration"),
+            PortSpec::new(
+                "nacelle_fa_angular_acceleration",
+                PortKind::Scalar,
+                "rad/s^2",
+            )
+            .nominal(0.01)
+            .describe("nacelle fore-aft (pitch) rotational acceleration"),
+            PortSpec::new("platform_pitch_rate", PortKind::Scalar, "rad/s")
+                .nominal(0.01)
+                .describe(
+                    "platform pitch rate (used by FloatingFeedbackSignal::PlatformPitchRate)",
+                ),
         ];
         let outputs = vec![
-            PortSpec::new("generator_torque", PortKind::Scalar, "N m").nominal(4e4).describe("demanded generator torque, high-speed shaft"),
-            PortSpec::new("blade_pitch_command", PortKind::Vector(3), "rad").nominal(0.1).describe("demanded blade pitch angles"),
+            PortSpec::new("generator_torque", PortKind::Scalar, "N m")
+                .nominal(4e4)
+                .describe("demanded generator torque, high-speed shaft"),
+            PortSpec::new("blade_pitch_command", PortKind::Vector(3), "rad")
+                .nominal(0.1)
+                .describe("demanded blade pitch angles"),
         ];
-        let mut channels = vec![ChannelSpec::new("GenTq", "kN-m"), ChannelSpec::new("BldPitch1", "deg"), ChannelSpec::new("BldPitch2", "deg"), ChannelSpec::new("BldPitch3", "deg")];
+        let mut channels = vec![
+            ChannelSpec::new("GenTq", "kN-m"),
+            ChannelSpec::new("BldPitch1", "deg"),
+            ChannelSpec::new("BldPitch2", "deg"),
+            ChannelSpec::new("BldPitch3", "deg"),
+        ];
         let mut channel_map = Vec::new();
         for (i, d) in controller.diagnostics().iter().enumerate() {
             let (unit, scale) = match d.unit {
@@ -120,9 +156,16 @@ impl Subsystem for ControllerSubsystem {
         Some(self.controller.sample_period())
     }
 
-    fn outputs(&mut self, _state: &StateView, _inputs: PortValues, mut outputs: PortValuesMut) -> Result<(), SubsystemError> {
+    fn outputs(
+        &mut self,
+        _state: &StateView,
+        _inputs: PortValues,
+        mut outputs: PortValuesMut,
+    ) -> Result<(), SubsystemError> {
         outputs.port(output::GENERATOR_TORQUE)[0] = self.held.generator_torque;
-        outputs.port(output::BLADE_PITCH).copy_from_slice(&self.held.blade_pitch);
+        outputs
+            .port(output::BLADE_PITCH)
+            .copy_from_slice(&self.held.blade_pitch);
         Ok(())
     }
 
@@ -142,8 +185,16 @@ impl Subsystem for ControllerSubsystem {
             platform_pitch_rate: u.port(input::PLATFORM_PITCH_RATE)[0],
             ..Default::default()
         };
-        self.held = self.controller.step(&inputs).map_err(|e| SubsystemError::Failed(format!("{}: {e}", self.name)))?;
-        self.diagnostics = self.controller.diagnostics().iter().map(|d| d.value).collect();
+        self.held = self
+            .controller
+            .step(&inputs)
+            .map_err(|e| SubsystemError::Failed(format!("{}: {e}", self.name)))?;
+        self.diagnostics = self
+            .controller
+            .diagnostics()
+            .iter()
+            .map(|d| d.value)
+            .collect();
         Ok(())
     }
 

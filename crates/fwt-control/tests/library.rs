@@ -3,7 +3,9 @@
 mod common;
 use common::*;
 use fwt_control::replay::{compare, read_sequence, replay};
-use fwt_control::{ControlError, Controller, DisconConfig, DisconLibrary, Rosco, find_rosco_library};
+use fwt_control::{
+    ControlError, Controller, DisconConfig, DisconLibrary, Rosco, find_rosco_library,
+};
 use std::path::{Path, PathBuf};
 
 fn library() -> Option<PathBuf> {
@@ -42,15 +44,28 @@ fn native_and_library_agree_over_the_region_sweep() {
     let dt32 = f64::from(dt as f32);
     let rounded: Vec<_> = seq.iter().map(rounded_f32).collect();
     for floating in [false, true] {
-        let out = scratch(if floating { "equiv_flon" } else { "equiv_floff" });
+        let out = scratch(if floating {
+            "equiv_flon"
+        } else {
+            "equiv_floff"
+        });
         let mut native = Rosco::from_file(&discon(floating), dt32).unwrap();
         let (_, a) = replay(&mut native, &rounded).unwrap();
         let mut ext = load(&lib, &discon(floating), &out, dt).unwrap();
         let (_, b) = replay(&mut ext as &mut dyn Controller, &seq).unwrap();
         drop(ext);
-        let get = |s: &[fwt_control::replay::ReplaySample], f: &dyn Fn(&fwt_control::ControllerCommands) -> f64| s.iter().map(|x| f(&x.commands)).collect::<Vec<f64>>();
-        let torque = compare(&get(&b, &|c| c.generator_torque), &get(&a, &|c| c.generator_torque));
-        let pitch = compare(&get(&b, &|c| c.blade_pitch[0]), &get(&a, &|c| c.blade_pitch[0]));
+        let get = |s: &[fwt_control::replay::ReplaySample],
+                   f: &dyn Fn(&fwt_control::ControllerCommands) -> f64| {
+            s.iter().map(|x| f(&x.commands)).collect::<Vec<f64>>()
+        };
+        let torque = compare(
+            &get(&b, &|c| c.generator_torque),
+            &get(&a, &|c| c.generator_torque),
+        );
+        let pitch = compare(
+            &get(&b, &|c| c.blade_pitch[0]),
+            &get(&a, &|c| c.blade_pitch[0]),
+        );
         println!(
             "floating feedback {}: GenTq NRMSE {:.2e} (largest {:.3e} N m at t = {:.2} s), BldPitch NRMSE {:.2e} (largest {:.3e} rad at t = {:.2} s)",
             if floating { "on" } else { "off" },
@@ -65,7 +80,7 @@ fn native_and_library_agree_over_the_region_sweep() {
         // the sweep covers fine pitch (regions 1-2) and pitch control (region 3) in both directions
         let pitches = get(&b, &|c| c.blade_pitch[0]);
         let up = pitches.iter().position(|&p| p > 0.2).unwrap();
-        assert!(pitches[..up].iter().any(|&p| p == 0.0) && pitches[up..].iter().any(|&p| p == 0.0));
+        assert!(pitches[..up].contains(&0.0) && pitches[up..].contains(&0.0));
         std::fs::remove_dir_all(&out).ok();
     }
 }
@@ -80,7 +95,11 @@ fn library_closed_loop_regulates_from_6_to_12_1_rpm_at_14_mps() {
     let log = steady_run(&mut ext, &plant, 14.0, 6.0 * RPM, 300.0);
     let rotor_rpm = mean(&log, 200.0, |s| s.inputs.rotor_speed) / RPM;
     let power = mean(&log, 200.0, electrical_power);
-    println!("library closed loop, 14 m/s: rotor {rotor_rpm:.4} rpm, power {:.1} kW, pitch {:.3} deg", power / 1e3, mean(&log, 200.0, pitch).to_degrees());
+    println!(
+        "library closed loop, 14 m/s: rotor {rotor_rpm:.4} rpm, power {:.1} kW, pitch {:.3} deg",
+        power / 1e3,
+        mean(&log, 200.0, pitch).to_degrees()
+    );
     assert!((rotor_rpm - 12.1).abs() < 0.05);
     assert!((power - p.VS_RtPwr).abs() < 0.005 * p.VS_RtPwr);
     drop(ext);
@@ -90,8 +109,17 @@ fn library_closed_loop_regulates_from_6_to_12_1_rpm_at_14_mps() {
 #[test]
 fn missing_library_symbol_and_controller_failure_are_reported() {
     let out = scratch("errors");
-    let e = load(Path::new("/nonexistent/libdiscon.so"), &discon(false), &out, 0.0125).unwrap_err();
-    assert!(matches!(e, ControlError::LibraryLoad { .. }) && e.to_string().contains("not found"), "{e}");
+    let e = load(
+        Path::new("/nonexistent/libdiscon.so"),
+        &discon(false),
+        &out,
+        0.0125,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, ControlError::LibraryLoad { .. }) && e.to_string().contains("not found"),
+        "{e}"
+    );
     let Some(lib) = library() else { return };
     let e = DisconLibrary::load(DisconConfig {
         library: lib.clone(),
@@ -102,20 +130,40 @@ fn missing_library_symbol_and_controller_failure_are_reported() {
         pitch_limits: (0.0, 1.57),
     })
     .unwrap_err();
-    assert!(matches!(&e, ControlError::MissingSymbol { symbol, .. } if symbol == "NOT_A_CONTROLLER"), "{e}");
+    assert!(
+        matches!(&e, ControlError::MissingSymbol { symbol, .. } if symbol == "NOT_A_CONTROLLER"),
+        "{e}"
+    );
     // ROSCO refuses LoggingLevel outside 0-3 with aviFAIL = -1 and a message
     let text = std::fs::read_to_string(discon(false)).unwrap();
     let bad = out.join("bad_DISCON.IN");
     let fixed: Vec<String> = text
         .lines()
-        .map(|l| if l.contains("! LoggingLevel") { "7   ! LoggingLevel - invalid".to_string() } else { l.replace("\"control_replay_Cp", &format!("\"{}/control_replay_Cp", cases().display())) })
+        .map(|l| {
+            if l.contains("! LoggingLevel") {
+                "7   ! LoggingLevel - invalid".to_string()
+            } else {
+                l.replace(
+                    "\"control_replay_Cp",
+                    &format!("\"{}/control_replay_Cp", cases().display()),
+                )
+            }
+        })
         .collect();
     std::fs::write(&bad, fixed.join("\n")).unwrap();
     let mut ext = load(&lib, &bad, &out, 0.0125).unwrap();
-    let u = fwt_control::ControllerInputs { generator_speed: 100.0, rotor_speed: 1.0, hub_wind_speed: 10.0, ..Default::default() };
+    let u = fwt_control::ControllerInputs {
+        generator_speed: 100.0,
+        rotor_speed: 1.0,
+        hub_wind_speed: 10.0,
+        ..Default::default()
+    };
     let e = ext.step(&u).unwrap_err();
     println!("{e}");
-    assert!(matches!(&e, ControlError::ControllerFailed { status, message, .. } if *status < 0 && message.contains("LoggingLevel")), "{e}");
+    assert!(
+        matches!(&e, ControlError::ControllerFailed { status, message, .. } if *status < 0 && message.contains("LoggingLevel")),
+        "{e}"
+    );
     // a failed controller is not called again
     assert!(ext.step(&u).is_err());
     drop(ext);
@@ -128,7 +176,13 @@ fn two_library_instances_keep_separate_state() {
     let out = scratch("two");
     let mut a = load(&lib, &discon(false), &out.join("a"), 0.0125).unwrap();
     let mut b = load(&lib, &discon(false), &out.join("b"), 0.0125).unwrap();
-    let u = |w: f64, t: f64| fwt_control::ControllerInputs { time: t, generator_speed: w, rotor_speed: w / 97.0, hub_wind_speed: 9.0, ..Default::default() };
+    let u = |w: f64, t: f64| fwt_control::ControllerInputs {
+        time: t,
+        generator_speed: w,
+        rotor_speed: w / 97.0,
+        hub_wind_speed: 9.0,
+        ..Default::default()
+    };
     let mut ta = 0.0;
     let mut tb = 0.0;
     for k in 0..200 {
@@ -142,7 +196,10 @@ fn two_library_instances_keep_separate_state() {
     let mut c = load(&lib, &discon(false), &out.join("c"), 0.0125).unwrap();
     let mut tc = 0.0;
     for k in 0..200 {
-        tc = c.step(&u(110.0, k as f64 * 0.0125)).unwrap().generator_torque;
+        tc = c
+            .step(&u(110.0, k as f64 * 0.0125))
+            .unwrap()
+            .generator_torque;
     }
     assert_ne!(ta, tb);
     assert_eq!(tb, tc);

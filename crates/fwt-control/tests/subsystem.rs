@@ -4,29 +4,60 @@
 mod common;
 use common::*;
 use fwt_control::subsystem::{input, output};
-use fwt_control::{Controller, ControllerCommands, ControllerSubsystem, DisconConfig, DisconLibrary, Rosco};
+use fwt_control::{
+    Controller, ControllerCommands, ControllerSubsystem, DisconConfig, DisconLibrary, Rosco,
+};
 use fwt_core::{PortValues, PortValuesMut, StateView, Subsystem, port_offsets};
 
 const DT: f64 = 0.0125;
 
 fn state(t: f64) -> StateView<'static> {
-    StateView { t, q: &[], qd: &[], qdd: &[], x: &[] }
+    StateView {
+        t,
+        q: &[],
+        qd: &[],
+        qdd: &[],
+        x: &[],
+    }
 }
 
 fn inputs(gen_speed: f64, wind: f64, pitch: f64) -> Vec<f64> {
-    vec![gen_speed, gen_speed / 97.0, pitch, pitch, pitch, wind, 0.0, 0.0, 0.0]
+    vec![
+        gen_speed,
+        gen_speed / 97.0,
+        pitch,
+        pitch,
+        pitch,
+        wind,
+        0.0,
+        0.0,
+        0.0,
+    ]
 }
 
 fn read_outputs(s: &mut ControllerSubsystem, u: &[f64]) -> Vec<f64> {
-    let (ui, yo) = (port_offsets(s.input_ports()), port_offsets(s.output_ports()));
+    let (ui, yo) = (
+        port_offsets(s.input_ports()),
+        port_offsets(s.output_ports()),
+    );
     let mut y = vec![0.0; *yo.last().unwrap()];
-    s.outputs(&state(0.0), PortValues::new(u, &ui), PortValuesMut::new(&mut y, &yo)).unwrap();
+    s.outputs(
+        &state(0.0),
+        PortValues::new(u, &ui),
+        PortValuesMut::new(&mut y, &yo),
+    )
+    .unwrap();
     y
 }
 
 fn native_subsystem() -> ControllerSubsystem {
     let c = Rosco::from_file(&discon(false), DT).unwrap();
-    ControllerSubsystem::new("controller", Box::new(c), ControllerCommands::default(), 0.944)
+    ControllerSubsystem::new(
+        "controller",
+        Box::new(c),
+        ControllerCommands::default(),
+        0.944,
+    )
 }
 
 #[test]
@@ -51,7 +82,8 @@ fn outputs_are_held_between_samples_and_do_not_feed_through() {
     assert!(y1[output::GENERATOR_TORQUE] > 0.0);
     // ... until the next sample
     for k in 1..400 {
-        s.update_discrete(k as f64 * DT, PortValues::new(&u2, &ui)).unwrap();
+        s.update_discrete(k as f64 * DT, PortValues::new(&u2, &ui))
+            .unwrap();
     }
     let y3 = read_outputs(&mut s, &u1);
     assert_ne!(y3, y1);
@@ -62,7 +94,11 @@ fn outputs_are_held_between_samples_and_do_not_feed_through() {
     s.write_channels(&state(5.0), PortValues::new(&u2, &ui), &mut values);
     assert!((values[0] - y3[output::GENERATOR_TORQUE] / 1000.0).abs() < 1e-12);
     assert!((values[1] - y3[output::BLADE_PITCH].to_degrees()).abs() < 1e-12);
-    let gen_f = s.channels().iter().position(|c| c.name == "GenSpeedF").unwrap();
+    let gen_f = s
+        .channels()
+        .iter()
+        .position(|c| c.name == "GenSpeedF")
+        .unwrap();
     assert_eq!(s.channels()[gen_f].unit, "rpm");
     assert!((values[gen_f] - 120.0 * 30.0 / std::f64::consts::PI).abs() < 1.0);
 }
@@ -90,7 +126,8 @@ fn closed_loop_through_ports(mut s: ControllerSubsystem, wind: f64, duration: f6
         let (tg, beta) = (y[output::GENERATOR_TORQUE], y[output::BLADE_PITCH]);
         for _ in 0..2 {
             let h = DT / 2.0;
-            let acc = |w: f64| (plant.aerodynamic_torque(w, beta, wind) - 97.0 * tg) / plant.inertia;
+            let acc =
+                |w: f64| (plant.aerodynamic_torque(w, beta, wind) - 97.0 * tg) / plant.inertia;
             let k1 = acc(omega);
             let k2 = acc(omega + h / 2.0 * k1);
             let k3 = acc(omega + h / 2.0 * k2);
@@ -129,9 +166,17 @@ fn native_and_library_plug_in_the_same_way() {
     })
     .unwrap();
     assert_eq!(ext.sample_period(), DT);
-    let s = ControllerSubsystem::new("controller", Box::new(ext), ControllerCommands::default(), 0.944);
+    let s = ControllerSubsystem::new(
+        "controller",
+        Box::new(ext),
+        ControllerCommands::default(),
+        0.944,
+    );
     let (rpm_l, power_l) = closed_loop_through_ports(s, 14.0, 200.0);
-    println!("library through ports: {rpm_l:.3} rpm, {:.1} kW", power_l / 1e3);
+    println!(
+        "library through ports: {rpm_l:.3} rpm, {:.1} kW",
+        power_l / 1e3
+    );
     assert!((rpm_l - rpm).abs() < 1e-3 && (power_l - power).abs() < 1e-4 * power);
     std::fs::remove_dir_all(&out).ok();
 }

@@ -10,22 +10,47 @@ pub fn cases() -> PathBuf {
 
 /// `control_replay_DISCON.IN` (ROSCO NREL 5-MW example, floating feedback off) or the FlOn one.
 pub fn discon(floating: bool) -> PathBuf {
-    cases().join(if floating { "control_replay_DISCON_FlOn.IN" } else { "control_replay_DISCON.IN" })
+    cases().join(if floating {
+        "control_replay_DISCON_FlOn.IN"
+    } else {
+        "control_replay_DISCON.IN"
+    })
 }
 
 pub fn plant(discon_in: &std::path::Path) -> (Drivetrain, RoscoParameters) {
     let (p, _) = RoscoParameters::read(discon_in).expect("DISCON.IN");
-    let perf = RotorPerformance::read(&p.performance_file(discon_in), p.PerfTableSize[0], p.PerfTableSize[1]).expect("Cp table");
+    let perf = RotorPerformance::read(
+        &p.performance_file(discon_in),
+        p.PerfTableSize[0],
+        p.PerfTableSize[1],
+    )
+    .expect("Cp table");
     (Drivetrain::from_rosco(&p, perf), p)
 }
 
 /// Closed loop at constant wind from rotor speed `omega0`.
-pub fn steady_run(c: &mut dyn Controller, plant: &Drivetrain, wind: f64, omega0: f64, duration: f64) -> Vec<ClosedLoopSample> {
-    plant.run(c, omega0, 0.0, duration, 2, &|_| wind, &|_, _| {}).expect("closed loop")
+pub fn steady_run(
+    c: &mut dyn Controller,
+    plant: &Drivetrain,
+    wind: f64,
+    omega0: f64,
+    duration: f64,
+) -> Vec<ClosedLoopSample> {
+    plant
+        .run(c, omega0, 0.0, duration, 2, &|_| wind, &|_, _| {})
+        .expect("closed loop")
 }
 
-pub fn mean<F: Fn(&ClosedLoopSample) -> f64>(log: &[ClosedLoopSample], from_time: f64, f: F) -> f64 {
-    let sel: Vec<f64> = log.iter().filter(|s| s.inputs.time >= from_time).map(f).collect();
+pub fn mean<F: Fn(&ClosedLoopSample) -> f64>(
+    log: &[ClosedLoopSample],
+    from_time: f64,
+    f: F,
+) -> f64 {
+    let sel: Vec<f64> = log
+        .iter()
+        .filter(|s| s.inputs.time >= from_time)
+        .map(f)
+        .collect();
     sel.iter().sum::<f64>() / sel.len() as f64
 }
 

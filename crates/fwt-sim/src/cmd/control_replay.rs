@@ -8,7 +8,9 @@
 
 use anyhow::{Context, bail};
 use fwt_control::replay::{read_sequence, replay, sequence_step};
-use fwt_control::{Controller, ControllerInputs, DisconConfig, DisconLibrary, Rosco, find_rosco_library};
+use fwt_control::{
+    Controller, ControllerInputs, DisconConfig, DisconLibrary, Rosco, find_rosco_library,
+};
 use fwt_sim::output::{ChannelInfo, OpenFastOutWriter, OutHeader, OutputSink};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -61,16 +63,28 @@ pub struct Case {
 }
 
 fn load_case(path: &Path) -> anyhow::Result<Case> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading case file {}", path.display()))?;
-    let case: Case = toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("reading case file {}", path.display()))?;
+    let case: Case =
+        toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     if case.controller == ControllerKind::Native {
-        for (key, set) in [("library", case.library.is_some()), ("procedure", case.procedure.is_some()), ("pitch_limits", case.pitch_limits.is_some())] {
+        for (key, set) in [
+            ("library", case.library.is_some()),
+            ("procedure", case.procedure.is_some()),
+            ("pitch_limits", case.pitch_limits.is_some()),
+        ] {
             if set {
-                bail!("{}: key `{key}` is only used with controller = \"library\"", path.display());
+                bail!(
+                    "{}: key `{key}` is only used with controller = \"library\"",
+                    path.display()
+                );
             }
         }
     } else if case.single_precision.is_some() {
-        bail!("{}: key `single_precision` is only used with controller = \"native\"", path.display());
+        bail!(
+            "{}: key `single_precision` is only used with controller = \"native\"",
+            path.display()
+        );
     }
     Ok(case)
 }
@@ -102,20 +116,31 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let sequence_path = base.join(&case.sequence);
     let mut samples = read_sequence(&sequence_path)?;
     let dt = sequence_step(&sequence_path, &samples)?;
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
-    let stem = args.case.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "control_replay".into());
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let stem = args
+        .case
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "control_replay".into());
     let mut controller: Box<dyn Controller> = match case.controller {
         ControllerKind::Native => {
             let single_precision = case.single_precision.unwrap_or(true);
             if single_precision {
                 samples = samples.iter().map(single).collect();
             }
-            let dt_used = if single_precision { f64::from(dt as f32) } else { dt };
+            let dt_used = if single_precision {
+                f64::from(dt as f32)
+            } else {
+                dt
+            };
             Box::new(Rosco::from_file(&parameters, dt_used)?)
         }
         ControllerKind::Library => {
             let library = match case.library.as_deref() {
-                None | Some("auto") => find_rosco_library().map_err(|e| anyhow::anyhow!("{}: key `library` = \"auto\": {e}", args.case.display()))?,
+                None | Some("auto") => find_rosco_library().map_err(|e| {
+                    anyhow::anyhow!("{}: key `library` = \"auto\": {e}", args.case.display())
+                })?,
                 Some(p) => base.join(p),
             };
             let lims = case.pitch_limits.unwrap_or([0.0, 1.5708]);
@@ -130,12 +155,20 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             })?)
         }
     };
-    let description = if case.description.is_empty() { format!("control replay of {}", sequence_path.display()) } else { case.description.clone() };
+    let description = if case.description.is_empty() {
+        format!("control replay of {}", sequence_path.display())
+    } else {
+        case.description.clone()
+    };
     let started = std::time::Instant::now();
     let (diag_names, out) = replay(controller.as_mut(), &samples)?;
     let elapsed = started.elapsed().as_secs_f64();
     let path = args.out.join(format!("{stem}.out"));
-    let mut writer = OpenFastOutWriter::create(&path, OutHeader::new(format!("{description} -- {}", controller.describe())))?.with_flush_interval(2000);
+    let mut writer = OpenFastOutWriter::create(
+        &path,
+        OutHeader::new(format!("{description} -- {}", controller.describe())),
+    )?
+    .with_flush_interval(2000);
     let mut channels = vec![
         ChannelInfo::new("GenTq", "kN-m", "control"),
         ChannelInfo::new("BldPitch1", "deg", "control"),
@@ -172,13 +205,23 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         row.clear();
         row.push(s.commands.generator_torque / 1000.0);
         row.extend(s.commands.blade_pitch.iter().map(|b| b.to_degrees()));
-        row.extend([u.generator_speed * rpm, u.rotor_speed * rpm, u.hub_wind_speed]);
+        row.extend([
+            u.generator_speed * rpm,
+            u.rotor_speed * rpm,
+            u.hub_wind_speed,
+        ]);
         row.extend(s.diagnostics.iter().zip(&scales).map(|(v, k)| v * k));
         writer.row(s.time, &row)?;
     }
     writer.finish()?;
-    let torque_max = out.iter().map(|s| s.commands.generator_torque).fold(0.0, f64::max);
-    let pitch_max = out.iter().map(|s| s.commands.blade_pitch[0]).fold(0.0, f64::max);
+    let torque_max = out
+        .iter()
+        .map(|s| s.commands.generator_torque)
+        .fold(0.0, f64::max);
+    let pitch_max = out
+        .iter()
+        .map(|s| s.commands.blade_pitch[0])
+        .fold(0.0, f64::max);
     println!(
         "wrote {} ({} rows, {} channels, {}); controller time {elapsed:.3} s; max GenTq {:.1} kN-m, max BldPitch1 {:.2} deg",
         path.display(),
@@ -205,13 +248,22 @@ mod tests {
             let c = load_case(&cases().join(name)).unwrap();
             assert_eq!(c.sequence, PathBuf::from("control_replay_sequence.csv"));
         }
-        let dir = std::env::temp_dir().join(format!("fwt_sim_control_replay_{}", std::process::id()));
+        let dir =
+            std::env::temp_dir().join(format!("fwt_sim_control_replay_{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let bad = dir.join("bad.toml");
-        std::fs::write(&bad, "controller = \"native\"\nparameters = \"x\"\nsequence = \"y\"\nspeed = 3\n").unwrap();
+        std::fs::write(
+            &bad,
+            "controller = \"native\"\nparameters = \"x\"\nsequence = \"y\"\nspeed = 3\n",
+        )
+        .unwrap();
         let e = load_case(&bad).unwrap_err().to_string();
         assert!(e.contains("bad.toml") && e.contains("speed"), "{e}");
-        std::fs::write(&bad, "controller = \"native\"\nparameters = \"x\"\nsequence = \"y\"\nlibrary = \"auto\"\n").unwrap();
+        std::fs::write(
+            &bad,
+            "controller = \"native\"\nparameters = \"x\"\nsequence = \"y\"\nlibrary = \"auto\"\n",
+        )
+        .unwrap();
         let e = load_case(&bad).unwrap_err().to_string();
         assert!(e.contains("library"), "{e}");
         std::fs::remove_dir_all(&dir).ok();
@@ -219,8 +271,13 @@ mod tests {
 
     #[test]
     fn native_replay_writes_the_commands() {
-        let out = std::env::temp_dir().join(format!("fwt_sim_control_replay_out_{}", std::process::id()));
-        run(&Args { case: cases().join("control_replay_native.toml"), out: out.clone() }).unwrap();
+        let out =
+            std::env::temp_dir().join(format!("fwt_sim_control_replay_out_{}", std::process::id()));
+        run(&Args {
+            case: cases().join("control_replay_native.toml"),
+            out: out.clone(),
+        })
+        .unwrap();
         let f = fwt_sim::output::read_openfast_out(out.join("control_replay_native.out")).unwrap();
         let tq = f.channel("GenTq").unwrap();
         let pitch = f.channel("BldPitch1").unwrap();

@@ -1,2 +1,6 @@
 //! fwt-sim
+pub mod coordinator;
 pub mod output;
+pub mod testkit;
+
+pub use coordinator::{AssemblyBuilder, AssemblyError, Coordinator, FirstOrderScheme, IntegratorSettings, StepError};

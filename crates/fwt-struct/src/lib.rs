@@ -1,1 +1,50 @@
-//! fwt-struct: (shell) — see docs/thesis-map for what this crate will hold.
+//! # fwt-struct: structural dynamics
+//!
+//! What this crate implements now (thesis 2.2.2, 2.3.1):
+//! - [`RigidBody6`]: one rigid body with six degrees of freedom and large rotations — the
+//!   platform carrying a rigid turbine — as a [`fwt_core::Subsystem`] (equations in
+//!   [`rigid_body`]);
+//! - [`mass`]: mass properties (mass, centre of mass, inertia) of point, rigid and distributed
+//!   components, combined by the parallel-axis theorem;
+//! - [`turbine`]: the mass properties of platform, tower, nacelle, hub and blades assembled at
+//!   their locations from ElastoDyn-style figures.
+//!
+//! Not yet here (later issues): flexible tower and blades as Euler-Bernoulli/Saint-Venant beams
+//! reduced by Craig-Bampton (thesis Eq. 2.12-2.27), rotor and drivetrain rotation, blade pitch
+//! joints.
+//!
+//! Gravity acts along -Z with magnitude `g`; the weight and its moment are computed at the
+//! displaced pose (no small-angle approximation).
+//!
+//! ## Example
+//! ```
+//! use fwt_struct::{MassProperties, RigidBody6};
+//! use nalgebra::{Matrix3, Vector3};
+//! let mass = MassProperties { mass: 1.0e6, center_of_mass: Vector3::new(0.0, 0.0, -1.0),
+//!     inertia_about_cm: Matrix3::from_diagonal(&Vector3::new(1e8, 1e8, 2e8)) };
+//! let body = RigidBody6::new("platform", mass, 9.80665, &["hydro_loads"], [0.0; 6], [0.0; 6]);
+//! let mut r = [0.0; 6];
+//! body.residual(&[0.0; 6], &[0.0; 6], &[0.0; 6], &Default::default(), &mut r);
+//! assert!((r[2] - 1.0e6 * 9.80665).abs() < 1e-6); // the unsupported weight
+//! ```
+pub mod mass;
+pub mod rigid_body;
+pub mod turbine;
+
+pub use mass::{LineMass, MassProperties};
+pub use rigid_body::RigidBody6;
+pub use turbine::{TurbineMass, TurbineMassInput};
+
+/// Invalid structural input, naming the field.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{field}: {reason}")]
+pub struct StructError {
+    pub field: String,
+    pub reason: String,
+}
+
+impl StructError {
+    pub(crate) fn invalid(field: &str, reason: impl Into<String>) -> Self {
+        StructError { field: field.to_string(), reason: reason.into() }
+    }
+}

@@ -1,0 +1,799 @@
+//! The coordinator: wires subsystems port to port and integrates the coupled system implicitly.
+//!
+//! # Equations (all balanced at `t_{n+1}`)
+//!
+//! Unknowns of a step: the accelerations `q''_{n+1}` of all second-order coordinates and the
+//! first-order states `x_{n+1}`. Given them, the coordinates follow from the generalized-alpha
+//! scheme in the form of Arnold & Bruls (2007), where `a` is an acceleration-like variable:
+//!
+//! ```text
+//!   (1 - am) a_{n+1} + am a_n = (1 - af) q''_{n+1} + af q''_n,          a_0 = q''_0
+//!   q_{n+1}  = q_n + h q'_n + h^2 [ (1/2 - beta) a_n + beta a_{n+1} ]
+//!   q'_{n+1} = q'_n + h [ (1 - gamma) a_n + gamma a_{n+1} ]
+//!   am = (2 rho - 1)/(rho + 1), af = rho/(rho + 1), gamma = 1/2 + af - am, beta = (gamma + 1/2)^2 / 4
+//! ```
+//!
+//! and the state rates from BDF2 (the first step uses backward Euler, L-stable, whose single
+//! O(h^2) local error keeps the global order two), or the trapezoidal rule throughout:
+//!
+//! ```text
+//!   BDF2:         x'_{n+1} = (3 x_{n+1} - 4 x_n + x_{n-1}) / (2h)
+//!   trapezoidal:  x'_{n+1} = 2 (x_{n+1} - x_n)/h - x'_n
+//! ```
+//!
+//! The residual of a step is every subsystem's equation at `t_{n+1}`: `r_i(q, q', q'', x, u) = 0`
+//! for the coordinates and `x'_{n+1} - g(x, q, q', u) = 0` for the states, where the inputs `u`
+//! are the outputs of the driving subsystems, evaluated in feedthrough order *inside* the
+//! residual. An output that depends on an input acceleration (hydrodynamic added mass) therefore
+//! enters the Newton Jacobian, i.e. the system mass matrix: nothing is lagged by a step.
+//!
+//! Newton: the Jacobian of the scaled residual with respect to the scaled unknowns is computed
+//! by finite differences (one residual evaluation per unknown), factored once, and reused across
+//! steps while the iteration converges; it is refreshed when an iteration contracts poorly. A
+//! step converges when the scaled increment and the scaled residual are both below the
+//! tolerance; it fails with [`StepError::NotConverged`] naming the time and the worst residual.
+//!
+//! Discrete subsystems are updated every `k` steps (`k` an integer, the sample period divided by
+//! the step) from converged inputs, counted in integer ticks; their outputs are held in between
+//! (zero-order hold).
+//!
+//! Rotations: the rigid-body coordinates are X-Y'-Z'' angles, so the Newton update and the
+//! finite differences act on the angles (the tangent parameterisation), never on matrix entries.
+
+use std::collections::HashMap;
+use std::ops::Range;
+
+use faer::Mat;
+use faer::linalg::solvers::{PartialPivLu, Solve};
+use fwt_core::{ChannelSpec, DynamicsOut, PortSpec, PortValues, PortValuesMut, StateView, Subsystem, SubsystemError};
+
+/// Which scheme integrates first-order states.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FirstOrderScheme {
+    /// Second-order backward differentiation (L-stable), trapezoidal first step.
+    Bdf2,
+    /// Trapezoidal rule (A-stable, no numerical damping).
+    Trapezoidal,
+}
+
+/// Integrator settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct IntegratorSettings {
+    /// Fixed step (s).
+    pub dt: f64,
+    /// Spectral radius at infinite frequency of the generalized-alpha scheme, 0..=1 (1: no
+    /// numerical damping, energy-conserving for linear undamped systems).
+    pub rho_inf: f64,
+    /// Scheme for first-order states.
+    pub first_order: FirstOrderScheme,
+    /// Tolerance on the scaled increment and scaled residual.
+    pub tolerance: f64,
+    /// Newton iterations before a step is declared failed.
+    pub max_iterations: usize,
+}
+
+impl Default for IntegratorSettings {
+    fn default() -> Self {
+        IntegratorSettings { dt: 0.0125, rho_inf: 0.9, first_order: FirstOrderScheme::Bdf2, tolerance: 1e-6, max_iterations: 20 }
+    }
+}
+
+/// An error detected when wiring subsystems.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum AssemblyError {
+    #[error("two subsystems are named `{0}`")]
+    DuplicateName(String),
+    #[error("connection `{connection}`: {reason}")]
+    BadEndpoint { connection: String, reason: String },
+    #[error("input `{input}` is driven twice: by `{first}` and by `{second}`")]
+    DrivenTwice { input: String, first: String, second: String },
+    #[error("input `{input}` is not driven by any output (connect it, e.g. `connect(\"<subsystem>.<output>\", \"{input}\")`)")]
+    NotDriven { input: String },
+    #[error("`{from}` ({from_kind}) cannot drive `{to}` ({to_kind}): kinds differ")]
+    KindMismatch { from: String, to: String, from_kind: String, to_kind: String },
+    #[error("`{from}` [{from_unit}] cannot drive `{to}` [{to_unit}]: units differ")]
+    UnitMismatch { from: String, to: String, from_unit: String, to_unit: String },
+    #[error("algebraic loop through direct feedthrough between subsystems {0:?}")]
+    AlgebraicLoop(Vec<String>),
+    #[error("subsystem `{name}`: sample period {period} s is not a positive integer multiple of the step {dt} s")]
+    SamplePeriod { name: String, period: f64, dt: f64 },
+    #[error("integrator settings: {0}")]
+    Settings(String),
+}
+
+/// An error while stepping.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum StepError {
+    #[error("t = {t:.4} s: Newton did not converge in {iterations} iterations; worst scaled residual {value:.3e} in `{worst}`")]
+    NotConverged { t: f64, iterations: usize, worst: String, value: f64 },
+    #[error("t = {t:.4} s: subsystem `{subsystem}` failed: {source}")]
+    Subsystem { t: f64, subsystem: String, source: SubsystemError },
+    #[error("t = {t:.4} s: the Newton matrix is singular (check that every coordinate has mass)")]
+    Singular { t: f64 },
+}
+
+/// Counters of solver work, for tests and benchmarks.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SolverStats {
+    pub steps: u64,
+    pub residual_evaluations: u64,
+    pub newton_iterations: u64,
+    pub jacobians: u64,
+}
+
+/// A channel of the assembled system.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Channel {
+    pub name: String,
+    pub unit: String,
+    /// Name of the subsystem that writes it.
+    pub group: String,
+}
+
+/// Collects subsystems and connections.
+#[derive(Default)]
+pub struct AssemblyBuilder {
+    subsystems: Vec<Box<dyn Subsystem>>,
+    connections: Vec<(String, String)>,
+}
+
+impl AssemblyBuilder {
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Adds a subsystem.
+    pub fn add(&mut self, s: Box<dyn Subsystem>) -> &mut Self {
+        self.subsystems.push(s);
+        self
+    }
+    /// Connects output `from` = `"subsystem.port"` to input `to` = `"subsystem.port"`.
+    pub fn connect(&mut self, from: &str, to: &str) -> &mut Self {
+        self.connections.push((from.to_string(), to.to_string()));
+        self
+    }
+    /// Checks the wiring and builds the coordinator at `t0`.
+    pub fn build(self, settings: IntegratorSettings, t0: f64) -> Result<Coordinator, AssemblyError> {
+        Coordinator::assemble(self.subsystems, &self.connections, settings, t0)
+    }
+}
+
+struct Node {
+    sub: Box<dyn Subsystem>,
+    q: Range<usize>,
+    x: Range<usize>,
+    u: Range<usize>,
+    y: Range<usize>,
+    u_offsets: Vec<usize>,
+    y_offsets: Vec<usize>,
+    /// (source start in y_all, destination start in u_all, length)
+    copies: Vec<(usize, usize, usize)>,
+    channels: Range<usize>,
+    period_ticks: Option<u64>,
+}
+
+/// Generalized-alpha coefficients.
+#[derive(Clone, Copy, Debug)]
+struct Alpha {
+    am: f64,
+    af: f64,
+    beta: f64,
+    gamma: f64,
+}
+
+impl Alpha {
+    fn new(rho: f64) -> Self {
+        let am = (2.0 * rho - 1.0) / (rho + 1.0);
+        let af = rho / (rho + 1.0);
+        let gamma = 0.5 + af - am;
+        Alpha { am, af, beta: 0.25 * (gamma + 0.5).powi(2), gamma }
+    }
+}
+
+/// The assembled, integrable system.
+pub struct Coordinator {
+    nodes: Vec<Node>,
+    order: Vec<usize>,
+    settings: IntegratorSettings,
+    alpha: Alpha,
+    n_q: usize,
+    n_x: usize,
+    t0: f64,
+    tick: u64,
+    // converged state at t_n
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+    acc_like: Vec<f64>,
+    x: Vec<f64>,
+    x_prev: Vec<f64>,
+    xdot: Vec<f64>,
+    // trial state at t_{n+1}
+    q_new: Vec<f64>,
+    qd_new: Vec<f64>,
+    a_new: Vec<f64>,
+    xdot_target: Vec<f64>,
+    u_all: Vec<f64>,
+    y_all: Vec<f64>,
+    r_q: Vec<f64>,
+    g_x: Vec<f64>,
+    // Newton
+    z: Vec<f64>,
+    z_scale: Vec<f64>,
+    r_scale: Vec<f64>,
+    r: Vec<f64>,
+    r_base: Vec<f64>,
+    jac: Mat<f64>,
+    lu: Option<PartialPivLu<f64>>,
+    rhs: Mat<f64>,
+    first_step: bool,
+    initialized: bool,
+    names: Vec<String>,
+    channels: Vec<Channel>,
+    stats: SolverStats,
+}
+
+fn split(s: &str) -> Option<(&str, &str)> {
+    s.split_once('.')
+}
+
+impl Coordinator {
+    fn assemble(
+        subsystems: Vec<Box<dyn Subsystem>>,
+        connections: &[(String, String)],
+        settings: IntegratorSettings,
+        t0: f64,
+    ) -> Result<Self, AssemblyError> {
+        if !(settings.dt.is_finite() && settings.dt > 0.0) {
+            return Err(AssemblyError::Settings(format!("step dt = {} s must be positive", settings.dt)));
+        }
+        if !(0.0..=1.0).contains(&settings.rho_inf) {
+            return Err(AssemblyError::Settings(format!("rho_inf = {} must be in [0, 1]", settings.rho_inf)));
+        }
+        if !(settings.tolerance > 0.0) || settings.max_iterations == 0 {
+            return Err(AssemblyError::Settings("tolerance must be positive and max_iterations at least 1".into()));
+        }
+        let mut index = HashMap::new();
+        for (i, s) in subsystems.iter().enumerate() {
+            if index.insert(s.name().to_string(), i).is_some() {
+                return Err(AssemblyError::DuplicateName(s.name().to_string()));
+            }
+        }
+        // Resolve connections: (dst node, dst port) -> (src node, src port).
+        let mut driver: HashMap<(usize, usize), (usize, usize, String)> = HashMap::new();
+        for (from, to) in connections {
+            let conn = format!("{from} -> {to}");
+            let endpoint = |s: &str, outputs: bool| -> Result<(usize, usize), AssemblyError> {
+                let (sub, port) = split(s).ok_or_else(|| AssemblyError::BadEndpoint {
+                    connection: conn.clone(),
+                    reason: format!("`{s}` is not of the form subsystem.port"),
+                })?;
+                let &i = index.get(sub).ok_or_else(|| AssemblyError::BadEndpoint {
+                    connection: conn.clone(),
+                    reason: format!("no subsystem `{sub}` (have: {})", subsystems.iter().map(|s| s.name()).collect::<Vec<_>>().join(", ")),
+                })?;
+                let ports = if outputs { subsystems[i].output_ports() } else { subsystems[i].input_ports() };
+                let p = ports.iter().position(|p| p.name == port).ok_or_else(|| AssemblyError::BadEndpoint {
+                    connection: conn.clone(),
+                    reason: format!(
+                        "`{sub}` has no {} `{port}` (has: {})",
+                        if outputs { "output" } else { "input" },
+                        ports.iter().map(|p| p.name.as_str()).collect::<Vec<_>>().join(", ")
+                    ),
+                })?;
+                Ok((i, p))
+            };
+            let (si, sp) = endpoint(from, true)?;
+            let (di, dp) = endpoint(to, false)?;
+            let (a, b): (&PortSpec, &PortSpec) = (&subsystems[si].output_ports()[sp], &subsystems[di].input_ports()[dp]);
+            if a.kind != b.kind {
+                return Err(AssemblyError::KindMismatch {
+                    from: from.clone(),
+                    to: to.clone(),
+                    from_kind: a.kind.to_string(),
+                    to_kind: b.kind.to_string(),
+                });
+            }
+            if a.unit != b.unit {
+                return Err(AssemblyError::UnitMismatch {
+                    from: from.clone(),
+                    to: to.clone(),
+                    from_unit: a.unit.clone(),
+                    to_unit: b.unit.clone(),
+                });
+            }
+            if let Some((_, _, first)) = driver.get(&(di, dp)) {
+                return Err(AssemblyError::DrivenTwice { input: to.clone(), first: first.clone(), second: from.clone() });
+            }
+            driver.insert((di, dp), (si, sp, from.clone()));
+        }
+        for (i, s) in subsystems.iter().enumerate() {
+            for (p, spec) in s.input_ports().iter().enumerate() {
+                if !driver.contains_key(&(i, p)) {
+                    return Err(AssemblyError::NotDriven { input: format!("{}.{}", s.name(), spec.name) });
+                }
+            }
+        }
+        // Evaluation order: j before i when an input of i fed through to an output of i comes from j.
+        let n = subsystems.len();
+        let mut deps: Vec<Vec<usize>> = vec![Vec::new(); n];
+        for (&(di, dp), &(si, _, _)) in &driver {
+            let s = &subsystems[di];
+            if (0..s.output_ports().len()).any(|o| s.feedthrough(o, dp)) && !deps[di].contains(&si) {
+                deps[di].push(si);
+            }
+        }
+        let mut order = Vec::with_capacity(n);
+        let mut done = vec![false; n];
+        while order.len() < n {
+            let ready: Vec<usize> = (0..n).filter(|&i| !done[i] && deps[i].iter().all(|&j| done[j])).collect();
+            if ready.is_empty() {
+                let cycle = (0..n).filter(|&i| !done[i]).map(|i| subsystems[i].name().to_string()).collect();
+                return Err(AssemblyError::AlgebraicLoop(cycle));
+            }
+            for i in ready {
+                done[i] = true;
+                order.push(i);
+            }
+        }
+        // Layout.
+        let (mut nq, mut nx, mut nu, mut ny, mut nc) = (0, 0, 0, 0, 0);
+        let mut nodes = Vec::with_capacity(n);
+        let mut y_start = Vec::with_capacity(n);
+        for s in &subsystems {
+            y_start.push(ny);
+            ny += s.output_ports().iter().map(|p| p.kind.len()).sum::<usize>();
+        }
+        let mut channels = Vec::new();
+        let mut names = Vec::new();
+        for (i, s) in subsystems.into_iter().enumerate() {
+            let u_offsets = fwt_core::port_offsets(s.input_ports());
+            let y_offsets = fwt_core::port_offsets(s.output_ports());
+            let u = nu..nu + u_offsets[u_offsets.len() - 1];
+            let y = y_start[i]..y_start[i] + y_offsets[y_offsets.len() - 1];
+            let copies = (0..s.input_ports().len())
+                .map(|p| {
+                    let (si, sp, _) = &driver[&(i, p)];
+                    let src_offsets = &y_start[*si];
+                    (0, *si, *sp, *src_offsets, u.start + u_offsets[p], u_offsets[p + 1] - u_offsets[p])
+                })
+                .collect::<Vec<_>>();
+            let q = nq..nq + s.coordinates().len();
+            let x = nx..nx + s.states().len();
+            let period_ticks = match s.sample_period() {
+                None => None,
+                Some(p) => {
+                    let k = (p / settings.dt).round();
+                    if !(p > 0.0) || k < 1.0 || (k * settings.dt - p).abs() > 1e-9 * p {
+                        return Err(AssemblyError::SamplePeriod { name: s.name().to_string(), period: p, dt: settings.dt });
+                    }
+                    Some(k as u64)
+                }
+            };
+            for v in s.coordinates() {
+                names.push(format!("{}.{}", s.name(), v.name));
+            }
+            let ch = nc..nc + s.channels().len();
+            nc += s.channels().len();
+            channels.extend(s.channels().iter().map(|c: &ChannelSpec| Channel {
+                name: c.name.clone(),
+                unit: c.unit.clone(),
+                group: s.name().to_string(),
+            }));
+            nq = q.end;
+            nx = x.end;
+            nu = u.end;
+            nodes.push((s, q, x, u, y, u_offsets, y_offsets, copies, ch, period_ticks));
+        }
+        // Source output offsets need the source's y_offsets, known only now.
+        let y_offsets_all: Vec<Vec<usize>> = nodes.iter().map(|n| n.6.clone()).collect();
+        let nodes: Vec<Node> = nodes
+            .into_iter()
+            .map(|(sub, q, x, u, y, u_offsets, y_offsets, copies, channels, period_ticks)| Node {
+                copies: copies
+                    .into_iter()
+                    .map(|(_, si, sp, ystart, dst, len)| (ystart + y_offsets_all[si][sp], dst, len))
+                    .collect(),
+                sub,
+                q,
+                x,
+                u,
+                y,
+                u_offsets,
+                y_offsets,
+                channels,
+                period_ticks,
+            })
+            .collect();
+        for node in &nodes {
+            for v in node.sub.states() {
+                names.push(format!("{}.{}", node.sub.name(), v.name));
+            }
+        }
+        // Names are ordered: all coordinates, then all states, matching z.
+        let mut ordered_names = Vec::with_capacity(nq + nx);
+        let mut k = 0;
+        for node in &nodes {
+            ordered_names.extend(names[k..k + node.q.len()].iter().cloned());
+            k += node.q.len();
+        }
+        ordered_names.extend(names[k..].iter().cloned());
+        let nz = nq + nx;
+        let mut z_scale = vec![1.0; nz];
+        let mut r_scale = vec![1.0; nz];
+        let h = settings.dt;
+        let alpha = Alpha::new(settings.rho_inf);
+        let dq_dqdd = h * h * alpha.beta * (1.0 - alpha.af) / (1.0 - alpha.am);
+        for node in &nodes {
+            for (k, v) in node.sub.coordinates().iter().enumerate() {
+                z_scale[node.q.start + k] = v.nominal.abs().max(f64::MIN_POSITIVE) / dq_dqdd;
+                r_scale[node.q.start + k] = v.residual_nominal.abs().max(f64::MIN_POSITIVE);
+            }
+            for (k, v) in node.sub.states().iter().enumerate() {
+                z_scale[nq + node.x.start + k] = v.nominal.abs().max(f64::MIN_POSITIVE);
+                r_scale[nq + node.x.start + k] = v.residual_nominal.abs().max(f64::MIN_POSITIVE);
+            }
+        }
+        let mut c = Coordinator {
+            nodes,
+            order,
+            alpha,
+            n_q: nq,
+            n_x: nx,
+            t0,
+            tick: 0,
+            q: vec![0.0; nq],
+            qd: vec![0.0; nq],
+            qdd: vec![0.0; nq],
+            acc_like: vec![0.0; nq],
+            x: vec![0.0; nx],
+            x_prev: vec![0.0; nx],
+            xdot: vec![0.0; nx],
+            q_new: vec![0.0; nq],
+            qd_new: vec![0.0; nq],
+            a_new: vec![0.0; nq],
+            xdot_target: vec![0.0; nx],
+            u_all: vec![0.0; nu],
+            y_all: vec![0.0; ny],
+            r_q: vec![0.0; nq],
+            g_x: vec![0.0; nx],
+            z: vec![0.0; nz],
+            z_scale,
+            r_scale,
+            r: vec![0.0; nz],
+            r_base: vec![0.0; nz],
+            jac: Mat::zeros(nz, nz),
+            lu: None,
+            rhs: Mat::zeros(nz, 1),
+            first_step: true,
+            initialized: false,
+            names: ordered_names,
+            channels,
+            stats: SolverStats::default(),
+            settings,
+        };
+        for node in &c.nodes {
+            node.sub.initial_conditions(&mut c.q[node.q.clone()], &mut c.qd[node.q.clone()], &mut c.x[node.x.clone()]);
+        }
+        c.x_prev.clone_from(&c.x);
+        Ok(c)
+    }
+
+    /// Current time (s).
+    pub fn time(&self) -> f64 {
+        self.t0 + self.tick as f64 * self.settings.dt
+    }
+    /// Integrator settings.
+    pub fn settings(&self) -> &IntegratorSettings {
+        &self.settings
+    }
+    /// Solver work so far.
+    pub fn stats(&self) -> SolverStats {
+        self.stats
+    }
+    /// All channels, in the order [`Coordinator::write_channels`] fills them.
+    pub fn channels(&self) -> &[Channel] {
+        &self.channels
+    }
+    /// Converged coordinates, rates and accelerations at the current time.
+    pub fn coordinates(&self) -> (&[f64], &[f64], &[f64]) {
+        (&self.q, &self.qd, &self.qdd)
+    }
+    /// Converged first-order states at the current time.
+    pub fn states(&self) -> &[f64] {
+        &self.x
+    }
+    /// Names `subsystem.variable` of the unknowns (coordinates first, then states).
+    pub fn unknown_names(&self) -> &[String] {
+        &self.names
+    }
+    /// Values of the flat outputs of subsystem `name`, port `port`, at the last evaluation.
+    pub fn output(&self, name: &str, port: &str) -> Option<&[f64]> {
+        let node = self.nodes.iter().find(|n| n.sub.name() == name)?;
+        let p = node.sub.output_ports().iter().position(|p| p.name == port)?;
+        Some(&self.y_all[node.y.start + node.y_offsets[p]..node.y.start + node.y_offsets[p + 1]])
+    }
+
+    fn sub_err(&self, i: usize, t: f64, e: SubsystemError) -> StepError {
+        StepError::Subsystem { t, subsystem: self.nodes[i].sub.name().to_string(), source: e }
+    }
+
+    /// Evaluates all outputs and equations at the trial state held in q_new, qd_new, z.
+    /// Fills `r` with the scaled residual.
+    fn evaluate(&mut self, t: f64) -> Result<(), StepError> {
+        self.stats.residual_evaluations += 1;
+        let nq = self.n_q;
+        for &i in &self.order {
+            let node = &mut self.nodes[i];
+            for &(s, d, l) in &node.copies {
+                self.u_all[d..d + l].copy_from_slice(&self.y_all[s..s + l]);
+            }
+            let state = StateView {
+                t,
+                q: &self.q_new[node.q.clone()],
+                qd: &self.qd_new[node.q.clone()],
+                qdd: &self.z[node.q.clone()],
+                x: &self.z[nq + node.x.start..nq + node.x.end],
+            };
+            let u = PortValues::new(&self.u_all[node.u.clone()], &node.u_offsets);
+            let y = PortValuesMut::new(&mut self.y_all[node.y.clone()], &node.y_offsets);
+            if let Err(e) = node.sub.outputs(&state, u, y) {
+                return Err(self.sub_err(i, t, e));
+            }
+        }
+        for i in 0..self.nodes.len() {
+            let node = &mut self.nodes[i];
+            for &(s, d, l) in &node.copies {
+                self.u_all[d..d + l].copy_from_slice(&self.y_all[s..s + l]);
+            }
+            if node.q.is_empty() && node.x.is_empty() {
+                continue;
+            }
+            let state = StateView {
+                t,
+                q: &self.q_new[node.q.clone()],
+                qd: &self.qd_new[node.q.clone()],
+                qdd: &self.z[node.q.clone()],
+                x: &self.z[nq + node.x.start..nq + node.x.end],
+            };
+            let u = PortValues::new(&self.u_all[node.u.clone()], &node.u_offsets);
+            let out = DynamicsOut { residual: &mut self.r_q[node.q.clone()], xdot: &mut self.g_x[node.x.clone()] };
+            if let Err(e) = node.sub.dynamics(&state, u, out) {
+                return Err(self.sub_err(i, t, e));
+            }
+        }
+        for k in 0..nq {
+            self.r[k] = self.r_q[k] / self.r_scale[k];
+        }
+        for k in 0..self.n_x {
+            self.r[nq + k] = (self.xdot_target[k] - self.g_x[k]) / self.r_scale[nq + k];
+        }
+        if let Some(k) = self.r.iter().position(|v| !v.is_finite()) {
+            return Err(StepError::Subsystem {
+                t,
+                subsystem: self.names[k].split('.').next().unwrap_or("").to_string(),
+                source: SubsystemError::NonFinite { what: format!("equation of `{}`", self.names[k]) },
+            });
+        }
+        Ok(())
+    }
+
+    /// Maps the unknowns z to the trial coordinates and state rates at t_{n+1}.
+    fn kinematics_from_unknowns(&mut self, initial: bool) {
+        let h = self.settings.dt;
+        let Alpha { am, af, beta, gamma } = self.alpha;
+        if initial {
+            self.q_new.clone_from(&self.q);
+            self.qd_new.clone_from(&self.qd);
+            return;
+        }
+        for k in 0..self.n_q {
+            let a = ((1.0 - af) * self.z[k] + af * self.qdd[k] - am * self.acc_like[k]) / (1.0 - am);
+            self.a_new[k] = a;
+            self.q_new[k] = self.q[k] + h * self.qd[k] + h * h * ((0.5 - beta) * self.acc_like[k] + beta * a);
+            self.qd_new[k] = self.qd[k] + h * ((1.0 - gamma) * self.acc_like[k] + gamma * a);
+        }
+        let nq = self.n_q;
+        let scheme = self.settings.first_order;
+        for k in 0..self.n_x {
+            let xn1 = self.z[nq + k];
+            self.xdot_target[k] = match (scheme, self.first_step) {
+                (FirstOrderScheme::Bdf2, false) => (3.0 * xn1 - 4.0 * self.x[k] + self.x_prev[k]) / (2.0 * h),
+                // Backward Euler starts BDF2: L-stable, and its one O(h^2) local error keeps the global order two.
+                (FirstOrderScheme::Bdf2, true) => (xn1 - self.x[k]) / h,
+                (FirstOrderScheme::Trapezoidal, _) => 2.0 * (xn1 - self.x[k]) / h - self.xdot[k],
+            };
+        }
+    }
+
+    /// Finite-difference Jacobian of the scaled residual at the current z (only the first
+    /// `n_active` unknowns vary), factored.
+    fn refresh_jacobian(&mut self, t: f64, n_active: usize, initial: bool) -> Result<(), StepError> {
+        self.stats.jacobians += 1;
+        self.r_base.clone_from(&self.r);
+        let n = n_active;
+        let mut jac = Mat::<f64>::zeros(n, n);
+        for j in 0..n {
+            let z0 = self.z[j];
+            let dz = 1e-7 * self.z_scale[j].max(z0.abs());
+            self.z[j] = z0 + dz;
+            self.kinematics_from_unknowns(initial);
+            let res = self.evaluate(t);
+            self.z[j] = z0;
+            res?;
+            for i in 0..n {
+                jac[(i, j)] = (self.r[i] - self.r_base[i]) / dz * self.z_scale[j];
+            }
+        }
+        self.kinematics_from_unknowns(initial);
+        self.r.clone_from(&self.r_base);
+        let lu = jac.partial_piv_lu();
+        let diag_ok = (0..n).all(|i| {
+            let d = lu.U()[(i, i)];
+            d.is_finite() && d.abs() > 1e-300
+        });
+        if !diag_ok {
+            return Err(StepError::Singular { t });
+        }
+        self.jac = jac;
+        self.lu = Some(lu);
+        Ok(())
+    }
+
+    /// Newton iteration on the first `n_active` unknowns. Returns the iterations used. On
+    /// return the last evaluation was made at the converged unknowns, so outputs are consistent.
+    fn newton(&mut self, t: f64, n_active: usize, initial: bool) -> Result<usize, StepError> {
+        let tol = self.settings.tolerance;
+        let mut fresh = false;
+        let mut last_norm = f64::INFINITY;
+        let mut last_increment = f64::INFINITY;
+        let mut iterations = 0;
+        if self.lu.as_ref().is_some_and(|lu| lu.U().nrows() != n_active) {
+            self.lu = None;
+        }
+        loop {
+            self.kinematics_from_unknowns(initial);
+            self.evaluate(t)?;
+            let r_norm = self.r[..n_active].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            if iterations > 0 && (r_norm <= tol || last_increment <= tol) {
+                return Ok(iterations);
+            }
+            if iterations >= self.settings.max_iterations {
+                let (k, v) = self.r[..n_active]
+                    .iter()
+                    .enumerate()
+                    .fold((0, 0.0f64), |(bk, bv), (k, v)| if v.abs() > bv { (k, v.abs()) } else { (bk, bv) });
+                return Err(StepError::NotConverged { t, iterations, worst: self.names[k].clone(), value: v });
+            }
+            // A stale Jacobian that contracts poorly is refreshed once per step.
+            if self.lu.is_none() || (!fresh && iterations > 0 && (r_norm > 0.25 * last_norm || iterations >= 3)) {
+                self.refresh_jacobian(t, n_active, initial)?;
+                fresh = true;
+            }
+            last_norm = r_norm;
+            for i in 0..n_active {
+                self.rhs[(i, 0)] = -self.r[i];
+            }
+            let lu = self.lu.as_ref().expect("factored above");
+            let rhs = self.rhs.as_ref().subrows(0, n_active);
+            let dz = lu.solve(rhs);
+            let mut dz_norm = 0.0f64;
+            for j in 0..n_active {
+                let d = dz[(j, 0)];
+                self.z[j] += d * self.z_scale[j];
+                dz_norm = dz_norm.max(d.abs());
+            }
+            if !dz_norm.is_finite() {
+                return Err(StepError::Singular { t });
+            }
+            last_increment = dz_norm;
+            iterations += 1;
+            self.stats.newton_iterations += 1;
+        }
+    }
+
+    /// Computes consistent initial accelerations and state rates; runs the discrete updates at t0.
+    pub fn initialize(&mut self) -> Result<(), StepError> {
+        let t = self.time();
+        let nq = self.n_q;
+        self.z[nq..].clone_from_slice(&self.x);
+        self.z[..nq].fill(0.0);
+        self.kinematics_from_unknowns(true);
+        self.evaluate(t)?;
+        self.discrete_updates(t, true)?;
+        if nq > 0 {
+            self.lu = None;
+            self.newton(t, nq, true)?;
+            self.lu = None;
+        } else {
+            self.evaluate(t)?;
+        }
+        self.qdd.copy_from_slice(&self.z[..nq]);
+        self.acc_like.clone_from(&self.qdd);
+        self.xdot.clone_from(&self.g_x);
+        self.initialized = true;
+        Ok(())
+    }
+
+    fn discrete_updates(&mut self, t: f64, at_start: bool) -> Result<(), StepError> {
+        for i in 0..self.nodes.len() {
+            let node = &mut self.nodes[i];
+            let Some(k) = node.period_ticks else { continue };
+            if at_start || self.tick % k == 0 {
+                let u = PortValues::new(&self.u_all[node.u.clone()], &node.u_offsets);
+                if let Err(e) = node.sub.update_discrete(t, u) {
+                    return Err(self.sub_err(i, t, e));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Advances one step.
+    pub fn step(&mut self) -> Result<(), StepError> {
+        if !self.initialized {
+            self.initialize()?;
+        }
+        let h = self.settings.dt;
+        let t = self.time() + h;
+        let nq = self.n_q;
+        for i in 0..self.nodes.len() {
+            if let Err(e) = self.nodes[i].sub.begin_step(t, h) {
+                return Err(self.sub_err(i, t, e));
+            }
+        }
+        // Predictor: constant acceleration, explicit Euler for states.
+        self.z[..nq].clone_from_slice(&self.qdd);
+        for k in 0..self.n_x {
+            self.z[nq + k] = self.x[k] + h * self.xdot[k];
+        }
+        let n = self.z.len();
+        self.newton(t, n, false)?;
+        // Commit.
+        self.qdd.copy_from_slice(&self.z[..nq]);
+        self.acc_like.clone_from(&self.a_new);
+        self.q.clone_from(&self.q_new);
+        self.qd.clone_from(&self.qd_new);
+        std::mem::swap(&mut self.x_prev, &mut self.x);
+        self.x.copy_from_slice(&self.z[nq..]);
+        self.xdot.clone_from(&self.xdot_target);
+        if self.first_step && self.n_x > 0 {
+            // The BDF2 start changes dx'/dx: the factored Newton matrix is stale.
+            self.lu = None;
+        }
+        self.first_step = false;
+        self.tick += 1;
+        self.stats.steps += 1;
+        for i in 0..self.nodes.len() {
+            let node = &mut self.nodes[i];
+            let state = StateView {
+                t,
+                q: &self.q[node.q.clone()],
+                qd: &self.qd[node.q.clone()],
+                qdd: &self.qdd[node.q.clone()],
+                x: &self.x[node.x.clone()],
+            };
+            let u = PortValues::new(&self.u_all[node.u.clone()], &node.u_offsets);
+            if let Err(e) = node.sub.end_step(&state, u) {
+                return Err(self.sub_err(i, t, e));
+            }
+        }
+        self.discrete_updates(t, false)
+    }
+
+    /// Writes every channel's value at the current converged state.
+    pub fn write_channels(&mut self, values: &mut [f64]) {
+        let t = self.time();
+        for node in &mut self.nodes {
+            let state = StateView {
+                t,
+                q: &self.q[node.q.clone()],
+                qd: &self.qd[node.q.clone()],
+                qdd: &self.qdd[node.q.clone()],
+                x: &self.x[node.x.clone()],
+            };
+            let u = PortValues::new(&self.u_all[node.u.clone()], &node.u_offsets);
+            node.sub.write_channels(&state, u, &mut values[node.channels.clone()]);
+        }
+    }
+}

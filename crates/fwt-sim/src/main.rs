@@ -12,6 +12,10 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Runs a coupled simulation case and writes OpenFAST-style results.
+    Run(cmd::run::Args),
+    /// Validates a case file (and builds its model) without running it.
+    Check(cmd::run::CheckArgs),
     /// 2D linear wave-body coefficients over poses and frequencies (analytical and BEM).
     Bvp2d(cmd::bvp2d::Args),
     /// Frequency-domain subspace identification of radiation/excitation state-space models.
@@ -25,6 +29,8 @@ enum Command {
 fn main() {
     let cli = Cli::parse();
     let result = match &cli.command {
+        Command::Run(a) => cmd::run::run(a),
+        Command::Check(a) => cmd::run::check(a),
         Command::Bvp2d(a) => cmd::bvp2d::run(a),
         Command::Ident(a) => cmd::ident::run(a),
         Command::Aero(a) => cmd::aero::run(a),

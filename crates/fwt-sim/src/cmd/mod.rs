@@ -3,3 +3,4 @@ pub mod aero;
 pub mod bvp2d;
 pub mod control_replay;
 pub mod ident;
+pub mod run;

@@ -1,0 +1,409 @@
+//! The case file of `fwt-sim run`: TOML, SI units unless a key says otherwise (angles of the
+//! initial pose in degrees), every number optionally given with a unit as a string
+//! (`pitch = "4 deg"`), paths relative to the case file. `--set dotted.key=value` overrides any
+//! value before validation. Every field is documented here; `docs/case-format.md` lists them.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::coordinator::FirstOrderScheme;
+use crate::quantity::{Dimension, Quantity};
+
+/// A case-file problem, naming the file and the key.
+#[derive(Debug, thiserror::Error)]
+#[error("{file}: {key}: {message}")]
+pub struct CaseError {
+    pub file: PathBuf,
+    pub key: String,
+    pub message: String,
+}
+
+fn err(file: &Path, key: &str, message: impl Into<String>) -> CaseError {
+    CaseError { file: file.to_path_buf(), key: key.to_string(), message: message.into() }
+}
+
+/// The whole case.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CaseFile {
+    /// One line describing the case (written into the `.out` header).
+    #[serde(default)]
+    pub description: String,
+    pub simulation: SimulationSection,
+    #[serde(default)]
+    pub integrator: IntegratorSection,
+    #[serde(default)]
+    pub environment: EnvironmentSection,
+    pub structure: StructureSection,
+    #[serde(default)]
+    pub initial: InitialSection,
+    pub hydro: Option<HydroSection>,
+    pub mooring: Option<MooringSection>,
+}
+
+/// `[simulation]`
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSection {
+    /// Simulated time (s).
+    pub duration: Quantity,
+    /// Integration step (s); default 0.0125 (as OpenFAST).
+    pub dt: Option<Quantity>,
+    /// Output interval (s), an integer multiple of `dt`; default `dt`.
+    pub output_dt: Option<Quantity>,
+    /// Result formats among "out" (OpenFAST text), "csv", "mcap"; default all three.
+    pub outputs: Option<Vec<String>>,
+}
+
+/// `[integrator]`
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntegratorSection {
+    /// Generalized-alpha spectral radius at infinite frequency (0..1); default 0.9.
+    #[serde(default = "default_rho")]
+    pub rho_inf: f64,
+    /// "bdf2" (default) or "trapezoidal" for first-order states.
+    #[serde(default = "default_scheme")]
+    pub first_order: FirstOrderScheme,
+    /// Newton tolerance on scaled increments and residuals; default 1e-6.
+    #[serde(default = "default_tol")]
+    pub tolerance: f64,
+    /// Newton iterations per step before the run stops with an error; default 20.
+    #[serde(default = "default_iter")]
+    pub max_iterations: usize,
+}
+
+fn default_rho() -> f64 {
+    0.9
+}
+fn default_scheme() -> FirstOrderScheme {
+    FirstOrderScheme::Bdf2
+}
+fn default_tol() -> f64 {
+    1e-6
+}
+fn default_iter() -> usize {
+    20
+}
+
+impl Default for IntegratorSection {
+    fn default() -> Self {
+        IntegratorSection { rho_inf: 0.9, first_order: FirstOrderScheme::Bdf2, tolerance: 1e-6, max_iterations: 20 }
+    }
+}
+
+/// `[environment]`
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvironmentSection {
+    /// Gravitational acceleration (m/s^2); default 9.80665.
+    #[serde(default = "default_g")]
+    pub gravity: f64,
+    /// Water density (kg/m^3); default 1025.
+    #[serde(default = "default_rho_w")]
+    pub water_density: f64,
+    /// Water depth (m); default 200.
+    #[serde(default = "default_depth")]
+    pub water_depth: f64,
+}
+
+fn default_g() -> f64 {
+    9.80665
+}
+fn default_rho_w() -> f64 {
+    1025.0
+}
+fn default_depth() -> f64 {
+    200.0
+}
+
+impl Default for EnvironmentSection {
+    fn default() -> Self {
+        EnvironmentSection { gravity: 9.80665, water_density: 1025.0, water_depth: 200.0 }
+    }
+}
+
+/// `[structure]`
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StructureSection {
+    /// Mass properties file (TOML, `fwt_struct::TurbineMassInput`: `[platform]`, `[tower]`,
+    /// `[nacelle]`, `[rotor]`), relative to the case file.
+    pub file: PathBuf,
+}
+
+/// `[initial]`: initial platform displacement. Translations in m, rotations in deg.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSection {
+    pub surge: Option<Quantity>,
+    pub sway: Option<Quantity>,
+    pub heave: Option<Quantity>,
+    pub roll: Option<Quantity>,
+    pub pitch: Option<Quantity>,
+    pub yaw: Option<Quantity>,
+}
+
+/// `[hydro]`: linear potential-flow platform hydrodynamics (HydroDyn-like).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HydroSection {
+    /// Root of the WAMIT files (`<root>.1`, `.3`, `.hst`), relative to the case file.
+    pub potential_file: PathBuf,
+    /// WAMIT length scale (m); default 1.
+    #[serde(default = "one")]
+    pub wamit_ulen: f64,
+    /// Displaced volume at the undisplaced position (m^3).
+    pub displaced_volume: f64,
+    /// Horizontal centre of buoyancy (m); default [0, 0].
+    #[serde(default)]
+    pub centre_of_buoyancy_xy: [f64; 2],
+    /// "convolution" (default), "state-space" or "none".
+    #[serde(default = "default_radiation")]
+    pub radiation: String,
+    /// Convolution kernel truncation time (s); default 60.
+    pub kernel_t_max: Option<Quantity>,
+    /// Convolution kernel sampling step (s); default the integration step.
+    pub kernel_dt: Option<Quantity>,
+    /// For "state-space": a HydroDyn `.ss` file (e.g. written by `fwt-sim ident`); when absent the
+    /// model is realised from the convolution kernel (ERA) with `state_space_order` states.
+    pub state_space_file: Option<PathBuf>,
+    /// Order of the ERA realisation; default 30.
+    pub state_space_order: Option<usize>,
+}
+
+fn one() -> f64 {
+    1.0
+}
+fn default_radiation() -> String {
+    "convolution".into()
+}
+
+/// `[mooring]`: linear 6x6 mooring (thesis Eq. 2.28-2.29), F = F0 - K xi - C xi'.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MooringSection {
+    /// Preload (N, N m); default zero.
+    #[serde(default)]
+    pub preload: [f64; 6],
+    /// Stiffness rows (N/m, N/rad, N m/m, N m/rad).
+    pub stiffness: [[f64; 6]; 6],
+    /// Damping rows (N s/m, N s/rad, N m s/m, N m s/rad).
+    #[serde(default)]
+    pub damping: [[f64; 6]; 6],
+}
+
+/// A case file read, overridden and checked, with numbers in SI units.
+#[derive(Clone, Debug)]
+pub struct Case {
+    pub path: PathBuf,
+    pub stem: String,
+    pub file: CaseFile,
+    pub duration: f64,
+    pub dt: f64,
+    pub output_every: u64,
+    pub outputs: Vec<String>,
+    /// Initial coordinates `[x, y, z, roll, pitch, yaw]` (m, rad).
+    pub initial_q: [f64; 6],
+    pub structure: fwt_struct::TurbineMassInput,
+}
+
+/// Applies `dotted.key=value` to a TOML table; the value is parsed as TOML, or taken as a string.
+pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), String> {
+    let (key, value) = assignment.split_once('=').ok_or_else(|| format!("`{assignment}` is not of the form dotted.key=value"))?;
+    let key = key.trim();
+    let parsed: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {}", value.trim())) {
+        Ok(mut t) => t.remove("v").unwrap_or(toml::Value::String(value.trim().to_string())),
+        Err(_) => toml::Value::String(value.trim().to_string()),
+    };
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err(format!("`{key}` is not a dotted key"));
+    }
+    let mut t = table;
+    for p in &parts[..parts.len() - 1] {
+        let entry = t.entry(p.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        t = entry.as_table_mut().ok_or_else(|| format!("`{key}`: `{p}` is a value, not a table"))?;
+    }
+    t.insert(parts[parts.len() - 1].to_string(), parsed);
+    Ok(())
+}
+
+fn read_toml(path: &Path) -> Result<toml::Table, CaseError> {
+    let text = std::fs::read_to_string(path).map_err(|e| err(path, "(file)", format!("cannot read: {e}")))?;
+    toml::from_str(&text).map_err(|e| err(path, "(syntax)", e.to_string()))
+}
+
+fn q_si(path: &Path, key: &str, q: &Option<Quantity>, dim: Dimension, unit: &str, default: f64) -> Result<f64, CaseError> {
+    match q {
+        None => Ok(default),
+        Some(q) => q.to_si(dim, unit).map_err(|m| err(path, key, m)),
+    }
+}
+
+fn finite(path: &Path, key: &str, v: f64) -> Result<f64, CaseError> {
+    if v.is_finite() { Ok(v) } else { Err(err(path, key, format!("{v} is not a finite number"))) }
+}
+
+fn positive(path: &Path, key: &str, v: f64) -> Result<f64, CaseError> {
+    if v.is_finite() && v > 0.0 { Ok(v) } else { Err(err(path, key, format!("must be a positive number, got {v}"))) }
+}
+
+/// Deserialises a table into `T`, naming the file and the key of any problem.
+fn typed<T: serde::de::DeserializeOwned>(path: &Path, table: toml::Table) -> Result<T, CaseError> {
+    // Re-serialise so that toml's error carries the position and the key of the problem.
+    let text = toml::to_string(&table).map_err(|e| err(path, "(internal)", e.to_string()))?;
+    toml::from_str(&text).map_err(|e: toml::de::Error| {
+        let key = e.span().map(|s| key_at(&text, s.start)).unwrap_or_else(|| "(case)".into());
+        err(path, &key, e.message().to_string())
+    })
+}
+
+/// The dotted key whose line contains byte `at` of a TOML text written by `toml::to_string`.
+fn key_at(text: &str, at: usize) -> String {
+    let mut section = String::new();
+    let mut key = String::new();
+    let mut pos = 0;
+    for line in text.lines() {
+        let t = line.trim();
+        if t.starts_with('[') {
+            section = t.trim_matches(|c| c == '[' || c == ']').to_string();
+            key.clear();
+        } else if let Some((k, _)) = t.split_once('=') {
+            key = k.trim().trim_matches('"').to_string();
+        }
+        if pos + line.len() >= at {
+            break;
+        }
+        pos += line.len() + 1;
+    }
+    match (section.is_empty(), key.is_empty()) {
+        (true, _) => key,
+        (false, true) => section,
+        (false, false) => format!("{section}.{key}"),
+    }
+}
+
+impl Case {
+    /// Reads a case file, applies the overrides and checks every value.
+    pub fn load(path: &Path, overrides: &[String]) -> Result<Case, CaseError> {
+        let mut table = read_toml(path)?;
+        for o in overrides {
+            apply_override(&mut table, o).map_err(|m| err(path, "--set", m))?;
+        }
+        let file: CaseFile = typed(path, table)?;
+        let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "case".into());
+        let sim = &file.simulation;
+        let duration = positive(path, "simulation.duration", q_si(path, "simulation.duration", &Some(sim.duration.clone()), Dimension::Time, "s", 0.0)?)?;
+        let dt = positive(path, "simulation.dt", q_si(path, "simulation.dt", &sim.dt, Dimension::Time, "s", 0.0125)?)?;
+        let output_dt = positive(path, "simulation.output_dt", q_si(path, "simulation.output_dt", &sim.output_dt, Dimension::Time, "s", dt)?)?;
+        let ratio = output_dt / dt;
+        if (ratio - ratio.round()).abs() > 1e-9 * ratio || ratio.round() < 1.0 {
+            return Err(err(path, "simulation.output_dt", format!("{output_dt} s is not an integer multiple of simulation.dt = {dt} s")));
+        }
+        let outputs = sim.outputs.clone().unwrap_or_else(|| vec!["out".into(), "csv".into(), "mcap".into()]);
+        for o in &outputs {
+            if !["out", "csv", "mcap"].contains(&o.as_str()) {
+                return Err(err(path, "simulation.outputs", format!("unknown format `{o}`: expected out, csv or mcap")));
+            }
+        }
+        let ig = &file.integrator;
+        if !(0.0..=1.0).contains(&ig.rho_inf) {
+            return Err(err(path, "integrator.rho_inf", format!("must be in [0, 1], got {}", ig.rho_inf)));
+        }
+        positive(path, "integrator.tolerance", ig.tolerance)?;
+        let env = &file.environment;
+        positive(path, "environment.gravity", env.gravity)?;
+        positive(path, "environment.water_density", env.water_density)?;
+        positive(path, "environment.water_depth", env.water_depth)?;
+        let i = &file.initial;
+        let initial_q = [
+            q_si(path, "initial.surge", &i.surge, Dimension::Length, "m", 0.0)?,
+            q_si(path, "initial.sway", &i.sway, Dimension::Length, "m", 0.0)?,
+            q_si(path, "initial.heave", &i.heave, Dimension::Length, "m", 0.0)?,
+            q_si(path, "initial.roll", &i.roll, Dimension::Angle, "deg", 0.0)?,
+            q_si(path, "initial.pitch", &i.pitch, Dimension::Angle, "deg", 0.0)?,
+            q_si(path, "initial.yaw", &i.yaw, Dimension::Angle, "deg", 0.0)?,
+        ];
+        if initial_q[4].abs() >= 0.5 * std::f64::consts::PI - 1e-6 {
+            return Err(err(path, "initial.pitch", "must be within +-90 deg (the X-Y'-Z'' angles are singular there)"));
+        }
+        let structure_path = resolve(path, &file.structure.file);
+        if !structure_path.is_file() {
+            return Err(err(path, "structure.file", format!("file {} not found", structure_path.display())));
+        }
+        let structure: fwt_struct::TurbineMassInput = typed(&structure_path, read_toml(&structure_path)?)?;
+        structure.assemble().map_err(|e| err(&structure_path, &e.field, e.reason))?;
+        if let Some(h) = &file.hydro {
+            let root = resolve(path, &h.potential_file);
+            for ext in [".1", ".hst"] {
+                let mut p = root.clone().into_os_string();
+                p.push(ext);
+                if !Path::new(&p).is_file() {
+                    return Err(err(path, "hydro.potential_file", format!("file {} not found", Path::new(&p).display())));
+                }
+            }
+            positive(path, "hydro.displaced_volume", h.displaced_volume)?;
+            positive(path, "hydro.wamit_ulen", h.wamit_ulen)?;
+            for v in h.centre_of_buoyancy_xy {
+                finite(path, "hydro.centre_of_buoyancy_xy", v)?;
+            }
+            if !["convolution", "state-space", "none"].contains(&h.radiation.as_str()) {
+                return Err(err(path, "hydro.radiation", format!("unknown model `{}`: expected convolution, state-space or none", h.radiation)));
+            }
+            q_si(path, "hydro.kernel_t_max", &h.kernel_t_max, Dimension::Time, "s", 60.0).and_then(|v| positive(path, "hydro.kernel_t_max", v))?;
+            q_si(path, "hydro.kernel_dt", &h.kernel_dt, Dimension::Time, "s", dt).and_then(|v| positive(path, "hydro.kernel_dt", v))?;
+            if let Some(f) = &h.state_space_file
+                && !resolve(path, f).is_file()
+            {
+                return Err(err(path, "hydro.state_space_file", format!("file {} not found", resolve(path, f).display())));
+            }
+        }
+        if let Some(m) = &file.mooring {
+            for (name, rows) in [("mooring.stiffness", &m.stiffness), ("mooring.damping", &m.damping)] {
+                if rows.iter().flatten().any(|v| !v.is_finite()) {
+                    return Err(err(path, name, "has a non-finite entry"));
+                }
+            }
+            if m.preload.iter().any(|v| !v.is_finite()) {
+                return Err(err(path, "mooring.preload", "has a non-finite entry"));
+            }
+        }
+        Ok(Case { path: path.to_path_buf(), stem, duration, dt, output_every: ratio.round() as u64, outputs, initial_q, structure, file })
+    }
+
+    /// A path of the case file made absolute relative to the case's folder.
+    pub fn resolve(&self, p: &Path) -> PathBuf {
+        resolve(&self.path, p)
+    }
+}
+
+fn resolve(case: &Path, p: &Path) -> PathBuf {
+    if p.is_absolute() { p.to_path_buf() } else { case.parent().unwrap_or(Path::new(".")).join(p) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overrides_create_nested_keys_and_parse_toml_values() {
+        let mut t: toml::Table = toml::from_str("[initial]\npitch = 4.0\n").unwrap();
+        apply_override(&mut t, "initial.pitch=8.59").unwrap();
+        apply_override(&mut t, "simulation.outputs=[\"out\"]").unwrap();
+        apply_override(&mut t, "hydro.radiation=none").unwrap();
+        assert_eq!(t["initial"]["pitch"].as_float(), Some(8.59));
+        assert_eq!(t["simulation"]["outputs"].as_array().unwrap().len(), 1);
+        assert_eq!(t["hydro"]["radiation"].as_str(), Some("none"));
+        assert!(apply_override(&mut t, "initial.pitch.x=1").is_err());
+        assert!(apply_override(&mut t, "no_equals").is_err());
+    }
+
+    #[test]
+    fn key_at_names_section_and_key() {
+        let text = "a = 1\n\n[sim]\nx = 2\ny = 3\n";
+        assert_eq!(key_at(text, text.find("y").unwrap()), "sim.y");
+        assert_eq!(key_at(text, 0), "a");
+    }
+}

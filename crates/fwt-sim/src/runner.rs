@@ -1,0 +1,179 @@
+//! `fwt-sim run`: builds the coupled system of a case and integrates it, writing results as it goes.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use fwt_hydro::wamit::{Dimensions, read_hst, read_wamit1};
+use nalgebra::{Matrix6, Vector6};
+
+use crate::case::Case;
+use crate::coordinator::{AssemblyBuilder, Coordinator, IntegratorSettings, SolverStats};
+use crate::output::{ChannelInfo, OutHeader, OutputSink, open_sinks};
+
+/// What a finished run reports.
+#[derive(Clone, Debug)]
+pub struct RunSummary {
+    pub simulated_time: f64,
+    pub wall_time: f64,
+    pub stats: SolverStats,
+    pub files: Vec<PathBuf>,
+}
+
+impl RunSummary {
+    /// The one-line summary printed at the end of a run.
+    pub fn line(&self) -> String {
+        format!(
+            "simulated {:.2} s in {:.3} s wall (real-time factor {:.0}); {} steps, {} Newton iterations, {} Jacobians",
+            self.simulated_time,
+            self.wall_time,
+            self.simulated_time / self.wall_time.max(1e-12),
+            self.stats.steps,
+            self.stats.newton_iterations,
+            self.stats.jacobians
+        )
+    }
+}
+
+fn matrix6(rows: &[[f64; 6]; 6]) -> Matrix6<f64> {
+    Matrix6::from_fn(|i, j| rows[i][j])
+}
+
+/// Builds the coordinator of a checked case.
+pub fn build(case: &Case) -> Result<Coordinator> {
+    let f = &case.file;
+    let env = &f.environment;
+    let mass = case.structure.assemble().context("assembling the structure")?;
+    let mut loads = Vec::new();
+    if f.hydro.is_some() {
+        loads.push("hydro_loads");
+    }
+    if f.mooring.is_some() {
+        loads.push("mooring_loads");
+    }
+    let platform = fwt_struct::RigidBody6::new("platform", mass.total, env.gravity, &loads, case.initial_q, [0.0; 6]);
+    let mut b = AssemblyBuilder::new();
+    b.add(Box::new(platform));
+    if let Some(h) = &f.hydro {
+        let dims = Dimensions { rho: env.water_density, g: env.gravity, ulen: h.wamit_ulen };
+        let root = case.resolve(&h.potential_file);
+        let with = |ext: &str| {
+            let mut s = root.clone().into_os_string();
+            s.push(ext);
+            PathBuf::from(s)
+        };
+        let rad = read_wamit1(with(".1"), &dims)?;
+        let hst = read_hst(with(".hst"), &dims)?;
+        let a_inf = rad
+            .added_mass_inf
+            .with_context(|| format!("{}: no infinite-frequency (PER = 0) added mass rows", with(".1").display()))?;
+        let kernel_settings = fwt_hydro::kernel::KernelSettings {
+            t_max: h.kernel_t_max.as_ref().map(|q| q.to_si(crate::quantity::Dimension::Time, "s")).transpose().map_err(anyhow::Error::msg)?.unwrap_or(60.0),
+            dt: h.kernel_dt.as_ref().map(|q| q.to_si(crate::quantity::Dimension::Time, "s")).transpose().map_err(anyhow::Error::msg)?.unwrap_or(case.dt),
+        };
+        let radiation = match h.radiation.as_str() {
+            "none" => fwt_hydro::platform::RadiationModel::None,
+            "convolution" => fwt_hydro::platform::RadiationModel::Convolution(fwt_hydro::kernel::RadiationKernel::from_damping(&rad, &kernel_settings)?),
+            "state-space" => {
+                let ss = match &h.state_space_file {
+                    Some(p) => {
+                        let m = fwt_ident::hydrodyn::read_ss(case.resolve(p))?;
+                        fwt_hydro::statespace::RadiationStateSpace { a: m.a, b: m.b, c: m.c }
+                    }
+                    None => {
+                        let kernel = fwt_hydro::kernel::RadiationKernel::from_damping(&rad, &kernel_settings)?;
+                        let settings = fwt_hydro::statespace::EraSettings {
+                            order: h.state_space_order.unwrap_or(30),
+                            ..Default::default()
+                        };
+                        fwt_hydro::statespace::RadiationStateSpace::from_kernel_era(&kernel, &settings)?.0
+                    }
+                };
+                fwt_hydro::platform::RadiationModel::StateSpace(ss)
+            }
+            other => bail!("hydro.radiation: unknown model `{other}`"),
+        };
+        let params = fwt_hydro::platform::PlatformHydroParams {
+            rho: env.water_density,
+            g: env.gravity,
+            displaced_volume: h.displaced_volume,
+            centre_of_buoyancy_xy: h.centre_of_buoyancy_xy,
+            hydrostatic_stiffness: hst,
+            added_mass_inf: a_inf,
+            radiation,
+            additional: None,
+        };
+        b.add(Box::new(fwt_hydro::platform::PlatformHydro::new("hydro", params)?));
+        b.connect("platform.platform_motion", "hydro.platform_motion");
+        b.connect("hydro.hydro_loads", "platform.hydro_loads");
+    }
+    if let Some(m) = &f.mooring {
+        let params = fwt_hydro::mooring::LinearMooringParams {
+            preload: Vector6::from_column_slice(&m.preload),
+            stiffness: matrix6(&m.stiffness),
+            damping: matrix6(&m.damping),
+        };
+        b.add(Box::new(fwt_hydro::mooring::LinearMooring::new("mooring", params)?));
+        b.connect("platform.platform_motion", "mooring.platform_motion");
+        b.connect("mooring.mooring_loads", "platform.mooring_loads");
+    }
+    let ig = &f.integrator;
+    let settings = IntegratorSettings {
+        dt: case.dt,
+        rho_inf: ig.rho_inf,
+        first_order: ig.first_order,
+        tolerance: ig.tolerance,
+        max_iterations: ig.max_iterations,
+    };
+    Ok(b.build(settings, 0.0)?)
+}
+
+/// Runs a checked case, writing `out_dir/<stem>.<format>`. Results up to a failure are kept.
+pub fn run(case: &Case, out_dir: &Path, progress: bool) -> Result<RunSummary> {
+    let start = Instant::now();
+    let mut co = build(case)?;
+    let channels: Vec<ChannelInfo> = co.channels().iter().map(|c| ChannelInfo::new(&c.name, &c.unit, &c.group)).collect();
+    let header = OutHeader::new(if case.file.description.is_empty() { format!("fwt-sim case {}", case.stem) } else { case.file.description.clone() });
+    let formats: Vec<&str> = case.outputs.iter().map(String::as_str).collect();
+    let mut sinks = open_sinks(out_dir, &case.stem, &formats, &header)?;
+    sinks.begin(&channels)?;
+    let mut values = vec![0.0; channels.len()];
+    let steps = (case.duration / case.dt).round() as u64;
+    let bar = (progress && std::io::stderr().is_terminal()).then(|| {
+        let b = indicatif::ProgressBar::new(steps);
+        b.set_style(indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% t = {msg} s, eta {eta}").expect("static template"));
+        b
+    });
+    let outcome = (|| -> Result<()> {
+        co.initialize()?;
+        co.write_channels(&mut values);
+        sinks.row(co.time(), &values)?;
+        for n in 1..=steps {
+            co.step()?;
+            if n % case.output_every == 0 {
+                co.write_channels(&mut values);
+                sinks.row(co.time(), &values)?;
+            }
+            if let Some(b) = &bar
+                && n % 64 == 0
+            {
+                b.set_position(n);
+                b.set_message(format!("{:.1}", co.time()));
+            }
+        }
+        Ok(())
+    })();
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let finished = sinks.finish();
+    outcome.with_context(|| format!("run stopped; results up to t = {:.4} s are in {}", co.time(), out_dir.display()))?;
+    finished?;
+    Ok(RunSummary {
+        simulated_time: co.time(),
+        wall_time: start.elapsed().as_secs_f64(),
+        stats: co.stats(),
+        files: formats.iter().map(|f| out_dir.join(format!("{}.{f}", case.stem))).collect(),
+    })
+}

@@ -129,15 +129,54 @@ pub fn build(case: &Case) -> Result<Coordinator> {
     Ok(b.build(settings, 0.0)?)
 }
 
+/// Channels kept in memory (for tests and library users).
+#[derive(Clone, Debug, Default)]
+pub struct MemorySink {
+    pub channels: Vec<ChannelInfo>,
+    pub time: Vec<f64>,
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl MemorySink {
+    /// The time series of a channel, if present.
+    pub fn channel(&self, name: &str) -> Option<Vec<f64>> {
+        let k = self.channels.iter().position(|c| c.name == name)?;
+        Some(self.rows.iter().map(|r| r[k]).collect())
+    }
+}
+
+impl OutputSink for MemorySink {
+    fn begin(&mut self, channels: &[ChannelInfo]) -> Result<(), crate::output::OutputError> {
+        self.channels = channels.to_vec();
+        Ok(())
+    }
+    fn row(&mut self, time: f64, values: &[f64]) -> Result<(), crate::output::OutputError> {
+        self.time.push(time);
+        self.rows.push(values.to_vec());
+        Ok(())
+    }
+    fn finish(&mut self) -> Result<(), crate::output::OutputError> {
+        Ok(())
+    }
+}
+
 /// Runs a checked case, writing `out_dir/<stem>.<format>`. Results up to a failure are kept.
 pub fn run(case: &Case, out_dir: &Path, progress: bool) -> Result<RunSummary> {
-    let start = Instant::now();
-    let mut co = build(case)?;
-    let channels: Vec<ChannelInfo> = co.channels().iter().map(|c| ChannelInfo::new(&c.name, &c.unit, &c.group)).collect();
     let header = OutHeader::new(if case.file.description.is_empty() { format!("fwt-sim case {}", case.stem) } else { case.file.description.clone() });
     let formats: Vec<&str> = case.outputs.iter().map(String::as_str).collect();
     let mut sinks = open_sinks(out_dir, &case.stem, &formats, &header)?;
-    sinks.begin(&channels)?;
+    let mut summary = run_with_sink(case, &mut sinks, progress)
+        .with_context(|| format!("results up to the failure are in {}", out_dir.display()))?;
+    summary.files = formats.iter().map(|f| out_dir.join(format!("{}.{f}", case.stem))).collect();
+    Ok(summary)
+}
+
+/// Runs a checked case into any sink; the sink is finished (flushed) also when the run fails.
+pub fn run_with_sink(case: &Case, sink: &mut dyn OutputSink, progress: bool) -> Result<RunSummary> {
+    let start = Instant::now();
+    let mut co = build(case)?;
+    let channels: Vec<ChannelInfo> = co.channels().iter().map(|c| ChannelInfo::new(&c.name, &c.unit, &c.group)).collect();
+    sink.begin(&channels)?;
     let mut values = vec![0.0; channels.len()];
     let steps = (case.duration / case.dt).round() as u64;
     let bar = (progress && std::io::stderr().is_terminal()).then(|| {
@@ -148,12 +187,12 @@ pub fn run(case: &Case, out_dir: &Path, progress: bool) -> Result<RunSummary> {
     let outcome = (|| -> Result<()> {
         co.initialize()?;
         co.write_channels(&mut values);
-        sinks.row(co.time(), &values)?;
+        sink.row(co.time(), &values)?;
         for n in 1..=steps {
             co.step()?;
             if n % case.output_every == 0 {
                 co.write_channels(&mut values);
-                sinks.row(co.time(), &values)?;
+                sink.row(co.time(), &values)?;
             }
             if let Some(b) = &bar
                 && n % 64 == 0
@@ -167,13 +206,8 @@ pub fn run(case: &Case, out_dir: &Path, progress: bool) -> Result<RunSummary> {
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let finished = sinks.finish();
-    outcome.with_context(|| format!("run stopped; results up to t = {:.4} s are in {}", co.time(), out_dir.display()))?;
+    let finished = sink.finish();
+    outcome.with_context(|| format!("run stopped at t = {:.4} s", co.time()))?;
     finished?;
-    Ok(RunSummary {
-        simulated_time: co.time(),
-        wall_time: start.elapsed().as_secs_f64(),
-        stats: co.stats(),
-        files: formats.iter().map(|f| out_dir.join(format!("{}.{f}", case.stem))).collect(),
-    })
+    Ok(RunSummary { simulated_time: co.time(), wall_time: start.elapsed().as_secs_f64(), stats: co.stats(), files: Vec::new() })
 }

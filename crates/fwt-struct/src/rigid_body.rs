@@ -122,7 +122,7 @@ impl RigidBody6 {
         let k = kinematics(&self.mass, q, qd, qdd);
         RigidMotion {
             position: Vector3::new(q[0], q[1], q[2]),
-            orientation: UnitQuaternion::from_matrix(&k.rotation),
+            orientation: orientation_xyz(q[3], q[4], q[5]),
             velocity: Vector3::new(qd[0], qd[1], qd[2]),
             angular_velocity: k.omega,
             acceleration: Vector3::new(qdd[0], qdd[1], qdd[2]),
@@ -146,6 +146,13 @@ impl RigidBody6 {
         r[..3].copy_from_slice(force.as_slice());
         r[3..6].copy_from_slice(projected.as_slice());
     }
+}
+
+/// The quaternion of `Rx(roll) Ry(pitch) Rz(yaw)`, composed directly (no matrix-to-quaternion iteration).
+fn orientation_xyz(roll: f64, pitch: f64, yaw: f64) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_axis_angle(&Vector3::x_axis(), roll)
+        * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), pitch)
+        * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw)
 }
 
 fn deg(v: f64) -> f64 {
@@ -280,6 +287,15 @@ mod tests {
         assert!(r.iter().all(|v| v.abs() < 1e-9), "{r:?}");
         b.residual(&[0.0; 6], &[0.0; 6], &[0.0; 6], &Loads::default(), &mut r);
         assert!((r[2] - weight).abs() < 1e-9);
+    }
+
+    #[test]
+    fn orientation_quaternion_matches_the_rotation_matrix() {
+        let b = body();
+        let q = [0.0, 0.0, 0.0, 0.7, -1.1, 2.3];
+        let m = b.motion(&q, &[0.0; 6], &[0.0; 6]);
+        let r = rigid::rotation_xyz(&Vector3::new(q[3], q[4], q[5]));
+        assert!((m.orientation.to_rotation_matrix().into_inner() - r).norm() < 1e-14);
     }
 
     #[test]

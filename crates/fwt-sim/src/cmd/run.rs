@@ -1,5 +1,6 @@
 //! `fwt-sim run CASE.toml` and `fwt-sim check CASE.toml`.
 
+use std::io::Write;
 use std::path::PathBuf;
 
 use fwt_sim::case::Case;
@@ -31,9 +32,11 @@ pub struct CheckArgs {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let case = Case::load(&args.case, &args.overrides)?;
     let summary = fwt_sim::runner::run(&case, &args.out, !args.quiet)?;
-    println!("{}", summary.line());
+    // A closed stdout (e.g. piped into `head`) must not turn a finished run into a panic.
+    let mut out = std::io::stdout().lock();
+    let _ = writeln!(out, "{}", summary.line());
     for f in &summary.files {
-        println!("wrote {}", f.display());
+        let _ = writeln!(out, "wrote {}", f.display());
     }
     Ok(())
 }
@@ -41,6 +44,6 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 pub fn check(args: &CheckArgs) -> anyhow::Result<()> {
     let case = Case::load(&args.case, &args.overrides)?;
     fwt_sim::runner::build(&case)?;
-    println!("{}: ok ({} s at dt = {} s)", args.case.display(), case.duration, case.dt);
+    let _ = writeln!(std::io::stdout(), "{}: ok ({} s at dt = {} s)", args.case.display(), case.duration, case.dt);
     Ok(())
 }

@@ -109,20 +109,25 @@ impl RadiationStateSpace {
 /// Settings of the ERA realisation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EraSettings {
-    /// Number of states requested (before dropping Nyquist poles).
+    /// Number of states per coupled DoF group (an upper bound: fewer when the group's Hankel
+    /// matrix has lower numerical rank; Nyquist poles are dropped).
     pub order: usize,
     /// Sampling step `D` used for the Markov parameters (s); rounded to a multiple of the kernel step.
     pub sample_step: f64,
-    /// Block rows and columns of the Hankel matrix; `2 * blocks` samples (`2 blocks D` seconds)
-    /// of the kernel are used.
+    /// Block rows and columns of the Hankel matrix: lags up to `2 blocks D` seconds; lags past
+    /// the kernel's truncation time enter as zeros.
     pub blocks: usize,
     /// Length scale `L` of the rotational DoFs in the scaling `diag(1, 1, 1, L, L, L)` (m).
     pub rotation_scale: f64,
+    /// Poles with a damping ratio `-Re(p) / |p|` below this are given this damping ratio (same
+    /// imaginary part). ERA fits lightly damped modes to kernels that have not decayed at the
+    /// truncation time; undamped, they would keep ringing where the (truncated) kernel is zero.
+    pub min_damping_ratio: f64,
 }
 
 impl Default for EraSettings {
     fn default() -> Self {
-        EraSettings { order: 30, sample_step: 0.2, blocks: 100, rotation_scale: 10.0 }
+        EraSettings { order: 40, sample_step: 0.4, blocks: 150, rotation_scale: 10.0, min_damping_ratio: 0.0 }
     }
 }
 
@@ -135,101 +140,175 @@ pub struct EraReport {
     pub reflected_poles: usize,
     /// Poles dropped (negative real discrete eigenvalues).
     pub dropped_poles: usize,
+    /// Poles whose damping ratio was raised to `min_damping_ratio`.
+    pub damped_poles: usize,
+    /// The coupled DoF groups (0-based) and the number of states realised for each.
+    pub groups: Vec<(Vec<usize>, usize)>,
+}
+
+/// DoF groups connected through kernel entries above round-off (`1e-6` of the diagonal scale).
+pub fn coupled_groups(kernel: &RadiationKernel) -> Vec<Vec<usize>> {
+    let peak = |i: usize, j: usize| kernel.values.iter().map(|m| m[(i, j)].abs()).fold(0.0, f64::max);
+    let diag: Vec<f64> = (0..6).map(|i| peak(i, i)).collect();
+    let linked = |i: usize, j: usize| {
+        let scale = (diag[i] * diag[j]).sqrt();
+        let p = peak(i, j).max(peak(j, i));
+        p > 0.0 && p > 1e-6 * scale
+    };
+    let mut group_of = [usize::MAX; 6];
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for start in 0..6 {
+        if group_of[start] != usize::MAX || !linked(start, start) && !(0..6).any(|j| j != start && linked(start, j)) {
+            continue;
+        }
+        let g = groups.len();
+        let mut members = vec![start];
+        group_of[start] = g;
+        let mut k = 0;
+        while k < members.len() {
+            let i = members[k];
+            for j in 0..6 {
+                if group_of[j] == usize::MAX && linked(i, j) {
+                    group_of[j] = g;
+                    members.push(j);
+                }
+            }
+            k += 1;
+        }
+        members.sort_unstable();
+        groups.push(members);
+    }
+    groups
 }
 
 impl RadiationStateSpace {
     /// Realises the sampled kernel as a stable continuous-time model (see the module docs).
+    ///
+    /// The DoFs are first split into groups coupled through non-zero kernel entries (for a
+    /// doubly symmetric barge: {surge, pitch}, {sway, roll}, {heave}, {yaw}); each group is
+    /// realised by its own MIMO ERA with `settings.order` states (at most), so that a weakly
+    /// excited but long-ringing group (heave near a moonpool resonance) is not starved of states
+    /// by the Hankel energy of the others. The model is block diagonal over the groups.
     pub fn from_kernel_era(kernel: &RadiationKernel, settings: &EraSettings) -> Result<(Self, EraReport), HydroError> {
-        let EraSettings { order, sample_step, blocks, rotation_scale } = *settings;
+        let EraSettings { order, sample_step, blocks, rotation_scale, min_damping_ratio } = *settings;
         let stride = (sample_step / kernel.dt).round().max(1.0) as usize;
         let delta = stride as f64 * kernel.dt;
         let available = (kernel.values.len() - 1) / stride + 1;
-        if blocks < 2 || 2 * blocks > available {
-            return Err(HydroError::invalid(
-                "blocks",
-                format!("need 2 <= 2 * blocks <= {available} kernel samples at {delta} s, got blocks = {blocks}"),
-            ));
+        if blocks < 2 || blocks > 4 * available {
+            return Err(HydroError::invalid("blocks", format!("need 2 <= blocks <= {} at {delta} s, got {blocks}", 4 * available)));
         }
-        if order == 0 || order > 6 * blocks {
-            return Err(HydroError::invalid("order", format!("must be in 1..={}, got {order}", 6 * blocks)));
+        if order == 0 {
+            return Err(HydroError::invalid("order", "must be at least 1"));
         }
         if !(rotation_scale > 0.0) {
             return Err(HydroError::invalid("rotation_scale", format!("must be positive, got {rotation_scale}")));
         }
-        let s = [1.0, 1.0, 1.0, rotation_scale, rotation_scale, rotation_scale];
-        let markov = |k: usize, i: usize, j: usize| kernel.values[k * stride][(i, j)] / (s[i] * s[j]);
-        let dim = 6 * blocks;
-        let h0 = Mat::<f64>::from_fn(dim, dim, |r, c| markov(r / 6 + c / 6, r % 6, c % 6));
-        let h1 = Mat::<f64>::from_fn(dim, dim, |r, c| markov(r / 6 + c / 6 + 1, r % 6, c % 6));
-        let svd = h0.thin_svd().map_err(|e| HydroError::Numerical { what: "Hankel SVD".into(), reason: format!("{e:?}") })?;
-        let sv = svd.S().column_vector();
-        let (u, v) = (svd.U(), svd.V());
-        if !(sv[order - 1] > 0.0) {
-            return Err(HydroError::Numerical { what: "ERA".into(), reason: format!("Hankel matrix has rank below {order}") });
+        if !(0.0..1.0).contains(&min_damping_ratio) {
+            return Err(HydroError::invalid("min_damping_ratio", format!("must be in [0, 1), got {min_damping_ratio}")));
         }
-        let root: Vec<f64> = (0..order).map(|k| sv[k].sqrt()).collect();
-        // A_d = S^-1/2 U^T H1 V S^-1/2
-        let un = u.subcols(0, order);
-        let vn = v.subcols(0, order);
-        let h1v = &h1 * vn;
-        let ad_core = un.transpose() * &h1v;
-        let ad = DMatrix::from_fn(order, order, |i, j| ad_core[(i, j)] / (root[i] * root[j]));
-        let bs = DMatrix::from_fn(order, 6, |i, j| root[i] * vn[(j, i)]);
-        let cs = DMatrix::from_fn(6, order, |i, j| un[(i, j)] * root[j]);
-
-        // Modal form of A_d (faer eigen-decomposition of a small real matrix).
-        let ad_faer = Mat::<f64>::from_fn(order, order, |i, j| ad[(i, j)]);
-        let evd = ad_faer.eigen().map_err(|e| HydroError::Numerical { what: "eigen-decomposition of A_d".into(), reason: format!("{e:?}") })?;
-        let lambda: Vec<Complex<f64>> = (0..order).map(|k| evd.S().column_vector()[k]).collect();
-        let vecs = DMatrix::from_fn(order, order, |i, j| evd.U()[(i, j)]);
-        let inv = vecs.clone().try_inverse().ok_or_else(|| HydroError::Numerical {
-            what: "ERA modal form".into(),
-            reason: "eigenvectors of A_d are not independent".into(),
-        })?;
-        let bm = &inv * bs.map(|x| Complex::new(x, 0.0));
-        let cm = cs.map(|x| Complex::new(x, 0.0)) * &vecs;
-
-        let mut blocks_a: Vec<(usize, [f64; 4])> = Vec::new(); // (size, entries)
+        let s = [1.0, 1.0, 1.0, rotation_scale, rotation_scale, rotation_scale];
         let mut rows_b: Vec<[f64; 6]> = Vec::new();
         let mut cols_c: Vec<[f64; 6]> = Vec::new();
-        let (mut reflected, mut dropped) = (0, 0);
-        for k in 0..order {
-            let mut l = lambda[k];
-            let tiny = 1e-12 * l.norm();
-            if l.im < -tiny {
-                continue; // conjugate partner of a pair handled at its positive-imaginary member
-            }
-            if l.im.abs() <= tiny && l.re <= 0.0 {
-                dropped += 1;
+        let mut blocks_a: Vec<(usize, [f64; 4])> = Vec::new();
+        let mut report = EraReport { hankel_singular_values: Vec::new(), reflected_poles: 0, dropped_poles: 0, damped_poles: 0, groups: Vec::new() };
+        for dofs in coupled_groups(kernel) {
+            let m = dofs.len();
+            let group_order = order.min(m * blocks);
+            // Beyond the truncation time the kernel is zero, and the Hankel matrix says so: the
+            // realisation then has to decay where the convolution stops.
+            let markov = |k: usize, a: usize, b: usize| {
+                if k < available { kernel.values[k * stride][(dofs[a], dofs[b])] / (s[dofs[a]] * s[dofs[b]]) } else { 0.0 }
+            };
+            let dim = m * blocks;
+            let h0 = Mat::<f64>::from_fn(dim, dim, |r, c| markov(r / m + c / m, r % m, c % m));
+            let h1 = Mat::<f64>::from_fn(dim, dim, |r, c| markov(r / m + c / m + 1, r % m, c % m));
+            let svd = h0.thin_svd().map_err(|e| HydroError::Numerical { what: "Hankel SVD".into(), reason: format!("{e:?}") })?;
+            let sv = svd.S().column_vector();
+            let (u, v) = (svd.U(), svd.V());
+            // Drop directions at round-off level (a group may be rank deficient).
+            let n = (0..group_order).take_while(|&k| sv[k] > 1e-12 * sv[0]).count();
+            report.hankel_singular_values.extend((0..(2 * n).min(sv.nrows())).map(|k| sv[k]));
+            if n == 0 {
                 continue;
             }
-            if l.norm() >= 1.0 {
-                l /= l.norm_sqr();
-                reflected += 1;
-            }
-            let p = l.ln() / delta;
-            if l.im.abs() <= tiny {
-                // Real mode: remove the arbitrary phase of the complex eigenvector.
-                let (mut best, mut phase) = (0.0, Complex::new(1.0, 0.0));
-                for i in 0..order {
-                    if vecs[(i, k)].norm() > best {
-                        best = vecs[(i, k)].norm();
-                        phase = vecs[(i, k)] / best;
-                    }
+            let root: Vec<f64> = (0..n).map(|k| sv[k].sqrt()).collect();
+            // A_d = S^-1/2 U^T H1 V S^-1/2, B = S^1/2 V^T[:, :m], C = U[:m, :] S^1/2
+            let un = u.subcols(0, n);
+            let vn = v.subcols(0, n);
+            let h1v = &h1 * vn;
+            let ad_core = un.transpose() * &h1v;
+            let ad = Mat::<f64>::from_fn(n, n, |i, j| ad_core[(i, j)] / (root[i] * root[j]));
+            let bs = DMatrix::from_fn(n, m, |i, j| Complex::new(root[i] * vn[(j, i)], 0.0));
+            let cs = DMatrix::from_fn(m, n, |i, j| Complex::new(un[(i, j)] * root[j], 0.0));
+            let evd = ad.eigen().map_err(|e| HydroError::Numerical { what: "eigen-decomposition of A_d".into(), reason: format!("{e:?}") })?;
+            let lambda: Vec<Complex<f64>> = (0..n).map(|k| evd.S().column_vector()[k]).collect();
+            let vecs = DMatrix::from_fn(n, n, |i, j| evd.U()[(i, j)]);
+            let inv = vecs.clone().try_inverse().ok_or_else(|| HydroError::Numerical {
+                what: "ERA modal form".into(),
+                reason: "eigenvectors of A_d are not independent".into(),
+            })?;
+            let bm = &inv * bs;
+            let cm = cs * &vecs;
+            let before = rows_b.len();
+            for k in 0..n {
+                let mut l = lambda[k];
+                let tiny = 1e-12 * l.norm();
+                if l.im < -tiny {
+                    continue; // conjugate partner of a pair handled at its positive-imaginary member
                 }
-                blocks_a.push((1, [p.re, 0.0, 0.0, 0.0]));
-                rows_b.push(std::array::from_fn(|j| (bm[(k, j)] * phase).re));
-                cols_c.push(std::array::from_fn(|i| (cm[(i, k)] / phase).re));
-            } else {
-                let (sigma, varsigma) = (p.re, p.im);
-                blocks_a.push((2, [sigma, -varsigma, varsigma, sigma]));
-                rows_b.push(std::array::from_fn(|j| bm[(k, j)].re));
-                rows_b.push(std::array::from_fn(|j| bm[(k, j)].im));
-                cols_c.push(std::array::from_fn(|i| 2.0 * cm[(i, k)].re));
-                cols_c.push(std::array::from_fn(|i| -2.0 * cm[(i, k)].im));
+                if l.im.abs() <= tiny && l.re <= 0.0 {
+                    report.dropped_poles += 1;
+                    continue;
+                }
+                if l.norm() >= 1.0 {
+                    l /= l.norm_sqr();
+                    report.reflected_poles += 1;
+                }
+                let mut p = l.ln() / delta;
+                if -p.re < min_damping_ratio * p.norm() {
+                    p.re = -min_damping_ratio / (1.0 - min_damping_ratio * min_damping_ratio).sqrt() * p.im.abs();
+                    report.damped_poles += 1;
+                }
+                let full_b = |row: &dyn Fn(usize) -> f64| -> [f64; 6] {
+                    let mut r = [0.0; 6];
+                    for (a, &d) in dofs.iter().enumerate() {
+                        r[d] = row(a) * s[d];
+                    }
+                    r
+                };
+                let full_c = |col: &dyn Fn(usize) -> f64| -> [f64; 6] {
+                    let mut c = [0.0; 6];
+                    for (a, &d) in dofs.iter().enumerate() {
+                        c[d] = col(a) * s[d];
+                    }
+                    c
+                };
+                if l.im.abs() <= tiny {
+                    // Real mode: remove the arbitrary phase of the complex eigenvector.
+                    let (mut best, mut phase) = (0.0, Complex::new(1.0, 0.0));
+                    for i in 0..n {
+                        if vecs[(i, k)].norm() > best {
+                            best = vecs[(i, k)].norm();
+                            phase = vecs[(i, k)] / best;
+                        }
+                    }
+                    blocks_a.push((1, [p.re, 0.0, 0.0, 0.0]));
+                    rows_b.push(full_b(&|a| (bm[(k, a)] * phase).re));
+                    cols_c.push(full_c(&|a| (cm[(a, k)] / phase).re));
+                } else {
+                    blocks_a.push((2, [p.re, -p.im, p.im, p.re]));
+                    rows_b.push(full_b(&|a| bm[(k, a)].re));
+                    rows_b.push(full_b(&|a| bm[(k, a)].im));
+                    cols_c.push(full_c(&|a| 2.0 * cm[(a, k)].re));
+                    cols_c.push(full_c(&|a| -2.0 * cm[(a, k)].im));
+                }
             }
+            report.groups.push((dofs.clone(), rows_b.len() - before));
         }
         let n = rows_b.len();
+        if n == 0 {
+            return Err(HydroError::Numerical { what: "ERA".into(), reason: "the kernel is zero".into() });
+        }
         let mut a = Mat::<f64>::zeros(n, n);
         let mut at = 0;
         for (size, e) in &blocks_a {
@@ -243,15 +322,10 @@ impl RadiationStateSpace {
             }
             at += size;
         }
-        let b = Mat::<f64>::from_fn(n, 6, |i, j| rows_b[i][j] * s[j]);
-        let c = Mat::<f64>::from_fn(6, n, |i, j| cols_c[j][i] * s[i]);
+        let b = Mat::<f64>::from_fn(n, 6, |i, j| rows_b[i][j]);
+        let c = Mat::<f64>::from_fn(6, n, |i, j| cols_c[j][i]);
         let model = RadiationStateSpace { a, b, c };
         model.validate()?;
-        let report = EraReport {
-            hankel_singular_values: (0..(2 * order).min(sv.nrows())).map(|k| sv[k]).collect(),
-            reflected_poles: reflected,
-            dropped_poles: dropped,
-        };
         Ok((model, report))
     }
 
@@ -300,7 +374,7 @@ mod tests {
             m
         };
         let kernel = RadiationKernel { dt, values: (0..1200).map(|k| kernel_at(k as f64 * dt)).collect() };
-        let (ss, rep) = RadiationStateSpace::from_kernel_era(&kernel, &EraSettings { order: 5, sample_step: 0.1, blocks: 60, rotation_scale: 10.0 }).unwrap();
+        let (ss, rep) = RadiationStateSpace::from_kernel_era(&kernel, &EraSettings { order: 5, sample_step: 0.1, blocks: 60, rotation_scale: 10.0, min_damping_ratio: 0.0 }).unwrap();
         assert!(ss.spectral_abscissa().unwrap() < 0.0);
         assert_eq!(rep.reflected_poles, 0);
         let times: Vec<f64> = (0..200).map(|k| k as f64 * 0.1).collect();

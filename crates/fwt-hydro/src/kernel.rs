@@ -22,16 +22,11 @@ pub struct KernelSettings {
     pub t_max: f64,
     /// Sampling step of the kernel (s); `pi / dt` must exceed the highest tabulated frequency.
     pub dt: f64,
-    /// Optional cosine roll-off of the damping between two frequencies `(start, end)` (rad/s):
-    /// `B` is kept below `start`, faded to zero at `end`. HydroDyn has no taper (`None`); a taper
-    /// removes the slowly decaying `sin(w_max t) / t` ringing that the abrupt end of the table
-    /// puts into the kernel, which is what a low-order state-space realisation should ignore.
-    pub taper: Option<(f64, f64)>,
 }
 
 impl Default for KernelSettings {
     fn default() -> Self {
-        KernelSettings { t_max: 60.0, dt: 0.0125, taper: None }
+        KernelSettings { t_max: 60.0, dt: 0.0125 }
     }
 }
 
@@ -78,18 +73,7 @@ fn damping_at(rad: &RadiationData, omega: f64, i: usize, j: usize) -> f64 {
 impl RadiationKernel {
     /// Builds the kernel from the damping of `rad` (thesis Eq. 2.3), discretised as HydroDyn does.
     pub fn from_damping(rad: &RadiationData, settings: &KernelSettings) -> Result<Self, HydroError> {
-        let KernelSettings { t_max, dt, taper } = *settings;
-        if let Some((start, end)) = taper
-            && !(start >= 0.0 && end > start && end.is_finite())
-        {
-            return Err(HydroError::invalid("taper", format!("needs 0 <= start < end, got ({start}, {end})")));
-        }
-        let weight = |omega: f64| match taper {
-            None => 1.0,
-            Some((start, _)) if omega <= start => 1.0,
-            Some((_, end)) if omega >= end => 0.0,
-            Some((start, end)) => 0.5 + 0.5 * (std::f64::consts::PI * (omega - start) / (end - start)).cos(),
-        };
+        let KernelSettings { t_max, dt } = *settings;
         if !(dt > 0.0 && dt.is_finite()) {
             return Err(HydroError::invalid("dt", format!("must be positive, got {dt}")));
         }
@@ -118,7 +102,7 @@ impl RadiationKernel {
             for j in 0..6 {
                 // DCT-I through the even extension [x0, x1 .. x_{n-1}, x_{n-2} .. x1].
                 for k in 0..n {
-                    input[k] = damping_at(rad, k as f64 * d_omega, i, j) * weight(k as f64 * d_omega);
+                    input[k] = damping_at(rad, k as f64 * d_omega, i, j);
                 }
                 if input[..n].iter().all(|&x| x == 0.0) {
                     continue;
@@ -188,7 +172,7 @@ mod tests {
             d[(2, 2)] = b0;
         }
         let rad = RadiationData { omega, added_mass: vec![Matrix6::zeros(); 400], damping, added_mass_inf: None, added_mass_zero: None };
-        let k = RadiationKernel::from_damping(&rad, &KernelSettings { t_max: 60.0, dt: 0.05, taper: None }).unwrap();
+        let k = RadiationKernel::from_damping(&rad, &KernelSettings { t_max: 60.0, dt: 0.05 }).unwrap();
         // Linear ramp 0 -> b0 on [0, 0.01] removes b0 * 0.005 of area: exact integral of the
         // tabulated piecewise-linear B is then compared, not the ideal boxcar.
         let exact = |t: f64| {

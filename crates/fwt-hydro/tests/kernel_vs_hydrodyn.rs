@@ -49,7 +49,7 @@ fn barge_kernel_matches_hydrodyn_summary() {
         return;
     };
     let rad = read_wamit1(one, &DIMS).unwrap();
-    let kernel = RadiationKernel::from_damping(&rad, &KernelSettings { t_max: 60.0, dt: 0.0125, taper: None }).unwrap();
+    let kernel = RadiationKernel::from_damping(&rad, &KernelSettings { t_max: 60.0, dt: 0.0125 }).unwrap();
     let reference = hydrodyn_kernel(&sum);
     assert_eq!(reference.len(), kernel.values.len(), "HydroDyn printed {} samples", reference.len());
     let peak = |i: usize, j: usize| reference.iter().map(|r| r.1[6 * i + j].abs()).fold(0.0, f64::max);

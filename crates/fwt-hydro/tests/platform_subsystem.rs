@@ -61,7 +61,7 @@ fn general_motion() -> Vec<f64> {
 #[test]
 fn jacobians_match_finite_differences_for_every_radiation_model() {
     let Some(b) = barge() else { return };
-    let kernel = RadiationKernel::from_damping(&b.radiation, &KernelSettings { t_max: 30.0, dt: 0.05, taper: None }).unwrap();
+    let kernel = RadiationKernel::from_damping(&b.radiation, &KernelSettings { t_max: 30.0, dt: 0.05 }).unwrap();
     let (ss, _) = RadiationStateSpace::from_kernel_era(&kernel, &EraSettings { order: 12, sample_step: 0.2, blocks: 40, rotation_scale: 10.0, min_damping_ratio: 0.02 }).unwrap();
     let u = general_motion();
     let models = [RadiationModel::None, RadiationModel::Convolution(kernel), RadiationModel::StateSpace(ss)];

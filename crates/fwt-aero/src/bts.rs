@@ -129,7 +129,12 @@ impl TurbulenceBox {
         Ok(TurbulenceBox { ny, nz, nt, dy, dz, dt, z_bottom, z_hub, mean_speed, periodic: id == 7, data, description })
     }
 
-    /// Writes the box as a `.bts` file (no tower points), scaling each component to the full `i16` range.
+    /// Writes the box to a `.bts` file.
+    pub fn write(&self, path: &Path) -> Result<(), AeroError> {
+        std::fs::write(path, self.to_bts_bytes()).map_err(AeroError::io(path))
+    }
+
+    /// The box as `.bts` bytes (no tower points), scaling each component to the full `i16` range.
     pub fn to_bts_bytes(&self) -> Vec<u8> {
         let mut out = Vec::new();
         out.extend_from_slice(&(if self.periodic { 7i16 } else { 8i16 }).to_le_bytes());

@@ -45,7 +45,7 @@ fn default_density() -> f64 {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WindSection {
-    /// `"uniform"`, `"power_law"` or `"bts"`.
+    /// `"uniform"`, `"power_law"`, `"bts"` or `"kaimal"` (generated IEC Kaimal box).
     #[serde(rename = "type")]
     pub kind: String,
     /// Hub-height (reference-height) speed along +X (m/s); uniform and power_law.
@@ -59,6 +59,19 @@ pub struct WindSection {
     pub exponent: f64,
     /// TurbSim `.bts` file, relative to the case file (type = "bts").
     pub file: Option<PathBuf>,
+    /// IEC Kaimal box (type = "kaimal"): longitudinal standard deviation (m/s).
+    pub sigma_u: Option<f64>,
+    /// Kaimal grid points across and up, spacing (m), time step (s), duration (s), seed.
+    pub grid_ny: Option<usize>,
+    pub grid_nz: Option<usize>,
+    pub grid_spacing: Option<f64>,
+    pub grid_dt: Option<f64>,
+    pub duration: Option<f64>,
+    pub seed: Option<u64>,
+    /// Hub height of the Kaimal box (m); default the geometry's hub height.
+    pub hub_height: Option<f64>,
+    /// Optional `.bts` file (relative to the case file) the generated Kaimal box is written to.
+    pub write_bts: Option<PathBuf>,
 }
 
 fn default_ref_height() -> f64 {
@@ -202,7 +215,33 @@ pub fn load(path: &Path) -> Result<LoadedCase, AeroError> {
             let f = file.wind.file.as_ref().ok_or_else(|| invalid(path, "wind.file", "required for type = \"bts\""))?;
             WindField::Box(Box::new(TurbulenceBox::read(&base.join(f))?))
         }
-        other => return Err(invalid(path, "wind.type", format!("`{other}` is not one of uniform, power_law, bts"))),
+        "kaimal" => {
+            let w = &file.wind;
+            let need = |v: Option<f64>, key: &str| v.ok_or_else(|| invalid(path, &format!("wind.{key}"), "required for type = \"kaimal\""));
+            let dt = need(w.grid_dt, "grid_dt")?;
+            let duration = need(w.duration, "duration")?;
+            let spacing = need(w.grid_spacing, "grid_spacing")?;
+            let nt = (((duration / dt).ceil() as usize).max(2) + 1) / 2 * 2;
+            let spec = crate::kaimal::KaimalSpec {
+                mean_speed: w.speed,
+                z_hub: w.hub_height.unwrap_or(file.geometry.hub_height),
+                sigma_u: need(w.sigma_u, "sigma_u")?,
+                shear_exponent: w.exponent,
+                ny: w.grid_ny.unwrap_or(15),
+                nz: w.grid_nz.unwrap_or(15),
+                dy: spacing,
+                dz: spacing,
+                dt,
+                nt,
+                seed: w.seed.unwrap_or(1),
+            };
+            let b = crate::kaimal::generate(&spec).map_err(|e| invalid(path, "wind", e))?;
+            if let Some(out) = &w.write_bts {
+                b.write(&base.join(out))?;
+            }
+            WindField::Box(Box::new(b))
+        }
+        other => return Err(invalid(path, "wind.type", format!("`{other}` is not one of uniform, power_law, bts, kaimal"))),
     };
     let m = &file.model;
     let mut opt = AeroOptions {

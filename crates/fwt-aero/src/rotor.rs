@@ -241,11 +241,9 @@ impl RotorModel {
         (out, disk_speed, skew, in_plane_dir)
     }
 
-    /// Quasi-steady induction (skew-corrected) of every section; returns the mean axial induction.
-    fn solve_induction(&self, kin: &RotorKinematics, out: &mut [SectionResult], disk_speed: f64, skew: f64, in_plane_dir: &Vector3<f64>) -> f64 {
+    /// Quasi-steady induction of every section; returns the area-weighted mean axial induction.
+    fn solve_induction(&self, out: &mut [SectionResult]) -> f64 {
         let ns = self.stations();
-        let xh = kin.shaft_axis;
-        let tip = self.def.tip_radius();
         let mut sum_ar = 0.0;
         let mut sum_r = 0.0;
         for (i, o) in out.iter_mut().enumerate() {
@@ -262,20 +260,27 @@ impl RotorModel {
                 sum_ar += q.a * sec.r * w;
                 sum_r += sec.r * w;
             }
-            if self.opt.skewed_wake && skew > 1e-9 && disk_speed > 0.0 && q.converged && q.a.abs() < 1.0 {
-                let s = &kin.sections[i];
-                let radial = s.z - xh * s.z.dot(&xh);
-                let cos_psi = if radial.norm() > 1e-12 { radial.dot(in_plane_dir) / radial.norm() } else { 0.0 };
-                let chi = ((0.6 * q.a + 1.0) * skew).min(0.5 * PI - 1e-3);
-                o.u_qs *= 1.0 + SKEW_FACTOR * (sec.r / tip) * (chi / 2.0).tan() * cos_psi;
-            }
         }
         if sum_r > 0.0 { sum_ar / sum_r } else { 0.0 }
     }
 
+    /// Pitt/Peters factor on the axial induction of section `i` with axial induction `a`.
+    fn skew_factor(&self, kin: &RotorKinematics, i: usize, a: f64, disk_speed: f64, skew: f64, in_plane_dir: &Vector3<f64>) -> f64 {
+        if !(self.opt.skewed_wake && skew > 1e-9 && disk_speed > 0.0 && a.abs() < 1.0) {
+            return 1.0;
+        }
+        let xh = kin.shaft_axis;
+        let s = &kin.sections[i];
+        let r = self.sections[i % self.stations()].r;
+        let radial = s.z - xh * s.z.dot(&xh);
+        let cos_psi = if radial.norm() > 1e-12 { radial.dot(in_plane_dir) / radial.norm() } else { 0.0 };
+        let chi = ((0.6 * a + 1.0) * skew).min(0.5 * PI - 1e-3);
+        1.0 + SKEW_FACTOR * (r / self.def.tip_radius()) * (chi / 2.0).tan() * cos_psi
+    }
+
     fn quasi_steady(&self, kin: &RotorKinematics, wind: &[Vector3<f64>]) -> (Vec<SectionResult>, f64, f64, f64) {
-        let (mut out, disk_speed, skew, dir) = self.relative_flow(kin, wind);
-        let mean_a = self.solve_induction(kin, &mut out, disk_speed, skew, &dir);
+        let (mut out, disk_speed, skew, _) = self.relative_flow(kin, wind);
+        let mean_a = self.solve_induction(&mut out);
         (out, disk_speed, skew, mean_a)
     }
 
@@ -303,15 +308,15 @@ impl RotorModel {
         self.check(kin, wind, x)?;
         let ns = self.stations();
         let n = self.n_nodes();
-        let (mut secs, disk_speed, skew, mean_a) = match &self.held {
+        let (mut secs, disk_speed, skew, in_plane_dir) = self.relative_flow(kin, wind);
+        let mean_a = match &self.held {
             Some(h) if self.opt.hold_quasi_steady && self.opt.dynamic_inflow => {
-                let (mut secs, disk_speed, skew, _) = self.relative_flow(kin, wind);
                 for (i, o) in secs.iter_mut().enumerate() {
                     (o.u_qs, o.v_qs, o.phi_qs, o.converged) = (h.u_qs[i], h.v_qs[i], h.phi_qs[i], h.converged[i]);
                 }
-                (secs, disk_speed, skew, h.mean_a)
+                h.mean_a
             }
-            _ => self.quasi_steady(kin, wind),
+            _ => self.solve_induction(&mut secs),
         };
         let tip = self.def.tip_radius();
         let rho = self.opt.air_density;
@@ -333,6 +338,10 @@ impl RotorModel {
                 xd[j + 1] = (xs[j] + OYE_COUPLING * wqs - xs[j + 1]) / tau2;
             }
             (o.u, o.v) = if self.opt.dynamic_inflow { (xs[1], xs[3]) } else { (o.u_qs, o.v_qs) };
+            // the skewed-wake redistribution is a geometric, azimuth-dependent correction: it acts
+            // on the (filtered) induction seen by the section, not on the filter input
+            let a_qs = if o.vx.abs() > 1e-6 { o.u_qs / o.vx } else { 0.0 };
+            o.u *= self.skew_factor(kin, i, a_qs, disk_speed, skew, &in_plane_dir);
             let vxe = o.vx - o.u;
             let vye = o.vy + o.v;
             o.vrel = vxe.hypot(vye);

@@ -27,9 +27,12 @@
 //! residual. An output that depends on an input acceleration (hydrodynamic added mass) therefore
 //! enters the Newton Jacobian, i.e. the system mass matrix: nothing is lagged by a step.
 //!
-//! Newton: the Jacobian of the scaled residual with respect to the scaled unknowns is computed
-//! by finite differences (one residual evaluation per unknown), factored once, and reused across
-//! steps while the iteration converges; it is refreshed when an iteration contracts poorly. A
+//! Newton: the Jacobian of the scaled residual with respect to the scaled unknowns is assembled by
+//! the chain rule through the port connections, from each subsystem's partial derivatives
+//! (`dr/dq''` is its mass contribution, `dr/dq'` damping, `dr/dq` stiffness, `dy/du` its
+//! feedthrough): analytic where [`Subsystem::jacobians`] provides them, finite differences of that
+//! subsystem alone otherwise. It is factored once and reused across steps while the iteration
+//! converges, and refreshed when an iteration contracts poorly. A
 //! step converges when the scaled increment and the scaled residual are both below the
 //! tolerance; it fails with [`StepError::NotConverged`] naming the time and the worst residual.
 //!
@@ -222,7 +225,6 @@ pub struct Coordinator {
     z_scale: Vec<f64>,
     r_scale: Vec<f64>,
     r: Vec<f64>,
-    r_base: Vec<f64>,
     jac: Mat<f64>,
     lu: Option<PartialPivLu<f64>>,
     rhs: Mat<f64>,
@@ -461,7 +463,6 @@ impl Coordinator {
             z_scale,
             r_scale,
             r: vec![0.0; nz],
-            r_base: vec![0.0; nz],
             jac: Mat::zeros(nz, nz),
             lu: None,
             rhs: Mat::zeros(nz, 1),
@@ -606,27 +607,210 @@ impl Coordinator {
         }
     }
 
-    /// Finite-difference Jacobian of the scaled residual at the current z (only the first
-    /// `n_active` unknowns vary), factored.
-    fn refresh_jacobian(&mut self, t: f64, n_active: usize, initial: bool) -> Result<(), StepError> {
-        self.stats.jacobians += 1;
-        self.r_base.clone_from(&self.r);
-        let n = n_active;
-        let mut jac = Mat::<f64>::zeros(n, n);
-        for j in 0..n {
-            let z0 = self.z[j];
-            let dz = 1e-7 * self.z_scale[j].max(z0.abs());
-            self.z[j] = z0 + dz;
-            self.kinematics_from_unknowns(initial);
-            let res = self.evaluate(t);
-            self.z[j] = z0;
-            res?;
-            for i in 0..n {
-                jac[(i, j)] = (self.r[i] - self.r_base[i]) / dz * self.z_scale[j];
+    /// Derivatives of the trial coordinates, rates and state rates with respect to the unknowns:
+    /// `(dq/dq'', dq'/dq'', dx'/dx)`.
+    fn unknown_sensitivities(&self, initial: bool) -> (f64, f64, f64) {
+        let h = self.settings.dt;
+        let Alpha { am, af, beta, gamma } = self.alpha;
+        let da = (1.0 - af) / (1.0 - am);
+        let cx = match (self.settings.first_order, self.first_step) {
+            (FirstOrderScheme::Bdf2, false) => 1.5 / h,
+            (FirstOrderScheme::Bdf2, true) => 1.0 / h,
+            (FirstOrderScheme::Trapezoidal, _) => 2.0 / h,
+        };
+        if initial { (0.0, 0.0, cx) } else { (h * h * beta * da, h * gamma * da, cx) }
+    }
+
+    /// Partial derivatives of node `i` at the current trial point: analytic when the subsystem
+    /// provides them, otherwise forward differences of that subsystem alone.
+    fn node_jacobians(&mut self, i: usize, t: f64) -> Result<fwt_core::Jacobians, StepError> {
+        let nq = self.n_q;
+        let node = &mut self.nodes[i];
+        let (n_q, n_x, n_u, n_y) = (node.q.len(), node.x.len(), node.u.len(), node.y.len());
+        let mut jac = fwt_core::Jacobians::zeros(n_q, n_x, n_u, n_y);
+        let q = self.q_new[node.q.clone()].to_vec();
+        let qd = self.qd_new[node.q.clone()].to_vec();
+        let qdd = self.z[node.q.clone()].to_vec();
+        let x = self.z[nq + node.x.start..nq + node.x.end].to_vec();
+        let u = self.u_all[node.u.clone()].to_vec();
+        {
+            let state = StateView { t, q: &q, qd: &qd, qdd: &qdd, x: &x };
+            match node.sub.jacobians(&state, PortValues::new(&u, &node.u_offsets), &mut jac) {
+                Ok(true) => return Ok(jac),
+                Ok(false) => {}
+                Err(e) => return Err(StepError::Subsystem { t, subsystem: node.sub.name().to_string(), source: e }),
             }
         }
-        self.kinematics_from_unknowns(initial);
-        self.r.clone_from(&self.r_base);
+        let eval = |node: &mut Node, q: &[f64], qd: &[f64], qdd: &[f64], x: &[f64], u: &[f64], y: &mut [f64], r: &mut [f64], g: &mut [f64]| {
+            let state = StateView { t, q, qd, qdd, x };
+            node.sub.outputs(&state, PortValues::new(u, &node.u_offsets), PortValuesMut::new(y, &node.y_offsets))?;
+            if n_q + n_x > 0 {
+                node.sub.dynamics(&state, PortValues::new(u, &node.u_offsets), DynamicsOut { residual: r, xdot: g })?;
+            }
+            Ok::<(), SubsystemError>(())
+        };
+        let (mut y0, mut r0, mut g0) = (vec![0.0; n_y], vec![0.0; n_q], vec![0.0; n_x]);
+        let (mut y1, mut r1, mut g1) = (vec![0.0; n_y], vec![0.0; n_q], vec![0.0; n_x]);
+        let fail = |node: &Node, e| StepError::Subsystem { t, subsystem: node.sub.name().to_string(), source: e };
+        eval(node, &q, &qd, &qdd, &x, &u, &mut y0, &mut r0, &mut g0).map_err(|e| fail(node, e))?;
+        let coord_nominal: Vec<f64> = node.sub.coordinates().iter().map(|v| v.nominal.abs().max(1e-12)).collect();
+        let state_nominal: Vec<f64> = node.sub.states().iter().map(|v| v.nominal.abs().max(1e-12)).collect();
+        let mut input_nominal = vec![1.0; n_u];
+        for (p, spec) in node.sub.input_ports().iter().enumerate() {
+            input_nominal[node.u_offsets[p]..node.u_offsets[p + 1]].fill(spec.nominal.abs().max(1e-12));
+        }
+        // which: 0 q, 1 qd, 2 qdd, 3 x, 4 u
+        for which in 0..5 {
+            let count = [n_q, n_q, n_q, n_x, n_u][which];
+            for k in 0..count {
+                let (mut qp, mut qdp, mut qddp, mut xp, mut up) = (q.clone(), qd.clone(), qdd.clone(), x.clone(), u.clone());
+                let target = match which {
+                    0 => &mut qp[k],
+                    1 => &mut qdp[k],
+                    2 => &mut qddp[k],
+                    3 => &mut xp[k],
+                    _ => &mut up[k],
+                };
+                let nominal = match which {
+                    0..=2 => coord_nominal[k],
+                    3 => state_nominal[k],
+                    _ => input_nominal[k],
+                };
+                let d = 1e-7 * nominal.max(target.abs());
+                *target += d;
+                eval(node, &qp, &qdp, &qddp, &xp, &up, &mut y1, &mut r1, &mut g1).map_err(|e| fail(node, e))?;
+                let (ry, rr, rg) = match which {
+                    0 => (&mut jac.y_q, &mut jac.r_q, Some(&mut jac.g_q)),
+                    1 => (&mut jac.y_qd, &mut jac.r_qd, Some(&mut jac.g_qd)),
+                    2 => (&mut jac.y_qdd, &mut jac.r_qdd, None),
+                    3 => (&mut jac.y_x, &mut jac.r_x, Some(&mut jac.g_x)),
+                    _ => (&mut jac.y_u, &mut jac.r_u, Some(&mut jac.g_u)),
+                };
+                for a in 0..n_y {
+                    ry[(a, k)] = (y1[a] - y0[a]) / d;
+                }
+                for a in 0..n_q {
+                    rr[(a, k)] = (r1[a] - r0[a]) / d;
+                }
+                if let Some(rg) = rg {
+                    for a in 0..n_x {
+                        rg[(a, k)] = (g1[a] - g0[a]) / d;
+                    }
+                }
+            }
+        }
+        // Leave the node's outputs as they were at the trial point.
+        eval(node, &q, &qd, &qdd, &x, &u, &mut y0, &mut r0, &mut g0).map_err(|e| fail(node, e))?;
+        Ok(jac)
+    }
+
+    /// Newton matrix of the scaled residual with respect to the scaled unknowns (only the first
+    /// `n_active` unknowns vary), assembled by the chain rule through the port connections from
+    /// each subsystem's partial derivatives, and factored.
+    fn refresh_jacobian(&mut self, t: f64, n_active: usize, initial: bool) -> Result<(), StepError> {
+        self.stats.jacobians += 1;
+        let n = n_active;
+        let nq = self.n_q;
+        let (cq, cqd, cx) = self.unknown_sensitivities(initial);
+        let blocks: Vec<fwt_core::Jacobians> = (0..self.nodes.len()).map(|i| self.node_jacobians(i, t)).collect::<Result<_, _>>()?;
+        let ny = self.y_all.len();
+        let mut dy = Mat::<f64>::zeros(ny, n);
+        let column = |g: usize| (g < n).then_some(g);
+        let gather = |node: &Node, dy: &Mat<f64>| {
+            let mut du = Mat::<f64>::zeros(node.u.len(), n);
+            for &(s, d, l) in &node.copies {
+                for r in 0..l {
+                    for c in 0..n {
+                        du[(d - node.u.start + r, c)] = dy[(s + r, c)];
+                    }
+                }
+            }
+            du
+        };
+        for &i in &self.order {
+            let node = &self.nodes[i];
+            let jb = &blocks[i];
+            let du = gather(node, &dy);
+            for a in 0..node.y.len() {
+                let row = node.y.start + a;
+                for k in 0..node.q.len() {
+                    if let Some(c) = column(node.q.start + k) {
+                        dy[(row, c)] += jb.y_q[(a, k)] * cq + jb.y_qd[(a, k)] * cqd + jb.y_qdd[(a, k)];
+                    }
+                }
+                for k in 0..node.x.len() {
+                    if let Some(c) = column(nq + node.x.start + k) {
+                        dy[(row, c)] += jb.y_x[(a, k)];
+                    }
+                }
+                for b in 0..node.u.len() {
+                    let w = jb.y_u[(a, b)];
+                    if w != 0.0 {
+                        for c in 0..n {
+                            dy[(row, c)] += w * du[(b, c)];
+                        }
+                    }
+                }
+            }
+        }
+        let mut jac = Mat::<f64>::zeros(n, n);
+        for (i, node) in self.nodes.iter().enumerate() {
+            let jb = &blocks[i];
+            let du = gather(node, &dy);
+            for a in 0..node.q.len() {
+                let Some(row) = column(node.q.start + a) else { continue };
+                for k in 0..node.q.len() {
+                    if let Some(c) = column(node.q.start + k) {
+                        jac[(row, c)] += jb.r_q[(a, k)] * cq + jb.r_qd[(a, k)] * cqd + jb.r_qdd[(a, k)];
+                    }
+                }
+                for k in 0..node.x.len() {
+                    if let Some(c) = column(nq + node.x.start + k) {
+                        jac[(row, c)] += jb.r_x[(a, k)];
+                    }
+                }
+                for b in 0..node.u.len() {
+                    let w = jb.r_u[(a, b)];
+                    if w != 0.0 {
+                        for c in 0..n {
+                            jac[(row, c)] += w * du[(b, c)];
+                        }
+                    }
+                }
+            }
+            for a in 0..node.x.len() {
+                let Some(row) = column(nq + node.x.start + a) else { continue };
+                jac[(row, row)] += cx;
+                for k in 0..node.x.len() {
+                    if let Some(c) = column(nq + node.x.start + k) {
+                        jac[(row, c)] -= jb.g_x[(a, k)];
+                    }
+                }
+                for k in 0..node.q.len() {
+                    if let Some(c) = column(node.q.start + k) {
+                        jac[(row, c)] -= jb.g_q[(a, k)] * cq + jb.g_qd[(a, k)] * cqd;
+                    }
+                }
+                for b in 0..node.u.len() {
+                    let w = jb.g_u[(a, b)];
+                    if w != 0.0 {
+                        for c in 0..n {
+                            jac[(row, c)] -= w * du[(b, c)];
+                        }
+                    }
+                }
+            }
+        }
+        for r in 0..n {
+            for c in 0..n {
+                jac[(r, c)] *= self.z_scale[c] / self.r_scale[r];
+            }
+        }
+        self.factor(jac, t)
+    }
+
+    fn factor(&mut self, jac: Mat<f64>, t: f64) -> Result<(), StepError> {
+        let n = jac.nrows();
         let lu = jac.partial_piv_lu();
         let diag_ok = (0..n).all(|i| {
             let d = lu.U()[(i, i)];
@@ -638,6 +822,45 @@ impl Coordinator {
         self.jac = jac;
         self.lu = Some(lu);
         Ok(())
+    }
+
+    /// The scaled Newton matrix by finite differences of the whole residual (one evaluation per
+    /// unknown), at the start of the next step from the current state: a check of the
+    /// chain-rule assembly used by the integrator. Returns `(chain_rule, finite_difference)`.
+    pub fn newton_matrix_check(&mut self) -> Result<(Mat<f64>, Mat<f64>), StepError> {
+        if !self.initialized {
+            self.initialize()?;
+        }
+        let h = self.settings.dt;
+        let t = self.time() + h;
+        let nq = self.n_q;
+        self.z[..nq].clone_from_slice(&self.qdd);
+        for k in 0..self.n_x {
+            self.z[nq + k] = self.x[k] + h * self.xdot[k];
+        }
+        let n = self.z.len();
+        self.kinematics_from_unknowns(false);
+        self.evaluate(t)?;
+        self.refresh_jacobian(t, n, false)?;
+        let chain = self.jac.clone();
+        let base = self.r.clone();
+        let mut fd = Mat::<f64>::zeros(n, n);
+        for j in 0..n {
+            let z0 = self.z[j];
+            let dz = 1e-6 * self.z_scale[j].max(z0.abs());
+            self.z[j] = z0 + dz;
+            self.kinematics_from_unknowns(false);
+            let res = self.evaluate(t);
+            self.z[j] = z0;
+            res?;
+            for i in 0..n {
+                fd[(i, j)] = (self.r[i] - base[i]) / dz * self.z_scale[j];
+            }
+        }
+        self.kinematics_from_unknowns(false);
+        self.evaluate(t)?;
+        self.lu = None;
+        Ok((chain, fd))
     }
 
     /// Newton iteration on the first `n_active` unknowns. Returns the iterations used. On

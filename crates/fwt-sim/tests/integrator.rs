@@ -307,3 +307,32 @@ fn assembly_refuses_an_algebraic_loop() {
     assert!(matches!(&e, AssemblyError::AlgebraicLoop(names) if names.len() == 2), "{e}");
 }
 
+
+#[test]
+fn chain_rule_newton_matrix_equals_global_finite_differences() {
+    // Oscillator and filter coupled both ways, the filter with feedthrough (D != 0), so the
+    // chain rule runs through an output that depends on an input.
+    let osc = LinearSecondOrder::new("osc", m(2, 2, &[2.0, 0.1, 0.1, 1.0]), m(2, 2, &[0.3, 0.0, 0.0, 0.1]), m(2, 2, &[5.0, -1.0, -1.0, 3.0]), vec![0.4, -0.2], vec![0.1, 0.3], true);
+    let filt = LinearFirstOrder::new(
+        "filter",
+        m(2, 2, &[-2.0, 0.5, 0.0, -4.0]),
+        m(2, 2, &[1.0, 0.0, 0.3, 2.0]),
+        m(2, 2, &[-1.0, 0.2, 0.0, -0.7]),
+        m(2, 2, &[-0.5, 0.0, 0.1, -0.2]),
+        vec![0.2, -0.1],
+        "m",
+        "N",
+    );
+    let mut b = AssemblyBuilder::new();
+    b.add(Box::new(osc)).add(Box::new(filt));
+    b.connect("osc.position", "filter.u").connect("filter.y", "osc.force");
+    let mut c = b.build(settings(0.01, 0.8, FirstOrderScheme::Bdf2), 0.0).unwrap();
+    for _ in 0..3 {
+        c.step().unwrap();
+    }
+    let (chain, fd) = c.newton_matrix_check().unwrap();
+    let scale = fd.norm_max();
+    let diff = (&chain - &fd).norm_max();
+    println!("Newton matrix: chain rule vs global finite differences, max difference {:.2e} of {scale:.2e}", diff);
+    assert!(diff < 1e-5 * scale, "difference {diff} of {scale}");
+}

@@ -249,6 +249,7 @@ pub fn refine(
     let mut model = model.clone();
     let mut modes = modes.to_vec();
     let (m, l) = (model.n_inputs(), model.n_outputs());
+
     let mut lambda = 1e-3;
     let mut history = vec![evaluate(&model, &modes, data, weights).cost];
     if model.n_states() == 0 {

@@ -5,9 +5,7 @@ use num_complex::Complex64 as C64;
 use std::collections::BTreeMap;
 
 pub fn load() -> (fwt_ident::FrequencyResponse, fwt_ident::FrequencyResponse) {
-    let path = std::env::args()
-        .nth(1)
-        .unwrap_or("/work/shared/reference/hydro/iti_barge/Barge_capytaine_dimensional.csv".into());
+    let path = std::env::var("ITI_CSV").unwrap_or("/work/shared/reference/hydro/iti_barge/Barge_capytaine_dimensional.csv".into());
     let text = std::fs::read_to_string(&path).expect("CSV");
     let mut a: BTreeMap<u64, Mat<f64>> = BTreeMap::new();
     let mut b: BTreeMap<u64, Mat<f64>> = BTreeMap::new();

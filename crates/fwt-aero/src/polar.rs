@@ -378,54 +378,86 @@ impl Polar {
     }
 }
 
-/// Zero-lift angle and attached-flow lift slope from the table, close to AeroDyn's defaults:
-/// starting at the minimum drag within +-20 deg, the linear range extends each way until the raw
-/// Cl slope falls below 90 % of the largest slope met; the inner 60 % of that range is fitted by
-/// least squares. A given `alpha0` or `cl_alpha` overrides the fitted one. Returns `None` for a
-/// polar without lift (cylinder), where dynamic stall does not apply.
+/// Zero-lift angle and attached-flow lift slope from the table, following AeroDyn's defaults
+/// (AirfoilInfo `CalculateUACoeffs`): the normal-force curve `Cn = Cl cos a + (Cd - Cd0) sin a`
+/// has its slope smoothed with a triweight kernel of 2 deg radius; starting at the minimum drag
+/// within +-20 deg, the linear range extends each way until the smoothed slope falls below 90 %
+/// of the largest slope met; Cl over the inner 60 % of that range is fitted by least squares.
+/// A given `alpha0` or `cl_alpha` overrides the fitted one. Returns `None` for a polar without
+/// lift (a cylinder), where dynamic stall does not apply.
 pub fn derive_stall_line(alpha: &[f64], cl: &[f64], cd: &[f64], alpha0: Option<f64>, cl_alpha: Option<f64>) -> Option<(f64, f64)> {
     let lim = 20f64.to_radians();
-    let inside: Vec<usize> = (0..alpha.len()).filter(|&k| alpha[k].abs() <= lim).collect();
+    let n = alpha.len();
+    let inside: Vec<usize> = (0..n).filter(|&k| alpha[k].abs() <= lim).collect();
     if inside.len() < 3 {
         return None;
     }
     let max_cl = inside.iter().map(|&k| cl[k].abs()).fold(0.0, f64::max);
-    if max_cl < 0.01 {
+    let (cd_lo, cd_hi) = inside.iter().fold((f64::MAX, f64::MIN), |(a, b), &k| (a.min(cd[k]), b.max(cd[k])));
+    if max_cl < 0.01 || cd_lo == cd_hi {
         return None;
     }
     let i_cdmin = *inside.iter().min_by(|&&a, &&b| cd[a].total_cmp(&cd[b]))?;
-    let slope = |k: usize| (cl[k + 1] - cl[k]) / (alpha[k + 1] - alpha[k]);
-    let n = alpha.len();
-    // upward
-    let mut max_s = slope(i_cdmin.min(n - 2));
-    let mut upper = alpha[i_cdmin];
-    let mut k = i_cdmin;
-    while k + 1 < n && alpha[k + 1] <= lim {
-        let s = slope(k);
-        if s > max_s {
-            max_s = s;
-        } else if s < 0.9 * max_s {
+    let cd0 = cd[i_cdmin];
+    let cn: Vec<f64> = (0..n).map(|k| cl[k] * alpha[k].cos() + (cd[k] - cd0) * alpha[k].sin()).collect();
+    // slopes at the mid-points, smoothed
+    let mid: Vec<f64> = (0..n - 1).map(|k| 0.5 * (alpha[k] + alpha[k + 1])).collect();
+    let raw: Vec<f64> = (0..n - 1).map(|k| (cn[k + 1] - cn[k]) / (alpha[k + 1] - alpha[k])).collect();
+    let radius = 2f64.to_radians();
+    let smooth: Vec<f64> = (0..n - 1)
+        .map(|i| {
+            let (mut num, mut den) = (0.0, 0.0);
+            for j in 0..n - 1 {
+                let u = (mid[j] - mid[i]) / radius;
+                if u.abs() < 1.0 {
+                    let w = (1.0 - u * u).powi(3);
+                    num += w * raw[j];
+                    den += w;
+                }
+            }
+            if den > 0.0 { num / den } else { raw[i] }
+        })
+        .collect();
+    let slope_at_cdmin = {
+        // interpolate the smoothed slope at the angle of minimum drag
+        let a = alpha[i_cdmin];
+        let j = mid.partition_point(|&m| m < a).clamp(1, n - 2);
+        let w = ((a - mid[j - 1]) / (mid[j] - mid[j - 1])).clamp(0.0, 1.0);
+        smooth[j - 1] + w * (smooth[j] - smooth[j - 1])
+    };
+    let i_high_limit = (mid.iter().rposition(|&m| m < lim).unwrap_or(n - 2) + 1).min(n - 2);
+    let i_low_limit = mid.iter().position(|&m| m > -lim).unwrap_or(0).saturating_sub(1);
+    // upper end of the linear range
+    let mut max_s = slope_at_cdmin;
+    let mut i_hi = i_cdmin.min(n - 2);
+    for row in i_cdmin.min(n - 2)..=i_high_limit.max(i_cdmin.min(n - 2)) {
+        i_hi = row;
+        if smooth[row] > max_s {
+            max_s = smooth[row];
+        } else if smooth[row] < 0.9 * max_s {
             break;
         }
-        upper = alpha[k + 1];
-        k += 1;
     }
-    let mut lower = alpha[i_cdmin];
-    let mut max_s = slope(i_cdmin.saturating_sub(1).min(n - 2));
-    let mut k = i_cdmin;
-    while k >= 1 && alpha[k - 1] >= -lim {
-        let s = slope(k - 1);
-        if s > max_s {
-            max_s = s;
-        } else if s < 0.9 * max_s {
+    let upper = if i_hi == i_cdmin { alpha[i_cdmin] } else { mid[i_hi.saturating_sub(1).min(n - 2)] };
+    // lower end
+    let mut max_s = slope_at_cdmin;
+    let start = i_hi.min(i_cdmin).min(n - 2);
+    let mut i_lo = start;
+    let mut row = start as isize;
+    while row >= i_low_limit as isize {
+        let r = row as usize;
+        i_lo = r;
+        if smooth[r] > max_s {
+            max_s = smooth[r];
+        } else if smooth[r] < 0.9 * max_s {
             break;
         }
-        lower = alpha[k - 1];
-        k -= 1;
+        row -= 1;
     }
+    let lower = if i_lo == i_cdmin { alpha[i_cdmin] } else { mid[(i_lo + 1).min(n - 2)] };
     let margin = 0.2 * (upper - lower);
     let pts: Vec<usize> = (0..n).filter(|&k| alpha[k] >= lower + margin - 1e-12 && alpha[k] <= upper - margin + 1e-12).collect();
-    let pts = if pts.len() >= 2 { pts } else { (0..n).filter(|&k| alpha[k] >= lower && alpha[k] <= upper).collect() };
+    let pts = if pts.len() >= 2 { pts } else { (0..n).filter(|&k| alpha[k] >= lower - 1e-12 && alpha[k] <= upper + 1e-12).collect() };
     if pts.len() < 2 {
         return None;
     }
@@ -437,8 +469,7 @@ pub fn derive_stall_line(alpha: &[f64], cl: &[f64], cd: &[f64], alpha0: Option<f
     if sxx <= 0.0 {
         return None;
     }
-    let fitted = sxy / sxx;
-    let s = cl_alpha.unwrap_or(fitted);
+    let s = cl_alpha.unwrap_or(sxy / sxx);
     if s.abs() < 1e-6 {
         return None;
     }

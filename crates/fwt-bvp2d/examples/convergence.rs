@@ -1,4 +1,5 @@
 //! Convergence of both methods for the upright barge (development aid; prints tables).
+#![allow(clippy::needless_range_loop, clippy::useless_vec)]
 use fwt_bvp2d::analytical::{StepSettings, StepSolver};
 use fwt_bvp2d::bem::{BemSettings, BemSolver};
 use fwt_bvp2d::geometry::{Pose, Section};
@@ -6,35 +7,78 @@ use fwt_bvp2d::geometry::{Pose, Section};
 fn row(c: &fwt_bvp2d::coefficients::HydroCoefficients) -> String {
     format!(
         "A11 {:10.4e} A33 {:10.4e} A55 {:10.4e} A15 {:10.4e} B11 {:10.4e} B33 {:10.4e} B55 {:10.4e} B15 {:10.4e} X1 {:10.4e} X3 {:10.4e} X5 {:10.4e}",
-        c.added_mass[0][0], c.added_mass[1][1], c.added_mass[2][2], c.added_mass[0][2],
-        c.damping[0][0], c.damping[1][1], c.damping[2][2], c.damping[0][2],
-        c.excitation[0].norm(), c.excitation[1].norm(), c.excitation[2].norm()
+        c.added_mass[0][0],
+        c.added_mass[1][1],
+        c.added_mass[2][2],
+        c.added_mass[0][2],
+        c.damping[0][0],
+        c.damping[1][1],
+        c.damping[2][2],
+        c.damping[0][2],
+        c.excitation[0].norm(),
+        c.excitation[1].norm(),
+        c.excitation[2].norm()
     )
 }
 
 fn main() {
     let mode = std::env::args().nth(1).unwrap_or("an".into());
-    let omegas: Vec<f64> = std::env::args().skip(2).map(|a| a.parse().unwrap()).collect();
+    let omegas: Vec<f64> = std::env::args()
+        .skip(2)
+        .map(|a| a.parse().unwrap())
+        .collect();
     let s = Section::rectangle(40.0, 10.0, -4.0 + 0.281768, [0.0, -0.281768]).unwrap();
     let w = s.wetted(&Pose::default(), 150.0).unwrap();
     for &om in &omegas {
         println!("omega {om}");
         if mode == "an" {
             for n in [20, 30, 40, 60, 100, 150, 200, 300] {
-                let a = StepSolver::new(&w, &StepSettings { steps: vec![0, 1, 0], modes: n, ..Default::default() }).unwrap();
+                let a = StepSolver::new(
+                    &w,
+                    &StepSettings {
+                        steps: vec![0, 1, 0],
+                        modes: n,
+                        ..Default::default()
+                    },
+                )
+                .unwrap();
                 let t = std::time::Instant::now();
                 let c = a.solve(om).unwrap().coefficients().clone();
-                println!(" N {n:4} {:7.1}ms {}", t.elapsed().as_secs_f64() * 1e3, row(&c));
+                println!(
+                    " N {n:4} {:7.1}ms {}",
+                    t.elapsed().as_secs_f64() * 1e3,
+                    row(&c)
+                );
             }
         } else {
-            let cf: f64 = std::env::var("CF").map(|v| v.parse().unwrap()).unwrap_or(0.1);
-            let gr: f64 = std::env::var("GR").map(|v| v.parse().unwrap()).unwrap_or(1.15);
+            let cf: f64 = std::env::var("CF")
+                .map(|v| v.parse().unwrap())
+                .unwrap_or(0.1);
+            let gr: f64 = std::env::var("GR")
+                .map(|v| v.parse().unwrap())
+                .unwrap_or(1.15);
             for f in [1.0, 0.5, 0.25, 0.125, 0.0625] {
-                let set = BemSettings { body_element: f, corner_element: cf * f, free_surface_element: (2.0 * f).min(0.5), far_field_element: 4.0, growth: gr, modes: 40, ..Default::default() };
+                let fsmax: f64 = std::env::var("FS")
+                    .map(|v| v.parse().unwrap())
+                    .unwrap_or(0.5);
+                let set = BemSettings {
+                    body_element: f,
+                    corner_element: cf * f,
+                    free_surface_element: (2.0 * f).min(fsmax),
+                    far_field_element: 4.0,
+                    growth: gr,
+                    modes: 40,
+                    ..Default::default()
+                };
                 let b = BemSolver::new(&w, &set).unwrap();
                 let t = std::time::Instant::now();
                 let c = b.solve(om).unwrap().coefficients().clone();
-                println!(" ds {f:6.4} n {:5} {:7.1}ms {}", b.elements().len(), t.elapsed().as_secs_f64() * 1e3, row(&c));
+                println!(
+                    " ds {f:6.4} n {:5} {:7.1}ms {}",
+                    b.elements().len(),
+                    t.elapsed().as_secs_f64() * 1e3,
+                    row(&c)
+                );
             }
         }
     }

@@ -56,7 +56,13 @@ pub struct StepSettings {
 
 impl Default for StepSettings {
     fn default() -> Self {
-        Self { steps: Vec::new(), default_steps: 10, modes: 60, rho: 1025.0, g: 9.81 }
+        Self {
+            steps: Vec::new(),
+            default_steps: 10,
+            modes: 60,
+            rho: 1025.0,
+            g: 9.81,
+        }
     }
 }
 
@@ -141,13 +147,19 @@ impl StepSolver {
         crate::error::check_positive("rho", settings.rho)?;
         crate::error::check_positive("g", settings.g)?;
         if settings.modes < 1 {
-            return Err(Bvp2dError::InvalidInput { name: "modes", value: 0.0, expected: ">= 1" });
+            return Err(Bvp2dError::InvalidInput {
+                name: "modes",
+                value: 0.0,
+                expected: ">= 1",
+            });
         }
         let h = surface.depth();
         let strips = staircase(surface, settings)?;
         let n = settings.modes;
         // Regions: open left, strips (below, then above), open right.
-        let xs: Vec<f64> = std::iter::once(strips[0].0).chain(strips.iter().map(|s| s.1)).collect();
+        let xs: Vec<f64> = std::iter::once(strips[0].0)
+            .chain(strips.iter().map(|s| s.1))
+            .collect();
         let m = xs.len() - 1;
         let mut regions = vec![Region {
             kind: RegionKind::OpenLeft,
@@ -220,8 +232,12 @@ impl StepSolver {
             let relations = relate(&regions, &ends, x)?;
             interfaces.push(Interface { x, ends, relations });
         }
-        let rigid_modes: Vec<Option<VerticalModes>> =
-            regions.iter().map(|r| (r.kind == RegionKind::Below).then(|| VerticalModes::rigid(r.z_bottom, r.z_top, n))).collect();
+        let rigid_modes: Vec<Option<VerticalModes>> = regions
+            .iter()
+            .map(|r| {
+                (r.kind == RegionKind::Below).then(|| VerticalModes::rigid(r.z_bottom, r.z_top, n))
+            })
+            .collect();
         let rigid_modes: Vec<Option<VerticalModes>> = rigid_modes;
         let mut rigid_cross = std::collections::HashMap::new();
         for iface in &interfaces {
@@ -232,13 +248,24 @@ impl StepSolver {
                         let sidx = iface.ends[p].0;
                         if let (Some(mt), Some(ms)) = (&rigid_modes[t], &rigid_modes[sidx]) {
                             let sreg = &regions[sidx];
-                            rigid_cross.insert((t, sidx), cross_products(mt, ms, sreg.z_bottom, sreg.z_top, 0.0, Par::Seq));
+                            rigid_cross.insert(
+                                (t, sidx),
+                                cross_products(mt, ms, sreg.z_bottom, sreg.z_top, 0.0, Par::Seq),
+                            );
                         }
                     }
                 }
             }
         }
-        Ok(Self { settings: settings.clone(), surface: surface.clone(), regions, interfaces, rigid_modes, rigid_cross, par: Par::Seq })
+        Ok(Self {
+            settings: settings.clone(),
+            surface: surface.clone(),
+            regions,
+            interfaces,
+            rigid_modes,
+            rigid_cross,
+            par: Par::Seq,
+        })
     }
 
     /// Use `par` inside the block factorisations (default `Par::Seq`).
@@ -274,7 +301,14 @@ impl StepSolver {
 
     /// Particular solution of region `r` (value, d/dx) for the 4 problems at (x, z), and
     /// its d/dz.
-    fn particular(&self, r: usize, omega: f64, k: f64, x: f64, z: f64) -> ([C64; 4], [C64; 4], [C64; 4]) {
+    fn particular(
+        &self,
+        r: usize,
+        omega: f64,
+        k: f64,
+        x: f64,
+        z: f64,
+    ) -> ([C64; 4], [C64; 4], [C64; 4]) {
         let reg = &self.regions[r];
         let h = self.surface.depth();
         let g = self.settings.g;
@@ -285,18 +319,31 @@ impl StepSolver {
                 let d = h + reg.z_top;
                 let s = z + h;
                 (
-                    [ZERO, c((s * s - xx * xx) / (2.0 * d)), c((-s * s * xx + xx.powi(3) / 3.0) / (2.0 * d)), ZERO],
+                    [
+                        ZERO,
+                        c((s * s - xx * xx) / (2.0 * d)),
+                        c((-s * s * xx + xx.powi(3) / 3.0) / (2.0 * d)),
+                        ZERO,
+                    ],
                     [ZERO, c(-xx / d), c((-s * s + xx * xx) / (2.0 * d)), ZERO],
                     [ZERO, c(s / d), c(-s * xx / d), ZERO],
                 )
             }
             RegionKind::Above => {
                 let zg = z + g / (omega * omega);
-                ([ZERO, c(zg), c(-xx * zg), ZERO], [ZERO, ZERO, c(-zg), ZERO], [ZERO, c(1.0), c(-xx), ZERO])
+                (
+                    [ZERO, c(zg), c(-xx * zg), ZERO],
+                    [ZERO, ZERO, c(-zg), ZERO],
+                    [ZERO, c(1.0), c(-xx), ZERO],
+                )
             }
             RegionKind::OpenLeft => {
                 let (p, grad) = incident(omega, k, h, g, x, z);
-                ([ZERO, ZERO, ZERO, p], [ZERO, ZERO, ZERO, grad[0]], [ZERO, ZERO, ZERO, grad[1]])
+                (
+                    [ZERO, ZERO, ZERO, p],
+                    [ZERO, ZERO, ZERO, grad[0]],
+                    [ZERO, ZERO, ZERO, grad[1]],
+                )
             }
             RegionKind::OpenRight => ([ZERO; 4], [ZERO; 4], [ZERO; 4]),
         }
@@ -311,14 +358,20 @@ impl StepSolver {
         let nb = self.interfaces.len();
         let size: Vec<usize> = self.interfaces.iter().map(|i| i.ends.len() * n).collect();
         let mut diag: Vec<Mat<C64>> = size.iter().map(|&s| Mat::zeros(s, s)).collect();
-        let mut lower: Vec<Mat<C64>> = (0..nb).map(|b| Mat::zeros(size[b], if b > 0 { size[b - 1] } else { 0 })).collect();
-        let mut upper: Vec<Mat<C64>> = (0..nb).map(|b| Mat::zeros(size[b], if b + 1 < nb { size[b + 1] } else { 0 })).collect();
+        let mut lower: Vec<Mat<C64>> = (0..nb)
+            .map(|b| Mat::zeros(size[b], if b > 0 { size[b - 1] } else { 0 }))
+            .collect();
+        let mut upper: Vec<Mat<C64>> = (0..nb)
+            .map(|b| Mat::zeros(size[b], if b + 1 < nb { size[b + 1] } else { 0 }))
+            .collect();
         let mut rhs: Vec<Mat<C64>> = size.iter().map(|&s| Mat::zeros(s, 4)).collect();
         let z0 = self.surface.reference()[1];
         for (kb, iface) in self.interfaces.iter().enumerate() {
             let x = iface.x;
             // Coefficient sets of a region end: (block, offset, value factors, derivative factors).
-            let sets = |r: usize| -> Vec<(usize, usize, Vec<C64>, Vec<C64>)> { self.end_sets(r, kb, &modes[r]) };
+            let sets = |r: usize| -> Vec<(usize, usize, Vec<C64>, Vec<C64>)> {
+                self.end_sets(r, kb, &modes[r])
+            };
             for (e, &(r, _)) in iface.ends.iter().enumerate() {
                 let row0 = e * n;
                 let mt = &modes[r];
@@ -336,7 +389,11 @@ impl StepSolver {
                                 blk[(row0 + q, off + q)] += d[q] * mt.norm[q];
                             }
                         }
-                        let q_t = Quadrature::new(self.regions[r].z_bottom, self.regions[r].z_top, mt.max_rate() + k);
+                        let q_t = Quadrature::new(
+                            self.regions[r].z_bottom,
+                            self.regions[r].z_top,
+                            mt.max_rate() + k,
+                        );
                         let mut zt = vec![ZERO; n];
                         // - int_T Z_p dphi^p_T/dx.
                         for (z, w) in q_t.nodes.iter().zip(&q_t.weights) {
@@ -376,7 +433,9 @@ impl StepSolver {
                             }
                         }
                         // + int_wall Z^T_p V_x, V_x = [1, 0, z - z0, 0].
-                        for (za, zb) in walls(self.regions[r].z_bottom, self.regions[r].z_top, &covered) {
+                        for (za, zb) in
+                            walls(self.regions[r].z_bottom, self.regions[r].z_top, &covered)
+                        {
                             let qw = Quadrature::new(za, zb, mt.max_rate());
                             for (z, w) in qw.nodes.iter().zip(&qw.weights) {
                                 mt.values_into(*z, &mut zt);
@@ -423,26 +482,59 @@ impl StepSolver {
                 }
             }
         }
-        let coeffs = block_thomas(diag, lower, upper, rhs, self.par).ok_or(Bvp2dError::Singular { omega, what: "step-method matching system" })?;
-        let sol = StepSolution { solver: self, omega, k, modes, coeffs, coefficients: None };
+        let coeffs =
+            block_thomas(diag, lower, upper, rhs, self.par).ok_or(Bvp2dError::Singular {
+                omega,
+                what: "step-method matching system",
+            })?;
+        let sol = StepSolution {
+            solver: self,
+            omega,
+            k,
+            modes,
+            coeffs,
+            coefficients: None,
+        };
         let c = sol.compute_coefficients();
-        Ok(StepSolution { coefficients: Some(c), ..sol })
+        Ok(StepSolution {
+            coefficients: Some(c),
+            ..sol
+        })
     }
 
     /// Cross products of taller region t and shorter region s (cached when frequency independent).
-    fn cross(&self, t: usize, s: usize, mt: &VerticalModes, ms: &VerticalModes, k: f64) -> std::borrow::Cow<'_, Mat<f64>> {
+    fn cross(
+        &self,
+        t: usize,
+        s: usize,
+        mt: &VerticalModes,
+        ms: &VerticalModes,
+        k: f64,
+    ) -> std::borrow::Cow<'_, Mat<f64>> {
         match self.rigid_cross.get(&(t, s)) {
             Some(m) => std::borrow::Cow::Borrowed(m),
             None => {
                 let sreg = &self.regions[s];
-                std::borrow::Cow::Owned(cross_products(mt, ms, sreg.z_bottom, sreg.z_top, k, self.par))
+                std::borrow::Cow::Owned(cross_products(
+                    mt,
+                    ms,
+                    sreg.z_bottom,
+                    sreg.z_top,
+                    k,
+                    self.par,
+                ))
             }
         }
     }
 
     /// Coefficient sets of region `r` evaluated at interface `kb`: for each set, the block,
     /// the offset, and the value and x-derivative factors of its N modes at x = x_kb.
-    fn end_sets(&self, r: usize, kb: usize, modes: &VerticalModes) -> Vec<(usize, usize, Vec<C64>, Vec<C64>)> {
+    fn end_sets(
+        &self,
+        r: usize,
+        kb: usize,
+        modes: &VerticalModes,
+    ) -> Vec<(usize, usize, Vec<C64>, Vec<C64>)> {
         let reg = &self.regions[r];
         let x = self.interfaces[kb].x;
         let mut out = Vec::with_capacity(2);
@@ -460,7 +552,12 @@ impl StepSolver {
 
 /// Value and x-derivative at x of the modes of the set attached to the left end (`a_set`)
 /// or to the right end of the region.
-fn horizontal_factors(reg: &Region, modes: &VerticalModes, x: f64, a_set: bool) -> (Vec<C64>, Vec<C64>) {
+fn horizontal_factors(
+    reg: &Region,
+    modes: &VerticalModes,
+    x: f64,
+    a_set: bool,
+) -> (Vec<C64>, Vec<C64>) {
     let n = modes.len();
     let mut v = vec![ZERO; n];
     let mut d = vec![ZERO; n];
@@ -506,7 +603,14 @@ fn pick<'a>(
 }
 
 /// M[p, q] = int_{za}^{zb} Z^T_p Z^S_q dz (all modes are real functions of z).
-fn cross_products(t: &VerticalModes, s: &VerticalModes, za: f64, zb: f64, k: f64, par: Par) -> Mat<f64> {
+fn cross_products(
+    t: &VerticalModes,
+    s: &VerticalModes,
+    za: f64,
+    zb: f64,
+    k: f64,
+    par: Par,
+) -> Mat<f64> {
     let q = Quadrature::new(za, zb, t.max_rate() + s.max_rate() + k);
     let nq = q.nodes.len();
     let mut wt = Mat::<f64>::zeros(t.len(), nq);
@@ -559,7 +663,8 @@ fn relate(regions: &[Region], ends: &[(usize, bool)], x: f64) -> Result<Vec<Rela
             Relation::WallOnly
         } else if partners.iter().all(|&p| {
             let o = &regions[ends[p].0];
-            me.contains_interval(o) && !(o.contains_interval(me) && !left_of)
+            // Equal intervals: the end left of the riser counts as the taller one.
+            me.contains_interval(o) && (left_of || !o.contains_interval(me))
         }) {
             Relation::Taller(partners)
         } else if partners.len() == 1 && regions[ends[partners[0]].0].contains_interval(me) {
@@ -567,7 +672,9 @@ fn relate(regions: &[Region], ends: &[(usize, bool)], x: f64) -> Result<Vec<Rela
         } else {
             return Err(Bvp2dError::NotRepresentable {
                 method: "analytical",
-                reason: format!("subdomains overlap partially at the riser x = {x:.4} m; use more steps"),
+                reason: format!(
+                    "subdomains overlap partially at the riser x = {x:.4} m; use more steps"
+                ),
             });
         };
         rel.push(relation);
@@ -589,7 +696,10 @@ fn relate(regions: &[Region], ends: &[(usize, bool)], x: f64) -> Result<Vec<Rela
 }
 
 /// Strips (x_left, x_right, body bottom, body top) of the staircase, left to right.
-fn staircase(surface: &WettedSurface, settings: &StepSettings) -> Result<Vec<(f64, f64, f64, f64)>> {
+fn staircase(
+    surface: &WettedSurface,
+    settings: &StepSettings,
+) -> Result<Vec<(f64, f64, f64, f64)>> {
     let pts = surface.points();
     let h = surface.depth();
     // Horizontal faces: (x0, x1, level, is a lower face (fluid below)).
@@ -601,11 +711,18 @@ fn staircase(surface: &WettedSurface, settings: &StepSettings) -> Result<Vec<(f6
         if dx.abs() <= 1e-9 * len.max(1.0) {
             continue;
         }
-        let n = settings.steps.get(i).copied().unwrap_or(settings.default_steps);
+        let n = settings
+            .steps
+            .get(i)
+            .copied()
+            .unwrap_or(settings.default_steps);
         if n == 0 {
             return Err(Bvp2dError::NotRepresentable {
                 method: "analytical",
-                reason: format!("wetted edge {} is not vertical and needs at least one step", i + 1),
+                reason: format!(
+                    "wetted edge {} is not vertical and needs at least one step",
+                    i + 1
+                ),
             });
         }
         for s in 0..n {
@@ -624,8 +741,16 @@ fn staircase(surface: &WettedSurface, settings: &StepSettings) -> Result<Vec<(f6
     let mut strips = Vec::with_capacity(xs.len());
     for w in xs.windows(2) {
         let xm = 0.5 * (w[0] + w[1]);
-        let lows: Vec<f64> = faces.iter().filter(|f| f.3 && f.0 < xm && xm < f.1).map(|f| f.2).collect();
-        let ups: Vec<f64> = faces.iter().filter(|f| !f.3 && f.0 < xm && xm < f.1).map(|f| f.2).collect();
+        let lows: Vec<f64> = faces
+            .iter()
+            .filter(|f| f.3 && f.0 < xm && xm < f.1)
+            .map(|f| f.2)
+            .collect();
+        let ups: Vec<f64> = faces
+            .iter()
+            .filter(|f| !f.3 && f.0 < xm && xm < f.1)
+            .map(|f| f.2)
+            .collect();
         if lows.len() != 1 || ups.len() != 1 {
             return Err(Bvp2dError::NotRepresentable {
                 method: "analytical",
@@ -640,19 +765,30 @@ fn staircase(surface: &WettedSurface, settings: &StepSettings) -> Result<Vec<(f6
         if up <= lo + TOL || lo <= -h + TOL {
             return Err(Bvp2dError::NotRepresentable {
                 method: "analytical",
-                reason: format!("the staircase has no body between z = {lo:.4} and {up:.4} m at x = {xm:.4} m; use more steps"),
+                reason: format!(
+                    "the staircase has no body between z = {lo:.4} and {up:.4} m at x = {xm:.4} m; use more steps"
+                ),
             });
         }
         strips.push((w[0], w[1], lo, up));
     }
     if strips.is_empty() {
-        return Err(Bvp2dError::NotRepresentable { method: "analytical", reason: "empty staircase".into() });
+        return Err(Bvp2dError::NotRepresentable {
+            method: "analytical",
+            reason: "empty staircase".into(),
+        });
     }
     Ok(strips)
 }
 
 /// Block tridiagonal solve: rows of block k couple blocks k-1 (lower), k (diag), k+1 (upper).
-fn block_thomas(diag: Vec<Mat<C64>>, lower: Vec<Mat<C64>>, upper: Vec<Mat<C64>>, rhs: Vec<Mat<C64>>, par: Par) -> Option<Vec<Mat<C64>>> {
+fn block_thomas(
+    diag: Vec<Mat<C64>>,
+    lower: Vec<Mat<C64>>,
+    upper: Vec<Mat<C64>>,
+    rhs: Vec<Mat<C64>>,
+    par: Par,
+) -> Option<Vec<Mat<C64>>> {
     let nb = diag.len();
     let mut g_upper: Vec<Mat<C64>> = Vec::with_capacity(nb);
     let mut g_rhs: Vec<Mat<C64>> = Vec::with_capacity(nb);
@@ -747,7 +883,14 @@ impl StepSolution<'_> {
         let sets: Vec<(bool, Vec<Vec<C64>>)> = [(reg.a_slot, true), (reg.b_slot, false)]
             .into_iter()
             .filter(|(slot, _)| slot.is_some())
-            .map(|(slot, a)| (a, (0..4).map(|p| self.set(slot, p).expect("slot exists")).collect()))
+            .map(|(slot, a)| {
+                (
+                    a,
+                    (0..4)
+                        .map(|p| self.set(slot, p).expect("slot exists"))
+                        .collect(),
+                )
+            })
             .collect();
         xs.iter()
             .map(|&x| {
@@ -801,19 +944,25 @@ impl StepSolution<'_> {
     }
 
     fn find_region(&self, x: f64, z: f64) -> Option<usize> {
-        self.solver.regions.iter().position(|r| x >= r.x_left && x <= r.x_right && z >= r.z_bottom - TOL && z <= r.z_top + TOL)
+        self.solver.regions.iter().position(|r| {
+            x >= r.x_left && x <= r.x_right && z >= r.z_bottom - TOL && z <= r.z_top + TOL
+        })
     }
 
     /// Potentials [surge, heave, pitch, phi_I + phi_D] at a fluid point of the staircase domain.
     pub fn potential(&self, x: f64, z: f64) -> Result<[C64; 4]> {
-        let r = self.find_region(x, z).ok_or(Bvp2dError::PointNotInFluid { x, z })?;
+        let r = self
+            .find_region(x, z)
+            .ok_or(Bvp2dError::PointNotInFluid { x, z })?;
         let e = self.eval_region(r, x, z);
         Ok(std::array::from_fn(|p| e[p][0]))
     }
 
     /// Velocities (dphi/dx, dphi/dz) of the four problems at a fluid point (analytic).
     pub fn velocity(&self, x: f64, z: f64) -> Result<[[C64; 2]; 4]> {
-        let r = self.find_region(x, z).ok_or(Bvp2dError::PointNotInFluid { x, z })?;
+        let r = self
+            .find_region(x, z)
+            .ok_or(Bvp2dError::PointNotInFluid { x, z })?;
         let e = self.eval_region(r, x, z);
         Ok(std::array::from_fn(|p| [e[p][1], e[p][2]]))
     }
@@ -855,7 +1004,15 @@ impl StepSolution<'_> {
         for iface in &s.interfaces {
             for (e, &(r, left_of)) in iface.ends.iter().enumerate() {
                 let parts: Vec<(f64, f64)> = match &iface.relations[e] {
-                    Relation::Taller(p) => p.iter().map(|&i| (s.regions[iface.ends[i].0].z_bottom, s.regions[iface.ends[i].0].z_top)).collect(),
+                    Relation::Taller(p) => p
+                        .iter()
+                        .map(|&i| {
+                            (
+                                s.regions[iface.ends[i].0].z_bottom,
+                                s.regions[iface.ends[i].0].z_top,
+                            )
+                        })
+                        .collect(),
                     Relation::WallOnly => Vec::new(),
                     Relation::Contained(_) => continue,
                 };
@@ -889,9 +1046,15 @@ impl StepSolution<'_> {
         let last = s.regions.len() - 1;
         let x_right = s.regions[last].x_left;
         let x_left = s.regions[0].x_right;
-        let first_mode = |slot: Option<(usize, usize)>, p: usize| slot.map_or(ZERO, |(b, off)| self.coeffs[b][(off, p)]);
-        let mut right: [C64; 4] = std::array::from_fn(|p| first_mode(s.regions[last].a_slot, p) * C64::from_polar(1.0, k * x_right));
-        let left: [C64; 4] = std::array::from_fn(|p| first_mode(s.regions[0].b_slot, p) * C64::from_polar(1.0, -k * x_left));
+        let first_mode = |slot: Option<(usize, usize)>, p: usize| {
+            slot.map_or(ZERO, |(b, off)| self.coeffs[b][(off, p)])
+        };
+        let mut right: [C64; 4] = std::array::from_fn(|p| {
+            first_mode(s.regions[last].a_slot, p) * C64::from_polar(1.0, k * x_right)
+        });
+        let left: [C64; 4] = std::array::from_fn(|p| {
+            first_mode(s.regions[0].b_slot, p) * C64::from_polar(1.0, -k * x_left)
+        });
         right[3] -= C64::new(0.0, s.settings.g / omega);
         HydroCoefficients {
             omega,

@@ -99,7 +99,13 @@ impl Element {
     fn new(a: [f64; 2], b: [f64; 2], boundary: Boundary) -> Self {
         let (dx, dz) = (b[0] - a[0], b[1] - a[1]);
         let len = (dx * dx + dz * dz).sqrt();
-        Self { a, b, len, normal: [dz / len, -dx / len], boundary }
+        Self {
+            a,
+            b,
+            len,
+            normal: [dz / len, -dx / len],
+            boundary,
+        }
     }
     /// Midpoint (collocation point) (m).
     pub fn mid(&self) -> [f64; 2] {
@@ -117,13 +123,21 @@ fn log_integrals(e: &Element, p: [f64; 2]) -> (f64, f64) {
     let tiny = 1e-12 * l;
     let f = |u: f64| -> f64 {
         if t.abs() <= tiny {
-            if u.abs() <= tiny { 0.0 } else { u * u.abs().ln() - u }
+            if u.abs() <= tiny {
+                0.0
+            } else {
+                u * u.abs().ln() - u
+            }
         } else {
             0.5 * u * (u * u + t * t).ln() - u + t * (u / t).atan()
         }
     };
     let int_log = f(l - s) - f(-s);
-    let int_dlog = if t.abs() <= tiny { 0.0 } else { -(((l - s) / t).atan() + (s / t).atan()) };
+    let int_dlog = if t.abs() <= tiny {
+        0.0
+    } else {
+        -(((l - s) / t).atan() + (s / t).atan())
+    };
     (int_log, int_dlog)
 }
 
@@ -178,10 +192,18 @@ impl BemSolver {
             crate::error::check_positive(name, v)?;
         }
         if !(s.growth >= 1.0 && s.growth.is_finite()) {
-            return Err(Bvp2dError::InvalidInput { name: "growth", value: s.growth, expected: ">= 1" });
+            return Err(Bvp2dError::InvalidInput {
+                name: "growth",
+                value: s.growth,
+                expected: ">= 1",
+            });
         }
         if s.modes < 1 {
-            return Err(Bvp2dError::InvalidInput { name: "modes", value: 0.0, expected: ">= 1" });
+            return Err(Bvp2dError::InvalidInput {
+                name: "modes",
+                value: 0.0,
+                expected: ">= 1",
+            });
         }
         let h = surface.depth();
         let [xmin, xmax] = surface.x_range();
@@ -190,7 +212,12 @@ impl BemSolver {
         let [xd, xa] = surface.waterline();
         let mut el = Vec::new();
         // Counter-clockwise around the fluid: SF right (towards the body), SB, SF left, S-, S+.
-        let fs_right = graded_lengths(x_right - xa, s.corner_element, s.free_surface_element, s.growth);
+        let fs_right = graded_lengths(
+            x_right - xa,
+            s.corner_element,
+            s.free_surface_element,
+            s.growth,
+        );
         let mut x = xa;
         let mut right_pts = vec![xa];
         for l in &fs_right {
@@ -199,7 +226,11 @@ impl BemSolver {
         }
         *right_pts.last_mut().unwrap() = x_right;
         for w in right_pts.windows(2).rev() {
-            el.push(Element::new([w[1], 0.0], [w[0], 0.0], Boundary::FreeSurface));
+            el.push(Element::new(
+                [w[1], 0.0],
+                [w[0], 0.0],
+                Boundary::FreeSurface,
+            ));
         }
         for w in pts.windows(2) {
             let (p, q) = (w[0], w[1]);
@@ -217,10 +248,19 @@ impl BemSolver {
                 el.push(Element::new(a, b, Boundary::Body));
             }
         }
-        let fs_left = graded_lengths(xd - x_left, s.corner_element, s.free_surface_element, s.growth);
+        let fs_left = graded_lengths(
+            xd - x_left,
+            s.corner_element,
+            s.free_surface_element,
+            s.growth,
+        );
         let mut x = xd;
         for (i, l) in fs_left.iter().enumerate() {
-            let next = if i + 1 == fs_left.len() { x_left } else { x - l };
+            let next = if i + 1 == fs_left.len() {
+                x_left
+            } else {
+                x - l
+            };
             el.push(Element::new([x, 0.0], [next, 0.0], Boundary::FreeSurface));
             x = next;
         }
@@ -237,7 +277,11 @@ impl BemSolver {
         }
         *zs.last_mut().unwrap() = -h;
         for w in zs.windows(2).rev() {
-            el.push(Element::new([x_right, w[1]], [x_right, w[0]], Boundary::Right));
+            el.push(Element::new(
+                [x_right, w[1]],
+                [x_right, w[0]],
+                Boundary::Right,
+            ));
         }
         let n = el.len();
         let mut single = Mat::<f64>::zeros(n, n);
@@ -253,7 +297,16 @@ impl BemSolver {
                 double[(i, j)] = c * (d1 + d2);
             }
         }
-        Ok(Self { settings: s.clone(), surface: surface.clone(), elements: el, single, double, x_left, x_right, par: Par::Seq })
+        Ok(Self {
+            settings: s.clone(),
+            surface: surface.clone(),
+            elements: el,
+            single,
+            double,
+            x_left,
+            x_right,
+            par: Par::Seq,
+        })
     }
 
     /// Use `par` for the dense factorisation (default `Par::Seq`, for rayon loops over poses).
@@ -269,7 +322,10 @@ impl BemSolver {
 
     /// Number of body elements.
     pub fn body_element_count(&self) -> usize {
-        self.elements.iter().filter(|e| e.boundary == Boundary::Body).count()
+        self.elements
+            .iter()
+            .filter(|e| e.boundary == Boundary::Body)
+            .count()
     }
 
     /// Positions of the truncation boundaries (xL, xR) (m).
@@ -302,7 +358,9 @@ impl BemSolver {
             v
         });
         // Element integrals W_ln of the modes on S+- and the Dirichlet-to-Neumann term.
-        let far: Vec<usize> = (0..n).filter(|&j| matches!(el[j].boundary, Boundary::Left | Boundary::Right)).collect();
+        let far: Vec<usize> = (0..n)
+            .filter(|&j| matches!(el[j].boundary, Boundary::Left | Boundary::Right))
+            .collect();
         let mut w = Mat::<C64>::zeros(n, nm);
         let mut buf = vec![C64::new(0.0, 0.0); nm];
         for &l in &far {
@@ -316,7 +374,11 @@ impl BemSolver {
             }
         }
         for side in [Boundary::Left, Boundary::Right] {
-            let idx: Vec<usize> = far.iter().copied().filter(|&j| el[j].boundary == side).collect();
+            let idx: Vec<usize> = far
+                .iter()
+                .copied()
+                .filter(|&j| el[j].boundary == side)
+                .collect();
             // P_in = sum_j S_ij (W_jn / L_j) beta_n / C_n.
             let mut p = Mat::<C64>::zeros(n, nm);
             for i in 0..n {
@@ -373,7 +435,10 @@ impl BemSolver {
         }
         let lu = Lu::factor(a, self.par);
         if lu.is_singular() {
-            return Err(Bvp2dError::Singular { omega, what: "BEM influence matrix" });
+            return Err(Bvp2dError::Singular {
+                omega,
+                what: "BEM influence matrix",
+            });
         }
         let phi = lu.solve(&rhs, self.par);
         // Normal derivatives on all elements (for field evaluation).
@@ -419,7 +484,16 @@ impl BemSolver {
             }
         }
         let coefficients = self.coefficients(omega, &modes, &phi, &phi_inc, &right, &left);
-        Ok(BemSolution { solver: self, omega, modes, phi, q, right, left, coefficients })
+        Ok(BemSolution {
+            solver: self,
+            omega,
+            modes,
+            phi,
+            q,
+            right,
+            left,
+            coefficients,
+        })
     }
 
     fn coefficients(
@@ -524,7 +598,11 @@ impl BemSolution<'_> {
             let nm = self.modes.len();
             let mut zv = vec![C64::new(0.0, 0.0); nm];
             self.modes.values_into(z, &mut zv);
-            let (c, x_ref, sign) = if x >= xr { (&self.right, xr, -1.0) } else { (&self.left, xl, 1.0) };
+            let (c, x_ref, sign) = if x >= xr {
+                (&self.right, xr, -1.0)
+            } else {
+                (&self.left, xl, 1.0)
+            };
             for m in 0..nm {
                 let decay = (self.modes.beta[m] * (sign * (x - x_ref))).exp() * zv[m];
                 for p in 0..4 {
@@ -534,12 +612,24 @@ impl BemSolution<'_> {
         } else if z > -1e-9 * h {
             let el = &self.solver.elements;
             // Linear interpolation between free-surface element midpoints.
-            let mut fs: Vec<(f64, usize)> =
-                (0..el.len()).filter(|&j| el[j].boundary == Boundary::FreeSurface).map(|j| (el[j].mid()[0], j)).collect();
+            let mut fs: Vec<(f64, usize)> = (0..el.len())
+                .filter(|&j| el[j].boundary == Boundary::FreeSurface)
+                .map(|j| (el[j].mid()[0], j))
+                .collect();
             fs.sort_by(|a, b| a.0.total_cmp(&b.0));
             let pos = fs.partition_point(|f| f.0 < x);
-            let (i0, i1) = if pos == 0 { (0, 0) } else if pos >= fs.len() { (fs.len() - 1, fs.len() - 1) } else { (pos - 1, pos) };
-            let t = if i0 == i1 { 0.0 } else { (x - fs[i0].0) / (fs[i1].0 - fs[i0].0) };
+            let (i0, i1) = if pos == 0 {
+                (0, 0)
+            } else if pos >= fs.len() {
+                (fs.len() - 1, fs.len() - 1)
+            } else {
+                (pos - 1, pos)
+            };
+            let t = if i0 == i1 {
+                0.0
+            } else {
+                (x - fs[i0].0) / (fs[i1].0 - fs[i0].0)
+            };
             for p in 0..4 {
                 out[p] = self.phi[(fs[i0].1, p)] * (1.0 - t) + self.phi[(fs[i1].1, p)] * t;
             }
@@ -568,7 +658,9 @@ impl BemSolution<'_> {
         let mx = self.potential(x - d, z)?;
         let pz = self.potential(x, z + d)?;
         let mz = self.potential(x, z - d)?;
-        Ok(std::array::from_fn(|p| [(px[p] - mx[p]) / (2.0 * d), (pz[p] - mz[p]) / (2.0 * d)]))
+        Ok(std::array::from_fn(|p| {
+            [(px[p] - mx[p]) / (2.0 * d), (pz[p] - mz[p]) / (2.0 * d)]
+        }))
     }
 }
 
@@ -581,8 +673,15 @@ mod tests {
     fn double_layer_row_sums_are_minus_half() {
         // phi = 1 satisfies the sea-bed condition, so 1/2 + sum_j D_ij = 0 for every row.
         let s = Section::rectangle(40.0, 10.0, -3.718232, [0.0, -0.281768]).unwrap();
-        let w = s.wetted(&Pose::from_degrees(0.0, -2.0, 10.0), 150.0).unwrap();
-        let set = BemSettings { body_element: 1.0, free_surface_element: 2.0, far_field_element: 10.0, ..Default::default() };
+        let w = s
+            .wetted(&Pose::from_degrees(0.0, -2.0, 10.0), 150.0)
+            .unwrap();
+        let set = BemSettings {
+            body_element: 1.0,
+            free_surface_element: 2.0,
+            far_field_element: 10.0,
+            ..Default::default()
+        };
         let b = BemSolver::new(&w, &set).unwrap();
         let n = b.elements.len();
         for i in 0..n {

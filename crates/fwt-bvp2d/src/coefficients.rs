@@ -56,14 +56,21 @@ impl HydroCoefficients {
     /// Reflection and transmission coefficients (|R|, |T|) of the incident wave amplitude.
     pub fn reflection_transmission(&self, g: f64) -> (f64, f64) {
         let a_inc = C64::new(0.0, g / self.omega);
-        ((self.far_field_left[3] / a_inc).norm(), ((self.far_field_right[3] + a_inc) / a_inc).norm())
+        (
+            (self.far_field_left[3] / a_inc).norm(),
+            ((self.far_field_right[3] + a_inc) / a_inc).norm(),
+        )
     }
 }
 
 /// Augmented normal [nx, nz, (z - z0) nx - (x - x0) nz] (Eq. 3.8) at (x, z) for the normal n
 /// pointing out of the fluid.
 pub(crate) fn augmented_normal(n: [f64; 2], x: f64, z: f64, reference: [f64; 2]) -> [f64; 3] {
-    [n[0], n[1], (z - reference[1]) * n[0] - (x - reference[0]) * n[1]]
+    [
+        n[0],
+        n[1],
+        (z - reference[1]) * n[0] - (x - reference[0]) * n[1],
+    ]
 }
 
 /// Incident potential (Eq. 3.5) and its gradient at (x, z).

@@ -27,7 +27,11 @@ pub fn wavenumber(omega: f64, depth: f64, g: f64) -> Result<f64> {
     let kk = omega * omega * depth / g;
     // F(y) = y tanh y - K is increasing and convex; F(0) < 0 < F(K + 2).
     let (mut lo, mut hi) = (0.0, kk + 2.0);
-    let mut y = if kk < 1.0 { kk.sqrt() * (1.0 + kk / 6.0) } else { kk };
+    let mut y = if kk < 1.0 {
+        kk.sqrt() * (1.0 + kk / 6.0)
+    } else {
+        kk
+    };
     for _ in 0..200 {
         let t = y.tanh();
         let f = y * t - kk;
@@ -49,7 +53,11 @@ pub fn wavenumber(omega: f64, depth: f64, g: f64) -> Result<f64> {
         }
         y = next;
     }
-    Err(Bvp2dError::DispersionRoot { index: 1, omega, depth })
+    Err(Bvp2dError::DispersionRoot {
+        index: 1,
+        omega,
+        depth,
+    })
 }
 
 /// The first `count - 1` real roots beta_2 .. beta_count (1/m) of
@@ -57,7 +65,11 @@ pub fn wavenumber(omega: f64, depth: f64, g: f64) -> Result<f64> {
 /// beta_n = (n - 1) pi / d.
 pub fn evanescent_roots(omega: f64, depth: f64, g: f64, count: usize) -> Result<Vec<f64>> {
     if !(omega.is_finite() && omega >= 0.0) {
-        return Err(Bvp2dError::InvalidInput { name: "omega", value: omega, expected: "a finite number >= 0" });
+        return Err(Bvp2dError::InvalidInput {
+            name: "omega",
+            value: omega,
+            expected: "a finite number >= 0",
+        });
     }
     crate::error::check_positive("depth", depth)?;
     crate::error::check_positive("g", g)?;
@@ -65,7 +77,11 @@ pub fn evanescent_roots(omega: f64, depth: f64, g: f64, count: usize) -> Result<
     let mut out = Vec::with_capacity(count.saturating_sub(1));
     for n in 2..=count {
         let m = (n - 1) as f64 * PI;
-        let eps = evanescent_gap(m, kk).ok_or(Bvp2dError::DispersionRoot { index: n, omega, depth })?;
+        let eps = evanescent_gap(m, kk).ok_or(Bvp2dError::DispersionRoot {
+            index: n,
+            omega,
+            depth,
+        })?;
         out.push((m - eps) / depth);
     }
     Ok(out)
@@ -109,10 +125,21 @@ mod tests {
     #[test]
     fn propagating_root_satisfies_dispersion_in_deep_and_shallow_water() {
         let g = 9.81;
-        for &(omega, d) in &[(1e-4, 150.0), (0.1, 150.0), (2.0, 150.0), (5.0, 150.0), (1.0, 0.05), (0.5, 1.647), (3.0, 1e4)] {
+        for &(omega, d) in &[
+            (1e-4, 150.0),
+            (0.1, 150.0),
+            (2.0, 150.0),
+            (5.0, 150.0),
+            (1.0, 0.05),
+            (0.5, 1.647),
+            (3.0, 1e4),
+        ] {
             let k = wavenumber(omega, d, g).unwrap();
             let residual = g * k * (k * d).tanh() - omega * omega;
-            assert!(residual.abs() <= 1e-13 * omega * omega, "omega {omega} d {d}: {residual}");
+            assert!(
+                residual.abs() <= 1e-13 * omega * omega,
+                "omega {omega} d {d}: {residual}"
+            );
         }
         // Deep-water and shallow-water limits.
         assert!((wavenumber(3.0, 1e4, g).unwrap() - 9.0 / g).abs() < 1e-12);
@@ -123,16 +150,30 @@ mod tests {
     #[test]
     fn hundred_evanescent_roots_are_bracketed_and_solve_the_relation() {
         let g = 9.81;
-        for &(omega, d) in &[(0.0, 150.0), (1e-3, 150.0), (0.1, 150.0), (2.0, 150.0), (5.0, 150.0), (2.0, 1.647), (5.0, 0.01)] {
+        for &(omega, d) in &[
+            (0.0, 150.0),
+            (1e-3, 150.0),
+            (0.1, 150.0),
+            (2.0, 150.0),
+            (5.0, 150.0),
+            (2.0, 1.647),
+            (5.0, 0.01),
+        ] {
             let roots = evanescent_roots(omega, d, g, 120).unwrap();
             assert_eq!(roots.len(), 119);
             for (i, &b) in roots.iter().enumerate() {
                 let n = (i + 2) as f64;
                 let y = b * d;
-                assert!(y > (n - 1.5) * PI && y <= (n - 1.0) * PI * (1.0 + 1e-15), "root {n} out of bracket: {y}");
+                assert!(
+                    y > (n - 1.5) * PI && y <= (n - 1.0) * PI * (1.0 + 1e-15),
+                    "root {n} out of bracket: {y}"
+                );
                 // Residual of omega^2 cos + g beta sin = 0 relative to its scale.
                 let res = omega * omega * y.cos() + g * b * y.sin();
-                assert!(res.abs() <= 1e-12 * (omega * omega + g * b), "root {n}: residual {res}");
+                assert!(
+                    res.abs() <= 1e-12 * (omega * omega + g * b),
+                    "root {n}: residual {res}"
+                );
             }
             assert!(roots.windows(2).all(|w| w[1] > w[0]));
         }

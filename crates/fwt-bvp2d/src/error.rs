@@ -27,7 +27,9 @@ pub enum Bvp2dError {
         xi5_deg: f64,
     },
     /// The whole body is below the still-water line (no waterline).
-    #[error("pose (xi1 = {xi1} m, xi3 = {xi3} m, xi5 = {xi5_deg} deg) submerges the body completely")]
+    #[error(
+        "pose (xi1 = {xi1} m, xi3 = {xi3} m, xi5 = {xi5_deg} deg) submerges the body completely"
+    )]
     FullySubmerged {
         /// Surge (m).
         xi1: f64,
@@ -89,6 +91,10 @@ pub(crate) fn check_positive(name: &'static str, value: f64) -> Result<()> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(Bvp2dError::InvalidInput { name, value, expected: "a finite positive number" })
+        Err(Bvp2dError::InvalidInput {
+            name,
+            value,
+            expected: "a finite positive number",
+        })
     }
 }

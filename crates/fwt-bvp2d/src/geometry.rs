@@ -21,7 +21,11 @@ pub struct Pose {
 impl Pose {
     /// Pose from surge (m), heave (m) and pitch in degrees.
     pub fn from_degrees(xi1: f64, xi3: f64, xi5_deg: f64) -> Self {
-        Self { xi1, xi3, xi5: xi5_deg.to_radians() }
+        Self {
+            xi1,
+            xi3,
+            xi5: xi5_deg.to_radians(),
+        }
     }
 }
 
@@ -45,7 +49,12 @@ impl Section {
                 vertices.len()
             )));
         }
-        if vertices.iter().flatten().chain(reference_point.iter()).any(|v| !v.is_finite()) {
+        if vertices
+            .iter()
+            .flatten()
+            .chain(reference_point.iter())
+            .any(|v| !v.is_finite())
+        {
             return Err(Bvp2dError::InvalidPolygon("non-finite coordinate".into()));
         }
         let mut vertices = vertices;
@@ -58,16 +67,27 @@ impl Section {
         if area > 0.0 {
             vertices.reverse();
         }
-        Ok(Self { vertices, reference_point })
+        Ok(Self {
+            vertices,
+            reference_point,
+        })
     }
 
     /// Rectangle `width` x `height` whose bottom is at body z' = `bottom` and whose
     /// centreline is x' = 0 (m).
-    pub fn rectangle(width: f64, height: f64, bottom: f64, reference_point: [f64; 2]) -> Result<Self> {
+    pub fn rectangle(
+        width: f64,
+        height: f64,
+        bottom: f64,
+        reference_point: [f64; 2],
+    ) -> Result<Self> {
         crate::error::check_positive("width", width)?;
         crate::error::check_positive("height", height)?;
         let (a, top) = (0.5 * width, bottom + height);
-        Self::polygon(vec![[a, top], [a, bottom], [-a, bottom], [-a, top]], reference_point)
+        Self::polygon(
+            vec![[a, top], [a, bottom], [-a, bottom], [-a, top]],
+            reference_point,
+        )
     }
 
     /// Rectangle with rounded corners of radius `radius`, each quarter arc replaced by
@@ -114,7 +134,10 @@ impl Section {
         crate::error::check_positive("width", width)?;
         crate::error::check_positive("height", height)?;
         let top = apex + height;
-        Self::polygon(vec![[0.5 * width, top], [0.0, apex], [-0.5 * width, top]], reference_point)
+        Self::polygon(
+            vec![[0.5 * width, top], [0.0, apex], [-0.5 * width, top]],
+            reference_point,
+        )
     }
 
     /// Polygon from a text file: one vertex `x z` (m, body coordinates) per line,
@@ -132,7 +155,10 @@ impl Section {
             if body.is_empty() {
                 continue;
             }
-            let nums: Vec<&str> = body.split(|c: char| c.is_whitespace() || c == ',').filter(|s| !s.is_empty()).collect();
+            let nums: Vec<&str> = body
+                .split(|c: char| c.is_whitespace() || c == ',')
+                .filter(|s| !s.is_empty())
+                .collect();
             let parsed: Option<Vec<f64>> = nums.iter().map(|s| s.parse::<f64>().ok()).collect();
             match parsed {
                 Some(p) if p.len() == 2 => v.push([p[0], p[1]]),
@@ -145,7 +171,11 @@ impl Section {
                 }
             }
         }
-        Self::polygon(v, reference_point).map_err(|e| Bvp2dError::PolygonFile { file, line: 0, message: e.to_string() })
+        Self::polygon(v, reference_point).map_err(|e| Bvp2dError::PolygonFile {
+            file,
+            line: 0,
+            message: e.to_string(),
+        })
     }
 
     /// Vertices in body coordinates, clockwise.
@@ -163,7 +193,10 @@ impl Section {
         let (s, c) = pose.xi5.sin_cos();
         let x0 = self.reference_point[0] + pose.xi1;
         let z0 = self.reference_point[1] + pose.xi3;
-        self.vertices.iter().map(|&[xb, zb]| [x0 + c * xb + s * zb, z0 - s * xb + c * zb]).collect()
+        self.vertices
+            .iter()
+            .map(|&[xb, zb]| [x0 + c * xb + s * zb, z0 - s * xb + c * zb])
+            .collect()
     }
 
     /// Wetted surface at `pose` in water of depth `depth` (m).
@@ -182,7 +215,11 @@ impl Section {
         let n = clipped.len();
         let on_line = |p: &[f64; 2]| p[1].abs() <= WATERLINE_TOL;
         let waterline: Vec<usize> = (0..n)
-            .filter(|&i| on_line(&clipped[i]) && on_line(&clipped[(i + 1) % n]) && clipped[(i + 1) % n][0] > clipped[i][0])
+            .filter(|&i| {
+                on_line(&clipped[i])
+                    && on_line(&clipped[(i + 1) % n])
+                    && clipped[(i + 1) % n][0] > clipped[i][0]
+            })
             .collect();
         if waterline.len() != 1 {
             return Err(Bvp2dError::NotRepresentable {
@@ -197,7 +234,10 @@ impl Section {
         let start = (waterline[0] + 1) % n;
         let mut points: Vec<[f64; 2]> = (0..n).map(|k| clipped[(start + k) % n]).collect();
         // The polyline runs A -> ... -> D; the last vertex is D (left waterline end).
-        points.iter_mut().filter(|p| on_line(p)).for_each(|p| p[1] = 0.0);
+        points
+            .iter_mut()
+            .filter(|p| on_line(p))
+            .for_each(|p| p[1] = 0.0);
         dedup_close(&mut points);
         if points.len() < 3 {
             return Err(Bvp2dError::Dry { xi1, xi3, xi5_deg });
@@ -211,11 +251,21 @@ impl Section {
         if points[1..points.len() - 1].iter().any(|p| p[1] >= 0.0) {
             return Err(Bvp2dError::NotRepresentable {
                 method: "geometry",
-                reason: "the wetted surface touches the still-water line between its waterline ends".into(),
+                reason:
+                    "the wetted surface touches the still-water line between its waterline ends"
+                        .into(),
             });
         }
-        let reference = [self.reference_point[0] + pose.xi1, self.reference_point[1] + pose.xi3];
-        Ok(WettedSurface { points, reference, depth, pose: *pose })
+        let reference = [
+            self.reference_point[0] + pose.xi1,
+            self.reference_point[1] + pose.xi3,
+        ];
+        Ok(WettedSurface {
+            points,
+            reference,
+            depth,
+            pose: *pose,
+        })
     }
 }
 
@@ -267,8 +317,16 @@ impl WettedSurface {
     }
     /// Leftmost and rightmost x of the wetted surface (m).
     pub fn x_range(&self) -> [f64; 2] {
-        let lo = self.points.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min);
-        let hi = self.points.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max);
+        let lo = self
+            .points
+            .iter()
+            .map(|p| p[0])
+            .fold(f64::INFINITY, f64::min);
+        let hi = self
+            .points
+            .iter()
+            .map(|p| p[0])
+            .fold(f64::NEG_INFINITY, f64::max);
         [lo, hi]
     }
     /// Whether (x, z) lies strictly inside the submerged part of the body.
@@ -318,14 +376,20 @@ impl WettedSurface {
             centre_of_buoyancy: [xb, zb],
             waterline: [xd, xa],
             buoyancy: [0.0, rg * area, -rg * area * (xb - x0)],
-            stiffness: [[0.0, 0.0, 0.0], [0.0, rg * l0, -rg * lx], [0.0, -rg * lx, rg * lxx + rg * area * (zb - z0)]],
+            stiffness: [
+                [0.0, 0.0, 0.0],
+                [0.0, rg * l0, -rg * lx],
+                [0.0, -rg * lx, rg * lxx + rg * area * (zb - z0)],
+            ],
         }
     }
 }
 
 fn signed_area(v: &[[f64; 2]]) -> f64 {
     let n = v.len();
-    0.5 * (0..n).map(|i| v[i][0] * v[(i + 1) % n][1] - v[(i + 1) % n][0] * v[i][1]).sum::<f64>()
+    0.5 * (0..n)
+        .map(|i| v[i][0] * v[(i + 1) % n][1] - v[(i + 1) % n][0] * v[i][1])
+        .sum::<f64>()
 }
 
 /// Sutherland-Hodgman clip of a polygon against the half plane z <= 0.
@@ -341,7 +405,9 @@ fn clip_below_waterline(poly: &[[f64; 2]]) -> Vec<[f64; 2]> {
         if inside(&cur) != inside(&next) {
             let t = cur[1] / (cur[1] - next[1]);
             let x = cur[0] + t * (next[0] - cur[0]);
-            if !(inside(&cur) && cur[1].abs() <= WATERLINE_TOL) && !(inside(&next) && next[1].abs() <= WATERLINE_TOL) {
+            let touches = |p: &[f64; 2]| inside(p) && p[1].abs() <= WATERLINE_TOL;
+            // A vertex already on the waterline is the crossing point itself.
+            if !touches(&cur) && !touches(&next) {
                 out.push([x, 0.0]);
             }
         }
@@ -376,7 +442,9 @@ mod tests {
         let (rho, g) = (1025.0, 9.81);
         let h = w.hydrostatics(rho, g);
         assert!((h.area - 160.0).abs() < 1e-9);
-        assert!((h.centre_of_buoyancy[1] + 2.0).abs() < 1e-9 && h.centre_of_buoyancy[0].abs() < 1e-9);
+        assert!(
+            (h.centre_of_buoyancy[1] + 2.0).abs() < 1e-9 && h.centre_of_buoyancy[0].abs() < 1e-9
+        );
         assert!((h.stiffness[1][1] - rho * g * 40.0).abs() < 1e-6);
         // K55 = rho g (B^3/12 + A0 (zB - z0)) about z0 = -0.281768.
         let k55 = rho * g * (40f64.powi(3) / 12.0 + 160.0 * (-2.0 + 0.281768));
@@ -388,7 +456,9 @@ mod tests {
     #[test]
     fn rotated_square_gives_right_angle_triangle() {
         let s = Section::rectangle(40.0, 40.0, -20.0, [0.0, 0.0]).unwrap();
-        let w = s.wetted(&Pose::from_degrees(0.0, 0.0, 45.0), 150.0).unwrap();
+        let w = s
+            .wetted(&Pose::from_degrees(0.0, 0.0, 45.0), 150.0)
+            .unwrap();
         let half_diag = 20.0 * 2f64.sqrt();
         assert_eq!(w.points().len(), 3);
         let h = w.hydrostatics(1000.0, 9.81);
@@ -399,18 +469,48 @@ mod tests {
     #[test]
     fn bad_poses_give_named_errors() {
         let b = barge();
-        assert!(matches!(b.wetted(&Pose::from_degrees(0.0, 20.0, 0.0), 150.0), Err(Bvp2dError::Dry { .. })));
-        assert!(matches!(b.wetted(&Pose::from_degrees(0.0, -20.0, 0.0), 150.0), Err(Bvp2dError::FullySubmerged { .. })));
-        assert!(matches!(b.wetted(&Pose::default(), 3.0), Err(Bvp2dError::NotRepresentable { .. })));
-        let u = Section::polygon(vec![[-3.0, 1.0], [-2.0, -1.0], [0.0, 0.5], [2.0, -1.0], [3.0, 1.0]], [0.0, 0.0]).unwrap();
-        assert!(matches!(u.wetted(&Pose::default(), 10.0), Err(Bvp2dError::NotRepresentable { .. })));
+        assert!(matches!(
+            b.wetted(&Pose::from_degrees(0.0, 20.0, 0.0), 150.0),
+            Err(Bvp2dError::Dry { .. })
+        ));
+        assert!(matches!(
+            b.wetted(&Pose::from_degrees(0.0, -20.0, 0.0), 150.0),
+            Err(Bvp2dError::FullySubmerged { .. })
+        ));
+        assert!(matches!(
+            b.wetted(&Pose::default(), 3.0),
+            Err(Bvp2dError::NotRepresentable { .. })
+        ));
+        let u = Section::polygon(
+            vec![
+                [-3.0, 1.0],
+                [-2.0, -1.0],
+                [0.0, 0.5],
+                [2.0, -1.0],
+                [3.0, 1.0],
+            ],
+            [0.0, 0.0],
+        )
+        .unwrap();
+        assert!(matches!(
+            u.wetted(&Pose::default(), 10.0),
+            Err(Bvp2dError::NotRepresentable { .. })
+        ));
     }
 
     #[test]
     fn waterline_through_centre_bisects_symmetric_section_at_any_pitch() {
         let s = Section::rounded_rectangle(2.0, 2.0, 0.999, -1.0, 64, [0.0, 0.0]).unwrap();
-        let a0 = s.wetted(&Pose::default(), 10.0).unwrap().hydrostatics(1000.0, 9.81).area;
-        let a1 = s.wetted(&Pose::from_degrees(3.0, 0.0, 30.0), 10.0).unwrap().hydrostatics(1000.0, 9.81).area;
+        let a0 = s
+            .wetted(&Pose::default(), 10.0)
+            .unwrap()
+            .hydrostatics(1000.0, 9.81)
+            .area;
+        let a1 = s
+            .wetted(&Pose::from_degrees(3.0, 0.0, 30.0), 10.0)
+            .unwrap()
+            .hydrostatics(1000.0, 9.81)
+            .area;
         // A line through the centre bisects any centrally symmetric section.
         assert!((a0 - a1).abs() < 1e-9 * a0, "{a0} {a1}");
     }

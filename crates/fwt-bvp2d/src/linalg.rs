@@ -3,8 +3,10 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::lu::partial_pivoting::factor::{lu_in_place, lu_in_place_scratch};
-use faer::linalg::triangular_solve::{solve_unit_lower_triangular_in_place, solve_upper_triangular_in_place};
 use faer::linalg::matmul::matmul;
+use faer::linalg::triangular_solve::{
+    solve_unit_lower_triangular_in_place, solve_upper_triangular_in_place,
+};
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 use num_complex::Complex64 as C64;
 
@@ -23,10 +25,24 @@ impl Lu {
         let mut perm_inv = vec![0usize; n];
         let req = lu_in_place_scratch::<usize, C64>(n, n, par, Default::default());
         let mut buf = MemBuffer::new(req);
-        lu_in_place(a.as_mut(), &mut perm, &mut perm_inv, par, MemStack::new(&mut buf), Default::default());
+        lu_in_place(
+            a.as_mut(),
+            &mut perm,
+            &mut perm_inv,
+            par,
+            MemStack::new(&mut buf),
+            Default::default(),
+        );
         let scale = (0..n).map(|i| a[(i, i)].norm()).fold(0.0, f64::max);
-        let singular = n > 0 && (0..n).any(|i| !(a[(i, i)].norm() > 1e-14 * scale));
-        Self { lu: a, perm, singular }
+        let singular = n > 0
+            && (0..n).any(|i| {
+                a[(i, i)].norm().partial_cmp(&(1e-14 * scale)) != Some(std::cmp::Ordering::Greater)
+            });
+        Self {
+            lu: a,
+            perm,
+            singular,
+        }
     }
 
     /// Whether a pivot vanished (relative to the largest one) or is not finite.
@@ -75,7 +91,10 @@ mod tests {
         let n = 37;
         let a = Mat::<C64>::from_fn(n, n, |i, j| {
             let t = (i * 7 + j * 13) as f64;
-            C64::new((t * 0.37).sin() + if i == j { 3.0 } else { 0.0 }, (t * 0.11).cos())
+            C64::new(
+                (t * 0.37).sin() + if i == j { 3.0 } else { 0.0 },
+                (t * 0.11).cos(),
+            )
         });
         let b = Mat::<C64>::from_fn(n, 3, |i, j| C64::new(i as f64 - j as f64, 1.0));
         let lu = Lu::factor(a.clone(), Par::Seq);

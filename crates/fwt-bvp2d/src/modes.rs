@@ -57,15 +57,33 @@ impl VerticalModes {
             beta.push(C64::new(b, 0.0));
             inv_cos.push(1.0 / c);
         }
-        Ok(Self { kind: LayerKind::FreeSurface, bottom, top: 0.0, beta, norm, inv_cos })
+        Ok(Self {
+            kind: LayerKind::FreeSurface,
+            bottom,
+            top: 0.0,
+            beta,
+            norm,
+            inv_cos,
+        })
     }
 
     /// Modes of a rigid layer between `bottom` and `top`.
     pub fn rigid(bottom: f64, top: f64, count: usize) -> Self {
         let d = top - bottom;
-        let beta = (0..count).map(|n| C64::new(n as f64 * std::f64::consts::PI / d, 0.0)).collect();
-        let norm = (0..count).map(|n| if n == 0 { d } else { 0.5 * d }).collect();
-        Self { kind: LayerKind::Rigid, bottom, top, beta, norm, inv_cos: vec![1.0; count] }
+        let beta = (0..count)
+            .map(|n| C64::new(n as f64 * std::f64::consts::PI / d, 0.0))
+            .collect();
+        let norm = (0..count)
+            .map(|n| if n == 0 { d } else { 0.5 * d })
+            .collect();
+        Self {
+            kind: LayerKind::Rigid,
+            bottom,
+            top,
+            beta,
+            norm,
+            inv_cos: vec![1.0; count],
+        }
     }
 
     /// Number of modes.
@@ -99,7 +117,8 @@ impl VerticalModes {
         match self.kind {
             LayerKind::FreeSurface => {
                 let k = self.beta[0].im;
-                out[0] = (k * (s - d)).exp() * (1.0 + (-2.0 * k * s).exp()) / (1.0 + (-2.0 * k * d).exp());
+                out[0] = (k * (s - d)).exp() * (1.0 + (-2.0 * k * s).exp())
+                    / (1.0 + (-2.0 * k * d).exp());
                 for n in 1..self.len() {
                     out[n] = (self.beta[n].re * s).cos() * self.inv_cos[n];
                 }
@@ -128,7 +147,11 @@ impl VerticalModes {
         match self.kind {
             LayerKind::FreeSurface => {
                 let k = self.beta[0].im;
-                out[0] = C64::new(k * (k * (s - d)).exp() * (1.0 - (-2.0 * k * s).exp()) / (1.0 + (-2.0 * k * d).exp()), 0.0);
+                out[0] = C64::new(
+                    k * (k * (s - d)).exp() * (1.0 - (-2.0 * k * s).exp())
+                        / (1.0 + (-2.0 * k * d).exp()),
+                    0.0,
+                );
                 for n in 1..self.len() {
                     let b = self.beta[n].re;
                     out[n] = C64::new(-b * (b * s).sin() * self.inv_cos[n], 0.0);
@@ -234,7 +257,11 @@ mod tests {
         let (x, w) = gauss_legendre(12);
         for p in 0..24 {
             let q: f64 = x.iter().zip(&w).map(|(x, w)| w * x.powi(p)).sum();
-            let exact = if p % 2 == 1 { 0.0 } else { 2.0 / (p as f64 + 1.0) };
+            let exact = if p % 2 == 1 {
+                0.0
+            } else {
+                2.0 / (p as f64 + 1.0)
+            };
             assert!((q - exact).abs() < 1e-14, "degree {p}: {q} vs {exact}");
         }
     }
@@ -257,7 +284,11 @@ mod tests {
             for i in 0..40 {
                 for j in 0..40 {
                     let expect = if i == j { m.norm[i] } else { 0.0 };
-                    assert!((gram[i][j].re - expect).abs() < 1e-10 * m.norm[i].max(m.norm[j]), "{omega} {i} {j}: {:?}", gram[i][j]);
+                    assert!(
+                        (gram[i][j].re - expect).abs() < 1e-10 * m.norm[i].max(m.norm[j]),
+                        "{omega} {i} {j}: {:?}",
+                        gram[i][j]
+                    );
                 }
             }
             // Free-surface condition dZ/dz = omega^2/g Z at z = 0 for every mode.
@@ -265,7 +296,10 @@ mod tests {
             m.values_into(0.0, &mut v);
             m.derivatives_into(0.0, &mut dv);
             for n in 0..40 {
-                assert!((dv[n] - v[n] * (omega * omega / 9.81)).norm() < 1e-9 * (1.0 + dv[n].norm()), "mode {n}");
+                assert!(
+                    (dv[n] - v[n] * (omega * omega / 9.81)).norm() < 1e-9 * (1.0 + dv[n].norm()),
+                    "mode {n}"
+                );
             }
         }
     }

@@ -49,7 +49,14 @@ pub struct PoseResult {
 }
 
 /// Solve one pose at all `omegas` (rad/s) and evaluate the potentials at `sensors` (m).
-pub fn solve_pose(section: &Section, pose: Pose, depth: f64, method: &Method, omegas: &[f64], sensors: &[[f64; 2]]) -> Result<PoseResult> {
+pub fn solve_pose(
+    section: &Section,
+    pose: Pose,
+    depth: f64,
+    method: &Method,
+    omegas: &[f64],
+    sensors: &[[f64; 2]],
+) -> Result<PoseResult> {
     let wetted = section.wetted(&pose, depth)?;
     let (rho, g) = method.rho_g();
     let hydrostatics = wetted.hydrostatics(rho, g);
@@ -61,7 +68,12 @@ pub fn solve_pose(section: &Section, pose: Pose, depth: f64, method: &Method, om
             for &w in omegas {
                 let sol = solver.solve(w)?;
                 coefficients.push(sol.coefficients().clone());
-                values.push(sensors.iter().map(|p| sol.potential(p[0], p[1])).collect::<Result<Vec<_>>>()?);
+                values.push(
+                    sensors
+                        .iter()
+                        .map(|p| sol.potential(p[0], p[1]))
+                        .collect::<Result<Vec<_>>>()?,
+                );
             }
         }
         Method::Analytical(s) => {
@@ -69,11 +81,21 @@ pub fn solve_pose(section: &Section, pose: Pose, depth: f64, method: &Method, om
             for &w in omegas {
                 let sol = solver.solve(w)?;
                 coefficients.push(sol.coefficients().clone());
-                values.push(sensors.iter().map(|p| sol.potential(p[0], p[1])).collect::<Result<Vec<_>>>()?);
+                values.push(
+                    sensors
+                        .iter()
+                        .map(|p| sol.potential(p[0], p[1]))
+                        .collect::<Result<Vec<_>>>()?,
+                );
             }
         }
     }
-    Ok(PoseResult { pose, hydrostatics, coefficients, sensors: values })
+    Ok(PoseResult {
+        pose,
+        hydrostatics,
+        coefficients,
+        sensors: values,
+    })
 }
 
 /// `solve_pose` for every pose, in parallel on the current rayon pool; results keep the
@@ -86,5 +108,8 @@ pub fn solve_poses(
     omegas: &[f64],
     sensors: &[[f64; 2]],
 ) -> Vec<Result<PoseResult>> {
-    poses.par_iter().map(|&p| solve_pose(section, p, depth, method, omegas, sensors)).collect()
+    poses
+        .par_iter()
+        .map(|&p| solve_pose(section, p, depth, method, omegas, sensors))
+        .collect()
 }

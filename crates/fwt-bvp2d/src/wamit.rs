@@ -18,7 +18,11 @@ pub fn format_1(coefficients: &[HydroCoefficients], rho: f64) -> String {
             for j in 0..3 {
                 let a = c.added_mass[i][j] / rho;
                 let b = c.damping[i][j] / (rho * c.omega);
-                let _ = writeln!(out, "{per:14.6E} {:5} {:5} {a:14.6E} {b:14.6E}", DOFS[i], DOFS[j]);
+                let _ = writeln!(
+                    out,
+                    "{per:14.6E} {:5} {:5} {a:14.6E} {b:14.6E}",
+                    DOFS[i], DOFS[j]
+                );
             }
         }
     }
@@ -54,7 +58,13 @@ pub fn format_hst(h: &Hydrostatics, rho: f64, g: f64) -> String {
     let mut out = String::new();
     for i in 0..3 {
         for j in 0..3 {
-            let _ = writeln!(out, "{:5} {:5} {:14.6E}", DOFS[i], DOFS[j], h.stiffness[i][j] / (rho * g));
+            let _ = writeln!(
+                out,
+                "{:5} {:5} {:14.6E}",
+                DOFS[i],
+                DOFS[j],
+                h.stiffness[i][j] / (rho * g)
+            );
         }
     }
     out

@@ -1,6 +1,7 @@
 //! Physics checks of both methods: reciprocity, energy, Haskind, long-wave limit,
 //! symmetry, convergence and the BEM-vs-analytical agreement.
 
+#![allow(clippy::needless_range_loop, clippy::useless_vec)]
 use fwt_bvp2d::analytical::{StepSettings, StepSolver};
 use fwt_bvp2d::bem::{BemSettings, BemSolver};
 use fwt_bvp2d::coefficients::HydroCoefficients;
@@ -20,11 +21,16 @@ fn upright() -> WettedSurface {
 }
 
 fn tilted() -> WettedSurface {
-    barge().wetted(&Pose::from_degrees(0.0, -2.0, 10.0), DEPTH).unwrap()
+    barge()
+        .wetted(&Pose::from_degrees(0.0, -2.0, 10.0), DEPTH)
+        .unwrap()
 }
 
 fn triangle() -> WettedSurface {
-    Section::rectangle(40.0, 40.0, -20.0, [0.0, 0.0]).unwrap().wetted(&Pose::from_degrees(0.0, 0.0, 45.0), DEPTH).unwrap()
+    Section::rectangle(40.0, 40.0, -20.0, [0.0, 0.0])
+        .unwrap()
+        .wetted(&Pose::from_degrees(0.0, 0.0, 45.0), DEPTH)
+        .unwrap()
 }
 
 fn bem(ds: f64) -> BemSettings {
@@ -42,7 +48,13 @@ fn bem(ds: f64) -> BemSettings {
 }
 
 fn steps(steps: Vec<usize>, modes: usize) -> StepSettings {
-    StepSettings { steps, default_steps: 10, modes, rho: RHO, g: G }
+    StepSettings {
+        steps,
+        default_steps: 10,
+        modes,
+        rho: RHO,
+        g: G,
+    }
 }
 
 fn scale(c: &HydroCoefficients, i: usize, j: usize) -> (f64, f64) {
@@ -53,20 +65,38 @@ fn scale(c: &HydroCoefficients, i: usize, j: usize) -> (f64, f64) {
 }
 
 fn both(surface: &WettedSurface, omega: f64, ds: f64, st: StepSettings) -> [HydroCoefficients; 2] {
-    let b = BemSolver::new(surface, &bem(ds)).unwrap().solve(omega).unwrap().coefficients().clone();
-    let a = StepSolver::new(surface, &st).unwrap().solve(omega).unwrap().coefficients().clone();
+    let b = BemSolver::new(surface, &bem(ds))
+        .unwrap()
+        .solve(omega)
+        .unwrap()
+        .coefficients()
+        .clone();
+    let a = StepSolver::new(surface, &st)
+        .unwrap()
+        .solve(omega)
+        .unwrap()
+        .coefficients()
+        .clone();
     [b, a]
 }
 
 #[test]
 fn reciprocity_added_mass_and_damping_are_symmetric() {
     for omega in [0.4, 1.2] {
-        for (name, c) in ["bem", "analytical"].iter().zip(both(&tilted(), omega, 0.25, steps(vec![4, 20, 1], 100))) {
+        for (name, c) in ["bem", "analytical"].iter().zip(both(
+            &tilted(),
+            omega,
+            0.25,
+            steps(vec![4, 20, 1], 100),
+        )) {
             for (i, j) in [(0, 1), (0, 2), (1, 2)] {
                 let (sa, sb) = scale(&c, i, j);
                 let da = (c.added_mass[i][j] - c.added_mass[j][i]).abs() / sa;
                 let db = (c.damping[i][j] - c.damping[j][i]).abs() / sb;
-                assert!(da < 1e-2 && db < 1e-2, "{name} omega {omega} ({i},{j}): asym {da:.2e} {db:.2e}");
+                assert!(
+                    da < 1e-2 && db < 1e-2,
+                    "{name} omega {omega} ({i},{j}): asym {da:.2e} {db:.2e}"
+                );
             }
         }
     }
@@ -75,11 +105,21 @@ fn reciprocity_added_mass_and_damping_are_symmetric() {
 #[test]
 fn far_field_energy_damping_equals_pressure_damping() {
     for omega in [0.3, 1.0, 1.8] {
-        for (name, c) in ["bem", "analytical"].iter().zip(both(&tilted(), omega, 0.25, steps(vec![4, 20, 1], 100))) {
+        for (name, c) in ["bem", "analytical"].iter().zip(both(
+            &tilted(),
+            omega,
+            0.25,
+            steps(vec![4, 20, 1], 100),
+        )) {
             let e = c.damping_from_far_field(RHO);
             for i in 0..3 {
                 let rel = (e[i][i] - c.damping[i][i]).abs() / c.damping[i][i];
-                assert!(rel < 0.01, "{name} omega {omega} mu{i}{i}: energy {:.5e} pressure {:.5e}", e[i][i], c.damping[i][i]);
+                assert!(
+                    rel < 0.01,
+                    "{name} omega {omega} mu{i}{i}: energy {:.5e} pressure {:.5e}",
+                    e[i][i],
+                    c.damping[i][i]
+                );
             }
         }
     }
@@ -91,19 +131,39 @@ fn haskind_excitation_equals_diffraction_excitation() {
         let peak = c.excitation.iter().map(|x| x.norm()).fold(0.0, f64::max);
         for i in 0..3 {
             let d = (c.excitation[i] - c.excitation_haskind[i]).norm();
-            assert!(d < 0.01 * c.excitation[i].norm().max(0.05 * peak), "{name} omega {omega} X{i}: {} vs {}", c.excitation[i], c.excitation_haskind[i]);
+            assert!(
+                d < 0.01 * c.excitation[i].norm().max(0.05 * peak),
+                "{name} omega {omega} X{i}: {} vs {}",
+                c.excitation[i],
+                c.excitation_haskind[i]
+            );
         }
     };
     for omega in [0.3, 1.0, 1.8] {
-        let b = BemSolver::new(&tilted(), &bem(0.25)).unwrap().solve(omega).unwrap().coefficients().clone();
+        let b = BemSolver::new(&tilted(), &bem(0.25))
+            .unwrap()
+            .solve(omega)
+            .unwrap()
+            .coefficients()
+            .clone();
         check("bem tilted", omega, &b);
-        let a = StepSolver::new(&upright(), &steps(vec![0, 1, 0], 150)).unwrap().solve(omega).unwrap().coefficients().clone();
+        let a = StepSolver::new(&upright(), &steps(vec![0, 1, 0], 150))
+            .unwrap()
+            .solve(omega)
+            .unwrap()
+            .coefficients()
+            .clone();
         check("analytical upright", omega, &a);
     }
     // On the staircase of the tilted barge the gap closes slowly with N (1.5% for |X5| at
     // 1.8 rad/s with N = 100, see docs/bvp2d.md); checked where it is within 1%.
     for omega in [0.3, 1.0] {
-        let a = StepSolver::new(&tilted(), &steps(vec![4, 20, 1], 100)).unwrap().solve(omega).unwrap().coefficients().clone();
+        let a = StepSolver::new(&tilted(), &steps(vec![4, 20, 1], 100))
+            .unwrap()
+            .solve(omega)
+            .unwrap()
+            .coefficients()
+            .clone();
         check("analytical tilted", omega, &a);
     }
 }
@@ -111,16 +171,28 @@ fn haskind_excitation_equals_diffraction_excitation() {
 #[test]
 fn diffraction_conserves_wave_energy() {
     for omega in [0.5, 1.5] {
-        for (name, c) in ["bem", "analytical"].iter().zip(both(&tilted(), omega, 0.25, steps(vec![4, 20, 1], 100))) {
+        for (name, c) in ["bem", "analytical"].iter().zip(both(
+            &tilted(),
+            omega,
+            0.25,
+            steps(vec![4, 20, 1], 100),
+        )) {
             let (r, t) = c.reflection_transmission(G);
-            assert!((r * r + t * t - 1.0).abs() < 0.01, "{name} omega {omega}: R^2 + T^2 = {}", r * r + t * t);
+            assert!(
+                (r * r + t * t - 1.0).abs() < 0.01,
+                "{name} omega {omega}: R^2 + T^2 = {}",
+                r * r + t * t
+            );
         }
     }
 }
 
 #[test]
 fn heave_excitation_tends_to_rho_g_waterline_width() {
-    for (surface, width) in [(upright(), 40.0), (tilted(), tilted().waterline()[1] - tilted().waterline()[0])] {
+    for (surface, width) in [
+        (upright(), 40.0),
+        (tilted(), tilted().waterline()[1] - tilted().waterline()[0]),
+    ] {
         let [b, a] = both(&surface, 0.01, 0.5, steps(vec![4, 20, 1], 30));
         for (name, c) in [("bem", b), ("analytical", a)] {
             let rel = c.excitation[1].norm() / (RHO * G * width);
@@ -131,52 +203,114 @@ fn heave_excitation_tends_to_rho_g_waterline_width() {
 
 #[test]
 fn symmetric_sections_have_no_heave_coupling_and_tilted_barge_has() {
-    for (label, surface, st) in [("upright", upright(), steps(vec![0, 1, 0], 40)), ("triangle", triangle(), steps(vec![10, 10], 40))] {
-        for (name, c) in ["bem", "analytical"].iter().zip(both(&surface, 0.8, 0.5, st.clone())) {
+    for (label, surface, st) in [
+        ("upright", upright(), steps(vec![0, 1, 0], 40)),
+        ("triangle", triangle(), steps(vec![10, 10], 40)),
+    ] {
+        for (name, c) in ["bem", "analytical"]
+            .iter()
+            .zip(both(&surface, 0.8, 0.5, st.clone()))
+        {
             let diag = (0..3).map(|i| c.added_mass[i][i].abs()).fold(0.0, f64::max);
             let dmax = (0..3).map(|i| c.damping[i][i].abs()).fold(0.0, f64::max);
             for (i, j) in [(0, 1), (1, 0), (1, 2), (2, 1)] {
-                assert!(c.added_mass[i][j].abs() <= 1e-6 * diag, "{label} {name} lambda{i}{j} = {}", c.added_mass[i][j]);
-                assert!(c.damping[i][j].abs() <= 1e-6 * dmax, "{label} {name} mu{i}{j} = {}", c.damping[i][j]);
+                assert!(
+                    c.added_mass[i][j].abs() <= 1e-6 * diag,
+                    "{label} {name} lambda{i}{j} = {}",
+                    c.added_mass[i][j]
+                );
+                assert!(
+                    c.damping[i][j].abs() <= 1e-6 * dmax,
+                    "{label} {name} mu{i}{j} = {}",
+                    c.damping[i][j]
+                );
             }
         }
     }
     let [b, a] = both(&tilted(), 0.8, 0.25, steps(vec![4, 20, 1], 40));
     for (i, j) in [(0, 1), (1, 2)] {
         let (sa, _) = scale(&b, i, j);
-        assert!(b.added_mass[i][j].abs() > 1e-2 * sa, "tilted bem lambda{i}{j} = {}", b.added_mass[i][j]);
-        assert_eq!(b.added_mass[i][j].signum(), a.added_mass[i][j].signum(), "tilted lambda{i}{j}: methods disagree in sign");
+        assert!(
+            b.added_mass[i][j].abs() > 1e-2 * sa,
+            "tilted bem lambda{i}{j} = {}",
+            b.added_mass[i][j]
+        );
+        assert_eq!(
+            b.added_mass[i][j].signum(),
+            a.added_mass[i][j].signum(),
+            "tilted lambda{i}{j}: methods disagree in sign"
+        );
     }
 }
 
 #[test]
 fn bem_converges_under_mesh_refinement() {
     let w = upright();
-    let solve = |ds: f64| BemSolver::new(&w, &bem(ds)).unwrap().solve(1.0).unwrap().coefficients().clone();
+    let solve = |ds: f64| {
+        BemSolver::new(&w, &bem(ds))
+            .unwrap()
+            .solve(1.0)
+            .unwrap()
+            .coefficients()
+            .clone()
+    };
     let (c1, c2, c3) = (solve(1.0), solve(0.5), solve(0.25));
-    let reference = StepSolver::new(&w, &steps(vec![0, 1, 0], 150)).unwrap().solve(1.0).unwrap().coefficients().clone();
+    let reference = StepSolver::new(&w, &steps(vec![0, 1, 0], 150))
+        .unwrap()
+        .solve(1.0)
+        .unwrap()
+        .coefficients()
+        .clone();
     let err = |c: &HydroCoefficients| {
-        [(c.added_mass[1][1] - reference.added_mass[1][1]) / reference.added_mass[1][1],
-         (c.damping[2][2] - reference.damping[2][2]) / reference.damping[2][2],
-         (c.excitation[2].norm() - reference.excitation[2].norm()) / reference.excitation[2].norm()]
+        [
+            (c.added_mass[1][1] - reference.added_mass[1][1]) / reference.added_mass[1][1],
+            (c.damping[2][2] - reference.damping[2][2]) / reference.damping[2][2],
+            (c.excitation[2].norm() - reference.excitation[2].norm())
+                / reference.excitation[2].norm(),
+        ]
     };
     let (e1, e2, e3) = (err(&c1), err(&c2), err(&c3));
     for k in 0..3 {
         // Successive differences shrink, and the finest mesh is within 0.5% of the
         // independent analytical value.
-        assert!((e3[k] - e2[k]).abs() < (e2[k] - e1[k]).abs(), "quantity {k}: errors {:.2e} {:.2e} {:.2e}", e1[k], e2[k], e3[k]);
-        assert!(e3[k].abs() < 0.005, "quantity {k}: errors {:.2e} {:.2e} {:.2e}", e1[k], e2[k], e3[k]);
+        assert!(
+            (e3[k] - e2[k]).abs() < (e2[k] - e1[k]).abs(),
+            "quantity {k}: errors {:.2e} {:.2e} {:.2e}",
+            e1[k],
+            e2[k],
+            e3[k]
+        );
+        assert!(
+            e3[k].abs() < 0.005,
+            "quantity {k}: errors {:.2e} {:.2e} {:.2e}",
+            e1[k],
+            e2[k],
+            e3[k]
+        );
     }
 }
 
 #[test]
 fn analytical_surge_pitch_coupling_needs_more_than_thirty_modes() {
     let w = upright();
-    let l15 = |n: usize| StepSolver::new(&w, &steps(vec![0, 1, 0], n)).unwrap().solve(1.0).unwrap().coefficients().added_mass[0][2];
+    let l15 = |n: usize| {
+        StepSolver::new(&w, &steps(vec![0, 1, 0], n))
+            .unwrap()
+            .solve(1.0)
+            .unwrap()
+            .coefficients()
+            .added_mass[0][2]
+    };
     let (l30, l100, l200) = (l15(30), l15(100), l15(200));
     // The corner singularities make the eigenfunction series converge slowly.
-    assert!((l30 - l200).abs() > 0.2 * l200.abs(), "N=30: {l30}, N=200: {l200}");
-    assert!((l100 - l200).abs() < 0.1 * l200.abs(), "N=100: {l100}, N=200: {l200}");
+    assert!(
+        (l30 - l200).abs() > 0.2 * l200.abs(),
+        "N=30: {l30}, N=200: {l200}"
+    );
+    assert!(
+        (l100 - l200).abs() < 0.1 * l200.abs(),
+        "N=100: {l100}, N=200: {l200}"
+    );
 }
 
 #[test]
@@ -191,14 +325,36 @@ fn upright_barge_bem_and_analytical_agree_within_two_percent() {
         for (i, j) in [(0, 0), (1, 1), (2, 2), (0, 2)] {
             let (sa, sb) = scale(&ca, i, j);
             // lambda15 and lambda11 change sign/vanish near 1.1-2 rad/s: compare on the diagonal scale.
-            let ra = (ca.added_mass[i][j] - cb.added_mass[i][j]).abs() / if i == j && i > 0 { ca.added_mass[i][j].abs() } else { sa.max(2e4) };
-            let rb = (ca.damping[i][j] - cb.damping[i][j]).abs() / if i == j { ca.damping[i][j].abs() } else { sb };
-            assert!(ra < 0.02, "omega {omega} lambda{i}{j}: an {} bem {}", ca.added_mass[i][j], cb.added_mass[i][j]);
-            assert!(rb < 0.02, "omega {omega} mu{i}{j}: an {} bem {}", ca.damping[i][j], cb.damping[i][j]);
+            let ra = (ca.added_mass[i][j] - cb.added_mass[i][j]).abs()
+                / if i == j && i > 0 {
+                    ca.added_mass[i][j].abs()
+                } else {
+                    sa.max(2e4)
+                };
+            let rb = (ca.damping[i][j] - cb.damping[i][j]).abs()
+                / if i == j { ca.damping[i][j].abs() } else { sb };
+            assert!(
+                ra < 0.02,
+                "omega {omega} lambda{i}{j}: an {} bem {}",
+                ca.added_mass[i][j],
+                cb.added_mass[i][j]
+            );
+            assert!(
+                rb < 0.02,
+                "omega {omega} mu{i}{j}: an {} bem {}",
+                ca.damping[i][j],
+                cb.damping[i][j]
+            );
         }
         for i in 0..3 {
-            let r = (ca.excitation[i].norm() - cb.excitation[i].norm()).abs() / ca.excitation[i].norm();
-            assert!(r < 0.02, "omega {omega} |X{i}|: an {} bem {}", ca.excitation[i].norm(), cb.excitation[i].norm());
+            let r =
+                (ca.excitation[i].norm() - cb.excitation[i].norm()).abs() / ca.excitation[i].norm();
+            assert!(
+                r < 0.02,
+                "omega {omega} |X{i}|: an {} bem {}",
+                ca.excitation[i].norm(),
+                cb.excitation[i].norm()
+            );
         }
     }
 }
@@ -209,7 +365,13 @@ fn sensor_potentials_of_both_methods_agree_in_the_far_field() {
     let sb = BemSolver::new(&w, &bem(0.25)).unwrap();
     let sa = StepSolver::new(&w, &steps(vec![0, 1, 0], 100)).unwrap();
     let (b, a) = (sb.solve(0.8).unwrap(), sa.solve(0.8).unwrap());
-    let points = [(60.0, 0.0), (-80.0, 0.0), (25.0, -2.0), (0.0, -30.0), (30.0, -0.0)];
+    let points = [
+        (60.0, 0.0),
+        (-80.0, 0.0),
+        (25.0, -2.0),
+        (0.0, -30.0),
+        (30.0, -0.0),
+    ];
     let mut typical = [0.0f64; 4];
     for &(x, z) in &points {
         let pa = a.potential(x, z).unwrap();
@@ -222,7 +384,12 @@ fn sensor_potentials_of_both_methods_agree_in_the_far_field() {
         for p in 0..4 {
             // Antisymmetric problems vanish under the centreline: compare on the typical size there.
             let scale = pa[p].norm().max(0.05 * typical[p]);
-            assert!((pa[p] - pb[p]).norm() < 0.02 * scale, "({x}, {z}) problem {p}: an {} bem {}", pa[p], pb[p]);
+            assert!(
+                (pa[p] - pb[p]).norm() < 0.02 * scale,
+                "({x}, {z}) problem {p}: an {} bem {}",
+                pa[p],
+                pb[p]
+            );
         }
     }
 }

@@ -47,22 +47,47 @@ pub struct Convolution {
     history_force: Vector6<f64>,
 }
 
+/// Dot product, the whole cost of the convolution: with AVX2/FMA when the CPU has them
+/// (runtime detection; the portable build targets plain x86-64), else a portable loop.
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
-    let mut acc = [0.0f64; 8];
-    let chunks = n / 8;
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+            // SAFETY: the features the function is compiled for were detected at run time.
+            return unsafe { dot_avx2_fma(&a[..n], &b[..n]) };
+        }
+    }
+    dot_portable(&a[..n], &b[..n])
+}
+
+/// Sixteen independent accumulators let the compiler keep four 4-wide vectors in flight.
+#[inline(always)]
+fn dot_accumulate(a: &[f64], b: &[f64], fused: bool) -> f64 {
+    let n = a.len();
+    let mut acc = [0.0f64; 16];
+    let chunks = n / 16;
     for c in 0..chunks {
-        let (x, y) = (&a[8 * c..8 * c + 8], &b[8 * c..8 * c + 8]);
-        for k in 0..8 {
-            acc[k] += x[k] * y[k];
+        let (x, y) = (&a[16 * c..16 * c + 16], &b[16 * c..16 * c + 16]);
+        for k in 0..16 {
+            acc[k] = if fused { x[k].mul_add(y[k], acc[k]) } else { acc[k] + x[k] * y[k] };
         }
     }
     let mut tail = 0.0;
-    for k in 8 * chunks..n {
+    for k in 16 * chunks..n {
         tail += a[k] * b[k];
     }
     acc.iter().sum::<f64>() + tail
+}
+
+fn dot_portable(a: &[f64], b: &[f64]) -> f64 {
+    dot_accumulate(a, b, false)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn dot_avx2_fma(a: &[f64], b: &[f64]) -> f64 {
+    dot_accumulate(a, b, true)
 }
 
 impl Convolution {
@@ -251,6 +276,15 @@ mod tests {
         assert!(errs[0] < 1e-3, "{errs:?}");
         let order = (errs[0] / errs[1]).log2();
         assert!(order > 1.9, "observed order {order} ({errs:?})");
+    }
+
+    #[test]
+    fn vector_and_portable_dot_products_agree() {
+        let a: Vec<f64> = (0..1003).map(|k| (k as f64 * 0.37).sin()).collect();
+        let b: Vec<f64> = (0..1003).map(|k| (k as f64 * 0.11).cos()).collect();
+        let naive: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+        assert!((dot(&a, &b) - naive).abs() < 1e-12 * 1003.0);
+        assert!((dot_portable(&a, &b) - naive).abs() < 1e-12 * 1003.0);
     }
 
     #[test]

@@ -19,7 +19,7 @@ use crate::kernel::RadiationKernel;
 use crate::kinematics::{ANG_VEL, PlatformDofs, VEL};
 use crate::linear::{add_input_jacobian, linear_load};
 use crate::mooring::{LinearMooringParams, load_channels, read_dofs};
-use crate::statespace::RadiationStateSpace;
+use crate::statespace::{RadiationStateSpace, SparseStateSpace};
 
 /// How the radiation memory force `F_r` is computed.
 #[derive(Clone, Debug)]
@@ -57,7 +57,7 @@ pub struct PlatformHydroParams {
 enum Radiation {
     None,
     Convolution(Box<Convolution>),
-    StateSpace(RadiationStateSpace),
+    StateSpace(RadiationStateSpace, SparseStateSpace),
 }
 
 /// Load components at one evaluation.
@@ -126,7 +126,8 @@ impl PlatformHydro {
             RadiationModel::StateSpace(ss) => {
                 ss.validate()?;
                 states = state_specs(&ss);
-                Radiation::StateSpace(ss)
+                let sparse = ss.sparse();
+                Radiation::StateSpace(ss, sparse)
             }
         };
         let mut channels = load_channels("B1HdS");
@@ -161,7 +162,7 @@ impl PlatformHydro {
         let memory = match &self.radiation {
             Radiation::None => Vector6::zeros(),
             Radiation::Convolution(c) => c.force(&dofs.velocity),
-            Radiation::StateSpace(ss) => ss.force(x),
+            Radiation::StateSpace(_, sparse) => sparse.force(x),
         };
         let radiation = -(self.added_mass_inf * dofs.acceleration) - memory;
         let additional = match &self.additional {
@@ -229,9 +230,9 @@ impl Subsystem for PlatformHydro {
         Ok(())
     }
     fn dynamics(&mut self, state: &StateView, inputs: PortValues, out: fwt_core::DynamicsOut) -> Result<(), SubsystemError> {
-        if let Radiation::StateSpace(ss) = &self.radiation {
+        if let Radiation::StateSpace(_, sparse) = &self.radiation {
             let dofs = read_dofs("platform_motion", inputs.port(0))?;
-            ss.derivative(state.x, &dofs.velocity, out.xdot);
+            sparse.derivative(state.x, &dofs.velocity, out.xdot);
         }
         Ok(())
     }
@@ -246,7 +247,7 @@ impl Subsystem for PlatformHydro {
         match &self.radiation {
             Radiation::None => {}
             Radiation::Convolution(c) => damping += c.current_velocity_gain(),
-            Radiation::StateSpace(ss) => {
+            Radiation::StateSpace(ss, _) => {
                 let n = ss.order();
                 for i in 0..n {
                     for k in 0..n {

@@ -64,6 +64,14 @@ impl RadiationStateSpace {
         Ok(())
     }
 
+    /// The non-zero entries, for fast repeated evaluation (the ERA model is block diagonal).
+    pub fn sparse(&self) -> SparseStateSpace {
+        let nz = |m: &Mat<f64>| -> Vec<Vec<(usize, f64)>> {
+            (0..m.nrows()).map(|i| (0..m.ncols()).filter(|&j| m[(i, j)] != 0.0).map(|j| (j, m[(i, j)])).collect()).collect()
+        };
+        SparseStateSpace { a: nz(&self.a), b: nz(&self.b), c: nz(&self.c) }
+    }
+
     /// `dx/dt = A x + B u`.
     pub fn derivative(&self, x: &[f64], u: &Vector6<f64>, xdot: &mut [f64]) {
         let n = self.order();
@@ -103,6 +111,27 @@ impl RadiationStateSpace {
     pub fn spectral_abscissa(&self) -> Result<f64, HydroError> {
         let ev = self.a.eigenvalues().map_err(|e| HydroError::Numerical { what: "eigenvalues of A".into(), reason: format!("{e:?}") })?;
         Ok(ev.iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max))
+    }
+}
+
+/// Row-wise non-zero entries of `A`, `B`, `C` (see [`RadiationStateSpace::sparse`]).
+#[derive(Clone, Debug, Default)]
+pub struct SparseStateSpace {
+    a: Vec<Vec<(usize, f64)>>,
+    b: Vec<Vec<(usize, f64)>>,
+    c: Vec<Vec<(usize, f64)>>,
+}
+
+impl SparseStateSpace {
+    /// `dx/dt = A x + B u`.
+    pub fn derivative(&self, x: &[f64], u: &Vector6<f64>, xdot: &mut [f64]) {
+        for (i, (ra, rb)) in self.a.iter().zip(&self.b).enumerate() {
+            xdot[i] = ra.iter().map(|&(k, v)| v * x[k]).sum::<f64>() + rb.iter().map(|&(j, v)| v * u[j]).sum::<f64>();
+        }
+    }
+    /// `F_r = C x`.
+    pub fn force(&self, x: &[f64]) -> Vector6<f64> {
+        Vector6::from_fn(|i, _| self.c[i].iter().map(|&(k, v)| v * x[k]).sum())
     }
 }
 

@@ -111,6 +111,7 @@ fn load_dependence_on_velocity_and_acceleration_is_as_declared() {
     let expected_a = -(a_inf * v6(da));
     assert!((yv - y0 - expected_v).norm() <= 1e-9 * expected_v.norm());
     assert!((ya - y0 - expected_a).norm() <= 1e-9 * expected_a.norm());
+    eprintln!("convolved kernel entries: {}", conv.convolution_pairs());
     assert!(conv.convolution_pairs() < 36 && conv.convolution_pairs() >= 6, "{} pairs", conv.convolution_pairs());
     // State space: the velocity does not enter the output directly.
     let mut sshydro = PlatformHydro::new("hydro", params(&b, RadiationModel::StateSpace(ss), None)).unwrap();

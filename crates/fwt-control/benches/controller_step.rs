@@ -12,9 +12,8 @@ fn discon_in() -> PathBuf {
 
 #[divan::bench]
 fn native_rosco_1000_steps(bencher: divan::Bencher) {
-    let path = discon_in();
-    bencher.bench_local(|| {
-        let mut c = Rosco::from_file(&path, 0.0125).expect("DISCON.IN");
+    let fresh = Rosco::from_file(&discon_in(), 0.0125).expect("DISCON.IN");
+    bencher.with_inputs(|| fresh.clone()).bench_local_values(|mut c| {
         let mut u = ControllerInputs {
             generator_speed: 120.0,
             rotor_speed: 120.0 / 97.0,

@@ -14,6 +14,8 @@ use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
 type Res<T> = Result<T, Box<dyn std::error::Error>>;
+/// A named, coloured (t, y) series.
+type Series<'a> = (&'a str, RGBColor, Vec<(f64, f64)>);
 
 fn register_font(root: &Path) -> bool {
     for p in [
@@ -67,7 +69,7 @@ fn panel(
     area: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
     title: &str,
     y_label: &str,
-    series: &[(&str, RGBColor, Vec<(f64, f64)>)],
+    series: &[Series],
 ) -> Res<()> {
     let (mut lo, mut hi, mut t1) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
     for (_, _, s) in series {
@@ -111,7 +113,7 @@ fn panel(
 fn scatter(
     area: &DrawingArea<BitMapBackend, plotters::coord::Shift>,
     title: &str,
-    series: &[(&str, RGBColor, Vec<(f64, f64)>)],
+    series: &[Series],
 ) -> Res<()> {
     let t1 = series
         .iter()

@@ -53,4 +53,6 @@ pub mod subsystem;
 pub mod testdata;
 
 pub use port::{PortKind, PortSpec, PortValues, PortValuesMut, SI_LAYOUT, port_offsets};
-pub use subsystem::{ChannelSpec, DynamicsOut, Jacobians, StateView, Subsystem, SubsystemError, VariableSpec};
+pub use subsystem::{
+    ChannelSpec, DynamicsOut, Jacobians, StateView, Subsystem, SubsystemError, VariableSpec,
+};

@@ -84,7 +84,10 @@ pub struct Loads {
 impl Loads {
     /// Reads one frame from a flat slice of at least [`LOADS_LEN`] values.
     pub fn read(s: &[f64]) -> Self {
-        Loads { force: v3(&s[0..3]), moment: v3(&s[3..6]) }
+        Loads {
+            force: v3(&s[0..3]),
+            moment: v3(&s[3..6]),
+        }
     }
     /// Writes one frame into a flat slice of at least [`LOADS_LEN`] values.
     pub fn write(&self, s: &mut [f64]) {
@@ -93,7 +96,10 @@ impl Loads {
     }
     /// The same loads expressed about another point `p` (`r` is the current point): M_p = M_r + (r - p) x F.
     pub fn shifted(&self, from: &Vector3<f64>, to: &Vector3<f64>) -> Self {
-        Loads { force: self.force, moment: self.moment + (from - to).cross(&self.force) }
+        Loads {
+            force: self.force,
+            moment: self.moment + (from - to).cross(&self.force),
+        }
     }
 }
 
@@ -193,7 +199,10 @@ mod tests {
         let back = RigidMotion::read(&buf);
         assert!((back.orientation.angle_to(&m.orientation)).abs() < 1e-14);
         assert_eq!(back.angular_acceleration, m.angular_acceleration);
-        let l = Loads { force: Vector3::new(1.0, 0.0, 0.0), moment: Vector3::zeros() };
+        let l = Loads {
+            force: Vector3::new(1.0, 0.0, 0.0),
+            moment: Vector3::zeros(),
+        };
         // A force along x applied at z = 10 gives a moment about the origin of +10 about y... with r x F = (0,0,10) x (1,0,0) = (0,10,0).
         let about_origin = l.shifted(&Vector3::new(0.0, 0.0, 10.0), &Vector3::zeros());
         assert!((about_origin.moment - Vector3::new(0.0, 10.0, 0.0)).norm() < 1e-14);

@@ -18,8 +18,18 @@ pub struct VariableSpec {
 
 impl VariableSpec {
     /// A variable with the given name, unit and scales.
-    pub fn new(name: impl Into<String>, unit: impl Into<String>, nominal: f64, residual_nominal: f64) -> Self {
-        VariableSpec { name: name.into(), unit: unit.into(), nominal, residual_nominal }
+    pub fn new(
+        name: impl Into<String>,
+        unit: impl Into<String>,
+        nominal: f64,
+        residual_nominal: f64,
+    ) -> Self {
+        VariableSpec {
+            name: name.into(),
+            unit: unit.into(),
+            nominal,
+            residual_nominal,
+        }
     }
 }
 
@@ -32,7 +42,10 @@ pub struct ChannelSpec {
 
 impl ChannelSpec {
     pub fn new(name: impl Into<String>, unit: impl Into<String>) -> Self {
-        ChannelSpec { name: name.into(), unit: unit.into() }
+        ChannelSpec {
+            name: name.into(),
+            unit: unit.into(),
+        }
     }
 }
 
@@ -182,16 +195,31 @@ pub trait Subsystem: Send {
     }
 
     /// Computes the outputs.
-    fn outputs(&mut self, state: &StateView, inputs: PortValues, outputs: PortValuesMut) -> Result<(), SubsystemError>;
+    fn outputs(
+        &mut self,
+        state: &StateView,
+        inputs: PortValues,
+        outputs: PortValuesMut,
+    ) -> Result<(), SubsystemError>;
 
     /// Computes the residual of the second-order equations and the state derivatives.
-    fn dynamics(&mut self, _state: &StateView, _inputs: PortValues, _out: DynamicsOut) -> Result<(), SubsystemError> {
+    fn dynamics(
+        &mut self,
+        _state: &StateView,
+        _inputs: PortValues,
+        _out: DynamicsOut,
+    ) -> Result<(), SubsystemError> {
         Ok(())
     }
 
     /// Analytic Jacobians; return `Ok(false)` (the default) to let the coordinator use finite
     /// differences.
-    fn jacobians(&mut self, _state: &StateView, _inputs: PortValues, _jac: &mut Jacobians) -> Result<bool, SubsystemError> {
+    fn jacobians(
+        &mut self,
+        _state: &StateView,
+        _inputs: PortValues,
+        _jac: &mut Jacobians,
+    ) -> Result<bool, SubsystemError> {
         Ok(false)
     }
 

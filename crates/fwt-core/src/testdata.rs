@@ -18,7 +18,9 @@ pub fn reference_dir() -> Option<PathBuf> {
         let d = PathBuf::from(d);
         return d.is_dir().then_some(d);
     }
-    shared_dir().map(|s| s.join("reference")).filter(|d| d.is_dir())
+    shared_dir()
+        .map(|s| s.join("reference"))
+        .filter(|d| d.is_dir())
 }
 
 /// A file below the reference folder, or `None` (with a message on stderr naming what is missing)
@@ -27,7 +29,10 @@ pub fn reference_file(relative: &str) -> Option<PathBuf> {
     match reference_dir() {
         Some(d) if d.join(relative).exists() => Some(d.join(relative)),
         Some(d) => {
-            eprintln!("SKIPPED: reference file {} not found", d.join(relative).display());
+            eprintln!(
+                "SKIPPED: reference file {} not found",
+                d.join(relative).display()
+            );
             None
         }
         None => {

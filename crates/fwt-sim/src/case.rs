@@ -20,7 +20,11 @@ pub struct CaseError {
 }
 
 fn err(file: &Path, key: &str, message: impl Into<String>) -> CaseError {
-    CaseError { file: file.to_path_buf(), key: key.to_string(), message: message.into() }
+    CaseError {
+        file: file.to_path_buf(),
+        key: key.to_string(),
+        message: message.into(),
+    }
 }
 
 /// The whole case.
@@ -89,7 +93,12 @@ fn default_iter() -> usize {
 
 impl Default for IntegratorSection {
     fn default() -> Self {
-        IntegratorSection { rho_inf: 0.9, first_order: FirstOrderScheme::Bdf2, tolerance: 1e-6, max_iterations: 20 }
+        IntegratorSection {
+            rho_inf: 0.9,
+            first_order: FirstOrderScheme::Bdf2,
+            tolerance: 1e-6,
+            max_iterations: 20,
+        }
     }
 }
 
@@ -120,7 +129,11 @@ fn default_depth() -> f64 {
 
 impl Default for EnvironmentSection {
     fn default() -> Self {
-        EnvironmentSection { gravity: 9.80665, water_density: 1025.0, water_depth: 200.0 }
+        EnvironmentSection {
+            gravity: 9.80665,
+            water_density: 1025.0,
+            water_depth: 200.0,
+        }
     }
 }
 
@@ -211,10 +224,15 @@ pub struct Case {
 
 /// Applies `dotted.key=value` to a TOML table; the value is parsed as TOML, or taken as a string.
 pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), String> {
-    let (key, value) = assignment.split_once('=').ok_or_else(|| format!("`{assignment}` is not of the form dotted.key=value"))?;
+    let (key, value) = assignment
+        .split_once('=')
+        .ok_or_else(|| format!("`{assignment}` is not of the form dotted.key=value"))?;
     let key = key.trim();
-    let parsed: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {}", value.trim())) {
-        Ok(mut t) => t.remove("v").unwrap_or(toml::Value::String(value.trim().to_string())),
+    let parsed: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {}", value.trim()))
+    {
+        Ok(mut t) => t
+            .remove("v")
+            .unwrap_or(toml::Value::String(value.trim().to_string())),
         Err(_) => toml::Value::String(value.trim().to_string()),
     };
     let parts: Vec<&str> = key.split('.').collect();
@@ -223,19 +241,31 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), S
     }
     let mut t = table;
     for p in &parts[..parts.len() - 1] {
-        let entry = t.entry(p.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        t = entry.as_table_mut().ok_or_else(|| format!("`{key}`: `{p}` is a value, not a table"))?;
+        let entry = t
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        t = entry
+            .as_table_mut()
+            .ok_or_else(|| format!("`{key}`: `{p}` is a value, not a table"))?;
     }
     t.insert(parts[parts.len() - 1].to_string(), parsed);
     Ok(())
 }
 
 fn read_toml(path: &Path) -> Result<toml::Table, CaseError> {
-    let text = std::fs::read_to_string(path).map_err(|e| err(path, "(file)", format!("cannot read: {e}")))?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| err(path, "(file)", format!("cannot read: {e}")))?;
     toml::from_str(&text).map_err(|e| err(path, "(syntax)", e.to_string()))
 }
 
-fn q_si(path: &Path, key: &str, q: &Option<Quantity>, dim: Dimension, unit: &str, default: f64) -> Result<f64, CaseError> {
+fn q_si(
+    path: &Path,
+    key: &str,
+    q: &Option<Quantity>,
+    dim: Dimension,
+    unit: &str,
+    default: f64,
+) -> Result<f64, CaseError> {
     match q {
         None => Ok(default),
         Some(q) => q.to_si(dim, unit).map_err(|m| err(path, key, m)),
@@ -243,11 +273,23 @@ fn q_si(path: &Path, key: &str, q: &Option<Quantity>, dim: Dimension, unit: &str
 }
 
 fn finite(path: &Path, key: &str, v: f64) -> Result<f64, CaseError> {
-    if v.is_finite() { Ok(v) } else { Err(err(path, key, format!("{v} is not a finite number"))) }
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(err(path, key, format!("{v} is not a finite number")))
+    }
 }
 
 fn positive(path: &Path, key: &str, v: f64) -> Result<f64, CaseError> {
-    if v.is_finite() && v > 0.0 { Ok(v) } else { Err(err(path, key, format!("must be a positive number, got {v}"))) }
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(err(
+            path,
+            key,
+            format!("must be a positive number, got {v}"),
+        ))
+    }
 }
 
 /// Deserialises a table into `T`, naming the file and the key of any problem.
@@ -255,7 +297,10 @@ fn typed<T: serde::de::DeserializeOwned>(path: &Path, table: toml::Table) -> Res
     // Re-serialise so that toml's error carries the position and the key of the problem.
     let text = toml::to_string(&table).map_err(|e| err(path, "(internal)", e.to_string()))?;
     toml::from_str(&text).map_err(|e: toml::de::Error| {
-        let key = e.span().map(|s| key_at(&text, s.start)).unwrap_or_else(|| "(case)".into());
+        let key = e
+            .span()
+            .map(|s| key_at(&text, s.start))
+            .unwrap_or_else(|| "(case)".into());
         err(path, &key, e.message().to_string())
     })
 }
@@ -293,24 +338,68 @@ impl Case {
             apply_override(&mut table, o).map_err(|m| err(path, "--set", m))?;
         }
         let file: CaseFile = typed(path, table)?;
-        let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "case".into());
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "case".into());
         let sim = &file.simulation;
-        let duration = positive(path, "simulation.duration", q_si(path, "simulation.duration", &Some(sim.duration.clone()), Dimension::Time, "s", 0.0)?)?;
-        let dt = positive(path, "simulation.dt", q_si(path, "simulation.dt", &sim.dt, Dimension::Time, "s", 0.0125)?)?;
-        let output_dt = positive(path, "simulation.output_dt", q_si(path, "simulation.output_dt", &sim.output_dt, Dimension::Time, "s", dt)?)?;
+        let duration = positive(
+            path,
+            "simulation.duration",
+            q_si(
+                path,
+                "simulation.duration",
+                &Some(sim.duration.clone()),
+                Dimension::Time,
+                "s",
+                0.0,
+            )?,
+        )?;
+        let dt = positive(
+            path,
+            "simulation.dt",
+            q_si(path, "simulation.dt", &sim.dt, Dimension::Time, "s", 0.0125)?,
+        )?;
+        let output_dt = positive(
+            path,
+            "simulation.output_dt",
+            q_si(
+                path,
+                "simulation.output_dt",
+                &sim.output_dt,
+                Dimension::Time,
+                "s",
+                dt,
+            )?,
+        )?;
         let ratio = output_dt / dt;
         if (ratio - ratio.round()).abs() > 1e-9 * ratio || ratio.round() < 1.0 {
-            return Err(err(path, "simulation.output_dt", format!("{output_dt} s is not an integer multiple of simulation.dt = {dt} s")));
+            return Err(err(
+                path,
+                "simulation.output_dt",
+                format!("{output_dt} s is not an integer multiple of simulation.dt = {dt} s"),
+            ));
         }
-        let outputs = sim.outputs.clone().unwrap_or_else(|| vec!["out".into(), "csv".into(), "mcap".into()]);
+        let outputs = sim
+            .outputs
+            .clone()
+            .unwrap_or_else(|| vec!["out".into(), "csv".into(), "mcap".into()]);
         for o in &outputs {
             if !["out", "csv", "mcap"].contains(&o.as_str()) {
-                return Err(err(path, "simulation.outputs", format!("unknown format `{o}`: expected out, csv or mcap")));
+                return Err(err(
+                    path,
+                    "simulation.outputs",
+                    format!("unknown format `{o}`: expected out, csv or mcap"),
+                ));
             }
         }
         let ig = &file.integrator;
         if !(0.0..=1.0).contains(&ig.rho_inf) {
-            return Err(err(path, "integrator.rho_inf", format!("must be in [0, 1], got {}", ig.rho_inf)));
+            return Err(err(
+                path,
+                "integrator.rho_inf",
+                format!("must be in [0, 1], got {}", ig.rho_inf),
+            ));
         }
         positive(path, "integrator.tolerance", ig.tolerance)?;
         let env = &file.environment;
@@ -323,25 +412,47 @@ impl Case {
             q_si(path, "initial.sway", &i.sway, Dimension::Length, "m", 0.0)?,
             q_si(path, "initial.heave", &i.heave, Dimension::Length, "m", 0.0)?,
             q_si(path, "initial.roll", &i.roll, Dimension::Angle, "deg", 0.0)?,
-            q_si(path, "initial.pitch", &i.pitch, Dimension::Angle, "deg", 0.0)?,
+            q_si(
+                path,
+                "initial.pitch",
+                &i.pitch,
+                Dimension::Angle,
+                "deg",
+                0.0,
+            )?,
             q_si(path, "initial.yaw", &i.yaw, Dimension::Angle, "deg", 0.0)?,
         ];
         if initial_q[4].abs() >= 0.5 * std::f64::consts::PI - 1e-6 {
-            return Err(err(path, "initial.pitch", "must be within +-90 deg (the X-Y'-Z'' angles are singular there)"));
+            return Err(err(
+                path,
+                "initial.pitch",
+                "must be within +-90 deg (the X-Y'-Z'' angles are singular there)",
+            ));
         }
         let structure_path = resolve(path, &file.structure.file);
         if !structure_path.is_file() {
-            return Err(err(path, "structure.file", format!("file {} not found", structure_path.display())));
+            return Err(err(
+                path,
+                "structure.file",
+                format!("file {} not found", structure_path.display()),
+            ));
         }
-        let structure: fwt_struct::TurbineMassInput = typed(&structure_path, read_toml(&structure_path)?)?;
-        structure.assemble().map_err(|e| err(&structure_path, &e.field, e.reason))?;
+        let structure: fwt_struct::TurbineMassInput =
+            typed(&structure_path, read_toml(&structure_path)?)?;
+        structure
+            .assemble()
+            .map_err(|e| err(&structure_path, &e.field, e.reason))?;
         if let Some(h) = &file.hydro {
             let root = resolve(path, &h.potential_file);
             for ext in [".1", ".hst"] {
                 let mut p = root.clone().into_os_string();
                 p.push(ext);
                 if !Path::new(&p).is_file() {
-                    return Err(err(path, "hydro.potential_file", format!("file {} not found", Path::new(&p).display())));
+                    return Err(err(
+                        path,
+                        "hydro.potential_file",
+                        format!("file {} not found", Path::new(&p).display()),
+                    ));
                 }
             }
             positive(path, "hydro.displaced_volume", h.displaced_volume)?;
@@ -350,18 +461,48 @@ impl Case {
                 finite(path, "hydro.centre_of_buoyancy_xy", v)?;
             }
             if !["convolution", "state-space", "none"].contains(&h.radiation.as_str()) {
-                return Err(err(path, "hydro.radiation", format!("unknown model `{}`: expected convolution, state-space or none", h.radiation)));
+                return Err(err(
+                    path,
+                    "hydro.radiation",
+                    format!(
+                        "unknown model `{}`: expected convolution, state-space or none",
+                        h.radiation
+                    ),
+                ));
             }
-            q_si(path, "hydro.kernel_t_max", &h.kernel_t_max, Dimension::Time, "s", 60.0).and_then(|v| positive(path, "hydro.kernel_t_max", v))?;
-            q_si(path, "hydro.kernel_dt", &h.kernel_dt, Dimension::Time, "s", dt).and_then(|v| positive(path, "hydro.kernel_dt", v))?;
+            q_si(
+                path,
+                "hydro.kernel_t_max",
+                &h.kernel_t_max,
+                Dimension::Time,
+                "s",
+                60.0,
+            )
+            .and_then(|v| positive(path, "hydro.kernel_t_max", v))?;
+            q_si(
+                path,
+                "hydro.kernel_dt",
+                &h.kernel_dt,
+                Dimension::Time,
+                "s",
+                dt,
+            )
+            .and_then(|v| positive(path, "hydro.kernel_dt", v))?;
             if let Some(f) = &h.state_space_file
                 && !resolve(path, f).is_file()
             {
-                return Err(err(path, "hydro.state_space_file", format!("file {} not found", resolve(path, f).display())));
+                return Err(err(
+                    path,
+                    "hydro.state_space_file",
+                    format!("file {} not found", resolve(path, f).display()),
+                ));
             }
         }
         if let Some(m) = &file.mooring {
-            for (name, rows) in [("mooring.stiffness", &m.stiffness), ("mooring.damping", &m.damping)] {
+            for (name, rows) in [
+                ("mooring.stiffness", &m.stiffness),
+                ("mooring.damping", &m.damping),
+            ] {
                 if rows.iter().flatten().any(|v| !v.is_finite()) {
                     return Err(err(path, name, "has a non-finite entry"));
                 }
@@ -370,7 +511,17 @@ impl Case {
                 return Err(err(path, "mooring.preload", "has a non-finite entry"));
             }
         }
-        Ok(Case { path: path.to_path_buf(), stem, duration, dt, output_every: ratio.round() as u64, outputs, initial_q, structure, file })
+        Ok(Case {
+            path: path.to_path_buf(),
+            stem,
+            duration,
+            dt,
+            output_every: ratio.round() as u64,
+            outputs,
+            initial_q,
+            structure,
+            file,
+        })
     }
 
     /// A path of the case file made absolute relative to the case's folder.
@@ -380,7 +531,11 @@ impl Case {
 }
 
 fn resolve(case: &Path, p: &Path) -> PathBuf {
-    if p.is_absolute() { p.to_path_buf() } else { case.parent().unwrap_or(Path::new(".")).join(p) }
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        case.parent().unwrap_or(Path::new(".")).join(p)
+    }
 }
 
 #[cfg(test)]

@@ -48,7 +48,10 @@ use std::ops::Range;
 
 use faer::Mat;
 use faer::linalg::solvers::{PartialPivLu, Solve};
-use fwt_core::{ChannelSpec, DynamicsOut, PortSpec, PortValues, PortValuesMut, StateView, Subsystem, SubsystemError};
+use fwt_core::{
+    ChannelSpec, DynamicsOut, PortSpec, PortValues, PortValuesMut, StateView, Subsystem,
+    SubsystemError,
+};
 
 /// Which scheme integrates first-order states.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
@@ -78,7 +81,13 @@ pub struct IntegratorSettings {
 
 impl Default for IntegratorSettings {
     fn default() -> Self {
-        IntegratorSettings { dt: 0.0125, rho_inf: 0.9, first_order: FirstOrderScheme::Bdf2, tolerance: 1e-6, max_iterations: 20 }
+        IntegratorSettings {
+            dt: 0.0125,
+            rho_inf: 0.9,
+            first_order: FirstOrderScheme::Bdf2,
+            tolerance: 1e-6,
+            max_iterations: 20,
+        }
     }
 }
 
@@ -90,16 +99,34 @@ pub enum AssemblyError {
     #[error("connection `{connection}`: {reason}")]
     BadEndpoint { connection: String, reason: String },
     #[error("input `{input}` is driven twice: by `{first}` and by `{second}`")]
-    DrivenTwice { input: String, first: String, second: String },
-    #[error("input `{input}` is not driven by any output (connect it, e.g. `connect(\"<subsystem>.<output>\", \"{input}\")`)")]
+    DrivenTwice {
+        input: String,
+        first: String,
+        second: String,
+    },
+    #[error(
+        "input `{input}` is not driven by any output (connect it, e.g. `connect(\"<subsystem>.<output>\", \"{input}\")`)"
+    )]
     NotDriven { input: String },
     #[error("`{from}` ({from_kind}) cannot drive `{to}` ({to_kind}): kinds differ")]
-    KindMismatch { from: String, to: String, from_kind: String, to_kind: String },
+    KindMismatch {
+        from: String,
+        to: String,
+        from_kind: String,
+        to_kind: String,
+    },
     #[error("`{from}` [{from_unit}] cannot drive `{to}` [{to_unit}]: units differ")]
-    UnitMismatch { from: String, to: String, from_unit: String, to_unit: String },
+    UnitMismatch {
+        from: String,
+        to: String,
+        from_unit: String,
+        to_unit: String,
+    },
     #[error("algebraic loop through direct feedthrough between subsystems {0:?}")]
     AlgebraicLoop(Vec<String>),
-    #[error("subsystem `{name}`: sample period {period} s is not a positive integer multiple of the step {dt} s")]
+    #[error(
+        "subsystem `{name}`: sample period {period} s is not a positive integer multiple of the step {dt} s"
+    )]
     SamplePeriod { name: String, period: f64, dt: f64 },
     #[error("integrator settings: {0}")]
     Settings(String),
@@ -108,10 +135,21 @@ pub enum AssemblyError {
 /// An error while stepping.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum StepError {
-    #[error("t = {t:.4} s: Newton did not converge in {iterations} iterations; worst scaled residual {value:.3e} in `{worst}`")]
-    NotConverged { t: f64, iterations: usize, worst: String, value: f64 },
-    #[error("t = {t:.4} s: subsystem `{subsystem}` failed: {source}")]
-    Subsystem { t: f64, subsystem: String, source: SubsystemError },
+    #[error(
+        "t = {t:.4} s: Newton did not converge in {iterations} iterations; worst scaled residual {value:.3e} in `{worst}`"
+    )]
+    NotConverged {
+        t: f64,
+        iterations: usize,
+        worst: String,
+        value: f64,
+    },
+    #[error("t = {t:.4} s: subsystem `{subsystem}` failed: {cause}")]
+    Subsystem {
+        t: f64,
+        subsystem: String,
+        cause: SubsystemError,
+    },
     #[error("t = {t:.4} s: the Newton matrix is singular (check that every coordinate has mass)")]
     Singular { t: f64 },
 }
@@ -156,7 +194,11 @@ impl AssemblyBuilder {
         self
     }
     /// Checks the wiring and builds the coordinator at `t0`.
-    pub fn build(self, settings: IntegratorSettings, t0: f64) -> Result<Coordinator, AssemblyError> {
+    pub fn build(
+        self,
+        settings: IntegratorSettings,
+        t0: f64,
+    ) -> Result<Coordinator, AssemblyError> {
         Coordinator::assemble(self.subsystems, &self.connections, settings, t0)
     }
 }
@@ -189,7 +231,12 @@ impl Alpha {
         let am = (2.0 * rho - 1.0) / (rho + 1.0);
         let af = rho / (rho + 1.0);
         let gamma = 0.5 + af - am;
-        Alpha { am, af, beta: 0.25 * (gamma + 0.5).powi(2), gamma }
+        Alpha {
+            am,
+            af,
+            beta: 0.25 * (gamma + 0.5).powi(2),
+            gamma,
+        }
     }
 }
 
@@ -247,13 +294,21 @@ impl Coordinator {
         t0: f64,
     ) -> Result<Self, AssemblyError> {
         if !(settings.dt.is_finite() && settings.dt > 0.0) {
-            return Err(AssemblyError::Settings(format!("step dt = {} s must be positive", settings.dt)));
+            return Err(AssemblyError::Settings(format!(
+                "step dt = {} s must be positive",
+                settings.dt
+            )));
         }
         if !(0.0..=1.0).contains(&settings.rho_inf) {
-            return Err(AssemblyError::Settings(format!("rho_inf = {} must be in [0, 1]", settings.rho_inf)));
+            return Err(AssemblyError::Settings(format!(
+                "rho_inf = {} must be in [0, 1]",
+                settings.rho_inf
+            )));
         }
         if !(settings.tolerance > 0.0) || settings.max_iterations == 0 {
-            return Err(AssemblyError::Settings("tolerance must be positive and max_iterations at least 1".into()));
+            return Err(AssemblyError::Settings(
+                "tolerance must be positive and max_iterations at least 1".into(),
+            ));
         }
         let mut index = HashMap::new();
         for (i, s) in subsystems.iter().enumerate() {
@@ -272,22 +327,42 @@ impl Coordinator {
                 })?;
                 let &i = index.get(sub).ok_or_else(|| AssemblyError::BadEndpoint {
                     connection: conn.clone(),
-                    reason: format!("no subsystem `{sub}` (have: {})", subsystems.iter().map(|s| s.name()).collect::<Vec<_>>().join(", ")),
-                })?;
-                let ports = if outputs { subsystems[i].output_ports() } else { subsystems[i].input_ports() };
-                let p = ports.iter().position(|p| p.name == port).ok_or_else(|| AssemblyError::BadEndpoint {
-                    connection: conn.clone(),
                     reason: format!(
-                        "`{sub}` has no {} `{port}` (has: {})",
-                        if outputs { "output" } else { "input" },
-                        ports.iter().map(|p| p.name.as_str()).collect::<Vec<_>>().join(", ")
+                        "no subsystem `{sub}` (have: {})",
+                        subsystems
+                            .iter()
+                            .map(|s| s.name())
+                            .collect::<Vec<_>>()
+                            .join(", ")
                     ),
+                })?;
+                let ports = if outputs {
+                    subsystems[i].output_ports()
+                } else {
+                    subsystems[i].input_ports()
+                };
+                let p = ports.iter().position(|p| p.name == port).ok_or_else(|| {
+                    AssemblyError::BadEndpoint {
+                        connection: conn.clone(),
+                        reason: format!(
+                            "`{sub}` has no {} `{port}` (has: {})",
+                            if outputs { "output" } else { "input" },
+                            ports
+                                .iter()
+                                .map(|p| p.name.as_str())
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    }
                 })?;
                 Ok((i, p))
             };
             let (si, sp) = endpoint(from, true)?;
             let (di, dp) = endpoint(to, false)?;
-            let (a, b): (&PortSpec, &PortSpec) = (&subsystems[si].output_ports()[sp], &subsystems[di].input_ports()[dp]);
+            let (a, b): (&PortSpec, &PortSpec) = (
+                &subsystems[si].output_ports()[sp],
+                &subsystems[di].input_ports()[dp],
+            );
             if a.kind != b.kind {
                 return Err(AssemblyError::KindMismatch {
                     from: from.clone(),
@@ -305,14 +380,20 @@ impl Coordinator {
                 });
             }
             if let Some((_, _, first)) = driver.get(&(di, dp)) {
-                return Err(AssemblyError::DrivenTwice { input: to.clone(), first: first.clone(), second: from.clone() });
+                return Err(AssemblyError::DrivenTwice {
+                    input: to.clone(),
+                    first: first.clone(),
+                    second: from.clone(),
+                });
             }
             driver.insert((di, dp), (si, sp, from.clone()));
         }
         for (i, s) in subsystems.iter().enumerate() {
             for (p, spec) in s.input_ports().iter().enumerate() {
                 if !driver.contains_key(&(i, p)) {
-                    return Err(AssemblyError::NotDriven { input: format!("{}.{}", s.name(), spec.name) });
+                    return Err(AssemblyError::NotDriven {
+                        input: format!("{}.{}", s.name(), spec.name),
+                    });
                 }
             }
         }
@@ -321,16 +402,22 @@ impl Coordinator {
         let mut deps: Vec<Vec<usize>> = vec![Vec::new(); n];
         for (&(di, dp), &(si, _, _)) in &driver {
             let s = &subsystems[di];
-            if (0..s.output_ports().len()).any(|o| s.feedthrough(o, dp)) && !deps[di].contains(&si) {
+            if (0..s.output_ports().len()).any(|o| s.feedthrough(o, dp)) && !deps[di].contains(&si)
+            {
                 deps[di].push(si);
             }
         }
         let mut order = Vec::with_capacity(n);
         let mut done = vec![false; n];
         while order.len() < n {
-            let ready: Vec<usize> = (0..n).filter(|&i| !done[i] && deps[i].iter().all(|&j| done[j])).collect();
+            let ready: Vec<usize> = (0..n)
+                .filter(|&i| !done[i] && deps[i].iter().all(|&j| done[j]))
+                .collect();
             if ready.is_empty() {
-                let cycle = (0..n).filter(|&i| !done[i]).map(|i| subsystems[i].name().to_string()).collect();
+                let cycle = (0..n)
+                    .filter(|&i| !done[i])
+                    .map(|i| subsystems[i].name().to_string())
+                    .collect();
                 return Err(AssemblyError::AlgebraicLoop(cycle));
             }
             for i in ready {
@@ -357,7 +444,14 @@ impl Coordinator {
                 .map(|p| {
                     let (si, sp, _) = &driver[&(i, p)];
                     let src_offsets = &y_start[*si];
-                    (0, *si, *sp, *src_offsets, u.start + u_offsets[p], u_offsets[p + 1] - u_offsets[p])
+                    (
+                        0,
+                        *si,
+                        *sp,
+                        *src_offsets,
+                        u.start + u_offsets[p],
+                        u_offsets[p + 1] - u_offsets[p],
+                    )
                 })
                 .collect::<Vec<_>>();
             let q = nq..nq + s.coordinates().len();
@@ -367,7 +461,11 @@ impl Coordinator {
                 Some(p) => {
                     let k = (p / settings.dt).round();
                     if !(p > 0.0) || k < 1.0 || (k * settings.dt - p).abs() > 1e-9 * p {
-                        return Err(AssemblyError::SamplePeriod { name: s.name().to_string(), period: p, dt: settings.dt });
+                        return Err(AssemblyError::SamplePeriod {
+                            name: s.name().to_string(),
+                            period: p,
+                            dt: settings.dt,
+                        });
                     }
                     Some(k as u64)
                 }
@@ -385,27 +483,42 @@ impl Coordinator {
             nq = q.end;
             nx = x.end;
             nu = u.end;
-            nodes.push((s, q, x, u, y, u_offsets, y_offsets, copies, ch, period_ticks));
-        }
-        // Source output offsets need the source's y_offsets, known only now.
-        let y_offsets_all: Vec<Vec<usize>> = nodes.iter().map(|n| n.6.clone()).collect();
-        let nodes: Vec<Node> = nodes
-            .into_iter()
-            .map(|(sub, q, x, u, y, u_offsets, y_offsets, copies, channels, period_ticks)| Node {
-                copies: copies
-                    .into_iter()
-                    .map(|(_, si, sp, ystart, dst, len)| (ystart + y_offsets_all[si][sp], dst, len))
-                    .collect(),
-                sub,
+            nodes.push((
+                s,
                 q,
                 x,
                 u,
                 y,
                 u_offsets,
                 y_offsets,
-                channels,
+                copies,
+                ch,
                 period_ticks,
-            })
+            ));
+        }
+        // Source output offsets need the source's y_offsets, known only now.
+        let y_offsets_all: Vec<Vec<usize>> = nodes.iter().map(|n| n.6.clone()).collect();
+        let nodes: Vec<Node> = nodes
+            .into_iter()
+            .map(
+                |(sub, q, x, u, y, u_offsets, y_offsets, copies, channels, period_ticks)| Node {
+                    copies: copies
+                        .into_iter()
+                        .map(|(_, si, sp, ystart, dst, len)| {
+                            (ystart + y_offsets_all[si][sp], dst, len)
+                        })
+                        .collect(),
+                    sub,
+                    q,
+                    x,
+                    u,
+                    y,
+                    u_offsets,
+                    y_offsets,
+                    channels,
+                    period_ticks,
+                },
+            )
             .collect();
         for node in &nodes {
             for v in node.sub.states() {
@@ -474,7 +587,11 @@ impl Coordinator {
             settings,
         };
         for node in &c.nodes {
-            node.sub.initial_conditions(&mut c.q[node.q.clone()], &mut c.qd[node.q.clone()], &mut c.x[node.x.clone()]);
+            node.sub.initial_conditions(
+                &mut c.q[node.q.clone()],
+                &mut c.qd[node.q.clone()],
+                &mut c.x[node.x.clone()],
+            );
         }
         c.x_prev.clone_from(&c.x);
         Ok(c)
@@ -511,12 +628,20 @@ impl Coordinator {
     /// Values of the flat outputs of subsystem `name`, port `port`, at the last evaluation.
     pub fn output(&self, name: &str, port: &str) -> Option<&[f64]> {
         let node = self.nodes.iter().find(|n| n.sub.name() == name)?;
-        let p = node.sub.output_ports().iter().position(|p| p.name == port)?;
+        let p = node
+            .sub
+            .output_ports()
+            .iter()
+            .position(|p| p.name == port)?;
         Some(&self.y_all[node.y.start + node.y_offsets[p]..node.y.start + node.y_offsets[p + 1]])
     }
 
     fn sub_err(&self, i: usize, t: f64, e: SubsystemError) -> StepError {
-        StepError::Subsystem { t, subsystem: self.nodes[i].sub.name().to_string(), source: e }
+        StepError::Subsystem {
+            t,
+            subsystem: self.nodes[i].sub.name().to_string(),
+            cause: e,
+        }
     }
 
     /// Evaluates all outputs and equations at the trial state held in q_new, qd_new, z.
@@ -558,7 +683,10 @@ impl Coordinator {
                 x: &self.z[nq + node.x.start..nq + node.x.end],
             };
             let u = PortValues::new(&self.u_all[node.u.clone()], &node.u_offsets);
-            let out = DynamicsOut { residual: &mut self.r_q[node.q.clone()], xdot: &mut self.g_x[node.x.clone()] };
+            let out = DynamicsOut {
+                residual: &mut self.r_q[node.q.clone()],
+                xdot: &mut self.g_x[node.x.clone()],
+            };
             if let Err(e) = node.sub.dynamics(&state, u, out) {
                 return Err(self.sub_err(i, t, e));
             }
@@ -573,7 +701,9 @@ impl Coordinator {
             return Err(StepError::Subsystem {
                 t,
                 subsystem: self.names[k].split('.').next().unwrap_or("").to_string(),
-                source: SubsystemError::NonFinite { what: format!("equation of `{}`", self.names[k]) },
+                cause: SubsystemError::NonFinite {
+                    what: format!("equation of `{}`", self.names[k]),
+                },
             });
         }
         Ok(())
@@ -582,16 +712,23 @@ impl Coordinator {
     /// Maps the unknowns z to the trial coordinates and state rates at t_{n+1}.
     fn kinematics_from_unknowns(&mut self, initial: bool) {
         let h = self.settings.dt;
-        let Alpha { am, af, beta, gamma } = self.alpha;
+        let Alpha {
+            am,
+            af,
+            beta,
+            gamma,
+        } = self.alpha;
         if initial {
             self.q_new.clone_from(&self.q);
             self.qd_new.clone_from(&self.qd);
             return;
         }
         for k in 0..self.n_q {
-            let a = ((1.0 - af) * self.z[k] + af * self.qdd[k] - am * self.acc_like[k]) / (1.0 - am);
+            let a =
+                ((1.0 - af) * self.z[k] + af * self.qdd[k] - am * self.acc_like[k]) / (1.0 - am);
             self.a_new[k] = a;
-            self.q_new[k] = self.q[k] + h * self.qd[k] + h * h * ((0.5 - beta) * self.acc_like[k] + beta * a);
+            self.q_new[k] =
+                self.q[k] + h * self.qd[k] + h * h * ((0.5 - beta) * self.acc_like[k] + beta * a);
             self.qd_new[k] = self.qd[k] + h * ((1.0 - gamma) * self.acc_like[k] + gamma * a);
         }
         let nq = self.n_q;
@@ -599,7 +736,9 @@ impl Coordinator {
         for k in 0..self.n_x {
             let xn1 = self.z[nq + k];
             self.xdot_target[k] = match (scheme, self.first_step) {
-                (FirstOrderScheme::Bdf2, false) => (3.0 * xn1 - 4.0 * self.x[k] + self.x_prev[k]) / (2.0 * h),
+                (FirstOrderScheme::Bdf2, false) => {
+                    (3.0 * xn1 - 4.0 * self.x[k] + self.x_prev[k]) / (2.0 * h)
+                }
                 // Backward Euler starts BDF2: L-stable, and its one O(h^2) local error keeps the global order two.
                 (FirstOrderScheme::Bdf2, true) => (xn1 - self.x[k]) / h,
                 (FirstOrderScheme::Trapezoidal, _) => 2.0 * (xn1 - self.x[k]) / h - self.xdot[k],
@@ -611,14 +750,23 @@ impl Coordinator {
     /// `(dq/dq'', dq'/dq'', dx'/dx)`.
     fn unknown_sensitivities(&self, initial: bool) -> (f64, f64, f64) {
         let h = self.settings.dt;
-        let Alpha { am, af, beta, gamma } = self.alpha;
+        let Alpha {
+            am,
+            af,
+            beta,
+            gamma,
+        } = self.alpha;
         let da = (1.0 - af) / (1.0 - am);
         let cx = match (self.settings.first_order, self.first_step) {
             (FirstOrderScheme::Bdf2, false) => 1.5 / h,
             (FirstOrderScheme::Bdf2, true) => 1.0 / h,
             (FirstOrderScheme::Trapezoidal, _) => 2.0 / h,
         };
-        if initial { (0.0, 0.0, cx) } else { (h * h * beta * da, h * gamma * da, cx) }
+        if initial {
+            (0.0, 0.0, cx)
+        } else {
+            (h * h * beta * da, h * gamma * da, cx)
+        }
     }
 
     /// Partial derivatives of node `i` at the current trial point: analytic when the subsystem
@@ -634,36 +782,86 @@ impl Coordinator {
         let x = self.z[nq + node.x.start..nq + node.x.end].to_vec();
         let u = self.u_all[node.u.clone()].to_vec();
         {
-            let state = StateView { t, q: &q, qd: &qd, qdd: &qdd, x: &x };
-            match node.sub.jacobians(&state, PortValues::new(&u, &node.u_offsets), &mut jac) {
+            let state = StateView {
+                t,
+                q: &q,
+                qd: &qd,
+                qdd: &qdd,
+                x: &x,
+            };
+            match node
+                .sub
+                .jacobians(&state, PortValues::new(&u, &node.u_offsets), &mut jac)
+            {
                 Ok(true) => return Ok(jac),
                 Ok(false) => {}
-                Err(e) => return Err(StepError::Subsystem { t, subsystem: node.sub.name().to_string(), source: e }),
+                Err(e) => {
+                    return Err(StepError::Subsystem {
+                        t,
+                        subsystem: node.sub.name().to_string(),
+                        cause: e,
+                    });
+                }
             }
         }
-        let eval = |node: &mut Node, q: &[f64], qd: &[f64], qdd: &[f64], x: &[f64], u: &[f64], y: &mut [f64], r: &mut [f64], g: &mut [f64]| {
+        let eval = |node: &mut Node,
+                    q: &[f64],
+                    qd: &[f64],
+                    qdd: &[f64],
+                    x: &[f64],
+                    u: &[f64],
+                    y: &mut [f64],
+                    r: &mut [f64],
+                    g: &mut [f64]| {
             let state = StateView { t, q, qd, qdd, x };
-            node.sub.outputs(&state, PortValues::new(u, &node.u_offsets), PortValuesMut::new(y, &node.y_offsets))?;
+            node.sub.outputs(
+                &state,
+                PortValues::new(u, &node.u_offsets),
+                PortValuesMut::new(y, &node.y_offsets),
+            )?;
             if n_q + n_x > 0 {
-                node.sub.dynamics(&state, PortValues::new(u, &node.u_offsets), DynamicsOut { residual: r, xdot: g })?;
+                node.sub.dynamics(
+                    &state,
+                    PortValues::new(u, &node.u_offsets),
+                    DynamicsOut {
+                        residual: r,
+                        xdot: g,
+                    },
+                )?;
             }
             Ok::<(), SubsystemError>(())
         };
         let (mut y0, mut r0, mut g0) = (vec![0.0; n_y], vec![0.0; n_q], vec![0.0; n_x]);
         let (mut y1, mut r1, mut g1) = (vec![0.0; n_y], vec![0.0; n_q], vec![0.0; n_x]);
-        let fail = |node: &Node, e| StepError::Subsystem { t, subsystem: node.sub.name().to_string(), source: e };
+        let fail = |node: &Node, e| StepError::Subsystem {
+            t,
+            subsystem: node.sub.name().to_string(),
+            cause: e,
+        };
         eval(node, &q, &qd, &qdd, &x, &u, &mut y0, &mut r0, &mut g0).map_err(|e| fail(node, e))?;
-        let coord_nominal: Vec<f64> = node.sub.coordinates().iter().map(|v| v.nominal.abs().max(1e-12)).collect();
-        let state_nominal: Vec<f64> = node.sub.states().iter().map(|v| v.nominal.abs().max(1e-12)).collect();
+        let coord_nominal: Vec<f64> = node
+            .sub
+            .coordinates()
+            .iter()
+            .map(|v| v.nominal.abs().max(1e-12))
+            .collect();
+        let state_nominal: Vec<f64> = node
+            .sub
+            .states()
+            .iter()
+            .map(|v| v.nominal.abs().max(1e-12))
+            .collect();
         let mut input_nominal = vec![1.0; n_u];
         for (p, spec) in node.sub.input_ports().iter().enumerate() {
-            input_nominal[node.u_offsets[p]..node.u_offsets[p + 1]].fill(spec.nominal.abs().max(1e-12));
+            input_nominal[node.u_offsets[p]..node.u_offsets[p + 1]]
+                .fill(spec.nominal.abs().max(1e-12));
         }
         // which: 0 q, 1 qd, 2 qdd, 3 x, 4 u
         for which in 0..5 {
             let count = [n_q, n_q, n_q, n_x, n_u][which];
             for k in 0..count {
-                let (mut qp, mut qdp, mut qddp, mut xp, mut up) = (q.clone(), qd.clone(), qdd.clone(), x.clone(), u.clone());
+                let (mut qp, mut qdp, mut qddp, mut xp, mut up) =
+                    (q.clone(), qd.clone(), qdd.clone(), x.clone(), u.clone());
                 let target = match which {
                     0 => &mut qp[k],
                     1 => &mut qdp[k],
@@ -678,7 +876,8 @@ impl Coordinator {
                 };
                 let d = 1e-7 * nominal.max(target.abs());
                 *target += d;
-                eval(node, &qp, &qdp, &qddp, &xp, &up, &mut y1, &mut r1, &mut g1).map_err(|e| fail(node, e))?;
+                eval(node, &qp, &qdp, &qddp, &xp, &up, &mut y1, &mut r1, &mut g1)
+                    .map_err(|e| fail(node, e))?;
                 let (ry, rr, rg) = match which {
                     0 => (&mut jac.y_q, &mut jac.r_q, Some(&mut jac.g_q)),
                     1 => (&mut jac.y_qd, &mut jac.r_qd, Some(&mut jac.g_qd)),
@@ -707,12 +906,19 @@ impl Coordinator {
     /// Newton matrix of the scaled residual with respect to the scaled unknowns (only the first
     /// `n_active` unknowns vary), assembled by the chain rule through the port connections from
     /// each subsystem's partial derivatives, and factored.
-    fn refresh_jacobian(&mut self, t: f64, n_active: usize, initial: bool) -> Result<(), StepError> {
+    fn refresh_jacobian(
+        &mut self,
+        t: f64,
+        n_active: usize,
+        initial: bool,
+    ) -> Result<(), StepError> {
         self.stats.jacobians += 1;
         let n = n_active;
         let nq = self.n_q;
         let (cq, cqd, cx) = self.unknown_sensitivities(initial);
-        let blocks: Vec<fwt_core::Jacobians> = (0..self.nodes.len()).map(|i| self.node_jacobians(i, t)).collect::<Result<_, _>>()?;
+        let blocks: Vec<fwt_core::Jacobians> = (0..self.nodes.len())
+            .map(|i| self.node_jacobians(i, t))
+            .collect::<Result<_, _>>()?;
         let ny = self.y_all.len();
         let mut dy = Mat::<f64>::zeros(ny, n);
         let column = |g: usize| (g < n).then_some(g);
@@ -735,7 +941,8 @@ impl Coordinator {
                 let row = node.y.start + a;
                 for k in 0..node.q.len() {
                     if let Some(c) = column(node.q.start + k) {
-                        dy[(row, c)] += jb.y_q[(a, k)] * cq + jb.y_qd[(a, k)] * cqd + jb.y_qdd[(a, k)];
+                        dy[(row, c)] +=
+                            jb.y_q[(a, k)] * cq + jb.y_qd[(a, k)] * cqd + jb.y_qdd[(a, k)];
                     }
                 }
                 for k in 0..node.x.len() {
@@ -758,10 +965,13 @@ impl Coordinator {
             let jb = &blocks[i];
             let du = gather(node, &dy);
             for a in 0..node.q.len() {
-                let Some(row) = column(node.q.start + a) else { continue };
+                let Some(row) = column(node.q.start + a) else {
+                    continue;
+                };
                 for k in 0..node.q.len() {
                     if let Some(c) = column(node.q.start + k) {
-                        jac[(row, c)] += jb.r_q[(a, k)] * cq + jb.r_qd[(a, k)] * cqd + jb.r_qdd[(a, k)];
+                        jac[(row, c)] +=
+                            jb.r_q[(a, k)] * cq + jb.r_qd[(a, k)] * cqd + jb.r_qdd[(a, k)];
                     }
                 }
                 for k in 0..node.x.len() {
@@ -779,7 +989,9 @@ impl Coordinator {
                 }
             }
             for a in 0..node.x.len() {
-                let Some(row) = column(nq + node.x.start + a) else { continue };
+                let Some(row) = column(nq + node.x.start + a) else {
+                    continue;
+                };
                 jac[(row, row)] += cx;
                 for k in 0..node.x.len() {
                     if let Some(c) = column(nq + node.x.start + k) {
@@ -871,13 +1083,19 @@ impl Coordinator {
         let mut last_norm = f64::INFINITY;
         let mut last_increment = f64::INFINITY;
         let mut iterations = 0;
-        if self.lu.as_ref().is_some_and(|lu| lu.U().nrows() != n_active) {
+        if self
+            .lu
+            .as_ref()
+            .is_some_and(|lu| lu.U().nrows() != n_active)
+        {
             self.lu = None;
         }
         loop {
             self.kinematics_from_unknowns(initial);
             self.evaluate(t)?;
-            let r_norm = self.r[..n_active].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let r_norm = self.r[..n_active]
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v.abs()));
             if iterations > 0 && (r_norm <= tol || last_increment <= tol) {
                 return Ok(iterations);
             }
@@ -885,11 +1103,20 @@ impl Coordinator {
                 let (k, v) = self.r[..n_active]
                     .iter()
                     .enumerate()
-                    .fold((0, 0.0f64), |(bk, bv), (k, v)| if v.abs() > bv { (k, v.abs()) } else { (bk, bv) });
-                return Err(StepError::NotConverged { t, iterations, worst: self.names[k].clone(), value: v });
+                    .fold((0, 0.0f64), |(bk, bv), (k, v)| {
+                        if v.abs() > bv { (k, v.abs()) } else { (bk, bv) }
+                    });
+                return Err(StepError::NotConverged {
+                    t,
+                    iterations,
+                    worst: self.names[k].clone(),
+                    value: v,
+                });
             }
             // A stale Jacobian that contracts poorly is refreshed once per step.
-            if self.lu.is_none() || (!fresh && iterations > 0 && (r_norm > 0.25 * last_norm || iterations >= 3)) {
+            if self.lu.is_none()
+                || (!fresh && iterations > 0 && (r_norm > 0.25 * last_norm || iterations >= 3))
+            {
                 self.refresh_jacobian(t, n_active, initial)?;
                 fresh = true;
             }
@@ -1016,7 +1243,8 @@ impl Coordinator {
                 x: &self.x[node.x.clone()],
             };
             let u = PortValues::new(&self.u_all[node.u.clone()], &node.u_offsets);
-            node.sub.write_channels(&state, u, &mut values[node.channels.clone()]);
+            node.sub
+                .write_channels(&state, u, &mut values[node.channels.clone()]);
         }
     }
 }

@@ -42,4 +42,6 @@ pub mod quantity;
 pub mod runner;
 pub mod testkit;
 
-pub use coordinator::{AssemblyBuilder, AssemblyError, Coordinator, FirstOrderScheme, IntegratorSettings, StepError};
+pub use coordinator::{
+    AssemblyBuilder, AssemblyError, Coordinator, FirstOrderScheme, IntegratorSettings, StepError,
+};

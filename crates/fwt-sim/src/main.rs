@@ -4,7 +4,11 @@ mod cmd;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser, Debug)]
-#[command(name = "fwt-sim", version, about = "Coupled aero-hydro-servo-elastic simulation of floating wind turbines")]
+#[command(
+    name = "fwt-sim",
+    version,
+    about = "Coupled aero-hydro-servo-elastic simulation of floating wind turbines"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

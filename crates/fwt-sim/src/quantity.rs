@@ -49,11 +49,18 @@ impl Quantity {
                 let s = s.trim();
                 let split = s.find(|c: char| c.is_whitespace()).unwrap_or(s.len());
                 let (num, unit) = s.split_at(split);
-                let v: f64 = num
-                    .parse()
-                    .map_err(|_| format!("`{s}` is not a number followed by a unit (e.g. \"4 {default_unit}\")"))?;
+                let v: f64 = num.parse().map_err(|_| {
+                    format!("`{s}` is not a number followed by a unit (e.g. \"4 {default_unit}\")")
+                })?;
                 let unit = unit.trim();
-                (v, if unit.is_empty() { default_unit.to_string() } else { unit.to_string() })
+                (
+                    v,
+                    if unit.is_empty() {
+                        default_unit.to_string()
+                    } else {
+                        unit.to_string()
+                    },
+                )
             }
         };
         if !value.is_finite() {
@@ -63,7 +70,11 @@ impl Quantity {
             format!(
                 "unit `{unit}` is not {}: expected one of {}",
                 dim.name(),
-                dim.units().iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+                dim.units()
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", ")
             )
         })?;
         Ok(value * f)
@@ -76,17 +87,41 @@ mod tests {
 
     #[test]
     fn numbers_take_the_default_unit_and_strings_their_own() {
-        assert_eq!(Quantity::Number(4.0).to_si(Dimension::Angle, "rad").unwrap(), 4.0);
-        let d = Quantity::Number(180.0).to_si(Dimension::Angle, "deg").unwrap();
+        assert_eq!(
+            Quantity::Number(4.0)
+                .to_si(Dimension::Angle, "rad")
+                .unwrap(),
+            4.0
+        );
+        let d = Quantity::Number(180.0)
+            .to_si(Dimension::Angle, "deg")
+            .unwrap();
         assert!((d - std::f64::consts::PI).abs() < 1e-15);
-        assert!((Quantity::Text("12.5 ms".into()).to_si(Dimension::Time, "s").unwrap() - 0.0125).abs() < 1e-15);
+        assert!(
+            (Quantity::Text("12.5 ms".into())
+                .to_si(Dimension::Time, "s")
+                .unwrap()
+                - 0.0125)
+                .abs()
+                < 1e-15
+        );
     }
 
     #[test]
     fn wrong_dimension_and_nan_are_refused() {
-        let e = Quantity::Text("4 m".into()).to_si(Dimension::Angle, "deg").unwrap_err();
+        let e = Quantity::Text("4 m".into())
+            .to_si(Dimension::Angle, "deg")
+            .unwrap_err();
         assert!(e.contains("not an angle") && e.contains("deg"), "{e}");
-        assert!(Quantity::Number(f64::NAN).to_si(Dimension::Length, "m").is_err());
-        assert!(Quantity::Text("four deg".into()).to_si(Dimension::Angle, "deg").is_err());
+        assert!(
+            Quantity::Number(f64::NAN)
+                .to_si(Dimension::Length, "m")
+                .is_err()
+        );
+        assert!(
+            Quantity::Text("four deg".into())
+                .to_si(Dimension::Angle, "deg")
+                .is_err()
+        );
     }
 }

@@ -44,7 +44,10 @@ fn matrix6(rows: &[[f64; 6]; 6]) -> Matrix6<f64> {
 pub fn build(case: &Case) -> Result<Coordinator> {
     let f = &case.file;
     let env = &f.environment;
-    let mass = case.structure.assemble().context("assembling the structure")?;
+    let mass = case
+        .structure
+        .assemble()
+        .context("assembling the structure")?;
     let mut loads = Vec::new();
     if f.hydro.is_some() {
         loads.push("hydro_loads");
@@ -52,11 +55,22 @@ pub fn build(case: &Case) -> Result<Coordinator> {
     if f.mooring.is_some() {
         loads.push("mooring_loads");
     }
-    let platform = fwt_struct::RigidBody6::new("platform", mass.total, env.gravity, &loads, case.initial_q, [0.0; 6]);
+    let platform = fwt_struct::RigidBody6::new(
+        "platform",
+        mass.total,
+        env.gravity,
+        &loads,
+        case.initial_q,
+        [0.0; 6],
+    );
     let mut b = AssemblyBuilder::new();
     b.add(Box::new(platform));
     if let Some(h) = &f.hydro {
-        let dims = Dimensions { rho: env.water_density, g: env.gravity, ulen: h.wamit_ulen };
+        let dims = Dimensions {
+            rho: env.water_density,
+            g: env.gravity,
+            ulen: h.wamit_ulen,
+        };
         let root = case.resolve(&h.potential_file);
         let with = |ext: &str| {
             let mut s = root.clone().into_os_string();
@@ -65,29 +79,56 @@ pub fn build(case: &Case) -> Result<Coordinator> {
         };
         let rad = read_wamit1(with(".1"), &dims)?;
         let hst = read_hst(with(".hst"), &dims)?;
-        let a_inf = rad
-            .added_mass_inf
-            .with_context(|| format!("{}: no infinite-frequency (PER = 0) added mass rows", with(".1").display()))?;
+        let a_inf = rad.added_mass_inf.with_context(|| {
+            format!(
+                "{}: no infinite-frequency (PER = 0) added mass rows",
+                with(".1").display()
+            )
+        })?;
         let kernel_settings = fwt_hydro::kernel::KernelSettings {
-            t_max: h.kernel_t_max.as_ref().map(|q| q.to_si(crate::quantity::Dimension::Time, "s")).transpose().map_err(anyhow::Error::msg)?.unwrap_or(60.0),
-            dt: h.kernel_dt.as_ref().map(|q| q.to_si(crate::quantity::Dimension::Time, "s")).transpose().map_err(anyhow::Error::msg)?.unwrap_or(case.dt),
+            t_max: h
+                .kernel_t_max
+                .as_ref()
+                .map(|q| q.to_si(crate::quantity::Dimension::Time, "s"))
+                .transpose()
+                .map_err(anyhow::Error::msg)?
+                .unwrap_or(60.0),
+            dt: h
+                .kernel_dt
+                .as_ref()
+                .map(|q| q.to_si(crate::quantity::Dimension::Time, "s"))
+                .transpose()
+                .map_err(anyhow::Error::msg)?
+                .unwrap_or(case.dt),
         };
         let radiation = match h.radiation.as_str() {
             "none" => fwt_hydro::platform::RadiationModel::None,
-            "convolution" => fwt_hydro::platform::RadiationModel::Convolution(fwt_hydro::kernel::RadiationKernel::from_damping(&rad, &kernel_settings)?),
+            "convolution" => fwt_hydro::platform::RadiationModel::Convolution(
+                fwt_hydro::kernel::RadiationKernel::from_damping(&rad, &kernel_settings)?,
+            ),
             "state-space" => {
                 let ss = match &h.state_space_file {
                     Some(p) => {
                         let m = fwt_ident::hydrodyn::read_ss(case.resolve(p))?;
-                        fwt_hydro::statespace::RadiationStateSpace { a: m.a, b: m.b, c: m.c }
+                        fwt_hydro::statespace::RadiationStateSpace {
+                            a: m.a,
+                            b: m.b,
+                            c: m.c,
+                        }
                     }
                     None => {
-                        let kernel = fwt_hydro::kernel::RadiationKernel::from_damping(&rad, &kernel_settings)?;
+                        let kernel = fwt_hydro::kernel::RadiationKernel::from_damping(
+                            &rad,
+                            &kernel_settings,
+                        )?;
                         let settings = fwt_hydro::statespace::EraSettings {
                             order: h.state_space_order.unwrap_or(30),
                             ..Default::default()
                         };
-                        fwt_hydro::statespace::RadiationStateSpace::from_kernel_era(&kernel, &settings)?.0
+                        fwt_hydro::statespace::RadiationStateSpace::from_kernel_era(
+                            &kernel, &settings,
+                        )?
+                        .0
                     }
                 };
                 fwt_hydro::platform::RadiationModel::StateSpace(ss)
@@ -104,7 +145,9 @@ pub fn build(case: &Case) -> Result<Coordinator> {
             radiation,
             additional: None,
         };
-        b.add(Box::new(fwt_hydro::platform::PlatformHydro::new("hydro", params)?));
+        b.add(Box::new(fwt_hydro::platform::PlatformHydro::new(
+            "hydro", params,
+        )?));
         b.connect("platform.platform_motion", "hydro.platform_motion");
         b.connect("hydro.hydro_loads", "platform.hydro_loads");
     }
@@ -114,7 +157,9 @@ pub fn build(case: &Case) -> Result<Coordinator> {
             stiffness: matrix6(&m.stiffness),
             damping: matrix6(&m.damping),
         };
-        b.add(Box::new(fwt_hydro::mooring::LinearMooring::new("mooring", params)?));
+        b.add(Box::new(fwt_hydro::mooring::LinearMooring::new(
+            "mooring", params,
+        )?));
         b.connect("platform.platform_motion", "mooring.platform_motion");
         b.connect("mooring.mooring_loads", "platform.mooring_loads");
     }
@@ -162,12 +207,19 @@ impl OutputSink for MemorySink {
 
 /// Runs a checked case, writing `out_dir/<stem>.<format>`. Results up to a failure are kept.
 pub fn run(case: &Case, out_dir: &Path, progress: bool) -> Result<RunSummary> {
-    let header = OutHeader::new(if case.file.description.is_empty() { format!("fwt-sim case {}", case.stem) } else { case.file.description.clone() });
+    let header = OutHeader::new(if case.file.description.is_empty() {
+        format!("fwt-sim case {}", case.stem)
+    } else {
+        case.file.description.clone()
+    });
     let formats: Vec<&str> = case.outputs.iter().map(String::as_str).collect();
     let mut sinks = open_sinks(out_dir, &case.stem, &formats, &header)?;
     let mut summary = run_with_sink(case, &mut sinks, progress)
         .with_context(|| format!("results up to the failure are in {}", out_dir.display()))?;
-    summary.files = formats.iter().map(|f| out_dir.join(format!("{}.{f}", case.stem))).collect();
+    summary.files = formats
+        .iter()
+        .map(|f| out_dir.join(format!("{}.{f}", case.stem)))
+        .collect();
     Ok(summary)
 }
 
@@ -175,13 +227,41 @@ pub fn run(case: &Case, out_dir: &Path, progress: bool) -> Result<RunSummary> {
 pub fn run_with_sink(case: &Case, sink: &mut dyn OutputSink, progress: bool) -> Result<RunSummary> {
     let start = Instant::now();
     let mut co = build(case)?;
-    let channels: Vec<ChannelInfo> = co.channels().iter().map(|c| ChannelInfo::new(&c.name, &c.unit, &c.group)).collect();
+    let steps = (case.duration / case.dt).round() as u64;
+    drive(&mut co, sink, steps, case.output_every, progress)?;
+    Ok(RunSummary {
+        simulated_time: co.time(),
+        wall_time: start.elapsed().as_secs_f64(),
+        stats: co.stats(),
+        files: Vec::new(),
+    })
+}
+
+/// Integrates `steps` steps, writing every `output_every`-th state (and the initial one) to
+/// `sink`. The sink is finished, so everything written stays readable, also when a step fails;
+/// the error then says the time reached.
+pub fn drive(
+    co: &mut Coordinator,
+    sink: &mut dyn OutputSink,
+    steps: u64,
+    output_every: u64,
+    progress: bool,
+) -> Result<()> {
+    let channels: Vec<ChannelInfo> = co
+        .channels()
+        .iter()
+        .map(|c| ChannelInfo::new(&c.name, &c.unit, &c.group))
+        .collect();
     sink.begin(&channels)?;
     let mut values = vec![0.0; channels.len()];
-    let steps = (case.duration / case.dt).round() as u64;
     let bar = (progress && std::io::stderr().is_terminal()).then(|| {
         let b = indicatif::ProgressBar::new(steps);
-        b.set_style(indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}% t = {msg} s, eta {eta}").expect("static template"));
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {percent:>3}% t = {msg} s, eta {eta}",
+            )
+            .expect("static template"),
+        );
         b
     });
     let outcome = (|| -> Result<()> {
@@ -190,7 +270,7 @@ pub fn run_with_sink(case: &Case, sink: &mut dyn OutputSink, progress: bool) -> 
         sink.row(co.time(), &values)?;
         for n in 1..=steps {
             co.step()?;
-            if n % case.output_every == 0 {
+            if n % output_every.max(1) == 0 {
                 co.write_channels(&mut values);
                 sink.row(co.time(), &values)?;
             }
@@ -207,7 +287,7 @@ pub fn run_with_sink(case: &Case, sink: &mut dyn OutputSink, progress: bool) -> 
         b.finish_and_clear();
     }
     let finished = sink.finish();
-    outcome.with_context(|| format!("run stopped at t = {:.4} s", co.time()))?;
+    outcome.with_context(|| format!("run stopped after t = {:.4} s", co.time()))?;
     finished?;
-    Ok(RunSummary { simulated_time: co.time(), wall_time: start.elapsed().as_secs_f64(), stats: co.stats(), files: Vec::new() })
+    Ok(())
 }

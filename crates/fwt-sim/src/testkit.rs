@@ -1,7 +1,10 @@
 //! Canonical linear subsystems with known exact solutions, for testing the coordinator and for
 //! downstream crates that want to test their own subsystems in an assembly.
 
-use fwt_core::{DynamicsOut, PortKind, PortSpec, PortValues, PortValuesMut, StateView, Subsystem, SubsystemError, VariableSpec};
+use fwt_core::{
+    DynamicsOut, PortKind, PortSpec, PortValues, PortValuesMut, StateView, Subsystem,
+    SubsystemError, VariableSpec,
+};
 use nalgebra::{DMatrix, DVector};
 
 /// `M q'' + C q' + K q = f_in + B_f u` on `n` coordinates; output `position` (the vector `q`).
@@ -29,11 +32,27 @@ impl LinearSecondOrder {
         with_force_input: bool,
     ) -> Self {
         let n = q0.len();
-        let inputs = if with_force_input { vec![PortSpec::new("force", PortKind::Vector(n), "N")] } else { vec![] };
+        let inputs = if with_force_input {
+            vec![PortSpec::new("force", PortKind::Vector(n), "N")]
+        } else {
+            vec![]
+        };
         let outputs = vec![PortSpec::new("position", PortKind::Vector(n), "m")];
         let kmax = stiffness.iter().fold(1.0f64, |m, v| m.max(v.abs()));
-        let coords = (0..n).map(|i| VariableSpec::new(format!("q{i}"), "m", 1.0, kmax)).collect();
-        LinearSecondOrder { name: name.into(), mass, damping, stiffness, q0, qd0, inputs, outputs, coords }
+        let coords = (0..n)
+            .map(|i| VariableSpec::new(format!("q{i}"), "m", 1.0, kmax))
+            .collect();
+        LinearSecondOrder {
+            name: name.into(),
+            mass,
+            damping,
+            stiffness,
+            q0,
+            qd0,
+            inputs,
+            outputs,
+            coords,
+        }
     }
 }
 
@@ -57,11 +76,21 @@ impl Subsystem for LinearSecondOrder {
     fn feedthrough(&self, _o: usize, _i: usize) -> bool {
         false
     }
-    fn outputs(&mut self, s: &StateView, _u: PortValues, mut y: PortValuesMut) -> Result<(), SubsystemError> {
+    fn outputs(
+        &mut self,
+        s: &StateView,
+        _u: PortValues,
+        mut y: PortValuesMut,
+    ) -> Result<(), SubsystemError> {
         y.port(0).copy_from_slice(s.q);
         Ok(())
     }
-    fn dynamics(&mut self, s: &StateView, u: PortValues, out: DynamicsOut) -> Result<(), SubsystemError> {
+    fn dynamics(
+        &mut self,
+        s: &StateView,
+        u: PortValues,
+        out: DynamicsOut,
+    ) -> Result<(), SubsystemError> {
         let q = DVector::from_column_slice(s.q);
         let qd = DVector::from_column_slice(s.qd);
         let qdd = DVector::from_column_slice(s.qdd);
@@ -100,11 +129,27 @@ impl LinearFirstOrder {
         in_unit: &str,
         out_unit: &str,
     ) -> Self {
-        let inputs = if b.ncols() > 0 { vec![PortSpec::new("u", PortKind::Vector(b.ncols()), in_unit)] } else { vec![] };
+        let inputs = if b.ncols() > 0 {
+            vec![PortSpec::new("u", PortKind::Vector(b.ncols()), in_unit)]
+        } else {
+            vec![]
+        };
         let outputs = vec![PortSpec::new("y", PortKind::Vector(c.nrows()), out_unit)];
         let amax = a.iter().fold(1.0f64, |m, v| m.max(v.abs()));
-        let states = (0..x0.len()).map(|i| VariableSpec::new(format!("x{i}"), "-", 1.0, amax)).collect();
-        LinearFirstOrder { name: name.into(), a, b, c, d, x0, inputs, outputs, states }
+        let states = (0..x0.len())
+            .map(|i| VariableSpec::new(format!("x{i}"), "-", 1.0, amax))
+            .collect();
+        LinearFirstOrder {
+            name: name.into(),
+            a,
+            b,
+            c,
+            d,
+            x0,
+            inputs,
+            outputs,
+            states,
+        }
     }
 }
 
@@ -127,7 +172,12 @@ impl Subsystem for LinearFirstOrder {
     fn feedthrough(&self, _o: usize, _i: usize) -> bool {
         self.d.iter().any(|v| *v != 0.0)
     }
-    fn outputs(&mut self, s: &StateView, u: PortValues, mut y: PortValuesMut) -> Result<(), SubsystemError> {
+    fn outputs(
+        &mut self,
+        s: &StateView,
+        u: PortValues,
+        mut y: PortValuesMut,
+    ) -> Result<(), SubsystemError> {
         let x = DVector::from_column_slice(s.x);
         let mut out = &self.c * x;
         if !self.inputs.is_empty() {
@@ -136,7 +186,12 @@ impl Subsystem for LinearFirstOrder {
         y.port(0).copy_from_slice(out.as_slice());
         Ok(())
     }
-    fn dynamics(&mut self, s: &StateView, u: PortValues, out: DynamicsOut) -> Result<(), SubsystemError> {
+    fn dynamics(
+        &mut self,
+        s: &StateView,
+        u: PortValues,
+        out: DynamicsOut,
+    ) -> Result<(), SubsystemError> {
         let x = DVector::from_column_slice(s.x);
         let mut xdot = &self.a * x;
         if !self.inputs.is_empty() {
@@ -157,7 +212,11 @@ pub struct Constant {
 impl Constant {
     pub fn new(name: &str, value: Vec<f64>, unit: &str) -> Self {
         let outputs = vec![PortSpec::new("value", PortKind::Vector(value.len()), unit)];
-        Constant { name: name.into(), value, outputs }
+        Constant {
+            name: name.into(),
+            value,
+            outputs,
+        }
     }
 }
 
@@ -171,7 +230,12 @@ impl Subsystem for Constant {
     fn output_ports(&self) -> &[PortSpec] {
         &self.outputs
     }
-    fn outputs(&mut self, _s: &StateView, _u: PortValues, mut y: PortValuesMut) -> Result<(), SubsystemError> {
+    fn outputs(
+        &mut self,
+        _s: &StateView,
+        _u: PortValues,
+        mut y: PortValuesMut,
+    ) -> Result<(), SubsystemError> {
         y.port(0).copy_from_slice(&self.value);
         Ok(())
     }

@@ -11,7 +11,11 @@ fn cases_dir() -> PathBuf {
 }
 
 /// A scratch folder with the free-decay case, its structure file and hydro data, edited by `edit`.
-fn scratch(test: &str, edit_case: impl Fn(String) -> String, edit_structure: impl Fn(String) -> String) -> PathBuf {
+fn scratch(
+    test: &str,
+    edit_case: impl Fn(String) -> String,
+    edit_structure: impl Fn(String) -> String,
+) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("fwt-case-errors-{}-{test}", std::process::id()));
     std::fs::create_dir_all(dir.join("hydro")).unwrap();
     for f in ["Barge.1", "Barge.3", "Barge.hst"] {
@@ -28,39 +32,68 @@ fn scratch(test: &str, edit_case: impl Fn(String) -> String, edit_structure: imp
 }
 
 fn check_cli(case: &Path) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_fwt-sim")).arg("check").arg(case).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_fwt-sim"))
+        .arg("check")
+        .arg(case)
+        .output()
+        .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(!out.status.success(), "check accepted a bad case");
-    assert!(!stderr.contains("panicked"), "the binary panicked: {stderr}");
+    assert!(
+        !stderr.contains("panicked"),
+        "the binary panicked: {stderr}"
+    );
     stderr
 }
 
 fn expect_error(case: &Path, file: &str, key: &str, words: &str) {
-    let e = Case::load(case, &[]).err().expect("the case must be refused").to_string();
+    let e = Case::load(case, &[])
+        .err()
+        .expect("the case must be refused")
+        .to_string();
     println!("{e}");
     assert!(e.contains(file), "error does not name the file {file}: {e}");
     assert!(e.contains(key), "error does not name the key {key}: {e}");
     assert!(e.contains(words), "error does not say `{words}`: {e}");
     let cli = check_cli(case);
-    assert!(cli.contains(key) && cli.contains(file), "CLI message: {cli}");
-    assert_eq!(cli.lines().filter(|l| l.starts_with("error")).count(), 1, "one error line: {cli}");
+    assert!(
+        cli.contains(key) && cli.contains(file),
+        "CLI message: {cli}"
+    );
+    assert_eq!(
+        cli.lines().filter(|l| l.starts_with("error")).count(),
+        1,
+        "one error line: {cli}"
+    );
 }
 
 #[test]
 fn missing_file_is_named() {
-    let c = scratch("missing", |s| s.replace("file = \"structure.toml\"", "file = \"nowhere.toml\""), |s| s);
+    let c = scratch(
+        "missing",
+        |s| s.replace("file = \"structure.toml\"", "file = \"nowhere.toml\""),
+        |s| s,
+    );
     expect_error(&c, "case.toml", "structure.file", "nowhere.toml");
 }
 
 #[test]
 fn unknown_key_is_named() {
-    let c = scratch("unknown", |s| s.replace("output_dt = 0.05", "output_dt = 0.05\ndurration = 3.0"), |s| s);
+    let c = scratch(
+        "unknown",
+        |s| s.replace("output_dt = 0.05", "output_dt = 0.05\ndurration = 3.0"),
+        |s| s,
+    );
     expect_error(&c, "case.toml", "simulation", "unknown field `durration`");
 }
 
 #[test]
 fn wrong_unit_is_named() {
-    let c = scratch("unit", |s| s.replace("pitch = 4.0              # deg", "pitch = \"4 m\""), |s| s);
+    let c = scratch(
+        "unit",
+        |s| s.replace("pitch = 4.0              # deg", "pitch = \"4 m\""),
+        |s| s,
+    );
     expect_error(&c, "case.toml", "initial.pitch", "not an angle");
 }
 
@@ -72,15 +105,25 @@ fn nan_is_named() {
 
 #[test]
 fn negative_mass_is_named() {
-    let c = scratch("mass", |s| s, |s| s.replace("mass = 5452000.0", "mass = -5452000.0"));
+    let c = scratch(
+        "mass",
+        |s| s,
+        |s| s.replace("mass = 5452000.0", "mass = -5452000.0"),
+    );
     expect_error(&c, "structure.toml", "platform.mass", "non-negative");
 }
 
 #[test]
 fn override_is_validated_like_the_file() {
     let c = scratch("override", |s| s, |s| s);
-    let e = Case::load(&c, &["initial.pitch=\"4 s\"".into()]).err().unwrap().to_string();
-    assert!(e.contains("initial.pitch") && e.contains("not an angle"), "{e}");
+    let e = Case::load(&c, &["initial.pitch=\"4 s\"".into()])
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("initial.pitch") && e.contains("not an angle"),
+        "{e}"
+    );
     let ok = Case::load(&c, &["initial.pitch=8.59".into()]).unwrap();
     assert!((ok.initial_q[4] - 8.59f64.to_radians()).abs() < 1e-15);
 }

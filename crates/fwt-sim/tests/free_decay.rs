@@ -10,7 +10,9 @@ use fwt_sim::output::read_openfast_out;
 use fwt_sim::runner::{MemorySink, run_with_sink};
 
 fn case_path(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/nrel5mw_itibarge").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../cases/nrel5mw_itibarge")
+        .join(name)
 }
 
 fn simulate(name: &str) -> MemorySink {
@@ -22,7 +24,9 @@ fn simulate(name: &str) -> MemorySink {
 
 #[test]
 fn free_decay_matches_openfast_with_convolution_and_state_space_radiation() {
-    let Some(reference) = reference_file("openfast/free_decay_pitch4/free_decay_pitch4.out") else { return };
+    let Some(reference) = reference_file("openfast/free_decay_pitch4/free_decay_pitch4.out") else {
+        return;
+    };
     if !case_path("hydro/Barge.1").exists() {
         eprintln!("SKIPPED: cases/nrel5mw_itibarge/hydro/Barge.1 missing");
         return;
@@ -33,13 +37,27 @@ fn free_decay_matches_openfast_with_convolution_and_state_space_radiation() {
     let conv = simulate("free_decay_pitch4.toml");
     let ss = simulate("free_decay_pitch4_ss.toml");
     for (label, sim) in [("convolution", &conv), ("state-space", &ss)] {
-        for (ch, tol) in [("PtfmPitch", 0.03), ("PtfmHeave", 0.10), ("PtfmSurge", 0.10)] {
-            let e = nrmse(&sim.time, &sim.channel(ch).unwrap(), rt, r.channel(ch).unwrap(), window).unwrap();
+        for (ch, tol) in [
+            ("PtfmPitch", 0.03),
+            ("PtfmHeave", 0.10),
+            ("PtfmSurge", 0.10),
+        ] {
+            let e = nrmse(
+                &sim.time,
+                &sim.channel(ch).unwrap(),
+                rt,
+                r.channel(ch).unwrap(),
+                window,
+            )
+            .unwrap();
             println!("{label}: {ch} NRMSE vs OpenFAST = {:.3}%", 100.0 * e);
             assert!(e <= tol, "{label}: {ch} NRMSE {e}");
         }
-        let sim_decay = analyse_free_decay(&sim.time, &sim.channel("PtfmPitch").unwrap(), window, 0.05).unwrap();
-        let ref_decay = analyse_free_decay(rt, r.channel("PtfmPitch").unwrap(), window, 0.05).unwrap();
+        let sim_decay =
+            analyse_free_decay(&sim.time, &sim.channel("PtfmPitch").unwrap(), window, 0.05)
+                .unwrap();
+        let ref_decay =
+            analyse_free_decay(rt, r.channel("PtfmPitch").unwrap(), window, 0.05).unwrap();
         let period_error = (sim_decay.damped_period / ref_decay.damped_period - 1.0).abs();
         println!(
             "{label}: pitch period {:.4} s vs {:.4} s ({:.3}%), damping ratio {:.4} vs {:.4}",
@@ -51,8 +69,18 @@ fn free_decay_matches_openfast_with_convolution_and_state_space_radiation() {
         );
         assert!(period_error < 0.01, "{label}: period error {period_error}");
     }
-    let e = nrmse(&ss.time, &ss.channel("PtfmPitch").unwrap(), &conv.time, &conv.channel("PtfmPitch").unwrap(), window).unwrap();
-    println!("state-space vs convolution: PtfmPitch NRMSE = {:.3}%", 100.0 * e);
+    let e = nrmse(
+        &ss.time,
+        &ss.channel("PtfmPitch").unwrap(),
+        &conv.time,
+        &conv.channel("PtfmPitch").unwrap(),
+        window,
+    )
+    .unwrap();
+    println!(
+        "state-space vs convolution: PtfmPitch NRMSE = {:.3}%",
+        100.0 * e
+    );
     assert!(e < 0.01, "state-space vs convolution PtfmPitch NRMSE {e}");
 }
 
@@ -63,7 +91,11 @@ fn hydrostatic_load_at_release_matches_hydrodyn() {
         eprintln!("SKIPPED: cases/nrel5mw_itibarge/hydro/Barge.1 missing");
         return;
     }
-    let mut case = Case::load(&case_path("free_decay_pitch4.toml"), &["simulation.duration=0.05".into()]).unwrap();
+    let mut case = Case::load(
+        &case_path("free_decay_pitch4.toml"),
+        &["simulation.duration=0.05".into()],
+    )
+    .unwrap();
     case.outputs.clear();
     let mut sink = MemorySink::default();
     run_with_sink(&case, &mut sink, false).unwrap();
@@ -79,12 +111,27 @@ fn structure_mass_matches_the_elastodyn_summary() {
     // blade 17536.614 kg with first mass moment 362132.653 kg m about the root, total 6148850.074 kg.
     let case = Case::load(&case_path("free_decay_pitch4.toml"), &[]).unwrap();
     let m = case.structure.assemble().unwrap();
-    assert!((m.tower.mass / 347460.232 - 1.0).abs() < 1e-6, "tower {}", m.tower.mass);
-    assert!((m.blades[0].mass / 17536.614 - 1.0).abs() < 1e-6, "blade {}", m.blades[0].mass);
-    assert!((m.total.mass / 6148850.074 - 1.0).abs() < 1e-6, "total {}", m.total.mass);
+    assert!(
+        (m.tower.mass / 347460.232 - 1.0).abs() < 1e-6,
+        "tower {}",
+        m.tower.mass
+    );
+    assert!(
+        (m.blades[0].mass / 17536.614 - 1.0).abs() < 1e-6,
+        "blade {}",
+        m.blades[0].mass
+    );
+    assert!(
+        (m.total.mass / 6148850.074 - 1.0).abs() < 1e-6,
+        "total {}",
+        m.total.mass
+    );
     let root_to_cm = 362132.653 / 17536.614;
     let apex = m.hub.center_of_mass;
     let along = (m.blades[0].center_of_mass - apex).norm() - 1.5;
-    assert!((along - root_to_cm).abs() < 1e-3, "blade centre of mass {along} m from the root, ElastoDyn {root_to_cm}");
+    assert!(
+        (along - root_to_cm).abs() < 1e-3,
+        "blade centre of mass {along} m from the root, ElastoDyn {root_to_cm}"
+    );
     assert!((apex.z - 90.0).abs() < 1e-3, "hub height {}", apex.z);
 }

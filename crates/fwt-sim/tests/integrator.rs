@@ -11,7 +11,13 @@ fn m(rows: usize, cols: usize, v: &[f64]) -> DMatrix<f64> {
 }
 
 fn settings(dt: f64, rho: f64, scheme: FirstOrderScheme) -> IntegratorSettings {
-    IntegratorSettings { dt, rho_inf: rho, first_order: scheme, tolerance: 1e-10, max_iterations: 20 }
+    IntegratorSettings {
+        dt,
+        rho_inf: rho,
+        first_order: scheme,
+        tolerance: 1e-10,
+        max_iterations: 20,
+    }
 }
 
 fn run_to(c: &mut Coordinator, t_end: f64) {
@@ -32,10 +38,20 @@ fn observed_orders(errors: &[f64]) -> Vec<f64> {
 
 fn damped_oscillator_error(dt: f64, rho: f64) -> f64 {
     let (mass, c, k) = (2.0, 0.4, 8.0);
-    let osc = LinearSecondOrder::new("osc", m(1, 1, &[mass]), m(1, 1, &[c]), m(1, 1, &[k]), vec![1.0], vec![0.5], false);
+    let osc = LinearSecondOrder::new(
+        "osc",
+        m(1, 1, &[mass]),
+        m(1, 1, &[c]),
+        m(1, 1, &[k]),
+        vec![1.0],
+        vec![0.5],
+        false,
+    );
     let mut b = AssemblyBuilder::new();
     b.add(Box::new(osc));
-    let mut co = b.build(settings(dt, rho, FirstOrderScheme::Bdf2), 0.0).unwrap();
+    let mut co = b
+        .build(settings(dt, rho, FirstOrderScheme::Bdf2), 0.0)
+        .unwrap();
     run_to(&mut co, 4.0);
     let a = m(2, 2, &[0.0, 1.0, -k / mass, -c / mass]);
     let ex = exact(&a, &DVector::from_vec(vec![1.0, 0.5]), 4.0);
@@ -46,18 +62,41 @@ fn damped_oscillator_error(dt: f64, rho: f64) -> f64 {
 #[test]
 fn damped_oscillator_is_second_order_for_every_rho() {
     for rho in [1.0, 0.9, 0.5, 0.0] {
-        let errors: Vec<f64> = [0.04, 0.02, 0.01, 0.005].iter().map(|&h| damped_oscillator_error(h, rho)).collect();
+        let errors: Vec<f64> = [0.04, 0.02, 0.01, 0.005]
+            .iter()
+            .map(|&h| damped_oscillator_error(h, rho))
+            .collect();
         let orders = observed_orders(&errors);
-        println!("damped oscillator, rho_inf = {rho}: errors {errors:?}, observed orders {orders:.3?}");
+        println!(
+            "damped oscillator, rho_inf = {rho}: errors {errors:?}, observed orders {orders:.3?}"
+        );
         for p in &orders {
-            assert!((1.9..2.2).contains(p), "rho_inf = {rho}: observed order {p}");
+            assert!(
+                (1.9..2.2).contains(p),
+                "rho_inf = {rho}: observed order {p}"
+            );
         }
     }
 }
 
-fn first_order_error(a: &DMatrix<f64>, x0: &[f64], dt: f64, t_end: f64, scheme: FirstOrderScheme) -> f64 {
+fn first_order_error(
+    a: &DMatrix<f64>,
+    x0: &[f64],
+    dt: f64,
+    t_end: f64,
+    scheme: FirstOrderScheme,
+) -> f64 {
     let n = x0.len();
-    let sys = LinearFirstOrder::new("sys", a.clone(), DMatrix::zeros(n, 0), DMatrix::identity(n, n), DMatrix::zeros(n, 0), x0.to_vec(), "-", "-");
+    let sys = LinearFirstOrder::new(
+        "sys",
+        a.clone(),
+        DMatrix::zeros(n, 0),
+        DMatrix::identity(n, n),
+        DMatrix::zeros(n, 0),
+        x0.to_vec(),
+        "-",
+        "-",
+    );
     let mut b = AssemblyBuilder::new();
     b.add(Box::new(sys));
     let mut co = b.build(settings(dt, 0.9, scheme), 0.0).unwrap();
@@ -72,7 +111,10 @@ fn stiff_linear_system_bdf2_is_second_order_at_steps_beyond_the_stiff_time_scale
     // step resolution; BDF2 damps it and keeps order two on the slow solution.
     let a = m(2, 2, &[-1.0, 0.0, 999.0, -1000.0]);
     let x0 = [1.0, 3.0];
-    let errors: Vec<f64> = [0.016, 0.008, 0.004, 0.002].iter().map(|&h| first_order_error(&a, &x0, h, 2.0, FirstOrderScheme::Bdf2)).collect();
+    let errors: Vec<f64> = [0.016, 0.008, 0.004, 0.002]
+        .iter()
+        .map(|&h| first_order_error(&a, &x0, h, 2.0, FirstOrderScheme::Bdf2))
+        .collect();
     let orders = observed_orders(&errors);
     println!("stiff system, BDF2: errors {errors:?}, observed orders {orders:.3?}");
     for p in &orders {
@@ -88,10 +130,15 @@ fn stiff_problem_at_large_steps_bdf2_damps_the_fast_mode_where_trapezoidal_rings
     let x0 = [1.0, 3.0];
     let bdf = first_order_error(&a, &x0, 0.05, 1.0, FirstOrderScheme::Bdf2);
     let trap = first_order_error(&a, &x0, 0.05, 1.0, FirstOrderScheme::Trapezoidal);
-    println!("stiff system at h = 0.05 s, t = 1 s: BDF2 error {bdf:.3e}, trapezoidal error {trap:.3e}");
+    println!(
+        "stiff system at h = 0.05 s, t = 1 s: BDF2 error {bdf:.3e}, trapezoidal error {trap:.3e}"
+    );
     assert!(bdf < 5e-3, "BDF2 error {bdf}");
     assert!(trap > 20.0 * bdf, "trapezoidal {trap} vs BDF2 {bdf}");
-    assert!(trap < 3.0, "trapezoidal must stay bounded (A-stable): {trap}");
+    assert!(
+        trap < 3.0,
+        "trapezoidal must stay bounded (A-stable): {trap}"
+    );
 }
 
 #[test]
@@ -109,18 +156,32 @@ fn stiff_oscillator_at_large_steps_is_damped_by_generalized_alpha_and_bounded_wi
         );
         let mut b = AssemblyBuilder::new();
         b.add(Box::new(s));
-        let mut c = b.build(settings(0.01, rho, FirstOrderScheme::Bdf2), 0.0).unwrap();
+        let mut c = b
+            .build(settings(0.01, rho, FirstOrderScheme::Bdf2), 0.0)
+            .unwrap();
         run_to(&mut c, 2.0);
         let (q, _, _) = c.coordinates();
         (q[0], q[1])
     };
     let (slow_damped, fast_damped) = osc(0.5);
     let (slow_undamped, fast_undamped) = osc(1.0);
-    println!("stiff oscillator at h*omega = 100 after 2 s: fast mode {fast_damped:.3e} (rho 0.5), {fast_undamped:.3e} (rho 1)");
-    assert!(fast_damped.abs() < 1e-3 * 1e-3, "fast mode not damped: {fast_damped}");
-    assert!(fast_undamped.abs() <= 1.0001e-3, "fast mode grew: {fast_undamped}");
+    println!(
+        "stiff oscillator at h*omega = 100 after 2 s: fast mode {fast_damped:.3e} (rho 0.5), {fast_undamped:.3e} (rho 1)"
+    );
+    assert!(
+        fast_damped.abs() < 1e-3 * 1e-3,
+        "fast mode not damped: {fast_damped}"
+    );
+    assert!(
+        fast_undamped.abs() <= 1.0001e-3,
+        "fast mode grew: {fast_undamped}"
+    );
     for slow in [slow_damped, slow_undamped] {
-        assert!((slow - 2.0f64.cos()).abs() < 1e-3, "slow mode {slow} vs {}", 2.0f64.cos());
+        assert!(
+            (slow - 2.0f64.cos()).abs() < 1e-3,
+            "slow mode {slow} vs {}",
+            2.0f64.cos()
+        );
     }
 }
 
@@ -137,7 +198,16 @@ fn chain_error(dt: f64, scheme: FirstOrderScheme) -> f64 {
     }
     let mut bm = DMatrix::zeros(n, 1);
     bm[(0, 0)] = 1.0 / tau;
-    let chain = LinearFirstOrder::new("chain", a.clone(), bm.clone(), DMatrix::identity(n, n), DMatrix::zeros(n, 1), vec![0.0; n], "-", "-");
+    let chain = LinearFirstOrder::new(
+        "chain",
+        a.clone(),
+        bm.clone(),
+        DMatrix::identity(n, n),
+        DMatrix::zeros(n, 1),
+        vec![0.0; n],
+        "-",
+        "-",
+    );
     let mut b = AssemblyBuilder::new();
     b.add(Box::new(Constant::new("input", vec![1.0], "-")));
     b.add(Box::new(chain));
@@ -160,7 +230,10 @@ fn chain_error(dt: f64, scheme: FirstOrderScheme) -> f64 {
 #[test]
 fn first_order_filter_chain_is_second_order_with_both_schemes() {
     for scheme in [FirstOrderScheme::Bdf2, FirstOrderScheme::Trapezoidal] {
-        let errors: Vec<f64> = [0.04, 0.02, 0.01, 0.005].iter().map(|&h| chain_error(h, scheme)).collect();
+        let errors: Vec<f64> = [0.04, 0.02, 0.01, 0.005]
+            .iter()
+            .map(|&h| chain_error(h, scheme))
+            .collect();
         let orders = observed_orders(&errors);
         println!("filter chain, {scheme:?}: errors {errors:?}, observed orders {orders:.3?}");
         for p in &orders {
@@ -173,8 +246,25 @@ fn coupled_error(dt: f64, scheme: FirstOrderScheme) -> f64 {
     // m q'' + k q = -kc xf,  xf' = (q - xf)/tau: a second-order coordinate and a first-order
     // state coupled both ways through ports.
     let (mass, k, kc, tau) = (1.0, 4.0, 1.5, 0.3);
-    let osc = LinearSecondOrder::new("osc", m(1, 1, &[mass]), m(1, 1, &[0.0]), m(1, 1, &[k]), vec![1.0], vec![0.0], true);
-    let filt = LinearFirstOrder::new("filter", m(1, 1, &[-1.0 / tau]), m(1, 1, &[1.0 / tau]), m(1, 1, &[-kc]), m(1, 1, &[0.0]), vec![0.0], "m", "N");
+    let osc = LinearSecondOrder::new(
+        "osc",
+        m(1, 1, &[mass]),
+        m(1, 1, &[0.0]),
+        m(1, 1, &[k]),
+        vec![1.0],
+        vec![0.0],
+        true,
+    );
+    let filt = LinearFirstOrder::new(
+        "filter",
+        m(1, 1, &[-1.0 / tau]),
+        m(1, 1, &[1.0 / tau]),
+        m(1, 1, &[-kc]),
+        m(1, 1, &[0.0]),
+        vec![0.0],
+        "m",
+        "N",
+    );
     let mut b = AssemblyBuilder::new();
     b.add(Box::new(osc));
     b.add(Box::new(filt));
@@ -182,7 +272,21 @@ fn coupled_error(dt: f64, scheme: FirstOrderScheme) -> f64 {
     b.connect("filter.y", "osc.force");
     let mut co = b.build(settings(dt, 0.8, scheme), 0.0).unwrap();
     run_to(&mut co, 3.0);
-    let a = m(3, 3, &[0.0, 1.0, 0.0, -k / mass, 0.0, -kc / mass, 1.0 / tau, 0.0, -1.0 / tau]);
+    let a = m(
+        3,
+        3,
+        &[
+            0.0,
+            1.0,
+            0.0,
+            -k / mass,
+            0.0,
+            -kc / mass,
+            1.0 / tau,
+            0.0,
+            -1.0 / tau,
+        ],
+    );
     let ex = exact(&a, &DVector::from_vec(vec![1.0, 0.0, 0.0]), 3.0);
     let (q, qd, _) = co.coordinates();
     DVector::from_vec(vec![q[0] - ex[0], qd[0] - ex[1], co.states()[0] - ex[2]]).norm()
@@ -191,9 +295,14 @@ fn coupled_error(dt: f64, scheme: FirstOrderScheme) -> f64 {
 #[test]
 fn coupled_second_and_first_order_system_is_second_order() {
     for scheme in [FirstOrderScheme::Bdf2, FirstOrderScheme::Trapezoidal] {
-        let errors: Vec<f64> = [0.04, 0.02, 0.01, 0.005].iter().map(|&h| coupled_error(h, scheme)).collect();
+        let errors: Vec<f64> = [0.04, 0.02, 0.01, 0.005]
+            .iter()
+            .map(|&h| coupled_error(h, scheme))
+            .collect();
         let orders = observed_orders(&errors);
-        println!("coupled 2nd/1st-order system, {scheme:?}: errors {errors:?}, observed orders {orders:.3?}");
+        println!(
+            "coupled 2nd/1st-order system, {scheme:?}: errors {errors:?}, observed orders {orders:.3?}"
+        );
         for p in &orders {
             assert!((1.85..2.3).contains(p), "{scheme:?}: observed order {p}");
         }
@@ -204,7 +313,15 @@ fn coupled_second_and_first_order_system_is_second_order() {
 fn undamped_scheme_conserves_energy_of_a_linear_system() {
     let mass = m(2, 2, &[2.0, 0.3, 0.3, 1.0]);
     let stiff = m(2, 2, &[50.0, -10.0, -10.0, 30.0]);
-    let osc = LinearSecondOrder::new("osc", mass.clone(), DMatrix::zeros(2, 2), stiff.clone(), vec![0.3, -0.1], vec![0.0, 1.0], false);
+    let osc = LinearSecondOrder::new(
+        "osc",
+        mass.clone(),
+        DMatrix::zeros(2, 2),
+        stiff.clone(),
+        vec![0.3, -0.1],
+        vec![0.0, 1.0],
+        false,
+    );
     let mut b = AssemblyBuilder::new();
     b.add(Box::new(osc));
     // A tight Newton tolerance, so that what is measured is the scheme, not the iteration error.
@@ -223,13 +340,25 @@ fn undamped_scheme_conserves_energy_of_a_linear_system() {
         c.step().unwrap();
         worst = worst.max((energy(&c) - e0).abs() / e0);
     }
-    println!("undamped 2-DoF system, rho_inf = 1, 20000 steps: max relative energy drift {worst:.2e}");
+    println!(
+        "undamped 2-DoF system, rho_inf = 1, 20000 steps: max relative energy drift {worst:.2e}"
+    );
     assert!(worst < 1e-9, "energy drift {worst}");
     // With rho_inf < 1 the scheme dissipates.
-    let osc = LinearSecondOrder::new("osc", mass.clone(), DMatrix::zeros(2, 2), stiff.clone(), vec![0.3, -0.1], vec![0.0, 1.0], false);
+    let osc = LinearSecondOrder::new(
+        "osc",
+        mass.clone(),
+        DMatrix::zeros(2, 2),
+        stiff.clone(),
+        vec![0.3, -0.1],
+        vec![0.0, 1.0],
+        false,
+    );
     let mut b = AssemblyBuilder::new();
     b.add(Box::new(osc));
-    let mut c = b.build(settings(0.05, 0.6, FirstOrderScheme::Bdf2), 0.0).unwrap();
+    let mut c = b
+        .build(settings(0.05, 0.6, FirstOrderScheme::Bdf2), 0.0)
+        .unwrap();
     for _ in 0..2000 {
         c.step().unwrap();
     }
@@ -238,14 +367,33 @@ fn undamped_scheme_conserves_energy_of_a_linear_system() {
 
 #[test]
 fn linear_problems_converge_in_one_newton_iteration_per_step() {
-    let osc = LinearSecondOrder::new("osc", m(1, 1, &[1.0]), m(1, 1, &[0.1]), m(1, 1, &[4.0]), vec![1.0], vec![0.0], true);
-    let filt = LinearFirstOrder::new("filter", m(1, 1, &[-3.0]), m(1, 1, &[3.0]), m(1, 1, &[-1.0]), m(1, 1, &[0.0]), vec![0.0], "m", "N");
+    let osc = LinearSecondOrder::new(
+        "osc",
+        m(1, 1, &[1.0]),
+        m(1, 1, &[0.1]),
+        m(1, 1, &[4.0]),
+        vec![1.0],
+        vec![0.0],
+        true,
+    );
+    let filt = LinearFirstOrder::new(
+        "filter",
+        m(1, 1, &[-3.0]),
+        m(1, 1, &[3.0]),
+        m(1, 1, &[-1.0]),
+        m(1, 1, &[0.0]),
+        vec![0.0],
+        "m",
+        "N",
+    );
     let mut b = AssemblyBuilder::new();
     b.add(Box::new(osc));
     b.add(Box::new(filt));
     b.connect("osc.position", "filter.u");
     b.connect("filter.y", "osc.force");
-    let mut c = b.build(settings(0.01, 0.9, FirstOrderScheme::Bdf2), 0.0).unwrap();
+    let mut c = b
+        .build(settings(0.01, 0.9, FirstOrderScheme::Bdf2), 0.0)
+        .unwrap();
     run_to(&mut c, 1.0);
     let s = c.stats();
     println!("solver work for 100 linear steps: {s:?}");
@@ -256,8 +404,24 @@ fn linear_problems_converge_in_one_newton_iteration_per_step() {
 
 fn two_oscillators() -> AssemblyBuilder {
     let mut b = AssemblyBuilder::new();
-    b.add(Box::new(LinearSecondOrder::new("a", m(1, 1, &[1.0]), m(1, 1, &[0.0]), m(1, 1, &[1.0]), vec![0.0], vec![0.0], true)));
-    b.add(Box::new(LinearSecondOrder::new("b", m(1, 1, &[1.0]), m(1, 1, &[0.0]), m(1, 1, &[1.0]), vec![0.0], vec![0.0], true)));
+    b.add(Box::new(LinearSecondOrder::new(
+        "a",
+        m(1, 1, &[1.0]),
+        m(1, 1, &[0.0]),
+        m(1, 1, &[1.0]),
+        vec![0.0],
+        vec![0.0],
+        true,
+    )));
+    b.add(Box::new(LinearSecondOrder::new(
+        "b",
+        m(1, 1, &[1.0]),
+        m(1, 1, &[0.0]),
+        m(1, 1, &[1.0]),
+        vec![0.0],
+        vec![0.0],
+        true,
+    )));
     b.add(Box::new(Constant::new("f", vec![1.0], "N")));
     b
 }
@@ -266,9 +430,14 @@ fn two_oscillators() -> AssemblyBuilder {
 fn assembly_refuses_bad_wiring_with_both_ends_named() {
     let mut b = two_oscillators();
     b.add(Box::new(Constant::new("f2", vec![2.0], "N")));
-    b.connect("f.value", "a.force").connect("f.value", "b.force").connect("f2.value", "b.force");
+    b.connect("f.value", "a.force")
+        .connect("f.value", "b.force")
+        .connect("f2.value", "b.force");
     let e = b.build(IntegratorSettings::default(), 0.0).err().unwrap();
-    assert!(matches!(&e, AssemblyError::DrivenTwice { input, first, second } if input == "b.force" && first == "f.value" && second == "f2.value"), "{e}");
+    assert!(
+        matches!(&e, AssemblyError::DrivenTwice { input, first, second } if input == "b.force" && first == "f.value" && second == "f2.value"),
+        "{e}"
+    );
     println!("{e}");
 
     let mut b = two_oscillators();
@@ -277,13 +446,18 @@ fn assembly_refuses_bad_wiring_with_both_ends_named() {
     assert!(e.to_string().contains("b.force"), "{e}");
 
     let mut b = two_oscillators();
-    b.connect("a.position", "b.force").connect("f.value", "a.force");
+    b.connect("a.position", "b.force")
+        .connect("f.value", "a.force");
     let e = b.build(IntegratorSettings::default(), 0.0).err().unwrap();
-    assert!(matches!(&e, AssemblyError::UnitMismatch { from, to, .. } if from == "a.position" && to == "b.force"), "{e}");
+    assert!(
+        matches!(&e, AssemblyError::UnitMismatch { from, to, .. } if from == "a.position" && to == "b.force"),
+        "{e}"
+    );
 
     let mut b = two_oscillators();
     b.add(Box::new(Constant::new("g", vec![1.0, 2.0], "N")));
-    b.connect("g.value", "a.force").connect("f.value", "b.force");
+    b.connect("g.value", "a.force")
+        .connect("f.value", "b.force");
     let e = b.build(IntegratorSettings::default(), 0.0).err().unwrap();
     assert!(matches!(&e, AssemblyError::KindMismatch { .. }), "{e}");
     assert!(e.to_string().contains("g.value") && e.to_string().contains("a.force"));
@@ -291,28 +465,50 @@ fn assembly_refuses_bad_wiring_with_both_ends_named() {
     let mut b = two_oscillators();
     b.connect("f.nothing", "a.force");
     let e = b.build(IntegratorSettings::default(), 0.0).err().unwrap();
-    assert!(e.to_string().contains("no output `nothing`") && e.to_string().contains("value"), "{e}");
+    assert!(
+        e.to_string().contains("no output `nothing`") && e.to_string().contains("value"),
+        "{e}"
+    );
 }
 
 #[test]
 fn assembly_refuses_an_algebraic_loop() {
     let ff = |name: &str| {
-        LinearFirstOrder::new(name, m(1, 1, &[-1.0]), m(1, 1, &[1.0]), m(1, 1, &[1.0]), m(1, 1, &[0.5]), vec![0.0], "-", "-")
+        LinearFirstOrder::new(
+            name,
+            m(1, 1, &[-1.0]),
+            m(1, 1, &[1.0]),
+            m(1, 1, &[1.0]),
+            m(1, 1, &[0.5]),
+            vec![0.0],
+            "-",
+            "-",
+        )
     };
     let mut b = AssemblyBuilder::new();
     b.add(Box::new(ff("p")));
     b.add(Box::new(ff("q")));
     b.connect("p.y", "q.u").connect("q.y", "p.u");
     let e = b.build(IntegratorSettings::default(), 0.0).err().unwrap();
-    assert!(matches!(&e, AssemblyError::AlgebraicLoop(names) if names.len() == 2), "{e}");
+    assert!(
+        matches!(&e, AssemblyError::AlgebraicLoop(names) if names.len() == 2),
+        "{e}"
+    );
 }
-
 
 #[test]
 fn chain_rule_newton_matrix_equals_global_finite_differences() {
     // Oscillator and filter coupled both ways, the filter with feedthrough (D != 0), so the
     // chain rule runs through an output that depends on an input.
-    let osc = LinearSecondOrder::new("osc", m(2, 2, &[2.0, 0.1, 0.1, 1.0]), m(2, 2, &[0.3, 0.0, 0.0, 0.1]), m(2, 2, &[5.0, -1.0, -1.0, 3.0]), vec![0.4, -0.2], vec![0.1, 0.3], true);
+    let osc = LinearSecondOrder::new(
+        "osc",
+        m(2, 2, &[2.0, 0.1, 0.1, 1.0]),
+        m(2, 2, &[0.3, 0.0, 0.0, 0.1]),
+        m(2, 2, &[5.0, -1.0, -1.0, 3.0]),
+        vec![0.4, -0.2],
+        vec![0.1, 0.3],
+        true,
+    );
     let filt = LinearFirstOrder::new(
         "filter",
         m(2, 2, &[-2.0, 0.5, 0.0, -4.0]),
@@ -325,14 +521,20 @@ fn chain_rule_newton_matrix_equals_global_finite_differences() {
     );
     let mut b = AssemblyBuilder::new();
     b.add(Box::new(osc)).add(Box::new(filt));
-    b.connect("osc.position", "filter.u").connect("filter.y", "osc.force");
-    let mut c = b.build(settings(0.01, 0.8, FirstOrderScheme::Bdf2), 0.0).unwrap();
+    b.connect("osc.position", "filter.u")
+        .connect("filter.y", "osc.force");
+    let mut c = b
+        .build(settings(0.01, 0.8, FirstOrderScheme::Bdf2), 0.0)
+        .unwrap();
     for _ in 0..3 {
         c.step().unwrap();
     }
     let (chain, fd) = c.newton_matrix_check().unwrap();
     let scale = fd.norm_max();
     let diff = (&chain - &fd).norm_max();
-    println!("Newton matrix: chain rule vs global finite differences, max difference {:.2e} of {scale:.2e}", diff);
+    println!(
+        "Newton matrix: chain rule vs global finite differences, max difference {:.2e} of {scale:.2e}",
+        diff
+    );
     assert!(diff < 1e-5 * scale, "difference {diff} of {scale}");
 }

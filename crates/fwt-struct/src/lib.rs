@@ -45,6 +45,9 @@ pub struct StructError {
 
 impl StructError {
     pub(crate) fn invalid(field: &str, reason: impl Into<String>) -> Self {
-        StructError { field: field.to_string(), reason: reason.into() }
+        StructError {
+            field: field.to_string(),
+            reason: reason.into(),
+        }
     }
 }

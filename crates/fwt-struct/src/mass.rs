@@ -20,12 +20,20 @@ pub struct MassProperties {
 impl MassProperties {
     /// Nothing.
     pub fn zero() -> Self {
-        MassProperties { mass: 0.0, center_of_mass: Vector3::zeros(), inertia_about_cm: Matrix3::zeros() }
+        MassProperties {
+            mass: 0.0,
+            center_of_mass: Vector3::zeros(),
+            inertia_about_cm: Matrix3::zeros(),
+        }
     }
 
     /// A point mass.
     pub fn point(mass: f64, at: Vector3<f64>) -> Self {
-        MassProperties { mass, center_of_mass: at, inertia_about_cm: Matrix3::zeros() }
+        MassProperties {
+            mass,
+            center_of_mass: at,
+            inertia_about_cm: Matrix3::zeros(),
+        }
     }
 
     /// Inertia tensor about another point `p` (parallel-axis theorem).
@@ -41,12 +49,18 @@ impl MassProperties {
             return MassProperties::zero();
         }
         let cm = (self.center_of_mass * self.mass + other.center_of_mass * other.mass) / mass;
-        MassProperties { mass, center_of_mass: cm, inertia_about_cm: self.inertia_about(&cm) + other.inertia_about(&cm) }
+        MassProperties {
+            mass,
+            center_of_mass: cm,
+            inertia_about_cm: self.inertia_about(&cm) + other.inertia_about(&cm),
+        }
     }
 
     /// Sum of many components.
     pub fn sum<'a>(parts: impl IntoIterator<Item = &'a MassProperties>) -> MassProperties {
-        parts.into_iter().fold(MassProperties::zero(), |acc, p| acc.combine(p))
+        parts
+            .into_iter()
+            .fold(MassProperties::zero(), |acc, p| acc.combine(p))
     }
 }
 
@@ -75,13 +89,22 @@ impl LineMass {
     pub fn node_masses(&self, what: &str) -> Result<Vec<(Vector3<f64>, f64)>, StructError> {
         let n = self.station_fraction.len();
         if n < 2 || self.density.len() != n {
-            return Err(StructError::invalid(what, "needs at least two stations with one density each"));
+            return Err(StructError::invalid(
+                what,
+                "needs at least two stations with one density each",
+            ));
         }
         if self.station_fraction.windows(2).any(|w| w[1] <= w[0]) {
-            return Err(StructError::invalid(what, "station fractions must increase strictly"));
+            return Err(StructError::invalid(
+                what,
+                "station fractions must increase strictly",
+            ));
         }
         if let Some(d) = self.density.iter().find(|d| !d.is_finite() || **d < 0.0) {
-            return Err(StructError::invalid(what, format!("mass density {d} kg/m is not a finite non-negative number")));
+            return Err(StructError::invalid(
+                what,
+                format!("mass density {d} kg/m is not a finite non-negative number"),
+            ));
         }
         if self.nodes == 0 {
             return Err(StructError::invalid(what, "needs at least one node"));
@@ -91,7 +114,8 @@ impl LineMass {
         Ok((0..self.nodes)
             .map(|i| {
                 let f = (i as f64 + 0.5) * dr;
-                let rho = interpolate(&self.station_fraction, &self.density, f) * self.density_scale;
+                let rho =
+                    interpolate(&self.station_fraction, &self.density, f) * self.density_scale;
                 (self.start + (self.end - self.start) * f, rho * length * dr)
             })
             .collect())
@@ -101,7 +125,13 @@ impl LineMass {
     /// neglected, as ElastoDyn does for the tower and blade mass).
     pub fn mass_properties(&self, what: &str) -> Result<MassProperties, StructError> {
         let nodes = self.node_masses(what)?;
-        Ok(MassProperties::sum(nodes.iter().map(|(p, m)| MassProperties::point(*m, *p)).collect::<Vec<_>>().iter()))
+        Ok(MassProperties::sum(
+            nodes
+                .iter()
+                .map(|(p, m)| MassProperties::point(*m, *p))
+                .collect::<Vec<_>>()
+                .iter(),
+        ))
     }
 }
 
@@ -143,14 +173,21 @@ mod tests {
     #[test]
     fn combination_is_independent_of_grouping() {
         let a = MassProperties::point(3.0, Vector3::new(1.0, 2.0, 3.0));
-        let b = MassProperties { mass: 2.0, center_of_mass: Vector3::new(-1.0, 0.5, 0.0), inertia_about_cm: Matrix3::from_diagonal(&Vector3::new(1.0, 2.0, 3.0)) };
+        let b = MassProperties {
+            mass: 2.0,
+            center_of_mass: Vector3::new(-1.0, 0.5, 0.0),
+            inertia_about_cm: Matrix3::from_diagonal(&Vector3::new(1.0, 2.0, 3.0)),
+        };
         let c = MassProperties::point(5.0, Vector3::new(0.0, -3.0, 1.0));
         let left = a.combine(&b).combine(&c);
         let right = a.combine(&b.combine(&c));
         assert!((left.mass - right.mass).abs() < 1e-12);
         assert!((left.center_of_mass - right.center_of_mass).norm() < 1e-12);
         assert!((left.inertia_about_cm - right.inertia_about_cm).norm() < 1e-10);
-        let about_origin: Matrix3<f64> = [a, b, c].iter().map(|p| p.inertia_about(&Vector3::zeros())).sum();
+        let about_origin: Matrix3<f64> = [a, b, c]
+            .iter()
+            .map(|p| p.inertia_about(&Vector3::zeros()))
+            .sum();
         assert!((left.inertia_about(&Vector3::zeros()) - about_origin).norm() < 1e-10);
     }
 
@@ -164,7 +201,12 @@ mod tests {
             nodes: 2,
             density_scale: 1.0,
         };
-        assert!(rod.mass_properties("tower").unwrap_err().to_string().contains("tower"));
+        assert!(
+            rod.mass_properties("tower")
+                .unwrap_err()
+                .to_string()
+                .contains("tower")
+        );
         rod.density = vec![1.0];
         assert!(rod.mass_properties("tower").is_err());
     }

@@ -17,7 +17,8 @@
 
 use fwt_core::rigid::{self, Loads, RigidMotion};
 use fwt_core::{
-    ChannelSpec, DynamicsOut, PortSpec, PortValues, PortValuesMut, StateView, Subsystem, SubsystemError, VariableSpec,
+    ChannelSpec, DynamicsOut, PortSpec, PortValues, PortValuesMut, StateView, Subsystem,
+    SubsystemError, VariableSpec,
 };
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
@@ -73,8 +74,19 @@ impl RigidBody6 {
         initial_qd: [f64; 6],
     ) -> Self {
         let m = mass.mass.max(1.0);
-        let inertia = mass.inertia_about(&Vector3::zeros()).diagonal().max().max(1.0);
-        let inputs = load_inputs.iter().map(|n| PortSpec::loads(*n, 1).at("platform reference point").nominal(m * gravity.max(1.0))).collect();
+        let inertia = mass
+            .inertia_about(&Vector3::zeros())
+            .diagonal()
+            .max()
+            .max(1.0);
+        let inputs = load_inputs
+            .iter()
+            .map(|n| {
+                PortSpec::loads(*n, 1)
+                    .at("platform reference point")
+                    .nominal(m * gravity.max(1.0))
+            })
+            .collect();
         let outputs = vec![PortSpec::motion("platform_motion", 1).at("platform reference point")];
         let lin = m * gravity.max(1.0) * 0.01;
         let rot = inertia * 0.01;
@@ -109,7 +121,17 @@ impl RigidBody6 {
         .iter()
         .map(|(n, u)| ChannelSpec::new(*n, *u))
         .collect();
-        RigidBody6 { name: name.into(), mass, gravity, initial_q, initial_qd, inputs, outputs, coords, channels }
+        RigidBody6 {
+            name: name.into(),
+            mass,
+            gravity,
+            initial_q,
+            initial_qd,
+            inputs,
+            outputs,
+            coords,
+            channels,
+        }
     }
 
     /// The body's mass properties.
@@ -139,7 +161,9 @@ impl RigidBody6 {
         let inertia_cm = k.rotation * self.mass.inertia_about_cm * k.rotation.transpose();
         let weight = Vector3::new(0.0, 0.0, -m * self.gravity);
         let force = m * a_cm - loads.force - weight;
-        let moment = k.arm.cross(&(m * a_cm)) + inertia_cm * k.alpha + k.omega.cross(&(inertia_cm * k.omega))
+        let moment = k.arm.cross(&(m * a_cm))
+            + inertia_cm * k.alpha
+            + k.omega.cross(&(inertia_cm * k.omega))
             - loads.moment
             - k.arm.cross(&weight);
         let projected = k.h.transpose() * moment;
@@ -180,16 +204,29 @@ impl Subsystem for RigidBody6 {
         // The motion follows from the coordinates alone; loads act through the residual.
         false
     }
-    fn outputs(&mut self, s: &StateView, _inputs: PortValues, mut outputs: PortValuesMut) -> Result<(), SubsystemError> {
+    fn outputs(
+        &mut self,
+        s: &StateView,
+        _inputs: PortValues,
+        mut outputs: PortValuesMut,
+    ) -> Result<(), SubsystemError> {
         self.motion(s.q, s.qd, s.qdd).write(outputs.port(0));
         Ok(())
     }
-    fn dynamics(&mut self, s: &StateView, inputs: PortValues, out: DynamicsOut) -> Result<(), SubsystemError> {
+    fn dynamics(
+        &mut self,
+        s: &StateView,
+        inputs: PortValues,
+        out: DynamicsOut,
+    ) -> Result<(), SubsystemError> {
         let mut total = Loads::default();
         for i in 0..inputs.len() {
             let l = Loads::read(inputs.port(i));
             if !(l.force.iter().chain(l.moment.iter()).all(|v| v.is_finite())) {
-                return Err(SubsystemError::InvalidInput { port: self.inputs[i].name.clone(), reason: "non-finite load".into() });
+                return Err(SubsystemError::InvalidInput {
+                    port: self.inputs[i].name.clone(),
+                    reason: "non-finite load".into(),
+                });
             }
             total.force += l.force;
             total.moment += l.moment;
@@ -269,9 +306,14 @@ mod tests {
             let (mut qpj, mut qmj) = (q0, q0);
             qpj[j] += eps;
             qmj[j] -= eps;
-            let dtdq = (kinetic_energy(&b, &qpj, &qd0) - kinetic_energy(&b, &qmj, &qd0)) / (2.0 * eps);
+            let dtdq =
+                (kinetic_energy(&b, &qpj, &qd0) - kinetic_energy(&b, &qmj, &qd0)) / (2.0 * eps);
             let lagrange = ddt - dtdq;
-            assert!((lagrange - r[j]).abs() < 1e-3 * (1.0 + r[j].abs()), "coordinate {j}: Lagrange {lagrange} vs residual {}", r[j]);
+            assert!(
+                (lagrange - r[j]).abs() < 1e-3 * (1.0 + r[j].abs()),
+                "coordinate {j}: Lagrange {lagrange} vs residual {}",
+                r[j]
+            );
         }
     }
 
@@ -282,7 +324,10 @@ mod tests {
         let weight = b.mass.mass * 9.81;
         // Carrying the weight at the centre of mass: force +W, moment c x (0,0,W) about the reference point.
         let c = b.mass.center_of_mass;
-        let support = Loads { force: Vector3::new(0.0, 0.0, weight), moment: c.cross(&Vector3::new(0.0, 0.0, weight)) };
+        let support = Loads {
+            force: Vector3::new(0.0, 0.0, weight),
+            moment: c.cross(&Vector3::new(0.0, 0.0, weight)),
+        };
         b.residual(&[0.0; 6], &[0.0; 6], &[0.0; 6], &support, &mut r);
         assert!(r.iter().all(|v| v.abs() < 1e-9), "{r:?}");
         b.residual(&[0.0; 6], &[0.0; 6], &[0.0; 6], &Loads::default(), &mut r);
@@ -302,13 +347,29 @@ mod tests {
     fn motion_output_does_not_depend_on_loads() {
         let mut b = body();
         let q = [0.1, 0.2, 0.3, 0.1, 0.2, 0.3];
-        let state = StateView { t: 0.0, q: &q, qd: &q, qdd: &q, x: &[] };
+        let state = StateView {
+            t: 0.0,
+            q: &q,
+            qd: &q,
+            qdd: &q,
+            x: &[],
+        };
         let offsets_in = [0, 6];
         let offsets_out = [0, 19];
         let mut y1 = [0.0; 19];
         let mut y2 = [0.0; 19];
-        b.outputs(&state, PortValues::new(&[0.0; 6], &offsets_in), PortValuesMut::new(&mut y1, &offsets_out)).unwrap();
-        b.outputs(&state, PortValues::new(&[1e6; 6], &offsets_in), PortValuesMut::new(&mut y2, &offsets_out)).unwrap();
+        b.outputs(
+            &state,
+            PortValues::new(&[0.0; 6], &offsets_in),
+            PortValuesMut::new(&mut y1, &offsets_out),
+        )
+        .unwrap();
+        b.outputs(
+            &state,
+            PortValues::new(&[1e6; 6], &offsets_in),
+            PortValuesMut::new(&mut y2, &offsets_out),
+        )
+        .unwrap();
         assert_eq!(y1, y2);
     }
 }

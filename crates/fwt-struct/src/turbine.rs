@@ -126,7 +126,10 @@ pub struct TurbineMass {
 
 fn check_mass(what: &str, m: f64) -> Result<(), StructError> {
     if !m.is_finite() || m < 0.0 {
-        return Err(StructError::invalid(what, format!("must be a finite non-negative mass, got {m}")));
+        return Err(StructError::invalid(
+            what,
+            format!("must be a finite non-negative mass, got {m}"),
+        ));
     }
     Ok(())
 }
@@ -149,7 +152,10 @@ impl TurbineMassInput {
         check_mass("platform.mass", p.mass)?;
         for (i, v) in p.inertia.iter().enumerate() {
             if !v.is_finite() || *v < 0.0 {
-                return Err(StructError::invalid(&format!("platform.inertia[{i}]"), format!("must be finite and non-negative, got {v}")));
+                return Err(StructError::invalid(
+                    &format!("platform.inertia[{i}]"),
+                    format!("must be finite and non-negative, got {v}"),
+                ));
             }
         }
         let platform = MassProperties {
@@ -159,10 +165,17 @@ impl TurbineMassInput {
         };
         let t = &self.tower;
         if t.top_height <= t.base_height {
-            return Err(StructError::invalid("tower.top_height", "must be above tower.base_height"));
+            return Err(StructError::invalid(
+                "tower.top_height",
+                "must be above tower.base_height",
+            ));
         }
-        let tower = line(&t.distribution, Vector3::new(0.0, 0.0, t.base_height), Vector3::new(0.0, 0.0, t.top_height))
-            .mass_properties("tower.distribution")?;
+        let tower = line(
+            &t.distribution,
+            Vector3::new(0.0, 0.0, t.base_height),
+            Vector3::new(0.0, 0.0, t.top_height),
+        )
+        .mass_properties("tower.distribution")?;
         let top = Vector3::new(0.0, 0.0, t.top_height);
 
         let n = &self.nacelle;
@@ -172,7 +185,10 @@ impl TurbineMassInput {
         let arm2 = n.center_of_mass[0].powi(2) + n.center_of_mass[1].powi(2);
         let own_yaw = n.yaw_inertia - n.mass * arm2;
         if own_yaw < -1e-9 * n.yaw_inertia.abs().max(1.0) {
-            return Err(StructError::invalid("nacelle.yaw_inertia", "is smaller than the mass times the squared distance of its centre of mass to the yaw axis"));
+            return Err(StructError::invalid(
+                "nacelle.yaw_inertia",
+                "is smaller than the mass times the squared distance of its centre of mass to the yaw axis",
+            ));
         }
         let nacelle = MassProperties {
             mass: n.mass,
@@ -187,25 +203,47 @@ impl TurbineMassInput {
             return Err(StructError::invalid("rotor.blades", "must be at least 1"));
         }
         if r.tip_radius <= r.hub_radius || r.hub_radius < 0.0 {
-            return Err(StructError::invalid("rotor.tip_radius", "must exceed rotor.hub_radius >= 0"));
+            return Err(StructError::invalid(
+                "rotor.tip_radius",
+                "must exceed rotor.hub_radius >= 0",
+            ));
         }
         let tilt = r.shaft_tilt_deg.to_radians();
         let shaft = Vector3::new(tilt.cos(), 0.0, tilt.sin());
         let apex = top + Vector3::new(0.0, 0.0, r.twr2shft) + shaft * r.overhang;
         let shaft_inertia = shaft * shaft.transpose() * r.hub_inertia;
-        let hub = MassProperties { mass: r.hub_mass, center_of_mass: apex, inertia_about_cm: shaft_inertia };
+        let hub = MassProperties {
+            mass: r.hub_mass,
+            center_of_mass: apex,
+            inertia_about_cm: shaft_inertia,
+        };
         let up = Vector3::new(-tilt.sin(), 0.0, tilt.cos());
         let cone = r.precone_deg.to_radians();
         let mut blades = Vec::with_capacity(r.blades);
         for k in 0..r.blades {
-            let azimuth = r.azimuth_deg.to_radians() + 2.0 * std::f64::consts::PI * k as f64 / r.blades as f64;
+            let azimuth = r.azimuth_deg.to_radians()
+                + 2.0 * std::f64::consts::PI * k as f64 / r.blades as f64;
             let radial = Rotation3::from_axis_angle(&Unit::new_normalize(shaft), azimuth) * up;
             let axis = radial * cone.cos() + shaft * cone.sin();
-            blades.push(line(&r.blade, apex + axis * r.hub_radius, apex + axis * r.tip_radius).mass_properties("rotor.blade")?);
+            blades.push(
+                line(
+                    &r.blade,
+                    apex + axis * r.hub_radius,
+                    apex + axis * r.tip_radius,
+                )
+                .mass_properties("rotor.blade")?,
+            );
         }
         let mut parts = vec![platform, tower, nacelle, hub];
         parts.extend(blades.iter().copied());
         let total = MassProperties::sum(parts.iter());
-        Ok(TurbineMass { platform, tower, nacelle, hub, blades, total })
+        Ok(TurbineMass {
+            platform,
+            tower,
+            nacelle,
+            hub,
+            blades,
+            total,
+        })
     }
 }

@@ -16,13 +16,25 @@ pub struct Args {
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let mut case = fwt_aero::case::load(&args.case).with_context(|| format!("loading case {}", args.case.display()))?;
-    let series = fwt_aero::driver::run(&mut case.subsystem, &case.driver).map_err(|e| anyhow::anyhow!("aero driver failed: {e}"))?;
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
-    let stem = args.case.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "aero".into());
+    let mut case = fwt_aero::case::load(&args.case)
+        .with_context(|| format!("loading case {}", args.case.display()))?;
+    let series = fwt_aero::driver::run(&mut case.subsystem, &case.driver)
+        .map_err(|e| anyhow::anyhow!("aero driver failed: {e}"))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
+    let stem = args
+        .case
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "aero".into());
     let path = args.out.join(format!("{stem}.out"));
-    let mut writer = OpenFastOutWriter::create(&path, OutHeader::new(case.description.clone()))?.with_flush_interval(1000);
-    let channels: Vec<ChannelInfo> = series.names[1..].iter().zip(&series.units[1..]).map(|(n, u)| ChannelInfo::new(n, u, "aero")).collect();
+    let mut writer = OpenFastOutWriter::create(&path, OutHeader::new(case.description.clone()))?
+        .with_flush_interval(1000);
+    let channels: Vec<ChannelInfo> = series.names[1..]
+        .iter()
+        .zip(&series.units[1..])
+        .map(|(n, u)| ChannelInfo::new(n, u, "aero"))
+        .collect();
     writer.begin(&channels)?;
     for row in &series.rows {
         writer.row(row[0], &row[1..])?;
@@ -30,6 +42,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     writer.finish()?;
     let torque = series.column("RtAeroMxh").unwrap_or_default();
     let mean = torque.iter().sum::<f64>() / torque.len().max(1) as f64;
-    println!("wrote {} ({} rows, {} channels); mean RtAeroMxh {:.4e} N-m", path.display(), series.rows.len(), channels.len(), mean);
+    println!(
+        "wrote {} ({} rows, {} channels); mean RtAeroMxh {:.4e} N-m",
+        path.display(),
+        series.rows.len(),
+        channels.len(),
+        mean
+    );
     Ok(())
 }

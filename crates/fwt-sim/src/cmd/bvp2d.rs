@@ -51,7 +51,12 @@ impl Values {
             Values::List(v) => Ok(v.clone()),
             Values::Range(r) => {
                 if !(r.step > 0.0) || r.stop < r.start {
-                    bail!("`{key}`: expected step > 0 and stop >= start, got start {} stop {} step {}", r.start, r.stop, r.step);
+                    bail!(
+                        "`{key}`: expected step > 0 and stop >= start, got start {} stop {} step {}",
+                        r.start,
+                        r.stop,
+                        r.step
+                    );
                 }
                 let n = ((r.stop - r.start) / r.step + 1e-3).floor() as usize;
                 Ok((0..=n).map(|i| r.start + i as f64 * r.step).collect())
@@ -188,20 +193,53 @@ fn default_steps() -> usize {
 
 fn build_section(spec: &SectionSpec, base: &Path) -> anyhow::Result<Section> {
     Ok(match spec {
-        SectionSpec::Rectangle { width, height, bottom, reference_point } => Section::rectangle(*width, *height, *bottom, *reference_point)?,
-        SectionSpec::RoundedRectangle { width, height, radius, bottom, arc_segments, reference_point } => {
-            Section::rounded_rectangle(*width, *height, *radius, *bottom, *arc_segments, *reference_point)?
-        }
-        SectionSpec::Triangle { width, height, apex, reference_point } => Section::triangle(*width, *height, *apex, *reference_point)?,
-        SectionSpec::Polygon { file, reference_point } => Section::from_file(&base.join(file), *reference_point)?,
+        SectionSpec::Rectangle {
+            width,
+            height,
+            bottom,
+            reference_point,
+        } => Section::rectangle(*width, *height, *bottom, *reference_point)?,
+        SectionSpec::RoundedRectangle {
+            width,
+            height,
+            radius,
+            bottom,
+            arc_segments,
+            reference_point,
+        } => Section::rounded_rectangle(
+            *width,
+            *height,
+            *radius,
+            *bottom,
+            *arc_segments,
+            *reference_point,
+        )?,
+        SectionSpec::Triangle {
+            width,
+            height,
+            apex,
+            reference_point,
+        } => Section::triangle(*width, *height, *apex, *reference_point)?,
+        SectionSpec::Polygon {
+            file,
+            reference_point,
+        } => Section::from_file(&base.join(file), *reference_point)?,
     })
 }
 
 fn poses(spec: &PosesSpec) -> anyhow::Result<Vec<Pose>> {
-    let mut out: Vec<Pose> = spec.list.iter().map(|p| Pose::from_degrees(p[0], p[1], p[2])).collect();
+    let mut out: Vec<Pose> = spec
+        .list
+        .iter()
+        .map(|p| Pose::from_degrees(p[0], p[1], p[2]))
+        .collect();
     if spec.xi1.is_some() || spec.xi3.is_some() || spec.xi5_deg.is_some() {
         let get = |v: &Option<Values>, key| v.as_ref().map_or(Ok(vec![0.0]), |v| v.expand(key));
-        let (a, b, c) = (get(&spec.xi1, "poses.xi1")?, get(&spec.xi3, "poses.xi3")?, get(&spec.xi5_deg, "poses.xi5_deg")?);
+        let (a, b, c) = (
+            get(&spec.xi1, "poses.xi1")?,
+            get(&spec.xi3, "poses.xi3")?,
+            get(&spec.xi5_deg, "poses.xi5_deg")?,
+        );
         for &x1 in &a {
             for &x3 in &b {
                 for &x5 in &c {
@@ -218,11 +256,17 @@ fn poses(spec: &PosesSpec) -> anyhow::Result<Vec<Pose>> {
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let file = args.case.display().to_string();
-    let text = std::fs::read_to_string(&args.case).with_context(|| format!("cannot read case file {file}"))?;
-    let case: Case = toml::from_str(&text).with_context(|| format!("{file}: invalid bvp2d case"))?;
+    let text = std::fs::read_to_string(&args.case)
+        .with_context(|| format!("cannot read case file {file}"))?;
+    let case: Case =
+        toml::from_str(&text).with_context(|| format!("{file}: invalid bvp2d case"))?;
     let base = args.case.parent().unwrap_or(Path::new("."));
-    let section = build_section(&case.section, base).with_context(|| format!("{file}: key `section`"))?;
-    let omegas = case.omega.expand("omega").with_context(|| format!("{file}: key `omega`"))?;
+    let section =
+        build_section(&case.section, base).with_context(|| format!("{file}: key `section`"))?;
+    let omegas = case
+        .omega
+        .expand("omega")
+        .with_context(|| format!("{file}: key `omega`"))?;
     if omegas.iter().any(|w| !(*w > 0.0)) {
         bail!("{file}: key `omega`: frequencies must be > 0 rad/s");
     }
@@ -231,7 +275,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     for m in &case.methods {
         methods.push(match m.as_str() {
             "bem" => {
-                let b = case.bem.as_ref().with_context(|| format!("{file}: method `bem` needs a [bem] table"))?;
+                let b = case
+                    .bem
+                    .as_ref()
+                    .with_context(|| format!("{file}: method `bem` needs a [bem] table"))?;
                 Method::Bem(BemSettings {
                     body_element: b.body_element,
                     corner_element: b.corner_element,
@@ -245,16 +292,35 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 })
             }
             "analytical" => {
-                let a = case.analytical.as_ref().with_context(|| format!("{file}: method `analytical` needs an [analytical] table"))?;
-                Method::Analytical(StepSettings { steps: a.steps.clone(), default_steps: a.default_steps, modes: a.modes, rho: case.rho, g: case.g })
+                let a = case.analytical.as_ref().with_context(|| {
+                    format!("{file}: method `analytical` needs an [analytical] table")
+                })?;
+                Method::Analytical(StepSettings {
+                    steps: a.steps.clone(),
+                    default_steps: a.default_steps,
+                    modes: a.modes,
+                    rho: case.rho,
+                    g: case.g,
+                })
             }
-            other => bail!("{file}: key `methods`: unknown method `{other}`, expected `bem` or `analytical`"),
+            other => bail!(
+                "{file}: key `methods`: unknown method `{other}`, expected `bem` or `analytical`"
+            ),
         });
     }
-    std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
-    let stem = args.case.file_stem().and_then(|s| s.to_str()).unwrap_or("bvp2d").to_string();
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create {}", args.out.display()))?;
+    let stem = args
+        .case
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("bvp2d")
+        .to_string();
     let mut csv = csv::Writer::from_path(args.out.join(format!("{stem}.csv")))?;
-    let mut header = vec!["method", "xi1", "xi3", "xi5", "omega"].into_iter().map(String::from).collect::<Vec<_>>();
+    let mut header = vec!["method", "xi1", "xi3", "xi5", "omega"]
+        .into_iter()
+        .map(String::from)
+        .collect::<Vec<_>>();
     for p in ["A", "B"] {
         for ij in ["11", "13", "15", "31", "33", "35", "51", "53", "55"] {
             header.push(format!("{p}{ij}"));
@@ -266,26 +332,45 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     csv.write_record(&header)?;
     let mut hst = csv::Writer::from_path(args.out.join(format!("{stem}_hydrostatics.csv")))?;
-    hst.write_record(["xi1", "xi3", "xi5", "area", "x_buoy", "z_buoy", "Fb3", "Fb5", "C33", "C35", "C53", "C55"])?;
+    hst.write_record([
+        "xi1", "xi3", "xi5", "area", "x_buoy", "z_buoy", "Fb3", "Fb5", "C33", "C35", "C53", "C55",
+    ])?;
     let mut hst_done = false;
     for method in &methods {
         let t0 = std::time::Instant::now();
-        let results: Vec<anyhow::Result<PoseResult>> = solve_poses(&section, &poses, case.depth, method, &omegas, &[])
-            .into_iter()
-            .zip(&poses)
-            .map(|(r, p)| {
-                r.with_context(|| {
-                    format!("{file}: method {} at pose xi1 = {} m, xi3 = {} m, xi5 = {} deg", method.name(), p.xi1, p.xi3, p.xi5.to_degrees())
+        let results: Vec<anyhow::Result<PoseResult>> =
+            solve_poses(&section, &poses, case.depth, method, &omegas, &[])
+                .into_iter()
+                .zip(&poses)
+                .map(|(r, p)| {
+                    r.with_context(|| {
+                        format!(
+                            "{file}: method {} at pose xi1 = {} m, xi3 = {} m, xi5 = {} deg",
+                            method.name(),
+                            p.xi1,
+                            p.xi3,
+                            p.xi5.to_degrees()
+                        )
+                    })
                 })
-            })
-            .collect();
-        eprintln!("bvp2d: {} poses x {} frequencies by {} in {:.2} s", poses.len(), omegas.len(), method.name(), t0.elapsed().as_secs_f64());
+                .collect();
+        eprintln!(
+            "bvp2d: {} poses x {} frequencies by {} in {:.2} s",
+            poses.len(),
+            omegas.len(),
+            method.name(),
+            t0.elapsed().as_secs_f64()
+        );
         for (idx, r) in results.into_iter().enumerate() {
             let r = r?;
             let pose = [r.pose.xi1, r.pose.xi3, r.pose.xi5];
             for c in &r.coefficients {
                 let mut rec = vec![method.name().to_string()];
-                rec.extend(pose.iter().chain(std::iter::once(&c.omega)).map(|v| format!("{v:.9e}")));
+                rec.extend(
+                    pose.iter()
+                        .chain(std::iter::once(&c.omega))
+                        .map(|v| format!("{v:.9e}")),
+                );
                 for m in [&c.added_mass, &c.damping] {
                     for row in m.iter() {
                         rec.extend(row.iter().map(|v| format!("{v:.9e}")));
@@ -298,13 +383,35 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 csv.write_record(&rec)?;
             }
             let base = args.out.join(format!("{stem}_{}_p{idx}", method.name()));
-            std::fs::write(base.with_extension("1"), fwt_bvp2d::wamit::format_1(&r.coefficients, case.rho))?;
-            std::fs::write(base.with_extension("3"), fwt_bvp2d::wamit::format_3(&r.coefficients, case.rho, case.g))?;
-            std::fs::write(base.with_extension("hst"), fwt_bvp2d::wamit::format_hst(&r.hydrostatics, case.rho, case.g))?;
+            std::fs::write(
+                base.with_extension("1"),
+                fwt_bvp2d::wamit::format_1(&r.coefficients, case.rho),
+            )?;
+            std::fs::write(
+                base.with_extension("3"),
+                fwt_bvp2d::wamit::format_3(&r.coefficients, case.rho, case.g),
+            )?;
+            std::fs::write(
+                base.with_extension("hst"),
+                fwt_bvp2d::wamit::format_hst(&r.hydrostatics, case.rho, case.g),
+            )?;
             if !hst_done {
                 let h = &r.hydrostatics;
                 let k = &h.stiffness;
-                let vals = [pose[0], pose[1], pose[2], h.area, h.centre_of_buoyancy[0], h.centre_of_buoyancy[1], h.buoyancy[1], h.buoyancy[2], k[1][1], k[1][2], k[2][1], k[2][2]];
+                let vals = [
+                    pose[0],
+                    pose[1],
+                    pose[2],
+                    h.area,
+                    h.centre_of_buoyancy[0],
+                    h.centre_of_buoyancy[1],
+                    h.buoyancy[1],
+                    h.buoyancy[2],
+                    k[1][1],
+                    k[1][2],
+                    k[2][1],
+                    k[2][2],
+                ];
                 hst.write_record(vals.iter().map(|v| format!("{v:.9e}")))?;
             }
         }
@@ -312,6 +419,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     csv.flush()?;
     hst.flush()?;
-    eprintln!("bvp2d: wrote {}", args.out.join(format!("{stem}.csv")).display());
+    eprintln!(
+        "bvp2d: wrote {}",
+        args.out.join(format!("{stem}.csv")).display()
+    );
     Ok(())
 }

@@ -44,6 +44,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 pub fn check(args: &CheckArgs) -> anyhow::Result<()> {
     let case = Case::load(&args.case, &args.overrides)?;
     fwt_sim::runner::build(&case)?;
-    let _ = writeln!(std::io::stdout(), "{}: ok ({} s at dt = {} s)", args.case.display(), case.duration, case.dt);
+    let _ = writeln!(
+        std::io::stdout(),
+        "{}: ok ({} s at dt = {} s)",
+        args.case.display(),
+        case.duration,
+        case.dt
+    );
     Ok(())
 }

@@ -339,3 +339,73 @@ pub fn generate_sweep(
     )?;
     Ok(log.into_iter().map(|s| s.inputs).collect())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tmp(name: &str, text: &str) -> std::path::PathBuf {
+        let p =
+            std::env::temp_dir().join(format!("fwt_control_replay_{}_{name}", std::process::id()));
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    #[test]
+    fn sequence_round_trips_and_missing_columns_are_zero() {
+        let samples: Vec<ControllerInputs> = (0..5)
+            .map(|k| ControllerInputs {
+                time: k as f64 * 0.05,
+                generator_speed: 100.0 + k as f64,
+                hub_wind_speed: 11.0,
+                blade_pitch: [0.1; 3],
+                ..Default::default()
+            })
+            .collect();
+        let p =
+            std::env::temp_dir().join(format!("fwt_control_replay_{}_rt.csv", std::process::id()));
+        write_sequence(&p, "test", &samples).unwrap();
+        let back = read_sequence(&p).unwrap();
+        assert_eq!(back.len(), 5);
+        for (a, b) in samples.iter().zip(&back) {
+            assert_eq!(a.time, b.time);
+            assert_eq!(a.generator_speed as f32, b.generator_speed as f32);
+            assert_eq!(b.nacelle_fa_angular_acceleration, 0.0);
+        }
+        assert!((sequence_step(&p, &back).unwrap() - 0.05).abs() < 1e-12);
+        std::fs::remove_file(&p).ok();
+    }
+
+    #[test]
+    fn bad_sequences_name_file_and_line() {
+        let p = tmp("col.csv", "# c\nTime,Speed\n0,1\n0.1,2\n");
+        let e = read_sequence(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("line 2") && e.contains("unknown column `Speed`"),
+            "{e}"
+        );
+        let p = tmp("num.csv", "Time,GenSpeed\n0,1\n0.1,x\n");
+        let e = read_sequence(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("line 3") && e.contains("`x` is not a number"),
+            "{e}"
+        );
+        let p = tmp("step.csv", "Time,GenSpeed\n0,1\n0.1,2\n0.3,2\n");
+        let s = read_sequence(&p).unwrap();
+        assert!(
+            sequence_step(&p, &s)
+                .unwrap_err()
+                .to_string()
+                .contains("uniform")
+        );
+    }
+
+    #[test]
+    fn nrmse_is_rms_over_range() {
+        let r = [0.0, 1.0, 2.0, 3.0];
+        let t = [0.0, 1.0, 2.0, 3.3];
+        let c = compare(&r, &t);
+        assert!((c.nrmse - (0.09f64 / 4.0).sqrt() / 3.0).abs() < 1e-12);
+        assert_eq!(c.at, 3);
+    }
+}

@@ -83,7 +83,10 @@ fn main() {
         prune: Some(PruneRule {
             min_damping_ratio: zeta,
             min_frequency: wmin,
-            floor_damping_ratio: 0.0,
+            floor_damping_ratio: std::env::var("FLOOR")
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(0.005),
         }),
         time_advance: 0.0,
         estimate_d: false,

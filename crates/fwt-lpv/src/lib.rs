@@ -12,3 +12,5 @@
 //! - multilinear interpolation of `[A, B, C]`, `lambda_inf` and buoyancy, clamped or refused
 //!   outside the grid, as a `Subsystem`;
 //! - the van Daalen floating cylinder cases (thesis 4.3) and a frequency-sweep driver.
+
+pub mod case;

@@ -39,9 +39,13 @@ pub struct CaseFile {
     pub integrator: IntegratorSection,
     #[serde(default)]
     pub environment: EnvironmentSection,
-    pub structure: StructureSection,
+    /// Required unless `[body2d]` is given.
+    pub structure: Option<StructureSection>,
     #[serde(default)]
     pub initial: InitialSection,
+    /// A 2D floating section with pose-dependent hydrodynamics (thesis chapter 4); its keys are
+    /// defined and checked by `fwt_lpv::case`.
+    pub body2d: Option<toml::Table>,
     pub hydro: Option<HydroSection>,
     pub mooring: Option<MooringSection>,
 }
@@ -219,7 +223,8 @@ pub struct Case {
     pub outputs: Vec<String>,
     /// Initial coordinates `[x, y, z, roll, pitch, yaw]` (m, rad).
     pub initial_q: [f64; 6],
-    pub structure: fwt_struct::TurbineMassInput,
+    /// Mass properties (absent for `[body2d]` cases).
+    pub structure: Option<fwt_struct::TurbineMassInput>,
 }
 
 /// Applies `dotted.key=value` to a TOML table; the value is parsed as TOML, or taken as a string.
@@ -429,19 +434,32 @@ impl Case {
                 "must be within +-90 deg (the X-Y'-Z'' angles are singular there)",
             ));
         }
-        let structure_path = resolve(path, &file.structure.file);
-        if !structure_path.is_file() {
-            return Err(err(
-                path,
-                "structure.file",
-                format!("file {} not found", structure_path.display()),
-            ));
-        }
-        let structure: fwt_struct::TurbineMassInput =
-            typed(&structure_path, read_toml(&structure_path)?)?;
-        structure
-            .assemble()
-            .map_err(|e| err(&structure_path, &e.field, e.reason))?;
+        let structure = match (&file.structure, &file.body2d) {
+            (Some(section), _) => {
+                let structure_path = resolve(path, &section.file);
+                if !structure_path.is_file() {
+                    return Err(err(
+                        path,
+                        "structure.file",
+                        format!("file {} not found", structure_path.display()),
+                    ));
+                }
+                let structure: fwt_struct::TurbineMassInput =
+                    typed(&structure_path, read_toml(&structure_path)?)?;
+                structure
+                    .assemble()
+                    .map_err(|e| err(&structure_path, &e.field, e.reason))?;
+                Some(structure)
+            }
+            (None, Some(_)) => None,
+            (None, None) => {
+                return Err(err(
+                    path,
+                    "structure",
+                    "missing: a case needs [structure] (or [body2d])",
+                ));
+            }
+        };
         if let Some(h) = &file.hydro {
             let root = resolve(path, &h.potential_file);
             for ext in [".1", ".hst"] {

@@ -1100,12 +1100,13 @@ impl Coordinator {
                 return Ok(iterations);
             }
             if iterations >= self.settings.max_iterations {
-                let (k, v) = self.r[..n_active]
-                    .iter()
-                    .enumerate()
-                    .fold((0, 0.0f64), |(bk, bv), (k, v)| {
-                        if v.abs() > bv { (k, v.abs()) } else { (bk, bv) }
-                    });
+                let (k, v) =
+                    self.r[..n_active]
+                        .iter()
+                        .enumerate()
+                        .fold((0, 0.0f64), |(bk, bv), (k, v)| {
+                            if v.abs() > bv { (k, v.abs()) } else { (bk, bv) }
+                        });
                 return Err(StepError::NotConverged {
                     t,
                     iterations,

@@ -44,10 +44,37 @@ fn matrix6(rows: &[[f64; 6]; 6]) -> Matrix6<f64> {
 pub fn build(case: &Case) -> Result<Coordinator> {
     let f = &case.file;
     let env = &f.environment;
-    let mass = case
+    let ig = &f.integrator;
+    let settings = IntegratorSettings {
+        dt: case.dt,
+        rho_inf: ig.rho_inf,
+        first_order: ig.first_order,
+        tolerance: ig.tolerance,
+        max_iterations: ig.max_iterations,
+    };
+    if let Some(table) = &f.body2d {
+        let env2d = fwt_lpv::case::Environment {
+            gravity: env.gravity,
+            water_density: env.water_density,
+            water_depth: env.water_depth,
+        };
+        let case_dir = case.path.parent().unwrap_or(Path::new("."));
+        let parts = fwt_lpv::case::assemble(table, case_dir, case.initial_q, &env2d, case.dt)
+            .with_context(|| format!("{}: body2d", case.path.display()))?;
+        let mut b = AssemblyBuilder::new();
+        for s in parts.subsystems {
+            b.add(s);
+        }
+        for (from, to) in &parts.connections {
+            b.connect(from, to);
+        }
+        return Ok(b.build(settings, 0.0)?);
+    }
+    let structure = case
         .structure
-        .assemble()
-        .context("assembling the structure")?;
+        .as_ref()
+        .context("the case has no [structure]")?;
+    let mass = structure.assemble().context("assembling the structure")?;
     let mut loads = Vec::new();
     if f.hydro.is_some() {
         loads.push("hydro_loads");
@@ -163,14 +190,6 @@ pub fn build(case: &Case) -> Result<Coordinator> {
         b.connect("platform.platform_motion", "mooring.platform_motion");
         b.connect("mooring.mooring_loads", "platform.mooring_loads");
     }
-    let ig = &f.integrator;
-    let settings = IntegratorSettings {
-        dt: case.dt,
-        rho_inf: ig.rho_inf,
-        first_order: ig.first_order,
-        tolerance: ig.tolerance,
-        max_iterations: ig.max_iterations,
-    };
     Ok(b.build(settings, 0.0)?)
 }
 

@@ -110,7 +110,7 @@ fn structure_mass_matches_the_elastodyn_summary() {
     // ElastoDyn summary of the reference run (free_decay_pitch4.ED.sum): tower 347460.232 kg,
     // blade 17536.614 kg with first mass moment 362132.653 kg m about the root, total 6148850.074 kg.
     let case = Case::load(&case_path("free_decay_pitch4.toml"), &[]).unwrap();
-    let m = case.structure.assemble().unwrap();
+    let m = case.structure.as_ref().unwrap().assemble().unwrap();
     assert!(
         (m.tower.mass / 347460.232 - 1.0).abs() < 1e-6,
         "tower {}",

@@ -337,6 +337,24 @@ fn median(sorted: &[f64]) -> f64 {
     }
 }
 
+/// The one-line summary of `fwt-sim run` ("simulated 200.00 s in ..."), on either stream; the
+/// last line of standard output if there is no such line.
+fn run_summary(stdout: &[u8], stderr: &[u8]) -> String {
+    let (out, err) = (
+        String::from_utf8_lossy(stdout),
+        String::from_utf8_lossy(stderr),
+    );
+    let summary = out
+        .lines()
+        .chain(err.lines())
+        .filter(|l| l.starts_with("simulated "))
+        .last();
+    summary
+        .or_else(|| out.lines().last())
+        .unwrap_or("")
+        .to_owned()
+}
+
 fn bench(args: &BenchArgs) -> Result<bool> {
     if args.runs == 0 {
         bail!("--runs must be at least 1");
@@ -366,11 +384,7 @@ fn bench(args: &BenchArgs) -> Result<bool> {
                     String::from_utf8_lossy(&output.stderr)
                 );
             }
-            summary = String::from_utf8_lossy(&output.stdout)
-                .lines()
-                .last()
-                .unwrap_or("")
-                .to_owned();
+            summary = run_summary(&output.stdout, &output.stderr);
             // Run 0 warms the page cache and the CPU frequency; it is not counted.
             if run > 0 {
                 wall.push(elapsed);
@@ -383,7 +397,7 @@ fn bench(args: &BenchArgs) -> Result<bool> {
             case.name, args.runs
         );
         if !summary.is_empty() {
-            println!("  last fwt-sim summary: {summary}");
+            println!("  fwt-sim summary of the last run: {summary}");
         }
         if let Some(openfast) = case.openfast_cpu_seconds {
             println!(

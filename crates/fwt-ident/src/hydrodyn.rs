@@ -63,7 +63,7 @@ pub fn read_ss(path: impl AsRef<Path>) -> Result<StateSpace> {
     let mut r = LineReader::open(path)?;
     r.next_line("a title line")?;
     let enabled = r.int_row_any("the enabled-DOF flags (6 integers per body)")?;
-    if enabled.is_empty() || enabled.len() % 6 != 0 {
+    if enabled.is_empty() || !enabled.len().is_multiple_of(6) {
         return Err(r.error(
             "6·NBody enabled-DOF flags (0 or 1)",
             &format!("{} integers", enabled.len()),
@@ -88,7 +88,7 @@ pub fn read_ss(path: impl AsRef<Path>) -> Result<StateSpace> {
 pub fn write_ss(path: impl AsRef<Path>, model: &StateSpace, title: &str) -> Result<()> {
     let path = path.as_ref();
     let ndof = model.n_inputs();
-    if ndof == 0 || ndof % 6 != 0 || model.n_outputs() != ndof {
+    if ndof == 0 || !ndof.is_multiple_of(6) || model.n_outputs() != ndof {
         return Err(IdentError::Dimension(format!(
             "a HydroDyn radiation model needs 6·NBody inputs and outputs, this one is {}x{}",
             model.n_outputs(),
@@ -122,7 +122,7 @@ pub fn read_ssexctn(path: impl AsRef<Path>) -> Result<SsExcitation> {
     let tc = r.scalar("the time offset tc (s)")?;
     let n = r.count("the number of states")?;
     let spdof = r.int_row_any("the number of states per DOF (6 integers per body)")?;
-    if spdof.is_empty() || spdof.len() % 6 != 0 {
+    if spdof.is_empty() || !spdof.len().is_multiple_of(6) {
         return Err(r.error(
             "6·NBody states-per-DOF integers",
             &format!("{} integers", spdof.len()),
@@ -153,7 +153,7 @@ pub fn write_ssexctn(
 ) -> Result<()> {
     let path = path.as_ref();
     let ndof = model.n_outputs();
-    if model.n_inputs() != 1 || ndof == 0 || ndof % 6 != 0 {
+    if model.n_inputs() != 1 || ndof == 0 || !ndof.is_multiple_of(6) {
         return Err(IdentError::Dimension(format!(
             "a HydroDyn excitation model needs 1 input and 6·NBody outputs, this one is {}x{}",
             ndof,

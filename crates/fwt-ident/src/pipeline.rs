@@ -128,7 +128,7 @@ fn check_settings(data: &FrequencyResponse, s: &IdentSettings) -> Result<()> {
             data.n_inputs()
         )));
     }
-    if !(s.metric_band.0 < s.metric_band.1) {
+    if s.metric_band.0.partial_cmp(&s.metric_band.1) != Some(std::cmp::Ordering::Less) {
         return Err(IdentError::InvalidInput(
             "metric band must have lo < hi".into(),
         ));
@@ -442,10 +442,7 @@ pub fn propose_time_advance(
                 continue;
             }
             // Latest negative time at which |k| exceeds the threshold.
-            if let Some(k) = (0..nt)
-                .filter(|&k| times[k] < 0.0 && irf[k].abs() > fraction * peak)
-                .next()
-            {
+            if let Some(k) = (0..nt).find(|&k| times[k] < 0.0 && irf[k].abs() > fraction * peak) {
                 worst_tc = worst_tc.max(-times[k]);
             }
         }

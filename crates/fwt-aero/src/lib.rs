@@ -19,21 +19,25 @@
 //! 2. **Skewed wake** (not in the thesis; AeroDyn's default): Pitt/Peters,
 //!    `u <- u [1 + 15 pi/32 (r/R) tan(chi/2) cos(psi)]`, `chi = (1 + 0.6 a) chi_0`, `chi_0` the
 //!    angle between the rotor-averaged relative wind and the shaft, `psi` the section azimuth from
-//!    the downwind side of the skewed wake.
+//!    the downwind side of the skewed wake. It is applied to the (filtered) induction the section
+//!    sees, not to the input of the dynamic-inflow filter: a geometric, azimuth-dependent
+//!    redistribution must not be lagged by the wake time constants.
 //! 3. **Oye dynamic inflow** (thesis Fig. 2.7, "Dynamic inflow model"), per component of the
 //!    induced velocity `W = (u, v)`:
 //!    `W_int + tau1 dW_int/dt = W_qs + k tau1 dW_qs/dt`, `W + tau2 dW/dt = W_int`, `k = 0.6`,
 //!    `tau1 = 1.1 / (1 - 1.3 min(a_bar, 0.5)) R / U0`, `tau2 = (0.39 - 0.26 (r/R)^2) tau1`;
 //!    as continuous states `z = W_int - k W_qs`: `tau1 z' = (1 - k) W_qs - z`, so no derivative
 //!    of the input is needed. `a_bar` is the area-weighted mean quasi-steady axial induction,
-//!    `U0` the rotor-averaged relative wind along the shaft (AeroDyn `DBEMT_Mod = 2`).
+//!    `U0` the rotor-averaged relative wind along the shaft (AeroDyn `DBEMT_Mod = 2`). By default
+//!    `W_qs` is solved once per step at the converged state and held over the next step
+//!    ([`rotor::AeroOptions::hold_quasi_steady`]), as AeroDyn's DBEMT does.
 //! 4. **Oye one-state dynamic stall** (thesis Fig. 2.7, "Dynamic stall model"):
 //!    `df/dt = (f_st(alpha) - f) / T_f`, `T_f = T_f0 c / (2 V_rel)` (AeroDyn `UA_Mod = 6`),
 //!    `Cl_dyn = f Cl_att + (1 - f) Cl_fs` with `Cl_att = Cl_alpha (alpha - alpha0)` and the steady
-//!    separation function and fully separated lift from the Kirchhoff relation ([`polar`]).
-//!    Implemented as `Cl_dyn = Cl_st + (f - f_st)(Cl_att - Cl_fs)`, identical where
-//!    `0 < f_st < 1` and exactly the static polar in steady flow everywhere; blended out
-//!    between 40 and 45 deg angle of attack (AeroDyn's `UACutout`).
+//!    separation function and fully separated lift from the Kirchhoff relation ([`polar`]); in
+//!    steady flow this is the static polar wherever `0 <= f_st < 1` and `Cl_att` in the attached
+//!    range (`f_st = 1`), as in AeroDyn. Blended out between 40 and 45 deg angle of attack
+//!    (AeroDyn's `UACutout`).
 //! 5. **Loads**: `Fn = q (Cl cos phi + Cd sin phi)`, `Ft = q (Cl sin phi - Cd cos phi)`,
 //!    `q = rho V_rel^2 c / 2`, moment `q c Cm`; linearly varying along each element and
 //!    integrated exactly (consistent lumping to the nodes), summed to hub loads, thrust, torque,

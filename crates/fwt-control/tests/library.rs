@@ -86,6 +86,46 @@ fn native_and_library_agree_over_the_region_sweep() {
 }
 
 #[test]
+fn native_and_library_agree_with_k_omega_squared_torque_control() {
+    // VS_ControlMode 1: K omega^2 in region 2, PI torque loops in regions 1.5 and 2.5, the ROSCO
+    // state machine; with constant power and with constant torque above rated
+    let Some(lib) = library() else { return };
+    let seq = read_sequence(&cases().join("control_replay_sequence.csv")).unwrap();
+    let dt = seq[1].time - seq[0].time;
+    let rounded: Vec<_> = seq.iter().map(rounded_f32).collect();
+    let out = scratch("komega");
+    for const_power in ["1", "0"] {
+        let path = modified_discon(
+            false,
+            &out,
+            &[("VS_ControlMode", "1"), ("VS_ConstPower", const_power)],
+        );
+        let mut native = Rosco::from_file(&path, f64::from(dt as f32)).unwrap();
+        let (_, a) = replay(&mut native, &rounded).unwrap();
+        let mut ext = load(&lib, &path, &out, dt).unwrap();
+        let (_, b) = replay(&mut ext as &mut dyn Controller, &seq).unwrap();
+        drop(ext);
+        let tq = |s: &[fwt_control::replay::ReplaySample]| {
+            s.iter()
+                .map(|x| x.commands.generator_torque)
+                .collect::<Vec<f64>>()
+        };
+        let bp = |s: &[fwt_control::replay::ReplaySample]| {
+            s.iter()
+                .map(|x| x.commands.blade_pitch[0])
+                .collect::<Vec<f64>>()
+        };
+        let (ct, cp) = (compare(&tq(&b), &tq(&a)), compare(&bp(&b), &bp(&a)));
+        println!(
+            "VS_ControlMode 1, VS_ConstPower {const_power}: GenTq NRMSE {:.2e} (largest {:.3e} N m), BldPitch NRMSE {:.2e}",
+            ct.nrmse, ct.max_abs, cp.nrmse
+        );
+        assert!(ct.nrmse <= 0.005 && cp.nrmse <= 0.005);
+    }
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
 fn library_closed_loop_regulates_from_6_to_12_1_rpm_at_14_mps() {
     let Some(lib) = library() else { return };
     let out = scratch("closed_loop");

@@ -3,6 +3,7 @@
 #![allow(clippy::approx_constant, clippy::needless_range_loop)] // Table 2.2 values; 4x4 solve
 mod common;
 use common::*;
+use fwt_control::TorqueRegion;
 use fwt_control::filters::SecondOrderSection;
 use fwt_control::{
     ControlError, Controller, ControllerInputs, FloatingFeedbackSignal, Rosco, RoscoParameters,
@@ -410,4 +411,65 @@ fn non_finite_measurement_is_refused() {
         ..Default::default()
     };
     assert!(matches!(c.step(&u), Err(ControlError::InvalidInput { .. })));
+}
+
+#[test]
+fn k_omega_squared_mode_has_regions_1_5_2_2_5_and_3() {
+    let dir = std::env::temp_dir().join(format!("fwt_control_komega_{}", std::process::id()));
+    let path = modified_discon(false, &dir, &[("VS_ControlMode", "1")]);
+    let (plant, p) = plant(&path);
+    let vs_min_om_tq = p.VS_Rgn2K * p.VS_MinOMSpd * p.VS_MinOMSpd;
+    for (wind, expected) in [
+        (2.5, TorqueRegion::Region1_5),
+        (7.0, TorqueRegion::Region2),
+        (16.0, TorqueRegion::Region3ConstantPower),
+    ] {
+        let mut c = Rosco::from_file(&path, DT).unwrap();
+        let log = steady_run(&mut c, &plant, wind, 0.9, 400.0);
+        let last = log.last().unwrap();
+        let (wg, tg) = (last.inputs.generator_speed, last.commands.generator_torque);
+        println!(
+            "K omega^2, V {wind}: region {:?}, gen speed {wg:.2}, torque {tg:.1}",
+            c.torque_region()
+        );
+        assert_eq!(c.torque_region(), expected);
+        match expected {
+            // PI holds the minimum speed, torque below K omega_min^2
+            TorqueRegion::Region1_5 => {
+                assert!((wg - p.VS_MinOMSpd).abs() < 0.01 * p.VS_MinOMSpd && tg < vs_min_om_tq)
+            }
+            // the K omega^2 law on the filtered speed
+            TorqueRegion::Region2 => assert!((tg - p.VS_Rgn2K * wg * wg).abs() < 0.01 * tg),
+            _ => assert!((tg * wg * p.VS_GenEff / 100.0 - p.VS_RtPwr).abs() < 0.01 * p.VS_RtPwr),
+        }
+    }
+    // region 2.5 is passed through on the way up: wind ramp 8 -> 13 m/s
+    let mut c = Rosco::from_file(&path, DT).unwrap();
+    let mut seen = Vec::new();
+    let log = plant
+        .run(
+            &mut c,
+            0.9,
+            0.0,
+            300.0,
+            2,
+            &|t| 8.0 + 5.0 * (t / 300.0),
+            &|_, _| {},
+        )
+        .unwrap();
+    assert!(!log.is_empty());
+    let mut c2 = Rosco::from_file(&path, DT).unwrap();
+    for s in &log {
+        c2.step(&s.inputs).unwrap();
+        if seen.last() != Some(&c2.torque_region()) {
+            seen.push(c2.torque_region());
+        }
+    }
+    println!("regions on an 8 -> 13 m/s ramp: {seen:?}");
+    let pos = |r| seen.iter().position(|&x| x == r);
+    assert!(pos(TorqueRegion::Region2).unwrap() < pos(TorqueRegion::Region2_5).unwrap());
+    assert!(
+        pos(TorqueRegion::Region2_5).unwrap() < pos(TorqueRegion::Region3ConstantPower).unwrap()
+    );
+    std::fs::remove_dir_all(&dir).ok();
 }

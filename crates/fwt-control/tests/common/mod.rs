@@ -83,3 +83,28 @@ pub fn rounded_f32(u: &ControllerInputs) -> ControllerInputs {
 }
 
 pub const RPM: f64 = std::f64::consts::PI / 30.0;
+
+/// A copy of a shipped DISCON file in `dir` with some switches changed (`(name, value)`), its Cp
+/// file referenced by absolute path.
+pub fn modified_discon(floating: bool, dir: &std::path::Path, changes: &[(&str, &str)]) -> PathBuf {
+    let text = std::fs::read_to_string(discon(floating)).unwrap();
+    let lines: Vec<String> = text
+        .lines()
+        .map(|l| {
+            for (name, value) in changes {
+                if l.contains(&format!("! {name} ")) || l.contains(&format!("! {name}\t")) {
+                    return format!("{value}   ! {name} - changed for a test");
+                }
+            }
+            l.replace(
+                "\"control_replay_Cp",
+                &format!("\"{}/control_replay_Cp", cases().display()),
+            )
+        })
+        .collect();
+    std::fs::create_dir_all(dir).unwrap();
+    let tag: String = changes.iter().map(|(n, v)| format!("{n}{v}")).collect();
+    let path = dir.join(format!("DISCON_{tag}.IN"));
+    std::fs::write(&path, lines.join("\n")).unwrap();
+    path
+}

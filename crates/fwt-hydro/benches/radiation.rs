@@ -15,7 +15,11 @@ fn main() {
 }
 
 fn kernel() -> RadiationKernel {
-    let dims = Dimensions { rho: 1025.0, g: 9.80665, ulen: 1.0 };
+    let dims = Dimensions {
+        rho: 1025.0,
+        g: 9.80665,
+        ulen: 1.0,
+    };
     if let Some(p) = reference_file("hydro/iti_barge/Barge.1") {
         let rad = read_wamit1(p, &dims).unwrap();
         return RadiationKernel::from_damping(&rad, &KernelSettings::default()).unwrap();
@@ -23,7 +27,13 @@ fn kernel() -> RadiationKernel {
     let values = (0..4801)
         .map(|k| {
             let t = k as f64 * 0.0125;
-            Matrix6::from_fn(|i, j| if i == j || (i, j) == (0, 4) || (i, j) == (4, 0) { (-0.3 * t).exp() * (0.8 * t).cos() * 1e6 } else { 0.0 })
+            Matrix6::from_fn(|i, j| {
+                if i == j || (i, j) == (0, 4) || (i, j) == (4, 0) {
+                    (-0.3 * t).exp() * (0.8 * t).cos() * 1e6
+                } else {
+                    0.0
+                }
+            })
         })
         .collect();
     RadiationKernel { dt: 0.0125, values }
@@ -63,9 +73,28 @@ fn run(mut h: PlatformHydro, steps: usize) -> f64 {
         if k > 0 {
             h.begin_step(t, dt).unwrap();
         }
-        let view = StateView { t, q: &[], qd: &[], qdd: &[], x: &x };
-        h.outputs(&view, PortValues::new(&u, &uo), PortValuesMut::new(&mut y, &yo)).unwrap();
-        h.dynamics(&view, PortValues::new(&u, &uo), fwt_core::DynamicsOut { residual: &mut [], xdot: &mut xd }).unwrap();
+        let view = StateView {
+            t,
+            q: &[],
+            qd: &[],
+            qdd: &[],
+            x: &x,
+        };
+        h.outputs(
+            &view,
+            PortValues::new(&u, &uo),
+            PortValuesMut::new(&mut y, &yo),
+        )
+        .unwrap();
+        h.dynamics(
+            &view,
+            PortValues::new(&u, &uo),
+            fwt_core::DynamicsOut {
+                residual: &mut [],
+                xdot: &mut xd,
+            },
+        )
+        .unwrap();
         h.end_step(&view, PortValues::new(&u, &uo)).unwrap();
         for (xi, di) in x.iter_mut().zip(&xd) {
             *xi += dt * di; // explicit Euler: only the cost matters here
@@ -78,13 +107,17 @@ fn run(mut h: PlatformHydro, steps: usize) -> f64 {
 #[divan::bench(sample_count = 5)]
 fn convolution_200s(bencher: divan::Bencher) {
     let k = kernel();
-    bencher.with_inputs(|| hydro(RadiationModel::Convolution(k.clone()))).bench_values(|h| run(h, 16_000));
+    bencher
+        .with_inputs(|| hydro(RadiationModel::Convolution(k.clone())))
+        .bench_values(|h| run(h, 16_000));
 }
 
 #[divan::bench(sample_count = 5)]
 fn state_space_200s(bencher: divan::Bencher) {
     let (ss, _) = RadiationStateSpace::from_kernel_era(&kernel(), &EraSettings::default()).unwrap();
-    bencher.with_inputs(|| hydro(RadiationModel::StateSpace(ss.clone()))).bench_values(|h| run(h, 16_000));
+    bencher
+        .with_inputs(|| hydro(RadiationModel::StateSpace(ss.clone())))
+        .bench_values(|h| run(h, 16_000));
 }
 
 #[divan::bench(sample_count = 3)]

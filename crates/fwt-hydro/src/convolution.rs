@@ -53,7 +53,8 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
             // SAFETY: the features the function is compiled for were detected at run time.
             return unsafe { dot_avx2_fma(&a[..n], &b[..n]) };
         }
@@ -70,7 +71,11 @@ fn dot_accumulate(a: &[f64], b: &[f64], fused: bool) -> f64 {
     for c in 0..chunks {
         let (x, y) = (&a[16 * c..16 * c + 16], &b[16 * c..16 * c + 16]);
         for k in 0..16 {
-            acc[k] = if fused { x[k].mul_add(y[k], acc[k]) } else { acc[k] + x[k] * y[k] };
+            acc[k] = if fused {
+                x[k].mul_add(y[k], acc[k])
+            } else {
+                acc[k] + x[k] * y[k]
+            };
         }
     }
     let mut tail = 0.0;
@@ -97,7 +102,11 @@ impl Convolution {
         if kernel.values.len() < 2 {
             return Err(HydroError::invalid("kernel", "needs at least two samples"));
         }
-        if kernel.values.iter().any(|m| m.iter().any(|v| !v.is_finite())) {
+        if kernel
+            .values
+            .iter()
+            .any(|m| m.iter().any(|v| !v.is_finite()))
+        {
             return Err(HydroError::invalid("kernel", "non-finite sample"));
         }
         let step = kernel.dt;
@@ -118,9 +127,13 @@ impl Convolution {
     }
 
     fn sample(&mut self, k: &RadiationKernel) {
-        let peak = |i: usize, j: usize| k.values.iter().map(|m| m[(i, j)].abs()).fold(0.0, f64::max);
+        let peak =
+            |i: usize, j: usize| k.values.iter().map(|m| m[(i, j)].abs()).fold(0.0, f64::max);
         let diag: Vec<f64> = (0..6).map(|i| peak(i, i)).collect();
-        let global = (0..6).flat_map(|i| (0..6).map(move |j| (i, j))).map(|(i, j)| peak(i, j)).fold(0.0, f64::max);
+        let global = (0..6)
+            .flat_map(|i| (0..6).map(move |j| (i, j)))
+            .map(|(i, j)| peak(i, j))
+            .fold(0.0, f64::max);
         self.pairs.clear();
         for i in 0..6 {
             for j in 0..6 {
@@ -128,7 +141,11 @@ impl Convolution {
                 let scale = (diag[i] * diag[j]).sqrt();
                 let scale = if scale > 0.0 { scale } else { global };
                 if p > SPARSITY_TOLERANCE * scale && p > 0.0 {
-                    self.pairs.push(KernelPair { force_dof: i, velocity_dof: j, lags: k.values[1..].iter().map(|m| m[(i, j)]).collect() });
+                    self.pairs.push(KernelPair {
+                        force_dof: i,
+                        velocity_dof: j,
+                        lags: k.values[1..].iter().map(|m| m[(i, j)]).collect(),
+                    });
                 }
             }
         }
@@ -164,7 +181,9 @@ impl Convolution {
     /// Evaluates the history part for the step ending at `t_next` (length `h`).
     pub fn begin_step(&mut self, t_next: f64, h: f64) -> Result<(), String> {
         if !(h > 0.0) {
-            return Err(format!("radiation convolution: step must be positive, got {h}"));
+            return Err(format!(
+                "radiation convolution: step must be positive, got {h}"
+            ));
         }
         if (h - self.step).abs() > 1e-9 * self.step {
             if self.count > 1 {
@@ -176,7 +195,9 @@ impl Convolution {
             let kept = (self.count == 1).then(|| self.newest());
             let resampled = self.source.resampled(h).map_err(|e| e.to_string())?;
             if resampled.values.len() < 2 {
-                return Err(format!("radiation convolution: step {h} s is longer than the kernel"));
+                return Err(format!(
+                    "radiation convolution: step {h} s is longer than the kernel"
+                ));
             }
             self.step = h;
             self.sample(&resampled);
@@ -258,7 +279,17 @@ mod tests {
             .iter()
             .map(|&h| {
                 let n = (40.0 / h) as usize + 1;
-                let values = (0..n).map(|k| Matrix6::from_fn(|i, j| if i == 0 && j == 0 { (-a * k as f64 * h).exp() } else { 0.0 })).collect();
+                let values = (0..n)
+                    .map(|k| {
+                        Matrix6::from_fn(|i, j| {
+                            if i == 0 && j == 0 {
+                                (-a * k as f64 * h).exp()
+                            } else {
+                                0.0
+                            }
+                        })
+                    })
+                    .collect();
                 let mut c = Convolution::new(RadiationKernel { dt: h, values }).unwrap();
                 let v = Vector6::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0);
                 c.end_step(0.0, &v);
@@ -296,7 +327,11 @@ mod tests {
             m[(0, 4)] = 1e-12; // round-off coupling
             m
         });
-        let mut c = Convolution::new(RadiationKernel { dt: 0.1, values: values.collect() }).unwrap();
+        let mut c = Convolution::new(RadiationKernel {
+            dt: 0.1,
+            values: values.collect(),
+        })
+        .unwrap();
         assert_eq!(c.active_pairs(), 2);
         c.end_step(0.0, &Vector6::zeros());
         c.begin_step(0.1, 0.1).unwrap();

@@ -14,7 +14,12 @@ pub enum HydroError {
     },
     /// A line of a data file does not have the expected layout.
     #[error("{path}:{line}: expected {expected}, found `{found}`")]
-    Parse { path: PathBuf, line: usize, expected: String, found: String },
+    Parse {
+        path: PathBuf,
+        line: usize,
+        expected: String,
+        found: String,
+    },
     /// The file parsed but its content is inconsistent (missing entries, duplicate periods ...).
     #[error("{path}: {reason}")]
     Content { path: PathBuf, reason: String },
@@ -28,6 +33,9 @@ pub enum HydroError {
 
 impl HydroError {
     pub(crate) fn invalid(name: &str, reason: impl Into<String>) -> Self {
-        HydroError::InvalidParameter { name: name.to_string(), reason: reason.into() }
+        HydroError::InvalidParameter {
+            name: name.to_string(),
+            reason: reason.into(),
+        }
     }
 }

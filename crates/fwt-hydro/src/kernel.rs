@@ -26,7 +26,10 @@ pub struct KernelSettings {
 
 impl Default for KernelSettings {
     fn default() -> Self {
-        KernelSettings { t_max: 60.0, dt: 0.0125 }
+        KernelSettings {
+            t_max: 60.0,
+            dt: 0.0125,
+        }
     }
 }
 
@@ -45,7 +48,7 @@ fn next_smooth(n: usize) -> usize {
     loop {
         let mut r = m;
         for p in [2, 3, 5, 7] {
-            while r % p == 0 {
+            while r.is_multiple_of(p) {
                 r /= p;
             }
         }
@@ -65,30 +68,53 @@ fn damping_at(rad: &RadiationData, omega: f64, i: usize, j: usize) -> f64 {
         return 0.0;
     }
     let upper = w.partition_point(|&x| x < omega);
-    let (w0, b0) = if upper == 0 { (0.0, 0.0) } else { (w[upper - 1], rad.damping[upper - 1][(i, j)]) };
+    let (w0, b0) = if upper == 0 {
+        (0.0, 0.0)
+    } else {
+        (w[upper - 1], rad.damping[upper - 1][(i, j)])
+    };
     let (w1, b1) = (w[upper], rad.damping[upper][(i, j)]);
-    if w1 == w0 { b1 } else { b0 + (b1 - b0) * (omega - w0) / (w1 - w0) }
+    if w1 == w0 {
+        b1
+    } else {
+        b0 + (b1 - b0) * (omega - w0) / (w1 - w0)
+    }
 }
 
 impl RadiationKernel {
     /// Builds the kernel from the damping of `rad` (thesis Eq. 2.3), discretised as HydroDyn does.
-    pub fn from_damping(rad: &RadiationData, settings: &KernelSettings) -> Result<Self, HydroError> {
+    pub fn from_damping(
+        rad: &RadiationData,
+        settings: &KernelSettings,
+    ) -> Result<Self, HydroError> {
         let KernelSettings { t_max, dt } = *settings;
         if !(dt > 0.0 && dt.is_finite()) {
-            return Err(HydroError::invalid("dt", format!("must be positive, got {dt}")));
+            return Err(HydroError::invalid(
+                "dt",
+                format!("must be positive, got {dt}"),
+            ));
         }
         if !(t_max >= dt && t_max.is_finite()) {
-            return Err(HydroError::invalid("t_max", format!("must be at least dt = {dt} s, got {t_max}")));
+            return Err(HydroError::invalid(
+                "t_max",
+                format!("must be at least dt = {dt} s, got {t_max}"),
+            ));
         }
-        let high = *rad.omega.last().ok_or_else(|| HydroError::invalid("radiation data", "no frequencies"))?;
+        let high = *rad
+            .omega
+            .last()
+            .ok_or_else(|| HydroError::invalid("radiation data", "no frequencies"))?;
         if high > std::f64::consts::PI / dt {
             return Err(HydroError::invalid(
                 "dt",
-                format!("must be below pi / {high} = {} s to cover the tabulated frequencies", std::f64::consts::PI / high),
+                format!(
+                    "must be below pi / {high} = {} s to cover the tabulated frequencies",
+                    std::f64::consts::PI / high
+                ),
             ));
         }
         let mut n = (t_max / dt).ceil() as usize;
-        if n % 2 == 0 {
+        if n.is_multiple_of(2) {
             n += 1;
         }
         let n = 2 * next_smooth(((n - 1) / 2).max(1)) + 1;
@@ -111,7 +137,10 @@ impl RadiationKernel {
                     input[len - k] = input[k];
                 }
                 fft.process(&mut input, &mut spectrum)
-                    .map_err(|e| HydroError::Numerical { what: "kernel cosine transform".into(), reason: e.to_string() })?;
+                    .map_err(|e| HydroError::Numerical {
+                        what: "kernel cosine transform".into(),
+                        reason: e.to_string(),
+                    })?;
                 for (m, v) in values.iter_mut().enumerate() {
                     v[(i, j)] = spectrum[m].re * d_omega / std::f64::consts::PI;
                 }
@@ -142,10 +171,16 @@ impl RadiationKernel {
     /// The same kernel sampled at another step `dt` over the same duration (linear interpolation).
     pub fn resampled(&self, dt: f64) -> Result<Self, HydroError> {
         if !(dt > 0.0 && dt.is_finite()) {
-            return Err(HydroError::invalid("dt", format!("must be positive, got {dt}")));
+            return Err(HydroError::invalid(
+                "dt",
+                format!("must be positive, got {dt}"),
+            ));
         }
         let n = (self.duration() / dt + 1e-9).floor() as usize + 1;
-        Ok(RadiationKernel { dt, values: (0..n).map(|k| self.at(k as f64 * dt)).collect() })
+        Ok(RadiationKernel {
+            dt,
+            values: (0..n).map(|k| self.at(k as f64 * dt)).collect(),
+        })
     }
 }
 
@@ -171,15 +206,36 @@ mod tests {
         for d in &mut damping {
             d[(2, 2)] = b0;
         }
-        let rad = RadiationData { omega, added_mass: vec![Matrix6::zeros(); 400], damping, added_mass_inf: None, added_mass_zero: None };
-        let k = RadiationKernel::from_damping(&rad, &KernelSettings { t_max: 60.0, dt: 0.05 }).unwrap();
+        let rad = RadiationData {
+            omega,
+            added_mass: vec![Matrix6::zeros(); 400],
+            damping,
+            added_mass_inf: None,
+            added_mass_zero: None,
+        };
+        let k = RadiationKernel::from_damping(
+            &rad,
+            &KernelSettings {
+                t_max: 60.0,
+                dt: 0.05,
+            },
+        )
+        .unwrap();
         // Linear ramp 0 -> b0 on [0, 0.01] removes b0 * 0.005 of area: exact integral of the
         // tabulated piecewise-linear B is then compared, not the ideal boxcar.
         let exact = |t: f64| {
             let (a, w1) = (0.01, w_max);
             // int_0^a (b0 w / a) cos(w t) dw + int_a^w1 b0 cos(w t) dw
-            let ramp = if t == 0.0 { b0 * a / 2.0 } else { b0 / a * ((a * t).cos() - 1.0 + a * t * (a * t).sin()) / (t * t) };
-            let flat = if t == 0.0 { b0 * (w1 - a) } else { b0 * ((w1 * t).sin() - (a * t).sin()) / t };
+            let ramp = if t == 0.0 {
+                b0 * a / 2.0
+            } else {
+                b0 / a * ((a * t).cos() - 1.0 + a * t * (a * t).sin()) / (t * t)
+            };
+            let flat = if t == 0.0 {
+                b0 * (w1 - a)
+            } else {
+                b0 * ((w1 * t).sin() - (a * t).sin()) / t
+            };
             2.0 / std::f64::consts::PI * (ramp + flat)
         };
         let k0 = exact(0.0);

@@ -30,14 +30,32 @@ impl PlatformDofs {
         let e = m.euler_xyz();
         PlatformDofs {
             displacement: Vector6::new(m.position.x, m.position.y, m.position.z, e.x, e.y, e.z),
-            velocity: Vector6::new(flat[VEL], flat[VEL + 1], flat[VEL + 2], flat[ANG_VEL], flat[ANG_VEL + 1], flat[ANG_VEL + 2]),
-            acceleration: Vector6::new(flat[ACC], flat[ACC + 1], flat[ACC + 2], flat[ANG_ACC], flat[ANG_ACC + 1], flat[ANG_ACC + 2]),
+            velocity: Vector6::new(
+                flat[VEL],
+                flat[VEL + 1],
+                flat[VEL + 2],
+                flat[ANG_VEL],
+                flat[ANG_VEL + 1],
+                flat[ANG_VEL + 2],
+            ),
+            acceleration: Vector6::new(
+                flat[ACC],
+                flat[ACC + 1],
+                flat[ACC + 2],
+                flat[ANG_ACC],
+                flat[ANG_ACC + 1],
+                flat[ANG_ACC + 2],
+            ),
         }
     }
 
     /// True when every component is finite.
     pub fn is_finite(&self) -> bool {
-        self.displacement.iter().chain(self.velocity.iter()).chain(self.acceleration.iter()).all(|v| v.is_finite())
+        self.displacement
+            .iter()
+            .chain(self.velocity.iter())
+            .chain(self.acceleration.iter())
+            .all(|v| v.is_finite())
     }
 }
 
@@ -83,7 +101,12 @@ mod tests {
 
     #[test]
     fn euler_jacobian_matches_central_differences_for_non_unit_quaternions() {
-        for q in [[0.9, 0.1, -0.3, 0.2], [1.3, -0.2, 0.4, 0.7], [0.2, 0.5, 0.1, -0.6], [1.0, 0.0, 0.0, 0.0]] {
+        for q in [
+            [0.9, 0.1, -0.3, 0.2],
+            [1.3, -0.2, 0.4, 0.7],
+            [0.2, 0.5, 0.1, -0.6],
+            [1.0, 0.0, 0.0, 0.0],
+        ] {
             let j = euler_quaternion_jacobian(q);
             for c in 0..4 {
                 let h = 1e-6;
@@ -92,7 +115,12 @@ mod tests {
                 qm[c] -= h;
                 let fd = (euler_of(qp) - euler_of(qm)) / (2.0 * h);
                 for r in 0..3 {
-                    assert!((j[(r, c)] - fd[r]).abs() < 1e-7, "q {q:?} row {r} col {c}: {} vs {}", j[(r, c)], fd[r]);
+                    assert!(
+                        (j[(r, c)] - fd[r]).abs() < 1e-7,
+                        "q {q:?} row {r} col {c}: {} vs {}",
+                        j[(r, c)],
+                        fd[r]
+                    );
                 }
             }
         }

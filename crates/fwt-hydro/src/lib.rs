@@ -60,6 +60,11 @@
 //! assert!((f[2] - 6.2226e7).abs() < 1e3);   // HydroDyn B1HdSFzi at t = 0 of the free decay
 //! assert!((f[4] + 1.4070e8).abs() < 1e4);   // B1HdSMyi
 //! ```
+// Parameter checks are written `!(x > 0.0)` on purpose: NaN must fail them.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Index loops mirror the equations (DoF i, j; lag k) and often address several arrays.
+#![allow(clippy::needless_range_loop)]
+
 pub mod convolution;
 pub mod error;
 pub mod kernel;

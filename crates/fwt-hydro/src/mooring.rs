@@ -2,7 +2,10 @@
 //! `F = F0 - K xi - C xi_dot` about the platform reference point, earth components, with
 //! `xi = [position; roll, pitch, yaw]` and `xi_dot = [v; omega]`.
 
-use fwt_core::{ChannelSpec, Jacobians, PortSpec, PortValues, PortValuesMut, StateView, Subsystem, SubsystemError};
+use fwt_core::{
+    ChannelSpec, Jacobians, PortSpec, PortValues, PortValuesMut, StateView, Subsystem,
+    SubsystemError,
+};
 use nalgebra::{Matrix6, Vector6};
 
 use crate::error::HydroError;
@@ -41,12 +44,25 @@ impl LinearMooringParams {
             232300.0, 0.0, 4700.0, 1000.0, 293586500.0, 0.0,
             0.0, 0.0, 0.0, 11800.0, 0.0, 19846000.0,
         ]);
-        LinearMooringParams { preload: Vector6::zeros(), stiffness: k, damping: c }
+        LinearMooringParams {
+            preload: Vector6::zeros(),
+            stiffness: k,
+            damping: c,
+        }
     }
 
     pub(crate) fn validate(&self) -> Result<(), HydroError> {
-        let finite = self.preload.iter().chain(self.stiffness.iter()).chain(self.damping.iter()).all(|v| v.is_finite());
-        if finite { Ok(()) } else { Err(HydroError::invalid("linear mooring", "non-finite entry")) }
+        let finite = self
+            .preload
+            .iter()
+            .chain(self.stiffness.iter())
+            .chain(self.damping.iter())
+            .all(|v| v.is_finite());
+        if finite {
+            Ok(())
+        } else {
+            Err(HydroError::invalid("linear mooring", "non-finite entry"))
+        }
     }
 
     /// `F0 - K xi - C xi_dot`.
@@ -69,7 +85,10 @@ pub(crate) fn read_dofs(port: &str, flat: &[f64]) -> Result<PlatformDofs, Subsys
     if d.is_finite() {
         Ok(d)
     } else {
-        Err(SubsystemError::InvalidInput { port: port.to_string(), reason: "non-finite motion component".into() })
+        Err(SubsystemError::InvalidInput {
+            port: port.to_string(),
+            reason: "non-finite motion component".into(),
+        })
     }
 }
 
@@ -89,7 +108,11 @@ impl LinearMooring {
         Ok(LinearMooring {
             name: name.into(),
             params,
-            inputs: vec![PortSpec::motion("platform_motion", 1).at("platform reference point").describe("platform motion")],
+            inputs: vec![
+                PortSpec::motion("platform_motion", 1)
+                    .at("platform reference point")
+                    .describe("platform motion"),
+            ],
             outputs: vec![
                 PortSpec::loads("mooring_loads", 1)
                     .at("platform reference point")
@@ -114,21 +137,41 @@ impl Subsystem for LinearMooring {
     fn output_ports(&self) -> &[PortSpec] {
         &self.outputs
     }
-    fn outputs(&mut self, _state: &StateView, inputs: PortValues, mut outputs: PortValuesMut) -> Result<(), SubsystemError> {
-        let f = self.params.loads(&read_dofs("platform_motion", inputs.port(0))?);
+    fn outputs(
+        &mut self,
+        _state: &StateView,
+        inputs: PortValues,
+        mut outputs: PortValuesMut,
+    ) -> Result<(), SubsystemError> {
+        let f = self
+            .params
+            .loads(&read_dofs("platform_motion", inputs.port(0))?);
         outputs.port(0).copy_from_slice(f.as_slice());
         Ok(())
     }
-    fn jacobians(&mut self, _state: &StateView, inputs: PortValues, jac: &mut Jacobians) -> Result<bool, SubsystemError> {
+    fn jacobians(
+        &mut self,
+        _state: &StateView,
+        inputs: PortValues,
+        jac: &mut Jacobians,
+    ) -> Result<bool, SubsystemError> {
         let zero = Matrix6::zeros();
-        add_input_jacobian(inputs.port(0), &self.params.stiffness, &self.params.damping, &zero, |r, c, v| jac.y_u[(r, c)] += v);
+        add_input_jacobian(
+            inputs.port(0),
+            &self.params.stiffness,
+            &self.params.damping,
+            &zero,
+            |r, c, v| jac.y_u[(r, c)] += v,
+        );
         Ok(true)
     }
     fn channels(&self) -> &[ChannelSpec] {
         &self.channels
     }
     fn write_channels(&mut self, _state: &StateView, inputs: PortValues, values: &mut [f64]) {
-        let f = self.params.loads(&PlatformDofs::from_motion(inputs.port(0)));
+        let f = self
+            .params
+            .loads(&PlatformDofs::from_motion(inputs.port(0)));
         values[..6].copy_from_slice(f.as_slice());
     }
 }

@@ -10,7 +10,10 @@
 //! (centre of buoyancy at `(x_b, y_b)`); `C_hs` holds buoyancy terms only (WAMIT/HydroDyn VCG = 0
 //! convention) — the body weight and its large-angle moment belong to the rigid body.
 
-use fwt_core::{ChannelSpec, Jacobians, PortSpec, PortValues, PortValuesMut, StateView, Subsystem, SubsystemError, VariableSpec};
+use fwt_core::{
+    ChannelSpec, Jacobians, PortSpec, PortValues, PortValuesMut, StateView, Subsystem,
+    SubsystemError, VariableSpec,
+};
 use nalgebra::{Matrix6, Vector6};
 
 use crate::convolution::Convolution;
@@ -57,7 +60,7 @@ pub struct PlatformHydroParams {
 enum Radiation {
     None,
     Convolution(Box<Convolution>),
-    StateSpace(RadiationStateSpace, SparseStateSpace),
+    StateSpace(Box<(RadiationStateSpace, SparseStateSpace)>),
 }
 
 /// Load components at one evaluation.
@@ -100,18 +103,36 @@ fn finite6(m: &Matrix6<f64>) -> bool {
 
 impl PlatformHydro {
     pub fn new(name: impl Into<String>, params: PlatformHydroParams) -> Result<Self, HydroError> {
-        let PlatformHydroParams { rho, g, displaced_volume, centre_of_buoyancy_xy, hydrostatic_stiffness, added_mass_inf, radiation, additional } =
-            params;
-        for (n, v) in [("rho", rho), ("g", g), ("displaced_volume", displaced_volume)] {
+        let PlatformHydroParams {
+            rho,
+            g,
+            displaced_volume,
+            centre_of_buoyancy_xy,
+            hydrostatic_stiffness,
+            added_mass_inf,
+            radiation,
+            additional,
+        } = params;
+        for (n, v) in [
+            ("rho", rho),
+            ("g", g),
+            ("displaced_volume", displaced_volume),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(HydroError::invalid(n, format!("must be finite and non-negative, got {v}")));
+                return Err(HydroError::invalid(
+                    n,
+                    format!("must be finite and non-negative, got {v}"),
+                ));
             }
         }
         if !centre_of_buoyancy_xy.iter().all(|v| v.is_finite()) {
             return Err(HydroError::invalid("centre_of_buoyancy_xy", "non-finite"));
         }
         if !finite6(&hydrostatic_stiffness) || !finite6(&added_mass_inf) {
-            return Err(HydroError::invalid("hydrostatic_stiffness / added_mass_inf", "non-finite entry"));
+            return Err(HydroError::invalid(
+                "hydrostatic_stiffness / added_mass_inf",
+                "non-finite entry",
+            ));
         }
         if let Some(a) = &additional {
             a.validate()?;
@@ -122,12 +143,14 @@ impl PlatformHydro {
         let mut states = Vec::new();
         let radiation = match radiation {
             RadiationModel::None => Radiation::None,
-            RadiationModel::Convolution(k) => Radiation::Convolution(Box::new(Convolution::new(k)?)),
+            RadiationModel::Convolution(k) => {
+                Radiation::Convolution(Box::new(Convolution::new(k)?))
+            }
             RadiationModel::StateSpace(ss) => {
                 ss.validate()?;
                 states = state_specs(&ss);
                 let sparse = ss.sparse();
-                Radiation::StateSpace(ss, sparse)
+                Radiation::StateSpace(Box::new((ss, sparse)))
             }
         };
         let mut channels = load_channels("B1HdS");
@@ -162,14 +185,18 @@ impl PlatformHydro {
         let memory = match &self.radiation {
             Radiation::None => Vector6::zeros(),
             Radiation::Convolution(c) => c.force(&dofs.velocity),
-            Radiation::StateSpace(_, sparse) => sparse.force(x),
+            Radiation::StateSpace(m) => m.1.force(x),
         };
         let radiation = -(self.added_mass_inf * dofs.acceleration) - memory;
         let additional = match &self.additional {
             Some(a) => a.preload + linear_load(dofs, &a.stiffness, &a.damping, &zero),
             None => Vector6::zeros(),
         };
-        HydroLoadParts { hydrostatic, radiation, additional }
+        HydroLoadParts {
+            hydrostatic,
+            radiation,
+            additional,
+        }
     }
 
     /// Number of kernel entries the convolution evaluates (0 for other models).
@@ -187,11 +214,17 @@ fn state_specs(ss: &RadiationStateSpace) -> Vec<VariableSpec> {
     let n = ss.order();
     let u_nom = [0.1, 0.1, 0.1, 0.01, 0.01, 0.01];
     let lu = ss.a.partial_piv_lu();
-    let rhs = faer::Mat::<f64>::from_fn(n, 1, |i, _| (0..6).map(|j| (ss.b[(i, j)] * u_nom[j]).abs()).sum());
+    let rhs = faer::Mat::<f64>::from_fn(n, 1, |i, _| {
+        (0..6).map(|j| (ss.b[(i, j)] * u_nom[j]).abs()).sum()
+    });
     let x = faer::linalg::solvers::Solve::solve(&lu, &rhs);
     (0..n)
         .map(|k| {
-            let nominal = if x[(k, 0)].is_finite() && x[(k, 0)].abs() > 0.0 { x[(k, 0)].abs() } else { 1.0 };
+            let nominal = if x[(k, 0)].is_finite() && x[(k, 0)].abs() > 0.0 {
+                x[(k, 0)].abs()
+            } else {
+                1.0
+            };
             let rate = ss.a[(k, k)].abs().max(1e-3);
             VariableSpec::new(format!("RdtnSS{}", k + 1), "-", nominal, nominal * rate)
         })
@@ -220,23 +253,40 @@ impl Subsystem for PlatformHydro {
         }
         Ok(())
     }
-    fn outputs(&mut self, state: &StateView, inputs: PortValues, mut outputs: PortValuesMut) -> Result<(), SubsystemError> {
+    fn outputs(
+        &mut self,
+        state: &StateView,
+        inputs: PortValues,
+        mut outputs: PortValuesMut,
+    ) -> Result<(), SubsystemError> {
         let dofs = read_dofs("platform_motion", inputs.port(0))?;
         let f = self.load_parts(state.x, &dofs).total();
         if !f.iter().all(|v| v.is_finite()) {
-            return Err(SubsystemError::NonFinite { what: format!("{} hydro_loads", self.name) });
+            return Err(SubsystemError::NonFinite {
+                what: format!("{} hydro_loads", self.name),
+            });
         }
         outputs.port(0).copy_from_slice(f.as_slice());
         Ok(())
     }
-    fn dynamics(&mut self, state: &StateView, inputs: PortValues, out: fwt_core::DynamicsOut) -> Result<(), SubsystemError> {
-        if let Radiation::StateSpace(_, sparse) = &self.radiation {
+    fn dynamics(
+        &mut self,
+        state: &StateView,
+        inputs: PortValues,
+        out: fwt_core::DynamicsOut,
+    ) -> Result<(), SubsystemError> {
+        if let Radiation::StateSpace(m) = &self.radiation {
             let dofs = read_dofs("platform_motion", inputs.port(0))?;
-            sparse.derivative(state.x, &dofs.velocity, out.xdot);
+            m.1.derivative(state.x, &dofs.velocity, out.xdot);
         }
         Ok(())
     }
-    fn jacobians(&mut self, _state: &StateView, inputs: PortValues, jac: &mut Jacobians) -> Result<bool, SubsystemError> {
+    fn jacobians(
+        &mut self,
+        _state: &StateView,
+        inputs: PortValues,
+        jac: &mut Jacobians,
+    ) -> Result<bool, SubsystemError> {
         let motion = inputs.port(0);
         let mut stiffness = self.stiffness;
         let mut damping = Matrix6::zeros();
@@ -247,7 +297,8 @@ impl Subsystem for PlatformHydro {
         match &self.radiation {
             Radiation::None => {}
             Radiation::Convolution(c) => damping += c.current_velocity_gain(),
-            Radiation::StateSpace(ss, _) => {
+            Radiation::StateSpace(m) => {
+                let ss = &m.0;
                 let n = ss.order();
                 for i in 0..n {
                     for k in 0..n {
@@ -265,7 +316,13 @@ impl Subsystem for PlatformHydro {
                 }
             }
         }
-        add_input_jacobian(motion, &stiffness, &damping, &self.added_mass_inf, |r, c, v| jac.y_u[(r, c)] += v);
+        add_input_jacobian(
+            motion,
+            &stiffness,
+            &damping,
+            &self.added_mass_inf,
+            |r, c, v| jac.y_u[(r, c)] += v,
+        );
         Ok(true)
     }
     fn end_step(&mut self, _state: &StateView, inputs: PortValues) -> Result<(), SubsystemError> {

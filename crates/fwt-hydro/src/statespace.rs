@@ -43,7 +43,12 @@ impl RadiationStateSpace {
     /// Checks the shapes and finiteness.
     pub fn validate(&self) -> Result<(), HydroError> {
         let n = self.a.nrows();
-        if self.a.ncols() != n || self.b.nrows() != n || self.b.ncols() != 6 || self.c.nrows() != 6 || self.c.ncols() != n {
+        if self.a.ncols() != n
+            || self.b.nrows() != n
+            || self.b.ncols() != 6
+            || self.c.nrows() != 6
+            || self.c.ncols() != n
+        {
             return Err(HydroError::invalid(
                 "state-space radiation",
                 format!(
@@ -57,9 +62,13 @@ impl RadiationStateSpace {
                 ),
             ));
         }
-        let finite = |m: &Mat<f64>| (0..m.nrows()).all(|i| (0..m.ncols()).all(|j| m[(i, j)].is_finite()));
+        let finite =
+            |m: &Mat<f64>| (0..m.nrows()).all(|i| (0..m.ncols()).all(|j| m[(i, j)].is_finite()));
         if !(finite(&self.a) && finite(&self.b) && finite(&self.c)) {
-            return Err(HydroError::invalid("state-space radiation", "non-finite entry"));
+            return Err(HydroError::invalid(
+                "state-space radiation",
+                "non-finite entry",
+            ));
         }
         Ok(())
     }
@@ -67,9 +76,20 @@ impl RadiationStateSpace {
     /// The non-zero entries, for fast repeated evaluation (the ERA model is block diagonal).
     pub fn sparse(&self) -> SparseStateSpace {
         let nz = |m: &Mat<f64>| -> Vec<Vec<(usize, f64)>> {
-            (0..m.nrows()).map(|i| (0..m.ncols()).filter(|&j| m[(i, j)] != 0.0).map(|j| (j, m[(i, j)])).collect()).collect()
+            (0..m.nrows())
+                .map(|i| {
+                    (0..m.ncols())
+                        .filter(|&j| m[(i, j)] != 0.0)
+                        .map(|j| (j, m[(i, j)]))
+                        .collect()
+                })
+                .collect()
         };
-        SparseStateSpace { a: nz(&self.a), b: nz(&self.b), c: nz(&self.c) }
+        SparseStateSpace {
+            a: nz(&self.a),
+            b: nz(&self.b),
+            c: nz(&self.c),
+        }
     }
 
     /// `dx/dt = A x + B u`.
@@ -96,7 +116,11 @@ impl RadiationStateSpace {
     pub fn frequency_response(&self, omega: f64) -> Result<Matrix6<Complex<f64>>, HydroError> {
         let n = self.order();
         let m = DMatrix::from_fn(n, n, |i, j| {
-            let d = if i == j { Complex::new(0.0, omega) } else { Complex::new(0.0, 0.0) };
+            let d = if i == j {
+                Complex::new(0.0, omega)
+            } else {
+                Complex::new(0.0, 0.0)
+            };
             d - Complex::new(self.a[(i, j)], 0.0)
         });
         let b = DMatrix::from_fn(n, 6, |i, j| Complex::new(self.b[(i, j)], 0.0));
@@ -104,12 +128,17 @@ impl RadiationStateSpace {
             what: "frequency response".into(),
             reason: format!("i w I - A singular at w = {omega}"),
         })?;
-        Ok(Matrix6::from_fn(|i, j| (0..n).map(|k| x[(k, j)] * self.c[(i, k)]).sum()))
+        Ok(Matrix6::from_fn(|i, j| {
+            (0..n).map(|k| x[(k, j)] * self.c[(i, k)]).sum()
+        }))
     }
 
     /// Largest real part of the eigenvalues of `A` (negative for a stable model).
     pub fn spectral_abscissa(&self) -> Result<f64, HydroError> {
-        let ev = self.a.eigenvalues().map_err(|e| HydroError::Numerical { what: "eigenvalues of A".into(), reason: format!("{e:?}") })?;
+        let ev = self.a.eigenvalues().map_err(|e| HydroError::Numerical {
+            what: "eigenvalues of A".into(),
+            reason: format!("{e:?}"),
+        })?;
         Ok(ev.iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max))
     }
 }
@@ -126,7 +155,8 @@ impl SparseStateSpace {
     /// `dx/dt = A x + B u`.
     pub fn derivative(&self, x: &[f64], u: &Vector6<f64>, xdot: &mut [f64]) {
         for (i, (ra, rb)) in self.a.iter().zip(&self.b).enumerate() {
-            xdot[i] = ra.iter().map(|&(k, v)| v * x[k]).sum::<f64>() + rb.iter().map(|&(j, v)| v * u[j]).sum::<f64>();
+            xdot[i] = ra.iter().map(|&(k, v)| v * x[k]).sum::<f64>()
+                + rb.iter().map(|&(j, v)| v * u[j]).sum::<f64>();
         }
     }
     /// `F_r = C x`.
@@ -156,7 +186,13 @@ pub struct EraSettings {
 
 impl Default for EraSettings {
     fn default() -> Self {
-        EraSettings { order: 40, sample_step: 0.4, blocks: 150, rotation_scale: 10.0, min_damping_ratio: 0.0 }
+        EraSettings {
+            order: 40,
+            sample_step: 0.4,
+            blocks: 150,
+            rotation_scale: 10.0,
+            min_damping_ratio: 0.0,
+        }
     }
 }
 
@@ -177,7 +213,13 @@ pub struct EraReport {
 
 /// DoF groups connected through kernel entries above round-off (`1e-6` of the diagonal scale).
 pub fn coupled_groups(kernel: &RadiationKernel) -> Vec<Vec<usize>> {
-    let peak = |i: usize, j: usize| kernel.values.iter().map(|m| m[(i, j)].abs()).fold(0.0, f64::max);
+    let peak = |i: usize, j: usize| {
+        kernel
+            .values
+            .iter()
+            .map(|m| m[(i, j)].abs())
+            .fold(0.0, f64::max)
+    };
     let diag: Vec<f64> = (0..6).map(|i| peak(i, i)).collect();
     let linked = |i: usize, j: usize| {
         let scale = (diag[i] * diag[j]).sqrt();
@@ -187,7 +229,9 @@ pub fn coupled_groups(kernel: &RadiationKernel) -> Vec<Vec<usize>> {
     let mut group_of = [usize::MAX; 6];
     let mut groups: Vec<Vec<usize>> = Vec::new();
     for start in 0..6 {
-        if group_of[start] != usize::MAX || !linked(start, start) && !(0..6).any(|j| j != start && linked(start, j)) {
+        if group_of[start] != usize::MAX
+            || !linked(start, start) && !(0..6).any(|j| j != start && linked(start, j))
+        {
             continue;
         }
         let g = groups.len();
@@ -218,45 +262,90 @@ impl RadiationStateSpace {
     /// realised by its own MIMO ERA with `settings.order` states (at most), so that a weakly
     /// excited but long-ringing group (heave near a moonpool resonance) is not starved of states
     /// by the Hankel energy of the others. The model is block diagonal over the groups.
-    pub fn from_kernel_era(kernel: &RadiationKernel, settings: &EraSettings) -> Result<(Self, EraReport), HydroError> {
-        let EraSettings { order, sample_step, blocks, rotation_scale, min_damping_ratio } = *settings;
+    pub fn from_kernel_era(
+        kernel: &RadiationKernel,
+        settings: &EraSettings,
+    ) -> Result<(Self, EraReport), HydroError> {
+        let EraSettings {
+            order,
+            sample_step,
+            blocks,
+            rotation_scale,
+            min_damping_ratio,
+        } = *settings;
         let stride = (sample_step / kernel.dt).round().max(1.0) as usize;
         let delta = stride as f64 * kernel.dt;
         let available = (kernel.values.len() - 1) / stride + 1;
         if blocks < 2 || blocks > 4 * available {
-            return Err(HydroError::invalid("blocks", format!("need 2 <= blocks <= {} at {delta} s, got {blocks}", 4 * available)));
+            return Err(HydroError::invalid(
+                "blocks",
+                format!(
+                    "need 2 <= blocks <= {} at {delta} s, got {blocks}",
+                    4 * available
+                ),
+            ));
         }
         if order == 0 {
             return Err(HydroError::invalid("order", "must be at least 1"));
         }
         if !(rotation_scale > 0.0) {
-            return Err(HydroError::invalid("rotation_scale", format!("must be positive, got {rotation_scale}")));
+            return Err(HydroError::invalid(
+                "rotation_scale",
+                format!("must be positive, got {rotation_scale}"),
+            ));
         }
         if !(0.0..1.0).contains(&min_damping_ratio) {
-            return Err(HydroError::invalid("min_damping_ratio", format!("must be in [0, 1), got {min_damping_ratio}")));
+            return Err(HydroError::invalid(
+                "min_damping_ratio",
+                format!("must be in [0, 1), got {min_damping_ratio}"),
+            ));
         }
-        let s = [1.0, 1.0, 1.0, rotation_scale, rotation_scale, rotation_scale];
+        let s = [
+            1.0,
+            1.0,
+            1.0,
+            rotation_scale,
+            rotation_scale,
+            rotation_scale,
+        ];
         let mut rows_b: Vec<[f64; 6]> = Vec::new();
         let mut cols_c: Vec<[f64; 6]> = Vec::new();
         let mut blocks_a: Vec<(usize, [f64; 4])> = Vec::new();
-        let mut report = EraReport { hankel_singular_values: Vec::new(), reflected_poles: 0, dropped_poles: 0, damped_poles: 0, groups: Vec::new() };
+        let mut report = EraReport {
+            hankel_singular_values: Vec::new(),
+            reflected_poles: 0,
+            dropped_poles: 0,
+            damped_poles: 0,
+            groups: Vec::new(),
+        };
         for dofs in coupled_groups(kernel) {
             let m = dofs.len();
             let group_order = order.min(m * blocks);
             // Beyond the truncation time the kernel is zero, and the Hankel matrix says so: the
             // realisation then has to decay where the convolution stops.
             let markov = |k: usize, a: usize, b: usize| {
-                if k < available { kernel.values[k * stride][(dofs[a], dofs[b])] / (s[dofs[a]] * s[dofs[b]]) } else { 0.0 }
+                if k < available {
+                    kernel.values[k * stride][(dofs[a], dofs[b])] / (s[dofs[a]] * s[dofs[b]])
+                } else {
+                    0.0
+                }
             };
             let dim = m * blocks;
             let h0 = Mat::<f64>::from_fn(dim, dim, |r, c| markov(r / m + c / m, r % m, c % m));
             let h1 = Mat::<f64>::from_fn(dim, dim, |r, c| markov(r / m + c / m + 1, r % m, c % m));
-            let svd = h0.thin_svd().map_err(|e| HydroError::Numerical { what: "Hankel SVD".into(), reason: format!("{e:?}") })?;
+            let svd = h0.thin_svd().map_err(|e| HydroError::Numerical {
+                what: "Hankel SVD".into(),
+                reason: format!("{e:?}"),
+            })?;
             let sv = svd.S().column_vector();
             let (u, v) = (svd.U(), svd.V());
             // Drop directions at round-off level (a group may be rank deficient).
-            let n = (0..group_order).take_while(|&k| sv[k] > 1e-12 * sv[0]).count();
-            report.hankel_singular_values.extend((0..(2 * n).min(sv.nrows())).map(|k| sv[k]));
+            let n = (0..group_order)
+                .take_while(|&k| sv[k] > 1e-12 * sv[0])
+                .count();
+            report
+                .hankel_singular_values
+                .extend((0..(2 * n).min(sv.nrows())).map(|k| sv[k]));
             if n == 0 {
                 continue;
             }
@@ -269,13 +358,19 @@ impl RadiationStateSpace {
             let ad = Mat::<f64>::from_fn(n, n, |i, j| ad_core[(i, j)] / (root[i] * root[j]));
             let bs = DMatrix::from_fn(n, m, |i, j| Complex::new(root[i] * vn[(j, i)], 0.0));
             let cs = DMatrix::from_fn(m, n, |i, j| Complex::new(un[(i, j)] * root[j], 0.0));
-            let evd = ad.eigen().map_err(|e| HydroError::Numerical { what: "eigen-decomposition of A_d".into(), reason: format!("{e:?}") })?;
+            let evd = ad.eigen().map_err(|e| HydroError::Numerical {
+                what: "eigen-decomposition of A_d".into(),
+                reason: format!("{e:?}"),
+            })?;
             let lambda: Vec<Complex<f64>> = (0..n).map(|k| evd.S().column_vector()[k]).collect();
             let vecs = DMatrix::from_fn(n, n, |i, j| evd.U()[(i, j)]);
-            let inv = vecs.clone().try_inverse().ok_or_else(|| HydroError::Numerical {
-                what: "ERA modal form".into(),
-                reason: "eigenvectors of A_d are not independent".into(),
-            })?;
+            let inv = vecs
+                .clone()
+                .try_inverse()
+                .ok_or_else(|| HydroError::Numerical {
+                    what: "ERA modal form".into(),
+                    reason: "eigenvectors of A_d are not independent".into(),
+                })?;
             let bm = &inv * bs;
             let cm = cs * &vecs;
             let before = rows_b.len();
@@ -295,7 +390,9 @@ impl RadiationStateSpace {
                 }
                 let mut p = l.ln() / delta;
                 if -p.re < min_damping_ratio * p.norm() {
-                    p.re = -min_damping_ratio / (1.0 - min_damping_ratio * min_damping_ratio).sqrt() * p.im.abs();
+                    p.re = -min_damping_ratio
+                        / (1.0 - min_damping_ratio * min_damping_ratio).sqrt()
+                        * p.im.abs();
                     report.damped_poles += 1;
                 }
                 let full_b = |row: &dyn Fn(usize) -> f64| -> [f64; 6] {
@@ -336,7 +433,10 @@ impl RadiationStateSpace {
         }
         let n = rows_b.len();
         if n == 0 {
-            return Err(HydroError::Numerical { what: "ERA".into(), reason: "the kernel is zero".into() });
+            return Err(HydroError::Numerical {
+                what: "ERA".into(),
+                reason: "the kernel is zero".into(),
+            });
         }
         let mut a = Mat::<f64>::zeros(n, n);
         let mut at = 0;
@@ -361,16 +461,30 @@ impl RadiationStateSpace {
     /// `C exp(A t) B` by eigen-decomposition of `A` (for checks against the sampled kernel).
     pub fn impulse_response(&self, times: &[f64]) -> Result<Vec<Matrix6<f64>>, HydroError> {
         let n = self.order();
-        let evd = self.a.eigen().map_err(|e| HydroError::Numerical { what: "eigen-decomposition of A".into(), reason: format!("{e:?}") })?;
+        let evd = self.a.eigen().map_err(|e| HydroError::Numerical {
+            what: "eigen-decomposition of A".into(),
+            reason: format!("{e:?}"),
+        })?;
         let vecs = DMatrix::from_fn(n, n, |i, j| evd.U()[(i, j)]);
-        let inv = vecs.clone().try_inverse().ok_or_else(|| HydroError::Numerical { what: "impulse response".into(), reason: "defective A".into() })?;
+        let inv = vecs
+            .clone()
+            .try_inverse()
+            .ok_or_else(|| HydroError::Numerical {
+                what: "impulse response".into(),
+                reason: "defective A".into(),
+            })?;
         let bm = &inv * DMatrix::from_fn(n, 6, |i, j| Complex::new(self.b[(i, j)], 0.0));
         let cm = DMatrix::from_fn(6, n, |i, j| Complex::new(self.c[(i, j)], 0.0)) * &vecs;
         let p: Vec<Complex<f64>> = (0..n).map(|k| evd.S().column_vector()[k]).collect();
         Ok(times
             .iter()
             .map(|&t| {
-                Matrix6::from_fn(|i, j| (0..n).map(|k| cm[(i, k)] * (p[k] * t).exp() * bm[(k, j)]).sum::<Complex<f64>>().re)
+                Matrix6::from_fn(|i, j| {
+                    (0..n)
+                        .map(|k| cm[(i, k)] * (p[k] * t).exp() * bm[(k, j)])
+                        .sum::<Complex<f64>>()
+                        .re
+                })
             })
             .collect())
     }
@@ -402,8 +516,21 @@ mod tests {
             }
             m
         };
-        let kernel = RadiationKernel { dt, values: (0..1200).map(|k| kernel_at(k as f64 * dt)).collect() };
-        let (ss, rep) = RadiationStateSpace::from_kernel_era(&kernel, &EraSettings { order: 5, sample_step: 0.1, blocks: 60, rotation_scale: 10.0, min_damping_ratio: 0.0 }).unwrap();
+        let kernel = RadiationKernel {
+            dt,
+            values: (0..1200).map(|k| kernel_at(k as f64 * dt)).collect(),
+        };
+        let (ss, rep) = RadiationStateSpace::from_kernel_era(
+            &kernel,
+            &EraSettings {
+                order: 5,
+                sample_step: 0.1,
+                blocks: 60,
+                rotation_scale: 10.0,
+                min_damping_ratio: 0.0,
+            },
+        )
+        .unwrap();
         assert!(ss.spectral_abscissa().unwrap() < 0.0);
         assert_eq!(rep.reflected_poles, 0);
         let times: Vec<f64> = (0..200).map(|k| k as f64 * 0.1).collect();
@@ -412,7 +539,12 @@ mod tests {
             let e = kernel_at(*t);
             for (i, j) in [(0, 0), (4, 4), (0, 4), (4, 0)] {
                 let size = (kernel_at(0.0)[(i, i)] * kernel_at(0.0)[(j, j)]).sqrt();
-                assert!((f[(i, j)] - e[(i, j)]).abs() < 1e-6 * size, "t {t} ({i},{j}): {} vs {}", f[(i, j)], e[(i, j)]);
+                assert!(
+                    (f[(i, j)] - e[(i, j)]).abs() < 1e-6 * size,
+                    "t {t} ({i},{j}): {} vs {}",
+                    f[(i, j)],
+                    e[(i, j)]
+                );
             }
         }
     }

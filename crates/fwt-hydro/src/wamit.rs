@@ -68,7 +68,11 @@ impl ExcitationData {
         if h.is_empty() || beta < h[0] - tol || beta > h[h.len() - 1] + tol {
             return Err(HydroError::invalid(
                 "heading",
-                format!("{beta} rad is outside the tabulated headings [{}, {}] rad", h.first().unwrap_or(&0.0), h.last().unwrap_or(&0.0)),
+                format!(
+                    "{beta} rad is outside the tabulated headings [{}, {}] rad",
+                    h.first().unwrap_or(&0.0),
+                    h.last().unwrap_or(&0.0)
+                ),
             ));
         }
         if h.len() == 1 {
@@ -77,7 +81,11 @@ impl ExcitationData {
         let upper = h.partition_point(|&x| x < beta).clamp(1, h.len() - 1);
         let (lo, hi) = (upper - 1, upper);
         let s = ((beta - h[lo]) / (h[hi] - h[lo])).clamp(0.0, 1.0);
-        Ok(self.force.iter().map(|row| row[lo] * Complex::new(1.0 - s, 0.0) + row[hi] * Complex::new(s, 0.0)).collect())
+        Ok(self
+            .force
+            .iter()
+            .map(|row| row[lo] * Complex::new(1.0 - s, 0.0) + row[hi] * Complex::new(s, 0.0))
+            .collect())
     }
 }
 
@@ -86,7 +94,10 @@ fn rotational(i: usize) -> i32 {
 }
 
 fn read_text(path: &Path) -> Result<String, HydroError> {
-    std::fs::read_to_string(path).map_err(|source| HydroError::Io { path: path.to_path_buf(), source })
+    std::fs::read_to_string(path).map_err(|source| HydroError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// Splits a line into numbers (Fortran `D` exponents accepted), or reports what was expected.
@@ -108,7 +119,12 @@ impl LineParser<'_> {
     fn numbers(&self, expected: &str) -> Result<Vec<f64>, HydroError> {
         self.line
             .split_whitespace()
-            .map(|tok| tok.replace(['D', 'd'], "E").parse::<f64>().ok().filter(|v| v.is_finite()))
+            .map(|tok| {
+                tok.replace(['D', 'd'], "E")
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+            })
             .collect::<Option<Vec<f64>>>()
             .ok_or_else(|| self.error(expected))
     }
@@ -122,7 +138,10 @@ impl LineParser<'_> {
 }
 
 fn data_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
-    text.lines().enumerate().map(|(i, l)| (i + 1, l)).filter(|(_, l)| !l.trim().is_empty())
+    text.lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l))
+        .filter(|(_, l)| !l.trim().is_empty())
 }
 
 /// Key that groups rows of the same period exactly as written.
@@ -134,16 +153,25 @@ fn period_key(per: f64) -> u64 {
 pub fn read_wamit1(path: impl AsRef<Path>, dims: &Dimensions) -> Result<RadiationData, HydroError> {
     let path = path.as_ref();
     let text = read_text(path)?;
-    const EXPECTED: &str = "`PER I J Abar Bbar` (5 numbers; 4 allowed for PER <= 0) with I, J in 1..6";
+    const EXPECTED: &str =
+        "`PER I J Abar Bbar` (5 numbers; 4 allowed for PER <= 0) with I, J in 1..6";
     let mut finite: BTreeMap<u64, (f64, Matrix6<f64>, Matrix6<f64>)> = BTreeMap::new();
     let (mut zero, mut inf): (Option<Matrix6<f64>>, Option<Matrix6<f64>>) = (None, None);
     for (line_no, line) in data_lines(&text) {
-        let p = LineParser { path, line_no, line };
+        let p = LineParser {
+            path,
+            line_no,
+            line,
+        };
         let v = p.numbers(EXPECTED)?;
         if !(v.len() == 5 || (v.len() == 4 && v[0] <= 0.0)) {
             return Err(p.error(EXPECTED));
         }
-        let (per, i, j) = (v[0], p.dof_index(v[1], EXPECTED)?, p.dof_index(v[2], EXPECTED)?);
+        let (per, i, j) = (
+            v[0],
+            p.dof_index(v[1], EXPECTED)?,
+            p.dof_index(v[2], EXPECTED)?,
+        );
         let k = 3 + rotational(i) + rotational(j);
         let scale = dims.rho * dims.ulen.powi(k);
         if per == -1.0 {
@@ -152,15 +180,24 @@ pub fn read_wamit1(path: impl AsRef<Path>, dims: &Dimensions) -> Result<Radiatio
             inf.get_or_insert_with(Matrix6::zeros)[(i, j)] = v[3] * scale;
         } else if per > 0.0 {
             let omega = 2.0 * std::f64::consts::PI / per;
-            let entry = finite.entry(period_key(per)).or_insert((omega, Matrix6::zeros(), Matrix6::zeros()));
+            let entry = finite.entry(period_key(per)).or_insert((
+                omega,
+                Matrix6::zeros(),
+                Matrix6::zeros(),
+            ));
             entry.1[(i, j)] = v[3] * scale;
             entry.2[(i, j)] = v[4] * scale * omega;
         } else {
-            return Err(p.error("a period PER > 0, or PER = -1 (zero frequency) or PER = 0 (infinite frequency)"));
+            return Err(p.error(
+                "a period PER > 0, or PER = -1 (zero frequency) or PER = 0 (infinite frequency)",
+            ));
         }
     }
     if finite.is_empty() {
-        return Err(HydroError::Content { path: path.to_path_buf(), reason: "no rows with a finite period".into() });
+        return Err(HydroError::Content {
+            path: path.to_path_buf(),
+            reason: "no rows with a finite period".into(),
+        });
     }
     let mut rows: Vec<(f64, Matrix6<f64>, Matrix6<f64>)> = finite.into_values().collect();
     rows.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -175,7 +212,10 @@ pub fn read_wamit1(path: impl AsRef<Path>, dims: &Dimensions) -> Result<Radiatio
 
 /// Reads a WAMIT `.3` file (excitation per unit amplitude, columns `PER BETA I Mod Pha Re Im`).
 /// Every period must list the same set of headings.
-pub fn read_wamit3(path: impl AsRef<Path>, dims: &Dimensions) -> Result<ExcitationData, HydroError> {
+pub fn read_wamit3(
+    path: impl AsRef<Path>,
+    dims: &Dimensions,
+) -> Result<ExcitationData, HydroError> {
     let path = path.as_ref();
     let text = read_text(path)?;
     const EXPECTED: &str = "`PER BETA I Mod Pha Re Im` (7 numbers, PER > 0, I in 1..6)";
@@ -183,7 +223,11 @@ pub fn read_wamit3(path: impl AsRef<Path>, dims: &Dimensions) -> Result<Excitati
     type Row = (f64, BTreeMap<u64, (f64, Vector6<Complex<f64>>)>);
     let mut table: BTreeMap<u64, Row> = BTreeMap::new();
     for (line_no, line) in data_lines(&text) {
-        let p = LineParser { path, line_no, line };
+        let p = LineParser {
+            path,
+            line_no,
+            line,
+        };
         let v = p.numbers(EXPECTED)?;
         if v.len() != 7 || v[0] <= 0.0 {
             return Err(p.error(EXPECTED));
@@ -191,12 +235,20 @@ pub fn read_wamit3(path: impl AsRef<Path>, dims: &Dimensions) -> Result<Excitati
         let i = p.dof_index(v[2], EXPECTED)?;
         let scale = dims.rho * dims.g * dims.ulen.powi(2 + rotational(i));
         let omega = 2.0 * std::f64::consts::PI / v[0];
-        let per_row = table.entry(period_key(v[0])).or_insert((omega, BTreeMap::new()));
-        let slot = per_row.1.entry(period_key(v[1])).or_insert((v[1], Vector6::zeros()));
+        let per_row = table
+            .entry(period_key(v[0]))
+            .or_insert((omega, BTreeMap::new()));
+        let slot = per_row
+            .1
+            .entry(period_key(v[1]))
+            .or_insert((v[1], Vector6::zeros()));
         slot.1[i] = Complex::new(v[5] * scale, v[6] * scale);
     }
     if table.is_empty() {
-        return Err(HydroError::Content { path: path.to_path_buf(), reason: "no data rows".into() });
+        return Err(HydroError::Content {
+            path: path.to_path_buf(),
+            reason: "no data rows".into(),
+        });
     }
     let mut rows: Vec<Row> = table.into_values().collect();
     rows.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -209,7 +261,9 @@ pub fn read_wamit3(path: impl AsRef<Path>, dims: &Dimensions) -> Result<Excitati
         if hs.len() != headings_deg.len() || hs.iter().zip(&headings_deg).any(|(a, b)| a.0 != *b) {
             return Err(HydroError::Content {
                 path: path.to_path_buf(),
-                reason: format!("omega = {omega:.6} rad/s does not list the same headings as the first period ({headings_deg:?} deg)"),
+                reason: format!(
+                    "omega = {omega:.6} rad/s does not list the same headings as the first period ({headings_deg:?} deg)"
+                ),
             });
         }
         force.push(hs.into_iter().map(|h| h.1).collect());
@@ -230,7 +284,11 @@ pub fn read_hst(path: impl AsRef<Path>, dims: &Dimensions) -> Result<Matrix6<f64
     let mut c = Matrix6::zeros();
     let mut any = false;
     for (line_no, line) in data_lines(&text) {
-        let p = LineParser { path, line_no, line };
+        let p = LineParser {
+            path,
+            line_no,
+            line,
+        };
         let v = p.numbers(EXPECTED)?;
         if v.len() != 3 {
             return Err(p.error(EXPECTED));
@@ -240,7 +298,10 @@ pub fn read_hst(path: impl AsRef<Path>, dims: &Dimensions) -> Result<Matrix6<f64
         any = true;
     }
     if !any {
-        return Err(HydroError::Content { path: path.to_path_buf(), reason: "no data rows".into() });
+        return Err(HydroError::Content {
+            path: path.to_path_buf(),
+            reason: "no data rows".into(),
+        });
     }
     Ok(c)
 }
@@ -280,7 +341,11 @@ mod tests {
         p
     }
 
-    const DIMS: Dimensions = Dimensions { rho: 1000.0, g: 10.0, ulen: 2.0 };
+    const DIMS: Dimensions = Dimensions {
+        rho: 1000.0,
+        g: 10.0,
+        ulen: 2.0,
+    };
 
     #[test]
     fn scales_by_rho_omega_and_powers_of_ulen() {
@@ -315,15 +380,27 @@ mod tests {
         }
         assert!(e.to_string().contains("bad.1:3"), "{e}");
         let p = write_tmp("bad.hst", "1 1 abc\n");
-        assert!(matches!(read_hst(&p, &DIMS), Err(HydroError::Parse { line: 1, .. })));
+        assert!(matches!(
+            read_hst(&p, &DIMS),
+            Err(HydroError::Parse { line: 1, .. })
+        ));
         let p = write_tmp("bad.3", "10.0 0.0 1 1 0 1 0\n10.0 0.0 2 1 0 1\n");
-        assert!(matches!(read_wamit3(&p, &DIMS), Err(HydroError::Parse { line: 2, .. })));
-        assert!(matches!(read_hst("/nonexistent/x.hst", &DIMS), Err(HydroError::Io { .. })));
+        assert!(matches!(
+            read_wamit3(&p, &DIMS),
+            Err(HydroError::Parse { line: 2, .. })
+        ));
+        assert!(matches!(
+            read_hst("/nonexistent/x.hst", &DIMS),
+            Err(HydroError::Io { .. })
+        ));
     }
 
     #[test]
     fn excitation_is_complex_scaled_and_interpolated_in_heading() {
-        let p = write_tmp("a.3", "6.283185307179586 0 1 1 0 1.0 2.0\n6.283185307179586 90 5 1 0 0.0 4.0\n6.283185307179586 0 5 1 0 0.0 2.0\n6.283185307179586 90 1 1 0 3.0 0.0\n");
+        let p = write_tmp(
+            "a.3",
+            "6.283185307179586 0 1 1 0 1.0 2.0\n6.283185307179586 90 5 1 0 0.0 4.0\n6.283185307179586 0 5 1 0 0.0 2.0\n6.283185307179586 90 1 1 0 3.0 0.0\n",
+        );
         let x = read_wamit3(&p, &DIMS).unwrap();
         assert_eq!(x.headings.len(), 2);
         let f = x.at_heading(45f64.to_radians()).unwrap();
@@ -332,7 +409,13 @@ mod tests {
         assert!((f[0][0] - Complex::new(2.0 * s2, 1.0 * s2)).norm() < 1e-9);
         assert!((f[0][4] - Complex::new(0.0, 3.0 * s3)).norm() < 1e-9);
         assert!(x.at_heading(2.0).is_err());
-        let p = write_tmp("ragged.3", "10 0 1 1 0 1 0\n10 90 1 1 0 1 0\n5 0 1 1 0 1 0\n");
-        assert!(matches!(read_wamit3(&p, &DIMS), Err(HydroError::Content { .. })));
+        let p = write_tmp(
+            "ragged.3",
+            "10 0 1 1 0 1 0\n10 90 1 1 0 1 0\n5 0 1 1 0 1 0\n",
+        );
+        assert!(matches!(
+            read_wamit3(&p, &DIMS),
+            Err(HydroError::Content { .. })
+        ));
     }
 }

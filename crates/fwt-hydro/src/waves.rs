@@ -65,20 +65,36 @@ impl Jonswap {
         let gamma = self.peak_shape();
         let sigma = if omega <= wp { 0.07 } else { 0.09 };
         let r = (-(omega - wp).powi(2) / (2.0 * sigma * sigma * wp * wp)).exp();
-        5.0 / 16.0 * self.hs * self.hs * wp.powi(4) * omega.powi(-5) * (-1.25 * (wp / omega).powi(4)).exp() * (1.0 - 0.287 * gamma.ln()) * gamma.powf(r)
+        5.0 / 16.0
+            * self.hs
+            * self.hs
+            * wp.powi(4)
+            * omega.powi(-5)
+            * (-1.25 * (wp / omega).powi(4)).exp()
+            * (1.0 - 0.287 * gamma.ln())
+            * gamma.powf(r)
     }
 
     fn validate(&self) -> Result<(), HydroError> {
         if !(self.hs > 0.0 && self.hs.is_finite()) {
-            return Err(HydroError::invalid("hs", format!("must be positive, got {}", self.hs)));
+            return Err(HydroError::invalid(
+                "hs",
+                format!("must be positive, got {}", self.hs),
+            ));
         }
         if !(self.tp > 0.0 && self.tp.is_finite()) {
-            return Err(HydroError::invalid("tp", format!("must be positive, got {}", self.tp)));
+            return Err(HydroError::invalid(
+                "tp",
+                format!("must be positive, got {}", self.tp),
+            ));
         }
         if let Some(g) = self.gamma
             && !(g >= 1.0 && g.is_finite())
         {
-            return Err(HydroError::invalid("gamma", format!("must be >= 1, got {g}")));
+            return Err(HydroError::invalid(
+                "gamma",
+                format!("must be >= 1, got {g}"),
+            ));
         }
         Ok(())
     }
@@ -96,10 +112,21 @@ pub struct WaveTrain {
 impl WaveTrain {
     /// Random-phase synthesis of `spectrum` on `w_k = k dw` inside `[omega_min, omega_max]`
     /// (rad/s), seeded. The record repeats after `2 pi / dw` seconds.
-    pub fn random_phase(spectrum: &Jonswap, omega_min: f64, omega_max: f64, d_omega: f64, seed: u64) -> Result<Self, HydroError> {
+    pub fn random_phase(
+        spectrum: &Jonswap,
+        omega_min: f64,
+        omega_max: f64,
+        d_omega: f64,
+        seed: u64,
+    ) -> Result<Self, HydroError> {
         spectrum.validate()?;
         if !(d_omega > 0.0 && omega_min >= 0.0 && omega_max > omega_min && omega_max.is_finite()) {
-            return Err(HydroError::invalid("frequency band", format!("need 0 <= min < max and dw > 0, got [{omega_min}, {omega_max}], {d_omega}")));
+            return Err(HydroError::invalid(
+                "frequency band",
+                format!(
+                    "need 0 <= min < max and dw > 0, got [{omega_min}, {omega_max}], {d_omega}"
+                ),
+            ));
         }
         let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
         let first = (omega_min / d_omega).ceil().max(1.0) as usize;
@@ -109,18 +136,29 @@ impl WaveTrain {
             let w = k as f64 * d_omega;
             let phase: f64 = rng.random_range(0.0..std::f64::consts::TAU);
             omega.push(w);
-            amplitude.push(Complex::from_polar((2.0 * spectrum.density(w) * d_omega).sqrt(), phase));
+            amplitude.push(Complex::from_polar(
+                (2.0 * spectrum.density(w) * d_omega).sqrt(),
+                phase,
+            ));
         }
         Ok(WaveTrain { omega, amplitude })
     }
 
     /// Elevation at the origin (m).
     pub fn elevation(&self, t: f64) -> f64 {
-        self.omega.iter().zip(&self.amplitude).map(|(w, a)| (a * Complex::from_polar(1.0, w * t)).re).sum()
+        self.omega
+            .iter()
+            .zip(&self.amplitude)
+            .map(|(w, a)| (a * Complex::from_polar(1.0, w * t)).re)
+            .sum()
     }
 
     /// First-order excitation of this sea for waves travelling in direction `heading` (rad).
-    pub fn excitation(&self, table: &ExcitationData, heading: f64) -> Result<ExcitationTrain, HydroError> {
+    pub fn excitation(
+        &self,
+        table: &ExcitationData,
+        heading: f64,
+    ) -> Result<ExcitationTrain, HydroError> {
         let x = table.at_heading(heading)?;
         let w = &table.omega;
         let interp = |omega: f64| -> Vector6<Complex<f64>> {
@@ -136,7 +174,12 @@ impl WaveTrain {
         };
         Ok(ExcitationTrain {
             omega: self.omega.clone(),
-            force: self.omega.iter().zip(&self.amplitude).map(|(&om, a)| interp(om) * *a).collect(),
+            force: self
+                .omega
+                .iter()
+                .zip(&self.amplitude)
+                .map(|(&om, a)| interp(om) * *a)
+                .collect(),
         })
     }
 }
@@ -170,17 +213,31 @@ mod tests {
         // Simpson on [0.01, 20] rad/s; the spectrum is negligible outside.
         let (a, b, n) = (0.01, 20.0, 20_000);
         let h = (b - a) / n as f64;
-        (0..=n).map(|k| {
-            let w = a + k as f64 * h;
-            let c = if k == 0 || k == n { 1.0 } else if k % 2 == 1 { 4.0 } else { 2.0 };
-            c * s.density(w)
-        }).sum::<f64>() * h / 3.0
+        (0..=n)
+            .map(|k| {
+                let w = a + k as f64 * h;
+                let c = if k == 0 || k == n {
+                    1.0
+                } else if k % 2 == 1 {
+                    4.0
+                } else {
+                    2.0
+                };
+                c * s.density(w)
+            })
+            .sum::<f64>()
+            * h
+            / 3.0
     }
 
     #[test]
     fn pierson_moskowitz_limit_has_exactly_the_requested_hs() {
         // gamma = 1: int S dw = Hs^2 / 16 analytically.
-        let s = Jonswap { hs: 3.0, tp: 9.0, gamma: Some(1.0) };
+        let s = Jonswap {
+            hs: 3.0,
+            tp: 9.0,
+            gamma: Some(1.0),
+        };
         let hs = 4.0 * m0(&s).sqrt();
         assert!((hs - 3.0).abs() < 1e-6 * 3.0, "{hs}");
     }
@@ -188,29 +245,64 @@ mod tests {
     #[test]
     fn jonswap_hs_is_within_the_goda_normalisation_error() {
         for gamma in [1.84, 3.3, 5.0] {
-            let s = Jonswap { hs: 5.0, tp: 10.0, gamma: Some(gamma) };
+            let s = Jonswap {
+                hs: 5.0,
+                tp: 10.0,
+                gamma: Some(gamma),
+            };
             let hs = 4.0 * m0(&s).sqrt();
             // (1 - 0.287 ln gamma) approximates the exact normalisation to about 1 %.
             assert!((hs / 5.0 - 1.0).abs() < 0.015, "gamma {gamma}: Hs {hs}");
         }
         // IEC default peak shape of the reference pack's sea states.
-        assert!((Jonswap { hs: 2.0, tp: 10.0, gamma: None }.peak_shape() - 1.0).abs() < 1e-12);
-        assert!((Jonswap { hs: 5.0, tp: 10.0, gamma: None }.peak_shape() - 1.84).abs() < 0.01);
+        assert!(
+            (Jonswap {
+                hs: 2.0,
+                tp: 10.0,
+                gamma: None
+            }
+            .peak_shape()
+                - 1.0)
+                .abs()
+                < 1e-12
+        );
+        assert!(
+            (Jonswap {
+                hs: 5.0,
+                tp: 10.0,
+                gamma: None
+            }
+            .peak_shape()
+                - 1.84)
+                .abs()
+                < 0.01
+        );
     }
 
     #[test]
     fn synthesised_record_has_the_spectrum_variance_and_is_reproducible() {
-        let s = Jonswap { hs: 2.0, tp: 10.0, gamma: None };
+        let s = Jonswap {
+            hs: 2.0,
+            tp: 10.0,
+            gamma: None,
+        };
         let dw = 2.0 * std::f64::consts::PI / 600.0;
         let a = WaveTrain::random_phase(&s, 0.1, 4.0, dw, 42).unwrap();
         let b = WaveTrain::random_phase(&s, 0.1, 4.0, dw, 42).unwrap();
         assert_eq!(a, b);
         // Over one full period of the record the variance is sum |A_k|^2 / 2 exactly; sample it.
         let n = 1200; // 600 s at 0.5 s: above the Nyquist rate of 4 rad/s
-        let var = (0..n).map(|k| a.elevation(k as f64 * 0.5).powi(2)).sum::<f64>() / n as f64;
+        let var = (0..n)
+            .map(|k| a.elevation(k as f64 * 0.5).powi(2))
+            .sum::<f64>()
+            / n as f64;
         let expected: f64 = a.amplitude.iter().map(|c| c.norm_sqr() / 2.0).sum();
         assert!((var / expected - 1.0).abs() < 1e-9, "{var} vs {expected}");
         // ... and that is the spectrum's m0 in the band 0.1-4 rad/s (close to Hs^2/16 = 0.25 m^2).
-        assert!((4.0 * expected.sqrt() - 2.0).abs() < 0.03, "Hs of the record {}", 4.0 * expected.sqrt());
+        assert!(
+            (4.0 * expected.sqrt() - 2.0).abs() < 0.03,
+            "Hs of the record {}",
+            4.0 * expected.sqrt()
+        );
     }
 }

@@ -17,7 +17,9 @@ use nalgebra::Complex;
 fn excitation_matches_hydrodyn_for_the_seastate_components() {
     let dir = "openfast/wave_excitation_irregular/Hs2";
     let (Some(csv), Some(out), Some(three)) = (
-        reference_file(&format!("{dir}/wave_excitation_irregular_Hs2_wave_components.csv")),
+        reference_file(&format!(
+            "{dir}/wave_excitation_irregular_Hs2_wave_components.csv"
+        )),
         reference_file(&format!("{dir}/wave_excitation_irregular_Hs2.out.gz")),
         reference_file("hydro/iti_barge/Barge.3"),
     ) else {
@@ -25,28 +27,50 @@ fn excitation_matches_hydrodyn_for_the_seastate_components() {
     };
     let n_fft = 14_400.0;
     let (mut omega, mut amplitude) = (Vec::new(), Vec::new());
-    for line in std::fs::read_to_string(csv).unwrap().lines().filter(|l| !l.starts_with('#') && !l.starts_with("index")) {
+    for line in std::fs::read_to_string(csv)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("index"))
+    {
         let v: Vec<f64> = line.split(',').map(|t| t.trim().parse().unwrap()).collect();
         omega.push(v[2]);
         amplitude.push(Complex::new(v[4], v[5]) * (2.0 / n_fft));
     }
     let sea = WaveTrain { omega, amplitude };
-    let exc = sea.excitation(&read_wamit3(three, &DIMS).unwrap(), 0.0).unwrap();
+    let exc = sea
+        .excitation(&read_wamit3(three, &DIMS).unwrap(), 0.0)
+        .unwrap();
 
     let mut text = String::new();
-    flate2::read::GzDecoder::new(std::fs::File::open(out).unwrap()).read_to_string(&mut text).unwrap();
+    flate2::read::GzDecoder::new(std::fs::File::open(out).unwrap())
+        .read_to_string(&mut text)
+        .unwrap();
     let mut lines = text.lines();
-    let names: Vec<&str> = lines.by_ref().find(|l| l.starts_with("Time")).unwrap().split('\t').map(str::trim).collect();
+    let names: Vec<&str> = lines
+        .by_ref()
+        .find(|l| l.starts_with("Time"))
+        .unwrap()
+        .split('\t')
+        .map(str::trim)
+        .collect();
     lines.next();
     let col = |n: &str| names.iter().position(|c| *c == n).unwrap();
-    let (c_eta, c_fx, c_fz, c_my) = (col("Wave1Elev"), col("B1WvsFxi"), col("B1WvsFzi"), col("B1WvsMyi"));
+    let (c_eta, c_fx, c_fz, c_my) = (
+        col("Wave1Elev"),
+        col("B1WvsFxi"),
+        col("B1WvsFzi"),
+        col("B1WvsMyi"),
+    );
     let mut worst = [0.0f64; 4];
     let mut peak = [0.0f64; 4];
     for (k, line) in lines.enumerate() {
         if k % 5 != 0 {
             continue; // every 0.25 s is plenty
         }
-        let v: Vec<f64> = line.split_whitespace().map(|t| t.parse().unwrap()).collect();
+        let v: Vec<f64> = line
+            .split_whitespace()
+            .map(|t| t.parse().unwrap())
+            .collect();
         let t = v[0];
         let f = exc.force(t);
         let ours = [sea.elevation(t), f[0], f[2], f[4]];
@@ -56,10 +80,13 @@ fn excitation_matches_hydrodyn_for_the_seastate_components() {
         }
     }
     let rel: Vec<f64> = (0..4).map(|j| worst[j] / peak[j]).collect();
-    eprintln!("max difference / peak: eta {:.2e}, Fx {:.2e}, Fz {:.2e}, My {:.2e}", rel[0], rel[1], rel[2], rel[3]);
+    eprintln!(
+        "max difference / peak: eta {:.2e}, Fx {:.2e}, Fz {:.2e}, My {:.2e}",
+        rel[0], rel[1], rel[2], rel[3]
+    );
     // SEA.sum prints 6 digits; the reference README found 0.055 % / 0.020 % / 0.025 % this way.
     assert!(worst[0] < 3e-3, "eta: {} m", worst[0]);
-    for j in 1..4 {
-        assert!(rel[j] < 1e-3, "channel {j}: {:.3e}", rel[j]);
+    for (j, r) in rel.iter().enumerate().skip(1) {
+        assert!(*r < 1e-3, "channel {j}: {r:.3e}");
     }
 }

@@ -7,12 +7,18 @@ use fwt_core::testdata::reference_file;
 use fwt_hydro::kernel::{KernelSettings, RadiationKernel};
 use fwt_hydro::wamit::{Dimensions, read_wamit1};
 
-const DIMS: Dimensions = Dimensions { rho: 1025.0, g: 9.80665, ulen: 1.0 };
+const DIMS: Dimensions = Dimensions {
+    rho: 1025.0,
+    g: 9.80665,
+    ulen: 1.0,
+};
 
 /// Rows `(t, K[36])` of the "Radiation memory effect kernel" table (columns K(1,1), K(1,2), ...).
 fn hydrodyn_kernel(path: &std::path::Path) -> Vec<(f64, [f64; 36])> {
     let mut text = String::new();
-    flate2::read::GzDecoder::new(std::fs::File::open(path).unwrap()).read_to_string(&mut text).unwrap();
+    flate2::read::GzDecoder::new(std::fs::File::open(path).unwrap())
+        .read_to_string(&mut text)
+        .unwrap();
     let mut rows = Vec::new();
     let mut in_table = false;
     for line in text.lines() {
@@ -23,7 +29,11 @@ fn hydrodyn_kernel(path: &std::path::Path) -> Vec<(f64, [f64; 36])> {
         if !in_table {
             continue;
         }
-        let v: Vec<f64> = match line.split_whitespace().map(str::parse::<f64>).collect::<Result<Vec<_>, _>>() {
+        let v: Vec<f64> = match line
+            .split_whitespace()
+            .map(str::parse::<f64>)
+            .collect::<Result<Vec<_>, _>>()
+        {
             Ok(v) => v,
             Err(_) => {
                 if !rows.is_empty() {
@@ -43,16 +53,34 @@ fn hydrodyn_kernel(path: &std::path::Path) -> Vec<(f64, [f64; 36])> {
 
 #[test]
 fn barge_kernel_matches_hydrodyn_summary() {
-    let (Some(one), Some(sum)) =
-        (reference_file("hydro/iti_barge/Barge.1"), reference_file("openfast/free_decay_pitch4/free_decay_pitch4.HD.sum.gz"))
-    else {
+    let (Some(one), Some(sum)) = (
+        reference_file("hydro/iti_barge/Barge.1"),
+        reference_file("openfast/free_decay_pitch4/free_decay_pitch4.HD.sum.gz"),
+    ) else {
         return;
     };
     let rad = read_wamit1(one, &DIMS).unwrap();
-    let kernel = RadiationKernel::from_damping(&rad, &KernelSettings { t_max: 60.0, dt: 0.0125 }).unwrap();
+    let kernel = RadiationKernel::from_damping(
+        &rad,
+        &KernelSettings {
+            t_max: 60.0,
+            dt: 0.0125,
+        },
+    )
+    .unwrap();
     let reference = hydrodyn_kernel(&sum);
-    assert_eq!(reference.len(), kernel.values.len(), "HydroDyn printed {} samples", reference.len());
-    let peak = |i: usize, j: usize| reference.iter().map(|r| r.1[6 * i + j].abs()).fold(0.0, f64::max);
+    assert_eq!(
+        reference.len(),
+        kernel.values.len(),
+        "HydroDyn printed {} samples",
+        reference.len()
+    );
+    let peak = |i: usize, j: usize| {
+        reference
+            .iter()
+            .map(|r| r.1[6 * i + j].abs())
+            .fold(0.0, f64::max)
+    };
     let mut worst = (0.0, 0, 0);
     for i in 0..6 {
         for j in 0..6 {
@@ -69,7 +97,12 @@ fn barge_kernel_matches_hydrodyn_summary() {
             }
         }
     }
-    eprintln!("worst kernel difference: {:.3e} of the diagonal scale, entry ({}, {})", worst.0, worst.1 + 1, worst.2 + 1);
+    eprintln!(
+        "worst kernel difference: {:.3e} of the diagonal scale, entry ({}, {})",
+        worst.0,
+        worst.1 + 1,
+        worst.2 + 1
+    );
     // HydroDyn prints 6 significant digits (and computes in part in single precision).
     assert!(worst.0 < 2e-5, "{worst:?}");
 }

@@ -11,7 +11,11 @@ use fwt_hydro::platform::{PlatformHydro, PlatformHydroParams, RadiationModel};
 use fwt_hydro::statespace::{EraSettings, RadiationStateSpace};
 use nalgebra::Vector6;
 
-fn params(b: &Barge, radiation: RadiationModel, additional: Option<LinearMooringParams>) -> PlatformHydroParams {
+fn params(
+    b: &Barge,
+    radiation: RadiationModel,
+    additional: Option<LinearMooringParams>,
+) -> PlatformHydroParams {
     PlatformHydroParams {
         rho: DIMS.rho,
         g: DIMS.g,
@@ -30,12 +34,27 @@ fn params(b: &Barge, radiation: RadiationModel, additional: Option<LinearMooring
 #[test]
 fn free_decay_initial_loads_match_hydrodyn() {
     let Some(b) = barge() else { return };
-    let mut hydro = PlatformHydro::new("hydro", params(&b, RadiationModel::None, Some(LinearMooringParams::thesis_iti_barge()))).unwrap();
-    let u = motion([0.0, 0.0, -0.127, 0.0, 4f64.to_radians(), 0.0], [0.0; 6], [0.0; 6]);
+    let mut hydro = PlatformHydro::new(
+        "hydro",
+        params(
+            &b,
+            RadiationModel::None,
+            Some(LinearMooringParams::thesis_iti_barge()),
+        ),
+    )
+    .unwrap();
+    let u = motion(
+        [0.0, 0.0, -0.127, 0.0, 4f64.to_radians(), 0.0],
+        [0.0; 6],
+        [0.0; 6],
+    );
     let ch = channels(&mut hydro, 0.0, &[], &u);
     let rel = |name: &str, expected: f64| {
         let v = channel(&hydro, &ch, name);
-        assert!((v - expected).abs() <= 2e-7 * expected.abs(), "{name}: {v} vs HydroDyn {expected}");
+        assert!(
+            (v - expected).abs() <= 2e-7 * expected.abs(),
+            "{name}: {v} vs HydroDyn {expected}"
+        );
     };
     rel("B1HdSFzi", 6.2225768e7);
     rel("B1HdSMyi", -1.4070070e8);
@@ -50,23 +69,54 @@ fn free_decay_initial_loads_match_hydrodyn() {
     assert!((y[4] - -1.8460766e6).abs() < 1.0 && (y[2] - 2.3664299e3).abs() < 1e-3);
     // Total = parts.
     let total = channel(&hydro, &ch, "HydroFzi");
-    let parts = channel(&hydro, &ch, "B1HdSFzi") + channel(&hydro, &ch, "B1RdtFzi") + channel(&hydro, &ch, "B1AddFzi");
+    let parts = channel(&hydro, &ch, "B1HdSFzi")
+        + channel(&hydro, &ch, "B1RdtFzi")
+        + channel(&hydro, &ch, "B1AddFzi");
     assert!((total - parts).abs() < 1e-6);
 }
 
 fn general_motion() -> Vec<f64> {
-    motion([0.7, -0.3, -0.2, 0.05, -0.12, 0.3], [0.4, -0.2, 0.1, 0.02, -0.03, 0.01], [0.3, 0.1, -0.2, 0.01, 0.02, -0.015])
+    motion(
+        [0.7, -0.3, -0.2, 0.05, -0.12, 0.3],
+        [0.4, -0.2, 0.1, 0.02, -0.03, 0.01],
+        [0.3, 0.1, -0.2, 0.01, 0.02, -0.015],
+    )
 }
 
 #[test]
 fn jacobians_match_finite_differences_for_every_radiation_model() {
     let Some(b) = barge() else { return };
-    let kernel = RadiationKernel::from_damping(&b.radiation, &KernelSettings { t_max: 30.0, dt: 0.05 }).unwrap();
-    let (ss, _) = RadiationStateSpace::from_kernel_era(&kernel, &EraSettings { order: 12, sample_step: 0.2, blocks: 40, rotation_scale: 10.0, min_damping_ratio: 0.02 }).unwrap();
+    let kernel = RadiationKernel::from_damping(
+        &b.radiation,
+        &KernelSettings {
+            t_max: 30.0,
+            dt: 0.05,
+        },
+    )
+    .unwrap();
+    let (ss, _) = RadiationStateSpace::from_kernel_era(
+        &kernel,
+        &EraSettings {
+            order: 12,
+            sample_step: 0.2,
+            blocks: 40,
+            rotation_scale: 10.0,
+            min_damping_ratio: 0.02,
+        },
+    )
+    .unwrap();
     let u = general_motion();
-    let models = [RadiationModel::None, RadiationModel::Convolution(kernel), RadiationModel::StateSpace(ss)];
+    let models = [
+        RadiationModel::None,
+        RadiationModel::Convolution(kernel),
+        RadiationModel::StateSpace(ss),
+    ];
     for model in models {
-        let mut hydro = PlatformHydro::new("hydro", params(&b, model, Some(LinearMooringParams::thesis_iti_barge()))).unwrap();
+        let mut hydro = PlatformHydro::new(
+            "hydro",
+            params(&b, model, Some(LinearMooringParams::thesis_iti_barge())),
+        )
+        .unwrap();
         let n_x = hydro.states().len();
         // A non-trivial convolution history: three converged steps.
         for k in 0..3 {
@@ -74,9 +124,15 @@ fn jacobians_match_finite_differences_for_every_radiation_model() {
             if k > 0 {
                 hydro.begin_step(t, 0.05).unwrap();
             }
-            let uk = motion([0.0; 6], [0.1 * k as f64, 0.0, -0.05, 0.0, 0.01 * k as f64, 0.0], [0.0; 6]);
+            let uk = motion(
+                [0.0; 6],
+                [0.1 * k as f64, 0.0, -0.05, 0.0, 0.01 * k as f64, 0.0],
+                [0.0; 6],
+            );
             let offsets = fwt_core::port_offsets(hydro.input_ports());
-            hydro.end_step(&view(t, &[]), fwt_core::PortValues::new(&uk, &offsets)).unwrap();
+            hydro
+                .end_step(&view(t, &[]), fwt_core::PortValues::new(&uk, &offsets))
+                .unwrap();
         }
         hydro.begin_step(0.15, 0.05).unwrap();
         let x: Vec<f64> = (0..n_x).map(|k| 1e3 * ((k as f64) * 0.7).sin()).collect();
@@ -95,14 +151,32 @@ fn load_dependence_on_velocity_and_acceleration_is_as_declared() {
     let Some(b) = barge() else { return };
     let kernel = RadiationKernel::from_damping(&b.radiation, &KernelSettings::default()).unwrap();
     let k0 = kernel.values[0];
-    let (ss, _) = RadiationStateSpace::from_kernel_era(&kernel, &EraSettings { order: 10, sample_step: 0.2, blocks: 30, rotation_scale: 10.0, min_damping_ratio: 0.02 }).unwrap();
+    let (ss, _) = RadiationStateSpace::from_kernel_era(
+        &kernel,
+        &EraSettings {
+            order: 10,
+            sample_step: 0.2,
+            blocks: 30,
+            rotation_scale: 10.0,
+            min_damping_ratio: 0.02,
+        },
+    )
+    .unwrap();
     let a_inf = b.radiation.added_mass_inf.unwrap();
     let base = [0.1, 0.0, -0.1, 0.0, 0.05, 0.0];
     let dv = [0.3, -0.1, 0.2, 0.01, -0.02, 0.03];
     let da = [0.2, 0.1, -0.3, 0.02, 0.01, -0.01];
-    let y = |h: &mut PlatformHydro, x: &[f64], vel: [f64; 6], acc: [f64; 6]| v6(outputs(h, 0.0, x, &motion(base, vel, acc)).try_into().unwrap());
+    let y = |h: &mut PlatformHydro, x: &[f64], vel: [f64; 6], acc: [f64; 6]| {
+        v6(outputs(h, 0.0, x, &motion(base, vel, acc))
+            .try_into()
+            .unwrap())
+    };
     // Convolution at the kernel step with an empty history.
-    let mut conv = PlatformHydro::new("hydro", params(&b, RadiationModel::Convolution(kernel), None)).unwrap();
+    let mut conv = PlatformHydro::new(
+        "hydro",
+        params(&b, RadiationModel::Convolution(kernel), None),
+    )
+    .unwrap();
     conv.begin_step(0.0125, 0.0125).unwrap();
     let y0 = y(&mut conv, &[], [0.0; 6], [0.0; 6]);
     let yv = y(&mut conv, &[], dv, [0.0; 6]);
@@ -112,9 +186,14 @@ fn load_dependence_on_velocity_and_acceleration_is_as_declared() {
     assert!((yv - y0 - expected_v).norm() <= 1e-9 * expected_v.norm());
     assert!((ya - y0 - expected_a).norm() <= 1e-9 * expected_a.norm());
     eprintln!("convolved kernel entries: {}", conv.convolution_pairs());
-    assert!(conv.convolution_pairs() < 36 && conv.convolution_pairs() >= 6, "{} pairs", conv.convolution_pairs());
+    assert!(
+        conv.convolution_pairs() < 36 && conv.convolution_pairs() >= 6,
+        "{} pairs",
+        conv.convolution_pairs()
+    );
     // State space: the velocity does not enter the output directly.
-    let mut sshydro = PlatformHydro::new("hydro", params(&b, RadiationModel::StateSpace(ss), None)).unwrap();
+    let mut sshydro =
+        PlatformHydro::new("hydro", params(&b, RadiationModel::StateSpace(ss), None)).unwrap();
     let x = vec![0.5; sshydro.states().len()];
     let d = y(&mut sshydro, &x, dv, [0.0; 6]) - y(&mut sshydro, &x, [0.0; 6], [0.0; 6]);
     assert!(d.norm() == 0.0, "{d:?}");
@@ -133,9 +212,22 @@ fn invalid_inputs_and_parameters_are_reported_not_panicked() {
     let mut y = vec![0.0; n_y];
     let uo = fwt_core::port_offsets(hydro.input_ports());
     let yo = fwt_core::port_offsets(hydro.output_ports());
-    let r = hydro.outputs(&view(0.0, &[]), fwt_core::PortValues::new(&u, &uo), fwt_core::PortValuesMut::new(&mut y, &yo));
-    assert!(matches!(r, Err(fwt_core::SubsystemError::InvalidInput { .. })));
-    let bad = RadiationStateSpace { a: faer::Mat::zeros(3, 3), b: faer::Mat::zeros(3, 5), c: faer::Mat::zeros(6, 3) };
-    assert!(PlatformHydro::new("hydro", params(&b, RadiationModel::StateSpace(bad), None)).is_err());
+    let r = hydro.outputs(
+        &view(0.0, &[]),
+        fwt_core::PortValues::new(&u, &uo),
+        fwt_core::PortValuesMut::new(&mut y, &yo),
+    );
+    assert!(matches!(
+        r,
+        Err(fwt_core::SubsystemError::InvalidInput { .. })
+    ));
+    let bad = RadiationStateSpace {
+        a: faer::Mat::zeros(3, 3),
+        b: faer::Mat::zeros(3, 5),
+        c: faer::Mat::zeros(6, 3),
+    };
+    assert!(
+        PlatformHydro::new("hydro", params(&b, RadiationModel::StateSpace(bad), None)).is_err()
+    );
     let _ = Vector6::<f64>::zeros();
 }

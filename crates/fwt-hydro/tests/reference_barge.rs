@@ -5,7 +5,11 @@
 use fwt_core::testdata::reference_file;
 use fwt_hydro::wamit::{Dimensions, read_hst, read_wamit1, read_wamit3};
 
-const DIMS: Dimensions = Dimensions { rho: 1025.0, g: 9.80665, ulen: 1.0 };
+const DIMS: Dimensions = Dimensions {
+    rho: 1025.0,
+    g: 9.80665,
+    ulen: 1.0,
+};
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
@@ -13,7 +17,9 @@ fn rel(a: f64, b: f64) -> f64 {
 
 #[test]
 fn hydrostatics_match_the_analytic_barge_values() {
-    let Some(p) = reference_file("hydro/iti_barge/Barge.hst") else { return };
+    let Some(p) = reference_file("hydro/iti_barge/Barge.hst") else {
+        return;
+    };
     let c = read_hst(p, &DIMS).unwrap();
     let rho_g = 1025.0 * 9.80665;
     // C33 = rho g Awp, C44 = C55 = rho g (Iwp + V zB) for the 40 m x 40 m barge with a 10 m moonpool.
@@ -25,7 +31,9 @@ fn hydrostatics_match_the_analytic_barge_values() {
 
 #[test]
 fn added_mass_and_damping_match_the_capytaine_summary() {
-    let Some(p) = reference_file("hydro/iti_barge/Barge.1") else { return };
+    let Some(p) = reference_file("hydro/iti_barge/Barge.1") else {
+        return;
+    };
     let r = read_wamit1(p, &DIMS).unwrap();
     assert_eq!(r.omega.len(), 100);
     assert!((r.omega[0] - 0.05).abs() < 1e-6 && (r.omega[99] - 5.0).abs() < 1e-6);
@@ -40,16 +48,31 @@ fn added_mass_and_damping_match_the_capytaine_summary() {
     // A33 at 0.05 / 0.5 / 1.0 rad/s: 2.78e7 / 2.02e7 / 1.61e7 kg.
     for (w, a33) in [(0.05, 2.78e7), (0.5, 2.02e7), (1.0, 1.61e7)] {
         let k = r.omega.iter().position(|&x| (x - w).abs() < 1e-6).unwrap();
-        assert!(rel(r.added_mass[k][(2, 2)], a33) < 5e-3, "A33({w}) = {}", r.added_mass[k][(2, 2)]);
+        assert!(
+            rel(r.added_mass[k][(2, 2)], a33) < 5e-3,
+            "A33({w}) = {}",
+            r.added_mass[k][(2, 2)]
+        );
     }
     // B33 peaks at the moonpool piston resonance: 1.35e7 N s/m at 1.10 rad/s.
-    let (kmax, bmax) = r.damping.iter().enumerate().map(|(k, b)| (k, b[(2, 2)])).fold((0, f64::MIN), |a, b| if b.1 > a.1 { b } else { a });
-    assert!((r.omega[kmax] - 1.10).abs() < 1e-6 && rel(bmax, 1.35e7) < 5e-3, "B33 max {bmax} at {}", r.omega[kmax]);
+    let (kmax, bmax) = r
+        .damping
+        .iter()
+        .enumerate()
+        .map(|(k, b)| (k, b[(2, 2)]))
+        .fold((0, f64::MIN), |a, b| if b.1 > a.1 { b } else { a });
+    assert!(
+        (r.omega[kmax] - 1.10).abs() < 1e-6 && rel(bmax, 1.35e7) < 5e-3,
+        "B33 max {bmax} at {}",
+        r.omega[kmax]
+    );
 }
 
 #[test]
 fn low_frequency_heave_excitation_approaches_the_hydrostatic_limit() {
-    let Some(p) = reference_file("hydro/iti_barge/Barge.3") else { return };
+    let Some(p) = reference_file("hydro/iti_barge/Barge.3") else {
+        return;
+    };
     let x = read_wamit3(p, &DIMS).unwrap();
     assert_eq!(x.headings.len(), 9);
     let f = x.at_heading(0.0).unwrap();

@@ -22,14 +22,30 @@ impl BandLimited {
         let n = 40;
         let parts = (0..n)
             .map(|_| {
-                std::array::from_fn(|d| (rng.random_range(w_lo..w_hi), rng.random_range(0.0..std::f64::consts::TAU), amplitude[d] / (n as f64).sqrt()))
+                std::array::from_fn(|d| {
+                    (
+                        rng.random_range(w_lo..w_hi),
+                        rng.random_range(0.0..std::f64::consts::TAU),
+                        amplitude[d] / (n as f64).sqrt(),
+                    )
+                })
             })
             .collect();
         BandLimited { parts }
     }
     fn at(&self, t: f64) -> Vector6<f64> {
-        let fade = if t < 20.0 { 0.5 - 0.5 * (std::f64::consts::PI * t / 20.0).cos() } else { 1.0 };
-        Vector6::from_fn(|d, _| fade * self.parts.iter().map(|p| p[d].2 * (p[d].0 * t + p[d].1).sin()).sum::<f64>())
+        let fade = if t < 20.0 {
+            0.5 - 0.5 * (std::f64::consts::PI * t / 20.0).cos()
+        } else {
+            1.0
+        };
+        Vector6::from_fn(|d, _| {
+            fade * self
+                .parts
+                .iter()
+                .map(|p| p[d].2 * (p[d].0 * t + p[d].1).sin())
+                .sum::<f64>()
+        })
     }
 }
 
@@ -39,7 +55,13 @@ fn era_model_reproduces_the_convolution_force_within_two_percent() {
     let kernel = RadiationKernel::from_damping(&b.radiation, &KernelSettings::default()).unwrap();
     // 40 states per coupled group ({surge, pitch}, {sway, roll}, {heave}, {yaw}), lags to 60 s
     // sampled at 0.4 s, padded with zeros to 120 s; no taper, no damping floor.
-    let settings = EraSettings { order: 40, sample_step: 0.4, blocks: 150, rotation_scale: 10.0, min_damping_ratio: 0.0 };
+    let settings = EraSettings {
+        order: 40,
+        sample_step: 0.4,
+        blocks: 150,
+        rotation_scale: 10.0,
+        min_damping_ratio: 0.0,
+    };
     let (ss, report) = RadiationStateSpace::from_kernel_era(&kernel, &settings).unwrap();
     let abscissa = ss.spectral_abscissa().unwrap();
     eprintln!(
@@ -56,7 +78,9 @@ fn era_model_reproduces_the_convolution_force_within_two_percent() {
     let n = ss.order();
     let a = DMatrix::from_fn(n, n, |i, j| ss.a[(i, j)]);
     let bm = DMatrix::from_fn(n, 6, |i, j| ss.b[(i, j)]);
-    let left = (DMatrix::identity(n, n) - &a * (0.5 * h)).try_inverse().unwrap();
+    let left = (DMatrix::identity(n, n) - &a * (0.5 * h))
+        .try_inverse()
+        .unwrap();
     let step_x = &left * (DMatrix::identity(n, n) + &a * (0.5 * h));
     let step_u = &left * &bm * (0.5 * h);
 
@@ -84,9 +108,11 @@ fn era_model_reproduces_the_convolution_force_within_two_percent() {
         }
     }
     let nrmse = Vector6::from_fn(|d, _| (err2[d] / ref2[d]).sqrt());
-    eprintln!("NRMSE (rms error / rms force) per DoF: {:?}", nrmse.as_slice());
+    eprintln!(
+        "NRMSE (rms error / rms force) per DoF: {:?}",
+        nrmse.as_slice()
+    );
     for d in 0..6 {
         assert!(nrmse[d] <= 0.02, "DoF {}: NRMSE {:.4}", d + 1, nrmse[d]);
     }
 }
-

@@ -8,7 +8,14 @@ use fwt_core::{DynamicsOut, Jacobians, PortValues, PortValuesMut, StateView, Sub
 use fwt_hydro::wamit::{Dimensions, RadiationData, read_hst, read_wamit1};
 use nalgebra::{Matrix6, Rotation3, UnitQuaternion, Vector3, Vector6};
 
-pub const DIMS: Dimensions = Dimensions { rho: 1025.0, g: 9.80665, ulen: 1.0 };
+/// A subsystem evaluation `(subsystem, x, u) -> values` for finite differences.
+type Eval<'a> = &'a dyn Fn(&mut dyn Subsystem, &[f64], &[f64]) -> Vec<f64>;
+
+pub const DIMS: Dimensions = Dimensions {
+    rho: 1025.0,
+    g: 9.80665,
+    ulen: 1.0,
+};
 
 /// Flat `Motion(1)` value from displacement `[x, y, z, roll, pitch, yaw]`, `[v; omega]`, `[a; alpha]`.
 pub fn motion(xi: [f64; 6], vel: [f64; 6], acc: [f64; 6]) -> Vec<f64> {
@@ -27,7 +34,13 @@ pub fn motion(xi: [f64; 6], vel: [f64; 6], acc: [f64; 6]) -> Vec<f64> {
 }
 
 pub fn view<'a>(t: f64, x: &'a [f64]) -> StateView<'a> {
-    StateView { t, q: &[], qd: &[], qdd: &[], x }
+    StateView {
+        t,
+        q: &[],
+        qd: &[],
+        qdd: &[],
+        x,
+    }
 }
 
 pub fn outputs(s: &mut dyn Subsystem, t: f64, x: &[f64], u: &[f64]) -> Vec<f64> {
@@ -35,14 +48,27 @@ pub fn outputs(s: &mut dyn Subsystem, t: f64, x: &[f64], u: &[f64]) -> Vec<f64> 
     let mut y = vec![0.0; n_y];
     let uo = fwt_core::port_offsets(s.input_ports());
     let yo = fwt_core::port_offsets(s.output_ports());
-    s.outputs(&view(t, x), PortValues::new(u, &uo), PortValuesMut::new(&mut y, &yo)).unwrap();
+    s.outputs(
+        &view(t, x),
+        PortValues::new(u, &uo),
+        PortValuesMut::new(&mut y, &yo),
+    )
+    .unwrap();
     y
 }
 
 pub fn xdot(s: &mut dyn Subsystem, t: f64, x: &[f64], u: &[f64]) -> Vec<f64> {
     let mut xd = vec![0.0; x.len()];
     let uo = fwt_core::port_offsets(s.input_ports());
-    s.dynamics(&view(t, x), PortValues::new(u, &uo), DynamicsOut { residual: &mut [], xdot: &mut xd }).unwrap();
+    s.dynamics(
+        &view(t, x),
+        PortValues::new(u, &uo),
+        DynamicsOut {
+            residual: &mut [],
+            xdot: &mut xd,
+        },
+    )
+    .unwrap();
     xd
 }
 
@@ -54,7 +80,11 @@ pub fn channels(s: &mut dyn Subsystem, t: f64, x: &[f64], u: &[f64]) -> Vec<f64>
 }
 
 pub fn channel(s: &dyn Subsystem, values: &[f64], name: &str) -> f64 {
-    let k = s.channels().iter().position(|c| c.name == name).unwrap_or_else(|| panic!("no channel {name}"));
+    let k = s
+        .channels()
+        .iter()
+        .position(|c| c.name == name)
+        .unwrap_or_else(|| panic!("no channel {name}"));
     values[k]
 }
 
@@ -62,7 +92,11 @@ pub fn analytic_jacobians(s: &mut dyn Subsystem, t: f64, x: &[f64], u: &[f64]) -
     let n_y: usize = s.output_ports().iter().map(|p| p.kind.len()).sum();
     let mut j = Jacobians::zeros(0, x.len(), u.len(), n_y);
     let uo = fwt_core::port_offsets(s.input_ports());
-    assert!(s.jacobians(&view(t, x), PortValues::new(u, &uo), &mut j).unwrap(), "analytic Jacobians not provided");
+    assert!(
+        s.jacobians(&view(t, x), PortValues::new(u, &uo), &mut j)
+            .unwrap(),
+        "analytic Jacobians not provided"
+    );
     j
 }
 
@@ -71,20 +105,31 @@ pub fn analytic_jacobians(s: &mut dyn Subsystem, t: f64, x: &[f64], u: &[f64]) -
 pub fn check_jacobians(s: &mut dyn Subsystem, t: f64, x: &[f64], u: &[f64]) -> f64 {
     let j = analytic_jacobians(s, t, x, u);
     let mut worst: f64 = 0.0;
-    let mut compare = |block: &str, analytic: &faer::Mat<f64>, fd: &dyn Fn(usize) -> Vec<f64>, cols: usize| {
-        let scale = (0..analytic.nrows()).flat_map(|r| (0..cols).map(move |c| (r, c))).map(|(r, c)| analytic[(r, c)].abs()).fold(0.0, f64::max);
+    let mut compare = |block: &str,
+                       analytic: &faer::Mat<f64>,
+                       fd: &dyn Fn(usize) -> Vec<f64>,
+                       cols: usize| {
+        let scale = (0..analytic.nrows())
+            .flat_map(|r| (0..cols).map(move |c| (r, c)))
+            .map(|(r, c)| analytic[(r, c)].abs())
+            .fold(0.0, f64::max);
         for c in 0..cols {
             let col = fd(c);
             for r in 0..analytic.nrows() {
                 let e = (analytic[(r, c)] - col[r]).abs() / scale.max(1e-300);
                 worst = worst.max(e);
-                assert!(e < 1e-6, "{block} entry ({r}, {c}) (block scale {scale:.3e}): analytic {} vs finite difference {}", analytic[(r, c)], col[r]);
+                assert!(
+                    e < 1e-6,
+                    "{block} entry ({r}, {c}) (block scale {scale:.3e}): analytic {} vs finite difference {}",
+                    analytic[(r, c)],
+                    col[r]
+                );
             }
         }
     };
     let step = |v: f64| 1e-6 * v.abs().max(1e-3);
     let cell = std::cell::RefCell::new(s);
-    let fd_u = |f: &dyn Fn(&mut dyn Subsystem, &[f64], &[f64]) -> Vec<f64>, c: usize| {
+    let fd_u = |f: Eval, c: usize| {
         let h = step(u[c]);
         let (mut up, mut um) = (u.to_vec(), u.to_vec());
         up[c] += h;
@@ -92,9 +137,12 @@ pub fn check_jacobians(s: &mut dyn Subsystem, t: f64, x: &[f64], u: &[f64]) -> f
         let mut s = cell.borrow_mut();
         let a = f(&mut **s, x, &up);
         let b = f(&mut **s, x, &um);
-        a.iter().zip(&b).map(|(a, b)| (a - b) / (2.0 * h)).collect::<Vec<f64>>()
+        a.iter()
+            .zip(&b)
+            .map(|(a, b)| (a - b) / (2.0 * h))
+            .collect::<Vec<f64>>()
     };
-    let fd_x = |f: &dyn Fn(&mut dyn Subsystem, &[f64], &[f64]) -> Vec<f64>, c: usize| {
+    let fd_x = |f: Eval, c: usize| {
         // Outputs are ~1e7 N while state gains are ~1e3: a large step keeps round-off small
         // (the dependence on the states is linear).
         let h = 1e-2 * x[c].abs().max(1.0);
@@ -104,7 +152,10 @@ pub fn check_jacobians(s: &mut dyn Subsystem, t: f64, x: &[f64], u: &[f64]) -> f
         let mut s = cell.borrow_mut();
         let a = f(&mut **s, &xp, u);
         let b = f(&mut **s, &xm, u);
-        a.iter().zip(&b).map(|(a, b)| (a - b) / (2.0 * h)).collect::<Vec<f64>>()
+        a.iter()
+            .zip(&b)
+            .map(|(a, b)| (a - b) / (2.0 * h))
+            .collect::<Vec<f64>>()
     };
     let y = |s: &mut dyn Subsystem, x: &[f64], u: &[f64]| outputs(s, t, x, u);
     let g = |s: &mut dyn Subsystem, x: &[f64], u: &[f64]| xdot(s, t, x, u);
@@ -125,7 +176,10 @@ pub struct Barge {
 pub fn barge() -> Option<Barge> {
     let one = reference_file("hydro/iti_barge/Barge.1")?;
     let hst = reference_file("hydro/iti_barge/Barge.hst")?;
-    Some(Barge { radiation: read_wamit1(one, &DIMS).unwrap(), stiffness: read_hst(hst, &DIMS).unwrap() })
+    Some(Barge {
+        radiation: read_wamit1(one, &DIMS).unwrap(),
+        stiffness: read_hst(hst, &DIMS).unwrap(),
+    })
 }
 
 pub fn v6(a: [f64; 6]) -> Vector6<f64> {

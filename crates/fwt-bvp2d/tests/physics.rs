@@ -393,3 +393,46 @@ fn sensor_potentials_of_both_methods_agree_in_the_far_field() {
         }
     }
 }
+
+#[test]
+fn mirrored_pose_mirrors_the_radiation_coefficients() {
+    // Reflecting x -> -x maps pitch xi5 to -xi5 for the symmetric barge and flips the sign of
+    // surge and pitch: lambda13, lambda35 (and mu) change sign, the others are unchanged.
+    let plus = barge().wetted(&Pose::from_degrees(0.0, -1.0, 6.0), DEPTH).unwrap();
+    let minus = barge().wetted(&Pose::from_degrees(0.0, -1.0, -6.0), DEPTH).unwrap();
+    let sign = [[1.0, -1.0, 1.0], [-1.0, 1.0, -1.0], [1.0, -1.0, 1.0]];
+    for omega in [0.6, 1.4] {
+        let [bp, ap] = both(&plus, omega, 0.5, steps(vec![4, 20, 1], 30));
+        let [bm, am] = both(&minus, omega, 0.5, steps(vec![1, 20, 4], 30));
+        for (name, p, m) in [("bem", &bp, &bm), ("analytical", &ap, &am)] {
+            for i in 0..3 {
+                for j in 0..3 {
+                    let (sa, sb) = scale(p, i, j);
+                    assert!((p.added_mass[i][j] - sign[i][j] * m.added_mass[i][j]).abs() < 1e-6 * sa, "{name} lambda{i}{j}");
+                    assert!((p.damping[i][j] - sign[i][j] * m.damping[i][j]).abs() < 1e-6 * sb, "{name} mu{i}{j}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn analytical_method_covers_the_fwt_pose_grid_corners() {
+    // The LPV grid spans xi3 = -2..2 m and xi5 = -10..10 deg; nearly vertical sides give very
+    // narrow strips, negative pitch swaps the undercut and overhanging sides.
+    for xi3 in [-2.0, 0.0, 2.0] {
+        for xi5 in [-10.0, -0.5, 0.5, 10.0] {
+            let w = barge().wetted(&Pose::from_degrees(0.0, xi3, xi5), DEPTH).unwrap();
+            let c = StepSolver::new(&w, &steps(vec![4, 20, 4], 20)).unwrap().solve(0.7).unwrap().coefficients().clone();
+            let b = BemSolver::new(&w, &bem(1.0)).unwrap().solve(0.7).unwrap().coefficients().clone();
+            for i in 0..3 {
+                assert!(c.added_mass[i][i] > 0.0 && c.damping[i][i] > 0.0, "xi3 {xi3} xi5 {xi5}: {i}");
+            }
+            // Surge needs many more modes (see docs/bvp2d.md); heave and pitch are checked.
+            for i in 1..3 {
+                let rel = (c.added_mass[i][i] - b.added_mass[i][i]).abs() / b.added_mass[i][i];
+                assert!(rel < 0.1, "xi3 {xi3} xi5 {xi5} lambda{i}{i}: an {} bem {}", c.added_mass[i][i], b.added_mass[i][i]);
+            }
+        }
+    }
+}

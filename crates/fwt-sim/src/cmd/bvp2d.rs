@@ -425,3 +425,34 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     );
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_bvp2d_cases_parse_and_expand() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/bvp2d");
+        for name in ["barge_upright", "barge_tilted", "triangle45"] {
+            let file = dir.join(format!("{name}.toml"));
+            let case: Case = toml::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+            let section = build_section(&case.section, &dir).unwrap();
+            let poses = poses(&case.poses).unwrap();
+            let omegas = case.omega.expand("omega").unwrap();
+            assert_eq!(omegas.len(), 20, "{name}");
+            assert!((omegas[19] - 2.0).abs() < 1e-12);
+            assert_eq!(poses.len(), 1);
+            assert!(section.wetted(&poses[0], case.depth).is_ok(), "{name}");
+            assert_eq!(case.methods, ["bem", "analytical"]);
+        }
+    }
+
+    #[test]
+    fn unknown_case_keys_are_rejected_with_their_name() {
+        let text = "depth = 150.0\nrho = 1025.0\ng = 9.81\nmethods = []\nomega = [1.0]\ndepht = 3\n\
+                    [section]\nshape = \"rectangle\"\nwidth = 1.0\nheight = 1.0\nbottom = -0.5\nreference_point = [0.0, 0.0]\n\
+                    [poses]\nlist = [[0.0, 0.0, 0.0]]\n";
+        let err = toml::from_str::<Case>(text).unwrap_err().to_string();
+        assert!(err.contains("depht"), "{err}");
+    }
+}

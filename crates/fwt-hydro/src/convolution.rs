@@ -45,6 +45,8 @@ pub struct Convolution {
     count: usize,
     last_time: Option<f64>,
     history_force: Vector6<f64>,
+    /// False until the first `begin_step`: at the initial time the integral is empty.
+    prepared: bool,
 }
 
 /// Dot product, the whole cost of the convolution: with AVX2/FMA when the CPU has them
@@ -121,6 +123,7 @@ impl Convolution {
             count: 0,
             last_time: None,
             history_force: Vector6::zeros(),
+            prepared: false,
         };
         c.sample(&kernel);
         Ok(c)
@@ -168,9 +171,10 @@ impl Convolution {
         self.step
     }
 
-    /// `h/2 K_0`: derivative of the memory force with respect to the current velocity.
+    /// `h/2 K_0`: derivative of the memory force with respect to the current velocity (zero
+    /// before the first step, when the convolution integral is empty).
     pub fn current_velocity_gain(&self) -> Matrix6<f64> {
-        self.k0 * (0.5 * self.step)
+        if self.prepared { self.k0 * (0.5 * self.step) } else { Matrix6::zeros() }
     }
 
     /// Memory force for the current velocity `v` at the time prepared by the last `begin_step`.
@@ -225,6 +229,7 @@ impl Convolution {
             f[p.force_dof] += s;
         }
         self.history_force = f * self.step;
+        self.prepared = true;
         Ok(())
     }
 
@@ -263,6 +268,7 @@ impl Convolution {
         self.head = 0;
         self.last_time = None;
         self.history_force = Vector6::zeros();
+        self.prepared = false;
     }
 }
 

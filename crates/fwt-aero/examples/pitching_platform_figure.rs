@@ -11,16 +11,28 @@ use plotters::prelude::*;
 
 fn read_out(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let mut text = String::new();
-    flate2::read::GzDecoder::new(std::fs::File::open(path).expect("reference output")).read_to_string(&mut text).unwrap();
+    flate2::read::GzDecoder::new(std::fs::File::open(path).expect("reference output"))
+        .read_to_string(&mut text)
+        .unwrap();
     let lines: Vec<&str> = text.lines().collect();
-    let at = lines.iter().position(|l| l.split_whitespace().next() == Some("Time")).unwrap();
+    let at = lines
+        .iter()
+        .position(|l| l.split_whitespace().next() == Some("Time"))
+        .unwrap();
     let names = lines[at].split_whitespace().map(String::from).collect();
-    let rows = lines[at + 2..].iter().filter(|l| !l.trim().is_empty()).map(|l| l.split_whitespace().map(|v| v.parse().unwrap()).collect()).collect();
+    let rows = lines[at + 2..]
+        .iter()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| l.split_whitespace().map(|v| v.parse().unwrap()).collect())
+        .collect();
     (names, rows)
 }
 
 fn register_font(root: &std::path::Path) -> bool {
-    for p in [root.join("xtask/assets/DejaVuSans.ttf"), PathBuf::from("/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf")] {
+    for p in [
+        root.join("xtask/assets/DejaVuSans.ttf"),
+        PathBuf::from("/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf"),
+    ] {
         if let Ok(bytes) = std::fs::read(&p) {
             let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
             if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok() {
@@ -34,10 +46,19 @@ fn register_font(root: &std::path::Path) -> bool {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let root_dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
     let mut args = std::env::args().skip(1);
-    let reference = args.next().map(PathBuf::from).unwrap_or_else(|| root_dir.join("../shared/reference/openfast/aero_pitching_platform/aero_pitching_platform.out.gz"));
-    let png = args.next().map(PathBuf::from).unwrap_or_else(|| root_dir.join("docs/aero_pitching_platform.png"));
-    let mut case = fwt_aero::case::load(&root_dir.join("cases/nrel5mw/aero_pitching_platform.toml"))?;
-    let ours = fwt_aero::driver::run(&mut case.subsystem, &case.driver).map_err(|e| e.to_string())?;
+    let reference = args.next().map(PathBuf::from).unwrap_or_else(|| {
+        root_dir.join(
+            "../shared/reference/openfast/aero_pitching_platform/aero_pitching_platform.out.gz",
+        )
+    });
+    let png = args
+        .next()
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root_dir.join("docs/aero_pitching_platform.png"));
+    let mut case =
+        fwt_aero::case::load(&root_dir.join("cases/nrel5mw/aero_pitching_platform.toml"))?;
+    let ours =
+        fwt_aero::driver::run(&mut case.subsystem, &case.driver).map_err(|e| e.to_string())?;
     let (names, rows) = read_out(&reference);
     let col = |n: &str| -> Vec<f64> {
         let j = names.iter().position(|x| x == n).unwrap();
@@ -58,11 +79,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     // (a) Cl-alpha loop over the last cycle
     {
-        let (a1, c1) = (ours.column("B1N1Alpha").unwrap(), ours.column("B1N1Cl").unwrap());
+        let (a1, c1) = (
+            ours.column("B1N1Alpha").unwrap(),
+            ours.column("B1N1Cl").unwrap(),
+        );
         let (a2, c2) = (col("B1N1Alpha"), col("B1N1Cl"));
         let mut b = ChartBuilder::on(&panels[0]);
         caption(&mut b, "Cl-alpha, r = 30.75 m from root, t = 50-60 s");
-        let mut chart = b.margin(12).x_label_area_size(40).y_label_area_size(50).build_cartesian_2d(-3.0..14.0, 0.0..1.6)?;
+        let mut chart = b
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(-3.0..14.0, 0.0..1.6)?;
         let mut mesh = chart.configure_mesh();
         if has_text {
             mesh.x_desc("angle of attack (deg)").y_desc("Cl (-)");
@@ -70,10 +98,34 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             mesh.disable_x_axis().disable_y_axis();
         }
         mesh.draw()?;
-        chart.draw_series(LineSeries::new(a2[last_cycle..].iter().zip(&c2[last_cycle..]).map(|(a, c)| (*a, *c)), ref_style))?.label("AeroDyn").legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], RED));
-        chart.draw_series(LineSeries::new(a1[last_cycle..].iter().zip(&c1[last_cycle..]).map(|(a, c)| (*a, *c)), ours_style))?.label("fwt-aero").legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE));
+        chart
+            .draw_series(LineSeries::new(
+                a2[last_cycle..]
+                    .iter()
+                    .zip(&c2[last_cycle..])
+                    .map(|(a, c)| (*a, *c)),
+                ref_style,
+            ))?
+            .label("AeroDyn")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], RED));
+        chart
+            .draw_series(LineSeries::new(
+                a1[last_cycle..]
+                    .iter()
+                    .zip(&c1[last_cycle..])
+                    .map(|(a, c)| (*a, *c)),
+                ours_style,
+            ))?
+            .label("fwt-aero")
+            .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE));
         if has_text {
-            chart.configure_series_labels().background_style(WHITE).border_style(BLACK).position(SeriesLabelPosition::UpperLeft).label_font(("sans-serif", 16)).draw()?;
+            chart
+                .configure_series_labels()
+                .background_style(WHITE)
+                .border_style(BLACK)
+                .position(SeriesLabelPosition::UpperLeft)
+                .label_font(("sans-serif", 16))
+                .draw()?;
         }
     }
     // (b) torque
@@ -81,31 +133,64 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let (q1, q2) = (ours.column("RtAeroMxh").unwrap(), col("RtAeroMxh"));
         let mut b = ChartBuilder::on(&panels[1]);
         caption(&mut b, "rotor aerodynamic torque (MN m)");
-        let mut chart = b.margin(12).x_label_area_size(40).y_label_area_size(50).build_cartesian_2d(0.0..60.0, 0.0..9.0)?;
+        let mut chart = b
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.0..60.0, 0.0..9.0)?;
         let mut mesh = chart.configure_mesh();
         if has_text {
             mesh.x_desc("time (s)");
         }
         mesh.draw()?;
-        chart.draw_series(LineSeries::new(t.iter().zip(&q2).map(|(a, b)| (*a, b / 1e6)), ref_style))?;
-        chart.draw_series(LineSeries::new(t.iter().zip(&q1).map(|(a, b)| (*a, b / 1e6)), ours_style))?;
+        chart.draw_series(LineSeries::new(
+            t.iter().zip(&q2).map(|(a, b)| (*a, b / 1e6)),
+            ref_style,
+        ))?;
+        chart.draw_series(LineSeries::new(
+            t.iter().zip(&q1).map(|(a, b)| (*a, b / 1e6)),
+            ours_style,
+        ))?;
     }
     // (c) axial induction and separation state
     {
         let mut b = ChartBuilder::on(&panels[2]);
         caption(&mut b, "axial induction a and separation f_s, r = 30.75 m");
-        let mut chart = b.margin(12).x_label_area_size(40).y_label_area_size(50).build_cartesian_2d(0.0..60.0, 0.0..1.05)?;
+        let mut chart = b
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.0..60.0, 0.0..1.05)?;
         let mut mesh = chart.configure_mesh();
         if has_text {
             mesh.x_desc("time (s)");
         }
         mesh.draw()?;
-        chart.draw_series(LineSeries::new(t.iter().zip(&col("B1N1AxInd")).map(|(a, b)| (*a, *b)), ref_style))?;
-        chart.draw_series(LineSeries::new(t.iter().zip(&ours.column("B1N1AxInd").unwrap()).map(|(a, b)| (*a, *b)), ours_style))?;
+        chart.draw_series(LineSeries::new(
+            t.iter().zip(&col("B1N1AxInd")).map(|(a, b)| (*a, *b)),
+            ref_style,
+        ))?;
+        chart.draw_series(LineSeries::new(
+            t.iter()
+                .zip(&ours.column("B1N1AxInd").unwrap())
+                .map(|(a, b)| (*a, *b)),
+            ours_style,
+        ))?;
         let dashed_ref = ShapeStyle::from(&RGBColor(255, 150, 150)).stroke_width(2);
         let dashed_ours = ShapeStyle::from(&RGBColor(120, 160, 255)).stroke_width(2);
-        chart.draw_series(LineSeries::new(t.iter().zip(&col("AB1N010UA_x4")).skip(1).map(|(a, b)| (*a, *b)), dashed_ref))?;
-        chart.draw_series(LineSeries::new(t.iter().zip(&ours.column("AB1N010UA_x4").unwrap()).map(|(a, b)| (*a, *b)), dashed_ours))?;
+        chart.draw_series(LineSeries::new(
+            t.iter()
+                .zip(&col("AB1N010UA_x4"))
+                .skip(1)
+                .map(|(a, b)| (*a, *b)),
+            dashed_ref,
+        ))?;
+        chart.draw_series(LineSeries::new(
+            t.iter()
+                .zip(&ours.column("AB1N010UA_x4").unwrap())
+                .map(|(a, b)| (*a, *b)),
+            dashed_ours,
+        ))?;
     }
     area.present()?;
     println!("wrote {}", png.display());

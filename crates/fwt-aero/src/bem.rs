@@ -1,5 +1,5 @@
 //! Quasi-steady blade-element momentum solve of one section, as a one-variable residual in the
-//! inflow angle `phi` (Ning 2014, the thesis' reference [98]; the form that covers negative and
+//! inflow angle `phi` (Ning 2014, the thesis' reference \[98\]; the form that covers negative and
 //! zero inflow is Ning's CCBlade 2021 formulation).
 //!
 //! With `Vx` the flow velocity normal to the rotor plane (positive downwind through the rotor)
@@ -50,7 +50,14 @@ pub struct BemOptions {
 
 impl Default for BemOptions {
     fn default() -> Self {
-        BemOptions { tip_loss: true, hub_loss: true, tangential_induction: true, axial_drag: false, tangential_drag: false, skip_tolerance: 1e-8 }
+        BemOptions {
+            tip_loss: true,
+            hub_loss: true,
+            tangential_induction: true,
+            axial_drag: false,
+            tangential_drag: false,
+            skip_tolerance: 1e-8,
+        }
     }
 }
 
@@ -107,12 +114,21 @@ pub fn loss_factor(phi: f64, sec: &SectionSpec, opt: &BemOptions) -> f64 {
 
 /// True when the section has `F = 0` for every `phi` (at the tip or hub with the loss on).
 pub fn carries_no_circulation(sec: &SectionSpec, opt: &BemOptions) -> bool {
-    (opt.tip_loss && sec.r >= sec.tip_radius - 1e-9) || (opt.hub_loss && sec.hub_radius > 0.0 && sec.r <= sec.hub_radius + 1e-9)
+    (opt.tip_loss && sec.r >= sec.tip_radius - 1e-9)
+        || (opt.hub_loss && sec.hub_radius > 0.0 && sec.r <= sec.hub_radius + 1e-9)
 }
 
 /// Residual at `phi`, normalised by the inflow speed, with the induction it implies.
 /// `theta` = twist + pitch (rad). Returns `(R_n, u, v, a, a')`.
-pub fn residual(phi: f64, vx: f64, vy: f64, theta: f64, sec: &SectionSpec, polar: &Polar, opt: &BemOptions) -> (f64, f64, f64, f64, f64) {
+pub fn residual(
+    phi: f64,
+    vx: f64,
+    vy: f64,
+    theta: f64,
+    sec: &SectionSpec,
+    polar: &Polar,
+    opt: &BemOptions,
+) -> (f64, f64, f64, f64, f64) {
     let speed = vx.hypot(vy);
     let (s, c) = phi.sin_cos();
     let pt = polar.at(phi - theta);
@@ -144,7 +160,11 @@ pub fn residual(phi: f64, vx: f64, vy: f64, theta: f64, sec: &SectionSpec, polar
         let g1 = 2.0 * f * k - (10.0 / 9.0 - f);
         let g2 = (2.0 * f * k - f * (4.0 / 3.0 - f)).max(0.0);
         let g3 = 2.0 * f * k - (25.0 / 9.0 - 2.0 * f);
-        if g3.abs() < 1e-6 { 1.0 - 1.0 / (2.0 * g2.sqrt()) } else { (g1 - g2.sqrt()) / g3 }
+        if g3.abs() < 1e-6 {
+            1.0 - 1.0 / (2.0 * g2.sqrt())
+        } else {
+            (g1 - g2.sqrt()) / g3
+        }
     };
     let mut kp = sigma * ct_ind / (4.0 * f * s * c);
     if vx < 0.0 {
@@ -162,27 +182,59 @@ pub fn residual(phi: f64, vx: f64, vy: f64, theta: f64, sec: &SectionSpec, polar
 /// Solves the quasi-steady induction of one section. `guess` is the previous inflow angle: when
 /// it still satisfies the residual within `opt.skip_tolerance` it is reused, otherwise a small
 /// bracket around it is tried before the full quadrant scan.
-pub fn solve(vx: f64, vy: f64, theta: f64, sec: &SectionSpec, polar: &Polar, opt: &BemOptions, guess: Option<f64>) -> QuasiSteady {
+pub fn solve(
+    vx: f64,
+    vy: f64,
+    theta: f64,
+    sec: &SectionSpec,
+    polar: &Polar,
+    opt: &BemOptions,
+    guess: Option<f64>,
+) -> QuasiSteady {
     if vx.abs() < ZERO_SPEED && vy.abs() < ZERO_SPEED {
-        return QuasiSteady { converged: true, ..Default::default() };
+        return QuasiSteady {
+            converged: true,
+            ..Default::default()
+        };
     }
     if carries_no_circulation(sec, opt) {
         let phi = vx.atan2(vy);
-        return QuasiSteady { phi, u: vx, v: -vy, a: 1.0, ap: -1.0, converged: true, skipped: false };
+        return QuasiSteady {
+            phi,
+            u: vx,
+            v: -vy,
+            a: 1.0,
+            ap: -1.0,
+            converged: true,
+            skipped: false,
+        };
     }
     let eval = |phi: f64| residual(phi, vx, vy, theta, sec, polar, opt).0;
     let finish = |phi: f64, skipped: bool| {
         let (_, u, v, a, ap) = residual(phi, vx, vy, theta, sec, polar, opt);
-        QuasiSteady { phi, u, v, a, ap, converged: true, skipped }
+        QuasiSteady {
+            phi,
+            u,
+            v,
+            a,
+            ap,
+            converged: true,
+            skipped,
+        }
     };
-    if let Some(g) = guess.filter(|g| g.is_finite() && g.abs() > EPS_PHI && g.abs() < PI - EPS_PHI) {
+    if let Some(g) = guess.filter(|g| g.is_finite() && g.abs() > EPS_PHI && g.abs() < PI - EPS_PHI)
+    {
         let r = eval(g);
         if r.abs() < opt.skip_tolerance {
             return finish(g, true);
         }
         // secant iterations from the previous angle, within its half-plane (phi = 0 and +-pi are
         // singular); a sign change met on the way is handed to Brent's method
-        let (lo_lim, hi_lim) = if g > 0.0 { (EPS_PHI, PI - EPS_PHI) } else { (-PI + EPS_PHI, -EPS_PHI) };
+        let (lo_lim, hi_lim) = if g > 0.0 {
+            (EPS_PHI, PI - EPS_PHI)
+        } else {
+            (-PI + EPS_PHI, -EPS_PHI)
+        };
         let (mut p0, mut r0) = (g, r);
         let mut p1 = (g + 1e-4).min(hi_lim);
         if p1 == g {
@@ -197,7 +249,11 @@ pub fn solve(vx: f64, vy: f64, theta: f64, sec: &SectionSpec, polar: &Polar, opt
                 return finish(p1, false);
             }
             if r0 * r1 < 0.0 {
-                let (a, b, fa, fb) = if p0 < p1 { (p0, p1, r0, r1) } else { (p1, p0, r1, r0) };
+                let (a, b, fa, fb) = if p0 < p1 {
+                    (p0, p1, r0, r1)
+                } else {
+                    (p1, p0, r1, r0)
+                };
                 if let Some(phi) = brent(&eval, a, b, fa, fb) {
                     return finish(phi, false);
                 }
@@ -220,9 +276,17 @@ pub fn solve(vx: f64, vy: f64, theta: f64, sec: &SectionSpec, polar: &Polar, opt
     let q3 = (FRAC_PI_2, PI - EPS_PHI);
     let q4 = (-PI + EPS_PHI, -FRAC_PI_2);
     let order: [(f64, f64); 4] = if vx.abs() < ZERO_SPEED {
-        if vy > 0.0 { [q1, q2, q3, q4] } else { [q3, q4, q1, q2] }
+        if vy > 0.0 {
+            [q1, q2, q3, q4]
+        } else {
+            [q3, q4, q1, q2]
+        }
     } else if vy.abs() < ZERO_SPEED {
-        if vx > 0.0 { [q1, q3, q2, q4] } else { [q2, q4, q1, q3] }
+        if vx > 0.0 {
+            [q1, q3, q2, q4]
+        } else {
+            [q2, q4, q1, q3]
+        }
     } else if vx > 0.0 && vy > 0.0 {
         [q1, q2, q3, q4]
     } else if vx < 0.0 && vy > 0.0 {
@@ -238,14 +302,22 @@ pub fn solve(vx: f64, vy: f64, theta: f64, sec: &SectionSpec, polar: &Polar, opt
         let pts: Vec<f64> = (0..=SCAN_POINTS)
             .map(|i| {
                 let t = i as f64 / SCAN_POINTS as f64;
-                if backward { hi + (lo - hi) * t } else { lo + (hi - lo) * t }
+                if backward {
+                    hi + (lo - hi) * t
+                } else {
+                    lo + (hi - lo) * t
+                }
             })
             .collect();
         let mut prev = (pts[0], eval(pts[0]));
         for &p in &pts[1..] {
             let fp = eval(p);
             if prev.1.is_finite() && fp.is_finite() && prev.1 * fp <= 0.0 {
-                let (a, b, fa, fb) = if prev.0 < p { (prev.0, p, prev.1, fp) } else { (p, prev.0, fp, prev.1) };
+                let (a, b, fa, fb) = if prev.0 < p {
+                    (prev.0, p, prev.1, fp)
+                } else {
+                    (p, prev.0, fp, prev.1)
+                };
                 if let Some(phi) = brent(&eval, a, b, fa, fb) {
                     return finish(phi, false);
                 }
@@ -254,7 +326,11 @@ pub fn solve(vx: f64, vy: f64, theta: f64, sec: &SectionSpec, polar: &Polar, opt
         }
     }
     // No root: loads from the undisturbed inflow (documented fallback, finite by construction).
-    QuasiSteady { phi: vx.atan2(vy), converged: false, ..Default::default() }
+    QuasiSteady {
+        phi: vx.atan2(vy),
+        converged: false,
+        ..Default::default()
+    }
 }
 
 /// Brent's root finder on a sign-changing bracket; rejects a sign change across a pole (the
@@ -303,7 +379,10 @@ fn brent(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64, mut fa: f64, mut fb: f
             } else {
                 let q = fa / fc;
                 let r = fb / fc;
-                (s * (2.0 * m * q * (q - r) - (b - a) * (r - 1.0)), (q - 1.0) * (r - 1.0) * (s - 1.0))
+                (
+                    s * (2.0 * m * q * (q - r) - (b - a) * (r - 1.0)),
+                    (q - 1.0) * (r - 1.0) * (s - 1.0),
+                )
             };
             if p > 0.0 {
                 q = -q;
@@ -345,7 +424,11 @@ mod tests {
         while a <= 180.0 + 1e-9 {
             let r = a.to_radians();
             alpha.push(r);
-            cl.push(if a.abs() <= 10.0 { 2.0 * PI * r } else { 1.1 * (2.0 * r).sin() });
+            cl.push(if a.abs() <= 10.0 {
+                2.0 * PI * r
+            } else {
+                1.1 * (2.0 * r).sin()
+            });
             cd.push(0.01 + 1.3 * r.sin().powi(2));
             a += 0.5;
         }
@@ -354,7 +437,13 @@ mod tests {
     }
 
     fn sec(r: f64) -> SectionSpec {
-        SectionSpec { r, chord: 3.0, n_blades: 3.0, hub_radius: 1.5, tip_radius: 63.0 }
+        SectionSpec {
+            r,
+            chord: 3.0,
+            n_blades: 3.0,
+            hub_radius: 1.5,
+            tip_radius: 63.0,
+        }
     }
 
     #[test]
@@ -362,8 +451,16 @@ mod tests {
         // independent check: at the root, the blade-element thrust equals the momentum thrust
         // 4 pi r rho Vx^2 F a (1 - a) in the momentum region (a < 0.4)
         let p = flat_polar();
-        let opt = BemOptions { axial_drag: true, tangential_drag: true, ..Default::default() };
-        for (r, vx, vy, theta) in [(30.0, 10.0, 30.0, 0.05), (50.0, 8.0, 55.0, 0.01), (20.0, 12.0, 20.0, 0.15)] {
+        let opt = BemOptions {
+            axial_drag: true,
+            tangential_drag: true,
+            ..Default::default()
+        };
+        for (r, vx, vy, theta) in [
+            (30.0, 10.0, 30.0, 0.05),
+            (50.0, 8.0, 55.0, 0.01),
+            (20.0, 12.0, 20.0, 0.15),
+        ] {
             let s = sec(r);
             let q = solve(vx, vy, theta, &s, &p, &opt, None);
             assert!(q.converged);
@@ -375,10 +472,16 @@ mod tests {
             let f = loss_factor(q.phi, &s, &opt);
             let blade_thrust = 3.0 * 0.5 * w2 * 3.0 * cn; // per unit length, rho = 1
             let momentum_thrust = 4.0 * PI * r * vx * vx * f * q.a * (1.0 - q.a);
-            assert!((blade_thrust / momentum_thrust - 1.0).abs() < 1e-8, "{blade_thrust} vs {momentum_thrust}");
+            assert!(
+                (blade_thrust / momentum_thrust - 1.0).abs() < 1e-8,
+                "{blade_thrust} vs {momentum_thrust}"
+            );
             let blade_torque = 3.0 * 0.5 * w2 * 3.0 * ct * r;
             let momentum_torque = 4.0 * PI * r.powi(3) * vx * (vy / r) * f * q.ap * (1.0 - q.a);
-            assert!((blade_torque / momentum_torque - 1.0).abs() < 1e-8, "{blade_torque} vs {momentum_torque}");
+            assert!(
+                (blade_torque / momentum_torque - 1.0).abs() < 1e-8,
+                "{blade_torque} vs {momentum_torque}"
+            );
             // the inflow angle is the angle of the induced relative velocity
             assert!((q.phi - (vx - q.u).atan2(vy + q.v)).abs() < 1e-9);
         }
@@ -405,7 +508,10 @@ mod tests {
             for vy in [-60.0, -5.0, 0.0, 2.0, 80.0] {
                 for theta in [-0.3, 0.0, 0.2, 1.5] {
                     let q = solve(vx, vy, theta, &sec(40.0), &p, &opt, None);
-                    assert!(q.u.is_finite() && q.v.is_finite() && q.phi.is_finite(), "vx {vx} vy {vy} theta {theta}: {q:?}");
+                    assert!(
+                        q.u.is_finite() && q.v.is_finite() && q.phi.is_finite(),
+                        "vx {vx} vy {vy} theta {theta}: {q:?}"
+                    );
                 }
             }
         }

@@ -33,14 +33,23 @@ impl BladeDef {
     /// Checks ordering and values; `n_airfoils` bounds the airfoil indices.
     pub fn validate(&self, n_airfoils: usize) -> Result<(), AeroError> {
         if self.stations.len() < 2 {
-            return Err(AeroError::Invalid("a blade needs at least 2 stations".into()));
+            return Err(AeroError::Invalid(
+                "a blade needs at least 2 stations".into(),
+            ));
         }
         for (k, s) in self.stations.iter().enumerate() {
-            if !(s.span.is_finite() && s.chord.is_finite() && s.twist.is_finite()) || s.chord <= 0.0 {
-                return Err(AeroError::Invalid(format!("blade station {}: span, chord, twist must be finite and chord > 0", k + 1)));
+            if !(s.span.is_finite() && s.chord.is_finite() && s.twist.is_finite()) || s.chord <= 0.0
+            {
+                return Err(AeroError::Invalid(format!(
+                    "blade station {}: span, chord, twist must be finite and chord > 0",
+                    k + 1
+                )));
             }
             if k > 0 && s.span <= self.stations[k - 1].span {
-                return Err(AeroError::Invalid(format!("blade station {}: span must increase from root to tip", k + 1)));
+                return Err(AeroError::Invalid(format!(
+                    "blade station {}: span must increase from root to tip",
+                    k + 1
+                )));
             }
             if s.airfoil >= n_airfoils {
                 return Err(AeroError::Invalid(format!(
@@ -63,8 +72,16 @@ impl BladeDef {
     /// See [`BladeDef::read_aerodyn`].
     pub fn parse_aerodyn(text: &str, path: &Path) -> Result<Self, AeroError> {
         let lines: Vec<&str> = text.lines().collect();
-        let Some(at) = lines.iter().position(|l| l.split_whitespace().nth(1).is_some_and(|k| k.eq_ignore_ascii_case("NumBlNds"))) else {
-            return Err(AeroError::parse(path, lines.len(), "no `NumBlNds` line found (is this an AeroDyn blade file?)"));
+        let Some(at) = lines.iter().position(|l| {
+            l.split_whitespace()
+                .nth(1)
+                .is_some_and(|k| k.eq_ignore_ascii_case("NumBlNds"))
+        }) else {
+            return Err(AeroError::parse(
+                path,
+                lines.len(),
+                "no `NumBlNds` line found (is this an AeroDyn blade file?)",
+            ));
         };
         let n: usize = lines[at]
             .split_whitespace()
@@ -76,14 +93,31 @@ impl BladeDef {
         for k in 0..n {
             let ln = at + 3 + k;
             let Some(line) = lines.get(ln) else {
-                return Err(AeroError::parse(path, ln, format!("NumBlNds = {n} but only {k} rows follow")));
+                return Err(AeroError::parse(
+                    path,
+                    ln,
+                    format!("NumBlNds = {n} but only {k} rows follow"),
+                ));
             };
-            let v: Result<Vec<f64>, _> = line.split_whitespace().take(7).map(str::parse::<f64>).collect();
+            let v: Result<Vec<f64>, _> = line
+                .split_whitespace()
+                .take(7)
+                .map(str::parse::<f64>)
+                .collect();
             let v = v.map_err(|_| AeroError::parse(path, ln + 1, format!("expected `BlSpn BlCrvAC BlSwpAC BlCrvAng BlTwist BlChord BlAFID`, found `{}`", line.trim())))?;
             if v.len() < 7 || v[6] < 1.0 || v[6].fract() != 0.0 {
-                return Err(AeroError::parse(path, ln + 1, "need 7 columns with an integer BlAFID >= 1"));
+                return Err(AeroError::parse(
+                    path,
+                    ln + 1,
+                    "need 7 columns with an integer BlAFID >= 1",
+                ));
             }
-            stations.push(Station { span: v[0], chord: v[5], twist: v[4].to_radians(), airfoil: v[6] as usize - 1 });
+            stations.push(Station {
+                span: v[0],
+                chord: v[5],
+                twist: v[4].to_radians(),
+                airfoil: v[6] as usize - 1,
+            });
         }
         Ok(BladeDef { stations })
     }
@@ -135,29 +169,56 @@ impl RotorDef {
     pub fn read_toml(path: &Path) -> Result<Self, AeroError> {
         let text = std::fs::read_to_string(path).map_err(AeroError::io(path))?;
         let file: RotorFile = toml::from_str(&text).map_err(|e| {
-            let line = e.span().map(|s| text[..s.start].lines().count().max(1)).unwrap_or(0);
+            let line = e
+                .span()
+                .map(|s| text[..s.start].lines().count().max(1))
+                .unwrap_or(0);
             AeroError::parse(path, line, e.message().to_string())
         })?;
         let base = path.parent().unwrap_or(Path::new("."));
-        let airfoils = file.airfoils.iter().map(|p| Polar::read(&base.join(p))).collect::<Result<Vec<_>, _>>()?;
+        let airfoils = file
+            .airfoils
+            .iter()
+            .map(|p| Polar::read(&base.join(p)))
+            .collect::<Result<Vec<_>, _>>()?;
         let blade = if let Some(bf) = &file.aerodyn_blade_file {
             BladeDef::read_aerodyn(&base.join(bf))?
         } else {
             let n = file.span.len();
             if file.chord.len() != n || file.twist_deg.len() != n || file.airfoil_id.len() != n {
-                return Err(AeroError::parse(path, 0, "span, chord, twist_deg and airfoil_id must have the same length"));
+                return Err(AeroError::parse(
+                    path,
+                    0,
+                    "span, chord, twist_deg and airfoil_id must have the same length",
+                ));
             }
             if file.airfoil_id.contains(&0) {
-                return Err(AeroError::parse(path, 0, "airfoil_id is 1-based: 0 is not allowed"));
+                return Err(AeroError::parse(
+                    path,
+                    0,
+                    "airfoil_id is 1-based: 0 is not allowed",
+                ));
             }
             BladeDef {
                 stations: (0..n)
-                    .map(|k| Station { span: file.span[k], chord: file.chord[k], twist: file.twist_deg[k].to_radians(), airfoil: file.airfoil_id[k] - 1 })
+                    .map(|k| Station {
+                        span: file.span[k],
+                        chord: file.chord[k],
+                        twist: file.twist_deg[k].to_radians(),
+                        airfoil: file.airfoil_id[k] - 1,
+                    })
                     .collect(),
             }
         };
-        let rotor = RotorDef { n_blades: file.n_blades, hub_radius: file.hub_radius, blade, airfoils };
-        rotor.validate().map_err(|e| AeroError::parse(path, 0, e.to_string()))?;
+        let rotor = RotorDef {
+            n_blades: file.n_blades,
+            hub_radius: file.hub_radius,
+            blade,
+            airfoils,
+        };
+        rotor
+            .validate()
+            .map_err(|e| AeroError::parse(path, 0, e.to_string()))?;
         Ok(rotor)
     }
 
@@ -178,7 +239,10 @@ impl RotorDef {
         for l in provenance.lines() {
             s.push_str(&format!("# {l}\n"));
         }
-        s.push_str(&format!("n_blades = {}\nhub_radius = {}\n", self.n_blades, self.hub_radius));
+        s.push_str(&format!(
+            "n_blades = {}\nhub_radius = {}\n",
+            self.n_blades, self.hub_radius
+        ));
         s.push_str("airfoils = [\n");
         for f in airfoil_files {
             s.push_str(&format!("  \"{f}\",\n"));
@@ -186,10 +250,26 @@ impl RotorDef {
         s.push_str("]\n");
         let st = &self.blade.stations;
         let join = |v: Vec<String>| v.join(", ");
-        s.push_str(&format!("span = [{}]\n", join(st.iter().map(|x| format!("{}", x.span)).collect())));
-        s.push_str(&format!("chord = [{}]\n", join(st.iter().map(|x| format!("{}", x.chord)).collect())));
-        s.push_str(&format!("twist_deg = [{}]\n", join(st.iter().map(|x| format!("{}", (x.twist.to_degrees() * 1e9).round() / 1e9)).collect())));
-        s.push_str(&format!("airfoil_id = [{}]\n", join(st.iter().map(|x| format!("{}", x.airfoil + 1)).collect())));
+        s.push_str(&format!(
+            "span = [{}]\n",
+            join(st.iter().map(|x| format!("{}", x.span)).collect())
+        ));
+        s.push_str(&format!(
+            "chord = [{}]\n",
+            join(st.iter().map(|x| format!("{}", x.chord)).collect())
+        ));
+        s.push_str(&format!(
+            "twist_deg = [{}]\n",
+            join(
+                st.iter()
+                    .map(|x| format!("{}", (x.twist.to_degrees() * 1e9).round() / 1e9))
+                    .collect()
+            )
+        ));
+        s.push_str(&format!(
+            "airfoil_id = [{}]\n",
+            join(st.iter().map(|x| format!("{}", x.airfoil + 1)).collect())
+        ));
         s
     }
 }
@@ -206,7 +286,9 @@ mod tests {
         assert!((b.stations[0].twist - 13.3f64.to_radians()).abs() < 1e-15);
         assert_eq!(b.stations[2].airfoil, 1);
         let bad = text.replace("10 0 0 0 10 4 2", "10 0 x 0 10 4 2");
-        let err = BladeDef::parse_aerodyn(&bad, Path::new("b.dat")).unwrap_err().to_string();
+        let err = BladeDef::parse_aerodyn(&bad, Path::new("b.dat"))
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("b.dat:8"), "{err}");
         assert!(b.validate(1).is_err());
         assert!(b.validate(2).is_ok());

@@ -41,7 +41,11 @@ impl TurbulenceBox {
 
     fn at(&self, it: usize, iz: usize, iy: usize) -> Vector3<f64> {
         let i = ((it * self.nz + iz) * self.ny + iy) * 3;
-        Vector3::new(self.data[i] as f64, self.data[i + 1] as f64, self.data[i + 2] as f64)
+        Vector3::new(
+            self.data[i] as f64,
+            self.data[i + 1] as f64,
+            self.data[i + 2] as f64,
+        )
     }
 
     /// Velocity at time `t` and point `p`: Taylor's frozen turbulence, the plane seen at `x`
@@ -50,12 +54,28 @@ impl TurbulenceBox {
     pub fn velocity(&self, t: f64, p: &Vector3<f64>) -> Vector3<f64> {
         let tau = t - p.x / self.mean_speed.max(1e-6);
         let span_t = self.nt as f64 * self.dt;
-        let tt = if self.periodic { tau.rem_euclid(span_t) / self.dt } else { (tau / self.dt).clamp(0.0, (self.nt - 1) as f64) };
+        let tt = if self.periodic {
+            tau.rem_euclid(span_t) / self.dt
+        } else {
+            (tau / self.dt).clamp(0.0, (self.nt - 1) as f64)
+        };
         let (it0, wt) = split(tt, self.nt, self.periodic);
         let (iz0, wz) = split((p.z - self.z_bottom) / self.dz, self.nz, false);
         let (iy0, wy) = split((p.y - self.y(0)) / self.dy, self.ny, false);
-        let next = |i: usize, n: usize, periodic: bool| if i + 1 < n { i + 1 } else if periodic { 0 } else { i };
-        let (it1, iz1, iy1) = (next(it0, self.nt, self.periodic), next(iz0, self.nz, false), next(iy0, self.ny, false));
+        let next = |i: usize, n: usize, periodic: bool| {
+            if i + 1 < n {
+                i + 1
+            } else if periodic {
+                0
+            } else {
+                i
+            }
+        };
+        let (it1, iz1, iy1) = (
+            next(it0, self.nt, self.periodic),
+            next(iz0, self.nz, false),
+            next(iy0, self.ny, false),
+        );
         let mut v = Vector3::zeros();
         for (it, a) in [(it0, 1.0 - wt), (it1, wt)] {
             for (iz, b) in [(iz0, 1.0 - wz), (iz1, wz)] {
@@ -78,17 +98,29 @@ impl TurbulenceBox {
 
     /// Parses `.bts` bytes (`path` for messages; "line" in errors is the byte offset).
     pub fn parse(bytes: &[u8], path: &Path) -> Result<Self, AeroError> {
-        let mut r = Reader { b: bytes, at: 0, path };
+        let mut r = Reader {
+            b: bytes,
+            at: 0,
+            path,
+        };
         let id = r.i16()?;
         if id != 7 && id != 8 {
-            return Err(AeroError::parse(path, 0, format!("not a TurbSim full-field file: id {id} (expected 7 or 8)")));
+            return Err(AeroError::parse(
+                path,
+                0,
+                format!("not a TurbSim full-field file: id {id} (expected 7 or 8)"),
+            ));
         }
         let nz = r.i32()?;
         let ny = r.i32()?;
         let n_tower = r.i32()?;
         let nt = r.i32()?;
         if nz < 1 || ny < 1 || n_tower < 0 || nt < 1 {
-            return Err(AeroError::parse(path, 2, format!("bad grid size nz {nz} ny {ny} ntwr {n_tower} nt {nt}")));
+            return Err(AeroError::parse(
+                path,
+                2,
+                format!("bad grid size nz {nz} ny {ny} ntwr {n_tower} nt {nt}"),
+            ));
         }
         let (nz, ny, n_tower, nt) = (nz as usize, ny as usize, n_tower as usize, nt as usize);
         let dz = r.f32()? as f64;
@@ -111,7 +143,14 @@ impl TurbulenceBox {
         let description = String::from_utf8_lossy(desc).into_owned();
         let expected = nt * (nz * ny + n_tower) * 3 * 2;
         if bytes.len() - r.at < expected {
-            return Err(AeroError::parse(path, r.at, format!("file too short: {} bytes of velocity data, {expected} expected", bytes.len() - r.at)));
+            return Err(AeroError::parse(
+                path,
+                r.at,
+                format!(
+                    "file too short: {} bytes of velocity data, {expected} expected",
+                    bytes.len() - r.at
+                ),
+            ));
         }
         let mut data = Vec::with_capacity(nt * nz * ny * 3);
         for _ in 0..nt {
@@ -124,9 +163,26 @@ impl TurbulenceBox {
             r.take(n_tower * 6)?;
         }
         if !(dz > 0.0 && dy > 0.0 && dt > 0.0 && mean_speed.is_finite()) {
-            return Err(AeroError::parse(path, 0, "grid spacings and time step must be positive"));
+            return Err(AeroError::parse(
+                path,
+                0,
+                "grid spacings and time step must be positive",
+            ));
         }
-        Ok(TurbulenceBox { ny, nz, nt, dy, dz, dt, z_bottom, z_hub, mean_speed, periodic: id == 7, data, description })
+        Ok(TurbulenceBox {
+            ny,
+            nz,
+            nt,
+            dy,
+            dz,
+            dt,
+            z_bottom,
+            z_hub,
+            mean_speed,
+            periodic: id == 7,
+            data,
+            description,
+        })
     }
 
     /// Writes the box to a `.bts` file.
@@ -141,13 +197,25 @@ impl TurbulenceBox {
         for v in [self.nz as i32, self.ny as i32, 0, self.nt as i32] {
             out.extend_from_slice(&v.to_le_bytes());
         }
-        for v in [self.dz, self.dy, self.dt, self.mean_speed, self.z_hub, self.z_bottom] {
+        for v in [
+            self.dz,
+            self.dy,
+            self.dt,
+            self.mean_speed,
+            self.z_hub,
+            self.z_bottom,
+        ] {
             out.extend_from_slice(&(v as f32).to_le_bytes());
         }
         let mut slope = [1f32; 3];
         let mut offset = [0f32; 3];
         for k in 0..3 {
-            let (lo, hi) = self.data.iter().skip(k).step_by(3).fold((f32::MAX, f32::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+            let (lo, hi) = self
+                .data
+                .iter()
+                .skip(k)
+                .step_by(3)
+                .fold((f32::MAX, f32::MIN), |(a, b), &v| (a.min(v), b.max(v)));
             let range = ((hi - lo) as f64).max(1e-2);
             slope[k] = (65000.0 / range) as f32;
             offset[k] = (-32500.0 - slope[k] as f64 * lo as f64) as f32;
@@ -160,7 +228,9 @@ impl TurbulenceBox {
         out.extend_from_slice(self.description.as_bytes());
         for (i, &v) in self.data.iter().enumerate() {
             let k = i % 3;
-            let q = (v as f64 * slope[k] as f64 + offset[k] as f64).round().clamp(-32768.0, 32767.0) as i16;
+            let q = (v as f64 * slope[k] as f64 + offset[k] as f64)
+                .round()
+                .clamp(-32768.0, 32767.0) as i16;
             out.extend_from_slice(&q.to_le_bytes());
         }
         out
@@ -186,7 +256,11 @@ struct Reader<'a> {
 impl<'a> Reader<'a> {
     fn take(&mut self, n: usize) -> Result<&'a [u8], AeroError> {
         if self.at + n > self.b.len() {
-            return Err(AeroError::parse(self.path, self.at, "unexpected end of file"));
+            return Err(AeroError::parse(
+                self.path,
+                self.at,
+                "unexpected end of file",
+            ));
         }
         let s = &self.b[self.at..self.at + n];
         self.at += n;
@@ -210,13 +284,30 @@ mod tests {
     fn linear_box() -> TurbulenceBox {
         // u = 10 + 0.1 y + 0.05 z + 0.2 t, v = 1, w = -0.5: trilinear interpolation is exact
         let (ny, nz, nt, dy, dz, dt, z0) = (5, 4, 6, 3.0, 2.0, 0.5, 80.0);
-        let mut b = TurbulenceBox { ny, nz, nt, dy, dz, dt, z_bottom: z0, z_hub: 83.0, mean_speed: 10.0, periodic: false, data: vec![], description: "test".into() };
+        let mut b = TurbulenceBox {
+            ny,
+            nz,
+            nt,
+            dy,
+            dz,
+            dt,
+            z_bottom: z0,
+            z_hub: 83.0,
+            mean_speed: 10.0,
+            periodic: false,
+            data: vec![],
+            description: "test".into(),
+        };
         let mut data = Vec::new();
         for it in 0..nt {
             for iz in 0..nz {
                 for iy in 0..ny {
                     let (y, z, t) = (b.y(iy), z0 + iz as f64 * dz, it as f64 * dt);
-                    data.extend_from_slice(&[(10.0 + 0.1 * y + 0.05 * z + 0.2 * t) as f32, 1.0, -0.5]);
+                    data.extend_from_slice(&[
+                        (10.0 + 0.1 * y + 0.05 * z + 0.2 * t) as f32,
+                        1.0,
+                        -0.5,
+                    ]);
                 }
             }
         }
@@ -245,7 +336,9 @@ mod tests {
         for (x, y) in b.data.iter().zip(&c.data) {
             assert!((x - y).abs() < 1e-3);
         }
-        let err = TurbulenceBox::parse(&bytes[..bytes.len() - 10], Path::new("t.bts")).unwrap_err().to_string();
+        let err = TurbulenceBox::parse(&bytes[..bytes.len() - 10], Path::new("t.bts"))
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("too short"), "{err}");
     }
 }

@@ -191,33 +191,58 @@ pub struct LoadedCase {
 }
 
 fn invalid(path: &Path, key: &str, what: impl std::fmt::Display) -> AeroError {
-    AeroError::Parse { path: path.to_owned(), line: 0, message: format!("`{key}`: {what}") }
+    AeroError::Parse {
+        path: path.to_owned(),
+        line: 0,
+        message: format!("`{key}`: {what}"),
+    }
 }
 
 /// Reads and checks a case file.
 pub fn load(path: &Path) -> Result<LoadedCase, AeroError> {
     let text = std::fs::read_to_string(path).map_err(AeroError::io(path))?;
     let file: AeroCaseFile = toml::from_str(&text).map_err(|e| {
-        let line = e.span().map(|s| text[..s.start].lines().count().max(1)).unwrap_or(0);
+        let line = e
+            .span()
+            .map(|s| text[..s.start].lines().count().max(1))
+            .unwrap_or(0);
         AeroError::parse(path, line, e.message().to_string())
     })?;
     let base = path.parent().unwrap_or(Path::new("."));
     let rotor = RotorDef::read_toml(&base.join(&file.rotor))?;
     let wind = match file.wind.kind.as_str() {
-        "uniform" => WindField::Uniform { speed: file.wind.speed },
+        "uniform" => WindField::Uniform {
+            speed: file.wind.speed,
+        },
         "power_law" => {
             if !(file.wind.ref_height > 0.0) {
                 return Err(invalid(path, "wind.ref_height", "must be > 0"));
             }
-            WindField::PowerLaw { speed: file.wind.speed, ref_height: file.wind.ref_height, exponent: file.wind.exponent }
+            WindField::PowerLaw {
+                speed: file.wind.speed,
+                ref_height: file.wind.ref_height,
+                exponent: file.wind.exponent,
+            }
         }
         "bts" => {
-            let f = file.wind.file.as_ref().ok_or_else(|| invalid(path, "wind.file", "required for type = \"bts\""))?;
+            let f = file
+                .wind
+                .file
+                .as_ref()
+                .ok_or_else(|| invalid(path, "wind.file", "required for type = \"bts\""))?;
             WindField::Box(Box::new(TurbulenceBox::read(&base.join(f))?))
         }
         "kaimal" => {
             let w = &file.wind;
-            let need = |v: Option<f64>, key: &str| v.ok_or_else(|| invalid(path, &format!("wind.{key}"), "required for type = \"kaimal\""));
+            let need = |v: Option<f64>, key: &str| {
+                v.ok_or_else(|| {
+                    invalid(
+                        path,
+                        &format!("wind.{key}"),
+                        "required for type = \"kaimal\"",
+                    )
+                })
+            };
             let dt = need(w.grid_dt, "grid_dt")?;
             let duration = need(w.duration, "duration")?;
             let spacing = need(w.grid_spacing, "grid_spacing")?;
@@ -241,7 +266,13 @@ pub fn load(path: &Path) -> Result<LoadedCase, AeroError> {
             }
             WindField::Box(Box::new(b))
         }
-        other => return Err(invalid(path, "wind.type", format!("`{other}` is not one of uniform, power_law, bts, kaimal"))),
+        other => {
+            return Err(invalid(
+                path,
+                "wind.type",
+                format!("`{other}` is not one of uniform, power_law, bts, kaimal"),
+            ));
+        }
     };
     let m = &file.model;
     let mut opt = AeroOptions {
@@ -276,16 +307,33 @@ pub fn load(path: &Path) -> Result<LoadedCase, AeroError> {
                 .unwrap_or(1)
         })
         .collect();
-    let model = RotorModel::new(rotor, opt).map_err(|e| AeroError::Parse { path: path.to_owned(), line: 0, message: e.to_string() })?;
-    let subsystem = AeroSubsystem::new("aero", model, wind, stations).map_err(|e| invalid(path, "output.node_spans", e))?;
+    let model = RotorModel::new(rotor, opt).map_err(|e| AeroError::Parse {
+        path: path.to_owned(),
+        line: 0,
+        message: e.to_string(),
+    })?;
+    let subsystem = AeroSubsystem::new("aero", model, wind, stations)
+        .map_err(|e| invalid(path, "output.node_spans", e))?;
     let base_motion = match &file.base_motion {
         None => None,
         Some(b) => {
             if !(1..=6).contains(&b.dof) {
-                return Err(invalid(path, "base_motion.dof", format!("{} is not in 1..=6", b.dof)));
+                return Err(invalid(
+                    path,
+                    "base_motion.dof",
+                    format!("{} is not in 1..=6", b.dof),
+                ));
             }
-            let amplitude = if b.dof >= 4 { b.amplitude.to_radians() } else { b.amplitude };
-            Some(BaseMotion { dof: b.dof, amplitude, frequency: b.frequency_hz })
+            let amplitude = if b.dof >= 4 {
+                b.amplitude.to_radians()
+            } else {
+                b.amplitude
+            };
+            Some(BaseMotion {
+                dof: b.dof,
+                amplitude,
+                frequency: b.frequency_hz,
+            })
         }
     };
     if !(file.time.dt > 0.0) || !(file.time.t_max >= 0.0) {
@@ -293,7 +341,12 @@ pub fn load(path: &Path) -> Result<LoadedCase, AeroError> {
     }
     let g = &file.geometry;
     let driver = DriverCase {
-        geometry: RotorGeometry { hub_height: g.hub_height, overhang: g.overhang, shaft_tilt: g.shaft_tilt_deg.to_radians(), precone: g.precone_deg.to_radians() },
+        geometry: RotorGeometry {
+            hub_height: g.hub_height,
+            overhang: g.overhang,
+            shaft_tilt: g.shaft_tilt_deg.to_radians(),
+            precone: g.precone_deg.to_radians(),
+        },
         rotor_speed: file.operation.rotor_speed_rpm * std::f64::consts::PI / 30.0,
         pitch: file.operation.pitch_deg.to_radians(),
         initial_azimuth: file.operation.initial_azimuth_deg.to_radians(),
@@ -301,5 +354,9 @@ pub fn load(path: &Path) -> Result<LoadedCase, AeroError> {
         dt: file.time.dt,
         t_max: file.time.t_max,
     };
-    Ok(LoadedCase { description: file.description, subsystem, driver })
+    Ok(LoadedCase {
+        description: file.description,
+        subsystem,
+        driver,
+    })
 }

@@ -1,7 +1,7 @@
 //! Prescribed-motion driver (the equivalent of AeroDyn's driver): a rigid rotor on a base that
 //! moves sinusoidally in one degree of freedom, constant rotor speed and pitch, the continuous
 //! states integrated with the classical 4th-order Runge-Kutta method through the
-//! [`Subsystem`](fwt_core::Subsystem) interface.
+//! [`fwt_core::Subsystem`] interface.
 
 use std::f64::consts::PI;
 
@@ -50,8 +50,19 @@ pub struct DriverCase {
 }
 
 /// Base displacement, rotation and rates at time `t`.
-fn base_state(m: &Option<BaseMotion>, t: f64) -> (Vector3<f64>, Matrix3<f64>, Vector3<f64>, Vector3<f64>, f64) {
-    let Some(m) = m else { return (Vector3::zeros(), Matrix3::identity(), Vector3::zeros(), Vector3::zeros(), 0.0) };
+fn base_state(
+    m: &Option<BaseMotion>,
+    t: f64,
+) -> (Vector3<f64>, Matrix3<f64>, Vector3<f64>, Vector3<f64>, f64) {
+    let Some(m) = m else {
+        return (
+            Vector3::zeros(),
+            Matrix3::identity(),
+            Vector3::zeros(),
+            Vector3::zeros(),
+            0.0,
+        );
+    };
     let w = 2.0 * PI * m.frequency;
     let value = m.amplitude * (w * t).sin();
     let rate = m.amplitude * w * (w * t).cos();
@@ -61,9 +72,21 @@ fn base_state(m: &Option<BaseMotion>, t: f64) -> (Vector3<f64>, Matrix3<f64>, Ve
         _ => Vector3::z(),
     };
     if m.dof <= 3 {
-        (axis * value, Matrix3::identity(), axis * rate, Vector3::zeros(), value)
+        (
+            axis * value,
+            Matrix3::identity(),
+            axis * rate,
+            Vector3::zeros(),
+            value,
+        )
     } else {
-        (Vector3::zeros(), *Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), value).matrix(), Vector3::zeros(), axis * rate, value)
+        (
+            Vector3::zeros(),
+            *Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(axis), value).matrix(),
+            Vector3::zeros(),
+            axis * rate,
+            value,
+        )
     }
 }
 
@@ -86,8 +109,16 @@ impl DriverCase {
         let omega = omega_b + xh * self.rotor_speed;
         let hub_rot = shaft * Rotation3::from_axis_angle(&Vector3::x_axis(), azimuth).matrix();
         let mut flat = vec![0.0; MOTION_LEN * (1 + nb * ns) + nb];
-        RigidMotion { position: hub_pos, orientation: UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(hub_rot)), velocity: hub_vel, angular_velocity: omega, ..Default::default() }
-            .write(&mut flat[..MOTION_LEN]);
+        RigidMotion {
+            position: hub_pos,
+            orientation: UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+                hub_rot,
+            )),
+            velocity: hub_vel,
+            angular_velocity: omega,
+            ..Default::default()
+        }
+        .write(&mut flat[..MOTION_LEN]);
         for b in 0..nb {
             let psi = azimuth + 2.0 * PI * b as f64 / nb as f64;
             // radial direction in the shaft frame: blade up at psi = 0, rotating about +x
@@ -101,7 +132,14 @@ impl DriverCase {
                 let p = hub_pos + span * model.radius(k);
                 let v = hub_vel + omega.cross(&(p - hub_pos));
                 let at = MOTION_LEN * (1 + b * ns + k);
-                RigidMotion { position: p, orientation: q, velocity: v, angular_velocity: omega, ..Default::default() }.write(&mut flat[at..at + MOTION_LEN]);
+                RigidMotion {
+                    position: p,
+                    orientation: q,
+                    velocity: v,
+                    angular_velocity: omega,
+                    ..Default::default()
+                }
+                .write(&mut flat[at..at + MOTION_LEN]);
             }
         }
         let at = MOTION_LEN * (1 + nb * ns);
@@ -127,9 +165,14 @@ impl TimeSeries {
 }
 
 /// Runs a case: states primed to equilibrium at t = 0, RK4 with step `dt`, outputs every step.
-pub fn run(sub: &mut AeroSubsystem, case: &DriverCase) -> Result<TimeSeries, fwt_core::SubsystemError> {
+pub fn run(
+    sub: &mut AeroSubsystem,
+    case: &DriverCase,
+) -> Result<TimeSeries, fwt_core::SubsystemError> {
     if !(case.dt > 0.0 && case.t_max >= 0.0) {
-        return Err(fwt_core::SubsystemError::Failed("dt must be > 0 and t_max >= 0".into()));
+        return Err(fwt_core::SubsystemError::Failed(
+            "dt must be > 0 and t_max >= 0".into(),
+        ));
     }
     let offsets = port_offsets(sub.input_ports());
     let nx = sub.states().len();
@@ -141,8 +184,20 @@ pub fn run(sub: &mut AeroSubsystem, case: &DriverCase) -> Result<TimeSeries, fwt
         Some(6) => ("PtfmYaw", "deg"),
         _ => ("PtfmPitch", "deg"),
     };
-    let mut names: Vec<String> = vec!["Time".into(), base_name.0.into(), "Azimuth".into(), "RotSpeed".into(), "BldPitch1".into()];
-    let mut units: Vec<String> = vec!["s".into(), base_name.1.into(), "deg".into(), "rpm".into(), "deg".into()];
+    let mut names: Vec<String> = vec![
+        "Time".into(),
+        base_name.0.into(),
+        "Azimuth".into(),
+        "RotSpeed".into(),
+        "BldPitch1".into(),
+    ];
+    let mut units: Vec<String> = vec![
+        "s".into(),
+        base_name.1.into(),
+        "deg".into(),
+        "rpm".into(),
+        "deg".into(),
+    ];
     for c in sub.channels() {
         names.push(c.name.clone());
         units.push(c.unit.clone());
@@ -155,21 +210,50 @@ pub fn run(sub: &mut AeroSubsystem, case: &DriverCase) -> Result<TimeSeries, fwt
     let steps = (case.t_max / case.dt + 1e-9).floor() as usize;
     let mut rows = Vec::with_capacity(steps + 1);
     let mut xdot = vec![0.0; nx];
-    let deriv = |sub: &mut AeroSubsystem, t: f64, x: &[f64], out: &mut Vec<f64>| -> Result<(), fwt_core::SubsystemError> {
+    let deriv = |sub: &mut AeroSubsystem,
+                 t: f64,
+                 x: &[f64],
+                 out: &mut Vec<f64>|
+     -> Result<(), fwt_core::SubsystemError> {
         let (u, _) = case.inputs(sub, t);
-        let s = StateView { t, q: &[], qd: &[], qdd: &[], x };
-        sub.dynamics(&s, PortValues::new(&u, &offsets), fwt_core::DynamicsOut { residual: &mut [], xdot: out })
+        let s = StateView {
+            t,
+            q: &[],
+            qd: &[],
+            qdd: &[],
+            x,
+        };
+        sub.dynamics(
+            &s,
+            PortValues::new(&u, &offsets),
+            fwt_core::DynamicsOut {
+                residual: &mut [],
+                xdot: out,
+            },
+        )
     };
     let mut k = [vec![0.0; nx], vec![0.0; nx], vec![0.0; nx], vec![0.0; nx]];
     let mut xs = vec![0.0; nx];
     for step in 0..=steps {
         let t = step as f64 * case.dt;
         let (u, dof_value) = case.inputs(sub, t);
-        let s = StateView { t, q: &[], qd: &[], qdd: &[], x: &x };
+        let s = StateView {
+            t,
+            q: &[],
+            qd: &[],
+            qdd: &[],
+            x: &x,
+        };
         let mut row = vec![0.0; 5 + n_ch];
         row[0] = t;
-        row[1] = if case.base_motion.is_some_and(|m| m.dof >= 4) { dof_value.to_degrees() } else { dof_value };
-        row[2] = (case.initial_azimuth + case.rotor_speed * t).to_degrees().rem_euclid(360.0);
+        row[1] = if case.base_motion.is_some_and(|m| m.dof >= 4) {
+            dof_value.to_degrees()
+        } else {
+            dof_value
+        };
+        row[2] = (case.initial_azimuth + case.rotor_speed * t)
+            .to_degrees()
+            .rem_euclid(360.0);
         row[3] = case.rotor_speed * 30.0 / PI;
         row[4] = case.pitch.to_degrees();
         sub.write_channels(&s, PortValues::new(&u, &offsets), &mut row[5..]);

@@ -14,7 +14,11 @@ pub enum AeroError {
     },
     /// A file was read but its content is not what was expected at some line.
     #[error("{path}:{line}: {message}")]
-    Parse { path: PathBuf, line: usize, message: String },
+    Parse {
+        path: PathBuf,
+        line: usize,
+        message: String,
+    },
     /// Input that is syntactically fine but physically unusable.
     #[error("invalid input: {0}")]
     Invalid(String),
@@ -22,9 +26,16 @@ pub enum AeroError {
 
 impl AeroError {
     pub(crate) fn parse(path: &std::path::Path, line: usize, message: impl Into<String>) -> Self {
-        AeroError::Parse { path: path.to_owned(), line, message: message.into() }
+        AeroError::Parse {
+            path: path.to_owned(),
+            line,
+            message: message.into(),
+        }
     }
     pub(crate) fn io(path: &std::path::Path) -> impl FnOnce(std::io::Error) -> Self + '_ {
-        move |source| AeroError::Io { path: path.to_owned(), source }
+        move |source| AeroError::Io {
+            path: path.to_owned(),
+            source,
+        }
     }
 }

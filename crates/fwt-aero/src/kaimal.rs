@@ -68,15 +68,38 @@ pub fn iec_coherence(r: f64, f: f64, z_hub: f64, speed: f64) -> f64 {
 /// Generates the box.
 pub fn generate(spec: &KaimalSpec) -> Result<TurbulenceBox, AeroError> {
     let s = spec;
-    if !(s.mean_speed > 0.0 && s.z_hub > 0.0 && s.sigma_u >= 0.0 && s.dy > 0.0 && s.dz > 0.0 && s.dt > 0.0) || s.ny == 0 || s.nz == 0 || s.nt < 2 || s.nt % 2 != 0 {
-        return Err(AeroError::Invalid("Kaimal box: speeds, heights, spacings and dt must be positive, nt even and >= 2".into()));
+    if !(s.mean_speed > 0.0
+        && s.z_hub > 0.0
+        && s.sigma_u >= 0.0
+        && s.dy > 0.0
+        && s.dz > 0.0
+        && s.dt > 0.0)
+        || s.ny == 0
+        || s.nz == 0
+        || s.nt < 2
+        || s.nt % 2 != 0
+    {
+        return Err(AeroError::Invalid(
+            "Kaimal box: speeds, heights, spacings and dt must be positive, nt even and >= 2"
+                .into(),
+        ));
     }
     let z_bottom = s.z_hub - 0.5 * (s.nz as f64 - 1.0) * s.dz;
     if z_bottom <= 0.0 {
-        return Err(AeroError::Invalid(format!("Kaimal box: the grid reaches below the ground (lowest row at z = {z_bottom} m)")));
+        return Err(AeroError::Invalid(format!(
+            "Kaimal box: the grid reaches below the ground (lowest row at z = {z_bottom} m)"
+        )));
     }
     let np = s.ny * s.nz;
-    let pos: Vec<(f64, f64)> = (0..s.nz).flat_map(|iz| (0..s.ny).map(move |iy| (iy, iz))).map(|(iy, iz)| (-0.5 * (s.ny as f64 - 1.0) * s.dy + iy as f64 * s.dy, z_bottom + iz as f64 * s.dz)).collect();
+    let pos: Vec<(f64, f64)> = (0..s.nz)
+        .flat_map(|iz| (0..s.ny).map(move |iy| (iy, iz)))
+        .map(|(iy, iz)| {
+            (
+                -0.5 * (s.ny as f64 - 1.0) * s.dy + iy as f64 * s.dy,
+                z_bottom + iz as f64 * s.dz,
+            )
+        })
+        .collect();
     let nf = s.nt / 2;
     let df = 1.0 / (s.nt as f64 * s.dt);
     let mut rng = rand::rngs::StdRng::seed_from_u64(s.seed);
@@ -93,11 +116,15 @@ pub fn generate(spec: &KaimalSpec) -> Result<TurbulenceBox, AeroError> {
                 coh[(j, i)] = c;
             }
         }
-        let chol = nalgebra::Cholesky::new(coh.clone()).ok_or_else(|| AeroError::Invalid("coherence matrix not positive definite".into()))?;
+        let chol = nalgebra::Cholesky::new(coh.clone())
+            .ok_or_else(|| AeroError::Invalid("coherence matrix not positive definite".into()))?;
         let l = chol.l();
         for (k, comp) in spectra.iter_mut().enumerate() {
-            let amp = (2.0 * kaimal_spectrum(k, f, s.sigma_u, s.z_hub, s.mean_speed) * df).sqrt() / 2.0;
-            let phases: Vec<Complex<f64>> = (0..np).map(|_| Complex::from_polar(1.0, 2.0 * std::f64::consts::PI * rng.random::<f64>())).collect();
+            let amp =
+                (2.0 * kaimal_spectrum(k, f, s.sigma_u, s.z_hub, s.mean_speed) * df).sqrt() / 2.0;
+            let phases: Vec<Complex<f64>> = (0..np)
+                .map(|_| Complex::from_polar(1.0, 2.0 * std::f64::consts::PI * rng.random::<f64>()))
+                .collect();
             for p in 0..np {
                 let mut acc = Complex::new(0.0, 0.0);
                 for q in 0..=p {
@@ -113,8 +140,13 @@ pub fn generate(spec: &KaimalSpec) -> Result<TurbulenceBox, AeroError> {
     let mut out = c2r.make_output_vec();
     for (k, comp) in spectra.iter_mut().enumerate() {
         for p in 0..np {
-            c2r.process(&mut comp[p], &mut out).map_err(|e| AeroError::Invalid(format!("inverse FFT: {e}")))?;
-            let mean = if k == 0 { s.mean_speed * (pos[p].1 / s.z_hub).powf(s.shear_exponent) } else { 0.0 };
+            c2r.process(&mut comp[p], &mut out)
+                .map_err(|e| AeroError::Invalid(format!("inverse FFT: {e}")))?;
+            let mean = if k == 0 {
+                s.mean_speed * (pos[p].1 / s.z_hub).powf(s.shear_exponent)
+            } else {
+                0.0
+            };
             for (it, v) in out.iter().enumerate() {
                 data[(it * np + p) * 3 + k] = (mean + v) as f32;
             }
@@ -132,7 +164,10 @@ pub fn generate(spec: &KaimalSpec) -> Result<TurbulenceBox, AeroError> {
         mean_speed: s.mean_speed,
         periodic: true,
         data,
-        description: format!("fwt-aero IEC Kaimal box: V = {} m/s, sigma_u = {} m/s, seed {}", s.mean_speed, s.sigma_u, s.seed),
+        description: format!(
+            "fwt-aero IEC Kaimal box: V = {} m/s, sigma_u = {} m/s, seed {}",
+            s.mean_speed, s.sigma_u, s.seed
+        ),
     })
 }
 
@@ -141,7 +176,19 @@ mod tests {
     use super::*;
 
     fn spec(seed: u64) -> KaimalSpec {
-        KaimalSpec { mean_speed: 11.4, z_hub: 90.0, sigma_u: 1.8, shear_exponent: 0.2, ny: 4, nz: 4, dy: 20.0, dz: 20.0, dt: 0.25, nt: 4096, seed }
+        KaimalSpec {
+            mean_speed: 11.4,
+            z_hub: 90.0,
+            sigma_u: 1.8,
+            shear_exponent: 0.2,
+            ny: 4,
+            nz: 4,
+            dy: 20.0,
+            dz: 20.0,
+            dt: 0.25,
+            nt: 4096,
+            seed,
+        }
     }
 
     #[test]
@@ -151,20 +198,30 @@ mod tests {
         // expected variance: the Kaimal spectrum integrated over the resolved band
         let df = 1.0 / (b.nt as f64 * b.dt);
         for k in 0..3 {
-            let expected: f64 = (1..b.nt / 2).map(|m| kaimal_spectrum(k, m as f64 * df, 1.8, 90.0, 11.4) * df).sum();
+            let expected: f64 = (1..b.nt / 2)
+                .map(|m| kaimal_spectrum(k, m as f64 * df, 1.8, 90.0, 11.4) * df)
+                .sum();
             let mut var = 0.0;
             for p in 0..np {
-                let series: Vec<f64> = (0..b.nt).map(|it| b.data[(it * np + p) * 3 + k] as f64).collect();
+                let series: Vec<f64> = (0..b.nt)
+                    .map(|it| b.data[(it * np + p) * 3 + k] as f64)
+                    .collect();
                 let mean = series.iter().sum::<f64>() / b.nt as f64;
                 var += series.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / b.nt as f64;
                 if k == 0 {
                     let z = b.z_bottom + (p / b.ny) as f64 * b.dz;
-                    assert!((mean - 11.4 * (z / 90.0f64).powf(0.2)).abs() < 1e-6, "mean u at z {z}: {mean}");
+                    assert!(
+                        (mean - 11.4 * (z / 90.0f64).powf(0.2)).abs() < 1e-6,
+                        "mean u at z {z}: {mean}"
+                    );
                 }
             }
             var /= np as f64;
             // 16 points x 17 min: sampling scatter of the variance is ~10-20 %
-            assert!((var / expected - 1.0).abs() < 0.3, "component {k}: variance {var} vs {expected}");
+            assert!(
+                (var / expected - 1.0).abs() < 0.3,
+                "component {k}: variance {var} vs {expected}"
+            );
         }
     }
 
@@ -179,11 +236,25 @@ mod tests {
 
     #[test]
     fn adjacent_points_are_more_correlated_than_distant_ones() {
-        let s = KaimalSpec { ny: 5, nz: 1, dy: 5.0, dz: 5.0, nt: 8192, ..spec(11) };
+        let s = KaimalSpec {
+            ny: 5,
+            nz: 1,
+            dy: 5.0,
+            dz: 5.0,
+            nt: 8192,
+            ..spec(11)
+        };
         let b = generate(&s).unwrap();
-        let series = |p: usize| -> Vec<f64> { (0..b.nt).map(|it| b.data[(it * 5 + p) * 3] as f64).collect() };
+        let series = |p: usize| -> Vec<f64> {
+            (0..b.nt)
+                .map(|it| b.data[(it * 5 + p) * 3] as f64)
+                .collect()
+        };
         let corr = |a: &[f64], c: &[f64]| {
-            let (ma, mc) = (a.iter().sum::<f64>() / a.len() as f64, c.iter().sum::<f64>() / c.len() as f64);
+            let (ma, mc) = (
+                a.iter().sum::<f64>() / a.len() as f64,
+                c.iter().sum::<f64>() / c.len() as f64,
+            );
             let cov: f64 = a.iter().zip(c).map(|(x, y)| (x - ma) * (y - mc)).sum();
             let va: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
             let vc: f64 = c.iter().map(|y| (y - mc).powi(2)).sum();

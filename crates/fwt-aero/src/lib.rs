@@ -11,7 +11,7 @@
 //! `Vx = -(V_w - V_b)·y` (through the rotor) and `Vy = (V_w - V_b)·x` (in plane).
 //!
 //! 1. **Quasi-steady induction** ([`bem`]): the one-variable residual in the inflow angle
-//!    `R(phi) = sin(phi)/(Vx - u) - cos(phi)/(Vy + v)` of Ning (2014) [thesis ref. 98], with
+//!    `R(phi) = sin(phi)/(Vx - u) - cos(phi)/(Vy + v)` of Ning (2014) (thesis ref. 98), with
 //!    Prandtl tip and hub losses, Buhl's Glauert correction for `k > 2/3`, tangential
 //!    induction; the root is bracketed by a quadrant scan (guaranteed convergence when a root
 //!    exists) and refined by Brent's method. When the previous angle still satisfies the residual

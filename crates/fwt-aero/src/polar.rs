@@ -91,8 +91,15 @@ impl Polar {
             )));
         }
         for k in 0..n {
-            if !(alpha[k].is_finite() && cl[k].is_finite() && cd[k].is_finite() && cm[k].is_finite()) {
-                return Err(AeroError::Invalid(format!("polar `{name}`: non-finite value in row {}", k + 1)));
+            if !(alpha[k].is_finite()
+                && cl[k].is_finite()
+                && cd[k].is_finite()
+                && cm[k].is_finite())
+            {
+                return Err(AeroError::Invalid(format!(
+                    "polar `{name}`: non-finite value in row {}",
+                    k + 1
+                )));
             }
             if k > 0 && alpha[k] <= alpha[k - 1] {
                 return Err(AeroError::Invalid(format!(
@@ -103,10 +110,25 @@ impl Polar {
                 )));
             }
         }
-        let mut polar = Polar { name, alpha, cl, cd, cm, f_st: vec![0.0; n], cl_fs: vec![0.0; n], stall: None };
+        let mut polar = Polar {
+            name,
+            alpha,
+            cl,
+            cd,
+            cm,
+            f_st: vec![0.0; n],
+            cl_fs: vec![0.0; n],
+            stall: None,
+        };
         let t_f0 = t_f0.unwrap_or(3.0);
-        if let Some((a0, slope)) = derive_stall_line(&polar.alpha, &polar.cl, &polar.cd, alpha0, cl_alpha) {
-            polar.stall = Some(StallParams { alpha0: a0, cl_alpha: slope, t_f0 });
+        if let Some((a0, slope)) =
+            derive_stall_line(&polar.alpha, &polar.cl, &polar.cd, alpha0, cl_alpha)
+        {
+            polar.stall = Some(StallParams {
+                alpha0: a0,
+                cl_alpha: slope,
+                t_f0,
+            });
             polar.build_separation_tables();
         } else {
             polar.cl_fs.clone_from(&polar.cl);
@@ -142,15 +164,24 @@ impl Polar {
         // Beyond the last minimum of f on each side of alpha0 the flow is taken as fully
         // separated: otherwise deep-stall and reversed-flow rows could look "attached" again.
         let i0 = self.alpha.partition_point(|&a| a < p.alpha0).min(n - 1);
-        let i_high = (i0..n).min_by(|&a, &b| self.f_st[a].total_cmp(&self.f_st[b])).unwrap_or(n - 1);
-        let i_low = (0..=i0).rev().min_by(|&a, &b| self.f_st[a].total_cmp(&self.f_st[b])).unwrap_or(0);
+        let i_high = (i0..n)
+            .min_by(|&a, &b| self.f_st[a].total_cmp(&self.f_st[b]))
+            .unwrap_or(n - 1);
+        let i_low = (0..=i0)
+            .rev()
+            .min_by(|&a, &b| self.f_st[a].total_cmp(&self.f_st[b]))
+            .unwrap_or(0);
         for k in (i_high..n).chain(0..=i_low) {
             self.f_st[k] = 0.0;
             self.cl_fs[k] = self.cl[k];
         }
         for k in 0..n {
             let denom = cl_att[k] - self.cl_fs[k];
-            self.f_st[k] = if denom.abs() > 1e-12 { ((self.cl[k] - self.cl_fs[k]) / denom).clamp(0.0, 1.0) } else { 1.0 };
+            self.f_st[k] = if denom.abs() > 1e-12 {
+                ((self.cl[k] - self.cl_fs[k]) / denom).clamp(0.0, 1.0)
+            } else {
+                1.0
+            };
         }
     }
 
@@ -189,7 +220,11 @@ impl Polar {
         let (cl_att, ua_weight) = match self.stall {
             Some(p) => {
                 let excess = a.abs() - (UA_CUTOUT - UA_CUTOUT_BLEND);
-                let weight = if excess <= 0.0 { 1.0 } else { (1.0 - excess / UA_CUTOUT_BLEND).max(0.0) };
+                let weight = if excess <= 0.0 {
+                    1.0
+                } else {
+                    (1.0 - excess / UA_CUTOUT_BLEND).max(0.0)
+                };
                 (p.cl_alpha * (a - p.alpha0), weight)
             }
             None => (0.0, 0.0),
@@ -208,13 +243,22 @@ impl Polar {
     /// Reads a polar file: AeroDyn format for `.dat`, the project format otherwise.
     pub fn read(path: &Path) -> Result<Self, AeroError> {
         let text = std::fs::read_to_string(path).map_err(AeroError::io(path))?;
-        let is_aerodyn = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("dat"));
-        if is_aerodyn { Self::parse_aerodyn(&text, path) } else { Self::parse_project(&text, path) }
+        let is_aerodyn = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("dat"));
+        if is_aerodyn {
+            Self::parse_aerodyn(&text, path)
+        } else {
+            Self::parse_project(&text, path)
+        }
     }
 
     /// Parses an AeroDyn airfoil file (first table). `path` is used for names and messages.
     pub fn parse_aerodyn(text: &str, path: &Path) -> Result<Self, AeroError> {
-        let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
         let mut lines = text.lines().enumerate().filter(|(_, l)| {
             let t = l.trim_start();
             !t.is_empty() && !t.starts_with('!')
@@ -227,24 +271,35 @@ impl Polar {
         for (i, line) in lines.by_ref() {
             last_line = i + 1;
             let mut tok = line.split_whitespace();
-            let (Some(value), Some(key)) = (tok.next(), tok.next()) else { continue };
+            let (Some(value), Some(key)) = (tok.next(), tok.next()) else {
+                continue;
+            };
             let number = || -> Result<Option<f64>, AeroError> {
                 let v = value.trim_matches('"');
                 if v.eq_ignore_ascii_case("default") {
                     return Ok(None);
                 }
-                v.parse::<f64>()
-                    .map(Some)
-                    .map_err(|_| AeroError::parse(path, i + 1, format!("expected a number for `{key}`, found `{value}`")))
+                v.parse::<f64>().map(Some).map_err(|_| {
+                    AeroError::parse(
+                        path,
+                        i + 1,
+                        format!("expected a number for `{key}`, found `{value}`"),
+                    )
+                })
             };
             match key.to_ascii_lowercase().as_str() {
                 "alpha0" => alpha0 = number()?.map(f64::to_radians),
                 "c_lalpha" => cl_alpha = number()?,
                 "t_f0" => t_f0 = number()?,
                 "numalf" => {
-                    let n = number()?.ok_or_else(|| AeroError::parse(path, i + 1, "NumAlf must be a number"))?;
+                    let n = number()?
+                        .ok_or_else(|| AeroError::parse(path, i + 1, "NumAlf must be a number"))?;
                     if n < 2.0 || n.fract() != 0.0 {
-                        return Err(AeroError::parse(path, i + 1, format!("NumAlf must be an integer >= 2, found {n}")));
+                        return Err(AeroError::parse(
+                            path,
+                            i + 1,
+                            format!("NumAlf must be an integer >= 2, found {n}"),
+                        ));
                     }
                     num_alf = Some(n as usize);
                     break;
@@ -253,17 +308,36 @@ impl Polar {
             }
         }
         let Some(n) = num_alf else {
-            return Err(AeroError::parse(path, last_line, "no `NumAlf` line found (is this an AeroDyn airfoil file?)"));
+            return Err(AeroError::parse(
+                path,
+                last_line,
+                "no `NumAlf` line found (is this an AeroDyn airfoil file?)",
+            ));
         };
         let (mut alpha, mut cl, mut cd, mut cm) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for (i, line) in lines.take(n) {
             last_line = i + 1;
-            let values: Result<Vec<f64>, _> = line.split_whitespace().take(4).map(str::parse::<f64>).collect();
+            let values: Result<Vec<f64>, _> = line
+                .split_whitespace()
+                .take(4)
+                .map(str::parse::<f64>)
+                .collect();
             let values = values.map_err(|_| {
-                AeroError::parse(path, i + 1, format!("expected a table row `alpha cl cd [cm]`, found `{}`", line.trim()))
+                AeroError::parse(
+                    path,
+                    i + 1,
+                    format!(
+                        "expected a table row `alpha cl cd [cm]`, found `{}`",
+                        line.trim()
+                    ),
+                )
             })?;
             if values.len() < 3 {
-                return Err(AeroError::parse(path, i + 1, "table row needs at least alpha, cl, cd"));
+                return Err(AeroError::parse(
+                    path,
+                    i + 1,
+                    "table row needs at least alpha, cl, cd",
+                ));
             }
             alpha.push(values[0].to_radians());
             cl.push(values[1]);
@@ -271,7 +345,11 @@ impl Polar {
             cm.push(values.get(3).copied().unwrap_or(0.0));
         }
         if alpha.len() != n {
-            return Err(AeroError::parse(path, last_line, format!("NumAlf = {n} but only {} table rows follow", alpha.len())));
+            return Err(AeroError::parse(
+                path,
+                last_line,
+                format!("NumAlf = {n} but only {} table rows follow", alpha.len()),
+            ));
         }
         Self::new(name, alpha, cl, cd, cm, alpha0, cl_alpha, t_f0)
             .map_err(|e| AeroError::parse(path, last_line, e.to_string()))
@@ -279,7 +357,10 @@ impl Polar {
 
     /// Parses the project's polar format (see [`Polar::to_project_text`]).
     pub fn parse_project(text: &str, path: &Path) -> Result<Self, AeroError> {
-        let mut name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let mut name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
         let (mut alpha0, mut cl_alpha, mut t_f0) = (None, None, None);
         let mut stall_model = true;
         let mut in_table = false;
@@ -297,10 +378,24 @@ impl Polar {
                     continue;
                 }
                 let Some((key, value)) = line.split_once('=') else {
-                    return Err(AeroError::parse(path, i + 1, format!("expected `key = value` or the `alpha_deg cl cd cm` header, found `{line}`")));
+                    return Err(AeroError::parse(
+                        path,
+                        i + 1,
+                        format!(
+                            "expected `key = value` or the `alpha_deg cl cd cm` header, found `{line}`"
+                        ),
+                    ));
                 };
                 let (key, value) = (key.trim(), value.trim());
-                let num = || value.parse::<f64>().map_err(|_| AeroError::parse(path, i + 1, format!("`{key}` needs a number, found `{value}`")));
+                let num = || {
+                    value.parse::<f64>().map_err(|_| {
+                        AeroError::parse(
+                            path,
+                            i + 1,
+                            format!("`{key}` needs a number, found `{value}`"),
+                        )
+                    })
+                };
                 match key {
                     "name" => name = value.trim_matches('"').to_string(),
                     "alpha0_deg" => alpha0 = Some(num()?.to_radians()),
@@ -310,14 +405,32 @@ impl Polar {
                         stall_model = match value {
                             "true" => true,
                             "false" => false,
-                            _ => return Err(AeroError::parse(path, i + 1, "`stall_model` must be true or false")),
+                            _ => {
+                                return Err(AeroError::parse(
+                                    path,
+                                    i + 1,
+                                    "`stall_model` must be true or false",
+                                ));
+                            }
                         }
                     }
-                    _ => return Err(AeroError::parse(path, i + 1, format!("unknown key `{key}` (expected name, alpha0_deg, cl_alpha_per_rad, t_f0, stall_model)"))),
+                    _ => {
+                        return Err(AeroError::parse(
+                            path,
+                            i + 1,
+                            format!(
+                                "unknown key `{key}` (expected name, alpha0_deg, cl_alpha_per_rad, t_f0, stall_model)"
+                            ),
+                        ));
+                    }
                 }
                 continue;
             }
-            let values: Result<Vec<f64>, _> = line.split(|c: char| c == ',' || c.is_whitespace()).filter(|s| !s.is_empty()).map(str::parse::<f64>).collect();
+            let values: Result<Vec<f64>, _> = line
+                .split(|c: char| c == ',' || c.is_whitespace())
+                .filter(|s| !s.is_empty())
+                .map(str::parse::<f64>)
+                .collect();
             match values {
                 Ok(v) if v.len() == 3 || v.len() == 4 => {
                     alpha.push(v[0].to_radians());
@@ -325,13 +438,24 @@ impl Polar {
                     cd.push(v[2]);
                     cm.push(v.get(3).copied().unwrap_or(0.0));
                 }
-                _ => return Err(AeroError::parse(path, i + 1, format!("expected `alpha_deg cl cd [cm]`, found `{line}`"))),
+                _ => {
+                    return Err(AeroError::parse(
+                        path,
+                        i + 1,
+                        format!("expected `alpha_deg cl cd [cm]`, found `{line}`"),
+                    ));
+                }
             }
         }
         if !in_table {
-            return Err(AeroError::parse(path, last, "no `alpha_deg cl cd cm` table header found"));
+            return Err(AeroError::parse(
+                path,
+                last,
+                "no `alpha_deg cl cd cm` table header found",
+            ));
         }
-        let mut polar = Self::new(name, alpha, cl, cd, cm, alpha0, cl_alpha, t_f0).map_err(|e| AeroError::parse(path, last, e.to_string()))?;
+        let mut polar = Self::new(name, alpha, cl, cd, cm, alpha0, cl_alpha, t_f0)
+            .map_err(|e| AeroError::parse(path, last, e.to_string()))?;
         if !stall_model {
             polar.stall = None;
             polar.f_st.iter_mut().for_each(|f| *f = 0.0);
@@ -372,7 +496,10 @@ impl Polar {
         s.push_str("alpha_deg cl cd cm\n");
         for k in 0..self.alpha.len() {
             let a = (self.alpha[k].to_degrees() * 1e6).round() / 1e6;
-            s.push_str(&format!("{a} {} {} {}\n", self.cl[k], self.cd[k], self.cm[k]));
+            s.push_str(&format!(
+                "{a} {} {} {}\n",
+                self.cl[k], self.cd[k], self.cm[k]
+            ));
         }
         s
     }
@@ -385,7 +512,13 @@ impl Polar {
 /// of the largest slope met; Cl over the inner 60 % of that range is fitted by least squares.
 /// A given `alpha0` or `cl_alpha` overrides the fitted one. Returns `None` for a polar without
 /// lift (a cylinder), where dynamic stall does not apply.
-pub fn derive_stall_line(alpha: &[f64], cl: &[f64], cd: &[f64], alpha0: Option<f64>, cl_alpha: Option<f64>) -> Option<(f64, f64)> {
+pub fn derive_stall_line(
+    alpha: &[f64],
+    cl: &[f64],
+    cd: &[f64],
+    alpha0: Option<f64>,
+    cl_alpha: Option<f64>,
+) -> Option<(f64, f64)> {
     let lim = 20f64.to_radians();
     let n = alpha.len();
     let inside: Vec<usize> = (0..n).filter(|&k| alpha[k].abs() <= lim).collect();
@@ -393,16 +526,24 @@ pub fn derive_stall_line(alpha: &[f64], cl: &[f64], cd: &[f64], alpha0: Option<f
         return None;
     }
     let max_cl = inside.iter().map(|&k| cl[k].abs()).fold(0.0, f64::max);
-    let (cd_lo, cd_hi) = inside.iter().fold((f64::MAX, f64::MIN), |(a, b), &k| (a.min(cd[k]), b.max(cd[k])));
+    let (cd_lo, cd_hi) = inside.iter().fold((f64::MAX, f64::MIN), |(a, b), &k| {
+        (a.min(cd[k]), b.max(cd[k]))
+    });
     if max_cl < 0.01 || cd_lo == cd_hi {
         return None;
     }
     let i_cdmin = *inside.iter().min_by(|&&a, &&b| cd[a].total_cmp(&cd[b]))?;
     let cd0 = cd[i_cdmin];
-    let cn: Vec<f64> = (0..n).map(|k| cl[k] * alpha[k].cos() + (cd[k] - cd0) * alpha[k].sin()).collect();
+    let cn: Vec<f64> = (0..n)
+        .map(|k| cl[k] * alpha[k].cos() + (cd[k] - cd0) * alpha[k].sin())
+        .collect();
     // slopes at the mid-points, smoothed
-    let mid: Vec<f64> = (0..n - 1).map(|k| 0.5 * (alpha[k] + alpha[k + 1])).collect();
-    let raw: Vec<f64> = (0..n - 1).map(|k| (cn[k + 1] - cn[k]) / (alpha[k + 1] - alpha[k])).collect();
+    let mid: Vec<f64> = (0..n - 1)
+        .map(|k| 0.5 * (alpha[k] + alpha[k + 1]))
+        .collect();
+    let raw: Vec<f64> = (0..n - 1)
+        .map(|k| (cn[k + 1] - cn[k]) / (alpha[k + 1] - alpha[k]))
+        .collect();
     let radius = 2f64.to_radians();
     let smooth: Vec<f64> = (0..n - 1)
         .map(|i| {
@@ -426,7 +567,11 @@ pub fn derive_stall_line(alpha: &[f64], cl: &[f64], cd: &[f64], alpha0: Option<f
         smooth[j - 1] + w * (smooth[j] - smooth[j - 1])
     };
     let i_high_limit = (mid.iter().rposition(|&m| m < lim).unwrap_or(n - 2) + 1).min(n - 2);
-    let i_low_limit = mid.iter().position(|&m| m > -lim).unwrap_or(0).saturating_sub(1);
+    let i_low_limit = mid
+        .iter()
+        .position(|&m| m > -lim)
+        .unwrap_or(0)
+        .saturating_sub(1);
     // upper end of the linear range
     let mut max_s = slope_at_cdmin;
     let mut i_hi = i_cdmin.min(n - 2);
@@ -438,7 +583,11 @@ pub fn derive_stall_line(alpha: &[f64], cl: &[f64], cd: &[f64], alpha0: Option<f
             break;
         }
     }
-    let upper = if i_hi == i_cdmin { alpha[i_cdmin] } else { mid[i_hi.saturating_sub(1).min(n - 2)] };
+    let upper = if i_hi == i_cdmin {
+        alpha[i_cdmin]
+    } else {
+        mid[i_hi.saturating_sub(1).min(n - 2)]
+    };
     // lower end
     let mut max_s = slope_at_cdmin;
     let start = i_hi.min(i_cdmin).min(n - 2);
@@ -454,10 +603,22 @@ pub fn derive_stall_line(alpha: &[f64], cl: &[f64], cd: &[f64], alpha0: Option<f
         }
         row -= 1;
     }
-    let lower = if i_lo == i_cdmin { alpha[i_cdmin] } else { mid[(i_lo + 1).min(n - 2)] };
+    let lower = if i_lo == i_cdmin {
+        alpha[i_cdmin]
+    } else {
+        mid[(i_lo + 1).min(n - 2)]
+    };
     let margin = 0.2 * (upper - lower);
-    let pts: Vec<usize> = (0..n).filter(|&k| alpha[k] >= lower + margin - 1e-12 && alpha[k] <= upper - margin + 1e-12).collect();
-    let pts = if pts.len() >= 2 { pts } else { (0..n).filter(|&k| alpha[k] >= lower - 1e-12 && alpha[k] <= upper + 1e-12).collect() };
+    let pts: Vec<usize> = (0..n)
+        .filter(|&k| alpha[k] >= lower + margin - 1e-12 && alpha[k] <= upper - margin + 1e-12)
+        .collect();
+    let pts = if pts.len() >= 2 {
+        pts
+    } else {
+        (0..n)
+            .filter(|&k| alpha[k] >= lower - 1e-12 && alpha[k] <= upper + 1e-12)
+            .collect()
+    };
     if pts.len() < 2 {
         return None;
     }
@@ -490,16 +651,32 @@ mod tests {
         let mut a = -180.0f64;
         while a <= 180.0 + 1e-9 {
             let r = a.to_radians();
-            let f = if a.abs() <= 8.0 { 1.0 } else if a.abs() >= 20.0 { 0.0 } else { 1.0 - (a.abs() - 8.0) / 12.0 };
-            let c = if a.abs() <= 20.0 { 2.0 * PI * r * ((1.0 + f64::sqrt(f)) / 2.0).powi(2) } else { (2.0 * r).sin() * 0.9 };
+            let f = if a.abs() <= 8.0 {
+                1.0
+            } else if a.abs() >= 20.0 {
+                0.0
+            } else {
+                1.0 - (a.abs() - 8.0) / 12.0
+            };
+            let c = if a.abs() <= 20.0 {
+                2.0 * PI * r * ((1.0 + f64::sqrt(f)) / 2.0).powi(2)
+            } else {
+                (2.0 * r).sin() * 0.9
+            };
             alpha.push(r);
             cl.push(c);
             fs.push(f);
             a += 1.0;
         }
         let n = alpha.len();
-        let cd: Vec<f64> = alpha.iter().map(|a: &f64| 0.01 + 1.2 * a.sin().powi(2)).collect();
-        (Polar::new("k", alpha, cl, cd, vec![0.0; n], None, None, None).unwrap(), fs)
+        let cd: Vec<f64> = alpha
+            .iter()
+            .map(|a: &f64| 0.01 + 1.2 * a.sin().powi(2))
+            .collect();
+        (
+            Polar::new("k", alpha, cl, cd, vec![0.0; n], None, None, None).unwrap(),
+            fs,
+        )
     }
 
     #[test]
@@ -516,7 +693,13 @@ mod tests {
         for (k, &a) in p.alpha_table().iter().enumerate() {
             if a.abs() < 19f64.to_radians() && a.abs() > 1e-6 {
                 let pt = p.at(a);
-                assert!((pt.f_st - fs[k]).abs() < 1e-9, "alpha {} f {} vs {}", a.to_degrees(), pt.f_st, fs[k]);
+                assert!(
+                    (pt.f_st - fs[k]).abs() < 1e-9,
+                    "alpha {} f {} vs {}",
+                    a.to_degrees(),
+                    pt.f_st,
+                    fs[k]
+                );
                 // the blend of attached and separated lift reproduces the static lift
                 let blend = pt.f_st * pt.cl_att + (1.0 - pt.f_st) * pt.cl_fs;
                 assert!((blend - pt.cl).abs() < 1e-9);
@@ -538,11 +721,16 @@ mod tests {
 
     #[test]
     fn malformed_aerodyn_file_names_the_line() {
-        let text = "! c\n  1 NumTabs\n 3 NumAlf ! rows\n -180 0 0.5 0\n 0 abc 0.5 0\n 180 0 0.5 0\n";
-        let err = Polar::parse_aerodyn(text, Path::new("bad.dat")).unwrap_err().to_string();
+        let text =
+            "! c\n  1 NumTabs\n 3 NumAlf ! rows\n -180 0 0.5 0\n 0 abc 0.5 0\n 180 0 0.5 0\n";
+        let err = Polar::parse_aerodyn(text, Path::new("bad.dat"))
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("bad.dat:5"), "{err}");
         let short = "  2 NumAlf\n -180 0 0.5\n";
-        let err = Polar::parse_aerodyn(short, Path::new("short.dat")).unwrap_err().to_string();
+        let err = Polar::parse_aerodyn(short, Path::new("short.dat"))
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("only 1 table rows"), "{err}");
     }
 
@@ -556,7 +744,9 @@ mod tests {
             let (x, y) = (p.at(a.to_radians()), q.at(a.to_radians()));
             assert!((x.cl - y.cl).abs() < 1e-12 && (x.cd - y.cd).abs() < 1e-12);
         }
-        let err = Polar::parse_project("name = x\nalpha_deg cl cd\n0 1\n", Path::new("e.polar")).unwrap_err().to_string();
+        let err = Polar::parse_project("name = x\nalpha_deg cl cd\n0 1\n", Path::new("e.polar"))
+            .unwrap_err()
+            .to_string();
         assert!(err.contains("e.polar:3"), "{err}");
     }
 }

@@ -178,10 +178,22 @@ impl RotorModel {
             .blade
             .stations
             .iter()
-            .map(|s| SectionSpec { r: def.hub_radius + s.span, chord: s.chord, n_blades: def.n_blades as f64, hub_radius: def.hub_radius, tip_radius: tip })
+            .map(|s| SectionSpec {
+                r: def.hub_radius + s.span,
+                chord: s.chord,
+                n_blades: def.n_blades as f64,
+                hub_radius: def.hub_radius,
+                tip_radius: tip,
+            })
             .collect();
         let n = def.n_blades * def.blade.stations.len();
-        Ok(RotorModel { def, opt, sections, prev_phi: vec![None; n], held: None })
+        Ok(RotorModel {
+            def,
+            opt,
+            sections,
+            prev_phi: vec![None; n],
+            held: None,
+        })
     }
 
     /// Stations per blade.
@@ -201,9 +213,18 @@ impl RotorModel {
         self.sections[k].r
     }
 
-    fn check(&self, kin: &RotorKinematics, wind: &[Vector3<f64>], x: &[f64]) -> Result<(), AeroError> {
+    fn check(
+        &self,
+        kin: &RotorKinematics,
+        wind: &[Vector3<f64>],
+        x: &[f64],
+    ) -> Result<(), AeroError> {
         let n = self.n_nodes();
-        if kin.sections.len() != n || wind.len() != n || kin.pitch.len() != self.def.n_blades || x.len() != self.n_states() {
+        if kin.sections.len() != n
+            || wind.len() != n
+            || kin.pitch.len() != self.def.n_blades
+            || x.len() != self.n_states()
+        {
             return Err(AeroError::Invalid(format!(
                 "rotor evaluation sizes: {} sections, {} winds, {} pitches, {} states; expected {n}, {n}, {}, {}",
                 kin.sections.len(),
@@ -219,7 +240,11 @@ impl RotorModel {
 
     /// Relative velocities per section and the disk quantities (`disk_speed`, `skew`, unit
     /// in-plane direction of the rotor-averaged relative wind).
-    fn relative_flow(&self, kin: &RotorKinematics, wind: &[Vector3<f64>]) -> (Vec<SectionResult>, f64, f64, Vector3<f64>) {
+    fn relative_flow(
+        &self,
+        kin: &RotorKinematics,
+        wind: &[Vector3<f64>],
+    ) -> (Vec<SectionResult>, f64, f64, Vector3<f64>) {
         let ns = self.stations();
         let n = self.n_nodes();
         let xh = kin.shaft_axis;
@@ -237,7 +262,11 @@ impl RotorModel {
         let disk_speed = v_disk.dot(&xh);
         let skew = v_disk.cross(&xh).norm().atan2(disk_speed);
         let in_plane = v_disk - xh * disk_speed;
-        let in_plane_dir = if in_plane.norm() > 1e-9 { in_plane / in_plane.norm() } else { Vector3::zeros() };
+        let in_plane_dir = if in_plane.norm() > 1e-9 {
+            in_plane / in_plane.norm()
+        } else {
+            Vector3::zeros()
+        };
         (out, disk_speed, skew, in_plane_dir)
     }
 
@@ -250,7 +279,15 @@ impl RotorModel {
             let k = i % ns;
             let sec = &self.sections[k];
             let polar = &self.def.airfoils[self.def.blade.stations[k].airfoil];
-            let q = bem::solve(o.vx, o.vy, o.theta, sec, polar, &self.opt.bem, self.prev_phi[i]);
+            let q = bem::solve(
+                o.vx,
+                o.vy,
+                o.theta,
+                sec,
+                polar,
+                &self.opt.bem,
+                self.prev_phi[i],
+            );
             o.phi_qs = q.phi;
             o.u_qs = q.u;
             o.v_qs = q.v;
@@ -265,7 +302,15 @@ impl RotorModel {
     }
 
     /// Pitt/Peters factor on the axial induction of section `i` with axial induction `a`.
-    fn skew_factor(&self, kin: &RotorKinematics, i: usize, a: f64, disk_speed: f64, skew: f64, in_plane_dir: &Vector3<f64>) -> f64 {
+    fn skew_factor(
+        &self,
+        kin: &RotorKinematics,
+        i: usize,
+        a: f64,
+        disk_speed: f64,
+        skew: f64,
+        in_plane_dir: &Vector3<f64>,
+    ) -> f64 {
         if !(self.opt.skewed_wake && skew > 1e-9 && disk_speed > 0.0 && a.abs() < 1.0) {
             return 1.0;
         }
@@ -273,12 +318,20 @@ impl RotorModel {
         let s = &kin.sections[i];
         let r = self.sections[i % self.stations()].r;
         let radial = s.z - xh * s.z.dot(&xh);
-        let cos_psi = if radial.norm() > 1e-12 { radial.dot(in_plane_dir) / radial.norm() } else { 0.0 };
+        let cos_psi = if radial.norm() > 1e-12 {
+            radial.dot(in_plane_dir) / radial.norm()
+        } else {
+            0.0
+        };
         let chi = ((0.6 * a + 1.0) * skew).min(0.5 * PI - 1e-3);
         1.0 + SKEW_FACTOR * (r / self.def.tip_radius()) * (chi / 2.0).tan() * cos_psi
     }
 
-    fn quasi_steady(&self, kin: &RotorKinematics, wind: &[Vector3<f64>]) -> (Vec<SectionResult>, f64, f64, f64) {
+    fn quasi_steady(
+        &self,
+        kin: &RotorKinematics,
+        wind: &[Vector3<f64>],
+    ) -> (Vec<SectionResult>, f64, f64, f64) {
         let (mut out, disk_speed, skew, _) = self.relative_flow(kin, wind);
         let mean_a = self.solve_induction(&mut out);
         (out, disk_speed, skew, mean_a)
@@ -287,7 +340,11 @@ impl RotorModel {
     /// Solves the quasi-steady induction at converged inputs: commits the inflow angles as the
     /// next starting point and, with [`AeroOptions::hold_quasi_steady`], holds the induction as
     /// the dynamic-inflow input until the next update.
-    pub fn update_quasi_steady(&mut self, kin: &RotorKinematics, wind: &[Vector3<f64>]) -> Result<(), AeroError> {
+    pub fn update_quasi_steady(
+        &mut self,
+        kin: &RotorKinematics,
+        wind: &[Vector3<f64>],
+    ) -> Result<(), AeroError> {
         self.check(kin, wind, &vec![0.0; self.n_states()])?;
         let (secs, _, _, mean_a) = self.quasi_steady(kin, wind);
         for (p, s) in self.prev_phi.iter_mut().zip(&secs) {
@@ -304,7 +361,12 @@ impl RotorModel {
     }
 
     /// Evaluates the rotor at states `x` (see [`STATES_PER_NODE`]).
-    pub fn evaluate(&self, kin: &RotorKinematics, wind: &[Vector3<f64>], x: &[f64]) -> Result<RotorResult, AeroError> {
+    pub fn evaluate(
+        &self,
+        kin: &RotorKinematics,
+        wind: &[Vector3<f64>],
+        x: &[f64],
+    ) -> Result<RotorResult, AeroError> {
         self.check(kin, wind, x)?;
         let ns = self.stations();
         let n = self.n_nodes();
@@ -312,7 +374,8 @@ impl RotorModel {
         let mean_a = match &self.held {
             Some(h) if self.opt.hold_quasi_steady && self.opt.dynamic_inflow => {
                 for (i, o) in secs.iter_mut().enumerate() {
-                    (o.u_qs, o.v_qs, o.phi_qs, o.converged) = (h.u_qs[i], h.v_qs[i], h.phi_qs[i], h.converged[i]);
+                    (o.u_qs, o.v_qs, o.phi_qs, o.converged) =
+                        (h.u_qs[i], h.v_qs[i], h.phi_qs[i], h.converged[i]);
                 }
                 h.mean_a
             }
@@ -337,15 +400,27 @@ impl RotorModel {
                 xd[j] = ((1.0 - OYE_COUPLING) * wqs - xs[j]) / tau1;
                 xd[j + 1] = (xs[j] + OYE_COUPLING * wqs - xs[j + 1]) / tau2;
             }
-            (o.u, o.v) = if self.opt.dynamic_inflow { (xs[1], xs[3]) } else { (o.u_qs, o.v_qs) };
+            (o.u, o.v) = if self.opt.dynamic_inflow {
+                (xs[1], xs[3])
+            } else {
+                (o.u_qs, o.v_qs)
+            };
             // the skewed-wake redistribution is a geometric, azimuth-dependent correction: it acts
             // on the (filtered) induction seen by the section, not on the filter input
-            let a_qs = if o.vx.abs() > 1e-6 { o.u_qs / o.vx } else { 0.0 };
+            let a_qs = if o.vx.abs() > 1e-6 {
+                o.u_qs / o.vx
+            } else {
+                0.0
+            };
             o.u *= self.skew_factor(kin, i, a_qs, disk_speed, skew, &in_plane_dir);
             let vxe = o.vx - o.u;
             let vye = o.vy + o.v;
             o.vrel = vxe.hypot(vye);
-            o.phi = if o.vrel > 1e-12 { vxe.atan2(vye) } else { o.phi_qs };
+            o.phi = if o.vrel > 1e-12 {
+                vxe.atan2(vye)
+            } else {
+                o.phi_qs
+            };
             o.alpha = crate::polar::wrap_angle(o.phi - o.theta);
             o.axial_induction = if o.vx.abs() > 1e-6 { o.u / o.vx } else { 0.0 };
             o.tangential_induction = if o.vy.abs() > 1e-6 { o.v / o.vy } else { 0.0 };
@@ -394,7 +469,8 @@ impl RotorModel {
         let mut hub_moment = Vector3::zeros();
         for i in 0..n {
             hub_force += nodal_force[i];
-            hub_moment += nodal_moment[i] + (kin.sections[i].position - kin.hub_position).cross(&nodal_force[i]);
+            hub_moment += nodal_moment[i]
+                + (kin.sections[i].position - kin.hub_position).cross(&nodal_force[i]);
         }
         let thrust = hub_force.dot(&kin.shaft_axis);
         let torque = hub_moment.dot(&kin.shaft_axis);
@@ -402,7 +478,11 @@ impl RotorModel {
         let area = PI * tip * tip;
         let u = disk_speed;
         let (cp, ct, tsr) = if u.abs() > 1e-6 {
-            (power / (0.5 * rho * area * u.powi(3)), thrust / (0.5 * rho * area * u * u), kin.rotor_speed * tip / u)
+            (
+                power / (0.5 * rho * area * u.powi(3)),
+                thrust / (0.5 * rho * area * u * u),
+                kin.rotor_speed * tip / u,
+            )
         } else {
             (0.0, 0.0, 0.0)
         };
@@ -427,7 +507,11 @@ impl RotorModel {
 
     /// States in equilibrium with the given inputs: induction equal to the quasi-steady value and
     /// separation equal to its steady value (iterated, since `f_st` depends on the induction).
-    pub fn equilibrium_states(&self, kin: &RotorKinematics, wind: &[Vector3<f64>]) -> Result<Vec<f64>, AeroError> {
+    pub fn equilibrium_states(
+        &self,
+        kin: &RotorKinematics,
+        wind: &[Vector3<f64>],
+    ) -> Result<Vec<f64>, AeroError> {
         let mut x = vec![0.0; self.n_states()];
         let (secs, ..) = self.quasi_steady(kin, wind);
         for (i, s) in secs.iter().enumerate() {
@@ -460,7 +544,15 @@ impl RotorModel {
 
 /// Trapezoidal span weight of station `k` (m).
 fn span_weight(sections: &[SectionSpec], k: usize) -> f64 {
-    let lo = if k > 0 { sections[k - 1].r } else { sections[k].r };
-    let hi = if k + 1 < sections.len() { sections[k + 1].r } else { sections[k].r };
+    let lo = if k > 0 {
+        sections[k - 1].r
+    } else {
+        sections[k].r
+    };
+    let hi = if k + 1 < sections.len() {
+        sections[k + 1].r
+    } else {
+        sections[k].r
+    };
     0.5 * (hi - lo)
 }

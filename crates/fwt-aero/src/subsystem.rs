@@ -7,8 +7,11 @@
 //! components), 1 `hub_loads` (Loads(1): total about the rotor apex), 2 `rotor` (Vector(3):
 //! thrust N, torque N m, power W). States: [`STATES_PER_NODE`] per section. No coordinates.
 
-use fwt_core::rigid::{LOADS_LEN, MOTION_LEN, Loads, RigidMotion};
-use fwt_core::{ChannelSpec, DynamicsOut, PortKind, PortSpec, PortValues, PortValuesMut, StateView, Subsystem, SubsystemError, VariableSpec};
+use fwt_core::rigid::{LOADS_LEN, Loads, MOTION_LEN, RigidMotion};
+use fwt_core::{
+    ChannelSpec, DynamicsOut, PortKind, PortSpec, PortValues, PortValuesMut, StateView, Subsystem,
+    SubsystemError, VariableSpec,
+};
 use nalgebra::Vector3;
 
 use crate::rotor::{RotorKinematics, RotorModel, RotorResult, STATES_PER_NODE, SectionKinematics};
@@ -34,27 +37,60 @@ pub struct AeroSubsystem {
 impl AeroSubsystem {
     /// `output_stations`: 1-based station numbers of blade 1 written as `B1N<k>...` channels
     /// (AeroDyn's `BlOutNd`).
-    pub fn new(name: impl Into<String>, model: RotorModel, wind: WindField, output_stations: Vec<usize>) -> Result<Self, SubsystemError> {
+    pub fn new(
+        name: impl Into<String>,
+        model: RotorModel,
+        wind: WindField,
+        output_stations: Vec<usize>,
+    ) -> Result<Self, SubsystemError> {
         let nb = model.def.n_blades;
         let n = model.n_nodes();
-        if let Some(&bad) = output_stations.iter().find(|&&k| k == 0 || k > model.stations()) {
-            return Err(SubsystemError::Failed(format!("output station {bad} out of 1..={}", model.stations())));
+        if let Some(&bad) = output_stations
+            .iter()
+            .find(|&&k| k == 0 || k > model.stations())
+        {
+            return Err(SubsystemError::Failed(format!(
+                "output station {bad} out of 1..={}",
+                model.stations()
+            )));
         }
         let inputs = vec![
-            PortSpec::motion("hub_motion", 1).at("rotor apex").describe("hub centre; orientation x axis = shaft axis, downwind").nominal(10.0),
-            PortSpec::motion("section_motion", n).at("blade sections").describe("x: towards trailing edge, y: upwind normal, z: span").nominal(10.0),
-            PortSpec::new("blade_pitch", PortKind::Vector(nb), "rad").nominal(0.1).describe("pitch per blade, positive to feather"),
+            PortSpec::motion("hub_motion", 1)
+                .at("rotor apex")
+                .describe("hub centre; orientation x axis = shaft axis, downwind")
+                .nominal(10.0),
+            PortSpec::motion("section_motion", n)
+                .at("blade sections")
+                .describe("x: towards trailing edge, y: upwind normal, z: span")
+                .nominal(10.0),
+            PortSpec::new("blade_pitch", PortKind::Vector(nb), "rad")
+                .nominal(0.1)
+                .describe("pitch per blade, positive to feather"),
         ];
         let outputs = vec![
-            PortSpec::loads("section_loads", n).at("blade sections").nominal(1e4).describe("lumped aerodynamic loads"),
-            PortSpec::loads("hub_loads", 1).at("rotor apex").nominal(1e6).describe("total aerodynamic loads about the apex"),
-            PortSpec::new("rotor", PortKind::Vector(3), "-").nominal(1e6).describe("thrust (N), torque (N m), power (W)"),
+            PortSpec::loads("section_loads", n)
+                .at("blade sections")
+                .nominal(1e4)
+                .describe("lumped aerodynamic loads"),
+            PortSpec::loads("hub_loads", 1)
+                .at("rotor apex")
+                .nominal(1e6)
+                .describe("total aerodynamic loads about the apex"),
+            PortSpec::new("rotor", PortKind::Vector(3), "-")
+                .nominal(1e6)
+                .describe("thrust (N), torque (N m), power (W)"),
         ];
         let mut states = Vec::with_capacity(model.n_states());
         let ns = model.stations();
         for i in 0..n {
             let (b, k) = (i / ns + 1, i % ns + 1);
-            for (s, unit, nom, rn) in [("DynInflowZu", "m/s", 3.0, 0.3), ("DynInflowWu", "m/s", 3.0, 0.3), ("DynInflowZv", "m/s", 0.3, 0.03), ("DynInflowWv", "m/s", 0.3, 0.03), ("UA_f", "-", 1.0, 10.0)] {
+            for (s, unit, nom, rn) in [
+                ("DynInflowZu", "m/s", 3.0, 0.3),
+                ("DynInflowWu", "m/s", 3.0, 0.3),
+                ("DynInflowZv", "m/s", 0.3, 0.03),
+                ("DynInflowWv", "m/s", 0.3, 0.03),
+                ("UA_f", "-", 1.0, 10.0),
+            ] {
                 states.push(VariableSpec::new(format!("B{b}N{k:03}{s}"), unit, nom, rn));
             }
         }
@@ -72,7 +108,19 @@ impl AeroSubsystem {
         .map(|(a, b)| ChannelSpec::new(*a, *b))
         .collect();
         for (j, &k) in output_stations.iter().enumerate() {
-            for (s, u) in [("AxInd", "-"), ("TnInd", "-"), ("Alpha", "deg"), ("Phi", "deg"), ("Theta", "deg"), ("Cl", "-"), ("Cd", "-"), ("Cm", "-"), ("Vrel", "m/s"), ("Fx", "N/m"), ("Fy", "N/m")] {
+            for (s, u) in [
+                ("AxInd", "-"),
+                ("TnInd", "-"),
+                ("Alpha", "deg"),
+                ("Phi", "deg"),
+                ("Theta", "deg"),
+                ("Cl", "-"),
+                ("Cd", "-"),
+                ("Cm", "-"),
+                ("Vrel", "m/s"),
+                ("Fx", "N/m"),
+                ("Fy", "N/m"),
+            ] {
                 channels.push(ChannelSpec::new(format!("B1N{}{s}", j + 1), u));
             }
             channels.push(ChannelSpec::new(format!("AB1N{k:03}UA_x4"), "-"));
@@ -103,14 +151,29 @@ impl AeroSubsystem {
                 let m = RigidMotion::read(&sm[i * MOTION_LEN..(i + 1) * MOTION_LEN]);
                 let r = m.orientation.to_rotation_matrix();
                 let r = r.matrix();
-                SectionKinematics { position: m.position, x: r.column(0).into(), y: r.column(1).into(), z: r.column(2).into(), velocity: m.velocity }
+                SectionKinematics {
+                    position: m.position,
+                    x: r.column(0).into(),
+                    y: r.column(1).into(),
+                    z: r.column(2).into(),
+                    velocity: m.velocity,
+                }
             })
             .collect();
-        RotorKinematics { hub_position: hub.position, shaft_axis, rotor_speed: hub.angular_velocity.dot(&shaft_axis), sections, pitch: inputs.port(2).to_vec() }
+        RotorKinematics {
+            hub_position: hub.position,
+            shaft_axis,
+            rotor_speed: hub.angular_velocity.dot(&shaft_axis),
+            sections,
+            pitch: inputs.port(2).to_vec(),
+        }
     }
 
     fn wind_at(&self, t: f64, kin: &RotorKinematics) -> Vec<Vector3<f64>> {
-        kin.sections.iter().map(|s| self.wind.velocity(t, &s.position)).collect()
+        kin.sections
+            .iter()
+            .map(|s| self.wind.velocity(t, &s.position))
+            .collect()
     }
 
     /// Sets the initial states to equilibrium with these inputs at time `t` (call before the
@@ -121,15 +184,25 @@ impl AeroSubsystem {
         let kin = self.kinematics(inputs);
         let wind = self.wind_at(t, &kin);
         self.model.reset_history();
-        let x = self.model.equilibrium_states(&kin, &wind).map_err(|e| SubsystemError::Failed(e.to_string()))?;
-        self.model.update_quasi_steady(&kin, &wind).map_err(|e| SubsystemError::Failed(e.to_string()))?;
+        let x = self
+            .model
+            .equilibrium_states(&kin, &wind)
+            .map_err(|e| SubsystemError::Failed(e.to_string()))?;
+        self.model
+            .update_quasi_steady(&kin, &wind)
+            .map_err(|e| SubsystemError::Failed(e.to_string()))?;
         self.cache = None;
         self.initial_x = Some(x);
         Ok(())
     }
 
     /// Evaluates (or returns the cached evaluation for identical `t`, `x`, inputs).
-    pub fn evaluate(&mut self, t: f64, x: &[f64], inputs: &PortValues) -> Result<&RotorResult, SubsystemError> {
+    pub fn evaluate(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        inputs: &PortValues,
+    ) -> Result<&RotorResult, SubsystemError> {
         let flat = inputs.flat();
         let same = self.cache.is_some()
             && self.cache_key.len() == 1 + x.len() + flat.len()
@@ -140,9 +213,17 @@ impl AeroSubsystem {
             check_inputs(inputs)?;
             let kin = self.kinematics(inputs);
             let wind = self.wind_at(t, &kin);
-            let r = self.model.evaluate(&kin, &wind, x).map_err(|e| SubsystemError::Failed(e.to_string()))?;
-            if !(r.thrust.is_finite() && r.torque.is_finite() && r.xdot.iter().all(|v| v.is_finite())) {
-                return Err(SubsystemError::NonFinite { what: "rotor loads or state derivatives".into() });
+            let r = self
+                .model
+                .evaluate(&kin, &wind, x)
+                .map_err(|e| SubsystemError::Failed(e.to_string()))?;
+            if !(r.thrust.is_finite()
+                && r.torque.is_finite()
+                && r.xdot.iter().all(|v| v.is_finite()))
+            {
+                return Err(SubsystemError::NonFinite {
+                    what: "rotor loads or state derivatives".into(),
+                });
             }
             self.cache_key.clear();
             self.cache_key.push(t);
@@ -161,9 +242,15 @@ impl AeroSubsystem {
 }
 
 fn check_inputs(inputs: &PortValues) -> Result<(), SubsystemError> {
-    for (i, name) in ["hub_motion", "section_motion", "blade_pitch"].iter().enumerate() {
+    for (i, name) in ["hub_motion", "section_motion", "blade_pitch"]
+        .iter()
+        .enumerate()
+    {
         if inputs.port(i).iter().any(|v| !v.is_finite()) {
-            return Err(SubsystemError::InvalidInput { port: name.to_string(), reason: "non-finite value".into() });
+            return Err(SubsystemError::InvalidInput {
+                port: name.to_string(),
+                reason: "non-finite value".into(),
+            });
         }
     }
     Ok(())
@@ -197,17 +284,37 @@ impl Subsystem for AeroSubsystem {
     fn feedthrough(&self, _output: usize, _input: usize) -> bool {
         true
     }
-    fn outputs(&mut self, state: &StateView, inputs: PortValues, mut outputs: PortValuesMut) -> Result<(), SubsystemError> {
+    fn outputs(
+        &mut self,
+        state: &StateView,
+        inputs: PortValues,
+        mut outputs: PortValuesMut,
+    ) -> Result<(), SubsystemError> {
         let r = self.evaluate(state.t, state.x, &inputs)?.clone();
         let sl = outputs.port(0);
         for i in 0..r.nodal_force.len() {
-            Loads { force: r.nodal_force[i], moment: r.nodal_moment[i] }.write(&mut sl[i * LOADS_LEN..(i + 1) * LOADS_LEN]);
+            Loads {
+                force: r.nodal_force[i],
+                moment: r.nodal_moment[i],
+            }
+            .write(&mut sl[i * LOADS_LEN..(i + 1) * LOADS_LEN]);
         }
-        Loads { force: r.hub_force, moment: r.hub_moment }.write(outputs.port(1));
-        outputs.port(2).copy_from_slice(&[r.thrust, r.torque, r.power]);
+        Loads {
+            force: r.hub_force,
+            moment: r.hub_moment,
+        }
+        .write(outputs.port(1));
+        outputs
+            .port(2)
+            .copy_from_slice(&[r.thrust, r.torque, r.power]);
         Ok(())
     }
-    fn dynamics(&mut self, state: &StateView, inputs: PortValues, out: DynamicsOut) -> Result<(), SubsystemError> {
+    fn dynamics(
+        &mut self,
+        state: &StateView,
+        inputs: PortValues,
+        out: DynamicsOut,
+    ) -> Result<(), SubsystemError> {
         let r = self.evaluate(state.t, state.x, &inputs)?;
         out.xdot.copy_from_slice(&r.xdot);
         Ok(())
@@ -216,7 +323,9 @@ impl Subsystem for AeroSubsystem {
         check_inputs(&inputs)?;
         let kin = self.kinematics(&inputs);
         let wind = self.wind_at(state.t, &kin);
-        self.model.update_quasi_steady(&kin, &wind).map_err(|e| SubsystemError::Failed(e.to_string()))?;
+        self.model
+            .update_quasi_steady(&kin, &wind)
+            .map_err(|e| SubsystemError::Failed(e.to_string()))?;
         // the held induction changed: evaluations at the same (t, x, u) differ now
         self.cache = None;
         Ok(())
@@ -230,7 +339,16 @@ impl Subsystem for AeroSubsystem {
             values.iter_mut().for_each(|v| *v = f64::NAN);
             return;
         };
-        let mut v = vec![r.thrust, r.torque, r.power, r.cp, r.ct, r.tsr, r.disk_speed, r.skew.to_degrees()];
+        let mut v = vec![
+            r.thrust,
+            r.torque,
+            r.power,
+            r.cp,
+            r.ct,
+            r.tsr,
+            r.disk_speed,
+            r.skew.to_degrees(),
+        ];
         for &k in &stations {
             let s = &r.sections[k - 1];
             v.extend_from_slice(&[

@@ -11,7 +11,11 @@ pub enum WindField {
     /// The same velocity everywhere (`speed` along +X, the downwind direction).
     Uniform { speed: f64 },
     /// Power-law shear `V = speed (z / ref_height)^exponent` along +X; zero at and below z = 0.
-    PowerLaw { speed: f64, ref_height: f64, exponent: f64 },
+    PowerLaw {
+        speed: f64,
+        ref_height: f64,
+        exponent: f64,
+    },
     /// Frozen turbulence box advected along +X at its mean speed (Taylor), interpolated in y, z, t.
     Box(Box<TurbulenceBox>),
 }
@@ -21,7 +25,11 @@ impl WindField {
     pub fn velocity(&self, t: f64, p: &Vector3<f64>) -> Vector3<f64> {
         match self {
             WindField::Uniform { speed } => Vector3::new(*speed, 0.0, 0.0),
-            WindField::PowerLaw { speed, ref_height, exponent } => {
+            WindField::PowerLaw {
+                speed,
+                ref_height,
+                exponent,
+            } => {
                 if p.z <= 0.0 {
                     Vector3::zeros()
                 } else {

@@ -11,7 +11,12 @@ use fwt_core::{DynamicsOut, PortValues, PortValuesMut, StateView, Subsystem, por
 
 fn steady_case(tilt_deg: f64) -> DriverCase {
     DriverCase {
-        geometry: RotorGeometry { hub_height: 90.0, overhang: -5.0191, shaft_tilt: tilt_deg.to_radians(), precone: 0.0 },
+        geometry: RotorGeometry {
+            hub_height: 90.0,
+            overhang: -5.0191,
+            shaft_tilt: tilt_deg.to_radians(),
+            precone: 0.0,
+        },
         rotor_speed: 12.1 * std::f64::consts::PI / 30.0,
         pitch: 0.02,
         initial_azimuth: 0.4,
@@ -30,8 +35,19 @@ fn outputs(sub: &mut AeroSubsystem, t: f64, x: &[f64], u: &[f64]) -> Vec<f64> {
     let in_off = port_offsets(sub.input_ports());
     let out_off = port_offsets(sub.output_ports());
     let mut y = vec![0.0; *out_off.last().unwrap()];
-    let s = StateView { t, q: &[], qd: &[], qdd: &[], x };
-    sub.outputs(&s, PortValues::new(u, &in_off), PortValuesMut::new(&mut y, &out_off)).unwrap();
+    let s = StateView {
+        t,
+        q: &[],
+        qd: &[],
+        qdd: &[],
+        x,
+    };
+    sub.outputs(
+        &s,
+        PortValues::new(u, &in_off),
+        PortValuesMut::new(&mut y, &out_off),
+    )
+    .unwrap();
     y
 }
 
@@ -45,10 +61,27 @@ fn primed_states_are_in_equilibrium() {
     let mut x = vec![0.0; sub.states().len()];
     sub.initial_conditions(&mut [], &mut [], &mut x);
     let mut xdot = vec![1.0; x.len()];
-    let s = StateView { t: 0.0, q: &[], qd: &[], qdd: &[], x: &x };
-    sub.dynamics(&s, PortValues::new(&u, &off), DynamicsOut { residual: &mut [], xdot: &mut xdot }).unwrap();
+    let s = StateView {
+        t: 0.0,
+        q: &[],
+        qd: &[],
+        qdd: &[],
+        x: &x,
+    };
+    sub.dynamics(
+        &s,
+        PortValues::new(&u, &off),
+        DynamicsOut {
+            residual: &mut [],
+            xdot: &mut xdot,
+        },
+    )
+    .unwrap();
     let worst = xdot.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    assert!(worst < 1e-9, "largest state derivative in equilibrium: {worst}");
+    assert!(
+        worst < 1e-9,
+        "largest state derivative in equilibrium: {worst}"
+    );
 }
 
 #[test]
@@ -78,7 +111,10 @@ fn section_loads_sum_to_hub_loads_and_rotor_integrals() {
     assert!((rotor[0] - total.force.dot(&shaft)).abs() < 1e-6 * rotor[0].abs());
     assert!((rotor[1] - total.moment.dot(&shaft)).abs() < 1e-6 * rotor[1].abs());
     assert!((rotor[2] - rotor[1] * case.rotor_speed).abs() < 1e-6 * rotor[2].abs());
-    assert!(rotor[0] > 5e5 && rotor[1] > 3e6, "rated thrust and torque expected, got {rotor:?}");
+    assert!(
+        rotor[0] > 5e5 && rotor[1] > 3e6,
+        "rated thrust and torque expected, got {rotor:?}"
+    );
 }
 
 #[test]
@@ -108,7 +144,10 @@ fn dynamic_inflow_follows_the_closed_form_oye_response() {
     // W1; Oye's filter from zero gives
     //   z(t) = (1 - k) W1 (1 - e^{-t/tau1}),
     //   W(t) = W1 - (1 - k) W1 (tau1 e^{-t/tau1} - tau2 e^{-t/tau2}) / (tau1 - tau2) - k W1 e^{-t/tau2}
-    let mut sub = subsystem(AeroOptions { skewed_wake: false, ..Default::default() });
+    let mut sub = subsystem(AeroOptions {
+        skewed_wake: false,
+        ..Default::default()
+    });
     let case = steady_case(0.0);
     let off = port_offsets(sub.input_ports());
     let (u, _) = case.inputs(&sub, 0.0);
@@ -136,8 +175,22 @@ fn dynamic_inflow_follows_the_closed_form_oye_response() {
     while t < 15.0 {
         // explicit RK4 with constant inputs (the held quasi-steady induction does not change)
         let mut stage = |x: &[f64], out: &mut Vec<f64>| {
-            let s = StateView { t, q: &[], qd: &[], qdd: &[], x };
-            sub.dynamics(&s, pv, DynamicsOut { residual: &mut [], xdot: out }).unwrap();
+            let s = StateView {
+                t,
+                q: &[],
+                qd: &[],
+                qdd: &[],
+                x,
+            };
+            sub.dynamics(
+                &s,
+                pv,
+                DynamicsOut {
+                    residual: &mut [],
+                    xdot: out,
+                },
+            )
+            .unwrap();
         };
         let mut k1 = vec![0.0; x.len()];
         stage(&x, &mut k1);
@@ -157,16 +210,30 @@ fn dynamic_inflow_follows_the_closed_form_oye_response() {
         let e2 = (-t / tau2).exp();
         let w = w1 - (1.0 - k) * w1 * (tau1 * e1 - tau2 * e2) / (tau1 - tau2) - k * w1 * e2;
         let z = (1.0 - k) * w1 * (1.0 - e1);
-        worst = worst.max((x[node * STATES_PER_NODE + 1] - w).abs()).max((x[node * STATES_PER_NODE] - z).abs());
+        worst = worst
+            .max((x[node * STATES_PER_NODE + 1] - w).abs())
+            .max((x[node * STATES_PER_NODE] - z).abs());
     }
-    assert!(worst < 1e-6 * w1.abs(), "deviation from the closed form {worst} (W1 = {w1})");
+    assert!(
+        worst < 1e-6 * w1.abs(),
+        "deviation from the closed form {worst} (W1 = {w1})"
+    );
 }
 
 #[test]
 fn time_step_halving_changes_the_pitching_response_little() {
     let run = |dt: f64| {
         let mut sub = subsystem(AeroOptions::default());
-        let case = DriverCase { dt, t_max: 12.0, base_motion: Some(driver::BaseMotion { dof: 5, amplitude: 0.0698, frequency: 0.1 }), ..steady_case(0.0) };
+        let case = DriverCase {
+            dt,
+            t_max: 12.0,
+            base_motion: Some(driver::BaseMotion {
+                dof: 5,
+                amplitude: 0.0698,
+                frequency: 0.1,
+            }),
+            ..steady_case(0.0)
+        };
         let ts = driver::run(&mut sub, &case).unwrap();
         let t = ts.column("Time").unwrap();
         let q = ts.column("RtAeroMxh").unwrap();
@@ -174,5 +241,8 @@ fn time_step_halving_changes_the_pitching_response_little() {
         q[i]
     };
     let (coarse, fine) = (run(0.025), run(0.0125));
-    assert!((coarse - fine).abs() < 2e-3 * fine.abs(), "torque at 7.5 s: dt 0.025 -> {coarse}, dt 0.0125 -> {fine}");
+    assert!(
+        (coarse - fine).abs() < 2e-3 * fine.abs(),
+        "torque at 7.5 s: dt 0.025 -> {coarse}, dt 0.0125 -> {fine}"
+    );
 }

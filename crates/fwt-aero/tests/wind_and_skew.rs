@@ -14,7 +14,8 @@ fn scratch(name: &str) -> std::path::PathBuf {
 }
 
 fn case_text(wind: &str) -> String {
-    let rotor = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../cases/nrel5mw/nrel5mw_rotor.toml");
+    let rotor = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../cases/nrel5mw/nrel5mw_rotor.toml");
     format!(
         "rotor = \"{}\"\n[wind]\n{wind}\n[geometry]\nhub_height = 90.0\noverhang = -5.0191\n[operation]\nrotor_speed_rpm = 12.1\n[time]\ndt = 0.025\nt_max = 10.0\n[output]\nnode_spans = [30.75]\n",
         rotor.display()
@@ -32,13 +33,26 @@ fn kaimal_box_written_as_bts_gives_the_same_loads_when_read_back() {
     let ta = driver::run(&mut a.subsystem, &a.driver).unwrap();
     let mut b = fwt_aero::case::load(&read).unwrap();
     let tb = driver::run(&mut b.subsystem, &b.driver).unwrap();
-    let (qa, qb) = (ta.column("RtAeroMxh").unwrap(), tb.column("RtAeroMxh").unwrap());
+    let (qa, qb) = (
+        ta.column("RtAeroMxh").unwrap(),
+        tb.column("RtAeroMxh").unwrap(),
+    );
     let mean = qa.iter().sum::<f64>() / qa.len() as f64;
     let sd = (qa.iter().map(|q| (q - mean).powi(2)).sum::<f64>() / qa.len() as f64).sqrt();
-    assert!(qa.iter().all(|q| q.is_finite()) && sd > 0.02 * mean, "turbulence must move the torque: mean {mean}, sd {sd}");
+    assert!(
+        qa.iter().all(|q| q.is_finite()) && sd > 0.02 * mean,
+        "turbulence must move the torque: mean {mean}, sd {sd}"
+    );
     // 16-bit quantisation of the .bts file only
-    let worst = qa.iter().zip(&qb).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
-    assert!(worst < 2e-3 * mean, "bts round trip changed the torque by {worst}");
+    let worst = qa
+        .iter()
+        .zip(&qb)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 2e-3 * mean,
+        "bts round trip changed the torque by {worst}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -56,10 +70,22 @@ fn section_at_azimuth(ts: &fwt_aero::driver::TimeSeries, name: &str, azimuth_deg
 }
 
 fn run_tilted(wind: WindField, skewed_wake: bool, tilt_deg: f64) -> fwt_aero::driver::TimeSeries {
-    let model = RotorModel::new(common::case_rotor(), AeroOptions { skewed_wake, ..Default::default() }).unwrap();
+    let model = RotorModel::new(
+        common::case_rotor(),
+        AeroOptions {
+            skewed_wake,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let mut sub = AeroSubsystem::new("aero", model, wind, vec![10]).unwrap();
     let case = DriverCase {
-        geometry: RotorGeometry { hub_height: 90.0, overhang: -5.0191, shaft_tilt: tilt_deg.to_radians(), precone: 0.0 },
+        geometry: RotorGeometry {
+            hub_height: 90.0,
+            overhang: -5.0191,
+            shaft_tilt: tilt_deg.to_radians(),
+            precone: 0.0,
+        },
         rotor_speed: 12.1 * std::f64::consts::PI / 30.0,
         pitch: 0.0,
         initial_azimuth: 0.0,
@@ -72,7 +98,15 @@ fn run_tilted(wind: WindField, skewed_wake: bool, tilt_deg: f64) -> fwt_aero::dr
 
 #[test]
 fn shear_raises_the_angle_of_attack_of_the_upper_blade() {
-    let ts = run_tilted(WindField::PowerLaw { speed: 11.4, ref_height: 90.0, exponent: 0.2 }, true, 0.0);
+    let ts = run_tilted(
+        WindField::PowerLaw {
+            speed: 11.4,
+            ref_height: 90.0,
+            exponent: 0.2,
+        },
+        true,
+        0.0,
+    );
     let up = section_at_azimuth(&ts, "B1N1Alpha", 0.0);
     let down = section_at_azimuth(&ts, "B1N1Alpha", 180.0);
     assert!(up > down + 0.5, "alpha up {up} deg, down {down} deg");
@@ -84,10 +118,23 @@ fn skewed_wake_raises_induction_on_the_downwind_side_only_when_switched_on() {
     // disk is the downwind side of the skewed wake (Pitt/Peters: a (1 + K r/R tan(chi/2) cos psi))
     let on = run_tilted(WindField::Uniform { speed: 11.4 }, true, -5.0);
     let off = run_tilted(WindField::Uniform { speed: 11.4 }, false, -5.0);
-    let (a_up, a_down) = (section_at_azimuth(&on, "B1N1AxInd", 0.0), section_at_azimuth(&on, "B1N1AxInd", 180.0));
-    let (b_up, b_down) = (section_at_azimuth(&off, "B1N1AxInd", 0.0), section_at_azimuth(&off, "B1N1AxInd", 180.0));
+    let (a_up, a_down) = (
+        section_at_azimuth(&on, "B1N1AxInd", 0.0),
+        section_at_azimuth(&on, "B1N1AxInd", 180.0),
+    );
+    let (b_up, b_down) = (
+        section_at_azimuth(&off, "B1N1AxInd", 0.0),
+        section_at_azimuth(&off, "B1N1AxInd", 180.0),
+    );
     assert!(a_up > a_down + 0.01, "skew on: a up {a_up}, down {a_down}");
-    assert!((b_up - b_down).abs() < 2e-3, "skew off: a up {b_up}, down {b_down}");
+    assert!(
+        (b_up - b_down).abs() < 2e-3,
+        "skew off: a up {b_up}, down {b_down}"
+    );
     let skew = on.column("RtSkew").unwrap();
-    assert!((skew.last().unwrap() - 5.0).abs() < 0.5, "rotor skew {} deg", skew.last().unwrap());
+    assert!(
+        (skew.last().unwrap() - 5.0).abs() < 0.5,
+        "rotor skew {} deg",
+        skew.last().unwrap()
+    );
 }

@@ -8,19 +8,38 @@ use std::path::{Path, PathBuf};
 use fwt_aero::blade::{BladeDef, RotorDef};
 use fwt_aero::polar::Polar;
 
-pub const AIRFOILS: [&str; 8] = ["Cylinder1", "Cylinder2", "DU40_A17", "DU35_A17", "DU30_A17", "DU25_A17", "DU21_A17", "NACA64_A17"];
+pub const AIRFOILS: [&str; 8] = [
+    "Cylinder1",
+    "Cylinder2",
+    "DU40_A17",
+    "DU35_A17",
+    "DU30_A17",
+    "DU25_A17",
+    "DU21_A17",
+    "NACA64_A17",
+];
 
 /// The NREL 5-MW rotor read from the deck's AeroDyn files, if present.
 pub fn deck_rotor() -> Option<RotorDef> {
-    let blade = fwt_core::testdata::reference_file("openfast/deck/NRELOffshrBsline5MW_AeroDyn_blade.dat")?;
+    let blade =
+        fwt_core::testdata::reference_file("openfast/deck/NRELOffshrBsline5MW_AeroDyn_blade.dat")?;
     let deck = blade.parent().unwrap().to_path_buf();
-    let airfoils = AIRFOILS.iter().map(|n| Polar::read(&deck.join(format!("Airfoils/{n}.dat"))).unwrap()).collect();
-    Some(RotorDef { n_blades: 3, hub_radius: 1.5, blade: BladeDef::read_aerodyn(&blade).unwrap(), airfoils })
+    let airfoils = AIRFOILS
+        .iter()
+        .map(|n| Polar::read(&deck.join(format!("Airfoils/{n}.dat"))).unwrap())
+        .collect();
+    Some(RotorDef {
+        n_blades: 3,
+        hub_radius: 1.5,
+        blade: BladeDef::read_aerodyn(&blade).unwrap(),
+        airfoils,
+    })
 }
 
 /// The rotor from the project's case files (always present in the repository).
 pub fn case_rotor() -> RotorDef {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../cases/nrel5mw/nrel5mw_rotor.toml");
+    let p =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../cases/nrel5mw/nrel5mw_rotor.toml");
     RotorDef::read_toml(&p).unwrap()
 }
 
@@ -33,19 +52,32 @@ pub struct OutFile {
 impl OutFile {
     pub fn read_gz(path: &Path) -> OutFile {
         let mut text = String::new();
-        flate2::read::GzDecoder::new(std::fs::File::open(path).unwrap()).read_to_string(&mut text).unwrap();
+        flate2::read::GzDecoder::new(std::fs::File::open(path).unwrap())
+            .read_to_string(&mut text)
+            .unwrap();
         let lines: Vec<&str> = text.lines().collect();
-        let at = lines.iter().position(|l| l.split_whitespace().next() == Some("Time")).expect("header line");
+        let at = lines
+            .iter()
+            .position(|l| l.split_whitespace().next() == Some("Time"))
+            .expect("header line");
         let names = lines[at].split_whitespace().map(String::from).collect();
         let rows = lines[at + 2..]
             .iter()
             .filter(|l| !l.trim().is_empty())
-            .map(|l| l.split_whitespace().map(|v| v.parse::<f64>().unwrap()).collect())
+            .map(|l| {
+                l.split_whitespace()
+                    .map(|v| v.parse::<f64>().unwrap())
+                    .collect()
+            })
             .collect();
         OutFile { names, rows }
     }
     pub fn column(&self, name: &str) -> Vec<f64> {
-        let j = self.names.iter().position(|n| n == name).unwrap_or_else(|| panic!("no column {name}"));
+        let j = self
+            .names
+            .iter()
+            .position(|n| n == name)
+            .unwrap_or_else(|| panic!("no column {name}"));
         self.rows.iter().map(|r| r[j]).collect()
     }
 }
@@ -53,8 +85,16 @@ impl OutFile {
 /// Root-mean-square of the difference divided by the range of the reference.
 pub fn nrmse_range(ours: &[f64], reference: &[f64]) -> f64 {
     let n = ours.len() as f64;
-    let rms = (ours.iter().zip(reference).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / n).sqrt();
-    let (lo, hi) = reference.iter().fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+    let rms = (ours
+        .iter()
+        .zip(reference)
+        .map(|(a, b)| (a - b).powi(2))
+        .sum::<f64>()
+        / n)
+        .sqrt();
+    let (lo, hi) = reference
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
     rms / (hi - lo)
 }
 

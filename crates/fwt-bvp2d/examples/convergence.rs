@@ -68,7 +68,9 @@ fn main() {
                     far_field_element: 4.0,
                     growth: gr,
                     modes: 40,
-                    truncation_distance: std::env::var("TR").map(|v| v.parse().unwrap()).unwrap_or(30.0),
+                    truncation_distance: std::env::var("TR")
+                        .map(|v| v.parse().unwrap())
+                        .unwrap_or(30.0),
                     ..Default::default()
                 };
                 let b = BemSolver::new(&w, &set).unwrap();

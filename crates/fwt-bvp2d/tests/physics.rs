@@ -398,8 +398,12 @@ fn sensor_potentials_of_both_methods_agree_in_the_far_field() {
 fn mirrored_pose_mirrors_the_radiation_coefficients() {
     // Reflecting x -> -x maps pitch xi5 to -xi5 for the symmetric barge and flips the sign of
     // surge and pitch: lambda13, lambda35 (and mu) change sign, the others are unchanged.
-    let plus = barge().wetted(&Pose::from_degrees(0.0, -1.0, 6.0), DEPTH).unwrap();
-    let minus = barge().wetted(&Pose::from_degrees(0.0, -1.0, -6.0), DEPTH).unwrap();
+    let plus = barge()
+        .wetted(&Pose::from_degrees(0.0, -1.0, 6.0), DEPTH)
+        .unwrap();
+    let minus = barge()
+        .wetted(&Pose::from_degrees(0.0, -1.0, -6.0), DEPTH)
+        .unwrap();
     let sign = [[1.0, -1.0, 1.0], [-1.0, 1.0, -1.0], [1.0, -1.0, 1.0]];
     for omega in [0.6, 1.4] {
         let [bp, ap] = both(&plus, omega, 0.5, steps(vec![4, 20, 1], 30));
@@ -408,8 +412,14 @@ fn mirrored_pose_mirrors_the_radiation_coefficients() {
             for i in 0..3 {
                 for j in 0..3 {
                     let (sa, sb) = scale(p, i, j);
-                    assert!((p.added_mass[i][j] - sign[i][j] * m.added_mass[i][j]).abs() < 1e-6 * sa, "{name} lambda{i}{j}");
-                    assert!((p.damping[i][j] - sign[i][j] * m.damping[i][j]).abs() < 1e-6 * sb, "{name} mu{i}{j}");
+                    assert!(
+                        (p.added_mass[i][j] - sign[i][j] * m.added_mass[i][j]).abs() < 1e-6 * sa,
+                        "{name} lambda{i}{j}"
+                    );
+                    assert!(
+                        (p.damping[i][j] - sign[i][j] * m.damping[i][j]).abs() < 1e-6 * sb,
+                        "{name} mu{i}{j}"
+                    );
                 }
             }
         }
@@ -422,17 +432,94 @@ fn analytical_method_covers_the_fwt_pose_grid_corners() {
     // narrow strips, negative pitch swaps the undercut and overhanging sides.
     for xi3 in [-2.0, 0.0, 2.0] {
         for xi5 in [-10.0, -0.5, 0.5, 10.0] {
-            let w = barge().wetted(&Pose::from_degrees(0.0, xi3, xi5), DEPTH).unwrap();
-            let c = StepSolver::new(&w, &steps(vec![4, 20, 4], 20)).unwrap().solve(0.7).unwrap().coefficients().clone();
-            let b = BemSolver::new(&w, &bem(1.0)).unwrap().solve(0.7).unwrap().coefficients().clone();
+            let w = barge()
+                .wetted(&Pose::from_degrees(0.0, xi3, xi5), DEPTH)
+                .unwrap();
+            let c = StepSolver::new(&w, &steps(vec![4, 20, 4], 20))
+                .unwrap()
+                .solve(0.7)
+                .unwrap()
+                .coefficients()
+                .clone();
+            let b = BemSolver::new(&w, &bem(1.0))
+                .unwrap()
+                .solve(0.7)
+                .unwrap()
+                .coefficients()
+                .clone();
             for i in 0..3 {
-                assert!(c.added_mass[i][i] > 0.0 && c.damping[i][i] > 0.0, "xi3 {xi3} xi5 {xi5}: {i}");
+                assert!(
+                    c.added_mass[i][i] > 0.0 && c.damping[i][i] > 0.0,
+                    "xi3 {xi3} xi5 {xi5}: {i}"
+                );
             }
             // Surge needs many more modes (see docs/bvp2d.md); heave and pitch are checked.
             for i in 1..3 {
                 let rel = (c.added_mass[i][i] - b.added_mass[i][i]).abs() / b.added_mass[i][i];
-                assert!(rel < 0.1, "xi3 {xi3} xi5 {xi5} lambda{i}{i}: an {} bem {}", c.added_mass[i][i], b.added_mass[i][i]);
+                assert!(
+                    rel < 0.1,
+                    "xi3 {xi3} xi5 {xi5} lambda{i}{i}: an {} bem {}",
+                    c.added_mass[i][i],
+                    b.added_mass[i][i]
+                );
             }
+        }
+    }
+}
+
+/// Full-band version of the 2% comparison (about 1 min in release): `cargo test --release -p
+/// fwt-bvp2d -- --ignored`. Pointwise 2% for every quantity except lambda11 and lambda15,
+/// which become small or change sign in the band and are compared with their band peak.
+#[test]
+#[ignore]
+fn upright_barge_full_band_bem_and_analytical_agree_within_two_percent() {
+    let w = upright();
+    let a = StepSolver::new(&w, &steps(vec![0, 1, 0], 200)).unwrap();
+    let b = BemSolver::new(&w, &bem(0.0625)).unwrap();
+    let pick = |c: &HydroCoefficients| {
+        [
+            c.added_mass[0][0],
+            c.added_mass[1][1],
+            c.added_mass[2][2],
+            c.added_mass[0][2],
+            c.damping[0][0],
+            c.damping[1][1],
+            c.damping[2][2],
+            c.damping[0][2],
+            c.excitation[0].norm(),
+            c.excitation[1].norm(),
+            c.excitation[2].norm(),
+        ]
+    };
+    let rows: Vec<([f64; 11], [f64; 11])> = (1..=20)
+        .map(|i| {
+            let omega = 0.1 * i as f64;
+            (
+                pick(a.solve(omega).unwrap().coefficients()),
+                pick(b.solve(omega).unwrap().coefficients()),
+            )
+        })
+        .collect();
+    let mut peak = [0.0f64; 11];
+    for (ra, _) in &rows {
+        for k in 0..11 {
+            peak[k] = peak[k].max(ra[k].abs());
+        }
+    }
+    for (i, (ra, rb)) in rows.iter().enumerate() {
+        for k in 0..11 {
+            let denom = if k == 0 || k == 3 {
+                peak[k]
+            } else {
+                ra[k].abs()
+            };
+            assert!(
+                (ra[k] - rb[k]).abs() < 0.02 * denom,
+                "omega {:.1} quantity {k}: an {} bem {}",
+                0.1 * (i + 1) as f64,
+                ra[k],
+                rb[k]
+            );
         }
     }
 }

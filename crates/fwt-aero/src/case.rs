@@ -246,7 +246,7 @@ pub fn load(path: &Path) -> Result<LoadedCase, AeroError> {
             let dt = need(w.grid_dt, "grid_dt")?;
             let duration = need(w.duration, "duration")?;
             let spacing = need(w.grid_spacing, "grid_spacing")?;
-            let nt = (((duration / dt).ceil() as usize).max(2) + 1) / 2 * 2;
+            let nt = ((duration / dt).ceil() as usize).max(2).div_ceil(2) * 2;
             let spec = crate::kaimal::KaimalSpec {
                 mean_speed: w.speed,
                 z_hub: w.hub_height.unwrap_or(file.geometry.hub_height),

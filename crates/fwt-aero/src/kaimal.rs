@@ -77,7 +77,7 @@ pub fn generate(spec: &KaimalSpec) -> Result<TurbulenceBox, AeroError> {
         || s.ny == 0
         || s.nz == 0
         || s.nt < 2
-        || s.nt % 2 != 0
+        || !s.nt.is_multiple_of(2)
     {
         return Err(AeroError::Invalid(
             "Kaimal box: speeds, heights, spacings and dt must be positive, nt even and >= 2"

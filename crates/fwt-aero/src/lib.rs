@@ -67,6 +67,11 @@
 //! let q = solve(10.0, 50.0, 0.02, &sec, &polar, &BemOptions::default(), None);
 //! assert!(q.converged && q.a > 0.0 && q.a < 0.5);
 //! ```
+// `!(x > 0.0)` is used on purpose in input checks: it also rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Index loops over parallel tables read more clearly than zipped iterators here.
+#![allow(clippy::needless_range_loop)]
+
 pub mod bem;
 pub mod blade;
 pub mod bts;

@@ -70,6 +70,7 @@ pub fn wrap_angle(a: f64) -> f64 {
 impl Polar {
     /// Builds a polar from tables (alpha in rad, strictly increasing). `alpha0` and `cl_alpha`
     /// are derived from the table where not given (see [`derive_stall_line`]); `t_f0` defaults to 3.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         name: impl Into<String>,
         alpha: Vec<f64>,

@@ -241,3 +241,65 @@ fn passivity_violation_is_detected_and_removed_by_a_small_correction() {
     // The correction is of the size of the violating mode, not a rewrite of the model.
     assert!(e.relative_change < 0.1, "{}", e.relative_change);
 }
+
+#[test]
+fn refinement_recovers_true_poles_from_a_perturbed_start() {
+    use fwt_ident::refine::{refine, refine_joint};
+    let truth = oscillators(
+        &[0.5, 1.2, 2.1],
+        &[0.2, 0.1, 0.15],
+        &[vec![1.0, 0.4], vec![-0.3, 1.0], vec![0.6, 0.6]],
+        2,
+    );
+    let data = FrequencyResponse::from_model(&truth, &grid()).unwrap();
+    let w = vec![1.0; data.len()];
+    let (rj, modes) = real_jordan(&truth).unwrap();
+    // Move every pole by 3 % and refit B, C for the wrong poles.
+    let mut start = rj.clone();
+    for md in &modes {
+        let o = md.offset;
+        start.a[(o, o)] *= 1.03;
+        start.a[(o + 1, o + 1)] *= 1.03;
+        start.a[(o, o + 1)] *= 0.97;
+        start.a[(o + 1, o)] *= 0.97;
+    }
+    let (start, start_modes) = real_jordan(&start).unwrap();
+    let start = fwt_ident::lsfit::refit_bc(&start, &data, &w, false, 2).unwrap();
+    let err0 = max_rel_diff(&truth, &start, &grid());
+    for (name, r) in [
+        (
+            "coordinate descent",
+            refine(&start, &start_modes, &data, &w, false, 200).unwrap(),
+        ),
+        (
+            "joint LM",
+            refine_joint(&start, &start_modes, &data, &w, 50).unwrap(),
+        ),
+    ] {
+        let err = max_rel_diff(&truth, &r.model, &grid());
+        let pole_err = modes
+            .iter()
+            .map(|t| {
+                r.modes
+                    .iter()
+                    .map(|m| (m.pole - t.pole).norm() / t.pole.norm())
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .fold(0.0, f64::max);
+        eprintln!(
+            "{name}: response error {err0:.2e} -> {err:.2e}, pole error {pole_err:.2e}, cost {:.2e} -> {:.2e}",
+            r.cost_history[0],
+            r.cost_history.last().unwrap()
+        );
+        // Monotone up to round-off of the initial cost (each step is an exact LS solve or an accepted LM step).
+        let c0 = r.cost_history[0];
+        assert!(
+            r.cost_history
+                .windows(2)
+                .all(|c| c[1] <= c[0] * (1.0 + 1e-9) + 1e-14 * c0),
+            "{name}: cost increased"
+        );
+        assert!(err < 0.1 * err0, "{name}: {err0} -> {err}");
+        assert!(pole_err < 3e-3, "{name}: pole error {pole_err}");
+    }
+}

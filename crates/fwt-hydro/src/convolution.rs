@@ -174,7 +174,11 @@ impl Convolution {
     /// `h/2 K_0`: derivative of the memory force with respect to the current velocity (zero
     /// before the first step, when the convolution integral is empty).
     pub fn current_velocity_gain(&self) -> Matrix6<f64> {
-        if self.prepared { self.k0 * (0.5 * self.step) } else { Matrix6::zeros() }
+        if self.prepared {
+            self.k0 * (0.5 * self.step)
+        } else {
+            Matrix6::zeros()
+        }
     }
 
     /// Memory force for the current velocity `v` at the time prepared by the last `begin_step`.

@@ -23,6 +23,7 @@ use crate::kinematics::{ANG_VEL, PlatformDofs, VEL};
 use crate::linear::{add_input_jacobian, linear_load};
 use crate::mooring::{LinearMooringParams, load_channels, read_dofs};
 use crate::statespace::{RadiationStateSpace, SparseStateSpace};
+use crate::waves::ExcitationTrain;
 
 /// How the radiation memory force `F_r` is computed.
 #[derive(Clone, Debug)]
@@ -72,12 +73,14 @@ pub struct HydroLoadParts {
     pub radiation: Vector6<f64>,
     /// Additional linear loads (`B1Add*`), zero if not configured.
     pub additional: Vector6<f64>,
+    /// First-order wave excitation (`B1Wvs*`), zero in still water.
+    pub excitation: Vector6<f64>,
 }
 
 impl HydroLoadParts {
     /// The total (`Hydro*`).
     pub fn total(&self) -> Vector6<f64> {
-        self.hydrostatic + self.radiation + self.additional
+        self.hydrostatic + self.radiation + self.additional + self.excitation
     }
 }
 
@@ -91,6 +94,10 @@ pub struct PlatformHydro {
     added_mass_inf: Matrix6<f64>,
     additional: Option<LinearMooringParams>,
     radiation: Radiation,
+    excitation: Option<ExcitationTrain>,
+    /// Last `(t, F_e(t))`: the excitation is a sum over many components and the coordinator
+    /// evaluates the outputs several times at the same time.
+    excitation_cache: Option<(f64, Vector6<f64>)>,
     inputs: Vec<PortSpec>,
     outputs: Vec<PortSpec>,
     states: Vec<VariableSpec>,
@@ -153,12 +160,7 @@ impl PlatformHydro {
                 Radiation::StateSpace(Box::new((ss, sparse)))
             }
         };
-        let mut channels = load_channels("B1HdS");
-        channels.extend(load_channels("B1Rdt"));
-        if additional.is_some() {
-            channels.extend(load_channels("B1Add"));
-        }
-        channels.extend(load_channels("Hydro"));
+        let channels = channel_list(additional.is_some(), false);
         Ok(PlatformHydro {
             name: name.into(),
             buoyancy,
@@ -166,6 +168,8 @@ impl PlatformHydro {
             added_mass_inf,
             additional,
             radiation,
+            excitation: None,
+            excitation_cache: None,
             inputs: vec![PortSpec::motion("platform_motion", 1).at("platform reference point").describe("platform motion")],
             outputs: vec![
                 PortSpec::loads("hydro_loads", 1)
@@ -178,7 +182,32 @@ impl PlatformHydro {
         })
     }
 
-    /// The load components at a given state (for inspection and channel output).
+    /// Adds first-order wave excitation `F_e(t)` (thesis Eq. 2.5, HydroDyn `ExctnMod = 1` with
+    /// `ExctnDisp = 0`: evaluated at the undisplaced position), e.g. from
+    /// [`crate::waves::WaveTrain::excitation`]; adds the channels `B1Wvs{F,M}{x,y,z}i`.
+    pub fn with_excitation(mut self, excitation: ExcitationTrain) -> Self {
+        self.excitation = Some(excitation);
+        self.excitation_cache = None;
+        self.channels = channel_list(self.additional.is_some(), true);
+        self
+    }
+
+    fn excitation_at(&mut self, t: f64) -> Vector6<f64> {
+        let Some(e) = &self.excitation else {
+            return Vector6::zeros();
+        };
+        match self.excitation_cache {
+            Some((tc, f)) if tc == t => f,
+            _ => {
+                let f = e.force(t);
+                self.excitation_cache = Some((t, f));
+                f
+            }
+        }
+    }
+
+    /// The load components at a given state (for inspection and channel output); the
+    /// excitation part is left zero (it depends on time only, see [`Self::with_excitation`]).
     pub fn load_parts(&self, x: &[f64], dofs: &PlatformDofs) -> HydroLoadParts {
         let zero = Matrix6::zeros();
         let hydrostatic = self.buoyancy - self.stiffness * dofs.displacement;
@@ -196,6 +225,7 @@ impl PlatformHydro {
             hydrostatic,
             radiation,
             additional,
+            excitation: Vector6::zeros(),
         }
     }
 
@@ -206,6 +236,19 @@ impl PlatformHydro {
             _ => 0,
         }
     }
+}
+
+fn channel_list(additional: bool, excitation: bool) -> Vec<ChannelSpec> {
+    let mut channels = load_channels("B1HdS");
+    channels.extend(load_channels("B1Rdt"));
+    if additional {
+        channels.extend(load_channels("B1Add"));
+    }
+    if excitation {
+        channels.extend(load_channels("B1Wvs"));
+    }
+    channels.extend(load_channels("Hydro"));
+    channels
 }
 
 fn state_specs(ss: &RadiationStateSpace) -> Vec<VariableSpec> {
@@ -260,7 +303,7 @@ impl Subsystem for PlatformHydro {
         mut outputs: PortValuesMut,
     ) -> Result<(), SubsystemError> {
         let dofs = read_dofs("platform_motion", inputs.port(0))?;
-        let f = self.load_parts(state.x, &dofs).total();
+        let f = self.load_parts(state.x, &dofs).total() + self.excitation_at(state.t);
         if !f.iter().all(|v| v.is_finite()) {
             return Err(SubsystemError::NonFinite {
                 what: format!("{} hydro_loads", self.name),
@@ -336,10 +379,14 @@ impl Subsystem for PlatformHydro {
         &self.channels
     }
     fn write_channels(&mut self, state: &StateView, inputs: PortValues, values: &mut [f64]) {
-        let p = self.load_parts(state.x, &PlatformDofs::from_motion(inputs.port(0)));
+        let mut p = self.load_parts(state.x, &PlatformDofs::from_motion(inputs.port(0)));
+        p.excitation = self.excitation_at(state.t);
         let mut blocks = vec![p.hydrostatic, p.radiation];
         if self.additional.is_some() {
             blocks.push(p.additional);
+        }
+        if self.excitation.is_some() {
+            blocks.push(p.excitation);
         }
         blocks.push(p.total());
         for (k, b) in blocks.iter().enumerate() {

@@ -7,11 +7,13 @@ mod common;
 
 use std::io::Read;
 
-use common::DIMS;
+use common::*;
 use fwt_core::testdata::reference_file;
+use fwt_hydro::platform::{PlatformHydro, PlatformHydroParams, RadiationModel};
 use fwt_hydro::wamit::read_wamit3;
 use fwt_hydro::waves::WaveTrain;
 use nalgebra::Complex;
+use nalgebra::Matrix6;
 
 #[test]
 fn excitation_matches_hydrodyn_for_the_seastate_components() {
@@ -40,6 +42,23 @@ fn excitation_matches_hydrodyn_for_the_seastate_components() {
     let exc = sea
         .excitation(&read_wamit3(three, &DIMS).unwrap(), 0.0)
         .unwrap();
+    // The same excitation through the platform subsystem (platform at rest, no other loads).
+    let mut hydro = PlatformHydro::new(
+        "hydro",
+        PlatformHydroParams {
+            rho: DIMS.rho,
+            g: DIMS.g,
+            displaced_volume: 0.0,
+            centre_of_buoyancy_xy: [0.0, 0.0],
+            hydrostatic_stiffness: Matrix6::zeros(),
+            added_mass_inf: Matrix6::zeros(),
+            radiation: RadiationModel::None,
+            additional: None,
+        },
+    )
+    .unwrap()
+    .with_excitation(exc.clone());
+    let at_rest = motion([0.0; 6], [0.0; 6], [0.0; 6]);
 
     let mut text = String::new();
     flate2::read::GzDecoder::new(std::fs::File::open(out).unwrap())
@@ -74,6 +93,12 @@ fn excitation_matches_hydrodyn_for_the_seastate_components() {
         let t = v[0];
         let f = exc.force(t);
         let ours = [sea.elevation(t), f[0], f[2], f[4]];
+        if k % 100 == 0 {
+            let ch = channels(&mut hydro, t, &[], &at_rest);
+            assert_eq!(channel(&hydro, &ch, "B1WvsFzi"), f[2]);
+            let y = outputs(&mut hydro, t, &[], &at_rest);
+            assert_eq!(y[4], f[4]);
+        }
         for (j, c) in [c_eta, c_fx, c_fz, c_my].iter().enumerate() {
             worst[j] = worst[j].max((ours[j] - v[*c]).abs());
             peak[j] = peak[j].max(v[*c].abs());

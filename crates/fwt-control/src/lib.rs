@@ -61,6 +61,7 @@
 //! let cmd = rosco.step(&u).unwrap(); // the first call initialises
 //! assert!(cmd.generator_torque > 40e3 && cmd.generator_torque < 47.5e3);
 //! ```
+pub mod config;
 pub mod controller;
 pub mod discon;
 pub mod drivetrain;
@@ -72,6 +73,7 @@ pub mod replay;
 pub mod rosco;
 pub mod subsystem;
 
+pub use config::{ControllerConfig, ControllerKind};
 pub use controller::{Controller, ControllerCommands, ControllerInputs, Diagnostic};
 pub use discon::{DisconConfig, DisconLibrary, find_rosco_library};
 pub use error::ControlError;

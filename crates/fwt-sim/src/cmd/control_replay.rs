@@ -8,9 +8,7 @@
 
 use anyhow::{Context, bail};
 use fwt_control::replay::{read_sequence, replay, sequence_step};
-use fwt_control::{
-    Controller, ControllerInputs, DisconConfig, DisconLibrary, Rosco, find_rosco_library,
-};
+use fwt_control::{ControllerConfig, ControllerInputs, ControllerKind};
 use fwt_sim::output::{ChannelInfo, OpenFastOutWriter, OutHeader, OutputSink};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -22,16 +20,6 @@ pub struct Args {
     /// Output folder.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
-}
-
-/// Which controller replays the sequence.
-#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
-pub enum ControllerKind {
-    /// The Rust ROSCO of `fwt-control`.
-    Native,
-    /// A Bladed-style controller library called through the DISCON interface.
-    Library,
 }
 
 /// A control-replay case.
@@ -112,7 +100,6 @@ fn single(u: &ControllerInputs) -> ControllerInputs {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let case = load_case(&args.case)?;
     let base = args.case.parent().unwrap_or(Path::new("."));
-    let parameters = base.join(&case.parameters);
     let sequence_path = base.join(&case.sequence);
     let mut samples = read_sequence(&sequence_path)?;
     let dt = sequence_step(&sequence_path, &samples)?;
@@ -123,38 +110,29 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "control_replay".into());
-    let mut controller: Box<dyn Controller> = match case.controller {
-        ControllerKind::Native => {
-            let single_precision = case.single_precision.unwrap_or(true);
-            if single_precision {
-                samples = samples.iter().map(single).collect();
-            }
-            let dt_used = if single_precision {
-                f64::from(dt as f32)
-            } else {
-                dt
-            };
-            Box::new(Rosco::from_file(&parameters, dt_used)?)
-        }
-        ControllerKind::Library => {
-            let library = match case.library.as_deref() {
-                None | Some("auto") => find_rosco_library().map_err(|e| {
-                    anyhow::anyhow!("{}: key `library` = \"auto\": {e}", args.case.display())
-                })?,
-                Some(p) => base.join(p),
-            };
-            let lims = case.pitch_limits.unwrap_or([0.0, 1.5708]);
-            Box::new(DisconLibrary::load(DisconConfig {
-                library,
-                procedure: case.procedure.clone().unwrap_or_else(|| "DISCON".into()),
-                input_file: parameters.clone(),
-                // ROSCO writes its own debug file, <root>.RO.dbg, next to our output
-                output_root: args.out.join(&stem),
-                dt,
-                pitch_limits: (lims[0], lims[1]),
-            })?)
-        }
+    let single_precision =
+        case.controller == ControllerKind::Native && case.single_precision.unwrap_or(true);
+    if single_precision {
+        samples = samples.iter().map(single).collect();
+    }
+    let config = ControllerConfig {
+        controller: case.controller,
+        parameters: case.parameters.clone(),
+        library: case.library.clone(),
+        procedure: case.procedure.clone(),
+        pitch_limits: case.pitch_limits,
+        floating_feedback_signal: None,
     };
+    // a library receives DT in single precision; give the native the same when asked
+    let dt_used = if single_precision {
+        f64::from(dt as f32)
+    } else {
+        dt
+    };
+    // ROSCO writes its own debug file, <root>.RO.dbg, next to our output
+    let mut controller = config
+        .build(base, dt_used, &args.out.join(&stem))
+        .map_err(|e| anyhow::anyhow!("{}: {e}", args.case.display()))?;
     let description = if case.description.is_empty() {
         format!("control replay of {}", sequence_path.display())
     } else {

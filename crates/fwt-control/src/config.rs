@@ -1,0 +1,144 @@
+//! A controller chosen by configuration (case files): native ROSCO or an external library,
+//! built into a `Box<dyn Controller>` so that a coordinator handles both alike.
+
+use crate::ControlError;
+use crate::controller::Controller;
+use crate::discon::{DisconConfig, DisconLibrary, find_rosco_library};
+use crate::rosco::{FloatingFeedbackSignal, Rosco};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// Which implementation runs.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum ControllerKind {
+    /// The Rust ROSCO of this crate.
+    Native,
+    /// A Bladed-style shared library called through `DISCON`.
+    Library,
+}
+
+/// Where the native floating feedback takes its rotation rate from.
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum FloatingSignal {
+    /// As `Fl_Mode` in the parameter file says (integrated tower-top acceleration).
+    #[default]
+    ParameterFile,
+    /// The measured platform pitch rate.
+    PlatformPitchRate,
+}
+
+/// A controller section of a case file (`deny_unknown_fields`; paths relative to the case file).
+#[derive(Deserialize, Debug, Clone, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerConfig {
+    /// `"native"` or `"library"`.
+    pub controller: ControllerKind,
+    /// The controller's parameter file (ROSCO `DISCON.IN`).
+    pub parameters: PathBuf,
+    /// Library only: its path, or `"auto"` (default): `$FWT_DISCON_LIB`, else the `rosco`
+    /// Python package's `libdiscon.so`.
+    pub library: Option<String>,
+    /// Library only: exported procedure (default `"DISCON"`).
+    pub procedure: Option<String>,
+    /// Library only: blade pitch limits written to avrSWAP records 6/7, rad (default
+    /// `[0, 1.5708]`).
+    pub pitch_limits: Option<[f64; 2]>,
+    /// Native only: floating-feedback signal (`"parameter_file"` default, or
+    /// `"platform_pitch_rate"`).
+    pub floating_feedback_signal: Option<FloatingSignal>,
+}
+
+impl ControllerConfig {
+    /// Builds the controller with sample period `dt` (s); `base` is the folder relative paths
+    /// refer to, `output_root` where a library may write (ROSCO: `<root>.RO.dbg`).
+    pub fn build(
+        &self,
+        base: &Path,
+        dt: f64,
+        output_root: &Path,
+    ) -> Result<Box<dyn Controller>, ControlError> {
+        let parameters = base.join(&self.parameters);
+        let misplaced = |key: &str| ControlError::InvalidInput {
+            signal: key.into(),
+            reason: format!(
+                "`{key}` is not used with controller = {:?}",
+                self.controller
+            ),
+        };
+        match self.controller {
+            ControllerKind::Native => {
+                if self.library.is_some() {
+                    return Err(misplaced("library"));
+                }
+                if self.procedure.is_some() {
+                    return Err(misplaced("procedure"));
+                }
+                if self.pitch_limits.is_some() {
+                    return Err(misplaced("pitch_limits"));
+                }
+                let signal = match self.floating_feedback_signal.unwrap_or_default() {
+                    FloatingSignal::ParameterFile => FloatingFeedbackSignal::FromParameterFile,
+                    FloatingSignal::PlatformPitchRate => FloatingFeedbackSignal::PlatformPitchRate,
+                };
+                Ok(Box::new(
+                    Rosco::from_file(&parameters, dt)?.with_floating_feedback_signal(signal),
+                ))
+            }
+            ControllerKind::Library => {
+                if self.floating_feedback_signal.is_some() {
+                    return Err(misplaced("floating_feedback_signal"));
+                }
+                let library = match self.library.as_deref() {
+                    None | Some("auto") => {
+                        find_rosco_library().map_err(|reason| ControlError::LibraryLoad {
+                            path: PathBuf::from("auto"),
+                            reason,
+                        })?
+                    }
+                    Some(p) => base.join(p),
+                };
+                let [lo, hi] = self.pitch_limits.unwrap_or([0.0, 1.5708]);
+                Ok(Box::new(DisconLibrary::load(DisconConfig {
+                    library,
+                    procedure: self.procedure.clone().unwrap_or_else(|| "DISCON".into()),
+                    input_file: parameters,
+                    output_root: output_root.to_path_buf(),
+                    dt,
+                    pitch_limits: (lo, hi),
+                })?))
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn native_config_builds_and_misplaced_or_unknown_keys_are_refused() {
+        let base = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../cases/nrel5mw");
+        let c: ControllerConfig = toml::from_str("controller = \"native\"\nparameters = \"control_replay_DISCON.IN\"\nfloating_feedback_signal = \"platform_pitch_rate\"\n").unwrap();
+        let built = c.build(&base, 0.0125, Path::new("/tmp/x")).unwrap();
+        assert_eq!(built.sample_period(), 0.0125);
+        assert!(built.describe().contains("native"));
+        let bad = ControllerConfig {
+            library: Some("auto".into()),
+            ..c
+        };
+        let e = bad
+            .build(&base, 0.0125, Path::new("/tmp/x"))
+            .err()
+            .expect("refused")
+            .to_string();
+        assert!(e.contains("library"), "{e}");
+        let e = toml::from_str::<ControllerConfig>(
+            "controller = \"native\"\nparameters = \"x\"\ngain = 2\n",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("gain"), "{e}");
+    }
+}

@@ -146,10 +146,26 @@ impl SinkState {
 
 #[cfg(test)]
 pub(crate) mod test_support {
-    use std::path::PathBuf;
+    use std::path::{Path, PathBuf};
 
-    /// A fresh, empty folder under the system temp dir, unique per test name and process.
-    pub fn scratch_dir(test_name: &str) -> PathBuf {
+    /// A fresh, empty folder under the system temp dir, unique per test name and process,
+    /// removed when dropped.
+    pub struct ScratchDir(PathBuf);
+
+    impl std::ops::Deref for ScratchDir {
+        type Target = Path;
+        fn deref(&self) -> &Path {
+            &self.0
+        }
+    }
+
+    impl Drop for ScratchDir {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+
+    pub fn scratch_dir(test_name: &str) -> ScratchDir {
         let dir = std::env::temp_dir().join(format!(
             "fwt-sim-output-{}-{}",
             test_name,
@@ -159,6 +175,6 @@ pub(crate) mod test_support {
             std::fs::remove_dir_all(&dir).unwrap();
         }
         std::fs::create_dir_all(&dir).unwrap();
-        dir
+        ScratchDir(dir)
     }
 }

@@ -108,7 +108,8 @@ mod tests {
 
     #[test]
     fn all_formats_receive_the_same_rows() {
-        let dir = scratch_dir("multi-all").join("nested");
+        let scratch = scratch_dir("multi-all");
+        let dir = scratch.join("nested");
         let mut sink = open_sinks(
             &dir,
             "case",
@@ -173,7 +174,8 @@ mod tests {
 
     #[test]
     fn unknown_format_is_refused_before_any_file_is_made() {
-        let dir = scratch_dir("multi-unknown").join("never-made");
+        let scratch = scratch_dir("multi-unknown");
+        let dir = scratch.join("never-made");
         let err = open_sinks(&dir, "case", &["out", "hdf5"], &OutHeader::new("x"))
             .err()
             .unwrap();

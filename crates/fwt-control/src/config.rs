@@ -43,7 +43,7 @@ pub struct ControllerConfig {
     /// Library only: exported procedure (default `"DISCON"`).
     pub procedure: Option<String>,
     /// Library only: blade pitch limits written to avrSWAP records 6/7, rad (default
-    /// `[0, 1.5708]`).
+    /// `[0, pi/2]`).
     pub pitch_limits: Option<[f64; 2]>,
     /// Native only: floating-feedback signal (`"parameter_file"` default, or
     /// `"platform_pitch_rate"`).
@@ -99,7 +99,7 @@ impl ControllerConfig {
                     }
                     Some(p) => base.join(p),
                 };
-                let [lo, hi] = self.pitch_limits.unwrap_or([0.0, 1.5708]);
+                let [lo, hi] = self.pitch_limits.unwrap_or([0.0, std::f64::consts::FRAC_PI_2]);
                 Ok(Box::new(DisconLibrary::load(DisconConfig {
                     library,
                     procedure: self.procedure.clone().unwrap_or_else(|| "DISCON".into()),

@@ -43,7 +43,7 @@ pub struct Case {
     /// Library only: the exported procedure (default `"DISCON"`).
     pub procedure: Option<String>,
     /// Library only: blade pitch limits written to avrSWAP records 6 and 7, rad (default
-    /// `[0.0, 1.5708]`).
+    /// `[0, pi/2]`).
     pub pitch_limits: Option<[f64; 2]>,
     /// Native only: give the controller the inputs and sample period in single precision, as a
     /// Bladed library receives them (default `true`, so both controllers see the same numbers).

@@ -611,6 +611,14 @@ fn cross_products(
     k: f64,
     par: Par,
 ) -> Mat<f64> {
+    let shares_sea_bed = t.kind == LayerKind::FreeSurface
+        && s.kind == LayerKind::Rigid
+        && (t.bottom - s.bottom).abs() <= TOL
+        && (za - s.bottom).abs() <= TOL
+        && (zb - s.top).abs() <= TOL;
+    if shares_sea_bed {
+        return cross_products_seabed(t, s);
+    }
     let q = Quadrature::new(za, zb, t.max_rate() + s.max_rate() + k);
     let nq = q.nodes.len();
     let mut wt = Mat::<f64>::zeros(t.len(), nq);
@@ -628,6 +636,37 @@ fn cross_products(
         }
     }
     crate::linalg::mul(wt.as_ref(), zs.as_ref(), par)
+}
+
+/// Closed form of `cross_products` for a free-surface layer and a rigid layer that share the
+/// sea bed, over the rigid layer (d = its thickness, u = z + h, b_q = q pi / d):
+/// int_0^d cos(a u) cos(b_q u) du = (-1)^q sin(a d) a / (a^2 - b_q^2) = a d sinc((a - b_q) d) / (a + b_q), and
+/// int_0^d cosh(k u) cos(b_q u) du = (-1)^q k sinh(k d) / (k^2 + b_q^2).
+fn cross_products_seabed(t: &VerticalModes, s: &VerticalModes) -> Mat<f64> {
+    let d = s.thickness();
+    let h = t.thickness();
+    let k = t.beta[0].im;
+    let sinc = |x: f64| {
+        if x.abs() < 1e-8 {
+            1.0 - x * x / 6.0
+        } else {
+            x.sin() / x
+        }
+    };
+    Mat::from_fn(t.len(), s.len(), |p, q| {
+        let b = s.beta[q].re;
+        // Z^S_q carries (-1)^q: it cancels the sign of the cosh integral, while the sinc form
+        // of the cos integral keeps one (-1)^q.
+        if p == 0 {
+            let ratio =
+                (k * (d - h)).exp() * (1.0 - (-2.0 * k * d).exp()) / (1.0 + (-2.0 * k * h).exp());
+            k * ratio / (k * k + b * b)
+        } else {
+            let a = t.beta[p].re;
+            let sign = if q % 2 == 0 { 1.0 } else { -1.0 };
+            sign * a * d * sinc((a - b) * d) / ((a + b) * (a * h).cos())
+        }
+    })
 }
 
 /// Parts of [a, b] not covered by the given intervals.
@@ -1066,6 +1105,40 @@ impl StepSolution<'_> {
             far_field_right: right,
             far_field_left: left,
             propagating_norm: self.modes[0].norm[0],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn closed_form_cross_products_match_quadrature() {
+        for &omega in &[0.05, 1.0, 3.0] {
+            let t = VerticalModes::free_surface(omega, -150.0, 9.81, 50).unwrap();
+            let s = VerticalModes::rigid(-150.0, -4.0, 50);
+            let exact = cross_products_seabed(&t, &s);
+            // Force the quadrature path with an interval that is not recognised as the layer.
+            let q = Quadrature::new(-150.0, -4.0, t.max_rate() + s.max_rate());
+            let mut bt = vec![0.0; 50];
+            let mut bs = vec![0.0; 50];
+            let mut quad = Mat::<f64>::zeros(50, 50);
+            for (z, w) in q.nodes.iter().zip(&q.weights) {
+                t.real_values_into(*z, &mut bt);
+                s.real_values_into(*z, &mut bs);
+                for i in 0..50 {
+                    for j in 0..50 {
+                        quad[(i, j)] += bt[i] * bs[j] * w;
+                    }
+                }
+            }
+            let scale = quad.norm_max();
+            assert!(
+                (&exact - &quad).norm_max() < 1e-9 * scale,
+                "omega {omega}: {}",
+                (&exact - &quad).norm_max() / scale
+            );
         }
     }
 }

@@ -99,7 +99,9 @@ impl ControllerConfig {
                     }
                     Some(p) => base.join(p),
                 };
-                let [lo, hi] = self.pitch_limits.unwrap_or([0.0, std::f64::consts::FRAC_PI_2]);
+                let [lo, hi] = self
+                    .pitch_limits
+                    .unwrap_or([0.0, std::f64::consts::FRAC_PI_2]);
                 Ok(Box::new(DisconLibrary::load(DisconConfig {
                     library,
                     procedure: self.procedure.clone().unwrap_or_else(|| "DISCON".into()),

@@ -398,6 +398,13 @@ mod tests {
                 .to_string()
                 .contains("uniform")
         );
+        for name in ["col.csv", "num.csv", "step.csv"] {
+            std::fs::remove_file(
+                std::env::temp_dir()
+                    .join(format!("fwt_control_replay_{}_{name}", std::process::id())),
+            )
+            .ok();
+        }
     }
 
     #[test]

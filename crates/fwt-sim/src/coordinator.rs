@@ -933,83 +933,50 @@ impl Coordinator {
             }
             du
         };
+        let chain = ChainRule { n, nq, cq, cqd };
         for &i in &self.order {
             let node = &self.nodes[i];
             let jb = &blocks[i];
             let du = gather(node, &dy);
+            let partials = RowPartials {
+                q: &jb.y_q,
+                qd: &jb.y_qd,
+                qdd: Some(&jb.y_qdd),
+                x: &jb.y_x,
+                u: &jb.y_u,
+            };
             for a in 0..node.y.len() {
-                let row = node.y.start + a;
-                for k in 0..node.q.len() {
-                    if let Some(c) = column(node.q.start + k) {
-                        dy[(row, c)] +=
-                            jb.y_q[(a, k)] * cq + jb.y_qd[(a, k)] * cqd + jb.y_qdd[(a, k)];
-                    }
-                }
-                for k in 0..node.x.len() {
-                    if let Some(c) = column(nq + node.x.start + k) {
-                        dy[(row, c)] += jb.y_x[(a, k)];
-                    }
-                }
-                for b in 0..node.u.len() {
-                    let w = jb.y_u[(a, b)];
-                    if w != 0.0 {
-                        for c in 0..n {
-                            dy[(row, c)] += w * du[(b, c)];
-                        }
-                    }
-                }
+                chain.accumulate(&mut dy, node.y.start + a, 1.0, a, &partials, node, &du);
             }
         }
         let mut jac = Mat::<f64>::zeros(n, n);
         for (i, node) in self.nodes.iter().enumerate() {
             let jb = &blocks[i];
             let du = gather(node, &dy);
+            let residual = RowPartials {
+                q: &jb.r_q,
+                qd: &jb.r_qd,
+                qdd: Some(&jb.r_qdd),
+                x: &jb.r_x,
+                u: &jb.r_u,
+            };
             for a in 0..node.q.len() {
-                let Some(row) = column(node.q.start + a) else {
-                    continue;
-                };
-                for k in 0..node.q.len() {
-                    if let Some(c) = column(node.q.start + k) {
-                        jac[(row, c)] +=
-                            jb.r_q[(a, k)] * cq + jb.r_qd[(a, k)] * cqd + jb.r_qdd[(a, k)];
-                    }
-                }
-                for k in 0..node.x.len() {
-                    if let Some(c) = column(nq + node.x.start + k) {
-                        jac[(row, c)] += jb.r_x[(a, k)];
-                    }
-                }
-                for b in 0..node.u.len() {
-                    let w = jb.r_u[(a, b)];
-                    if w != 0.0 {
-                        for c in 0..n {
-                            jac[(row, c)] += w * du[(b, c)];
-                        }
-                    }
+                if let Some(row) = column(node.q.start + a) {
+                    chain.accumulate(&mut jac, row, 1.0, a, &residual, node, &du);
                 }
             }
+            // State equations x'(x) - g = 0: the scheme's dx'/dx on the diagonal, minus dg.
+            let rates = RowPartials {
+                q: &jb.g_q,
+                qd: &jb.g_qd,
+                qdd: None,
+                x: &jb.g_x,
+                u: &jb.g_u,
+            };
             for a in 0..node.x.len() {
-                let Some(row) = column(nq + node.x.start + a) else {
-                    continue;
-                };
-                jac[(row, row)] += cx;
-                for k in 0..node.x.len() {
-                    if let Some(c) = column(nq + node.x.start + k) {
-                        jac[(row, c)] -= jb.g_x[(a, k)];
-                    }
-                }
-                for k in 0..node.q.len() {
-                    if let Some(c) = column(node.q.start + k) {
-                        jac[(row, c)] -= jb.g_q[(a, k)] * cq + jb.g_qd[(a, k)] * cqd;
-                    }
-                }
-                for b in 0..node.u.len() {
-                    let w = jb.g_u[(a, b)];
-                    if w != 0.0 {
-                        for c in 0..n {
-                            jac[(row, c)] -= w * du[(b, c)];
-                        }
-                    }
+                if let Some(row) = column(nq + node.x.start + a) {
+                    jac[(row, row)] += cx;
+                    chain.accumulate(&mut jac, row, -1.0, a, &rates, node, &du);
                 }
             }
         }
@@ -1246,6 +1213,61 @@ impl Coordinator {
             let u = PortValues::new(&self.u_all[node.u.clone()], &node.u_offsets);
             node.sub
                 .write_channels(&state, u, &mut values[node.channels.clone()]);
+        }
+    }
+}
+
+/// Partial derivatives of one block of rows (outputs, residuals or state rates) of a subsystem.
+struct RowPartials<'a> {
+    q: &'a Mat<f64>,
+    qd: &'a Mat<f64>,
+    qdd: Option<&'a Mat<f64>>,
+    x: &'a Mat<f64>,
+    u: &'a Mat<f64>,
+}
+
+/// The chain rule from a subsystem's partial derivatives to derivatives with respect to the
+/// step's unknowns (`n` active; `dq/dq'' = cq`, `dq'/dq'' = cqd`).
+struct ChainRule {
+    n: usize,
+    nq: usize,
+    cq: f64,
+    cqd: f64,
+}
+
+impl ChainRule {
+    /// Adds `sign` times the total derivative of local row `a` to `target[row, ..]`; `du` holds
+    /// the derivatives of the subsystem's inputs with respect to the unknowns.
+    #[allow(clippy::too_many_arguments)]
+    fn accumulate(
+        &self,
+        target: &mut Mat<f64>,
+        row: usize,
+        sign: f64,
+        a: usize,
+        p: &RowPartials,
+        node: &Node,
+        du: &Mat<f64>,
+    ) {
+        let active = |g: usize| (g < self.n).then_some(g);
+        for k in 0..node.q.len() {
+            if let Some(c) = active(node.q.start + k) {
+                let qdd = p.qdd.map_or(0.0, |m| m[(a, k)]);
+                target[(row, c)] += sign * (p.q[(a, k)] * self.cq + p.qd[(a, k)] * self.cqd + qdd);
+            }
+        }
+        for k in 0..node.x.len() {
+            if let Some(c) = active(self.nq + node.x.start + k) {
+                target[(row, c)] += sign * p.x[(a, k)];
+            }
+        }
+        for b in 0..node.u.len() {
+            let w = sign * p.u[(a, b)];
+            if w != 0.0 {
+                for c in 0..self.n {
+                    target[(row, c)] += w * du[(b, c)];
+                }
+            }
         }
     }
 }

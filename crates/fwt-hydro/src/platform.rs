@@ -10,7 +10,10 @@
 //! (centre of buoyancy at `(x_b, y_b)`); `C_hs` holds buoyancy terms only (WAMIT/HydroDyn VCG = 0
 //! convention) — the body weight and its large-angle moment belong to the rigid body.
 
-use fwt_core::{ChannelSpec, Jacobians, PortSpec, PortValues, PortValuesMut, StateView, Subsystem, SubsystemError, VariableSpec};
+use fwt_core::{
+    ChannelSpec, Jacobians, PortSpec, PortValues, PortValuesMut, StateView, Subsystem,
+    SubsystemError, VariableSpec,
+};
 use nalgebra::{Matrix6, Vector6};
 
 use crate::convolution::Convolution;
@@ -20,6 +23,7 @@ use crate::kinematics::{ANG_VEL, PlatformDofs, VEL};
 use crate::linear::{add_input_jacobian, linear_load};
 use crate::mooring::{LinearMooringParams, load_channels, read_dofs};
 use crate::statespace::{RadiationStateSpace, SparseStateSpace};
+use crate::waves::ExcitationTrain;
 
 /// How the radiation memory force `F_r` is computed.
 #[derive(Clone, Debug)]
@@ -57,7 +61,7 @@ pub struct PlatformHydroParams {
 enum Radiation {
     None,
     Convolution(Box<Convolution>),
-    StateSpace(RadiationStateSpace, SparseStateSpace),
+    StateSpace(Box<(RadiationStateSpace, SparseStateSpace)>),
 }
 
 /// Load components at one evaluation.
@@ -69,12 +73,14 @@ pub struct HydroLoadParts {
     pub radiation: Vector6<f64>,
     /// Additional linear loads (`B1Add*`), zero if not configured.
     pub additional: Vector6<f64>,
+    /// First-order wave excitation (`B1Wvs*`), zero in still water.
+    pub excitation: Vector6<f64>,
 }
 
 impl HydroLoadParts {
     /// The total (`Hydro*`).
     pub fn total(&self) -> Vector6<f64> {
-        self.hydrostatic + self.radiation + self.additional
+        self.hydrostatic + self.radiation + self.additional + self.excitation
     }
 }
 
@@ -88,6 +94,10 @@ pub struct PlatformHydro {
     added_mass_inf: Matrix6<f64>,
     additional: Option<LinearMooringParams>,
     radiation: Radiation,
+    excitation: Option<ExcitationTrain>,
+    /// Last `(t, F_e(t))`: the excitation is a sum over many components and the coordinator
+    /// evaluates the outputs several times at the same time.
+    excitation_cache: Option<(f64, Vector6<f64>)>,
     inputs: Vec<PortSpec>,
     outputs: Vec<PortSpec>,
     states: Vec<VariableSpec>,
@@ -100,18 +110,36 @@ fn finite6(m: &Matrix6<f64>) -> bool {
 
 impl PlatformHydro {
     pub fn new(name: impl Into<String>, params: PlatformHydroParams) -> Result<Self, HydroError> {
-        let PlatformHydroParams { rho, g, displaced_volume, centre_of_buoyancy_xy, hydrostatic_stiffness, added_mass_inf, radiation, additional } =
-            params;
-        for (n, v) in [("rho", rho), ("g", g), ("displaced_volume", displaced_volume)] {
+        let PlatformHydroParams {
+            rho,
+            g,
+            displaced_volume,
+            centre_of_buoyancy_xy,
+            hydrostatic_stiffness,
+            added_mass_inf,
+            radiation,
+            additional,
+        } = params;
+        for (n, v) in [
+            ("rho", rho),
+            ("g", g),
+            ("displaced_volume", displaced_volume),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(HydroError::invalid(n, format!("must be finite and non-negative, got {v}")));
+                return Err(HydroError::invalid(
+                    n,
+                    format!("must be finite and non-negative, got {v}"),
+                ));
             }
         }
         if !centre_of_buoyancy_xy.iter().all(|v| v.is_finite()) {
             return Err(HydroError::invalid("centre_of_buoyancy_xy", "non-finite"));
         }
         if !finite6(&hydrostatic_stiffness) || !finite6(&added_mass_inf) {
-            return Err(HydroError::invalid("hydrostatic_stiffness / added_mass_inf", "non-finite entry"));
+            return Err(HydroError::invalid(
+                "hydrostatic_stiffness / added_mass_inf",
+                "non-finite entry",
+            ));
         }
         if let Some(a) = &additional {
             a.validate()?;
@@ -122,20 +150,17 @@ impl PlatformHydro {
         let mut states = Vec::new();
         let radiation = match radiation {
             RadiationModel::None => Radiation::None,
-            RadiationModel::Convolution(k) => Radiation::Convolution(Box::new(Convolution::new(k)?)),
+            RadiationModel::Convolution(k) => {
+                Radiation::Convolution(Box::new(Convolution::new(k)?))
+            }
             RadiationModel::StateSpace(ss) => {
                 ss.validate()?;
                 states = state_specs(&ss);
                 let sparse = ss.sparse();
-                Radiation::StateSpace(ss, sparse)
+                Radiation::StateSpace(Box::new((ss, sparse)))
             }
         };
-        let mut channels = load_channels("B1HdS");
-        channels.extend(load_channels("B1Rdt"));
-        if additional.is_some() {
-            channels.extend(load_channels("B1Add"));
-        }
-        channels.extend(load_channels("Hydro"));
+        let channels = channel_list(additional.is_some(), false);
         Ok(PlatformHydro {
             name: name.into(),
             buoyancy,
@@ -143,6 +168,8 @@ impl PlatformHydro {
             added_mass_inf,
             additional,
             radiation,
+            excitation: None,
+            excitation_cache: None,
             inputs: vec![PortSpec::motion("platform_motion", 1).at("platform reference point").describe("platform motion")],
             outputs: vec![
                 PortSpec::loads("hydro_loads", 1)
@@ -155,21 +182,51 @@ impl PlatformHydro {
         })
     }
 
-    /// The load components at a given state (for inspection and channel output).
+    /// Adds first-order wave excitation `F_e(t)` (thesis Eq. 2.5, HydroDyn `ExctnMod = 1` with
+    /// `ExctnDisp = 0`: evaluated at the undisplaced position), e.g. from
+    /// [`crate::waves::WaveTrain::excitation`]; adds the channels `B1Wvs{F,M}{x,y,z}i`.
+    pub fn with_excitation(mut self, excitation: ExcitationTrain) -> Self {
+        self.excitation = Some(excitation);
+        self.excitation_cache = None;
+        self.channels = channel_list(self.additional.is_some(), true);
+        self
+    }
+
+    fn excitation_at(&mut self, t: f64) -> Vector6<f64> {
+        let Some(e) = &self.excitation else {
+            return Vector6::zeros();
+        };
+        match self.excitation_cache {
+            Some((tc, f)) if tc == t => f,
+            _ => {
+                let f = e.force(t);
+                self.excitation_cache = Some((t, f));
+                f
+            }
+        }
+    }
+
+    /// The load components at a given state (for inspection and channel output); the
+    /// excitation part is left zero (it depends on time only, see [`Self::with_excitation`]).
     pub fn load_parts(&self, x: &[f64], dofs: &PlatformDofs) -> HydroLoadParts {
         let zero = Matrix6::zeros();
         let hydrostatic = self.buoyancy - self.stiffness * dofs.displacement;
         let memory = match &self.radiation {
             Radiation::None => Vector6::zeros(),
             Radiation::Convolution(c) => c.force(&dofs.velocity),
-            Radiation::StateSpace(_, sparse) => sparse.force(x),
+            Radiation::StateSpace(m) => m.1.force(x),
         };
         let radiation = -(self.added_mass_inf * dofs.acceleration) - memory;
         let additional = match &self.additional {
             Some(a) => a.preload + linear_load(dofs, &a.stiffness, &a.damping, &zero),
             None => Vector6::zeros(),
         };
-        HydroLoadParts { hydrostatic, radiation, additional }
+        HydroLoadParts {
+            hydrostatic,
+            radiation,
+            additional,
+            excitation: Vector6::zeros(),
+        }
     }
 
     /// Number of kernel entries the convolution evaluates (0 for other models).
@@ -181,17 +238,36 @@ impl PlatformHydro {
     }
 }
 
+fn channel_list(additional: bool, excitation: bool) -> Vec<ChannelSpec> {
+    let mut channels = load_channels("B1HdS");
+    channels.extend(load_channels("B1Rdt"));
+    if additional {
+        channels.extend(load_channels("B1Add"));
+    }
+    if excitation {
+        channels.extend(load_channels("B1Wvs"));
+    }
+    channels.extend(load_channels("Hydro"));
+    channels
+}
+
 fn state_specs(ss: &RadiationStateSpace) -> Vec<VariableSpec> {
     // Scale of each state: its quasi-static response |A^-1 B| to nominal velocities
     // (0.1 m/s, 0.01 rad/s), a rough guide for the coordinator's Newton scaling.
     let n = ss.order();
     let u_nom = [0.1, 0.1, 0.1, 0.01, 0.01, 0.01];
     let lu = ss.a.partial_piv_lu();
-    let rhs = faer::Mat::<f64>::from_fn(n, 1, |i, _| (0..6).map(|j| (ss.b[(i, j)] * u_nom[j]).abs()).sum());
+    let rhs = faer::Mat::<f64>::from_fn(n, 1, |i, _| {
+        (0..6).map(|j| (ss.b[(i, j)] * u_nom[j]).abs()).sum()
+    });
     let x = faer::linalg::solvers::Solve::solve(&lu, &rhs);
     (0..n)
         .map(|k| {
-            let nominal = if x[(k, 0)].is_finite() && x[(k, 0)].abs() > 0.0 { x[(k, 0)].abs() } else { 1.0 };
+            let nominal = if x[(k, 0)].is_finite() && x[(k, 0)].abs() > 0.0 {
+                x[(k, 0)].abs()
+            } else {
+                1.0
+            };
             let rate = ss.a[(k, k)].abs().max(1e-3);
             VariableSpec::new(format!("RdtnSS{}", k + 1), "-", nominal, nominal * rate)
         })
@@ -220,23 +296,40 @@ impl Subsystem for PlatformHydro {
         }
         Ok(())
     }
-    fn outputs(&mut self, state: &StateView, inputs: PortValues, mut outputs: PortValuesMut) -> Result<(), SubsystemError> {
+    fn outputs(
+        &mut self,
+        state: &StateView,
+        inputs: PortValues,
+        mut outputs: PortValuesMut,
+    ) -> Result<(), SubsystemError> {
         let dofs = read_dofs("platform_motion", inputs.port(0))?;
-        let f = self.load_parts(state.x, &dofs).total();
+        let f = self.load_parts(state.x, &dofs).total() + self.excitation_at(state.t);
         if !f.iter().all(|v| v.is_finite()) {
-            return Err(SubsystemError::NonFinite { what: format!("{} hydro_loads", self.name) });
+            return Err(SubsystemError::NonFinite {
+                what: format!("{} hydro_loads", self.name),
+            });
         }
         outputs.port(0).copy_from_slice(f.as_slice());
         Ok(())
     }
-    fn dynamics(&mut self, state: &StateView, inputs: PortValues, out: fwt_core::DynamicsOut) -> Result<(), SubsystemError> {
-        if let Radiation::StateSpace(_, sparse) = &self.radiation {
+    fn dynamics(
+        &mut self,
+        state: &StateView,
+        inputs: PortValues,
+        out: fwt_core::DynamicsOut,
+    ) -> Result<(), SubsystemError> {
+        if let Radiation::StateSpace(m) = &self.radiation {
             let dofs = read_dofs("platform_motion", inputs.port(0))?;
-            sparse.derivative(state.x, &dofs.velocity, out.xdot);
+            m.1.derivative(state.x, &dofs.velocity, out.xdot);
         }
         Ok(())
     }
-    fn jacobians(&mut self, _state: &StateView, inputs: PortValues, jac: &mut Jacobians) -> Result<bool, SubsystemError> {
+    fn jacobians(
+        &mut self,
+        _state: &StateView,
+        inputs: PortValues,
+        jac: &mut Jacobians,
+    ) -> Result<bool, SubsystemError> {
         let motion = inputs.port(0);
         let mut stiffness = self.stiffness;
         let mut damping = Matrix6::zeros();
@@ -247,7 +340,8 @@ impl Subsystem for PlatformHydro {
         match &self.radiation {
             Radiation::None => {}
             Radiation::Convolution(c) => damping += c.current_velocity_gain(),
-            Radiation::StateSpace(ss, _) => {
+            Radiation::StateSpace(m) => {
+                let ss = &m.0;
                 let n = ss.order();
                 for i in 0..n {
                     for k in 0..n {
@@ -265,7 +359,13 @@ impl Subsystem for PlatformHydro {
                 }
             }
         }
-        add_input_jacobian(motion, &stiffness, &damping, &self.added_mass_inf, |r, c, v| jac.y_u[(r, c)] += v);
+        add_input_jacobian(
+            motion,
+            &stiffness,
+            &damping,
+            &self.added_mass_inf,
+            |r, c, v| jac.y_u[(r, c)] += v,
+        );
         Ok(true)
     }
     fn end_step(&mut self, _state: &StateView, inputs: PortValues) -> Result<(), SubsystemError> {
@@ -279,10 +379,14 @@ impl Subsystem for PlatformHydro {
         &self.channels
     }
     fn write_channels(&mut self, state: &StateView, inputs: PortValues, values: &mut [f64]) {
-        let p = self.load_parts(state.x, &PlatformDofs::from_motion(inputs.port(0)));
+        let mut p = self.load_parts(state.x, &PlatformDofs::from_motion(inputs.port(0)));
+        p.excitation = self.excitation_at(state.t);
         let mut blocks = vec![p.hydrostatic, p.radiation];
         if self.additional.is_some() {
             blocks.push(p.additional);
+        }
+        if self.excitation.is_some() {
+            blocks.push(p.excitation);
         }
         blocks.push(p.total());
         for (k, b) in blocks.iter().enumerate() {

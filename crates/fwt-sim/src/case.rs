@@ -186,7 +186,8 @@ pub struct HydroSection {
     /// For "state-space": a HydroDyn `.ss` file (e.g. written by `fwt-sim ident`); when absent the
     /// model is realised from the convolution kernel (ERA) with `state_space_order` states.
     pub state_space_file: Option<PathBuf>,
-    /// Order of the ERA realisation; default 30.
+    /// States per coupled DoF group of the ERA realisation; default that of
+    /// `fwt_hydro::statespace::EraSettings` (40).
     pub state_space_order: Option<usize>,
 }
 

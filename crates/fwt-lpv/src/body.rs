@@ -1,0 +1,338 @@
+//! The freely rolling section (thesis Eq. 4.42-4.44) with the model variants of thesis Table 4.2,
+//! a fixed-step simulator for studies, and the [`RollingBody`] subsystem for `fwt-sim`.
+//!
+//! ```text
+//! (Iv + λ∞(θ)) θ̈ = Fb(θ) − Fr + M(t)
+//! Fr = ∫₀ᵗ k(t − τ; θ(t)) θ̇(τ) dτ                  (convolution variants, Eq. 4.43)
+//! ẋ = A(θ) x + B(θ) θ̇,  Fr = C(θ) x               (state-space variants, Eq. 4.44)
+//! ```
+//!
+//! | variant | λ∞, Fb | radiation |
+//! |---|---|---|
+//! | `linear_conv` | λ∞(0), −K55(0) θ | k(t; 0) |
+//! | `linear_ss` | λ∞(0), −K55(0) θ | [A, B, C](0) |
+//! | `partly_nonlinear_conv` | λ∞(θ), Fb(θ) | k(t; 0) |
+//! | `nonlinear_conv` | λ∞(θ), Fb(θ) | k(t; θ) interpolated (basis-free benchmark) |
+//! | `lpv_balanced` | λ∞(θ), Fb(θ) | [A, B, C](θ) on coherent balanced bases |
+//! | `lpv_raw` | λ∞(θ), Fb(θ) | [A, B, C](θ) on the raw identified bases |
+//!
+//! λ∞, Fb, k and [A, B, C] are interpolated linearly in θ between grid nodes ([`crate::grid`]).
+
+use crate::error::{LpvError, Result};
+use crate::grid::{Grid, Interpolator, OutOfGrid};
+use crate::models::GridModels;
+use fwt_core::{ChannelSpec, DynamicsOut, PortKind, PortSpec, PortValues, PortValuesMut, StateView, Subsystem, SubsystemError, VariableSpec};
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+
+/// Model variants of thesis Table 4.2.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Variant {
+    LinearConv,
+    LinearSs,
+    PartlyNonlinearConv,
+    NonlinearConv,
+    LpvBalanced,
+    LpvRaw,
+}
+
+impl Variant {
+    pub const ALL: [Variant; 6] = [
+        Variant::LinearConv,
+        Variant::LinearSs,
+        Variant::PartlyNonlinearConv,
+        Variant::NonlinearConv,
+        Variant::LpvBalanced,
+        Variant::LpvRaw,
+    ];
+    /// The case-file name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Variant::LinearConv => "linear_conv",
+            Variant::LinearSs => "linear_ss",
+            Variant::PartlyNonlinearConv => "partly_nonlinear_conv",
+            Variant::NonlinearConv => "nonlinear_conv",
+            Variant::LpvBalanced => "lpv_balanced",
+            Variant::LpvRaw => "lpv_raw",
+        }
+    }
+    pub fn from_name(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|v| v.name() == s)
+    }
+    fn pose_dependent_statics(self) -> bool {
+        !matches!(self, Variant::LinearConv | Variant::LinearSs)
+    }
+    fn is_state_space(self) -> bool {
+        matches!(self, Variant::LinearSs | Variant::LpvBalanced | Variant::LpvRaw)
+    }
+}
+
+/// The equations of one variant, ready to evaluate.
+#[derive(Clone, Debug)]
+pub struct RollModel {
+    pub variant: Variant,
+    pub inertia: f64,
+    /// Convolution step (s): the history must be sampled at this step.
+    pub dt: f64,
+    interp: Interpolator,
+    /// Per node [λ∞, Fb, K55].
+    statics: Vec<Vec<f64>>,
+    /// Per node flat [A (row-major), B, C] (empty for convolution variants).
+    ss: Vec<Vec<f64>>,
+    /// Per node k(j dt), j = 0..kernel_len.
+    kernels: Vec<Vec<f64>>,
+    reference: usize,
+    n: usize,
+    buf_ss: Vec<f64>,
+    buf_kernel: Vec<f64>,
+}
+
+impl RollModel {
+    /// Builds a variant from grid models; `dt` is the convolution step and `kernel_duration`
+    /// the memory (s).
+    pub fn new(models: &GridModels, variant: Variant, policy: OutOfGrid, dt: f64, kernel_duration: f64) -> Result<Self> {
+        if !(dt > 0.0) || !(kernel_duration > dt) {
+            return Err(LpvError::InvalidInput(format!("need 0 < dt ({dt}) < kernel duration ({kernel_duration})")));
+        }
+        let grid = Grid::new(vec![models.pitches.clone()])?;
+        let reference = models.reference();
+        let statics = models.locals.iter().map(|l| vec![l.lambda_inf, l.buoyancy_moment, l.stiffness]).collect();
+        let ss: Vec<Vec<f64>> = match variant {
+            Variant::LpvBalanced => models.balanced.iter().map(|m| m.flat()).collect(),
+            Variant::LpvRaw => models.locals.iter().map(|l| l.raw.flat()).collect(),
+            // The linear model needs no basis coherence: the model at θ = 0 as identified.
+            Variant::LinearSs => models.locals.iter().map(|_| models.locals[reference].raw.flat()).collect(),
+            _ => Vec::new(),
+        };
+        let n = models.locals[reference].raw.b.len();
+        let count = (kernel_duration / dt).round() as usize + 1;
+        let kernels = match variant {
+            Variant::NonlinearConv => models.locals.iter().map(|l| l.impulse_response(dt, count)).collect(),
+            Variant::LinearConv | Variant::PartlyNonlinearConv => vec![models.locals[reference].impulse_response(dt, count)],
+            _ => Vec::new(),
+        };
+        Ok(Self {
+            variant,
+            inertia: models.spec.inertia,
+            dt,
+            interp: Interpolator::new(grid, policy),
+            statics,
+            ss,
+            kernels,
+            reference,
+            n: if variant.is_state_space() { n } else { 0 },
+            buf_ss: vec![0.0; n * n + 2 * n],
+            buf_kernel: vec![0.0; count],
+        })
+    }
+
+    /// Number of radiation states (0 for convolution variants).
+    pub fn n_states(&self) -> usize {
+        self.n
+    }
+    /// Samples of convolution history needed (0 for state-space variants).
+    pub fn memory_len(&self) -> usize {
+        if self.variant.is_state_space() { 0 } else { self.buf_kernel.len() }
+    }
+    /// How many evaluations were clamped at the grid boundary.
+    pub fn clamped_count(&self) -> usize {
+        self.interp.clamped_count()
+    }
+
+    /// (Iv + λ∞, Fb) at θ.
+    pub fn inertia_and_buoyancy(&self, theta: f64) -> Result<(f64, f64)> {
+        if self.variant.pose_dependent_statics() {
+            let mut v = [0.0; 3];
+            self.interp.blend(&[theta], &self.statics, &mut v)?;
+            Ok((self.inertia + v[0], v[1]))
+        } else {
+            let s = &self.statics[self.reference];
+            Ok((self.inertia + s[0], s[1] - s[2] * theta))
+        }
+    }
+
+    /// Radiation moment Fr and, for state-space variants, ẋ. `history` holds past θ̇ at steps
+    /// of `dt`, newest first, without the current value `theta_dot`.
+    pub fn radiation(&mut self, theta: f64, theta_dot: f64, x: &[f64], history: &VecDeque<f64>, xdot: &mut [f64]) -> Result<f64> {
+        if self.variant.is_state_space() {
+            let n = self.n;
+            if self.variant == Variant::LinearSs {
+                self.buf_ss.copy_from_slice(&self.ss[self.reference]);
+            } else {
+                self.interp.blend(&[theta], &self.ss, &mut self.buf_ss)?;
+            }
+            let (a, rest) = self.buf_ss.split_at(n * n);
+            let (b, c) = rest.split_at(n);
+            let mut fr = 0.0;
+            for i in 0..n {
+                xdot[i] = b[i] * theta_dot + (0..n).map(|j| a[i * n + j] * x[j]).sum::<f64>();
+                fr += c[i] * x[i];
+            }
+            Ok(fr)
+        } else {
+            let kernel: &[f64] = if self.variant == Variant::NonlinearConv {
+                self.interp.blend(&[theta], &self.kernels, &mut self.buf_kernel)?;
+                &self.buf_kernel
+            } else {
+                &self.kernels[0]
+            };
+            // Trapezoid over [0, t]: the current sample and the oldest one weigh half.
+            let m = kernel.len().min(history.len() + 1);
+            let mut sum = 0.5 * kernel[0] * theta_dot;
+            for (j, v) in history.iter().take(m - 1).enumerate() {
+                let w = if j + 2 == m && m == history.len() + 1 { 0.5 } else { 1.0 };
+                sum += w * kernel[j + 1] * v;
+            }
+            Ok(sum * self.dt)
+        }
+    }
+}
+
+/// A simulated time history.
+#[derive(Clone, Debug, Default)]
+pub struct Trajectory {
+    pub time: Vec<f64>,
+    /// θ (rad).
+    pub pitch: Vec<f64>,
+}
+
+/// Integrates the variant from rest at `theta0` (rad) for `duration` s with Heun's method
+/// (second order) at the model's step, under the external moment `moment(t)` (N m/m).
+pub fn simulate(model: &mut RollModel, theta0: f64, duration: f64, moment: &dyn Fn(f64) -> f64) -> Result<Trajectory> {
+    let dt = model.dt;
+    let steps = (duration / dt).round() as usize;
+    let n = model.n_states();
+    let mut history: VecDeque<f64> = VecDeque::with_capacity(model.memory_len() + 1);
+    let (mut th, mut om) = (theta0, 0.0);
+    let mut x = vec![0.0; n];
+    let (mut xd0, mut xd1, mut xp) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut out = Trajectory { time: vec![0.0], pitch: vec![th] };
+    let accel = |m: &mut RollModel, t: f64, th: f64, om: f64, x: &[f64], h: &VecDeque<f64>, xd: &mut [f64]| -> Result<f64> {
+        let fr = m.radiation(th, om, x, h, xd)?;
+        let (mass, fb) = m.inertia_and_buoyancy(th)?;
+        Ok((fb - fr + moment(t)) / mass)
+    };
+    for k in 0..steps {
+        let t = k as f64 * dt;
+        let a0 = accel(model, t, th, om, &x, &history, &mut xd0)?;
+        let (thp, omp) = (th + dt * om, om + dt * a0);
+        for i in 0..n {
+            xp[i] = x[i] + dt * xd0[i];
+        }
+        let a1 = accel(model, t + dt, thp, omp, &xp, &history, &mut xd1)?;
+        th += 0.5 * dt * (om + omp);
+        let om_new = om + 0.5 * dt * (a0 + a1);
+        for i in 0..n {
+            x[i] += 0.5 * dt * (xd0[i] + xd1[i]);
+        }
+        if model.memory_len() > 0 {
+            history.push_front(om);
+            history.truncate(model.memory_len());
+        }
+        om = om_new;
+        if !th.is_finite() {
+            return Err(LpvError::Numerical(format!("{} diverged at t = {:.2} s", model.variant.name(), t)));
+        }
+        out.time.push(t + dt);
+        out.pitch.push(th);
+    }
+    Ok(out)
+}
+
+/// The rolling section as a `fwt_core::Subsystem`: coordinate `PtfmPitch` (rad), the radiation
+/// states of state-space variants, output port `pitch` (rad), channel `PtfmPitch` (deg).
+/// Self-contained (no inputs): the convolution memory is committed in `end_step`.
+pub struct RollingBody {
+    model: RollModel,
+    theta0: f64,
+    history: VecDeque<f64>,
+    step: f64,
+    coords: Vec<VariableSpec>,
+    states: Vec<VariableSpec>,
+    outputs: Vec<PortSpec>,
+    channels: Vec<ChannelSpec>,
+}
+
+impl RollingBody {
+    /// Released from rest at `theta0` (rad).
+    pub fn new(model: RollModel, theta0: f64) -> Self {
+        let n = model.n_states();
+        let states = (0..n).map(|i| VariableSpec::new(format!("radiation_x{i}"), "-", 1e-2, 1e-1)).collect();
+        Self {
+            step: model.dt,
+            history: VecDeque::with_capacity(model.memory_len() + 1),
+            coords: vec![VariableSpec::new("PtfmPitch", "rad", 0.1, 1e3)],
+            states,
+            outputs: vec![PortSpec::new("pitch", PortKind::Scalar, "rad").nominal(0.1).describe("roll/pitch angle of the section")],
+            channels: vec![ChannelSpec::new("PtfmPitch", "deg")],
+            model,
+            theta0,
+        }
+    }
+    fn fail(e: LpvError) -> SubsystemError {
+        SubsystemError::Failed(e.to_string())
+    }
+}
+
+impl Subsystem for RollingBody {
+    fn name(&self) -> &str {
+        "body2d"
+    }
+    fn input_ports(&self) -> &[PortSpec] {
+        &[]
+    }
+    fn output_ports(&self) -> &[PortSpec] {
+        &self.outputs
+    }
+    fn coordinates(&self) -> &[VariableSpec] {
+        &self.coords
+    }
+    fn states(&self) -> &[VariableSpec] {
+        &self.states
+    }
+    fn initial_conditions(&self, q: &mut [f64], qd: &mut [f64], _x: &mut [f64]) {
+        q[0] = self.theta0;
+        qd[0] = 0.0;
+    }
+    fn feedthrough(&self, _output: usize, _input: usize) -> bool {
+        false
+    }
+    fn begin_step(&mut self, _t_next: f64, h: f64) -> std::result::Result<(), SubsystemError> {
+        if self.model.memory_len() > 0 && (h - self.step).abs() > 1e-9 * self.step {
+            return Err(SubsystemError::Failed(format!(
+                "convolution memory sampled at {} s but the step is {h} s",
+                self.step
+            )));
+        }
+        Ok(())
+    }
+    fn outputs(&mut self, s: &StateView, _u: PortValues, mut y: PortValuesMut) -> std::result::Result<(), SubsystemError> {
+        y.port(0)[0] = s.q[0];
+        Ok(())
+    }
+    fn dynamics(&mut self, s: &StateView, _u: PortValues, out: DynamicsOut) -> std::result::Result<(), SubsystemError> {
+        let fr = self.model.radiation(s.q[0], s.qd[0], s.x, &self.history, out.xdot).map_err(Self::fail)?;
+        let (mass, fb) = self.model.inertia_and_buoyancy(s.q[0]).map_err(Self::fail)?;
+        out.residual[0] = mass * s.qdd[0] - fb + fr;
+        Ok(())
+    }
+    fn end_step(&mut self, s: &StateView, _u: PortValues) -> std::result::Result<(), SubsystemError> {
+        if self.model.memory_len() > 0 {
+            // The coordinator calls this after each converged step; the rest state at t = 0
+            // contributes θ̇ = 0, so it needs no entry.
+            if self.history.is_empty() {
+                self.history.push_front(0.0);
+            }
+            self.history.push_front(s.qd[0]);
+            self.history.truncate(self.model.memory_len());
+        }
+        Ok(())
+    }
+    fn channels(&self) -> &[ChannelSpec] {
+        &self.channels
+    }
+    fn write_channels(&mut self, s: &StateView, _u: PortValues, v: &mut [f64]) {
+        v[0] = s.q[0].to_degrees();
+    }
+}

@@ -1,0 +1,143 @@
+//! The complete set of grid models of a rolling section: local models, their balanced and
+//! basis-corrected versions, the correction report and the MAC against the reference pose;
+//! saved as JSON so that a simulation does not recompute the BEM solutions.
+
+use crate::balance::balanced_realisation;
+use crate::coherence::{correct_bases, mac_against_reference};
+use crate::error::{LpvError, Result};
+use crate::grid::Grid;
+use crate::local::{CylinderSpec, LocalModel, LocalSettings, MatrixTriple, build_local_models};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// One node of the correction walk, as stored.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CorrectionRecord {
+    pub pitch: f64,
+    pub parent_pitch: Option<f64>,
+    /// Row i of P has sign[i] in column column[i].
+    pub column: Vec<usize>,
+    pub sign: Vec<f64>,
+    pub worst_ratio: f64,
+    pub ambiguous: bool,
+}
+
+/// Grid models of a section over pitch.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GridModels {
+    pub description: String,
+    pub spec: CylinderSpec,
+    pub settings: LocalSettings,
+    /// Pitch grid (rad), increasing.
+    pub pitches: Vec<f64>,
+    pub locals: Vec<LocalModel>,
+    /// Balanced realisations after the basis correction, aligned with the model at pitch 0.
+    pub balanced: Vec<MatrixTriple>,
+    pub corrections: Vec<CorrectionRecord>,
+    /// Smallest best-MAC of the coherent models against the reference pose (Eq. 4.45).
+    pub mac: Vec<f64>,
+    /// Wall time of the build (s).
+    pub build_seconds: f64,
+}
+
+impl GridModels {
+    /// BEM, identification, balancing, basis correction and MAC for every pitch (rad).
+    pub fn build(spec: &CylinderSpec, settings: &LocalSettings, pitches: &[f64]) -> Result<Self> {
+        let start = std::time::Instant::now();
+        let grid = Grid::new(vec![pitches.to_vec()])?;
+        let locals = build_local_models(spec, settings, pitches)?;
+        let balanced = locals
+            .iter()
+            .map(|l| {
+                let m = l.raw.to_model()?;
+                balanced_realisation(&m).map(|b| b.model).map_err(|e| match e {
+                    LpvError::Numerical(s) => LpvError::Numerical(format!("pitch {:.2} deg: {s}", l.pitch.to_degrees())),
+                    other => other,
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let reference = grid.nearest(&[0.0]);
+        let (coherent, report) = correct_bases(&grid, &balanced, reference, 0.5)?;
+        let mac = mac_against_reference(&coherent, reference)?;
+        let corrections = report
+            .iter()
+            .map(|s| CorrectionRecord {
+                pitch: pitches[s.node],
+                parent_pitch: s.parent.map(|p| pitches[p]),
+                column: s.rounding.permutation.column.clone(),
+                sign: s.rounding.permutation.sign.clone(),
+                worst_ratio: s.rounding.worst_ratio,
+                ambiguous: s.rounding.ambiguous,
+            })
+            .collect();
+        Ok(Self {
+            description: "van Daalen cylinder grid models built by fwt_lpv::models::GridModels::build".into(),
+            spec: spec.clone(),
+            settings: settings.clone(),
+            pitches: pitches.to_vec(),
+            locals,
+            balanced: coherent.iter().map(MatrixTriple::from_model).collect(),
+            corrections,
+            mac,
+            build_seconds: start.elapsed().as_secs_f64(),
+        })
+    }
+
+    /// Index of the node nearest to pitch 0.
+    pub fn reference(&self) -> usize {
+        (0..self.pitches.len())
+            .min_by(|&a, &b| self.pitches[a].abs().total_cmp(&self.pitches[b].abs()))
+            .unwrap_or(0)
+    }
+
+    /// The nodes with `lo <= pitch <= hi` (rad). In 1D the breadth-first correction walks
+    /// outwards from the reference, so a contiguous slice around it stays coherent.
+    pub fn restricted(&self, lo: f64, hi: f64) -> Result<Self> {
+        let keep: Vec<usize> = (0..self.pitches.len()).filter(|&i| self.pitches[i] >= lo && self.pitches[i] <= hi).collect();
+        if keep.len() < 2 || !keep.contains(&self.reference()) {
+            return Err(LpvError::InvalidInput(format!(
+                "restriction to [{lo}, {hi}] rad keeps {} nodes and must keep the reference pitch",
+                keep.len()
+            )));
+        }
+        let pick = |v: &Vec<f64>| keep.iter().map(|&i| v[i]).collect::<Vec<_>>();
+        let mut out = self.clone();
+        out.pitches = pick(&self.pitches);
+        out.mac = pick(&self.mac);
+        out.locals = keep.iter().map(|&i| self.locals[i].clone()).collect();
+        out.balanced = keep.iter().map(|&i| self.balanced[i].clone()).collect();
+        out.corrections.retain(|c| c.pitch >= lo && c.pitch <= hi);
+        Ok(out)
+    }
+
+    /// Writes the models as JSON.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        let text = serde_json::to_string(self).map_err(|e| LpvError::File {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        std::fs::write(path, text).map_err(|e| LpvError::File {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })
+    }
+
+    /// Reads models written by [`GridModels::save`].
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| LpvError::File {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        let m: Self = serde_json::from_str(&text).map_err(|e| LpvError::File {
+            path: path.display().to_string(),
+            message: format!("not a grid-model file: {e}"),
+        })?;
+        if m.pitches.len() != m.locals.len() || m.pitches.len() != m.balanced.len() || m.pitches.len() < 2 {
+            return Err(LpvError::File {
+                path: path.display().to_string(),
+                message: "pitch grid, local models and balanced models differ in number".into(),
+            });
+        }
+        Ok(m)
+    }
+}

@@ -649,19 +649,102 @@ impl BemSolution<'_> {
         Ok(out)
     }
 
-    /// Fluid velocity (dphi/dx, dphi/dz) of the four problems at an interior point, by central
-    /// differences of `potential` with a step of 1e-4 of the water depth (documented
-    /// approximation: relative error O(1e-8 h^2 |phi'''|)).
+    /// Fluid velocity (dphi/dx, dphi/dz) of the four problems (incident wave included in the
+    /// last) at a fluid point: analytic gradients of the boundary integral representation
+    /// inside S- < x < S+, of the eigenfunction expansion outside. On the free surface inside
+    /// the truncated domain dphi/dz = (omega^2/g) phi and dphi/dx is the slope of the
+    /// interpolated element values.
     pub fn velocity(&self, x: f64, z: f64) -> Result<[[C64; 2]; 4]> {
-        let d = 1e-4 * self.solver.surface.depth().min(10.0);
-        let px = self.potential(x + d, z)?;
-        let mx = self.potential(x - d, z)?;
-        let pz = self.potential(x, z + d)?;
-        let mz = self.potential(x, z - d)?;
-        Ok(std::array::from_fn(|p| {
-            [(px[p] - mx[p]) / (2.0 * d), (pz[p] - mz[p]) / (2.0 * d)]
-        }))
+        let s = &self.solver.settings;
+        let h = self.solver.surface.depth();
+        if !(-h..=0.0).contains(&z) || self.solver.surface.contains(x, z) {
+            return Err(Bvp2dError::PointNotInFluid { x, z });
+        }
+        let k = self.modes.beta[0].im;
+        let (_, inc) = incident(self.omega, k, h, s.g, x, z);
+        let (xl, xr) = (self.solver.x_left, self.solver.x_right);
+        let mut out = [[C64::new(0.0, 0.0); 2]; 4];
+        if x >= xr || x <= xl {
+            let nm = self.modes.len();
+            let mut zv = vec![C64::new(0.0, 0.0); nm];
+            let mut dz = vec![C64::new(0.0, 0.0); nm];
+            self.modes.values_into(z, &mut zv);
+            self.modes.derivatives_into(z, &mut dz);
+            let (c, x_ref, sign) = if x >= xr {
+                (&self.right, xr, -1.0)
+            } else {
+                (&self.left, xl, 1.0)
+            };
+            for m in 0..nm {
+                let e = (self.modes.beta[m] * (sign * (x - x_ref))).exp();
+                for p in 0..4 {
+                    out[p][0] += c[(m, p)] * e * zv[m] * self.modes.beta[m] * sign;
+                    out[p][1] += c[(m, p)] * e * dz[m];
+                }
+            }
+        } else if z > -1e-9 * h {
+            let d = 1e-3;
+            let (pp, pm, p0) = (
+                self.potential(x + d, 0.0)?,
+                self.potential(x - d, 0.0)?,
+                self.potential(x, 0.0)?,
+            );
+            let kf = self.omega * self.omega / s.g;
+            for p in 0..4 {
+                out[p] = [(pp[p] - pm[p]) / (2.0 * d), p0[p] * kf];
+            }
+            // The incident wave is added below; remove it from the interpolated total.
+            let (inc0, _) = incident(self.omega, k, h, s.g, x, 0.0);
+            out[3][0] -= inc[0];
+            out[3][1] -= inc0 * kf;
+        } else {
+            let c = -1.0 / (2.0 * PI);
+            let image = [x, -2.0 * h - z];
+            for (j, e) in self.solver.elements.iter().enumerate() {
+                let g1 = log_gradients(e, [x, z]);
+                let g2 = log_gradients(e, image);
+                // d/dz of a function of the image point is minus its d/dz'.
+                let gs = [c * (g1[0][0] + g2[0][0]), c * (g1[0][1] - g2[0][1])];
+                let gd = [c * (g1[1][0] + g2[1][0]), c * (g1[1][1] - g2[1][1])];
+                for p in 0..4 {
+                    for a in 0..2 {
+                        out[p][a] += self.q[(j, p)] * gs[a] - self.phi[(j, p)] * gd[a];
+                    }
+                }
+            }
+        }
+        out[3][0] += inc[0];
+        out[3][1] += inc[1];
+        Ok(out)
     }
+}
+
+/// Gradients with respect to the field point p of the element integrals of ln r and
+/// d(ln r)/dn_Q: [[d/dx, d/dz] of int ln r, [d/dx, d/dz] of int dln r/dn_Q].
+fn log_gradients(e: &Element, p: [f64; 2]) -> [[f64; 2]; 2] {
+    let t_hat = [(e.b[0] - e.a[0]) / e.len, (e.b[1] - e.a[1]) / e.len];
+    let (rx, rz) = (p[0] - e.a[0], p[1] - e.a[1]);
+    let s = rx * t_hat[0] + rz * t_hat[1];
+    let t = rx * e.normal[0] + rz * e.normal[1];
+    let l = e.len;
+    let ra2 = s * s + t * t;
+    let rb2 = (l - s) * (l - s) + t * t;
+    // int ln r: d/ds = ln(r_a / r_b), d/dt = subtended angle.
+    let theta = if t.abs() <= 1e-12 * l {
+        0.0
+    } else {
+        ((l - s) / t).atan() + (s / t).atan()
+    };
+    let dlog = [0.5 * (ra2 / rb2).ln(), theta];
+    // int dln r/dn_Q = -theta: d/ds = -(t/ra2 - t/rb2), d/dt = (l - s)/rb2 + s/ra2.
+    let ddlog = [-(t / ra2 - t / rb2), (l - s) / rb2 + s / ra2];
+    let to_xz = |g: [f64; 2]| {
+        [
+            g[0] * t_hat[0] + g[1] * e.normal[0],
+            g[0] * t_hat[1] + g[1] * e.normal[1],
+        ]
+    };
+    [to_xz(dlog), to_xz(ddlog)]
 }
 
 #[cfg(test)]

@@ -523,3 +523,57 @@ fn upright_barge_full_band_bem_and_analytical_agree_within_two_percent() {
         }
     }
 }
+
+#[test]
+fn bem_velocity_is_the_gradient_of_the_potential_and_matches_the_analytical_field() {
+    let w = tilted();
+    let solver = BemSolver::new(&w, &bem(0.5)).unwrap();
+    let sol = solver.solve(0.9).unwrap();
+    let d = 1e-3;
+    for (x, z) in [
+        (0.0, -8.0),
+        (24.0, -3.0),
+        (-30.0, -20.0),
+        (80.0, -5.0),
+        (-90.0, -1.0),
+    ] {
+        let v = sol.velocity(x, z).unwrap();
+        let (px, mx) = (
+            sol.potential(x + d, z).unwrap(),
+            sol.potential(x - d, z).unwrap(),
+        );
+        let (pz, mz) = (
+            sol.potential(x, z + d).unwrap(),
+            sol.potential(x, z - d).unwrap(),
+        );
+        for p in 0..4 {
+            let fd = [(px[p] - mx[p]) / (2.0 * d), (pz[p] - mz[p]) / (2.0 * d)];
+            let scale = v[p][0].norm().max(v[p][1].norm()).max(1e-9);
+            for a in 0..2 {
+                assert!(
+                    (v[p][a] - fd[a]).norm() < 1e-4 * scale,
+                    "({x}, {z}) problem {p} component {a}: {} vs {}",
+                    v[p][a],
+                    fd[a]
+                );
+            }
+        }
+    }
+    let an = StepSolver::new(&upright(), &steps(vec![0, 1, 0], 100)).unwrap();
+    let bs = BemSolver::new(&upright(), &bem(0.25)).unwrap();
+    let (sa, sb) = (an.solve(0.9).unwrap(), bs.solve(0.9).unwrap());
+    for (x, z) in [(70.0, -2.0), (-35.0, -10.0)] {
+        let (va, vb) = (sa.velocity(x, z).unwrap(), sb.velocity(x, z).unwrap());
+        for p in 0..4 {
+            let scale = va[p][0].norm().max(va[p][1].norm());
+            for a in 0..2 {
+                assert!(
+                    (va[p][a] - vb[p][a]).norm() < 0.02 * scale,
+                    "({x}, {z}) problem {p}: an {} bem {}",
+                    va[p][a],
+                    vb[p][a]
+                );
+            }
+        }
+    }
+}

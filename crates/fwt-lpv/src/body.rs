@@ -15,6 +15,7 @@
 //! | `nonlinear_conv` | λ∞(θ), Fb(θ) | k(t; θ) interpolated (basis-free benchmark) |
 //! | `lpv_balanced` | λ∞(θ), Fb(θ) | [A, B, C](θ) on coherent balanced bases |
 //! | `lpv_raw` | λ∞(θ), Fb(θ) | [A, B, C](θ) on the raw identified bases |
+//! | `lpv_balanced_uncorrected` | λ∞(θ), Fb(θ) | [A, B, C](θ) balanced, without basis correction |
 //!
 //! λ∞, Fb, k and [A, B, C] are interpolated linearly in θ between grid nodes ([`crate::grid`]).
 
@@ -35,16 +36,19 @@ pub enum Variant {
     NonlinearConv,
     LpvBalanced,
     LpvRaw,
+    /// Beyond Table 4.2: the balanced realisations without the basis correction.
+    LpvBalancedUncorrected,
 }
 
 impl Variant {
-    pub const ALL: [Variant; 6] = [
+    pub const ALL: [Variant; 7] = [
         Variant::LinearConv,
         Variant::LinearSs,
         Variant::PartlyNonlinearConv,
         Variant::NonlinearConv,
         Variant::LpvBalanced,
         Variant::LpvRaw,
+        Variant::LpvBalancedUncorrected,
     ];
     /// The case-file name.
     pub fn name(self) -> &'static str {
@@ -55,6 +59,7 @@ impl Variant {
             Variant::NonlinearConv => "nonlinear_conv",
             Variant::LpvBalanced => "lpv_balanced",
             Variant::LpvRaw => "lpv_raw",
+            Variant::LpvBalancedUncorrected => "lpv_balanced_uncorrected",
         }
     }
     pub fn from_name(s: &str) -> Option<Self> {
@@ -64,7 +69,7 @@ impl Variant {
         !matches!(self, Variant::LinearConv | Variant::LinearSs)
     }
     fn is_state_space(self) -> bool {
-        matches!(self, Variant::LinearSs | Variant::LpvBalanced | Variant::LpvRaw)
+        matches!(self, Variant::LinearSs | Variant::LpvBalanced | Variant::LpvRaw | Variant::LpvBalancedUncorrected)
     }
 }
 
@@ -86,6 +91,9 @@ pub struct RollModel {
     n: usize,
     buf_ss: Vec<f64>,
     buf_kernel: Vec<f64>,
+    /// Interpolation weights of the last θ evaluated (θ repeats within a step).
+    weights: Vec<(usize, f64)>,
+    weights_theta: f64,
 }
 
 impl RollModel {
@@ -101,6 +109,12 @@ impl RollModel {
         let ss: Vec<Vec<f64>> = match variant {
             Variant::LpvBalanced => models.balanced.iter().map(|m| m.flat()).collect(),
             Variant::LpvRaw => models.locals.iter().map(|l| l.raw.flat()).collect(),
+            Variant::LpvBalancedUncorrected => {
+                if models.balanced_uncorrected.len() != models.locals.len() {
+                    return Err(LpvError::InvalidInput("the model file has no uncorrected balanced models".into()));
+                }
+                models.balanced_uncorrected.iter().map(|m| m.flat()).collect()
+            }
             // The linear model needs no basis coherence: the model at θ = 0 as identified.
             Variant::LinearSs => models.locals.iter().map(|_| models.locals[reference].raw.flat()).collect(),
             _ => Vec::new(),
@@ -124,6 +138,8 @@ impl RollModel {
             n: if variant.is_state_space() { n } else { 0 },
             buf_ss: vec![0.0; n * n + 2 * n],
             buf_kernel: vec![0.0; count],
+            weights: Vec::with_capacity(2),
+            weights_theta: f64::NAN,
         })
     }
 
@@ -140,11 +156,20 @@ impl RollModel {
         self.interp.clamped_count()
     }
 
+    fn update_weights(&mut self, theta: f64) -> Result<()> {
+        if theta != self.weights_theta {
+            self.interp.weights_into(&[theta], &mut self.weights)?;
+            self.weights_theta = theta;
+        }
+        Ok(())
+    }
+
     /// (Iv + λ∞, Fb) at θ.
-    pub fn inertia_and_buoyancy(&self, theta: f64) -> Result<(f64, f64)> {
+    pub fn inertia_and_buoyancy(&mut self, theta: f64) -> Result<(f64, f64)> {
         if self.variant.pose_dependent_statics() {
             let mut v = [0.0; 3];
-            self.interp.blend(&[theta], &self.statics, &mut v)?;
+            self.update_weights(theta)?;
+            Interpolator::blend_weighted(&self.weights, &self.statics, &mut v);
             Ok((self.inertia + v[0], v[1]))
         } else {
             let s = &self.statics[self.reference];
@@ -160,7 +185,8 @@ impl RollModel {
             if self.variant == Variant::LinearSs {
                 self.buf_ss.copy_from_slice(&self.ss[self.reference]);
             } else {
-                self.interp.blend(&[theta], &self.ss, &mut self.buf_ss)?;
+                self.update_weights(theta)?;
+                Interpolator::blend_weighted(&self.weights, &self.ss, &mut self.buf_ss);
             }
             let (a, rest) = self.buf_ss.split_at(n * n);
             let (b, c) = rest.split_at(n);
@@ -172,7 +198,8 @@ impl RollModel {
             Ok(fr)
         } else {
             let kernel: &[f64] = if self.variant == Variant::NonlinearConv {
-                self.interp.blend(&[theta], &self.kernels, &mut self.buf_kernel)?;
+                self.update_weights(theta)?;
+                Interpolator::blend_weighted(&self.weights, &self.kernels, &mut self.buf_kernel);
                 &self.buf_kernel
             } else {
                 &self.kernels[0]
@@ -197,45 +224,80 @@ pub struct Trajectory {
     pub pitch: Vec<f64>,
 }
 
-/// Integrates the variant from rest at `theta0` (rad) for `duration` s with Heun's method
-/// (second order) at the model's step, under the external moment `moment(t)` (N m/m).
-pub fn simulate(model: &mut RollModel, theta0: f64, duration: f64, moment: &dyn Fn(f64) -> f64) -> Result<Trajectory> {
-    let dt = model.dt;
-    let steps = (duration / dt).round() as usize;
-    let n = model.n_states();
-    let mut history: VecDeque<f64> = VecDeque::with_capacity(model.memory_len() + 1);
-    let (mut th, mut om) = (theta0, 0.0);
-    let mut x = vec![0.0; n];
-    let (mut xd0, mut xd1, mut xp) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let mut out = Trajectory { time: vec![0.0], pitch: vec![th] };
-    let accel = |m: &mut RollModel, t: f64, th: f64, om: f64, x: &[f64], h: &VecDeque<f64>, xd: &mut [f64]| -> Result<f64> {
-        let fr = m.radiation(th, om, x, h, xd)?;
-        let (mass, fb) = m.inertia_and_buoyancy(th)?;
-        Ok((fb - fr + moment(t)) / mass)
-    };
-    for k in 0..steps {
-        let t = k as f64 * dt;
-        let a0 = accel(model, t, th, om, &x, &history, &mut xd0)?;
+/// A running fixed-step simulation (Heun's method, second order, at the model's step) that can
+/// be continued with a different external moment, as the frequency sweep needs.
+pub struct Simulator {
+    pub model: RollModel,
+    /// Time (s), θ (rad), θ̇ (rad/s).
+    pub t: f64,
+    pub theta: f64,
+    pub theta_dot: f64,
+    x: Vec<f64>,
+    history: VecDeque<f64>,
+    buf: [Vec<f64>; 3],
+}
+
+impl Simulator {
+    /// At rest at `theta0` (rad), t = 0.
+    pub fn new(model: RollModel, theta0: f64) -> Self {
+        let n = model.n_states();
+        Self {
+            history: VecDeque::with_capacity(model.memory_len() + 1),
+            model,
+            t: 0.0,
+            theta: theta0,
+            theta_dot: 0.0,
+            x: vec![0.0; n],
+            buf: [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+        }
+    }
+
+    fn accel(&mut self, t: f64, th: f64, om: f64, which: usize, moment: &dyn Fn(f64) -> f64) -> Result<f64> {
+        let mut xd = std::mem::take(&mut self.buf[which]);
+        let x = if which == 0 { &self.x } else { &self.buf[2] };
+        let fr = self.model.radiation(th, om, x, &self.history, &mut xd);
+        self.buf[which] = xd;
+        let (mass, fb) = self.model.inertia_and_buoyancy(th)?;
+        Ok((fb - fr? + moment(t)) / mass)
+    }
+
+    /// One step of `model.dt` under the moment `moment(t)` (N m/m).
+    pub fn step(&mut self, moment: &dyn Fn(f64) -> f64) -> Result<()> {
+        let dt = self.model.dt;
+        let (t, th, om) = (self.t, self.theta, self.theta_dot);
+        let a0 = self.accel(t, th, om, 0, moment)?;
         let (thp, omp) = (th + dt * om, om + dt * a0);
-        for i in 0..n {
-            xp[i] = x[i] + dt * xd0[i];
+        for i in 0..self.x.len() {
+            self.buf[2][i] = self.x[i] + dt * self.buf[0][i];
         }
-        let a1 = accel(model, t + dt, thp, omp, &xp, &history, &mut xd1)?;
-        th += 0.5 * dt * (om + omp);
-        let om_new = om + 0.5 * dt * (a0 + a1);
-        for i in 0..n {
-            x[i] += 0.5 * dt * (xd0[i] + xd1[i]);
+        let a1 = self.accel(t + dt, thp, omp, 1, moment)?;
+        self.theta = th + 0.5 * dt * (om + omp);
+        self.theta_dot = om + 0.5 * dt * (a0 + a1);
+        for i in 0..self.x.len() {
+            self.x[i] += 0.5 * dt * (self.buf[0][i] + self.buf[1][i]);
         }
-        if model.memory_len() > 0 {
-            history.push_front(om);
-            history.truncate(model.memory_len());
+        if self.model.memory_len() > 0 {
+            self.history.push_front(om);
+            self.history.truncate(self.model.memory_len());
         }
-        om = om_new;
-        if !th.is_finite() {
-            return Err(LpvError::Numerical(format!("{} diverged at t = {:.2} s", model.variant.name(), t)));
+        self.t = t + dt;
+        if !self.theta.is_finite() {
+            return Err(LpvError::Numerical(format!("{} diverged at t = {:.2} s", self.model.variant.name(), t)));
         }
-        out.time.push(t + dt);
-        out.pitch.push(th);
+        Ok(())
+    }
+}
+
+/// Integrates the variant from rest at `theta0` (rad) for `duration` s under the external
+/// moment `moment(t)` (N m/m); see [`Simulator`].
+pub fn simulate(model: RollModel, theta0: f64, duration: f64, moment: &dyn Fn(f64) -> f64) -> Result<Trajectory> {
+    let steps = (duration / model.dt).round() as usize;
+    let mut sim = Simulator::new(model, theta0);
+    let mut out = Trajectory { time: vec![0.0], pitch: vec![theta0] };
+    for _ in 0..steps {
+        sim.step(moment)?;
+        out.time.push(sim.t);
+        out.pitch.push(sim.theta);
     }
     Ok(out)
 }

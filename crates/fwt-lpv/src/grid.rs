@@ -162,15 +162,24 @@ impl Interpolator {
 
     /// The (flat node, weight) pairs of `point` (at most 2^dims, weights summing to 1).
     pub fn weights(&self, point: &[f64]) -> Result<Vec<(usize, f64)>> {
+        let mut out = Vec::with_capacity(1 << self.grid.dims());
+        self.weights_into(point, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`Interpolator::weights`] into a reused buffer (no allocation once it has grown);
+    /// grids of up to 8 dimensions.
+    pub fn weights_into(&self, point: &[f64], out: &mut Vec<(usize, f64)>) -> Result<()> {
+        const MAX_DIMS: usize = 8;
         let g = &self.grid;
-        if point.len() != g.dims() {
+        if point.len() != g.dims() || g.dims() > MAX_DIMS {
             return Err(LpvError::Dimension(format!(
-                "{} scheduling parameters for a {}-D grid",
+                "{} scheduling parameters for a {}-D grid (at most {MAX_DIMS})",
                 point.len(),
                 g.dims()
             )));
         }
-        let mut cells = Vec::with_capacity(g.dims());
+        let mut cells = [(0usize, 0.0f64); MAX_DIMS];
         let mut clamped = false;
         for (k, (a, &p)) in g.axes.iter().zip(point).enumerate() {
             let (lo, hi) = (a[0], a[a.len() - 1]);
@@ -204,31 +213,36 @@ impl Interpolator {
                 n if n >= a.len() => a.len() - 2,
                 n => n - 1,
             };
-            let s = (p - a[i]) / (a[i + 1] - a[i]);
-            cells.push((i, s));
+            cells[k] = (i, (p - a[i]) / (a[i + 1] - a[i]));
         }
         if clamped {
             self.clamped.fetch_add(1, Ordering::Relaxed);
         }
-        let corners = 1usize << g.dims();
-        let mut out = Vec::with_capacity(corners);
-        let mut idx = vec![0; g.dims()];
-        for corner in 0..corners {
-            let mut w = 1.0;
-            for (k, &(i, s)) in cells.iter().enumerate() {
-                if corner >> k & 1 == 1 {
-                    idx[k] = i + 1;
-                    w *= s;
-                } else {
-                    idx[k] = i;
-                    w *= 1.0 - s;
-                }
+        out.clear();
+        let dims = g.dims();
+        for corner in 0..1usize << dims {
+            let (mut w, mut flat, mut stride) = (1.0, 0usize, 1usize);
+            for (k, &(i, s)) in cells[..dims].iter().enumerate() {
+                let (idx, wk) = if corner >> k & 1 == 1 { (i + 1, s) } else { (i, 1.0 - s) };
+                w *= wk;
+                flat += idx * stride;
+                stride *= g.axes[k].len();
             }
             if w != 0.0 {
-                out.push((g.flat_index(&idx), w));
+                out.push((flat, w));
             }
         }
-        Ok(out)
+        Ok(())
+    }
+
+    /// Blends node vectors with given weights into `out`.
+    pub fn blend_weighted(weights: &[(usize, f64)], values: &[Vec<f64>], out: &mut [f64]) {
+        out.fill(0.0);
+        for &(node, w) in weights {
+            for (o, v) in out.iter_mut().zip(&values[node]) {
+                *o += w * v;
+            }
+        }
     }
 
     /// Blends node vectors `values[node]` (all the same length) into `out`.

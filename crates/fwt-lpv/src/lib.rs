@@ -1,4 +1,5 @@
 //! placeholder, rewritten below
+pub mod analysis;
 pub mod balance;
 pub mod body;
 pub mod case;

@@ -33,6 +33,9 @@ pub struct GridModels {
     pub locals: Vec<LocalModel>,
     /// Balanced realisations after the basis correction, aligned with the model at pitch 0.
     pub balanced: Vec<MatrixTriple>,
+    /// The balanced realisations before the correction (signs and order as the SVD left them).
+    #[serde(default)]
+    pub balanced_uncorrected: Vec<MatrixTriple>,
     pub corrections: Vec<CorrectionRecord>,
     /// Smallest best-MAC of the coherent models against the reference pose (Eq. 4.45).
     pub mac: Vec<f64>,
@@ -77,6 +80,7 @@ impl GridModels {
             pitches: pitches.to_vec(),
             locals,
             balanced: coherent.iter().map(MatrixTriple::from_model).collect(),
+            balanced_uncorrected: balanced.iter().map(MatrixTriple::from_model).collect(),
             corrections,
             mac,
             build_seconds: start.elapsed().as_secs_f64(),
@@ -106,6 +110,9 @@ impl GridModels {
         out.mac = pick(&self.mac);
         out.locals = keep.iter().map(|&i| self.locals[i].clone()).collect();
         out.balanced = keep.iter().map(|&i| self.balanced[i].clone()).collect();
+        if !self.balanced_uncorrected.is_empty() {
+            out.balanced_uncorrected = keep.iter().map(|&i| self.balanced_uncorrected[i].clone()).collect();
+        }
         out.corrections.retain(|c| c.pitch >= lo && c.pitch <= hi);
         Ok(out)
     }

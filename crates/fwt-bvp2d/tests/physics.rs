@@ -577,3 +577,54 @@ fn bem_velocity_is_the_gradient_of_the_potential_and_matches_the_analytical_fiel
         }
     }
 }
+
+#[test]
+fn van_daalen_cylinder_is_solved_at_every_pitch_of_the_lpv_grid() {
+    // 4 m x 2 m with 0.25 m corners, centre on the still-water line, h = 10 m (thesis 4.3):
+    // the rounded corners cross the waterline at large pitch.
+    let section = Section::rounded_rectangle(4.0, 2.0, 0.25, -1.0, 6, [0.0, 0.0]).unwrap();
+    let full = {
+        let v = section.vertices();
+        let n = v.len();
+        0.5 * (0..n)
+            .map(|i| v[(i + 1) % n][0] * v[i][1] - v[i][0] * v[(i + 1) % n][1])
+            .sum::<f64>()
+    };
+    let settings = BemSettings {
+        body_element: 0.2,
+        corner_element: 0.02,
+        free_surface_element: 0.2,
+        far_field_element: 1.0,
+        truncation_distance: 4.0,
+        ..bem(0.2)
+    };
+    for k in -6..=6 {
+        let pitch = 5.0 * k as f64;
+        let w = section
+            .wetted(&Pose::from_degrees(0.0, 0.0, pitch), 10.0)
+            .unwrap();
+        // A line through the centre halves the centrally symmetric section at any pitch.
+        let area = w.hydrostatics(1000.0, 9.81).area;
+        assert!(
+            (area - 0.5 * full).abs() < 1e-9 * full,
+            "pitch {pitch}: area {area} of {full}"
+        );
+        let c = BemSolver::new(&w, &settings)
+            .unwrap()
+            .solve(3.0)
+            .unwrap()
+            .coefficients()
+            .clone();
+        assert!(
+            c.added_mass[2][2] > 0.0 && c.damping[2][2] > 0.0,
+            "pitch {pitch}"
+        );
+        let e = c.damping_from_far_field(RHO);
+        assert!(
+            (e[2][2] - c.damping[2][2]).abs() < 0.02 * c.damping[2][2],
+            "pitch {pitch}: {} vs {}",
+            e[2][2],
+            c.damping[2][2]
+        );
+    }
+}

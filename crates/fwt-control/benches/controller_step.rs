@@ -1,4 +1,4 @@
-//! Cost of one native ROSCO call (NREL 5-MW `DISCON.IN` of the shipped replay case).
+//! Cost of one native ROSCO call (NREL 5-MW `DISCON.IN` of the reference deck in ../shared).
 use fwt_control::{Controller, ControllerInputs, Rosco};
 use std::path::PathBuf;
 
@@ -7,7 +7,8 @@ fn main() {
 }
 
 fn discon_in() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../cases/nrel5mw/control_replay_DISCON.IN")
+    fwt_core::testdata::reference_file("openfast/deck/DISCON.IN")
+        .expect("the benchmark reads DISCON.IN from the reference deck in ../shared")
 }
 
 #[divan::bench]

@@ -158,7 +158,10 @@ fn main() -> Res<()> {
         eprintln!("no font found: labels will be missing");
     }
     let cases = root.join("cases/nrel5mw");
-    let discon = cases.join("control_replay_DISCON_FlOn.IN");
+    let deck = fwt_core::testdata::reference_dir()
+        .ok_or("the figures need the reference deck in ../shared")?
+        .join("openfast/deck");
+    let discon = deck.join("DISCON_FlOn.IN");
     let tmp = std::env::temp_dir().join("fwt_control_figures");
     std::fs::create_dir_all(&tmp)?;
 
@@ -244,7 +247,7 @@ fn main() -> Res<()> {
     println!("wrote {}", png.display());
 
     // --- closed loop from 6 rpm at 14 m/s
-    let discon_off = cases.join("control_replay_DISCON.IN");
+    let discon_off = deck.join("DISCON.IN");
     let (p, _) = RoscoParameters::read(&discon_off)?;
     let perf = RotorPerformance::read(
         &p.performance_file(&discon_off),

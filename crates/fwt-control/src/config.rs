@@ -121,8 +121,12 @@ mod tests {
 
     #[test]
     fn native_config_builds_and_misplaced_or_unknown_keys_are_refused() {
-        let base = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../cases/nrel5mw");
-        let c: ControllerConfig = toml::from_str("controller = \"native\"\nparameters = \"control_replay_DISCON.IN\"\nfloating_feedback_signal = \"platform_pitch_rate\"\n").unwrap();
+        // The ROSCO parameter files are third-party deck files, read from ../shared.
+        let Some(discon) = fwt_core::testdata::reference_file("openfast/deck/DISCON.IN") else {
+            return;
+        };
+        let base = discon.parent().unwrap().to_path_buf();
+        let c: ControllerConfig = toml::from_str("controller = \"native\"\nparameters = \"DISCON.IN\"\nfloating_feedback_signal = \"platform_pitch_rate\"\n").unwrap();
         let built = c.build(&base, 0.0125, Path::new("/tmp/x")).unwrap();
         assert_eq!(built.sample_period(), 0.0125);
         assert!(built.describe().contains("native"));

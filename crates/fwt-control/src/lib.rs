@@ -55,7 +55,8 @@
 //! ## Example
 //! ```
 //! use fwt_control::{Controller, ControllerInputs, Rosco};
-//! let discon = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/nrel5mw/control_replay_DISCON.IN");
+//! // ROSCO's NREL 5-MW parameter file of the reference deck (third-party; read from ../shared).
+//! let Some(discon) = fwt_core::testdata::reference_file("openfast/deck/DISCON.IN") else { return };
 //! let mut rosco = Rosco::from_file(&discon, 0.0125).unwrap();
 //! let u = ControllerInputs { generator_speed: 122.9, rotor_speed: 1.267, hub_wind_speed: 14.0, ..Default::default() };
 //! let cmd = rosco.step(&u).unwrap(); // the first call initialises

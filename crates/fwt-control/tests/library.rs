@@ -37,6 +37,9 @@ fn load(lib: &Path, discon_in: &Path, out: &Path, dt: f64) -> Result<DisconLibra
 
 #[test]
 fn native_and_library_agree_over_the_region_sweep() {
+    if !discon_available() {
+        return;
+    }
     let Some(lib) = library() else { return };
     let seq = read_sequence(&cases().join("control_replay_sequence.csv")).unwrap();
     let dt = seq[1].time - seq[0].time;
@@ -87,6 +90,9 @@ fn native_and_library_agree_over_the_region_sweep() {
 
 #[test]
 fn native_and_library_agree_with_k_omega_squared_torque_control() {
+    if !discon_available() {
+        return;
+    }
     // VS_ControlMode 1: K omega^2 in region 2, PI torque loops in regions 1.5 and 2.5, the ROSCO
     // state machine; with constant power and with constant torque above rated
     let Some(lib) = library() else { return };
@@ -127,6 +133,9 @@ fn native_and_library_agree_with_k_omega_squared_torque_control() {
 
 #[test]
 fn library_closed_loop_regulates_from_6_to_12_1_rpm_at_14_mps() {
+    if !discon_available() {
+        return;
+    }
     let Some(lib) = library() else { return };
     let out = scratch("closed_loop");
     let path = discon(false);
@@ -148,6 +157,9 @@ fn library_closed_loop_regulates_from_6_to_12_1_rpm_at_14_mps() {
 
 #[test]
 fn missing_library_symbol_and_controller_failure_are_reported() {
+    if !discon_available() {
+        return;
+    }
     let out = scratch("errors");
     let e = load(
         Path::new("/nonexistent/libdiscon.so"),
@@ -184,8 +196,8 @@ fn missing_library_symbol_and_controller_failure_are_reported() {
                 "7   ! LoggingLevel - invalid".to_string()
             } else {
                 l.replace(
-                    "\"control_replay_Cp",
-                    &format!("\"{}/control_replay_Cp", cases().display()),
+                    "\"Cp_Ct_Cq",
+                    &format!("\"{}/Cp_Ct_Cq", discon(false).parent().unwrap().display()),
                 )
             }
         })
@@ -212,6 +224,9 @@ fn missing_library_symbol_and_controller_failure_are_reported() {
 
 #[test]
 fn two_library_instances_keep_separate_state() {
+    if !discon_available() {
+        return;
+    }
     let Some(lib) = library() else { return };
     let out = scratch("two");
     let mut a = load(&lib, &discon(false), &out.join("a"), 0.0125).unwrap();

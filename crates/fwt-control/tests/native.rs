@@ -14,6 +14,9 @@ const DT: f64 = 0.0125;
 
 #[test]
 fn reference_discon_files_are_read_with_their_values() {
+    if !discon_available() {
+        return;
+    }
     let Some(path) = fwt_core::testdata::reference_file("openfast/deck/DISCON.IN") else {
         return;
     };
@@ -50,6 +53,9 @@ fn reference_discon_files_are_read_with_their_values() {
 
 #[test]
 fn malformed_and_unsupported_parameters_name_file_and_line() {
+    if !discon_available() {
+        return;
+    }
     let text = std::fs::read_to_string(discon(false)).unwrap();
     let dir = std::env::temp_dir().join(format!("fwt_control_params_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -119,6 +125,9 @@ fn malformed_and_unsupported_parameters_name_file_and_line() {
 
 #[test]
 fn closed_loop_regulates_from_6_to_12_1_rpm_at_14_mps_and_holds_rated_power() {
+    if !discon_available() {
+        return;
+    }
     let path = discon(false);
     let (plant, p) = plant(&path);
     let mut c = Rosco::from_file(&path, DT).unwrap();
@@ -157,6 +166,9 @@ fn closed_loop_regulates_from_6_to_12_1_rpm_at_14_mps_and_holds_rated_power() {
 
 #[test]
 fn torque_regions_follow_the_rosco_documentation() {
+    if !discon_available() {
+        return;
+    }
     let path = discon(false);
     let (plant, p) = plant(&path);
     let omega_rated = p.PC_RefSpd / p.WE_GearboxRatio;
@@ -221,6 +233,9 @@ fn torque_regions_follow_the_rosco_documentation() {
 
 #[test]
 fn setpoint_smoother_separates_the_torque_and_pitch_references() {
+    if !discon_available() {
+        return;
+    }
     let path = discon(false);
     let (plant, p) = plant(&path);
     // below rated: negative shift, the pitch reference is raised, the torque reference is not
@@ -256,6 +271,9 @@ fn setpoint_smoother_separates_the_torque_and_pitch_references() {
 
 #[test]
 fn pitch_integrator_does_not_wind_up_below_rated() {
+    if !discon_available() {
+        return;
+    }
     let path = discon(false);
     let (plant, p) = plant(&path);
     let mut c = Rosco::from_file(&path, DT).unwrap();
@@ -374,6 +392,9 @@ fn solve4(mut m: [[f64; 4]; 4], mut b: [f64; 4]) -> [f64; 4] {
 
 #[test]
 fn floating_feedback_is_minus_kp_times_the_filtered_rotation_rate() {
+    if !discon_available() {
+        return;
+    }
     let omega = 0.549; // the barge pitch frequency, where DISCON_FlOn.IN puts its filter
     let amp = 0.01;
     let lp = SecondOrderSection::low_pass_2(0.549, 1.0, DT);
@@ -405,6 +426,9 @@ fn floating_feedback_is_minus_kp_times_the_filtered_rotation_rate() {
 
 #[test]
 fn non_finite_measurement_is_refused() {
+    if !discon_available() {
+        return;
+    }
     let mut c = Rosco::from_file(&discon(false), DT).unwrap();
     let u = ControllerInputs {
         generator_speed: f64::NAN,
@@ -415,6 +439,9 @@ fn non_finite_measurement_is_refused() {
 
 #[test]
 fn k_omega_squared_mode_has_regions_1_5_2_2_5_and_3() {
+    if !discon_available() {
+        return;
+    }
     let dir = std::env::temp_dir().join(format!("fwt_control_komega_{}", std::process::id()));
     let path = modified_discon(false, &dir, &[("VS_ControlMode", "1")]);
     let (plant, p) = plant(&path);

@@ -62,6 +62,9 @@ fn native_subsystem() -> ControllerSubsystem {
 
 #[test]
 fn outputs_are_held_between_samples_and_do_not_feed_through() {
+    if !discon_available() {
+        return;
+    }
     let mut s = native_subsystem();
     assert_eq!(s.sample_period(), Some(DT));
     assert_eq!(s.input_ports().len(), 7);
@@ -145,6 +148,9 @@ fn closed_loop_through_ports(mut s: ControllerSubsystem, wind: f64, duration: f6
 
 #[test]
 fn native_and_library_plug_in_the_same_way() {
+    if !discon_available() {
+        return;
+    }
     let (rpm, power) = closed_loop_through_ports(native_subsystem(), 14.0, 200.0);
     println!("native through ports: {rpm:.3} rpm, {:.1} kW", power / 1e3);
     assert!((rpm - 12.1).abs() < 0.05 && (power - 5e6).abs() < 0.005 * 5e6);

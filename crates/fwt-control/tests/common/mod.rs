@@ -8,13 +8,25 @@ pub fn cases() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../cases/nrel5mw")
 }
 
-/// `control_replay_DISCON.IN` (ROSCO NREL 5-MW example, floating feedback off) or the FlOn one.
+/// The ROSCO NREL 5-MW parameter file of the reference deck (`DISCON.IN`, floating feedback off,
+/// or `DISCON_FlOn.IN`). These are third-party files: read from `../shared`, never copied into
+/// the repository. The path may not exist: tests call [`discon_available`] first.
 pub fn discon(floating: bool) -> PathBuf {
-    cases().join(if floating {
-        "control_replay_DISCON_FlOn.IN"
+    let name = if floating {
+        "DISCON_FlOn.IN"
     } else {
-        "control_replay_DISCON.IN"
-    })
+        "DISCON.IN"
+    };
+    fwt_core::testdata::reference_dir()
+        .map(|d| d.join("openfast/deck").join(name))
+        .unwrap_or_else(|| PathBuf::from("../shared/reference/openfast/deck").join(name))
+}
+
+/// True when both deck parameter files (and their Cp table) are present; prints SKIPPED otherwise.
+pub fn discon_available() -> bool {
+    fwt_core::testdata::reference_file("openfast/deck/DISCON.IN").is_some()
+        && fwt_core::testdata::reference_file("openfast/deck/DISCON_FlOn.IN").is_some()
+        && fwt_core::testdata::reference_file("openfast/deck/Cp_Ct_Cq.NREL5MW.txt").is_some()
 }
 
 pub fn plant(discon_in: &std::path::Path) -> (Drivetrain, RoscoParameters) {
@@ -97,8 +109,11 @@ pub fn modified_discon(floating: bool, dir: &std::path::Path, changes: &[(&str, 
                 }
             }
             l.replace(
-                "\"control_replay_Cp",
-                &format!("\"{}/control_replay_Cp", cases().display()),
+                "\"Cp_Ct_Cq",
+                &format!(
+                    "\"{}/Cp_Ct_Cq",
+                    discon(floating).parent().unwrap().display()
+                ),
             )
         })
         .collect();

@@ -565,6 +565,16 @@ pub struct BemSolution<'a> {
 }
 
 impl BemSolution<'_> {
+    /// Whether (x, z) is in the fluid: between the sea bed and z = 0, not inside the body and
+    /// not on the waterline segment of the body.
+    fn in_fluid(&self, x: f64, z: f64) -> bool {
+        let surface = &self.solver.surface;
+        let h = surface.depth();
+        let [xd, xa] = surface.waterline();
+        let on_waterline = z > -1e-9 * h && x > xd && x < xa;
+        (-h..=0.0).contains(&z) && !surface.contains(x, z) && !on_waterline
+    }
+
     /// Coefficients (Eq. 3.57, 3.58).
     pub fn coefficients(&self) -> &HydroCoefficients {
         &self.coefficients
@@ -587,7 +597,7 @@ impl BemSolution<'_> {
     pub fn potential(&self, x: f64, z: f64) -> Result<[C64; 4]> {
         let s = &self.solver.settings;
         let h = self.solver.surface.depth();
-        if !(z <= 0.0 && z >= -h) || self.solver.surface.contains(x, z) {
+        if !self.in_fluid(x, z) {
             return Err(Bvp2dError::PointNotInFluid { x, z });
         }
         let k = self.modes.beta[0].im;
@@ -657,7 +667,7 @@ impl BemSolution<'_> {
     pub fn velocity(&self, x: f64, z: f64) -> Result<[[C64; 2]; 4]> {
         let s = &self.solver.settings;
         let h = self.solver.surface.depth();
-        if !(-h..=0.0).contains(&z) || self.solver.surface.contains(x, z) {
+        if !self.in_fluid(x, z) {
             return Err(Bvp2dError::PointNotInFluid { x, z });
         }
         let k = self.modes.beta[0].im;

@@ -628,3 +628,23 @@ fn van_daalen_cylinder_is_solved_at_every_pitch_of_the_lpv_grid() {
         );
     }
 }
+
+#[test]
+fn field_points_outside_the_fluid_are_rejected_by_both_methods() {
+    use fwt_bvp2d::error::Bvp2dError;
+    let w = upright();
+    let b = BemSolver::new(&w, &bem(1.0)).unwrap();
+    let a = StepSolver::new(&w, &steps(vec![0, 1, 0], 10)).unwrap();
+    let (sb, sa) = (b.solve(1.0).unwrap(), a.solve(1.0).unwrap());
+    for (x, z) in [(0.0, -2.0), (5.0, 0.0), (0.0, -151.0), (30.0, 0.5)] {
+        assert!(
+            matches!(sb.potential(x, z), Err(Bvp2dError::PointNotInFluid { .. })),
+            "bem ({x}, {z})"
+        );
+        assert!(
+            matches!(sa.potential(x, z), Err(Bvp2dError::PointNotInFluid { .. })),
+            "analytical ({x}, {z})"
+        );
+        assert!(sb.velocity(x, z).is_err() && sa.velocity(x, z).is_err());
+    }
+}

@@ -467,6 +467,27 @@ mod tests {
     }
 
     #[test]
+    fn polygon_file_is_read_and_bad_lines_are_located() {
+        let dir = std::env::temp_dir().join(format!("fwt_bvp2d_poly_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let good = dir.join("box.txt");
+        std::fs::write(&good, "# x z\n-1 -1\n1 -1\n\n1 1  # top right\n-1, 1\n").unwrap();
+        let s = Section::from_file(&good, [0.0, 0.0]).unwrap();
+        let h = s
+            .wetted(&Pose::default(), 10.0)
+            .unwrap()
+            .hydrostatics(1000.0, 9.81);
+        assert!((h.area - 2.0).abs() < 1e-12);
+        let bad = dir.join("bad.txt");
+        std::fs::write(&bad, "-1 -1\n1 -1\n1 one\n").unwrap();
+        match Section::from_file(&bad, [0.0, 0.0]) {
+            Err(Bvp2dError::PolygonFile { line, .. }) => assert_eq!(line, 3),
+            other => panic!("expected a located error, got {other:?}"),
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
     fn bad_poses_give_named_errors() {
         let b = barge();
         assert!(matches!(

@@ -9,7 +9,8 @@ fn main() {
 }
 
 fn models() -> GridModels {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/van_daalen/models.json");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/van_daalen/models.json");
     GridModels::load(&path).expect("cases/van_daalen/models.json")
 }
 

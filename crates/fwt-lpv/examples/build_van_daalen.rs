@@ -16,15 +16,38 @@ fn main() {
     let spec = CylinderSpec::default();
     let settings = LocalSettings::van_daalen(spec.rho, spec.g);
     let count = (2.0 * range / step).round() as usize + 1;
-    let pitches: Vec<f64> = (0..count).map(|i| (-range + step * i as f64).to_radians()).collect();
+    let pitches: Vec<f64> = (0..count)
+        .map(|i| (-range + step * i as f64).to_radians())
+        .collect();
     let models = GridModels::build(&spec, &settings, &pitches).expect("build");
-    println!("{} poses, {} frequencies each: built in {:.1} s (BEM + identification + balancing + correction + MAC)", count, settings.omegas.len(), models.build_seconds);
+    println!(
+        "{} poses, {} frequencies each: built in {:.1} s (BEM + identification + balancing + correction + MAC)",
+        count,
+        settings.omegas.len(),
+        models.build_seconds
+    );
     println!("pitch_deg  lambda_inf  Fb  fit_error  MAC  ambiguous  perm");
     for (i, l) in models.locals.iter().enumerate() {
-        let c = models.corrections.iter().find(|c| c.pitch == l.pitch).unwrap();
-        println!("{:6.1} {:8.1} {:9.1} {:.4} {:.3} {} {:?}{:?}", l.pitch.to_degrees(), l.lambda_inf, l.buoyancy_moment, l.fit_error, models.mac[i], c.ambiguous, c.column, c.sign);
+        let c = models
+            .corrections
+            .iter()
+            .find(|c| c.pitch == l.pitch)
+            .unwrap();
+        println!(
+            "{:6.1} {:8.1} {:9.1} {:.4} {:.3} {} {:?}{:?}",
+            l.pitch.to_degrees(),
+            l.lambda_inf,
+            l.buoyancy_moment,
+            l.fit_error,
+            models.mac[i],
+            c.ambiguous,
+            c.column,
+            c.sign
+        );
     }
-    let kept = models.restricted(-keep.to_radians() - 1e-9, keep.to_radians() + 1e-9).expect("restrict");
+    let kept = models
+        .restricted(-keep.to_radians() - 1e-9, keep.to_radians() + 1e-9)
+        .expect("restrict");
     kept.save(std::path::Path::new(&out)).expect("save");
     println!("wrote {} nodes to {out}", kept.pitches.len());
 }

@@ -22,7 +22,13 @@ fn model(m: &GridModels, v: Variant) -> RollModel {
 
 /// Lines in pixel space; x and y ranges map to the plot area, with light grid lines every
 /// `ticks` units.
-fn plot(path: &str, series: &[(Vec<(f64, f64)>, RGBColor)], xr: (f64, f64), yr: (f64, f64), ticks: (f64, f64)) {
+fn plot(
+    path: &str,
+    series: &[(Vec<(f64, f64)>, RGBColor)],
+    xr: (f64, f64),
+    yr: (f64, f64),
+    ticks: (f64, f64),
+) {
     let (w, h) = (900i32, 450i32);
     let root = BitMapBackend::new(path, (w as u32, h as u32)).into_drawing_area();
     root.fill(&WHITE).unwrap();
@@ -32,18 +38,28 @@ fn plot(path: &str, series: &[(Vec<(f64, f64)>, RGBColor)], xr: (f64, f64), yr: 
     let grey = RGBColor(225, 225, 225);
     let mut x = (xr.0 / ticks.0).ceil() * ticks.0;
     while x <= xr.1 {
-        root.draw(&PathElement::new(vec![(px(x), m), (px(x), h - m)], grey)).unwrap();
+        root.draw(&PathElement::new(vec![(px(x), m), (px(x), h - m)], grey))
+            .unwrap();
         x += ticks.0;
     }
     let mut y = (yr.0 / ticks.1).ceil() * ticks.1;
     while y <= yr.1 {
-        let c = if y.abs() < 1e-12 { RGBColor(120, 120, 120) } else { grey };
-        root.draw(&PathElement::new(vec![(m, py(y)), (w - m, py(y))], c)).unwrap();
+        let c = if y.abs() < 1e-12 {
+            RGBColor(120, 120, 120)
+        } else {
+            grey
+        };
+        root.draw(&PathElement::new(vec![(m, py(y)), (w - m, py(y))], c))
+            .unwrap();
         y += ticks.1;
     }
-    root.draw(&Rectangle::new([(m, m), (w - m, h - m)], BLACK)).unwrap();
+    root.draw(&Rectangle::new([(m, m), (w - m, h - m)], BLACK))
+        .unwrap();
     for (pts, c) in series {
-        let p: Vec<(i32, i32)> = pts.iter().map(|&(x, y)| (px(x), py(y.clamp(yr.0, yr.1)))).collect();
+        let p: Vec<(i32, i32)> = pts
+            .iter()
+            .map(|&(x, y)| (px(x), py(y.clamp(yr.0, yr.1))))
+            .collect();
         root.draw(&PathElement::new(p, c.stroke_width(2))).unwrap();
     }
     root.present().unwrap();
@@ -51,29 +67,74 @@ fn plot(path: &str, series: &[(Vec<(f64, f64)>, RGBColor)], xr: (f64, f64), yr: 
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let path = args.get(1).cloned().unwrap_or("cases/van_daalen/models.json".into());
+    let path = args
+        .get(1)
+        .cloned()
+        .unwrap_or("cases/van_daalen/models.json".into());
     let outdir = args.get(2).cloned().unwrap_or("docs/lpv".into());
     std::fs::create_dir_all(&outdir).unwrap();
     let m = GridModels::load(std::path::Path::new(&path)).expect("models");
     let hi = m.pitches.last().unwrap().to_degrees();
-    println!("grid {:.1}..{:.1} deg, {} nodes", m.pitches[0].to_degrees(), hi, m.pitches.len());
-    let colours = [RGBColor(0, 0, 0), RGBColor(200, 0, 0), RGBColor(0, 90, 200), RGBColor(0, 150, 0), RGBColor(230, 140, 0), RGBColor(150, 0, 150)];
+    println!(
+        "grid {:.1}..{:.1} deg, {} nodes",
+        m.pitches[0].to_degrees(),
+        hi,
+        m.pitches.len()
+    );
+    let colours = [
+        RGBColor(0, 0, 0),
+        RGBColor(200, 0, 0),
+        RGBColor(0, 90, 200),
+        RGBColor(0, 150, 0),
+        RGBColor(230, 140, 0),
+        RGBColor(150, 0, 150),
+    ];
 
     // 1. Free oscillations, normalised by the initial angle.
-    println!("\n## free oscillation (60 s, dt {DT} s): period (s), log decrement, clamped evaluations");
+    println!(
+        "\n## free oscillation (60 s, dt {DT} s): period (s), log decrement, clamped evaluations"
+    );
     let mut series = Vec::new();
-    for v in [Variant::LinearConv, Variant::NonlinearConv, Variant::LpvBalanced] {
+    for v in [
+        Variant::LinearConv,
+        Variant::NonlinearConv,
+        Variant::LpvBalanced,
+    ] {
         for (j, a0) in [0.15, 0.25, 0.35].into_iter().enumerate() {
             let tr = simulate(model(&m, v), a0, 60.0, &|_| 0.0).unwrap();
             let fd = free_decay(&tr.time, &tr.pitch, 8).unwrap();
-            println!("| {} | {a0} | {:.4} | {:.4} |", v.name(), fd.period, fd.log_decrement);
+            println!(
+                "| {} | {a0} | {:.4} | {:.4} |",
+                v.name(),
+                fd.period,
+                fd.log_decrement
+            );
             if v != Variant::LinearConv {
-                let c = if v == Variant::NonlinearConv { colours[j] } else { colours[3 + j] };
-                series.push((tr.time.iter().zip(&tr.pitch).step_by(5).map(|(&t, &p)| (t, p / a0)).take(1200 / 5 * 2).collect::<Vec<_>>(), c));
+                let c = if v == Variant::NonlinearConv {
+                    colours[j]
+                } else {
+                    colours[3 + j]
+                };
+                series.push((
+                    tr.time
+                        .iter()
+                        .zip(&tr.pitch)
+                        .step_by(5)
+                        .map(|(&t, &p)| (t, p / a0))
+                        .take(1200 / 5 * 2)
+                        .collect::<Vec<_>>(),
+                    c,
+                ));
             }
         }
     }
-    plot(&format!("{outdir}/free_oscillation.png"), &series, (0.0, 24.0), (-1.05, 1.05), (2.0, 0.25));
+    plot(
+        &format!("{outdir}/free_oscillation.png"),
+        &series,
+        (0.0, 24.0),
+        (-1.05, 1.05),
+        (2.0, 0.25),
+    );
 
     // 2. From 20 deg: every variant against the nonlinear convolution; cost of each run.
     println!("\n## from 20 deg, 60 s: NRMSE against nonlinear_conv, wall time of the run (s)");
@@ -83,56 +144,160 @@ fn main() {
         let mm = model(&m, v);
         let t = Instant::now();
         let tr = simulate(mm, theta0, 60.0, &|_| 0.0).unwrap();
-        let clamped = tr.pitch.iter().filter(|p| p.abs() > m.pitches.last().unwrap() + 1e-12).count();
+        let clamped = tr
+            .pitch
+            .iter()
+            .filter(|p| p.abs() > m.pitches.last().unwrap() + 1e-12)
+            .count();
         if clamped > 0 {
-            println!("{}: {clamped} of {} samples beyond the grid (clamped)", v.name(), tr.pitch.len());
+            println!(
+                "{}: {clamped} of {} samples beyond the grid (clamped)",
+                v.name(),
+                tr.pitch.len()
+            );
         }
         runs.push((v, tr, t.elapsed().as_secs_f64()));
     }
-    let reference = runs.iter().find(|r| r.0 == Variant::NonlinearConv).unwrap().clone();
+    let reference = runs
+        .iter()
+        .find(|r| r.0 == Variant::NonlinearConv)
+        .unwrap()
+        .clone();
     let mut series = Vec::new();
     for (k, (v, tr, secs)) in runs.iter().enumerate() {
         let e = nrmse(&tr.pitch, &reference.1.pitch);
-        println!("| {} | {:.4} | {:.4} | {:.1}x |", v.name(), e, secs, reference.2 / secs);
-        if matches!(v, Variant::NonlinearConv | Variant::LpvBalanced | Variant::LpvBalancedUncorrected | Variant::LinearSs) {
-            series.push((tr.time.iter().zip(&tr.pitch).step_by(5).map(|(&t, &p)| (t, p.to_degrees())).collect::<Vec<_>>(), colours[k % 6]));
+        println!(
+            "| {} | {:.4} | {:.4} | {:.1}x |",
+            v.name(),
+            e,
+            secs,
+            reference.2 / secs
+        );
+        if matches!(
+            v,
+            Variant::NonlinearConv
+                | Variant::LpvBalanced
+                | Variant::LpvBalancedUncorrected
+                | Variant::LinearSs
+        ) {
+            series.push((
+                tr.time
+                    .iter()
+                    .zip(&tr.pitch)
+                    .step_by(5)
+                    .map(|(&t, &p)| (t, p.to_degrees()))
+                    .collect::<Vec<_>>(),
+                colours[k % 6],
+            ));
         }
     }
-    plot(&format!("{outdir}/from_20deg.png"), &series, (0.0, 60.0), (-21.0, 21.0), (5.0, 5.0));
+    plot(
+        &format!("{outdir}/from_20deg.png"),
+        &series,
+        (0.0, 60.0),
+        (-21.0, 21.0),
+        (5.0, 5.0),
+    );
     let mut series = Vec::new();
     for (k, (v, tr, _)) in runs.iter().enumerate() {
-        if matches!(v, Variant::LpvBalanced | Variant::LpvBalancedUncorrected | Variant::LinearSs) {
-            series.push((tr.time.iter().zip(tr.pitch.iter().zip(&reference.1.pitch)).step_by(5).map(|(&t, (&p, &r))| (t, (p - r).to_degrees())).collect::<Vec<_>>(), colours[k % 6]));
+        if matches!(
+            v,
+            Variant::LpvBalanced | Variant::LpvBalancedUncorrected | Variant::LinearSs
+        ) {
+            series.push((
+                tr.time
+                    .iter()
+                    .zip(tr.pitch.iter().zip(&reference.1.pitch))
+                    .step_by(5)
+                    .map(|(&t, (&p, &r))| (t, (p - r).to_degrees()))
+                    .collect::<Vec<_>>(),
+                colours[k % 6],
+            ));
         }
     }
-    plot(&format!("{outdir}/from_20deg_error.png"), &series, (0.0, 60.0), (-10.0, 10.0), (5.0, 1.0));
+    plot(
+        &format!("{outdir}/from_20deg_error.png"),
+        &series,
+        (0.0, 60.0),
+        (-10.0, 10.0),
+        (5.0, 1.0),
+    );
 
     // 3. Frequency sweep.
-    let freqs: Vec<f64> = (0..40).map(|i| 0.0608 + (0.5556 - 0.0608) * i as f64 / 39.0).collect();
+    let freqs: Vec<f64> = (0..40)
+        .map(|i| 0.0608 + (0.5556 - 0.0608) * i as f64 / 39.0)
+        .collect();
     let down: Vec<f64> = freqs.iter().rev().copied().collect();
-    println!("\n## frequency sweep: peak frequency (Hz) and amplitude (deg), up / down; wall time (s)");
+    println!(
+        "\n## frequency sweep: peak frequency (Hz) and amplitude (deg), up / down; wall time (s)"
+    );
     let mut series = Vec::new();
-    for (k, v) in [Variant::LinearConv, Variant::PartlyNonlinearConv, Variant::NonlinearConv, Variant::LpvBalanced].into_iter().enumerate() {
+    for (k, v) in [
+        Variant::LinearConv,
+        Variant::PartlyNonlinearConv,
+        Variant::NonlinearConv,
+        Variant::LpvBalanced,
+    ]
+    .into_iter()
+    .enumerate()
+    {
         let t = Instant::now();
         let up = frequency_sweep(model(&m, v), &freqs, 2000.0, 500.0, 40, 5).unwrap();
         let dn = frequency_sweep(model(&m, v), &down, 2000.0, 500.0, 40, 5).unwrap();
         let peak = |s: &[fwt_lpv::analysis::SweepPoint]| {
             let mut s = s.to_vec();
             s.sort_by(|a, b| a.frequency.total_cmp(&b.frequency));
-            let k = (0..s.len()).max_by(|&a, &b| s[a].amplitude.total_cmp(&s[b].amplitude)).unwrap();
+            let k = (0..s.len())
+                .max_by(|&a, &b| s[a].amplitude.total_cmp(&s[b].amplitude))
+                .unwrap();
             // Parabola through the three samples around the largest: the frequency step is 4%.
             let kk = k.clamp(1, s.len() - 2);
             let (a, b, c) = (s[kk - 1].amplitude, s[kk].amplitude, s[kk + 1].amplitude);
             let df = s[kk + 1].frequency - s[kk].frequency;
             let d = 0.5 * (a - c) / (a - 2.0 * b + c);
-            (s[kk].frequency + d * df, s[k].amplitude.to_degrees(), s[k].frequency)
+            (
+                s[kk].frequency + d * df,
+                s[k].amplitude.to_degrees(),
+                s[k].frequency,
+            )
         };
         let (pu, pd) = (peak(&up), peak(&dn));
-        println!("| {} | {:.4} ({:.4}) | {:.3} | {:.4} ({:.4}) | {:.3} | {:.1} |", v.name(), pu.0, pu.2, pu.1, pd.0, pd.2, pd.1, t.elapsed().as_secs_f64());
-        series.push((up.iter().map(|p| (p.frequency, p.amplitude.to_degrees())).collect::<Vec<_>>(), colours[k]));
-        let mut d: Vec<(f64, f64)> = dn.iter().map(|p| (p.frequency, p.amplitude.to_degrees())).collect();
+        println!(
+            "| {} | {:.4} ({:.4}) | {:.3} | {:.4} ({:.4}) | {:.3} | {:.1} |",
+            v.name(),
+            pu.0,
+            pu.2,
+            pu.1,
+            pd.0,
+            pd.2,
+            pd.1,
+            t.elapsed().as_secs_f64()
+        );
+        series.push((
+            up.iter()
+                .map(|p| (p.frequency, p.amplitude.to_degrees()))
+                .collect::<Vec<_>>(),
+            colours[k],
+        ));
+        let mut d: Vec<(f64, f64)> = dn
+            .iter()
+            .map(|p| (p.frequency, p.amplitude.to_degrees()))
+            .collect();
         d.reverse();
-        series.push((d, RGBColor(colours[k].0 / 2 + 120, colours[k].1 / 2 + 120, colours[k].2 / 2 + 120)));
+        series.push((
+            d,
+            RGBColor(
+                colours[k].0 / 2 + 120,
+                colours[k].1 / 2 + 120,
+                colours[k].2 / 2 + 120,
+            ),
+        ));
     }
-    plot(&format!("{outdir}/frequency_sweep.png"), &series, (0.05, 0.57), (0.0, 12.0), (0.05, 1.0));
+    plot(
+        &format!("{outdir}/frequency_sweep.png"),
+        &series,
+        (0.05, 0.57),
+        (0.0, 12.0),
+        (0.05, 1.0),
+    );
 }

@@ -58,7 +58,14 @@ pub struct SweepPoint {
 /// given: pass them increasing for a sweep up, decreasing for a sweep down), continuing from
 /// the state the previous frequency left; at each, `settle` periods are run before the
 /// amplitude is measured over `measure` periods. Starts at rest at θ = 0.
-pub fn frequency_sweep(model: RollModel, frequencies: &[f64], mean: f64, amplitude: f64, settle: usize, measure: usize) -> Result<Vec<SweepPoint>> {
+pub fn frequency_sweep(
+    model: RollModel,
+    frequencies: &[f64],
+    mean: f64,
+    amplitude: f64,
+    settle: usize,
+    measure: usize,
+) -> Result<Vec<SweepPoint>> {
     let mut sim = Simulator::new(model, 0.0);
     let mut out = Vec::with_capacity(frequencies.len());
     for &f in frequencies {
@@ -77,7 +84,10 @@ pub fn frequency_sweep(model: RollModel, frequencies: &[f64], mean: f64, amplitu
             lo = lo.min(sim.theta);
             hi = hi.max(sim.theta);
         }
-        out.push(SweepPoint { frequency: f, amplitude: 0.5 * (hi - lo) });
+        out.push(SweepPoint {
+            frequency: f,
+            amplitude: 0.5 * (hi - lo),
+        });
     }
     Ok(out)
 }

@@ -35,7 +35,9 @@ pub fn lyapunov(a: &Mat<f64>, q: &Mat<f64>) -> Result<Mat<f64>> {
         let log_det: f64 = (0..n).map(|i| lu.U()[(i, i)].abs().ln()).sum();
         let c = (log_det / n as f64).exp();
         if !c.is_finite() || c == 0.0 {
-            return Err(LpvError::Numerical("singular A in the Lyapunov iteration".into()));
+            return Err(LpvError::Numerical(
+                "singular A in the Lyapunov iteration".into(),
+            ));
         }
         let a_next = (&ak * (1.0 / c) + &inv * c) * 0.5;
         let q_next = (&qk * (1.0 / c) + &inv * &qk * inv.transpose() * c) * 0.5;
@@ -93,7 +95,11 @@ pub fn balanced_realisation(m: &StateSpace) -> Result<Balanced> {
         .to_owned();
     let lo = wo
         .llt(Side::Lower)
-        .map_err(|e| LpvError::Numerical(format!("observability Gramian not positive definite ({e:?}): the model is not observable")))?
+        .map_err(|e| {
+            LpvError::Numerical(format!(
+                "observability Gramian not positive definite ({e:?}): the model is not observable"
+            ))
+        })?
         .L()
         .to_owned();
     let product = lo.transpose() * &lc;
@@ -146,9 +152,17 @@ mod tests {
         let q = &m.b * m.b.transpose();
         let x = lyapunov(&m.a, &q).unwrap();
         let r = &m.a * &x + &x * m.a.transpose() + &q;
-        assert!(r.norm_l2() < 1e-10 * q.norm_l2(), "residual {}", r.norm_l2());
+        assert!(
+            r.norm_l2() < 1e-10 * q.norm_l2(),
+            "residual {}",
+            r.norm_l2()
+        );
         // a x + x a + q = 0 -> x = -q / (2 a)
-        let x1 = lyapunov(&Mat::from_fn(1, 1, |_, _| -0.25), &Mat::from_fn(1, 1, |_, _| 3.0)).unwrap();
+        let x1 = lyapunov(
+            &Mat::from_fn(1, 1, |_, _| -0.25),
+            &Mat::from_fn(1, 1, |_, _| 3.0),
+        )
+        .unwrap();
         assert!((x1[(0, 0)] - 6.0).abs() < 1e-12);
     }
 

@@ -22,7 +22,10 @@
 use crate::error::{LpvError, Result};
 use crate::grid::{Grid, Interpolator, OutOfGrid};
 use crate::models::GridModels;
-use fwt_core::{ChannelSpec, DynamicsOut, PortKind, PortSpec, PortValues, PortValuesMut, StateView, Subsystem, SubsystemError, VariableSpec};
+use fwt_core::{
+    ChannelSpec, DynamicsOut, PortKind, PortSpec, PortValues, PortValuesMut, StateView, Subsystem,
+    SubsystemError, VariableSpec,
+};
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
@@ -69,7 +72,13 @@ impl Variant {
         !matches!(self, Variant::LinearConv | Variant::LinearSs)
     }
     fn is_state_space(self) -> bool {
-        matches!(self, Variant::LinearSs | Variant::LpvBalanced | Variant::LpvRaw | Variant::LpvBalancedUncorrected)
+        matches!(
+            self,
+            Variant::LinearSs
+                | Variant::LpvBalanced
+                | Variant::LpvRaw
+                | Variant::LpvBalancedUncorrected
+        )
     }
 }
 
@@ -99,31 +108,59 @@ pub struct RollModel {
 impl RollModel {
     /// Builds a variant from grid models; `dt` is the convolution step and `kernel_duration`
     /// the memory (s).
-    pub fn new(models: &GridModels, variant: Variant, policy: OutOfGrid, dt: f64, kernel_duration: f64) -> Result<Self> {
+    pub fn new(
+        models: &GridModels,
+        variant: Variant,
+        policy: OutOfGrid,
+        dt: f64,
+        kernel_duration: f64,
+    ) -> Result<Self> {
         if !(dt > 0.0) || !(kernel_duration > dt) {
-            return Err(LpvError::InvalidInput(format!("need 0 < dt ({dt}) < kernel duration ({kernel_duration})")));
+            return Err(LpvError::InvalidInput(format!(
+                "need 0 < dt ({dt}) < kernel duration ({kernel_duration})"
+            )));
         }
         let grid = Grid::new(vec![models.pitches.clone()])?;
         let reference = models.reference();
-        let statics = models.locals.iter().map(|l| vec![l.lambda_inf, l.buoyancy_moment, l.stiffness]).collect();
+        let statics = models
+            .locals
+            .iter()
+            .map(|l| vec![l.lambda_inf, l.buoyancy_moment, l.stiffness])
+            .collect();
         let ss: Vec<Vec<f64>> = match variant {
             Variant::LpvBalanced => models.balanced.iter().map(|m| m.flat()).collect(),
             Variant::LpvRaw => models.locals.iter().map(|l| l.raw.flat()).collect(),
             Variant::LpvBalancedUncorrected => {
                 if models.balanced_uncorrected.len() != models.locals.len() {
-                    return Err(LpvError::InvalidInput("the model file has no uncorrected balanced models".into()));
+                    return Err(LpvError::InvalidInput(
+                        "the model file has no uncorrected balanced models".into(),
+                    ));
                 }
-                models.balanced_uncorrected.iter().map(|m| m.flat()).collect()
+                models
+                    .balanced_uncorrected
+                    .iter()
+                    .map(|m| m.flat())
+                    .collect()
             }
             // The linear model needs no basis coherence: the model at θ = 0 as identified.
-            Variant::LinearSs => models.locals.iter().map(|_| models.locals[reference].raw.flat()).collect(),
+            Variant::LinearSs => models
+                .locals
+                .iter()
+                .map(|_| models.locals[reference].raw.flat())
+                .collect(),
             _ => Vec::new(),
         };
         let n = models.locals[reference].raw.b.len();
         let count = (kernel_duration / dt).round() as usize + 1;
         let kernels = match variant {
-            Variant::NonlinearConv => models.locals.iter().map(|l| l.impulse_response(dt, count)).collect(),
-            Variant::LinearConv | Variant::PartlyNonlinearConv => vec![models.locals[reference].impulse_response(dt, count)],
+            Variant::NonlinearConv => models
+                .locals
+                .iter()
+                .map(|l| l.impulse_response(dt, count))
+                .collect(),
+            Variant::LinearConv | Variant::PartlyNonlinearConv => {
+                vec![models.locals[reference].impulse_response(dt, count)]
+            }
             _ => Vec::new(),
         };
         Ok(Self {
@@ -149,7 +186,11 @@ impl RollModel {
     }
     /// Samples of convolution history needed (0 for state-space variants).
     pub fn memory_len(&self) -> usize {
-        if self.variant.is_state_space() { 0 } else { self.buf_kernel.len() }
+        if self.variant.is_state_space() {
+            0
+        } else {
+            self.buf_kernel.len()
+        }
     }
     /// How many evaluations were clamped at the grid boundary.
     pub fn clamped_count(&self) -> usize {
@@ -179,7 +220,14 @@ impl RollModel {
 
     /// Radiation moment Fr and, for state-space variants, ẋ. `history` holds past θ̇ at steps
     /// of `dt`, newest first, without the current value `theta_dot`.
-    pub fn radiation(&mut self, theta: f64, theta_dot: f64, x: &[f64], history: &VecDeque<f64>, xdot: &mut [f64]) -> Result<f64> {
+    pub fn radiation(
+        &mut self,
+        theta: f64,
+        theta_dot: f64,
+        x: &[f64],
+        history: &VecDeque<f64>,
+        xdot: &mut [f64],
+    ) -> Result<f64> {
         if self.variant.is_state_space() {
             let n = self.n;
             if self.variant == Variant::LinearSs {
@@ -208,7 +256,11 @@ impl RollModel {
             let m = kernel.len().min(history.len() + 1);
             let mut sum = 0.5 * kernel[0] * theta_dot;
             for (j, v) in history.iter().take(m - 1).enumerate() {
-                let w = if j + 2 == m && m == history.len() + 1 { 0.5 } else { 1.0 };
+                let w = if j + 2 == m && m == history.len() + 1 {
+                    0.5
+                } else {
+                    1.0
+                };
                 sum += w * kernel[j + 1] * v;
             }
             Ok(sum * self.dt)
@@ -252,7 +304,14 @@ impl Simulator {
         }
     }
 
-    fn accel(&mut self, t: f64, th: f64, om: f64, which: usize, moment: &dyn Fn(f64) -> f64) -> Result<f64> {
+    fn accel(
+        &mut self,
+        t: f64,
+        th: f64,
+        om: f64,
+        which: usize,
+        moment: &dyn Fn(f64) -> f64,
+    ) -> Result<f64> {
         let mut xd = std::mem::take(&mut self.buf[which]);
         let x = if which == 0 { &self.x } else { &self.buf[2] };
         let fr = self.model.radiation(th, om, x, &self.history, &mut xd);
@@ -282,7 +341,11 @@ impl Simulator {
         }
         self.t = t + dt;
         if !self.theta.is_finite() {
-            return Err(LpvError::Numerical(format!("{} diverged at t = {:.2} s", self.model.variant.name(), t)));
+            return Err(LpvError::Numerical(format!(
+                "{} diverged at t = {:.2} s",
+                self.model.variant.name(),
+                t
+            )));
         }
         Ok(())
     }
@@ -290,10 +353,18 @@ impl Simulator {
 
 /// Integrates the variant from rest at `theta0` (rad) for `duration` s under the external
 /// moment `moment(t)` (N m/m); see [`Simulator`].
-pub fn simulate(model: RollModel, theta0: f64, duration: f64, moment: &dyn Fn(f64) -> f64) -> Result<Trajectory> {
+pub fn simulate(
+    model: RollModel,
+    theta0: f64,
+    duration: f64,
+    moment: &dyn Fn(f64) -> f64,
+) -> Result<Trajectory> {
     let steps = (duration / model.dt).round() as usize;
     let mut sim = Simulator::new(model, theta0);
-    let mut out = Trajectory { time: vec![0.0], pitch: vec![theta0] };
+    let mut out = Trajectory {
+        time: vec![0.0],
+        pitch: vec![theta0],
+    };
     for _ in 0..steps {
         sim.step(moment)?;
         out.time.push(sim.t);
@@ -320,13 +391,19 @@ impl RollingBody {
     /// Released from rest at `theta0` (rad).
     pub fn new(model: RollModel, theta0: f64) -> Self {
         let n = model.n_states();
-        let states = (0..n).map(|i| VariableSpec::new(format!("radiation_x{i}"), "-", 1e-2, 1e-1)).collect();
+        let states = (0..n)
+            .map(|i| VariableSpec::new(format!("radiation_x{i}"), "-", 1e-2, 1e-1))
+            .collect();
         Self {
             step: model.dt,
             history: VecDeque::with_capacity(model.memory_len() + 1),
             coords: vec![VariableSpec::new("PtfmPitch", "rad", 0.1, 1e3)],
             states,
-            outputs: vec![PortSpec::new("pitch", PortKind::Scalar, "rad").nominal(0.1).describe("roll/pitch angle of the section")],
+            outputs: vec![
+                PortSpec::new("pitch", PortKind::Scalar, "rad")
+                    .nominal(0.1)
+                    .describe("roll/pitch angle of the section"),
+            ],
             channels: vec![ChannelSpec::new("PtfmPitch", "deg")],
             model,
             theta0,
@@ -369,17 +446,37 @@ impl Subsystem for RollingBody {
         }
         Ok(())
     }
-    fn outputs(&mut self, s: &StateView, _u: PortValues, mut y: PortValuesMut) -> std::result::Result<(), SubsystemError> {
+    fn outputs(
+        &mut self,
+        s: &StateView,
+        _u: PortValues,
+        mut y: PortValuesMut,
+    ) -> std::result::Result<(), SubsystemError> {
         y.port(0)[0] = s.q[0];
         Ok(())
     }
-    fn dynamics(&mut self, s: &StateView, _u: PortValues, out: DynamicsOut) -> std::result::Result<(), SubsystemError> {
-        let fr = self.model.radiation(s.q[0], s.qd[0], s.x, &self.history, out.xdot).map_err(Self::fail)?;
-        let (mass, fb) = self.model.inertia_and_buoyancy(s.q[0]).map_err(Self::fail)?;
+    fn dynamics(
+        &mut self,
+        s: &StateView,
+        _u: PortValues,
+        out: DynamicsOut,
+    ) -> std::result::Result<(), SubsystemError> {
+        let fr = self
+            .model
+            .radiation(s.q[0], s.qd[0], s.x, &self.history, out.xdot)
+            .map_err(Self::fail)?;
+        let (mass, fb) = self
+            .model
+            .inertia_and_buoyancy(s.q[0])
+            .map_err(Self::fail)?;
         out.residual[0] = mass * s.qdd[0] - fb + fr;
         Ok(())
     }
-    fn end_step(&mut self, s: &StateView, _u: PortValues) -> std::result::Result<(), SubsystemError> {
+    fn end_step(
+        &mut self,
+        s: &StateView,
+        _u: PortValues,
+    ) -> std::result::Result<(), SubsystemError> {
         if self.model.memory_len() > 0 {
             // The coordinator calls this after each converged step; the rest state at t = 0
             // contributes θ̇ = 0, so it needs no entry.

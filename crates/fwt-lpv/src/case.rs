@@ -62,15 +62,29 @@ pub fn assemble(
     dt: f64,
 ) -> Result<Assembly, CaseError> {
     if let Some(k) = table.keys().find(|k| !KEYS.contains(&k.as_str())) {
-        return Err(err(k, format!("unknown key; expected one of {}", KEYS.join(", "))));
+        return Err(err(
+            k,
+            format!("unknown key; expected one of {}", KEYS.join(", ")),
+        ));
     }
     let names: Vec<&str> = Variant::ALL.iter().map(|v| v.name()).collect();
     let variant = match table.get("variant") {
         Some(toml::Value::String(s)) => Variant::from_name(s).ok_or_else(|| {
-            err("variant", format!("`{s}` is not a variant; expected one of {}", names.join(", ")))
+            err(
+                "variant",
+                format!(
+                    "`{s}` is not a variant; expected one of {}",
+                    names.join(", ")
+                ),
+            )
         })?,
         Some(_) => return Err(err("variant", "expected a string")),
-        None => return Err(err("variant", format!("missing; expected one of {}", names.join(", ")))),
+        None => {
+            return Err(err(
+                "variant",
+                format!("missing; expected one of {}", names.join(", ")),
+            ));
+        }
     };
     let models_path = match table.get("models") {
         Some(toml::Value::String(s)) => case_dir.join(s),
@@ -87,22 +101,36 @@ pub fn assemble(
         None => 30.0,
         Some(toml::Value::Float(x)) if *x > 0.0 => *x,
         Some(toml::Value::Integer(x)) if *x > 0 => *x as f64,
-        Some(_) => return Err(err("kernel_duration", "expected a positive number of seconds")),
+        Some(_) => {
+            return Err(err(
+                "kernel_duration",
+                "expected a positive number of seconds",
+            ));
+        }
     };
     let models = GridModels::load(&models_path).map_err(|e| {
         err(
             "models",
-            format!("{e} (build it with `cargo run --release -p fwt-lpv --example build_van_daalen`)"),
+            format!(
+                "{e} (build it with `cargo run --release -p fwt-lpv --example build_van_daalen`)"
+            ),
         )
     })?;
     let mismatch = |what: &str, case: f64, file: f64| {
         err(
             "models",
-            format!("{} was built with {what} = {file}, the case has {case}", models_path.display()),
+            format!(
+                "{} was built with {what} = {file}, the case has {case}",
+                models_path.display()
+            ),
         )
     };
     if (models.spec.rho - env.water_density).abs() > 1e-9 * env.water_density {
-        return Err(mismatch("water density", env.water_density, models.spec.rho));
+        return Err(mismatch(
+            "water density",
+            env.water_density,
+            models.spec.rho,
+        ));
     }
     if (models.spec.g - env.gravity).abs() > 1e-9 * env.gravity {
         return Err(mismatch("gravity", env.gravity, models.spec.g));
@@ -110,7 +138,11 @@ pub fn assemble(
     if (models.spec.depth - env.water_depth).abs() > 1e-9 * env.water_depth {
         return Err(mismatch("water depth", env.water_depth, models.spec.depth));
     }
-    if initial_q.iter().enumerate().any(|(i, v)| i != 4 && *v != 0.0) {
+    if initial_q
+        .iter()
+        .enumerate()
+        .any(|(i, v)| i != 4 && *v != 0.0)
+    {
         return Err(err(
             "initial",
             "the section only rolls about its fixed centre of gravity: only initial.pitch may be non-zero",

@@ -77,7 +77,11 @@ pub fn pseudo_similarity(mi: &StateSpace, mj: &StateSpace) -> Result<Mat<f64>> {
     let scale_a = mi.a.norm_l2().max(1e-300);
     let scale_bc = (mi.b.norm_l2() + mi.c.norm_l2()).max(1e-300) * 0.5;
     for r in 0..rows {
-        let s = if r < n * n { 1.0 / scale_a } else { 1.0 / scale_bc };
+        let s = if r < n * n {
+            1.0 / scale_a
+        } else {
+            1.0 / scale_bc
+        };
         for c in 0..n * n {
             lhs[(r, c)] *= s;
         }
@@ -86,7 +90,9 @@ pub fn pseudo_similarity(mi: &StateSpace, mj: &StateSpace) -> Result<Mat<f64>> {
     let x = lhs.qr().solve_lstsq(&rhs);
     let t = Mat::from_fn(n, n, |r, c| x[(idx(r, c), 0)]);
     if !(0..n).all(|c| (0..n).all(|r| t[(r, c)].is_finite())) {
-        return Err(LpvError::Numerical("pseudo-similarity is not finite".into()));
+        return Err(LpvError::Numerical(
+            "pseudo-similarity is not finite".into(),
+        ));
     }
     Ok(t)
 }
@@ -166,9 +172,13 @@ pub fn round_to_signed_permutation(t: &Mat<f64>, ratio_threshold: f64) -> Roundi
     }
     let ratio_of = |mut v: Vec<f64>| {
         v.sort_by(|a, b| b.total_cmp(a));
-        if v.len() < 2 || v[0] == 0.0 { 1.0 } else { v[1] / v[0] }
+        if v.len() < 2 || v[0] == 0.0 {
+            1.0
+        } else {
+            v[1] / v[0]
+        }
     };
-    let mut worst_ratio: f64 = if n < 2 { 0.0 } else { 0.0 };
+    let mut worst_ratio: f64 = 0.0;
     let mut takes_row_max = true;
     for i in 0..n {
         if n > 1 {
@@ -258,7 +268,12 @@ pub fn correct_bases(
             queue.push_back(j);
         }
     }
-    Ok((out.into_iter().map(|m| m.expect("grid is connected")).collect(), report))
+    Ok((
+        out.into_iter()
+            .map(|m| m.expect("grid is connected"))
+            .collect(),
+        report,
+    ))
 }
 
 /// Modal assurance criterion of two complex vectors (Eq. 4.45).

@@ -20,7 +20,9 @@ impl Grid {
     /// A grid from its axes (each with at least 2 strictly increasing finite values).
     pub fn new(axes: Vec<Vec<f64>>) -> Result<Self> {
         if axes.is_empty() {
-            return Err(LpvError::InvalidInput("a grid needs at least one axis".into()));
+            return Err(LpvError::InvalidInput(
+                "a grid needs at least one axis".into(),
+            ));
         }
         for (k, a) in axes.iter().enumerate() {
             if a.len() < 2 {
@@ -223,7 +225,11 @@ impl Interpolator {
         for corner in 0..1usize << dims {
             let (mut w, mut flat, mut stride) = (1.0, 0usize, 1usize);
             for (k, &(i, s)) in cells[..dims].iter().enumerate() {
-                let (idx, wk) = if corner >> k & 1 == 1 { (i + 1, s) } else { (i, 1.0 - s) };
+                let (idx, wk) = if corner >> k & 1 == 1 {
+                    (i + 1, s)
+                } else {
+                    (i, 1.0 - s)
+                };
                 w *= wk;
                 flat += idx * stride;
                 stride *= g.axes[k].len();

@@ -1,4 +1,69 @@
-//! placeholder, rewritten below
+//! # fwt-lpv: pose-dependent radiation as LPV systems with coherent state bases
+//!
+//! Thesis chapter 4: geometrically nonlinear radiation forces under large motions at nearly
+//! the cost of a linear model, by interpolating local state-space models identified at many
+//! poses, with the state bases made coherent first.
+//!
+//! ## What is implemented (thesis equation numbers)
+//! - [`balance`]: Gramians `A Wc + Wc Aᵀ + B Bᵀ = 0`, `Aᵀ Wo + Wo A + Cᵀ C = 0` (Eq. 4.13-4.14)
+//!   by the matrix sign-function iteration; balanced realisation by Cholesky factors and the
+//!   SVD `Loᵀ Lc = U Σ Vᵀ`, `T = Lc V Σ^(-1/2)` (Eq. 4.15-4.19).
+//! - [`coherence`]: least-squares pseudo-similarity between neighbouring grid models
+//!   (Eq. 4.20-4.21), rounded to a signed permutation with an ambiguity report, applied
+//!   breadth-first from a reference node over a 1D or 2D grid; MAC of the mode shapes against
+//!   the reference pose for outlier detection (Eq. 4.45).
+//! - [`grid`]: multilinear interpolation over a rectilinear grid of scheduling parameters, with
+//!   out-of-grid policy [`grid::OutOfGrid`] (clamp and count, or error; never extrapolate).
+//! - [`local`]: local models of a 2D section per pitch from `fwt-bvp2d` (added mass λ55(ω),
+//!   damping μ55(ω), buoyancy moment, K55), the impulse response `k(t) = (2/π)∫ μ cos ωt dω`,
+//!   λ∞ by Ogilvie's relation, `Kr(iω) = μ + iω(λ − λ∞)` (Eq. 2.4) identified by N4SID from
+//!   `fwt-ident` (Eq. 4.1-4.11); [`models::GridModels`] chains BEM → identification →
+//!   balancing → correction → MAC and stores the result as JSON.
+//! - [`body`]: the rolling section `(Iv + λ∞(θ)) θ̈ = Fb(θ) − Fr` (Eq. 4.42) with the radiation
+//!   as convolution (Eq. 4.43) or state space (Eq. 4.44), in the variants of thesis Table 4.2
+//!   ([`body::Variant`]); a fixed-step simulator and the `fwt_core::Subsystem`
+//!   [`body::RollingBody`] (channel `PtfmPitch`, deg).
+//! - [`analysis`]: periods and log decrements of free oscillations, the up/down frequency
+//!   sweep driver for pseudo frequency responses.
+//! - [`case`]: the `[body2d]` section of `fwt-sim run` case files (`cases/van_daalen/`).
+//!
+//! ## Assumptions and limits
+//! Linear potential flow about each grid pose (thesis Level 2 of Fig. 4.1), interpolated
+//! linearly between poses; the section rolls about its fixed centre of gravity (1 DoF, as the
+//! van Daalen benchmark). λ∞ comes from Ogilvie's relation because `fwt-bvp2d` solves finite
+//! frequencies only. The correction assumes neighbouring models close enough that the
+//! pseudo-similarity is near a signed permutation; the report flags where it is not. The gray
+//! box (physical basis, Eq. 4.22-4.40) is not implemented. Results: `docs/lpv.md`.
+//!
+//! ## Example: two scrambled neighbouring models brought to one basis
+//! ```
+//! use faer::Mat;
+//! use fwt_ident::StateSpace;
+//! use fwt_lpv::balance::balanced_realisation;
+//! use fwt_lpv::coherence::{SignedPermutation, pseudo_similarity, round_to_signed_permutation};
+//! let model = |w: f64| {
+//!     let a = Mat::from_fn(2, 2, |i, j| [[-0.3, w], [-w, -0.3]][i][j]);
+//!     let b = Mat::from_fn(2, 1, |i, _| [1.0, 0.4][i]);
+//!     let c = Mat::from_fn(1, 2, |_, j| [0.5, 0.9][j]);
+//!     balanced_realisation(&StateSpace::strictly_proper(a, b, c).unwrap()).unwrap().model
+//! };
+//! let (m1, m2) = (model(2.0), model(2.05));
+//! // The identification of the second pose swapped its states and flipped one sign.
+//! let scrambled = SignedPermutation { column: vec![1, 0], sign: vec![-1.0, 1.0] }.apply(&m2);
+//! let t = pseudo_similarity(&m1, &scrambled).unwrap();
+//! let r = round_to_signed_permutation(&t, 0.5);
+//! assert!(!r.ambiguous);
+//! let fixed = r.permutation.apply(&scrambled);
+//! // Now close to its neighbour entry by entry (and so fit for interpolation); before, not.
+//! let gap = |m: &StateSpace| (&m.a - &m1.a).norm_l2() / m1.a.norm_l2();
+//! assert!(gap(&fixed) < 0.05 && gap(&scrambled) > 0.2);
+//! ```
+
+// Index loops mirror the subscripts of the equations they implement.
+#![allow(clippy::needless_range_loop)]
+// `!(x > 0.0)` is meant: it also rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod analysis;
 pub mod balance;
 pub mod body;
@@ -8,3 +73,5 @@ pub mod error;
 pub mod grid;
 pub mod local;
 pub mod models;
+
+pub use error::{LpvError, Result};

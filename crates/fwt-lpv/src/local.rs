@@ -141,7 +141,9 @@ impl MatrixTriple {
     pub fn from_model(m: &StateSpace) -> Self {
         let n = m.n_states();
         Self {
-            a: (0..n).map(|i| (0..n).map(|j| m.a[(i, j)]).collect()).collect(),
+            a: (0..n)
+                .map(|i| (0..n).map(|j| m.a[(i, j)]).collect())
+                .collect(),
             b: (0..n).map(|i| m.b[(i, 0)]).collect(),
             c: (0..n).map(|j| m.c[(0, j)]).collect(),
         }
@@ -207,7 +209,9 @@ pub fn impulse_response(omegas: &[f64], damping: &[f64], dt: f64, count: usize) 
                 } else {
                     let slope = (mb - ma) / (wb - wa);
                     // Antiderivative of (ma + slope (ω − wa)) cos(ωt).
-                    let f = |om: f64, mu: f64| mu * (om * t).sin() / t + slope * (om * t).cos() / (t * t);
+                    let f = |om: f64, mu: f64| {
+                        mu * (om * t).sin() / t + slope * (om * t).cos() / (t * t)
+                    };
                     sum += f(wb, mb) - f(wa, ma);
                 }
             }
@@ -217,7 +221,13 @@ pub fn impulse_response(omegas: &[f64], damping: &[f64], dt: f64, count: usize) 
 }
 
 /// λ∞ from Ogilvie's relation, averaged over `ω >= min_omega`.
-pub fn lambda_inf_ogilvie(omegas: &[f64], added_mass: &[f64], damping: &[f64], duration: f64, min_omega: f64) -> f64 {
+pub fn lambda_inf_ogilvie(
+    omegas: &[f64],
+    added_mass: &[f64],
+    damping: &[f64],
+    duration: f64,
+    min_omega: f64,
+) -> f64 {
     let dt = 0.01;
     let count = (duration / dt).ceil() as usize + 1;
     let k = impulse_response(omegas, damping, dt, count);
@@ -241,7 +251,11 @@ pub fn lambda_inf_ogilvie(omegas: &[f64], added_mass: &[f64], damping: &[f64], d
 }
 
 /// Identifies `Kr` of a local model at order `order` (N4SID, frequency weights 1).
-pub fn identify(omegas: &[f64], kr: &[C64], order: usize) -> std::result::Result<(StateSpace, f64), fwt_ident::IdentError> {
+pub fn identify(
+    omegas: &[f64],
+    kr: &[C64],
+    order: usize,
+) -> std::result::Result<(StateSpace, f64), fwt_ident::IdentError> {
     let data = FrequencyResponse::new(
         omegas.to_vec(),
         kr.iter().map(|&k| Mat::from_fn(1, 1, |_, _| k)).collect(),
@@ -256,10 +270,28 @@ pub fn identify(omegas: &[f64], kr: &[C64], order: usize) -> std::result::Result
 }
 
 /// Local models at `pitches` (rad), BEM over poses in parallel (rayon).
-pub fn build_local_models(spec: &CylinderSpec, settings: &LocalSettings, pitches: &[f64]) -> Result<Vec<LocalModel>> {
+pub fn build_local_models(
+    spec: &CylinderSpec,
+    settings: &LocalSettings,
+    pitches: &[f64],
+) -> Result<Vec<LocalModel>> {
     let section = spec.section()?;
-    let poses: Vec<Pose> = pitches.iter().map(|&p| Pose { xi1: 0.0, xi3: 0.0, xi5: p }).collect();
-    let results = solve_poses(&section, &poses, spec.depth, &Method::Bem(settings.bem.clone()), &settings.omegas, &[]);
+    let poses: Vec<Pose> = pitches
+        .iter()
+        .map(|&p| Pose {
+            xi1: 0.0,
+            xi3: 0.0,
+            xi5: p,
+        })
+        .collect();
+    let results = solve_poses(
+        &section,
+        &poses,
+        spec.depth,
+        &Method::Bem(settings.bem.clone()),
+        &settings.omegas,
+        &[],
+    );
     results
         .into_iter()
         .zip(pitches)
@@ -270,7 +302,13 @@ pub fn build_local_models(spec: &CylinderSpec, settings: &LocalSettings, pitches
             })?;
             let added_mass: Vec<f64> = r.coefficients.iter().map(|c| c.added_mass[2][2]).collect();
             let damping: Vec<f64> = r.coefficients.iter().map(|c| c.damping[2][2]).collect();
-            let lambda_inf = lambda_inf_ogilvie(&settings.omegas, &added_mass, &damping, settings.kernel_duration, settings.ogilvie_min_omega);
+            let lambda_inf = lambda_inf_ogilvie(
+                &settings.omegas,
+                &added_mass,
+                &damping,
+                settings.kernel_duration,
+                settings.ogilvie_min_omega,
+            );
             let mut local = LocalModel {
                 pitch,
                 buoyancy_moment: r.hydrostatics.buoyancy[2],
@@ -279,13 +317,20 @@ pub fn build_local_models(spec: &CylinderSpec, settings: &LocalSettings, pitches
                 omegas: settings.omegas.clone(),
                 added_mass,
                 damping,
-                raw: MatrixTriple { a: vec![], b: vec![], c: vec![] },
+                raw: MatrixTriple {
+                    a: vec![],
+                    b: vec![],
+                    c: vec![],
+                },
                 fit_error: 0.0,
             };
-            let (model, fit_error) = identify(&local.omegas, &local.radiation_response(), settings.order).map_err(|e| LpvError::Ident {
-                pitch_deg: pitch.to_degrees(),
-                source: e,
-            })?;
+            let (model, fit_error) =
+                identify(&local.omegas, &local.radiation_response(), settings.order).map_err(
+                    |e| LpvError::Ident {
+                        pitch_deg: pitch.to_degrees(),
+                        source: e,
+                    },
+                )?;
             local.raw = MatrixTriple::from_model(&model);
             local.fit_error = fit_error;
             Ok(local)

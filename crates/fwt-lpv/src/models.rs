@@ -53,10 +53,15 @@ impl GridModels {
             .iter()
             .map(|l| {
                 let m = l.raw.to_model()?;
-                balanced_realisation(&m).map(|b| b.model).map_err(|e| match e {
-                    LpvError::Numerical(s) => LpvError::Numerical(format!("pitch {:.2} deg: {s}", l.pitch.to_degrees())),
-                    other => other,
-                })
+                balanced_realisation(&m)
+                    .map(|b| b.model)
+                    .map_err(|e| match e {
+                        LpvError::Numerical(s) => LpvError::Numerical(format!(
+                            "pitch {:.2} deg: {s}",
+                            l.pitch.to_degrees()
+                        )),
+                        other => other,
+                    })
             })
             .collect::<Result<Vec<_>>>()?;
         let reference = grid.nearest(&[0.0]);
@@ -74,7 +79,8 @@ impl GridModels {
             })
             .collect();
         Ok(Self {
-            description: "van Daalen cylinder grid models built by fwt_lpv::models::GridModels::build".into(),
+            description:
+                "van Daalen cylinder grid models built by fwt_lpv::models::GridModels::build".into(),
             spec: spec.clone(),
             settings: settings.clone(),
             pitches: pitches.to_vec(),
@@ -97,7 +103,9 @@ impl GridModels {
     /// The nodes with `lo <= pitch <= hi` (rad). In 1D the breadth-first correction walks
     /// outwards from the reference, so a contiguous slice around it stays coherent.
     pub fn restricted(&self, lo: f64, hi: f64) -> Result<Self> {
-        let keep: Vec<usize> = (0..self.pitches.len()).filter(|&i| self.pitches[i] >= lo && self.pitches[i] <= hi).collect();
+        let keep: Vec<usize> = (0..self.pitches.len())
+            .filter(|&i| self.pitches[i] >= lo && self.pitches[i] <= hi)
+            .collect();
         if keep.len() < 2 || !keep.contains(&self.reference()) {
             return Err(LpvError::InvalidInput(format!(
                 "restriction to [{lo}, {hi}] rad keeps {} nodes and must keep the reference pitch",
@@ -111,7 +119,10 @@ impl GridModels {
         out.locals = keep.iter().map(|&i| self.locals[i].clone()).collect();
         out.balanced = keep.iter().map(|&i| self.balanced[i].clone()).collect();
         if !self.balanced_uncorrected.is_empty() {
-            out.balanced_uncorrected = keep.iter().map(|&i| self.balanced_uncorrected[i].clone()).collect();
+            out.balanced_uncorrected = keep
+                .iter()
+                .map(|&i| self.balanced_uncorrected[i].clone())
+                .collect();
         }
         out.corrections.retain(|c| c.pitch >= lo && c.pitch <= hi);
         Ok(out)
@@ -139,7 +150,10 @@ impl GridModels {
             path: path.display().to_string(),
             message: format!("not a grid-model file: {e}"),
         })?;
-        if m.pitches.len() != m.locals.len() || m.pitches.len() != m.balanced.len() || m.pitches.len() < 2 {
+        if m.pitches.len() != m.locals.len()
+            || m.pitches.len() != m.balanced.len()
+            || m.pitches.len() < 2
+        {
             return Err(LpvError::File {
                 path: path.display().to_string(),
                 message: "pitch grid, local models and balanced models differ in number".into(),

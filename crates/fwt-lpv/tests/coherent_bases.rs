@@ -35,7 +35,9 @@ fn true_model(p: &[f64]) -> StateSpace {
 fn random_signed_permutation(rng: &mut StdRng, n: usize) -> SignedPermutation {
     let mut column: Vec<usize> = (0..n).collect();
     column.shuffle(rng);
-    let sign = (0..n).map(|_| if rng.random_bool(0.5) { 1.0 } else { -1.0 }).collect();
+    let sign = (0..n)
+        .map(|_| if rng.random_bool(0.5) { 1.0 } else { -1.0 })
+        .collect();
     SignedPermutation { column, sign }
 }
 
@@ -68,7 +70,11 @@ fn response_error(m: &StateSpace, truth: &StateSpace) -> f64 {
 fn family(grid: &Grid, seed: u64) -> (Vec<StateSpace>, Vec<StateSpace>) {
     let mut rng = StdRng::seed_from_u64(seed);
     let balanced: Vec<StateSpace> = (0..grid.len())
-        .map(|i| balanced_realisation(&true_model(&grid.node(i))).unwrap().model)
+        .map(|i| {
+            balanced_realisation(&true_model(&grid.node(i)))
+                .unwrap()
+                .model
+        })
         .collect();
     let scrambled = balanced
         .iter()
@@ -84,7 +90,9 @@ fn pseudo_similarity_recovers_an_exact_signed_permutation() {
     let p = random_signed_permutation(&mut rng, 4);
     // m_j = P^T-basis version of m: A_j = Pᵀ A P, so T = P maps it back (A_j = T⁻¹ A T).
     let mj = SignedPermutation {
-        column: (0..4).map(|i| p.column.iter().position(|&c| c == i).unwrap()).collect(),
+        column: (0..4)
+            .map(|i| p.column.iter().position(|&c| c == i).unwrap())
+            .collect(),
         sign: (0..4)
             .map(|i| p.sign[p.column.iter().position(|&c| c == i).unwrap()])
             .collect(),
@@ -122,7 +130,8 @@ fn corrected_bases_interpolate_correctly_in_1d_raw_bases_do_not() {
     for i in 0..20 {
         let mid = 0.5 * (grid.axes()[0][i] + grid.axes()[0][i + 1]);
         let truth = true_model(&[mid]);
-        worst_corrected = worst_corrected.max(response_error(&blend(&it, &corrected, &[mid]), &truth));
+        worst_corrected =
+            worst_corrected.max(response_error(&blend(&it, &corrected, &[mid]), &truth));
         worst_raw = worst_raw.max(response_error(&blend(&it, &scrambled, &[mid]), &truth));
     }
     assert!(worst_corrected < 0.01, "corrected error {worst_corrected}");
@@ -131,7 +140,11 @@ fn corrected_bases_interpolate_correctly_in_1d_raw_bases_do_not() {
 
 #[test]
 fn corrected_bases_interpolate_correctly_in_2d() {
-    let grid = Grid::new(vec![Grid::linspace(-1.0, 1.0, 9), Grid::linspace(-1.0, 1.0, 7)]).unwrap();
+    let grid = Grid::new(vec![
+        Grid::linspace(-1.0, 1.0, 9),
+        Grid::linspace(-1.0, 1.0, 7),
+    ])
+    .unwrap();
     let (_, scrambled) = family(&grid, 3);
     let reference = grid.nearest(&[0.0, 0.0]);
     let (corrected, _) = correct_bases(&grid, &scrambled, reference, 0.5).unwrap();

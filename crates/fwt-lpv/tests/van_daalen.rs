@@ -17,7 +17,9 @@ fn shipped_models_path() -> PathBuf {
 
 fn shipped() -> &'static GridModels {
     static M: OnceLock<GridModels> = OnceLock::new();
-    M.get_or_init(|| GridModels::load(&shipped_models_path()).expect("cases/van_daalen/models.json"))
+    M.get_or_init(|| {
+        GridModels::load(&shipped_models_path()).expect("cases/van_daalen/models.json")
+    })
 }
 
 /// A coarse grid (-10..10 deg every 2.5 deg, coarser BEM, 30 frequencies) built from geometry.
@@ -27,7 +29,9 @@ fn coarse() -> &'static GridModels {
         let spec = CylinderSpec::default();
         let mut s = LocalSettings::van_daalen(spec.rho, spec.g);
         s.omegas = (1..=30).map(|k| 0.4 * k as f64).collect();
-        let pitches: Vec<f64> = (0..9).map(|i| (-10.0 + 2.5 * i as f64).to_radians()).collect();
+        let pitches: Vec<f64> = (0..9)
+            .map(|i| (-10.0 + 2.5 * i as f64).to_radians())
+            .collect();
         GridModels::build(&spec, &s, &pitches).expect("coarse grid")
     })
 }
@@ -43,14 +47,21 @@ fn cosine_transform_matches_a_closed_form() {
         let t = 0.25 * i as f64;
         let first_segment_gap = 2.0 / std::f64::consts::PI * 0.5 * 0.01 * 1.0;
         let exact = 2.0 / std::f64::consts::PI / (1.0 + t * t);
-        assert!((v + first_segment_gap - exact).abs() < 2e-4, "t = {t}: {v} vs {exact}");
+        assert!(
+            (v + first_segment_gap - exact).abs() < 2e-4,
+            "t = {t}: {v} vs {exact}"
+        );
     }
 }
 
 #[test]
 fn ogilvie_recovers_the_infinite_frequency_added_mass_of_a_known_model() {
     // Kr(iω) = c / (iω + a) + its conjugate pole partner: a damped resonance, λ∞ = 1234.
-    let (lam_inf, p, r) = (1234.0, fwt_ident::C64::new(-0.6, 1.8), fwt_ident::C64::new(900.0, 200.0));
+    let (lam_inf, p, r) = (
+        1234.0,
+        fwt_ident::C64::new(-0.6, 1.8),
+        fwt_ident::C64::new(900.0, 200.0),
+    );
     let omegas: Vec<f64> = (1..=600).map(|k| 0.02 * k as f64).collect();
     let (mut am, mut damp) = (Vec::new(), Vec::new());
     for &w in &omegas {
@@ -75,15 +86,24 @@ fn bem_local_models_are_symmetric_consistent_and_give_the_thesis_natural_frequen
     // The buoyancy moment and the hydrostatic stiffness are computed separately by fwt-bvp2d:
     // the slope of one is the other.
     let c = m.reference();
-    let slope = (m.locals[c + 1].buoyancy_moment - m.locals[c - 1].buoyancy_moment) / (m.pitches[c + 1] - m.pitches[c - 1]);
-    assert!((slope + m.locals[c].stiffness).abs() < 0.01 * m.locals[c].stiffness, "{slope}");
+    let slope = (m.locals[c + 1].buoyancy_moment - m.locals[c - 1].buoyancy_moment)
+        / (m.pitches[c + 1] - m.pitches[c - 1]);
+    assert!(
+        (slope + m.locals[c].stiffness).abs() < 0.01 * m.locals[c].stiffness,
+        "{slope}"
+    );
     // Linear natural frequency: thesis 0.293 Hz.
     let l = &m.locals[c];
     let wn = (l.stiffness / (m.spec.inertia + l.lambda_inf)).sqrt();
     let fn_hz = wn / (2.0 * std::f64::consts::PI);
     assert!((fn_hz - 0.293).abs() < 0.01 * 0.293, "{fn_hz}");
     for l in &m.locals {
-        assert!(l.fit_error < 0.1, "fit error {} at {}", l.fit_error, l.pitch);
+        assert!(
+            l.fit_error < 0.1,
+            "fit error {} at {}",
+            l.fit_error,
+            l.pitch
+        );
         assert!(l.raw.to_model().unwrap().is_stable().unwrap());
     }
     // Bases aligned without ambiguity, MAC near 1 within +-10 deg.
@@ -94,7 +114,15 @@ fn bem_local_models_are_symmetric_consistent_and_give_the_thesis_natural_frequen
 #[test]
 fn coarse_grid_lpv_follows_the_nonlinear_convolution() {
     let m = coarse();
-    let run = |v| simulate(RollModel::new(m, v, OutOfGrid::Error, 0.01, 30.0).unwrap(), 8f64.to_radians(), 30.0, &|_| 0.0).unwrap();
+    let run = |v| {
+        simulate(
+            RollModel::new(m, v, OutOfGrid::Error, 0.01, 30.0).unwrap(),
+            8f64.to_radians(),
+            30.0,
+            &|_| 0.0,
+        )
+        .unwrap()
+    };
     let reference = run(Variant::NonlinearConv);
     let lpv = run(Variant::LpvBalanced);
     let e = nrmse(&lpv.pitch, &reference.pitch);
@@ -105,7 +133,15 @@ fn coarse_grid_lpv_follows_the_nonlinear_convolution() {
 fn linear_state_space_and_linear_convolution_agree() {
     // Two representations of the same linear radiation (fit error about 5%).
     let m = shipped();
-    let run = |v| simulate(RollModel::new(m, v, OutOfGrid::Error, 0.01, 30.0).unwrap(), 0.05, 60.0, &|_| 0.0).unwrap();
+    let run = |v| {
+        simulate(
+            RollModel::new(m, v, OutOfGrid::Error, 0.01, 30.0).unwrap(),
+            0.05,
+            60.0,
+            &|_| 0.0,
+        )
+        .unwrap()
+    };
     let (conv, ss) = (run(Variant::LinearConv), run(Variant::LinearSs));
     let e = nrmse(&ss.pitch, &conv.pitch);
     assert!(e < 0.03, "NRMSE {e}");
@@ -120,13 +156,23 @@ fn free_oscillation_period_falls_and_damping_grows_with_amplitude() {
         let decays: Vec<_> = [0.15, 0.25, 0.33]
             .iter()
             .map(|&a0| {
-                let tr = simulate(RollModel::new(m, v, OutOfGrid::Error, 0.01, 30.0).unwrap(), a0, 30.0, &|_| 0.0).unwrap();
+                let tr = simulate(
+                    RollModel::new(m, v, OutOfGrid::Error, 0.01, 30.0).unwrap(),
+                    a0,
+                    30.0,
+                    &|_| 0.0,
+                )
+                .unwrap();
                 free_decay(&tr.time, &tr.pitch, 8).unwrap()
             })
             .collect();
         for w in decays.windows(2) {
             assert!(w[1].period < w[0].period, "{}: {decays:?}", v.name());
-            assert!(w[1].log_decrement > w[0].log_decrement, "{}: {decays:?}", v.name());
+            assert!(
+                w[1].log_decrement > w[0].log_decrement,
+                "{}: {decays:?}",
+                v.name()
+            );
         }
     }
 }
@@ -136,7 +182,9 @@ fn leaving_the_grid_stops_with_a_clear_error_or_is_clamped_and_counted() {
     let m = shipped();
     let beyond = 25f64.to_radians();
     let strict = RollModel::new(m, Variant::LpvBalanced, OutOfGrid::Error, 0.01, 30.0).unwrap();
-    let e = simulate(strict, beyond, 1.0, &|_| 0.0).unwrap_err().to_string();
+    let e = simulate(strict, beyond, 1.0, &|_| 0.0)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("outside the grid"), "{e}");
     let clamped = RollModel::new(m, Variant::LpvBalanced, OutOfGrid::Clamp, 0.01, 30.0).unwrap();
     let mut sim = fwt_lpv::body::Simulator::new(clamped, beyond);
@@ -148,10 +196,29 @@ fn eval(body: &mut RollingBody, q: f64, qd: f64, qdd: f64, x: &[f64]) -> (f64, V
     let offsets = [0usize];
     let out_offsets = [0usize, 1];
     let mut y = [0.0];
-    let state = StateView { t: 0.0, q: &[q], qd: &[qd], qdd: &[qdd], x };
-    body.outputs(&state, PortValues::new(&[], &offsets), PortValuesMut::new(&mut y, &out_offsets)).unwrap();
+    let state = StateView {
+        t: 0.0,
+        q: &[q],
+        qd: &[qd],
+        qdd: &[qdd],
+        x,
+    };
+    body.outputs(
+        &state,
+        PortValues::new(&[], &offsets),
+        PortValuesMut::new(&mut y, &out_offsets),
+    )
+    .unwrap();
     let (mut r, mut xd) = ([0.0], vec![0.0; x.len()]);
-    body.dynamics(&state, PortValues::new(&[], &offsets), DynamicsOut { residual: &mut r, xdot: &mut xd }).unwrap();
+    body.dynamics(
+        &state,
+        PortValues::new(&[], &offsets),
+        DynamicsOut {
+            residual: &mut r,
+            xdot: &mut xd,
+        },
+    )
+    .unwrap();
     (r[0], xd, y[0])
 }
 
@@ -177,13 +244,30 @@ fn subsystem_residual_is_the_equation_of_motion() {
     let (r2, _, _) = eval(&mut body, theta, 0.0, fb / mass + 1.0, &x);
     assert!((r2 - r - mass).abs() < 1e-6 * mass);
     let mut v = [0.0];
-    body.write_channels(&StateView { t: 0.0, q: &[theta], qd: &[0.0], qdd: &[0.0], x: &x }, PortValues::new(&[], &[0]), &mut v);
+    body.write_channels(
+        &StateView {
+            t: 0.0,
+            q: &[theta],
+            qd: &[0.0],
+            qdd: &[0.0],
+            x: &x,
+        },
+        PortValues::new(&[], &[0]),
+        &mut v,
+    );
     assert!((v[0] - theta.to_degrees()).abs() < 1e-12);
 }
 
 #[test]
 fn convolution_subsystem_refuses_a_step_other_than_its_memory_step() {
-    let model = RollModel::new(shipped(), Variant::NonlinearConv, OutOfGrid::Error, 0.01, 30.0).unwrap();
+    let model = RollModel::new(
+        shipped(),
+        Variant::NonlinearConv,
+        OutOfGrid::Error,
+        0.01,
+        30.0,
+    )
+    .unwrap();
     let mut body = RollingBody::new(model, 0.1);
     assert!(body.begin_step(0.01, 0.01).is_ok());
     assert!(body.begin_step(0.02, 0.02).is_err());
@@ -196,7 +280,11 @@ fn table(text: &str) -> toml::Table {
 #[test]
 fn case_hook_builds_every_shipped_variant_and_rejects_bad_tables() {
     use fwt_lpv::case::{Environment, assemble};
-    let env = Environment { gravity: 9.81, water_density: 1000.0, water_depth: 10.0 };
+    let env = Environment {
+        gravity: 9.81,
+        water_density: 1000.0,
+        water_depth: 10.0,
+    };
     let dir = shipped_models_path().parent().unwrap().to_path_buf();
     let q0 = [0.0, 0.0, 0.0, 0.0, 20f64.to_radians(), 0.0];
     for v in Variant::ALL {
@@ -207,24 +295,45 @@ fn case_hook_builds_every_shipped_variant_and_rejects_bad_tables() {
             let a = assemble(body, &dir, q0, &env, 0.01).unwrap();
             assert_eq!(a.subsystems.len(), 1);
             let mut q = [0.0];
-            a.subsystems[0].initial_conditions(&mut q, &mut [0.0], &mut [0.0; 4][..a.subsystems[0].states().len()]);
+            a.subsystems[0].initial_conditions(
+                &mut q,
+                &mut [0.0],
+                &mut [0.0; 4][..a.subsystems[0].states().len()],
+            );
             assert!((q[0] - 20f64.to_radians()).abs() < 1e-15);
         } else {
-            assert_eq!(v, Variant::LpvBalancedUncorrected, "missing case file for {}", v.name());
+            assert_eq!(
+                v,
+                Variant::LpvBalancedUncorrected,
+                "missing case file for {}",
+                v.name()
+            );
         }
     }
     let bad = [
         ("variant = \"lpv_magic\"", "not a variant"),
         ("variant = \"lpv_raw\"\ncolour = 3", "unknown key"),
         ("variant = \"lpv_raw\"\nmodels = \"nope.json\"", "nope.json"),
-        ("variant = \"lpv_raw\"\nout_of_grid = \"extrapolate\"", "clamp"),
+        (
+            "variant = \"lpv_raw\"\nout_of_grid = \"extrapolate\"",
+            "clamp",
+        ),
         ("models = \"models.json\"", "missing"),
     ];
     for (text, expect) in bad {
-        let e = assemble(&table(text), &dir, q0, &env, 0.01).err().expect(text).to_string();
+        let e = assemble(&table(text), &dir, q0, &env, 0.01)
+            .err()
+            .expect(text)
+            .to_string();
         assert!(e.contains(expect), "{text}: {e}");
     }
-    let wrong_env = Environment { water_density: 1025.0, ..env };
-    let e = assemble(&table("variant = \"lpv_raw\""), &dir, q0, &wrong_env, 0.01).err().unwrap().to_string();
+    let wrong_env = Environment {
+        water_density: 1025.0,
+        ..env
+    };
+    let e = assemble(&table("variant = \"lpv_raw\""), &dir, q0, &wrong_env, 0.01)
+        .err()
+        .unwrap()
+        .to_string();
     assert!(e.contains("water density"), "{e}");
 }

@@ -149,7 +149,9 @@ pub fn build(case: &Case) -> Result<Coordinator> {
                             &kernel_settings,
                         )?;
                         let settings = fwt_hydro::statespace::EraSettings {
-                            order: h.state_space_order.unwrap_or(fwt_hydro::statespace::EraSettings::default().order),
+                            order: h
+                                .state_space_order
+                                .unwrap_or(fwt_hydro::statespace::EraSettings::default().order),
                             ..Default::default()
                         };
                         fwt_hydro::statespace::RadiationStateSpace::from_kernel_era(

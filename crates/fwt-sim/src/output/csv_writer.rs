@@ -62,15 +62,14 @@ impl CsvWriter {
     }
 }
 
-/// Appends the shortest text that reads back to the same `f64`. Rust's `Display` never uses an
-/// exponent, which would spell 1e-300 with 300 zeros, so tiny and huge magnitudes use `{:e}`.
+/// Appends the shortest text that reads back to the same `f64` (ryu: about three times cheaper
+/// than `Display`, and it switches to an exponent for tiny and huge magnitudes by itself).
 pub(crate) fn push_lossless(out: &mut String, value: f64) {
-    let magnitude = value.abs();
-    let _ = if value == 0.0 || (1e-5..1e16).contains(&magnitude) || !value.is_finite() {
-        write!(out, "{value}")
+    if value.is_finite() {
+        out.push_str(ryu::Buffer::new().format_finite(value));
     } else {
-        write!(out, "{value:e}")
-    };
+        let _ = write!(out, "{value}");
+    }
 }
 
 /// RFC 4180 quoting, needed only for header fields: numbers never contain `,` `"` or newlines.

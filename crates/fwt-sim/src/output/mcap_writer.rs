@@ -38,13 +38,14 @@ pub struct McapWriter {
 }
 
 impl McapWriter {
-    /// Creates (truncates) the file, zstd-compressed. Its parent folder must exist.
+    /// Creates (truncates) the file, LZ4-compressed (several times cheaper than zstd per row,
+    /// and read by Foxglove alike). Its parent folder must exist.
     pub fn create(path: impl AsRef<Path>) -> Result<Self, OutputError> {
         let path = path.as_ref().to_owned();
         let file = File::create(&path).map_err(OutputError::io(&path))?;
         // Compression threads would compete with the solver for the cores.
         let writer = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
+            .compression(Some(mcap::Compression::Lz4))
             .compression_threads(0)
             .profile("")
             .library(concat!("fwt-sim ", env!("CARGO_PKG_VERSION")))

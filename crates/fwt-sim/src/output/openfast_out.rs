@@ -41,6 +41,23 @@ pub fn format_es15_7e2(value: f64) -> String {
     s
 }
 
+/// `round(a / 10^e * 1e7)`, the eight significant digits of `a` for exponent `e`.
+fn scaled_mantissa(a: f64, e: i32) -> u64 {
+    let shift = 7 - e;
+    let m = if shift >= 0 {
+        if shift <= 22 {
+            a * 10f64.powi(shift)
+        } else {
+            a * 1e22 * 10f64.powi(shift - 22)
+        }
+    } else if -shift <= 22 {
+        a / 10f64.powi(-shift)
+    } else {
+        a / 1e22 / 10f64.powi(-shift - 22)
+    };
+    m.round() as u64
+}
+
 fn push_es15_7e2(out: &mut String, value: f64) {
     if !value.is_finite() {
         let text = if value.is_nan() {
@@ -53,19 +70,41 @@ fn push_es15_7e2(out: &mut String, value: f64) {
         let _ = write!(out, "{text:>15}");
         return;
     }
-    // Rust's `{:.7E}` rounds correctly and gives e.g. `-1.2700000E-1`; only the exponent
-    // needs re-spelling into Fortran's signed, zero-padded form. Written in place (no
-    // temporary String): this runs for every value of every output row.
+    // Eight significant digits by integer arithmetic: `{:.7E}` (exact decimal expansion) cost
+    // most of a run's output time. The scaled mantissa carries a relative error of a few ulp, far
+    // below the half unit of the eighth digit, so the rounding agrees with exact rounding except
+    // for values within ~1e-16 of a tie.
     let start = out.len();
-    let _ = write!(out, "{value:.7E}");
-    let e_at = start
-        + out[start..]
-            .find('E')
-            .expect("`{:E}` always writes an exponent");
-    let exponent: i32 = out[e_at + 1..]
-        .parse()
-        .expect("`{:E}` writes an integer exponent");
-    out.truncate(e_at + 1);
+    if value < 0.0 || (value == 0.0 && value.is_sign_negative()) {
+        out.push('-');
+    }
+    let a = value.abs();
+    let (digits, exponent) = if a == 0.0 {
+        (0u64, 0i32)
+    } else {
+        let mut e = a.log10().floor() as i32;
+        let mut n = scaled_mantissa(a, e);
+        if n < 10_000_000 {
+            e -= 1;
+            n = scaled_mantissa(a, e);
+        }
+        if n >= 100_000_000 {
+            e += 1;
+            n = scaled_mantissa(a, e);
+        }
+        (n, e)
+    };
+    let lead = (digits / 10_000_000) as u8;
+    out.push((b'0' + lead) as char);
+    out.push('.');
+    let mut rest = digits % 10_000_000;
+    let mut frac = [b'0'; 7];
+    for k in (0..7).rev() {
+        frac[k] = b'0' + (rest % 10) as u8;
+        rest /= 10;
+    }
+    out.push_str(std::str::from_utf8(&frac).expect("ASCII digits"));
+    out.push('E');
     out.push(if exponent < 0 { '-' } else { '+' });
     let _ = write!(out, "{:02}", exponent.unsigned_abs());
     let width = out.len() - start;

@@ -32,23 +32,6 @@ fn register_font(root: &Path) -> bool {
     false
 }
 
-fn f32_inputs(u: &ControllerInputs) -> ControllerInputs {
-    let r = |x: f64| f64::from(x as f32);
-    ControllerInputs {
-        time: r(u.time),
-        generator_speed: r(u.generator_speed),
-        rotor_speed: r(u.rotor_speed),
-        generator_torque: r(u.generator_torque),
-        electrical_power: r(u.electrical_power),
-        blade_pitch: u.blade_pitch.map(r),
-        hub_wind_speed: r(u.hub_wind_speed),
-        nacelle_fa_angular_acceleration: r(u.nacelle_fa_angular_acceleration),
-        tower_top_fa_acceleration: r(u.tower_top_fa_acceleration),
-        platform_pitch_rate: r(u.platform_pitch_rate),
-        ..*u
-    }
-}
-
 fn library(discon: &Path, out: &Path, dt: f64) -> Option<DisconLibrary> {
     let lib = fwt_control::find_rosco_library()
         .map_err(|e| eprintln!("library part skipped: {e}"))
@@ -169,7 +152,12 @@ fn main() -> Res<()> {
     let seq = read_sequence(&cases.join("control_replay_sequence.csv"))?;
     let dt = seq[1].time - seq[0].time;
     let mut native = Rosco::from_file(&discon, f64::from(dt as f32))?;
-    let (_, a) = replay(&mut native, &seq.iter().map(f32_inputs).collect::<Vec<_>>())?;
+    let (_, a) = replay(
+        &mut native,
+        &seq.iter()
+            .map(ControllerInputs::rounded_to_f32)
+            .collect::<Vec<_>>(),
+    )?;
     let b = match library(&discon, &tmp.join("sweep"), dt) {
         Some(mut l) => Some(replay(&mut l as &mut dyn Controller, &seq)?.1),
         None => None,

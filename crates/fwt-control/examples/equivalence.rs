@@ -42,7 +42,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         read_sequence(&seq_path)?
     };
     // The library sees f32 inputs: give the native the same rounding.
-    let rounded: Vec<_> = samples.iter().map(round_f32).collect();
+    let rounded: Vec<_> = samples
+        .iter()
+        .map(fwt_control::ControllerInputs::rounded_to_f32)
+        .collect();
     // ... and the single-precision sample period the library receives in record 3.
     let mut native = Rosco::from_file(&discon, f64::from(dt as f32))?;
     let t0 = std::time::Instant::now();
@@ -120,24 +123,4 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
     }
     Ok(())
-}
-
-fn round_f32(u: &fwt_control::ControllerInputs) -> fwt_control::ControllerInputs {
-    let r = |x: f64| f64::from(x as f32);
-    fwt_control::ControllerInputs {
-        time: r(u.time),
-        generator_speed: r(u.generator_speed),
-        rotor_speed: r(u.rotor_speed),
-        generator_torque: r(u.generator_torque),
-        electrical_power: r(u.electrical_power),
-        blade_pitch: u.blade_pitch.map(r),
-        hub_wind_speed: r(u.hub_wind_speed),
-        nacelle_vane: r(u.nacelle_vane),
-        nacelle_heading: r(u.nacelle_heading),
-        tower_top_fa_acceleration: r(u.tower_top_fa_acceleration),
-        tower_top_ss_acceleration: r(u.tower_top_ss_acceleration),
-        nacelle_fa_angular_acceleration: r(u.nacelle_fa_angular_acceleration),
-        platform_pitch_rate: r(u.platform_pitch_rate),
-        azimuth: r(u.azimuth),
-    }
 }

@@ -37,6 +37,30 @@ pub struct ControllerInputs {
     pub azimuth: f64,
 }
 
+impl ControllerInputs {
+    /// Every measurement rounded to single precision, as a Bladed-style library receives it in
+    /// the `f32` swap array: what the native controller must see to be compared with one.
+    pub fn rounded_to_f32(&self) -> ControllerInputs {
+        let r = |x: f64| f64::from(x as f32);
+        ControllerInputs {
+            time: r(self.time),
+            generator_speed: r(self.generator_speed),
+            rotor_speed: r(self.rotor_speed),
+            generator_torque: r(self.generator_torque),
+            electrical_power: r(self.electrical_power),
+            blade_pitch: self.blade_pitch.map(r),
+            hub_wind_speed: r(self.hub_wind_speed),
+            nacelle_vane: r(self.nacelle_vane),
+            nacelle_heading: r(self.nacelle_heading),
+            tower_top_fa_acceleration: r(self.tower_top_fa_acceleration),
+            tower_top_ss_acceleration: r(self.tower_top_ss_acceleration),
+            nacelle_fa_angular_acceleration: r(self.nacelle_fa_angular_acceleration),
+            platform_pitch_rate: r(self.platform_pitch_rate),
+            azimuth: r(self.azimuth),
+        }
+    }
+}
+
 /// Commands returned by the controller.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ControllerCommands {

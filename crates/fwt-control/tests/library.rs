@@ -45,7 +45,10 @@ fn native_and_library_agree_over_the_region_sweep() {
     let dt = seq[1].time - seq[0].time;
     // the library receives single precision (inputs and the sample period); so does the native
     let dt32 = f64::from(dt as f32);
-    let rounded: Vec<_> = seq.iter().map(rounded_f32).collect();
+    let rounded: Vec<_> = seq
+        .iter()
+        .map(fwt_control::ControllerInputs::rounded_to_f32)
+        .collect();
     for floating in [false, true] {
         let out = scratch(if floating {
             "equiv_flon"
@@ -98,7 +101,10 @@ fn native_and_library_agree_with_k_omega_squared_torque_control() {
     let Some(lib) = library() else { return };
     let seq = read_sequence(&cases().join("control_replay_sequence.csv")).unwrap();
     let dt = seq[1].time - seq[0].time;
-    let rounded: Vec<_> = seq.iter().map(rounded_f32).collect();
+    let rounded: Vec<_> = seq
+        .iter()
+        .map(fwt_control::ControllerInputs::rounded_to_f32)
+        .collect();
     let out = scratch("komega");
     for const_power in ["1", "0"] {
         let path = modified_discon(

@@ -76,7 +76,7 @@ fn check(case: &str, discon_in: &str, max_nrmse: f64) {
         .map(|k| {
             let time = k as f64 * dt;
             let r = |x: f64| f64::from(x as f32);
-            rounded_f32(&ControllerInputs {
+            ControllerInputs::rounded_to_f32(&ControllerInputs {
                 time,
                 generator_speed: r(lerp(&gen_speed, time) * RPM),
                 rotor_speed: r(lerp(&rot, time) * RPM),

@@ -1,7 +1,7 @@
 //! Shared helpers of the integration tests.
 #![allow(dead_code)]
 use fwt_control::drivetrain::{ClosedLoopSample, Drivetrain};
-use fwt_control::{Controller, ControllerInputs, RoscoParameters, RotorPerformance};
+use fwt_control::{Controller, RoscoParameters, RotorPerformance};
 use std::path::PathBuf;
 
 pub fn cases() -> PathBuf {
@@ -72,26 +72,6 @@ pub fn pitch(s: &ClosedLoopSample) -> f64 {
 
 pub fn electrical_power(s: &ClosedLoopSample) -> f64 {
     s.inputs.electrical_power
-}
-
-pub fn rounded_f32(u: &ControllerInputs) -> ControllerInputs {
-    let r = |x: f64| f64::from(x as f32);
-    ControllerInputs {
-        time: r(u.time),
-        generator_speed: r(u.generator_speed),
-        rotor_speed: r(u.rotor_speed),
-        generator_torque: r(u.generator_torque),
-        electrical_power: r(u.electrical_power),
-        blade_pitch: u.blade_pitch.map(r),
-        hub_wind_speed: r(u.hub_wind_speed),
-        nacelle_vane: r(u.nacelle_vane),
-        nacelle_heading: r(u.nacelle_heading),
-        tower_top_fa_acceleration: r(u.tower_top_fa_acceleration),
-        tower_top_ss_acceleration: r(u.tower_top_ss_acceleration),
-        nacelle_fa_angular_acceleration: r(u.nacelle_fa_angular_acceleration),
-        platform_pitch_rate: r(u.platform_pitch_rate),
-        azimuth: r(u.azimuth),
-    }
 }
 
 pub const RPM: f64 = std::f64::consts::PI / 30.0;

@@ -77,26 +77,6 @@ fn load_case(path: &Path) -> anyhow::Result<Case> {
     Ok(case)
 }
 
-fn single(u: &ControllerInputs) -> ControllerInputs {
-    let r = |x: f64| f64::from(x as f32);
-    ControllerInputs {
-        time: r(u.time),
-        generator_speed: r(u.generator_speed),
-        rotor_speed: r(u.rotor_speed),
-        generator_torque: r(u.generator_torque),
-        electrical_power: r(u.electrical_power),
-        blade_pitch: u.blade_pitch.map(r),
-        hub_wind_speed: r(u.hub_wind_speed),
-        nacelle_vane: r(u.nacelle_vane),
-        nacelle_heading: r(u.nacelle_heading),
-        tower_top_fa_acceleration: r(u.tower_top_fa_acceleration),
-        tower_top_ss_acceleration: r(u.tower_top_ss_acceleration),
-        nacelle_fa_angular_acceleration: r(u.nacelle_fa_angular_acceleration),
-        platform_pitch_rate: r(u.platform_pitch_rate),
-        azimuth: r(u.azimuth),
-    }
-}
-
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let case = load_case(&args.case)?;
     let base = args.case.parent().unwrap_or(Path::new("."));
@@ -113,7 +93,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let single_precision =
         case.controller == ControllerKind::Native && case.single_precision.unwrap_or(true);
     if single_precision {
-        samples = samples.iter().map(single).collect();
+        samples = samples
+            .iter()
+            .map(ControllerInputs::rounded_to_f32)
+            .collect();
     }
     let config = ControllerConfig {
         controller: case.controller,

@@ -58,6 +58,10 @@ fn plot(
     for (pts, c) in series {
         let p: Vec<(i32, i32)> = pts
             .iter()
+            .filter(|(x, _)| *x >= xr.0 && *x <= xr.1)
+            .copied()
+            .collect::<Vec<_>>()
+            .iter()
             .map(|&(x, y)| (px(x), py(y.clamp(yr.0, yr.1))))
             .collect();
         root.draw(&PathElement::new(p, c.stroke_width(2))).unwrap();
@@ -90,10 +94,90 @@ fn main() {
         RGBColor(150, 0, 150),
     ];
 
-    // 1. Free oscillations, normalised by the initial angle.
+    // 0. How coherent are the bases between neighbours before any correction?
+    for (name, set) in [
+        (
+            "raw identified",
+            m.locals.iter().map(|l| l.raw.clone()).collect::<Vec<_>>(),
+        ),
+        ("balanced, uncorrected", m.balanced_uncorrected.clone()),
+        ("balanced, corrected", m.balanced.clone()),
+    ] {
+        let models: Vec<_> = set.iter().map(|t| t.to_model().unwrap()).collect();
+        let mut non_identity = 0;
+        let mut worst_distance: f64 = 0.0;
+        let mut at = Vec::new();
+        for (k, w) in models.windows(2).enumerate() {
+            let t = fwt_lpv::coherence::pseudo_similarity(&w[0], &w[1]).unwrap();
+            let r = fwt_lpv::coherence::round_to_signed_permutation(&t, 0.5);
+            if !r.permutation.is_identity() {
+                non_identity += 1;
+                at.push(format!(
+                    "{:.1}..{:.1}",
+                    m.pitches[k].to_degrees(),
+                    m.pitches[k + 1].to_degrees()
+                ));
+            }
+            worst_distance = worst_distance.max(r.distance);
+        }
+        println!(
+            "{name}: {non_identity} of {} neighbour pairs need a sign flip or swap; worst distance of T from a signed permutation {worst_distance:.3}; at {}",
+            models.len() - 1,
+            at.join(", ")
+        );
+    }
+    let swaps = m
+        .corrections
+        .iter()
+        .filter(|c| c.column.iter().enumerate().any(|(i, &c)| c != i))
+        .count();
+    let ambiguous = m.corrections.iter().filter(|c| c.ambiguous).count();
     println!(
-        "\n## free oscillation (60 s, dt {DT} s): period (s), log decrement, clamped evaluations"
+        "correction: {swaps} nodes with a state swap relative to the reference, {ambiguous} ambiguous roundings; MAC min {:.3}",
+        m.mac.iter().cloned().fold(1.0, f64::min)
     );
+
+    // 0b. Leave-one-out: interpolate halfway between nodes k-1 and k+1 (1 deg apart) and compare
+    // the radiation frequency response with the model identified at node k.
+    println!(
+        "\n## held-out nodes: relative FRF error of the model interpolated from the neighbours 1 deg apart"
+    );
+    for (name, set) in [
+        (
+            "raw identified",
+            m.locals.iter().map(|l| l.raw.clone()).collect::<Vec<_>>(),
+        ),
+        ("balanced, uncorrected", m.balanced_uncorrected.clone()),
+        ("balanced, corrected", m.balanced.clone()),
+    ] {
+        let models: Vec<_> = set.iter().map(|t| t.to_model().unwrap()).collect();
+        let mut errs = Vec::new();
+        for k in 1..models.len() - 1 {
+            let mut mid = models[k].clone();
+            mid.a = (&models[k - 1].a + &models[k + 1].a) * 0.5;
+            mid.b = (&models[k - 1].b + &models[k + 1].b) * 0.5;
+            mid.c = (&models[k - 1].c + &models[k + 1].c) * 0.5;
+            let (mut num, mut den) = (0.0, 0.0);
+            for &w in &m.locals[k].omegas {
+                let truth = models[k].freq_response(w)[(0, 0)];
+                num += (mid.freq_response(w)[(0, 0)] - truth).norm_sqr();
+                den += truth.norm_sqr();
+            }
+            errs.push((num / den).sqrt());
+        }
+        let mut sorted = errs.clone();
+        sorted.sort_by(|a, b| a.total_cmp(b));
+        let bad = errs.iter().filter(|&&e| e > 0.1).count();
+        println!(
+            "| {name} | median {:.4} | max {:.3} | {bad} of {} above 10% |",
+            sorted[sorted.len() / 2],
+            sorted[sorted.len() - 1],
+            errs.len()
+        );
+    }
+
+    // 1. Free oscillations, normalised by the initial angle.
+    println!("\n## free oscillation (60 s, dt {DT} s): period (s), log decrement");
     let mut series = Vec::new();
     for v in [
         Variant::LinearConv,
@@ -223,6 +307,29 @@ fn main() {
         (5.0, 1.0),
     );
 
+    // 2b. From inside an interval where raw or uncorrected bases disagree.
+    for start in [13.25f64, 9.25] {
+        let reference = simulate(
+            model(&m, Variant::NonlinearConv),
+            start.to_radians(),
+            60.0,
+            &|_| 0.0,
+        )
+        .unwrap();
+        for v in [
+            Variant::LpvBalanced,
+            Variant::LpvRaw,
+            Variant::LpvBalancedUncorrected,
+        ] {
+            let tr = simulate(model(&m, v), start.to_radians(), 60.0, &|_| 0.0).unwrap();
+            println!(
+                "from {start} deg: {} NRMSE {:.4}",
+                v.name(),
+                nrmse(&tr.pitch, &reference.pitch)
+            );
+        }
+    }
+
     // 3. Frequency sweep.
     let freqs: Vec<f64> = (0..40)
         .map(|i| 0.0608 + (0.5556 - 0.0608) * i as f64 / 39.0)
@@ -297,7 +404,14 @@ fn main() {
         &format!("{outdir}/frequency_sweep.png"),
         &series,
         (0.05, 0.57),
-        (0.0, 12.0),
-        (0.05, 1.0),
+        (0.0, 28.0),
+        (0.05, 2.0),
+    );
+    plot(
+        &format!("{outdir}/frequency_sweep_zoom.png"),
+        &series,
+        (0.24, 0.36),
+        (0.0, 28.0),
+        (0.01, 2.0),
     );
 }

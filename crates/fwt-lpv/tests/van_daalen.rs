@@ -337,3 +337,27 @@ fn case_hook_builds_every_shipped_variant_and_rejects_bad_tables() {
         .to_string();
     assert!(e.contains("water density"), "{e}");
 }
+
+#[test]
+fn sweep_amplitude_of_the_linear_model_is_its_transfer_function() {
+    // θ/M = 1 / (K55 − ω² (Iv + λ∞) + iω Kr(iω)), with Kr the identified model at 0 deg.
+    let m = shipped();
+    let l = &m.locals[m.reference()];
+    let kr = l.raw.to_model().unwrap();
+    for f in [0.15, 0.25, 0.4] {
+        let w = 2.0 * std::f64::consts::PI * f;
+        let den = fwt_ident::C64::new(l.stiffness - w * w * (m.spec.inertia + l.lambda_inf), 0.0)
+            + fwt_ident::C64::new(0.0, w) * kr.freq_response(w)[(0, 0)];
+        let expected = 500.0 / den.norm();
+        // Settle for 400 s: the free transient decays with a time constant of about 30 s.
+        let settle = (400.0 * f) as usize;
+        let model = RollModel::new(m, Variant::LinearSs, OutOfGrid::Error, 0.01, 30.0).unwrap();
+        let got = fwt_lpv::analysis::frequency_sweep(model, &[f], 2000.0, 500.0, settle, 3)
+            .unwrap()[0]
+            .amplitude;
+        assert!(
+            (got - expected).abs() < 0.01 * expected,
+            "{f} Hz: {got} vs {expected}"
+        );
+    }
+}

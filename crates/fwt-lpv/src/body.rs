@@ -17,7 +17,9 @@
 //! | `lpv_raw` | λ∞(θ), Fb(θ) | [A, B, C](θ) on the raw identified bases |
 //! | `lpv_balanced_uncorrected` | λ∞(θ), Fb(θ) | [A, B, C](θ) balanced, without basis correction |
 //!
-//! λ∞, Fb, k and [A, B, C] are interpolated linearly in θ between grid nodes ([`crate::grid`]).
+//! λ∞, Fb, k and [A, B, C] are interpolated linearly in θ between grid nodes ([`crate::grid`]);
+//! λ∞ and Fb on the wider grid of [`crate::models::GridModels::statics_wide`] when the file has
+//! one (they need no basis coherence), k and [A, B, C] on the grid of the kept models.
 
 use crate::error::{LpvError, Result};
 use crate::grid::{Grid, Interpolator, OutOfGrid};
@@ -90,6 +92,12 @@ pub struct RollModel {
     /// Convolution step (s): the history must be sampled at this step.
     pub dt: f64,
     interp: Interpolator,
+    /// λ∞, Fb, K55 may live on a wider grid than the radiation models.
+    statics_interp: Interpolator,
+    statics_weights: Vec<(usize, f64)>,
+    statics_theta: f64,
+    /// [λ∞, Fb, K55] at θ = 0 for the linear variants.
+    linear_statics: [f64; 3],
     /// Per node [λ∞, Fb, K55].
     statics: Vec<Vec<f64>>,
     /// Per node flat [A (row-major), B, C] (empty for convolution variants).
@@ -122,11 +130,26 @@ impl RollModel {
         }
         let grid = Grid::new(vec![models.pitches.clone()])?;
         let reference = models.reference();
-        let statics = models
-            .locals
-            .iter()
-            .map(|l| vec![l.lambda_inf, l.buoyancy_moment, l.stiffness])
-            .collect();
+        let (statics_grid, statics): (Vec<f64>, Vec<Vec<f64>>) = match &models.statics_wide {
+            Some(w) if w.pitches.len() == w.values.len() => {
+                (w.pitches.clone(), w.values.iter().map(|v| v.to_vec()).collect())
+            }
+            Some(_) => {
+                return Err(LpvError::InvalidInput(
+                    "wide statics: pitches and values differ in number".into(),
+                ));
+            }
+            None => (
+                models.pitches.clone(),
+                models
+                    .locals
+                    .iter()
+                    .map(|l| vec![l.lambda_inf, l.buoyancy_moment, l.stiffness])
+                    .collect(),
+            ),
+        };
+        let r = &models.locals[reference];
+        let linear_statics = [r.lambda_inf, r.buoyancy_moment, r.stiffness];
         let ss: Vec<Vec<f64>> = match variant {
             Variant::LpvBalanced => models.balanced.iter().map(|m| m.flat()).collect(),
             Variant::LpvRaw => models.locals.iter().map(|l| l.raw.flat()).collect(),
@@ -168,6 +191,10 @@ impl RollModel {
             inertia: models.spec.inertia,
             dt,
             interp: Interpolator::new(grid, policy),
+            statics_interp: Interpolator::new(Grid::new(vec![statics_grid])?, policy),
+            statics_weights: Vec::with_capacity(2),
+            statics_theta: f64::NAN,
+            linear_statics,
             statics,
             ss,
             kernels,
@@ -194,7 +221,7 @@ impl RollModel {
     }
     /// How many evaluations were clamped at the grid boundary.
     pub fn clamped_count(&self) -> usize {
-        self.interp.clamped_count()
+        self.interp.clamped_count() + self.statics_interp.clamped_count()
     }
 
     fn update_weights(&mut self, theta: f64) -> Result<()> {
@@ -209,11 +236,15 @@ impl RollModel {
     pub fn inertia_and_buoyancy(&mut self, theta: f64) -> Result<(f64, f64)> {
         if self.variant.pose_dependent_statics() {
             let mut v = [0.0; 3];
-            self.update_weights(theta)?;
-            Interpolator::blend_weighted(&self.weights, &self.statics, &mut v);
+            if theta != self.statics_theta {
+                self.statics_interp
+                    .weights_into(&[theta], &mut self.statics_weights)?;
+                self.statics_theta = theta;
+            }
+            Interpolator::blend_weighted(&self.statics_weights, &self.statics, &mut v);
             Ok((self.inertia + v[0], v[1]))
         } else {
-            let s = &self.statics[self.reference];
+            let s = &self.linear_statics;
             Ok((self.inertia + s[0], s[1] - s[2] * theta))
         }
     }

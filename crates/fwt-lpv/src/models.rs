@@ -22,6 +22,14 @@ pub struct CorrectionRecord {
     pub ambiguous: bool,
 }
 
+/// λ∞, buoyancy moment and K55 per pitch (rad) on a wider grid.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WideStatics {
+    pub pitches: Vec<f64>,
+    /// [λ∞, Fb, K55] per pitch.
+    pub values: Vec<[f64; 3]>,
+}
+
 /// Grid models of a section over pitch.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GridModels {
@@ -37,6 +45,10 @@ pub struct GridModels {
     #[serde(default)]
     pub balanced_uncorrected: Vec<MatrixTriple>,
     pub corrections: Vec<CorrectionRecord>,
+    /// λ∞, Fb and K55 on the grid the models were built on before [`GridModels::restricted`]
+    /// (basis-free, so usable beyond the range kept for the state-space models).
+    #[serde(default)]
+    pub statics_wide: Option<WideStatics>,
     /// Smallest best-MAC of the coherent models against the reference pose (Eq. 4.45).
     pub mac: Vec<f64>,
     /// Wall time of the build (s).
@@ -89,6 +101,7 @@ impl GridModels {
             balanced_uncorrected: balanced.iter().map(MatrixTriple::from_model).collect(),
             corrections,
             mac,
+            statics_wide: None,
             build_seconds: start.elapsed().as_secs_f64(),
         })
     }
@@ -114,6 +127,12 @@ impl GridModels {
         }
         let pick = |v: &Vec<f64>| keep.iter().map(|&i| v[i]).collect::<Vec<_>>();
         let mut out = self.clone();
+        if out.statics_wide.is_none() {
+            out.statics_wide = Some(WideStatics {
+                pitches: self.pitches.clone(),
+                values: self.locals.iter().map(|l| [l.lambda_inf, l.buoyancy_moment, l.stiffness]).collect(),
+            });
+        }
         out.pitches = pick(&self.pitches);
         out.mac = pick(&self.mac);
         out.locals = keep.iter().map(|&i| self.locals[i].clone()).collect();

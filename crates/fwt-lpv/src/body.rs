@@ -131,9 +131,10 @@ impl RollModel {
         let grid = Grid::new(vec![models.pitches.clone()])?;
         let reference = models.reference();
         let (statics_grid, statics): (Vec<f64>, Vec<Vec<f64>>) = match &models.statics_wide {
-            Some(w) if w.pitches.len() == w.values.len() => {
-                (w.pitches.clone(), w.values.iter().map(|v| v.to_vec()).collect())
-            }
+            Some(w) if w.pitches.len() == w.values.len() => (
+                w.pitches.clone(),
+                w.values.iter().map(|v| v.to_vec()).collect(),
+            ),
             Some(_) => {
                 return Err(LpvError::InvalidInput(
                     "wide statics: pitches and values differ in number".into(),
@@ -174,6 +175,28 @@ impl RollModel {
             _ => Vec::new(),
         };
         let n = models.locals[reference].raw.b.len();
+        // A hand-edited or truncated file must not be blended with mismatched lengths.
+        if let Some(bad) = ss.iter().position(|v| v.len() != n * n + 2 * n) {
+            return Err(LpvError::Dimension(format!(
+                "state-space model at pitch {:.2} deg has {} numbers, {} expected for {n} states",
+                models.pitches[bad].to_degrees(),
+                ss[bad].len(),
+                n * n + 2 * n
+            )));
+        }
+        if let Some(bad) = models.locals.iter().position(|l| {
+            l.omegas.is_empty()
+                || l.omegas.len() != l.damping.len()
+                || l.omegas.len() != l.added_mass.len()
+        }) {
+            return Err(LpvError::Dimension(format!(
+                "frequency data at pitch {:.2} deg: {} frequencies, {} damping and {} added-mass values",
+                models.pitches[bad].to_degrees(),
+                models.locals[bad].omegas.len(),
+                models.locals[bad].damping.len(),
+                models.locals[bad].added_mass.len()
+            )));
+        }
         let count = (kernel_duration / dt).round() as usize + 1;
         let kernels = match variant {
             Variant::NonlinearConv => models

@@ -130,7 +130,11 @@ impl GridModels {
         if out.statics_wide.is_none() {
             out.statics_wide = Some(WideStatics {
                 pitches: self.pitches.clone(),
-                values: self.locals.iter().map(|l| [l.lambda_inf, l.buoyancy_moment, l.stiffness]).collect(),
+                values: self
+                    .locals
+                    .iter()
+                    .map(|l| [l.lambda_inf, l.buoyancy_moment, l.stiffness])
+                    .collect(),
             });
         }
         out.pitches = pick(&self.pitches);

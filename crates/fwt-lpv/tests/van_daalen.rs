@@ -361,3 +361,23 @@ fn sweep_amplitude_of_the_linear_model_is_its_transfer_function() {
         );
     }
 }
+
+#[test]
+fn inconsistent_model_files_are_refused() {
+    let mut m = shipped().clone();
+    m.balanced[3].c.pop();
+    let e = RollModel::new(&m, Variant::LpvBalanced, OutOfGrid::Error, 0.01, 30.0)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("numbers"), "{e}");
+    let mut m = shipped().clone();
+    m.locals[2].damping.pop();
+    let e = RollModel::new(&m, Variant::NonlinearConv, OutOfGrid::Error, 0.01, 30.0)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("frequency data"), "{e}");
+    let dir = std::env::temp_dir().join("fwt_lpv_bad_models.json");
+    std::fs::write(&dir, "{\"not\": 1}").unwrap();
+    let e = GridModels::load(&dir).unwrap_err().to_string();
+    assert!(e.contains("not a grid-model file"), "{e}");
+}

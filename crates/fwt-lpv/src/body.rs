@@ -10,12 +10,12 @@
 //! | variant | λ∞, Fb | radiation |
 //! |---|---|---|
 //! | `linear_conv` | λ∞(0), −K55(0) θ | k(t; 0) |
-//! | `linear_ss` | λ∞(0), −K55(0) θ | [A, B, C](0) |
+//! | `linear_ss` | λ∞(0), −K55(0) θ | `[A, B, C](0)` |
 //! | `partly_nonlinear_conv` | λ∞(θ), Fb(θ) | k(t; 0) |
 //! | `nonlinear_conv` | λ∞(θ), Fb(θ) | k(t; θ) interpolated (basis-free benchmark) |
-//! | `lpv_balanced` | λ∞(θ), Fb(θ) | [A, B, C](θ) on coherent balanced bases |
-//! | `lpv_raw` | λ∞(θ), Fb(θ) | [A, B, C](θ) on the raw identified bases |
-//! | `lpv_balanced_uncorrected` | λ∞(θ), Fb(θ) | [A, B, C](θ) balanced, without basis correction |
+//! | `lpv_balanced` | λ∞(θ), Fb(θ) | `[A, B, C](θ)` on coherent balanced bases |
+//! | `lpv_raw` | λ∞(θ), Fb(θ) | `[A, B, C](θ)` on the raw identified bases |
+//! | `lpv_balanced_uncorrected` | λ∞(θ), Fb(θ) | `[A, B, C](θ)` balanced, without basis correction |
 //!
 //! λ∞, Fb, k and [A, B, C] are interpolated linearly in θ between grid nodes ([`crate::grid`]);
 //! λ∞ and Fb on the wider grid of [`crate::models::GridModels::statics_wide`] when the file has

@@ -15,7 +15,7 @@ use std::path::Path;
 pub struct CorrectionRecord {
     pub pitch: f64,
     pub parent_pitch: Option<f64>,
-    /// Row i of P has sign[i] in column column[i].
+    /// Row `i` of P has `sign[i]` in column `column[i]`.
     pub column: Vec<usize>,
     pub sign: Vec<f64>,
     pub worst_ratio: f64,

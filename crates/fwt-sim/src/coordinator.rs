@@ -1137,7 +1137,7 @@ impl Coordinator {
         for i in 0..self.nodes.len() {
             let node = &mut self.nodes[i];
             let Some(k) = node.period_ticks else { continue };
-            if at_start || self.tick % k == 0 {
+            if at_start || self.tick.is_multiple_of(k) {
                 let u = PortValues::new(&self.u_all[node.u.clone()], &node.u_offsets);
                 if let Err(e) = node.sub.update_discrete(t, u) {
                     return Err(self.sub_err(i, t, e));

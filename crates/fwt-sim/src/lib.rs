@@ -35,6 +35,9 @@
 //! ```
 //!
 //! Case files: `docs/case-format.md`; conventions: `docs/conventions.md`.
+// `!(x > 0.0)` is how the input checks reject NaN along with non-positive values.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod case;
 pub mod coordinator;
 pub mod output;

@@ -131,6 +131,9 @@ pub fn fit_b_d(
 }
 
 /// Weighted LS estimate of C (and D when `estimate_d`) for fixed A and B.
+///
+/// By duality, `K_kᵀ = Bᵀ (iω_k I − Aᵀ)⁻¹ Cᵀ + Dᵀ`: fitting C and D is fitting the input matrix
+/// and feedthrough of the transposed system, which [`fit_b_d`] does (the same least-squares rows).
 pub fn fit_c_d(
     a: &Mat<f64>,
     b: &Mat<f64>,
@@ -138,8 +141,7 @@ pub fn fit_c_d(
     weights: &[f64],
     estimate_d: bool,
 ) -> Result<(Mat<f64>, Mat<f64>)> {
-    check_weights(data, weights)?;
-    let (l, m, n, q) = (data.n_outputs(), data.n_inputs(), a.nrows(), data.len());
+    let (m, n) = (data.n_inputs(), a.nrows());
     if b.nrows() != n || b.ncols() != m {
         return Err(IdentError::Dimension(format!(
             "B is {}x{}, expected {n}x{m}",
@@ -147,36 +149,18 @@ pub fn fit_c_d(
             b.ncols()
         )));
     }
-    let nu = n + if estimate_d { m } else { 0 };
-    let xb = resolvent_times(a, b, &data.omega);
-    // Row i of K_k is c_i X_k + d_i, i.e. X_kᵀ c_iᵀ + d_iᵀ: one LS with l right-hand sides.
-    let mut psi = Mat::<f64>::zeros(2 * m * q, nu);
-    let mut rhs = Mat::<f64>::zeros(2 * m * q, l);
-    for k in 0..q {
-        let w = weights[k];
-        for j in 0..m {
-            let (re, im) = (2 * (k * m + j), 2 * (k * m + j) + 1);
-            for s in 0..n {
-                psi[(re, s)] = w * xb[k][(s, j)].re;
-                psi[(im, s)] = w * xb[k][(s, j)].im;
-            }
-            if estimate_d {
-                psi[(re, n + j)] = w;
-            }
-            for i in 0..l {
-                rhs[(re, i)] = w * data.k[k][(i, j)].re;
-                rhs[(im, i)] = w * data.k[k][(i, j)].im;
-            }
-        }
-    }
-    let x = lstsq(&psi, &rhs)?;
-    let c = Mat::from_fn(l, n, |i, s| x[(s, i)]);
-    let d = if estimate_d {
-        Mat::from_fn(l, m, |i, j| x[(n + j, i)])
-    } else {
-        Mat::zeros(l, m)
+    let transposed = FrequencyResponse {
+        omega: data.omega.clone(),
+        k: data.k.iter().map(|k| k.transpose().to_owned()).collect(),
     };
-    Ok((c, d))
+    let (ct, dt) = fit_b_d(
+        &a.transpose().to_owned(),
+        &b.transpose().to_owned(),
+        &transposed,
+        weights,
+        estimate_d,
+    )?;
+    Ok((ct.transpose().to_owned(), dt.transpose().to_owned()))
 }
 
 /// Refits B, D then C, D for fixed A, alternating `sweeps` times (each step cannot increase the

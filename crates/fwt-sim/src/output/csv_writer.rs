@@ -4,34 +4,21 @@
 //! magnitudes, `1.5e-9` style otherwise), so the CSV is the lossless text output.
 
 use std::fmt::Write as _;
-use std::fs::File;
-use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use super::{ChannelInfo, OutputError, OutputSink, SinkState};
+use super::text_file::TextRowFile;
+use super::{ChannelInfo, OutputError, OutputSink};
 
 /// Writes a CSV file, flushed after every row (see [`CsvWriter::with_flush_interval`]).
 pub struct CsvWriter {
-    path: PathBuf,
-    file: BufWriter<File>,
-    state: SinkState,
-    flush_interval: usize,
-    rows_since_flush: usize,
-    line: String,
+    out: TextRowFile,
 }
 
 impl CsvWriter {
     /// Creates (truncates) the file. Its parent folder must exist.
     pub fn create(path: impl AsRef<Path>) -> Result<Self, OutputError> {
-        let path = path.as_ref().to_owned();
-        let file = File::create(&path).map_err(OutputError::io(&path))?;
         Ok(Self {
-            path,
-            file: BufWriter::new(file),
-            state: SinkState::Created,
-            flush_interval: 1,
-            rows_since_flush: 0,
-            line: String::new(),
+            out: TextRowFile::create(path.as_ref())?,
         })
     }
 
@@ -39,26 +26,12 @@ impl CsvWriter {
     /// may leave a partial last line (the 8 KiB buffer also empties itself when full), which a
     /// CSV reader sees as a short or truncated row.
     pub fn with_flush_interval(mut self, rows: usize) -> Self {
-        self.flush_interval = rows.max(1);
+        self.out.set_flush_interval(rows);
         self
     }
 
     pub fn path(&self) -> &Path {
-        &self.path
-    }
-
-    fn write_line(&mut self) -> Result<(), OutputError> {
-        self.line.push('\n');
-        self.file
-            .write_all(self.line.as_bytes())
-            .map_err(OutputError::io(&self.path))?;
-        self.line.clear();
-        Ok(())
-    }
-
-    fn flush(&mut self) -> Result<(), OutputError> {
-        self.rows_since_flush = 0;
-        self.file.flush().map_err(OutputError::io(&self.path))
+        self.out.path()
     }
 }
 
@@ -85,44 +58,31 @@ fn push_csv_field(out: &mut String, field: &str) {
 
 impl OutputSink for CsvWriter {
     fn begin(&mut self, channels: &[ChannelInfo]) -> Result<(), OutputError> {
-        self.state.check_begin(&self.path)?;
-        self.line.clear();
-        self.line.push_str("Time [s]");
+        self.out.check_begin()?;
+        let line = &mut self.out.line;
+        line.clear();
+        line.push_str("Time [s]");
         for c in channels {
-            self.line.push(',');
-            push_csv_field(&mut self.line, &format!("{} [{}]", c.name, c.unit));
+            line.push(',');
+            push_csv_field(line, &format!("{} [{}]", c.name, c.unit));
         }
-        self.write_line()?;
-        self.flush()?;
-        self.state = SinkState::Started {
-            n_channels: channels.len(),
-        };
-        Ok(())
+        self.out.end_line()?;
+        self.out.end_header(channels.len())
     }
 
     fn row(&mut self, time: f64, values: &[f64]) -> Result<(), OutputError> {
-        self.state.check_row(&self.path, values)?;
-        push_lossless(&mut self.line, time);
+        self.out.check_row(values)?;
+        let line = &mut self.out.line;
+        push_lossless(line, time);
         for &v in values {
-            self.line.push(',');
-            push_lossless(&mut self.line, v);
+            line.push(',');
+            push_lossless(line, v);
         }
-        self.write_line()?;
-        self.rows_since_flush += 1;
-        if self.rows_since_flush >= self.flush_interval {
-            self.flush()?;
-        }
-        Ok(())
+        self.out.end_row()
     }
 
     fn finish(&mut self) -> Result<(), OutputError> {
-        if self.state == SinkState::Finished {
-            return Ok(());
-        }
-        self.state = SinkState::Finished;
-        // Handing the data to the OS is what survives a crash of the process; an fsync (which
-        // only adds safety against a crash of the machine) would cost more than the whole file.
-        self.flush()
+        self.out.finish()
     }
 }
 

@@ -50,6 +50,7 @@ pub mod metrics;
 mod multi;
 mod openfast_out;
 mod reader;
+mod text_file;
 
 pub use csv_writer::CsvWriter;
 pub use error::OutputError;

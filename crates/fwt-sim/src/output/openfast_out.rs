@@ -4,11 +4,10 @@
 //! and every other value as `ES15.7E2`.
 
 use std::fmt::Write as _;
-use std::fs::File;
-use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use super::{ChannelInfo, OutputError, OutputSink, SinkState};
+use super::text_file::TextRowFile;
+use super::{ChannelInfo, OutputError, OutputSink};
 
 /// The free-text part of the `.out` header.
 #[derive(Clone, Debug, Default)]
@@ -121,28 +120,16 @@ pub fn format_time_f10_4(time: f64) -> String {
 /// Writes an OpenFAST text output, flushing to the operating system after every row (or every
 /// [`OpenFastOutWriter::with_flush_interval`] rows), so a run that stops early keeps its rows.
 pub struct OpenFastOutWriter {
-    path: PathBuf,
     header: OutHeader,
-    file: BufWriter<File>,
-    state: SinkState,
-    flush_interval: usize,
-    rows_since_flush: usize,
-    line: String,
+    out: TextRowFile,
 }
 
 impl OpenFastOutWriter {
     /// Creates (truncates) the file. Its parent folder must exist.
     pub fn create(path: impl AsRef<Path>, header: OutHeader) -> Result<Self, OutputError> {
-        let path = path.as_ref().to_owned();
-        let file = File::create(&path).map_err(OutputError::io(&path))?;
         Ok(Self {
-            path,
             header,
-            file: BufWriter::new(file),
-            state: SinkState::Created,
-            flush_interval: 1,
-            rows_since_flush: 0,
-            line: String::new(),
+            out: TextRowFile::create(path.as_ref())?,
         })
     }
 
@@ -150,42 +137,28 @@ impl OpenFastOutWriter {
     /// may leave a partial last line (the 8 KiB buffer also empties itself when full), which
     /// [`read_openfast_out`](super::read_openfast_out) reports as an error at that line.
     pub fn with_flush_interval(mut self, rows: usize) -> Self {
-        self.flush_interval = rows.max(1);
+        self.out.set_flush_interval(rows);
         self
     }
 
     pub fn path(&self) -> &Path {
-        &self.path
-    }
-
-    fn write_line(&mut self) -> Result<(), OutputError> {
-        self.line.push('\n');
-        self.file
-            .write_all(self.line.as_bytes())
-            .map_err(OutputError::io(&self.path))?;
-        self.line.clear();
-        Ok(())
-    }
-
-    fn flush(&mut self) -> Result<(), OutputError> {
-        self.rows_since_flush = 0;
-        self.file.flush().map_err(OutputError::io(&self.path))
+        self.out.path()
     }
 }
 
 impl OutputSink for OpenFastOutWriter {
     fn begin(&mut self, channels: &[ChannelInfo]) -> Result<(), OutputError> {
-        self.state.check_begin(&self.path)?;
+        self.out.check_begin()?;
         for c in channels {
             if c.name.is_empty() || c.name.contains(char::is_whitespace) {
                 return Err(OutputError::Channels {
-                    path: self.path.clone(),
+                    path: self.out.path().to_owned(),
                     message: format!("channel name {:?} is empty or contains white space", c.name),
                 });
             }
             if c.unit.contains(['\t', '\n', '(', ')']) {
                 return Err(OutputError::Channels {
-                    path: self.path.clone(),
+                    path: self.out.path().to_owned(),
                     message: format!(
                         "unit {:?} of {} contains a tab, newline or parenthesis",
                         c.unit, c.name
@@ -205,53 +178,39 @@ impl OutputSink for OpenFastOutWriter {
             }
         }
         let description = self.header.description.replace('\n', " ");
-        self.line = format!(
+        self.out.line = format!(
             "\n{generator}\n linked with  {}\n\nDescription from the case file: {description}\n",
             groups.join("; ")
         );
-        self.write_line()?;
+        self.out.end_line()?;
 
-        self.line.push_str("Time");
+        self.out.line.push_str("Time");
         for c in channels {
-            self.line.push('\t');
-            self.line.push_str(&c.name);
+            self.out.line.push('\t');
+            self.out.line.push_str(&c.name);
         }
-        self.write_line()?;
-        self.line.push_str("(s)");
+        self.out.end_line()?;
+        self.out.line.push_str("(s)");
         for c in channels {
-            let _ = write!(self.line, "\t({})", c.unit);
+            let _ = write!(self.out.line, "\t({})", c.unit);
         }
-        self.write_line()?;
-        self.flush()?;
-        self.state = SinkState::Started {
-            n_channels: channels.len(),
-        };
-        Ok(())
+        self.out.end_line()?;
+        self.out.end_header(channels.len())
     }
 
     fn row(&mut self, time: f64, values: &[f64]) -> Result<(), OutputError> {
-        self.state.check_row(&self.path, values)?;
-        let _ = write!(self.line, "{time:10.4}");
+        self.out.check_row(values)?;
+        let line = &mut self.out.line;
+        let _ = write!(line, "{time:10.4}");
         for &v in values {
-            self.line.push('\t');
-            push_es15_7e2(&mut self.line, v);
+            line.push('\t');
+            push_es15_7e2(line, v);
         }
-        self.write_line()?;
-        self.rows_since_flush += 1;
-        if self.rows_since_flush >= self.flush_interval {
-            self.flush()?;
-        }
-        Ok(())
+        self.out.end_row()
     }
 
     fn finish(&mut self) -> Result<(), OutputError> {
-        if self.state == SinkState::Finished {
-            return Ok(());
-        }
-        self.state = SinkState::Finished;
-        // Handing the data to the OS is what survives a crash of the process; an fsync (which
-        // only adds safety against a crash of the machine) would cost more than the whole file.
-        self.flush()
+        self.out.finish()
     }
 }
 

@@ -39,10 +39,29 @@ const fn check(channel: &'static str, metric: Metric, tolerance: Option<f64>) ->
     }
 }
 
+/// The `fwt-sim` subcommand that runs a case; each writes `<out>/<case-file stem>.out`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Runner {
+    /// `fwt-sim run`: the coupled time-domain simulation.
+    Run,
+    /// `fwt-sim aero`: the rotor alone with prescribed motion (AeroDyn driver equivalent).
+    Aero,
+}
+
+impl Runner {
+    pub fn subcommand(self) -> &'static str {
+        match self {
+            Runner::Run => "run",
+            Runner::Aero => "aero",
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug)]
 pub struct ValidationCase {
     /// Also the folder `target/validation/<name>/`.
     pub name: &'static str,
+    pub runner: Runner,
     /// Relative to the workspace root.
     pub case_file: &'static str,
     /// Relative to the reference folder (`$FWT_REFERENCE_DIR` or `../shared/reference`).
@@ -57,21 +76,57 @@ pub struct ValidationCase {
     pub openfast_cpu_seconds: Option<f64>,
 }
 
-pub const CASES: &[ValidationCase] = &[ValidationCase {
-    name: "free_decay_pitch4",
-    case_file: "cases/nrel5mw_itibarge/free_decay_pitch4.toml",
-    reference: "openfast/free_decay_pitch4/free_decay_pitch4.out",
-    window: (0.0, 200.0),
-    decay_min_relative_height: 0.05,
-    checks: &[
-        check("PtfmPitch", Metric::Nrmse, Some(0.03)),
-        check("PtfmPitch", Metric::DampedPeriodRelativeError, Some(0.01)),
-        check("PtfmPitch", Metric::DampingRatioAbsoluteError, None),
-        check("PtfmHeave", Metric::Nrmse, Some(0.10)),
-        check("PtfmSurge", Metric::Nrmse, Some(0.10)),
-    ],
-    openfast_cpu_seconds: Some(41.8),
-}];
+/// The pitch free decay (3a): the checks of the convolution run hold for the state-space one too.
+const FREE_DECAY_CHECKS: &[Check] = &[
+    check("PtfmPitch", Metric::Nrmse, Some(0.03)),
+    check("PtfmPitch", Metric::DampedPeriodRelativeError, Some(0.01)),
+    check("PtfmPitch", Metric::DampingRatioAbsoluteError, None),
+    check("PtfmHeave", Metric::Nrmse, Some(0.10)),
+    check("PtfmSurge", Metric::Nrmse, Some(0.10)),
+];
+
+pub const CASES: &[ValidationCase] = &[
+    ValidationCase {
+        name: "free_decay_pitch4",
+        runner: Runner::Run,
+        case_file: "cases/nrel5mw_itibarge/free_decay_pitch4.toml",
+        reference: "openfast/free_decay_pitch4/free_decay_pitch4.out",
+        window: (0.0, 200.0),
+        decay_min_relative_height: 0.05,
+        checks: FREE_DECAY_CHECKS,
+        openfast_cpu_seconds: Some(41.8),
+    },
+    ValidationCase {
+        name: "free_decay_pitch4_ss",
+        runner: Runner::Run,
+        case_file: "cases/nrel5mw_itibarge/free_decay_pitch4_ss.toml",
+        reference: "openfast/free_decay_pitch4/free_decay_pitch4.out",
+        window: (0.0, 200.0),
+        decay_min_relative_height: 0.05,
+        checks: FREE_DECAY_CHECKS,
+        openfast_cpu_seconds: Some(41.8),
+    },
+    // 3c: AeroDyn driver, rigid rotor on a platform pitching 4 deg / 10 s. The first two periods
+    // are left out: the two codes start their dynamic-inflow and stall states differently.
+    ValidationCase {
+        name: "aero_pitching_platform",
+        runner: Runner::Aero,
+        case_file: "cases/nrel5mw/aero_pitching_platform.toml",
+        reference: "openfast/aero_pitching_platform/aero_pitching_platform.out.gz",
+        window: (20.0, 59.9875),
+        decay_min_relative_height: 0.05,
+        checks: &[
+            check("RtAeroMxh", Metric::Nrmse, Some(0.03)),
+            check("RtAeroFxh", Metric::Nrmse, Some(0.03)),
+            check("RtAeroPwr", Metric::Nrmse, Some(0.03)),
+            check("B1N1AxInd", Metric::Nrmse, Some(0.03)),
+            check("B1N1Alpha", Metric::Nrmse, Some(0.03)),
+            check("B1N1Cl", Metric::Nrmse, Some(0.03)),
+            check("B1N1Fx", Metric::Nrmse, Some(0.03)),
+        ],
+        openfast_cpu_seconds: Some(7.5),
+    },
+];
 
 pub fn find(name: &str) -> Option<&'static ValidationCase> {
     CASES.iter().find(|c| c.name == name)

@@ -149,7 +149,7 @@ fn case_stem(case: &ValidationCase) -> String {
     )
 }
 
-/// The `fwt-sim run` command line of a case.
+/// The `fwt-sim` command line of a case.
 fn run_command(binary: &Path, case: &ValidationCase) -> Result<Command> {
     let case_file = workspace_root().join(case.case_file);
     if !case_file.is_file() {
@@ -170,7 +170,7 @@ fn run_command(binary: &Path, case: &ValidationCase) -> Result<Command> {
     }
     let mut command = Command::new(binary);
     command
-        .arg("run")
+        .arg(case.runner.subcommand())
         .arg(&case_file)
         .arg("--out")
         .arg(format!("{}/", out_dir.display()));

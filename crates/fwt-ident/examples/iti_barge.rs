@@ -10,8 +10,22 @@ use fwt_ident::pipeline::{
 
 fn main() {
     let (kr, ke) = load();
+    // RAD=damping: K_B(iω) from the damping alone (Kramers–Kronig, the Cummins kernel's response).
+    let kr = if std::env::var("RAD").as_deref() == Ok("damping") {
+        let b: Vec<Mat<f64>> =
+            kr.k.iter()
+                .map(|k| Mat::from_fn(6, 6, |i, j| k[(i, j)].re))
+                .collect();
+        fwt_ident::hydro_data::radiation_response_from_damping(&kr.omega, &b).unwrap()
+    } else {
+        kr
+    };
     let rg = 10.0;
-    let ku = vec![1.0, 1.0, 2.0, rg, rg, rg];
+    let k3: f64 = std::env::var("KU3")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(2.0);
+    let ku = vec![1.0, 1.0, k3, rg, rg, rg];
     let zeta: f64 = std::env::var("ZETA")
         .ok()
         .and_then(|v| v.parse().ok())
@@ -62,6 +76,9 @@ fn main() {
         r.unstable_poles
     );
     println!("passivity {:?}", r.passivity);
+    if let Ok(out) = std::env::var("OUT") {
+        fwt_ident::model_file::write_model_json(&out, &r.model, "iti_barge example").unwrap();
+    }
     for md in &r.modes {
         println!(
             "  pole {:.4} {:+.4}i  wn {:.3} zeta {:.4}",

@@ -11,7 +11,9 @@
 use anyhow::{Context, bail};
 use faer::Mat;
 use fwt_ident::C64;
-use fwt_ident::hydro_data::{excitation_response, radiation_response};
+use fwt_ident::hydro_data::{
+    excitation_response, radiation_response, radiation_response_from_damping,
+};
 use fwt_ident::modal::{PruneRule, UnstableRule};
 use fwt_ident::pipeline::{
     IdentSettings, Identified, SisoBaseline, SisoOrder, identify, multi_siso, propose_time_advance,
@@ -38,6 +40,15 @@ pub enum Kind {
     Excitation,
 }
 
+/// Which radiation response is identified (key `radiation_data`).
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum RadiationData {
+    #[default]
+    Database,
+    Damping,
+}
+
 /// The case file.
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
@@ -46,6 +57,13 @@ pub struct IdentCase {
     pub kind: Kind,
     /// WAMIT file root, relative to the case file (without extension).
     pub wamit_root: PathBuf,
+    /// Radiation only: which response is identified. "database" (thesis Eq. 2.4):
+    /// Kr(iω) = B(ω) + iω[A(ω) − A∞] with the database A(ω) and A∞ (PER = 0). "damping":
+    /// K_B(iω) = B(ω) + iω[A(ω) − A∞] from the damping alone by Kramers–Kronig, B piecewise
+    /// linear, B(0) = 0, B = 0 above the last sample: the response of the Cummins kernel built
+    /// from the same damping (`fwt_hydro::kernel`, HydroDyn), see docs/ident.md.
+    #[serde(default)]
+    pub radiation_data: RadiationData,
     /// Water density (kg/m^3).
     #[serde(default = "default_rho")]
     pub rho: f64,
@@ -150,12 +168,16 @@ pub fn load_response(case: &IdentCase, case_dir: &Path) -> anyhow::Result<Freque
                     p.display()
                 )
             })?;
-            Ok(radiation_response(
-                &rad.omega,
-                &rad.added_mass.iter().map(to_mat).collect::<Vec<_>>(),
-                &rad.damping.iter().map(to_mat).collect::<Vec<_>>(),
-                &to_mat(ainf),
-            )?)
+            let damping = rad.damping.iter().map(to_mat).collect::<Vec<_>>();
+            Ok(match case.radiation_data {
+                RadiationData::Database => radiation_response(
+                    &rad.omega,
+                    &rad.added_mass.iter().map(to_mat).collect::<Vec<_>>(),
+                    &damping,
+                    &to_mat(ainf),
+                )?,
+                RadiationData::Damping => radiation_response_from_damping(&rad.omega, &damping)?,
+            })
         }
         Kind::Excitation => {
             let p = root.with_extension("3");

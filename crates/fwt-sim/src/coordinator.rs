@@ -32,9 +32,12 @@
 //! (`dr/dq''` is its mass contribution, `dr/dq'` damping, `dr/dq` stiffness, `dy/du` its
 //! feedthrough): analytic where [`Subsystem::jacobians`] provides them, finite differences of that
 //! subsystem alone otherwise. It is factored once and reused across steps while the iteration
-//! converges, and refreshed when an iteration contracts poorly. A
-//! step converges when the scaled increment and the scaled residual are both below the
-//! tolerance; it fails with [`StepError::NotConverged`] naming the time and the worst residual.
+//! converges, and refreshed when an iteration contracts poorly. After at least one update a
+//! step has converged when the scaled residual is below the tolerance, or the last scaled
+//! update `|dz|` is, or the error estimate `theta / (1 - theta) |dz|` is, with `theta` the
+//! residual contraction of that update (`theta < 1/2`; Hairer and Wanner's stopping rule for
+//! simplified Newton). It fails with [`StepError::NotConverged`] naming the time and the worst
+//! residual.
 //!
 //! Discrete subsystems are updated every `k` steps (`k` an integer, the sample period divided by
 //! the step) from converged inputs, counted in integer ticks; their outputs are held in between
@@ -1063,8 +1066,19 @@ impl Coordinator {
             let r_norm = self.r[..n_active]
                 .iter()
                 .fold(0.0f64, |m, v| m.max(v.abs()));
-            if iterations > 0 && (r_norm <= tol || last_increment <= tol) {
-                return Ok(iterations);
+            // Converged when the residual is small, when the last update was, or when the
+            // update times the contraction just observed, theta / (1 - theta) |dz| (Hairer and
+            // Wanner's estimate of the error left in the unknowns), is. The last test ends the
+            // iteration after one update when first-order states change a lot within a step
+            // (so |dz| is large) but the frozen Jacobian still contracts by orders of magnitude.
+            if iterations > 0 {
+                let theta = r_norm / last_norm;
+                if r_norm <= tol
+                    || last_increment <= tol
+                    || (theta < 0.5 && theta / (1.0 - theta) * last_increment <= tol)
+                {
+                    return Ok(iterations);
+                }
             }
             if iterations >= self.settings.max_iterations {
                 let (k, v) =

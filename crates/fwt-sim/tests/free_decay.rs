@@ -7,7 +7,7 @@ use fwt_core::testdata::reference_file;
 use fwt_sim::case::Case;
 use fwt_sim::output::metrics::{Window, analyse_free_decay, nrmse};
 use fwt_sim::output::read_openfast_out;
-use fwt_sim::runner::{MemorySink, run_with_sink};
+use fwt_sim::runner::{MemorySink, RunSummary, run_with_sink};
 
 fn case_path(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -15,11 +15,15 @@ fn case_path(name: &str) -> PathBuf {
         .join(name)
 }
 
-fn simulate(name: &str) -> MemorySink {
+fn simulate_with_summary(name: &str) -> (MemorySink, RunSummary) {
     let case = Case::load(&case_path(name), &[]).unwrap();
     let mut sink = MemorySink::default();
-    run_with_sink(&case, &mut sink, false).unwrap();
-    sink
+    let summary = run_with_sink(&case, &mut sink, false).unwrap();
+    (sink, summary)
+}
+
+fn simulate(name: &str) -> MemorySink {
+    simulate_with_summary(name).0
 }
 
 #[test]
@@ -34,8 +38,19 @@ fn free_decay_matches_openfast_with_convolution_and_state_space_radiation() {
     let r = read_openfast_out(&reference).unwrap();
     let rt = r.channel("Time").unwrap();
     let window = Window::new(0.0, 200.0);
-    let conv = simulate("free_decay_pitch4.toml");
-    let ss = simulate("free_decay_pitch4_ss.toml");
+    let (conv, conv_summary) = simulate_with_summary("free_decay_pitch4.toml");
+    let (ss, ss_summary) = simulate_with_summary("free_decay_pitch4_ss.toml");
+    // Mildly nonlinear platform, linear radiation: the frozen Newton matrix contracts by orders
+    // of magnitude, so one update per step must do, also with 160 fast radiation states whose
+    // update within a step is large.
+    for (label, summary) in [("convolution", &conv_summary), ("state-space", &ss_summary)] {
+        let per_step = summary.stats.newton_iterations as f64 / summary.stats.steps as f64;
+        println!("{label}: {per_step:.4} Newton iterations per step");
+        assert!(
+            per_step < 1.01,
+            "{label}: {per_step} Newton iterations per step"
+        );
+    }
     for (label, sim) in [("convolution", &conv), ("state-space", &ss)] {
         for (ch, tol) in [
             ("PtfmPitch", 0.03),

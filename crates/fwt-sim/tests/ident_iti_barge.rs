@@ -36,19 +36,33 @@ fn run_ident(case_file: &Path, out: &Path) -> String {
     stdout
 }
 
-/// (entry, MIMO error, SISO error) rows of the fit table.
-fn fit_table(path: &Path) -> Vec<(String, f64, f64)> {
+/// One row of the fit table written by `fwt-sim ident`.
+#[derive(Debug)]
+struct FitRow {
+    entry: String,
+    mimo: f64,
+    siso: f64,
+    /// Total states of the order-searched multi-SISO baseline, this entry's order and error.
+    match_states: usize,
+    match_order: usize,
+    match_error: f64,
+}
+
+fn fit_table(path: &Path) -> Vec<FitRow> {
     std::fs::read_to_string(path)
         .unwrap()
         .lines()
         .filter(|l| !l.starts_with('#') && !l.starts_with("entry"))
         .map(|l| {
             let f: Vec<&str> = l.split(',').collect();
-            (
-                f[0].to_string(),
-                f[2].parse().unwrap(),
-                f[5].parse().unwrap(),
-            )
+            FitRow {
+                entry: f[0].to_string(),
+                mimo: f[2].parse().unwrap(),
+                siso: f[5].parse().unwrap(),
+                match_states: f[7].parse().unwrap(),
+                match_order: f[8].parse().unwrap(),
+                match_error: f[9].parse().unwrap(),
+            }
         })
         .collect()
 }
@@ -72,8 +86,9 @@ fn iti_barge_radiation_model_matches_cummins_convolution() {
     let model = fwt_ident::hydrodyn::read_ss(out.join("ident_radiation.ss")).unwrap();
     assert_eq!((model.n_inputs(), model.n_outputs()), (6, 6));
     assert!(model.is_stable().unwrap());
+    // Thesis: about 16 states kept (N4SID order 16 here, nothing pruned).
     assert!(
-        model.n_states() >= 12 && model.n_states() <= 18,
+        model.n_states() >= 14 && model.n_states() <= 18,
         "{} states",
         model.n_states()
     );
@@ -83,10 +98,30 @@ fn iti_barge_radiation_model_matches_cummins_convolution() {
         10,
         "non-zero entries of the barge (double symmetry): {table:?}"
     );
-    for (e, mimo, siso) in &table {
+    // Per-entry errors against K_B (the identified response) over 0-3 rad/s: measured 0.060-0.118
+    // (docs/ident.md); the 4-states-per-entry baseline 0.026-0.111.
+    for r in &table {
         assert!(
-            mimo.is_finite() && siso.is_finite() && *mimo < 0.5,
-            "{e}: MIMO {mimo}, SISO {siso}"
+            r.mimo.is_finite() && r.siso.is_finite() && r.mimo < 0.13,
+            "{}: MIMO {}, SISO {}",
+            r.entry,
+            r.mimo,
+            r.siso
+        );
+    }
+    // The thesis' ranking: the multi-SISO baseline needs about twice the states of the direct-MIMO
+    // model to fit every entry at least as well (order search per entry, measured 40 vs 16).
+    let mimo_states = model.n_states() as f64;
+    let match_states = table[0].match_states as f64;
+    assert!(
+        match_states >= 2.0 * mimo_states,
+        "multi-SISO matches the MIMO errors with {match_states} states, MIMO has {mimo_states}"
+    );
+    for r in &table {
+        assert!(
+            r.match_error <= r.mimo || r.match_order == 12,
+            "{}: order search ended below its maximum without matching",
+            r.entry
         );
     }
 
@@ -155,14 +190,10 @@ fn iti_barge_radiation_model_matches_cummins_convolution() {
             e
         })
         .collect();
-    // The issue's target is NRMSE <= 2 %. Measured (docs/ident.md): 1.6-3.0 % for surge, sway,
-    // roll, pitch and yaw, 22 % for heave, whose model misfits the low-frequency heave response
-    // and the moonpool piston resonance. These bounds guard the measured state, they do not
-    // claim the target.
-    for d in [0usize, 1, 3, 4, 5] {
-        assert!(errors[d] <= 0.04, "{}: NRMSE {}", names[d], errors[d]);
+    // The issue's target: NRMSE <= 2 % for every DoF. Measured (docs/ident.md): 1.2-1.6 %.
+    for d in 0..6 {
+        assert!(errors[d] <= 0.02, "{}: NRMSE {}", names[d], errors[d]);
     }
-    assert!(errors[2] <= 0.25, "heave: NRMSE {}", errors[2]);
 }
 
 /// JONSWAP spectral density (m^2 s/rad), scaled so that 4 sqrt(m0) = hs over the given grid.
@@ -194,12 +225,32 @@ fn iti_barge_excitation_model_matches_fourier_synthesis() {
     let model: StateSpace = exc.model;
     assert!(model.is_stable().unwrap());
     assert_eq!(model.time_advance, 12.0);
-    for (e, mimo, siso) in fit_table(&out.join("ident_excitation_fit.csv")) {
+    // About 14 states (thesis), N4SID order 14.
+    assert!(
+        model.n_states() >= 12 && model.n_states() <= 16,
+        "{} states",
+        model.n_states()
+    );
+    let table = fit_table(&out.join("ident_excitation_fit.csv"));
+    assert_eq!(table.len(), 3, "surge, heave, pitch: {table:?}");
+    for r in &table {
+        // Measured 0.103 (surge), 0.052, 0.053; the 12-state baseline 0.29-0.60.
         assert!(
-            mimo < siso,
-            "{e}: the direct-MIMO model should fit better than the baseline: {mimo} vs {siso}"
+            r.mimo < 0.12 && r.mimo < r.siso,
+            "{}: the direct-MIMO model should fit better than the equal-size baseline: {} vs {}",
+            r.entry,
+            r.mimo,
+            r.siso
         );
     }
+    // Ranking: the multi-SISO baseline needs about twice the states to match every entry
+    // (measured 26 vs 14).
+    assert!(
+        table[0].match_states as f64 >= 1.8 * model.n_states() as f64,
+        "multi-SISO matches with {} states, MIMO has {}",
+        table[0].match_states,
+        model.n_states()
+    );
 
     // Reference: F(t) = Σ a_k |X(ω_k)| cos(ω_k t + φ_k + arg X(ω_k)), η(t) = Σ a_k cos(ω_k t + φ_k),
     // a_k = sqrt(2 S(ω_k) Δω) (thesis Eq. 2.5 in discrete form), X interpolated linearly in ω.
@@ -350,8 +401,8 @@ fn iti_barge_free_decay_with_identified_radiation_model_follows_convolution_run(
         eprintln!("free decay {ch}: NRMSE identified state-space vs convolution {e:.4}");
         errors.push(e);
     }
-    // Issue target for PtfmPitch: <= 1 %. Measured 2.0 % (heave 2.6 %, surge 13 %: the long surge
-    // period is governed by the low-frequency K11/K15 fit); the bound guards the measured state.
-    assert!(errors[0] <= 0.03, "PtfmPitch NRMSE {}", errors[0]);
-    assert!(errors[1] <= 0.04, "PtfmHeave NRMSE {}", errors[1]);
+    // Issue target for PtfmPitch: <= 1 %. Measured 0.52 % (heave 0.41 %, surge 1.06 %).
+    assert!(errors[0] <= 0.01, "PtfmPitch NRMSE {}", errors[0]);
+    assert!(errors[1] <= 0.01, "PtfmHeave NRMSE {}", errors[1]);
+    assert!(errors[2] <= 0.02, "PtfmSurge NRMSE {}", errors[2]);
 }

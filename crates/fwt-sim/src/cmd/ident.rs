@@ -115,6 +115,11 @@ pub struct IdentCase {
     /// States per entry of the multi-SISO baseline (0: no baseline).
     #[serde(default = "default_siso")]
     pub baseline_states_per_entry: usize,
+    /// Order search of the multi-SISO baseline (0: none): per entry, the smallest even order up
+    /// to this whose error is at most the direct-MIMO model's (the thesis' "MIMO with n states
+    /// fits as well as multi-SISO with about 2n").
+    #[serde(default)]
+    pub baseline_match_max_order: usize,
 }
 
 fn default_rho() -> f64 {
@@ -234,6 +239,8 @@ pub struct IdentRun {
     pub settings: IdentSettings,
     pub mimo: Identified,
     pub siso: Option<SisoBaseline>,
+    /// The multi-SISO baseline whose per-entry orders were searched to match the MIMO errors.
+    pub siso_match: Option<SisoBaseline>,
     pub entries: Vec<(usize, usize)>,
 }
 
@@ -263,11 +270,25 @@ pub fn run_case(case: &IdentCase, case_dir: &Path) -> anyhow::Result<IdentRun> {
     } else {
         None
     };
+    let siso_match = if case.baseline_match_max_order > 0 {
+        Some(multi_siso(
+            &data,
+            &entries,
+            &SisoOrder::ToMatch {
+                targets: mimo.entry_errors.clone(),
+                max: case.baseline_match_max_order,
+            },
+            &settings,
+        )?)
+    } else {
+        None
+    };
     Ok(IdentRun {
         data,
         settings,
         mimo,
         siso,
+        siso_match,
         entries,
     })
 }
@@ -347,6 +368,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if let Some(s) = &r.siso {
         println!("  multi-SISO baseline: {} states", s.model.n_states());
     }
+    if let Some(s) = &r.siso_match {
+        println!(
+            "  multi-SISO matching the MIMO errors: {} states (per entry {:?})",
+            s.model.n_states(),
+            s.orders
+                .iter()
+                .map(|&(i, j, n)| format!("{}{}:{n}", i + 1, j + 1))
+                .collect::<Vec<_>>()
+        );
+    }
     println!("  wrote {}", args.out.display());
     Ok(())
 }
@@ -361,8 +392,9 @@ fn write_table(path: &Path, kind: Kind, r: &IdentRun) -> anyhow::Result<()> {
     )?;
     writeln!(
         f,
-        "entry,mimo_states,mimo_error,mimo_error_all_samples,siso_states,siso_error,siso_error_all_samples"
+        "entry,mimo_states,mimo_error,mimo_error_all_samples,siso_states,siso_error,siso_error_all_samples,match_states_total,match_entry_order,match_error"
     )?;
+    let nmatch = r.siso_match.as_ref().map_or(0, |s| s.model.n_states());
     let (ns, nsiso) = (
         r.mimo.model.n_states(),
         r.siso.as_ref().map_or(0, |s| s.model.n_states()),
@@ -371,9 +403,18 @@ fn write_table(path: &Path, kind: Kind, r: &IdentRun) -> anyhow::Result<()> {
         let (se, sa) = r.siso.as_ref().map_or((f64::NAN, f64::NAN), |s| {
             (s.entry_errors[(i, j)], s.entry_errors_all[(i, j)])
         });
+        let (mo, me) = r.siso_match.as_ref().map_or((0, f64::NAN), |s| {
+            (
+                s.orders
+                    .iter()
+                    .find(|o| (o.0, o.1) == (i, j))
+                    .map_or(0, |o| o.2),
+                s.entry_errors[(i, j)],
+            )
+        });
         writeln!(
             f,
-            "{},{ns},{:.6},{:.6},{nsiso},{se:.6},{sa:.6}",
+            "{},{ns},{:.6},{:.6},{nsiso},{se:.6},{sa:.6},{nmatch},{mo},{me:.6}",
             entry_name(kind, i, j).replace(' ', ""),
             r.mimo.entry_errors[(i, j)],
             r.mimo.entry_errors_all[(i, j)]

@@ -100,7 +100,7 @@ fn main() {
     let b_of = |i: usize, j: usize| -> Vec<f64> { kr.k.iter().map(|k| k[(i, j)].re).collect() };
     println!("# 1. A_inf implied by the damping (KK), 0.3-2.5 rad/s, vs the database A_inf");
     println!(
-        "entry, A(5 rad/s) - A_inf_db, implied A_inf - A_inf_db: median, min, max (0.3-2.5 rad/s without 1.0-1.3 and 1.7-2.0), A_inf_db"
+        "entry, implied A_inf - A_inf_db at 0.05 rad/s, A(5 rad/s) - A_inf_db, implied A_inf - A_inf_db: median, min, max (0.3-2.5 rad/s without 1.0-1.3 and 1.7-2.0), A_inf_db"
     );
     let mut kb = kr.clone();
     // A∞ of the database, recovered from K at the last sample and the tabulated A there is not
@@ -118,6 +118,7 @@ fn main() {
                 d.push(a_minus_ainf_db - kk);
             }
         }
+        let at_low = kr.k[0][(i, j)].im / om[0] - kk_added_mass(&w, &v, om[0]);
         let mean = {
             let mut s = d.clone();
             s.sort_by(|a, b| a.partial_cmp(b).unwrap());
@@ -127,9 +128,10 @@ fn main() {
             .iter()
             .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
         println!(
-            "K{}{}, {:.4e}, {:.4e}, {:.4e}, {:.4e}, {:.4e}",
+            "K{}{}, {:.4e}, {:.4e}, {:.4e}, {:.4e}, {:.4e}, {:.4e}",
             i + 1,
             j + 1,
+            at_low,
             kr.k[nf - 1][(i, j)].im / om[nf - 1],
             mean,
             mn,
@@ -202,7 +204,18 @@ fn main() {
     let n_steps = 6000;
     let amp = [0.1, 0.1, 0.1, 0.01, 0.01, 0.01];
     let freqs: Vec<f64> = (0..60).map(|k| 0.2 + 1.8 * k as f64 / 59.0).collect();
-    let ph = |k: usize| ((k as f64 * 0.618_033_988_75).fract()) * std::f64::consts::TAU * 7.0;
+    // Phases: the hash of crates/fwt-sim/tests/ident_iti_barge.rs (seed 1), or SEED.
+    let seed: u64 = std::env::var("SEED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1);
+    let ph = |k: usize| {
+        let mut x = (k as u64 + 1).wrapping_mul(0x9E3779B97F4A7C15) ^ seed;
+        x ^= x >> 33;
+        x = x.wrapping_mul(0xff51afd7ed558ccd);
+        x ^= x >> 33;
+        (x as f64 / u64::MAX as f64) * std::f64::consts::TAU
+    };
     let vel: Vec<Vec<f64>> = (0..n_steps)
         .map(|s| {
             let t = s as f64 * dt;
@@ -230,18 +243,75 @@ fn main() {
             f
         })
         .collect();
-    let ss = fwt_ident::timedomain::simulate(&m, dt, &vel).unwrap();
-    let e: Vec<String> = (0..6)
-        .map(|d| {
-            let a: Vec<f64> = ss.iter().map(|y| y[d]).collect();
-            let b: Vec<f64> = conv.iter().map(|y| y[d]).collect();
-            format!("{} {:.4}", names[d], fwt_ident::timedomain::nrmse(&a, &b))
+    // The same kernel discretised as fwt_hydro::kernel / HydroDyn do: B interpolated linearly
+    // onto ω_k = kπ/((N−1)dt), trapezoid over k = 0..N−1 (N − 1 = 2000 for 100 s at 0.05 s).
+    let n1 = 2000usize;
+    let dw = PI / (n1 as f64 * dt);
+    let mut kern_hd = vec![Mat::<f64>::zeros(6, 6); nk];
+    for &(i, j) in &ENTRIES {
+        let (w, v) = nodes(om, &b_of(i, j));
+        let interp = |x: f64| -> f64 {
+            if x > w[w.len() - 1] {
+                return 0.0;
+            }
+            let u = w.partition_point(|&o| o < x).clamp(1, w.len() - 1);
+            let t = (x - w[u - 1]) / (w[u] - w[u - 1]);
+            v[u - 1] + t * (v[u] - v[u - 1])
+        };
+        let bs: Vec<f64> = (0..=n1).map(|k| interp(k as f64 * dw)).collect();
+        for (n, kn) in kern_hd.iter_mut().enumerate() {
+            let t = n as f64 * dt;
+            let sum: f64 = (0..=n1)
+                .map(|k| {
+                    let wt = if k == 0 || k == n1 { 0.5 } else { 1.0 };
+                    wt * bs[k] * (k as f64 * dw * t).cos()
+                })
+                .sum();
+            kn[(i, j)] = 2.0 / PI * sum * dw;
+        }
+    }
+    let conv_hd: Vec<Vec<f64>> = (0..n_steps)
+        .map(|s| {
+            let mut f = vec![0.0; 6];
+            for m in 0..=s.min(nk - 1) {
+                let wgt = if m == 0 || m == s { 0.5 } else { 1.0 };
+                for &(i, j) in &ENTRIES {
+                    f[i] += wgt * dt * kern_hd[m][(i, j)] * vel[s - m][j];
+                }
+            }
+            f
         })
         .collect();
+    let ss = fwt_ident::timedomain::simulate(&m, dt, &vel).unwrap();
+    let cmp = |r: &[Vec<f64>], q: &[Vec<f64>]| -> String {
+        (0..6)
+            .map(|d| {
+                let a: Vec<f64> = r.iter().map(|y| y[d]).collect();
+                let b: Vec<f64> = q.iter().map(|y| y[d]).collect();
+                format!("{} {:.4}", names[d], fwt_ident::timedomain::nrmse(&a, &b))
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     println!(
-        "time domain NRMSE vs Cummins (100 s kernel): {}",
-        e.join(", ")
+        "time domain NRMSE, model vs Cummins (exact kernel of the piecewise-linear B, 100 s): {}",
+        cmp(&ss, &conv)
     );
+    println!(
+        "time domain NRMSE, model vs Cummins (HydroDyn-discretised kernel, 100 s): {}",
+        cmp(&ss, &conv_hd)
+    );
+    println!(
+        "time domain NRMSE, HydroDyn-discretised vs exact kernel: {}",
+        cmp(&conv_hd, &conv)
+    );
+    let late = (100.0 / dt) as usize;
+    println!(
+        "time domain NRMSE, model vs Cummins (exact kernel), t >= 100 s only (start-up excluded): {}",
+        cmp(&ss[late..], &conv[late..])
+    );
+    let v0: Vec<String> = vel[0].iter().map(|v| format!("{v:.3}")).collect();
+    println!("velocity at t = 0 (step from rest): [{}]", v0.join(", "));
     println!("\n# 4. model {p}: {} states", m.n_states());
     let bands = [
         (0.0, 0.3),

@@ -329,12 +329,30 @@ fn csv_column(path: &Path, name: &str) -> Vec<f64> {
 
 #[test]
 fn iti_barge_free_decay_with_identified_radiation_model_follows_convolution_run() {
-    let Some(_) = reference_file("hydro/iti_barge/Barge.1") else {
+    let Some(one) = reference_file("hydro/iti_barge/Barge.1") else {
         return;
     };
     let dir = std::env::temp_dir().join(format!("fwt_ident_iti_fd_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    run_ident(&case("ident_radiation.toml"), &dir);
+    // The radiation case without its multi-SISO baselines (not needed here; they take most of
+    // the identification time), the database path made absolute for the copy.
+    let rad_case = std::fs::read_to_string(case("ident_radiation.toml"))
+        .unwrap()
+        .lines()
+        .map(|l| {
+            if l.starts_with("wamit_root") {
+                format!("wamit_root = \"{}\"", one.with_extension("").display())
+            } else if l.starts_with("baseline_") {
+                String::new()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+        + "\nbaseline_states_per_entry = 0\n";
+    std::fs::write(dir.join("ident_radiation.toml"), rad_case).unwrap();
+    run_ident(&dir.join("ident_radiation.toml"), &dir);
     // The lead's free-decay case, once with the convolution and once with the identified model.
     let cases = case("");
     let base = std::fs::read_to_string(case("free_decay_pitch4.toml")).unwrap();

@@ -1,12 +1,12 @@
 //! The van Daalen studies of docs/lpv.md: free oscillations from 0.15/0.25/0.35 rad (periods,
 //! log decrements), every variant from 20 deg against the nonlinear convolution (NRMSE), cost
-//! per 60 s run, and the frequency sweep (40 moments 0.0608-0.5556 Hz, mean 2000 N m,
-//! amplitude 500 N m, up and down). Writes PNGs to docs/lpv/ (no text in the images; the
-//! colours and axes are described in docs/lpv.md).
+//! per 60 s run. The frequency sweep is `van_daalen_sweep`, Fr on raw bases
+//! `van_daalen_raw_bases`. Writes PNGs to docs/lpv/ (no text in the images; the colours and
+//! axes are described in docs/lpv.md).
 //!
 //! cargo run --release -p fwt-lpv --example van_daalen_study -- [models=cases/van_daalen/models.json] [outdir=docs/lpv]
 use fwt_ident::timedomain::nrmse;
-use fwt_lpv::analysis::{free_decay, frequency_sweep};
+use fwt_lpv::analysis::free_decay;
 use fwt_lpv::body::{RollModel, Variant, simulate};
 use fwt_lpv::grid::OutOfGrid;
 use fwt_lpv::models::GridModels;
@@ -329,89 +329,5 @@ fn main() {
             );
         }
     }
-
-    // 3. Frequency sweep.
-    let freqs: Vec<f64> = (0..40)
-        .map(|i| 0.0608 + (0.5556 - 0.0608) * i as f64 / 39.0)
-        .collect();
-    let down: Vec<f64> = freqs.iter().rev().copied().collect();
-    println!(
-        "\n## frequency sweep: peak frequency (Hz) and amplitude (deg), up / down; wall time (s)"
-    );
-    let mut series = Vec::new();
-    for (k, v) in [
-        Variant::LinearConv,
-        Variant::PartlyNonlinearConv,
-        Variant::NonlinearConv,
-        Variant::LpvBalanced,
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        let t = Instant::now();
-        let up = frequency_sweep(model(&m, v), &freqs, 2000.0, 500.0, 40, 5).unwrap();
-        let dn = frequency_sweep(model(&m, v), &down, 2000.0, 500.0, 40, 5).unwrap();
-        let peak = |s: &[fwt_lpv::analysis::SweepPoint]| {
-            let mut s = s.to_vec();
-            s.sort_by(|a, b| a.frequency.total_cmp(&b.frequency));
-            let k = (0..s.len())
-                .max_by(|&a, &b| s[a].amplitude.total_cmp(&s[b].amplitude))
-                .unwrap();
-            // Parabola through the three samples around the largest: the frequency step is 4%.
-            let kk = k.clamp(1, s.len() - 2);
-            let (a, b, c) = (s[kk - 1].amplitude, s[kk].amplitude, s[kk + 1].amplitude);
-            let df = s[kk + 1].frequency - s[kk].frequency;
-            let d = 0.5 * (a - c) / (a - 2.0 * b + c);
-            (
-                s[kk].frequency + d * df,
-                s[k].amplitude.to_degrees(),
-                s[k].frequency,
-            )
-        };
-        let (pu, pd) = (peak(&up), peak(&dn));
-        println!(
-            "| {} | {:.4} ({:.4}) | {:.3} | {:.4} ({:.4}) | {:.3} | {:.1} |",
-            v.name(),
-            pu.0,
-            pu.2,
-            pu.1,
-            pd.0,
-            pd.2,
-            pd.1,
-            t.elapsed().as_secs_f64()
-        );
-        series.push((
-            up.iter()
-                .map(|p| (p.frequency, p.amplitude.to_degrees()))
-                .collect::<Vec<_>>(),
-            colours[k],
-        ));
-        let mut d: Vec<(f64, f64)> = dn
-            .iter()
-            .map(|p| (p.frequency, p.amplitude.to_degrees()))
-            .collect();
-        d.reverse();
-        series.push((
-            d,
-            RGBColor(
-                colours[k].0 / 2 + 120,
-                colours[k].1 / 2 + 120,
-                colours[k].2 / 2 + 120,
-            ),
-        ));
-    }
-    plot(
-        &format!("{outdir}/frequency_sweep.png"),
-        &series,
-        (0.05, 0.57),
-        (0.0, 28.0),
-        (0.05, 2.0),
-    );
-    plot(
-        &format!("{outdir}/frequency_sweep_zoom.png"),
-        &series,
-        (0.24, 0.36),
-        (0.0, 28.0),
-        (0.01, 2.0),
-    );
+    // The frequency sweep (thesis 4.3.3) is in the example van_daalen_sweep.
 }

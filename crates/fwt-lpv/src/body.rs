@@ -403,6 +403,17 @@ impl Simulator {
         }
         Ok(())
     }
+
+    /// The radiation moment Fr (N m/m) at the current time and state, as the next step
+    /// evaluates it first (convolution over the stored θ̇ history, or C(θ) x).
+    pub fn radiation_moment(&mut self) -> Result<f64> {
+        let mut xd = std::mem::take(&mut self.buf[1]);
+        let fr = self
+            .model
+            .radiation(self.theta, self.theta_dot, &self.x, &self.history, &mut xd);
+        self.buf[1] = xd;
+        fr
+    }
 }
 
 /// Integrates the variant from rest at `theta0` (rad) for `duration` s under the external

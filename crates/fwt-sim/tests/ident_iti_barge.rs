@@ -1,5 +1,7 @@
 //! ITI barge: `fwt-sim ident` on the reference database (Capytaine, WAMIT format), then the
-//! identified models in the time domain against independent references:
+//! identified models in the time domain against independent references (the radiation model is
+//! identified from the damping's response K_B, the same damping treatment as the Cummins kernel,
+//! see docs/ident.md):
 //! * radiation force of the state-space model vs the Cummins convolution (thesis Eq. 2.2) with the
 //!   kernel of Eq. 2.3 built by `fwt_hydro` from the damping, for a band-limited random velocity;
 //! * excitation force of the state-space model (driven by η(t + tc)) vs the frequency-domain

@@ -4,8 +4,8 @@
 //! Sec. 2.2.1, 4.2.1), and writes
 //! * `DIR/<stem>.ss` (radiation) or `DIR/<stem>.ssexctn` (excitation), HydroDyn's formats;
 //! * `DIR/<stem>.json`, the project's model file;
-//! * `DIR/<stem>_fit.csv`, the per-entry fit errors of the direct-MIMO model and of the
-//!   multi-SISO baseline, and `DIR/<stem>_fit.png`, magnitude and phase of the samples against
+//! * `DIR/<stem>_fit.csv`, the per-entry fit errors of the direct-MIMO model, of the multi-SISO
+//!   baseline and (with `baseline_match_max_order`) of the order-searched multi-SISO baseline, and `DIR/<stem>_fit.png`, magnitude and phase of the samples against
 //!   both fits for every non-zero entry.
 
 use anyhow::{Context, bail};

@@ -1,5 +1,11 @@
-//! Upright barge: the benchmark BEM mesh against the finest mesh over 0.1-2.0 rad/s.
-//! Prints the worst relative difference per coefficient (pointwise and against the band peak).
+//! Upright barge: a BEM mesh against the converged reference over 0.1-2.0 rad/s.
+//! Prints the worst relative difference per coefficient (pointwise and against the band peak)
+//! and the time per frequency.
+//!
+//! Usage: bem_mesh_check [body corner free_surface growth]   (default: the benchmark mesh
+//! 0.5 0.05 0.2 1.15). The reference is the BEM main mesh of `validate_upright` (body 0.0625 m,
+//! corners 0.00625 m, free surface 0.0625 m, growth 1.025), read from
+//! `target/validate_upright.csv` when that file exists and recomputed otherwise.
 use fwt_bvp2d::bem::{BemSettings, BemSolver};
 use fwt_bvp2d::coefficients::HydroCoefficients;
 use fwt_bvp2d::geometry::{Pose, Section};
@@ -20,54 +26,76 @@ fn pick(c: &HydroCoefficients) -> [f64; 11] {
     ]
 }
 
+fn mesh(body: f64, corner: f64, fs: f64, growth: f64) -> BemSettings {
+    BemSettings {
+        body_element: body,
+        corner_element: corner,
+        free_surface_element: fs,
+        far_field_element: 4.0,
+        growth,
+        ..Default::default()
+    }
+}
+
 fn main() {
+    let a: Vec<f64> = std::env::args()
+        .skip(1)
+        .map(|v| v.parse().expect("number"))
+        .collect();
+    let candidate = if a.len() == 4 {
+        mesh(a[0], a[1], a[2], a[3])
+    } else {
+        mesh(0.5, 0.05, 0.2, 1.15)
+    };
     let s = Section::rectangle(40.0, 10.0, -4.0 + 0.281768, [0.0, -0.281768]).unwrap();
     let w = s.wetted(&Pose::default(), 150.0).unwrap();
-    let bench = BemSettings {
-        body_element: 0.5,
-        corner_element: 0.05,
-        free_surface_element: 0.2,
-        far_field_element: 4.0,
-        growth: 1.15,
-        ..Default::default()
-    };
-    let fine = BemSettings {
-        body_element: 0.0625,
-        corner_element: 0.00625,
-        free_surface_element: 0.0625,
-        far_field_element: 2.0,
-        growth: 1.1,
-        ..Default::default()
-    };
-    let (b, f) = (
-        BemSolver::new(&w, &bench).unwrap(),
-        BemSolver::new(&w, &fine).unwrap(),
-    );
-    println!(
-        "elements: benchmark {}, fine {}",
-        b.elements().len(),
-        f.elements().len()
-    );
-    let rows: Vec<([f64; 11], [f64; 11])> = (1..=20)
-        .map(|i| {
-            (
-                pick(b.solve(0.1 * i as f64).unwrap().coefficients()),
-                pick(f.solve(0.1 * i as f64).unwrap().coefficients()),
-            )
+    let omegas: Vec<f64> = (1..=20).map(|i| 0.1 * i as f64).collect();
+    let from_csv: Option<Vec<[f64; 11]>> = std::fs::read_to_string("target/validate_upright.csv")
+        .ok()
+        .map(|text| {
+            text.lines()
+                .filter(|l| l.split(',').nth(1) == Some("bem main"))
+                .map(|l| {
+                    let v: Vec<f64> = l.split(',').skip(2).map(|x| x.parse().unwrap()).collect();
+                    std::array::from_fn(|k| v[k])
+                })
+                .collect()
         })
+        .filter(|v: &Vec<[f64; 11]>| v.len() == omegas.len());
+    let reference = from_csv.unwrap_or_else(|| {
+        eprintln!("computing the reference mesh");
+        let r = BemSolver::new(&w, &mesh(0.0625, 0.00625, 0.0625, 1.025)).unwrap();
+        omegas
+            .iter()
+            .map(|&om| pick(r.solve(om).unwrap().coefficients()))
+            .collect()
+    });
+    let b = BemSolver::new(&w, &candidate).unwrap();
+    let t = std::time::Instant::now();
+    let rows: Vec<[f64; 11]> = omegas
+        .iter()
+        .map(|&om| pick(b.solve(om).unwrap().coefficients()))
         .collect();
+    println!(
+        "mesh {:?}: {} elements, {:.1} ms per frequency",
+        a,
+        b.elements().len(),
+        1e3 * t.elapsed().as_secs_f64() / omegas.len() as f64
+    );
     let names = [
         "A11", "A33", "A55", "A15", "B11", "B33", "B55", "B15", "|X1|", "|X3|", "|X5|",
     ];
     for k in 0..11 {
-        let peak = rows.iter().map(|r| r.1[k].abs()).fold(0.0, f64::max);
+        let peak = reference.iter().map(|r| r[k].abs()).fold(0.0, f64::max);
         let point = rows
             .iter()
-            .map(|r| (r.0[k] - r.1[k]).abs() / r.1[k].abs())
+            .zip(&reference)
+            .map(|(r, f)| (r[k] - f[k]).abs() / f[k].abs())
             .fold(0.0, f64::max);
         let rel_peak = rows
             .iter()
-            .map(|r| (r.0[k] - r.1[k]).abs() / peak)
+            .zip(&reference)
+            .map(|(r, f)| (r[k] - f[k]).abs() / peak)
             .fold(0.0, f64::max);
         println!(
             "{:5} max pointwise {:6.2}%  max/peak {:6.2}%",

@@ -155,17 +155,37 @@ fn haskind_excitation_equals_diffraction_excitation() {
             .clone();
         check("analytical upright", omega, &a);
     }
-    // On the staircase of the tilted barge the gap closes slowly with N (1.5% for |X5| at
-    // 1.8 rad/s with N = 100, see docs/bvp2d.md); checked where it is within 1%.
-    for omega in [0.3, 1.0] {
-        let a = StepSolver::new(&tilted(), &steps(vec![4, 20, 1], 100))
-            .unwrap()
-            .solve(omega)
-            .unwrap()
-            .coefficients()
-            .clone();
-        check("analytical tilted", omega, &a);
-    }
+    // Tilted barge, staircase AB4-BC20-CD1: its narrowest strips are 0.415 m wide under
+    // 141-149 m deep below-body subdomains, and the discrete solution (and with it Haskind)
+    // converges once the modes resolve them, N pi w / h of order 1-3 (docs/bvp2d.md). N = 150.
+    let gap = |c: &HydroCoefficients| {
+        (0..3)
+            .map(|i| (c.excitation[i] - c.excitation_haskind[i]).norm() / c.excitation[i].norm())
+            .fold(0.0, f64::max)
+    };
+    let a = StepSolver::new(&tilted(), &steps(vec![4, 20, 1], 150)).unwrap();
+    let fine: Vec<HydroCoefficients> = [0.3, 1.0, 1.8]
+        .into_iter()
+        .map(|omega| {
+            let c = a.solve(omega).unwrap().coefficients().clone();
+            check("analytical tilted", omega, &c);
+            c
+        })
+        .collect();
+    // At 1.8 rad/s, where the gap is largest, it must close with N (an inconsistency between
+    // the radiation and diffraction formulations would leave a floor): N = 60 -> 150.
+    let coarse = StepSolver::new(&tilted(), &steps(vec![4, 20, 1], 60))
+        .unwrap()
+        .solve(1.8)
+        .unwrap()
+        .coefficients()
+        .clone();
+    assert!(
+        gap(&fine[2]) < 0.25 * gap(&coarse),
+        "Haskind gap at 1.8 rad/s: N = 60 {:.2e}, N = 150 {:.2e}",
+        gap(&coarse),
+        gap(&fine[2])
+    );
 }
 
 #[test]
@@ -288,6 +308,41 @@ fn bem_converges_under_mesh_refinement() {
             e3[k]
         );
     }
+}
+
+#[test]
+fn bem_gentle_grading_removes_the_surge_pitch_coupling_bias() {
+    // lambda15 of the upright barge at 1 rad/s is close to its zero crossing (2% of
+    // sqrt(lambda11 lambda55)). Constant elements graded geometrically from the corners bias it
+    // in proportion to about (growth - 1)^2 (docs/bvp2d.md): growth 1.15 puts it about 2.5%
+    // above the analytical value, growth 1.05 within 1%.
+    let w = upright();
+    let l15 = |growth: f64| {
+        let set = BemSettings {
+            body_element: 0.125,
+            corner_element: 0.0125,
+            free_surface_element: 0.125,
+            growth,
+            ..bem(0.125)
+        };
+        BemSolver::new(&w, &set)
+            .unwrap()
+            .solve(1.0)
+            .unwrap()
+            .coefficients()
+            .added_mass[0][2]
+    };
+    let an = StepSolver::new(&w, &steps(vec![0, 1, 0], 300))
+        .unwrap()
+        .solve(1.0)
+        .unwrap()
+        .coefficients()
+        .added_mass[0][2];
+    let (steep, gentle) = (l15(1.15), l15(1.05));
+    assert!(
+        (gentle - an).abs() < 0.01 * an.abs() && (steep - an).abs() > 2.0 * (gentle - an).abs(),
+        "lambda15: analytical {an}, BEM growth 1.15 {steep}, growth 1.05 {gentle}"
+    );
 }
 
 #[test]
@@ -467,15 +522,23 @@ fn analytical_method_covers_the_fwt_pose_grid_corners() {
     }
 }
 
-/// Full-band version of the 2% comparison (about 1 min in release): `cargo test --release -p
-/// fwt-bvp2d -- --ignored`. Pointwise 2% for every quantity except lambda11 and lambda15,
-/// which become small or change sign in the band and are compared with their band peak.
+/// Full-band version of the 2% comparison with both methods converged (analytical N = 800,
+/// BEM 0.0625 m elements graded at 1.025 from 0.00625 m corners; about 8 min on one core):
+/// `cargo test --release -p fwt-bvp2d -- --ignored`. Pointwise 2% for every quantity,
+/// including lambda11 (small at the top of the band) and lambda15 (zero crossing near 1.05 rad/s).
 #[test]
 #[ignore]
 fn upright_barge_full_band_bem_and_analytical_agree_within_two_percent() {
     let w = upright();
-    let a = StepSolver::new(&w, &steps(vec![0, 1, 0], 200)).unwrap();
-    let b = BemSolver::new(&w, &bem(0.0625)).unwrap();
+    let a = StepSolver::new(&w, &steps(vec![0, 1, 0], 800)).unwrap();
+    let mesh = BemSettings {
+        body_element: 0.0625,
+        corner_element: 0.00625,
+        free_surface_element: 0.0625,
+        growth: 1.025,
+        ..bem(0.0625)
+    };
+    let b = BemSolver::new(&w, &mesh).unwrap();
     let pick = |c: &HydroCoefficients| {
         [
             c.added_mass[0][0],
@@ -500,21 +563,10 @@ fn upright_barge_full_band_bem_and_analytical_agree_within_two_percent() {
             )
         })
         .collect();
-    let mut peak = [0.0f64; 11];
-    for (ra, _) in &rows {
-        for k in 0..11 {
-            peak[k] = peak[k].max(ra[k].abs());
-        }
-    }
     for (i, (ra, rb)) in rows.iter().enumerate() {
         for k in 0..11 {
-            let denom = if k == 0 || k == 3 {
-                peak[k]
-            } else {
-                ra[k].abs()
-            };
             assert!(
-                (ra[k] - rb[k]).abs() < 0.02 * denom,
+                (ra[k] - rb[k]).abs() < 0.02 * ra[k].abs(),
                 "omega {:.1} quantity {k}: an {} bem {}",
                 0.1 * (i + 1) as f64,
                 ra[k],

@@ -56,6 +56,9 @@
 //! assert!(p.iter().all(|p| (p.norm() - 1.0).abs() < 1e-9));
 //! ```
 
+// Index loops over matrix entries, states and frequencies read as the equations they implement.
+#![allow(clippy::needless_range_loop)]
+
 pub mod error;
 pub mod frequency;
 pub mod hydro_data;

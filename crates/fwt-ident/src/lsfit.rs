@@ -26,7 +26,7 @@ pub(crate) fn lstsq(m: &Mat<f64>, rhs: &Mat<f64>) -> Result<Mat<f64>> {
     let (u, s, v) = (svd.U(), svd.S().column_vector(), svd.V());
     let k = s.nrows();
     let smax = if k > 0 { s[0] } else { 0.0 };
-    let uth = &u.transpose() * rhs;
+    let uth = u.transpose() * rhs;
     let mut y = Mat::<f64>::zeros(k, rhs.ncols());
     for i in 0..k {
         if s[i] > 1e-13 * smax {

@@ -88,12 +88,12 @@ pub fn check_passivity(
             "passivity needs a square model (velocities -> forces)".into(),
         ));
     }
-    if let Some(c) = congruence {
-        if c.len() != model.n_inputs() || c.iter().any(|x| !(x.is_finite() && *x > 0.0)) {
-            return Err(IdentError::InvalidInput(
-                "congruence scaling: one positive factor per input".into(),
-            ));
-        }
+    if let Some(c) = congruence
+        && (c.len() != model.n_inputs() || c.iter().any(|x| !(x.is_finite() && *x > 0.0)))
+    {
+        return Err(IdentError::InvalidInput(
+            "congruence scaling: one positive factor per input".into(),
+        ));
     }
     if grid.is_empty() {
         return Err(IdentError::InvalidInput("empty passivity grid".into()));

@@ -6,6 +6,7 @@
 //!   kernel of Eq. 2.3 built by `fwt_hydro` from the damping, for a band-limited random velocity;
 //! * excitation force of the state-space model (driven by η(t + tc)) vs the frequency-domain
 //!   synthesis of thesis Eq. 2.5 for a JONSWAP sea (Hs 2 m, Tp 10 s).
+//!
 //! Skips when the reference data are absent.
 
 use fwt_core::testdata::reference_file;
@@ -138,7 +139,6 @@ fn iti_barge_radiation_model_matches_cummins_convolution() {
     let settings = fwt_hydro::kernel::KernelSettings {
         t_max: 100.0,
         dt,
-        ..Default::default()
     };
     let kernel = fwt_hydro::kernel::RadiationKernel::from_damping(&rad, &settings).unwrap();
     // Band-limited random velocity, 0.2-2.0 rad/s, 0.1 m/s (0.01 rad/s) per DOF.

@@ -32,7 +32,7 @@ fn main() {
     for &om in &omegas {
         println!("omega {om}");
         if mode == "an" {
-            for n in [20, 30, 40, 60, 100, 150, 200, 300] {
+            for n in [20, 30, 40, 60, 100, 150, 200, 300, 400, 600, 800] {
                 let a = StepSolver::new(
                     &w,
                     &StepSettings {

@@ -1,6 +1,9 @@
 //! Convergence of the analytical step method toward BEM for the tilted barge
 //! (xi3 = -2 m, xi5 = 10 deg) and the 45-45-90 triangle, as steps and N grow.
-//! Prints markdown tables (docs/bvp2d.md). Usage: tables [tilted|triangle]
+//! Prints markdown tables (docs/bvp2d.md).
+//!
+//! Usage: tables [tilted|triangle] [BEM growth ratio, default 1.15] [staircase a-b-c or all]
+//! [N ...]  (default all staircases, N = 10 20 30 60 100).
 #![allow(clippy::needless_range_loop, clippy::useless_vec)]
 use fwt_bvp2d::analytical::{StepSettings, StepSolver};
 use fwt_bvp2d::bem::{BemSettings, BemSolver};
@@ -22,7 +25,15 @@ fn errors(a: &HydroCoefficients, b: &HydroCoefficients) -> Vec<f64> {
 }
 
 fn main() {
-    let case = std::env::args().nth(1).unwrap_or("tilted".into());
+    let args: Vec<String> = std::env::args().collect();
+    let case = args.get(1).cloned().unwrap_or("tilted".into());
+    let growth: f64 = args.get(2).map_or(1.15, |g| g.parse().expect("growth"));
+    let only = args.get(3).cloned().unwrap_or("all".into());
+    let ns: Vec<usize> = if args.len() > 4 {
+        args[4..].iter().map(|n| n.parse().expect("N")).collect()
+    } else {
+        vec![10, 20, 30, 60, 100]
+    };
     let (w, configs): (_, Vec<Vec<usize>>) = if case == "triangle" {
         let s = Section::rectangle(40.0, 40.0, -20.0, [0.0, 0.0]).unwrap();
         (
@@ -48,7 +59,7 @@ fn main() {
         corner_element: 0.0125,
         free_surface_element: 0.25,
         far_field_element: 4.0,
-        growth: 1.15,
+        growth,
         modes: 40,
         ..Default::default()
     };
@@ -69,7 +80,15 @@ fn main() {
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for cfg in &configs {
-        for n in [10, 20, 30, 60, 100] {
+        let label = cfg
+            .iter()
+            .map(|s| s.to_string())
+            .collect::<Vec<_>>()
+            .join("-");
+        if only != "all" && only != label {
+            continue;
+        }
+        for &n in &ns {
             let an = StepSolver::new(
                 &w,
                 &StepSettings {
@@ -88,11 +107,6 @@ fn main() {
                 }
             }
             let ms = t.elapsed().as_secs_f64() * 1e3 / omegas.len() as f64;
-            let label = cfg
-                .iter()
-                .map(|s| s.to_string())
-                .collect::<Vec<_>>()
-                .join("-");
             let p = |v: f64| format!("{:.1}%", 100.0 * v);
             let max = worst.iter().cloned().fold(0.0, f64::max);
             println!(

@@ -46,7 +46,11 @@ pub struct StepSettings {
     pub steps: Vec<usize>,
     /// Steps of the edges beyond the end of `steps`.
     pub default_steps: usize,
-    /// Number N of eigenfunctions in every subdomain.
+    /// Number N of eigenfunctions in every subdomain. Two measured requirements
+    /// (docs/bvp2d.md): N pi w_min / h of about 2.6 or more, w_min the narrowest strip of the
+    /// staircase and h the depth (AB4-BC20-CD1 of the tilted barge: N ~ 300 for Haskind to
+    /// 0.05%, 150 for 1%), and, for the surge added mass at high frequency and the surge-pitch
+    /// coupling of a rectangular section (corner singularities), N ~ 800 for 0.3%.
     pub modes: usize,
     /// Water density rho (kg/m^3).
     pub rho: f64,

@@ -40,6 +40,11 @@ pub struct BemSettings {
     /// `free_surface_element` at z = 0 and grow by `growth` downwards.
     pub far_field_element: f64,
     /// Ratio of consecutive element lengths away from the body/free surface (>= 1).
+    /// The grading biases coefficients that are small or change sign (surge added mass at
+    /// high frequency, surge-pitch coupling near its zero crossing) by roughly
+    /// (growth - 1)^2 and the bias does not vanish by refining the element sizes at a fixed
+    /// ratio: 1.15 puts the upright barge's lambda15 3.5% high, 1.025 within 0.4%
+    /// (docs/bvp2d.md). The diagonal damping, heave/pitch terms and excitation are insensitive.
     pub growth: f64,
     /// Horizontal distance from the extreme x of the wetted body to S+- (m).
     pub truncation_distance: f64,

@@ -16,6 +16,7 @@
 //! | `lpv_balanced` | λ∞(θ), Fb(θ) | `[A, B, C](θ)` on coherent balanced bases |
 //! | `lpv_raw` | λ∞(θ), Fb(θ) | `[A, B, C](θ)` on the raw identified bases |
 //! | `lpv_balanced_uncorrected` | λ∞(θ), Fb(θ) | `[A, B, C](θ)` balanced, without basis correction |
+//! | `lpv_physical` | λ∞(θ), Fb(θ) | gray box: `[A_opt, B_opt, C_opt](θ)` of [`crate::physical`], one T for all poses |
 //!
 //! λ∞, Fb, k and [A, B, C] are interpolated linearly in θ between grid nodes ([`crate::grid`]);
 //! λ∞ and Fb on the wider grid of [`crate::models::GridModels::statics_wide`] when the file has
@@ -43,6 +44,10 @@ pub enum Variant {
     LpvRaw,
     /// Beyond Table 4.2: the balanced realisations without the basis correction.
     LpvBalancedUncorrected,
+    /// The gray box (thesis 4.3.2.3): physical-basis models in their optimised form, built
+    /// by [`RollModel::physical`] from a [`crate::physical::PhysicalFamily`]. Not in
+    /// [`Variant::ALL`] (those build from the black-box grid models alone).
+    LpvPhysical,
 }
 
 impl Variant {
@@ -65,10 +70,14 @@ impl Variant {
             Variant::LpvBalanced => "lpv_balanced",
             Variant::LpvRaw => "lpv_raw",
             Variant::LpvBalancedUncorrected => "lpv_balanced_uncorrected",
+            Variant::LpvPhysical => "lpv_physical",
         }
     }
     pub fn from_name(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|v| v.name() == s)
+        Self::ALL
+            .into_iter()
+            .chain([Variant::LpvPhysical])
+            .find(|v| v.name() == s)
     }
     fn pose_dependent_statics(self) -> bool {
         !matches!(self, Variant::LinearConv | Variant::LinearSs)
@@ -80,6 +89,7 @@ impl Variant {
                 | Variant::LpvBalanced
                 | Variant::LpvRaw
                 | Variant::LpvBalancedUncorrected
+                | Variant::LpvPhysical
         )
     }
 }
@@ -166,6 +176,11 @@ impl RollModel {
                     .map(|m| m.flat())
                     .collect()
             }
+            Variant::LpvPhysical => {
+                return Err(LpvError::InvalidInput(
+                    "lpv_physical needs the gray-box models: use RollModel::physical".into(),
+                ));
+            }
             // The linear model needs no basis coherence: the model at θ = 0 as identified.
             Variant::LinearSs => models
                 .locals
@@ -228,6 +243,36 @@ impl RollModel {
             weights: Vec::with_capacity(2),
             weights_theta: f64::NAN,
         })
+    }
+
+    /// The gray-box variant [`Variant::LpvPhysical`]: λ∞ and Fb from the black-box grid
+    /// `models` (as every pose-dependent variant), the radiation `[A_opt, B_opt, C_opt](θ)`
+    /// interpolated on the kept nodes of `family` (clamped or refused outside them, `policy`).
+    pub fn physical(
+        models: &GridModels,
+        family: &crate::physical::PhysicalFamily,
+        policy: OutOfGrid,
+        dt: f64,
+        kernel_duration: f64,
+    ) -> Result<Self> {
+        let mut m = Self::new(models, Variant::LpvBalanced, policy, dt, kernel_duration)?;
+        let n = family.n_states();
+        let ss: Vec<Vec<f64>> = family.optimised.iter().map(|t| t.flat()).collect();
+        if family.pitches.len() != ss.len() || ss.iter().any(|v| v.len() != n * n + 2 * n) {
+            return Err(LpvError::Dimension(format!(
+                "gray-box family of {n} states: {} pitches, {} models of the wrong size",
+                family.pitches.len(),
+                ss.iter().filter(|v| v.len() != n * n + 2 * n).count()
+            )));
+        }
+        m.variant = Variant::LpvPhysical;
+        m.interp = Interpolator::new(Grid::new(vec![family.pitches.clone()])?, policy);
+        m.ss = ss;
+        m.n = n;
+        m.buf_ss = vec![0.0; n * n + 2 * n];
+        m.weights.clear();
+        m.weights_theta = f64::NAN;
+        Ok(m)
     }
 
     /// Number of radiation states (0 for convolution variants).

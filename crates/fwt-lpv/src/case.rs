@@ -7,11 +7,16 @@
 //! pitch = 20.0                 # deg, reaches `assemble` as initial_q[4] in rad
 //!
 //! [body2d]
-//! variant = "lpv_balanced"     # linear_conv | linear_ss | partly_nonlinear_conv | nonlinear_conv | lpv_balanced | lpv_raw
+//! variant = "lpv_balanced"     # linear_conv | linear_ss | partly_nonlinear_conv | nonlinear_conv | lpv_balanced | lpv_raw | lpv_balanced_uncorrected | lpv_physical
 //! models = "models.json"       # grid models (fwt_lpv::models::GridModels), relative to the case file
 //! out_of_grid = "clamp"        # or "error"
 //! kernel_duration = 30.0       # s, convolution memory
+//! # lpv_physical only (the gray box, fwt_lpv::physical):
+//! physical_models = "models_physical.json"   # fwt_lpv::physical::PhysicalModels
+//! states = 8                   # 8, 12 or 16 (thesis Table 4.1); must be in the file
 //! ```
+//!
+//! `lpv_physical` takes λ∞ and Fb from `models` and the radiation from `physical_models`.
 
 use std::path::Path;
 
@@ -20,6 +25,7 @@ use fwt_core::Subsystem;
 use crate::body::{RollModel, RollingBody, Variant};
 use crate::grid::OutOfGrid;
 use crate::models::GridModels;
+use crate::physical::PhysicalModels;
 
 /// Environment of the case (SI).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -50,7 +56,14 @@ fn err(key: &str, message: impl Into<String>) -> CaseError {
     }
 }
 
-const KEYS: [&str; 4] = ["variant", "models", "out_of_grid", "kernel_duration"];
+const KEYS: [&str; 6] = [
+    "variant",
+    "models",
+    "out_of_grid",
+    "kernel_duration",
+    "physical_models",
+    "states",
+];
 
 /// Builds the subsystems of a `[body2d]` table. `initial_q` is the case's initial platform pose
 /// `[x, y, z, roll, pitch, yaw]` (m, rad); `dt` the integration step (s).
@@ -67,7 +80,11 @@ pub fn assemble(
             format!("unknown key; expected one of {}", KEYS.join(", ")),
         ));
     }
-    let names: Vec<&str> = Variant::ALL.iter().map(|v| v.name()).collect();
+    let names: Vec<&str> = Variant::ALL
+        .iter()
+        .chain(&[Variant::LpvPhysical])
+        .map(|v| v.name())
+        .collect();
     let variant = match table.get("variant") {
         Some(toml::Value::String(s)) => Variant::from_name(s).ok_or_else(|| {
             err(
@@ -148,8 +165,50 @@ pub fn assemble(
             "the section only rolls about its fixed centre of gravity: only initial.pitch may be non-zero",
         ));
     }
-    let model = RollModel::new(&models, variant, policy, dt, kernel_duration)
-        .map_err(|e| err("models", e.to_string()))?;
+    let physical_keys = ["physical_models", "states"];
+    if variant != Variant::LpvPhysical {
+        if let Some(k) = physical_keys.iter().find(|k| table.contains_key(**k)) {
+            return Err(err(k, "only used by variant = \"lpv_physical\""));
+        }
+    }
+    let model = if variant == Variant::LpvPhysical {
+        let path = match table.get("physical_models") {
+            Some(toml::Value::String(s)) => case_dir.join(s),
+            Some(_) => return Err(err("physical_models", "expected a file name (string)")),
+            None => case_dir.join("models_physical.json"),
+        };
+        let states = match table.get("states") {
+            None => 8,
+            Some(toml::Value::Integer(n)) if *n > 0 => *n as usize,
+            Some(_) => return Err(err("states", "expected a positive integer (8, 12 or 16)")),
+        };
+        let physical = PhysicalModels::load(&path).map_err(|e| {
+            err(
+                "physical_models",
+                format!(
+                    "{e} (build it with `cargo run --release -p fwt-lpv --example build_van_daalen_physical`)"
+                ),
+            )
+        })?;
+        if physical.spec != models.spec {
+            return Err(err(
+                "physical_models",
+                format!(
+                    "{} and {} were built for different sections or environments",
+                    path.display(),
+                    models_path.display()
+                ),
+            ));
+        }
+        let family = physical
+            .family(states)
+            .map_err(|e| err("states", e.to_string()))?;
+        RollModel::physical(&models, family, policy, dt, kernel_duration)
+            .map_err(|e| err("physical_models", e.to_string()))?
+    } else {
+        RollModel::new(&models, variant, policy, dt, kernel_duration)
+            .map_err(|e| err("models", e.to_string()))?
+    };
     Ok(Assembly {
         subsystems: vec![Box::new(RollingBody::new(model, initial_q[4]))],
         connections: Vec::new(),

@@ -73,5 +73,6 @@ pub mod error;
 pub mod grid;
 pub mod local;
 pub mod models;
+pub mod physical;
 
 pub use error::{LpvError, Result};

@@ -65,6 +65,12 @@ fn main() {
     let scaled1 = kb.scaled(&s1.kf, &s1.ku).unwrap();
     let w = fit_weights(&scaled1, &s1);
     let r = fwt_ident::refine::refine(&rj, &modes, &scaled1, &w, false, 50).unwrap();
+    eprintln!(
+        "refinement with the heave-1 cost: {} sweeps, cost {:.4e} -> {:.4e}",
+        r.cost_history.len() - 1,
+        r.cost_history[0],
+        r.cost_history[r.cost_history.len() - 1]
+    );
     show(
         "N4SID heave 2, refined heave 1",
         &r.model.unscaled(&s1.kf, &s1.ku).unwrap(),

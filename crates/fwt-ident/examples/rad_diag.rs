@@ -145,6 +145,22 @@ fn main() {
     // Band 0-3 rad/s without the isolated spike samples of K (sloshing, 1.85 rad/s).
     let spikes = kr.isolated_spikes(10.0);
     let band: Vec<usize> = (0..nf).filter(|&k| om[k] <= 3.0 && !spikes[k]).collect();
+    let kb_spikes: Vec<f64> = kb
+        .isolated_spikes(10.0)
+        .iter()
+        .zip(om)
+        .filter(|(s, _)| **s)
+        .map(|(_, w)| *w)
+        .collect();
+    println!(
+        "isolated spikes (factor 10) of K: {:?} rad/s; of K_B: {:?} rad/s",
+        om.iter()
+            .zip(&spikes)
+            .filter(|(_, s)| **s)
+            .map(|(w, _)| *w)
+            .collect::<Vec<_>>(),
+        kb_spikes
+    );
     let piston: Vec<usize> = (0..nf).filter(|&k| om[k] > 1.0 && om[k] <= 1.3).collect();
     for &(i, j) in &ENTRIES {
         let a: Vec<C64> = band.iter().map(|&k| kr.k[k][(i, j)]).collect();

@@ -141,24 +141,25 @@ impl FrequencyResponse {
     /// some entry, it departs from the linear interpolation of its two neighbours by more than
     /// `factor` times their mean magnitude. A resonance sampled at a single frequency (e.g. the
     /// moonpool sloshing of a Capytaine database) is flagged at factor 10; a resonance resolved by
-    /// a few samples is not.
+    /// a few samples is not. Only the entries of [`Self::nonzero_entries`]`(0.01)` are examined.
     pub fn isolated_spikes(&self, factor: f64) -> Vec<bool> {
         let q = self.len();
         let mut out = vec![false; q];
+        // Only the entries a fit has to reproduce: numerically zero entries (round-off of a
+        // symmetric body, 1e-18 of the diagonal) would flag their noise everywhere.
+        let entries = self.nonzero_entries(1e-2);
         for k in 1..q.saturating_sub(1) {
             let s = (self.omega[k] - self.omega[k - 1]) / (self.omega[k + 1] - self.omega[k - 1]);
-            for i in 0..self.n_outputs() {
-                for j in 0..self.n_inputs() {
-                    let (a, b, c) = (
-                        self.k[k - 1][(i, j)],
-                        self.k[k][(i, j)],
-                        self.k[k + 1][(i, j)],
-                    );
-                    let interp = a + (c - a) * s;
-                    let mean = 0.5 * (a.norm() + c.norm());
-                    if mean > 0.0 && (b - interp).norm() > factor * mean {
-                        out[k] = true;
-                    }
+            for &(i, j) in &entries {
+                let (a, b, c) = (
+                    self.k[k - 1][(i, j)],
+                    self.k[k][(i, j)],
+                    self.k[k + 1][(i, j)],
+                );
+                let interp = a + (c - a) * s;
+                let mean = 0.5 * (a.norm() + c.norm());
+                if mean > 0.0 && (b - interp).norm() > factor * mean {
+                    out[k] = true;
                 }
             }
         }
@@ -267,4 +268,39 @@ pub fn entry_errors(
         let f: Vec<C64> = fit.iter().map(|m| m[(i, j)]).collect();
         entry_error(&d, &f, w)
     }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A smooth 2×2 response with a single-sample spike in entry (0, 0) at sample 5 and round-off
+    /// noise in the off-diagonal entries (1e-19 and 1e-17 alternately, which on its own scale is
+    /// a spike at every other sample): only the spike is flagged.
+    #[test]
+    fn isolated_spike_is_flagged_and_round_off_entries_are_ignored() {
+        let omega: Vec<f64> = (1..=12).map(|k| 0.1 * k as f64).collect();
+        let k: Vec<Mat<C64>> = omega
+            .iter()
+            .enumerate()
+            .map(|(q, &w)| {
+                let noise = if q % 2 == 0 { 1e-19 } else { 1e-17 };
+                Mat::from_fn(2, 2, |i, j| {
+                    if i == j {
+                        let spike = if i == 0 && q == 5 { 40.0 } else { 0.0 };
+                        C64::new(1.0 + w + spike, w)
+                    } else {
+                        C64::new(noise, 0.0)
+                    }
+                })
+            })
+            .collect();
+        let data = FrequencyResponse::new(omega, k).unwrap();
+        let flags = data.isolated_spikes(10.0);
+        let flagged: Vec<usize> = (0..flags.len()).filter(|&q| flags[q]).collect();
+        assert_eq!(flagged, vec![5]);
+        // The spike removed: sample 5 is the interpolation of its neighbours.
+        let clean = data.without_spikes(10.0);
+        assert!((clean.k[5][(0, 0)] - C64::new(1.6, 0.6)).norm() < 1e-12);
+    }
 }

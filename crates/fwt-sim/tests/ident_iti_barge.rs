@@ -101,8 +101,8 @@ fn iti_barge_radiation_model_matches_cummins_convolution() {
         10,
         "non-zero entries of the barge (double symmetry): {table:?}"
     );
-    // Per-entry errors against K_B (the identified response) over 0-3 rad/s: measured 0.060-0.118
-    // (docs/ident.md); the 4-states-per-entry baseline 0.026-0.111.
+    // Per-entry errors against K_B (the identified response) over 0-3 rad/s: measured 0.059-0.116
+    // (docs/ident.md); the 4-states-per-entry baseline 0.026-0.109.
     for r in &table {
         assert!(
             r.mimo.is_finite() && r.siso.is_finite() && r.mimo < 0.13,
@@ -136,10 +136,7 @@ fn iti_barge_radiation_model_matches_cummins_convolution() {
     };
     let rad = fwt_hydro::wamit::read_wamit1(&one, &dims).unwrap();
     let dt = 0.05;
-    let settings = fwt_hydro::kernel::KernelSettings {
-        t_max: 100.0,
-        dt,
-    };
+    let settings = fwt_hydro::kernel::KernelSettings { t_max: 100.0, dt };
     let kernel = fwt_hydro::kernel::RadiationKernel::from_damping(&rad, &settings).unwrap();
     // Band-limited random velocity, 0.2-2.0 rad/s, 0.1 m/s (0.01 rad/s) per DOF.
     let n_steps = 6000; // 300 s
@@ -236,7 +233,7 @@ fn iti_barge_excitation_model_matches_fourier_synthesis() {
     let table = fit_table(&out.join("ident_excitation_fit.csv"));
     assert_eq!(table.len(), 3, "surge, heave, pitch: {table:?}");
     for r in &table {
-        // Measured 0.103 (surge), 0.052, 0.053; the 12-state baseline 0.29-0.60.
+        // Measured 0.112 (surge), 0.015, 0.050; the 12-state baseline 0.27-0.60.
         assert!(
             r.mimo < 0.12 && r.mimo < r.siso,
             "{}: the direct-MIMO model should fit better than the equal-size baseline: {} vs {}",
@@ -246,9 +243,9 @@ fn iti_barge_excitation_model_matches_fourier_synthesis() {
         );
     }
     // Ranking: the multi-SISO baseline needs about twice the states to match every entry
-    // (measured 26 vs 14).
+    // (measured 30 vs 14).
     assert!(
-        table[0].match_states as f64 >= 1.8 * model.n_states() as f64,
+        table[0].match_states as f64 >= 2.0 * model.n_states() as f64,
         "multi-SISO matches with {} states, MIMO has {}",
         table[0].match_states,
         model.n_states()
@@ -421,7 +418,7 @@ fn iti_barge_free_decay_with_identified_radiation_model_follows_convolution_run(
         eprintln!("free decay {ch}: NRMSE identified state-space vs convolution {e:.4}");
         errors.push(e);
     }
-    // Issue target for PtfmPitch: <= 1 %. Measured 0.52 % (heave 0.41 %, surge 1.06 %).
+    // Issue target for PtfmPitch: <= 1 %. Measured 0.51 % (heave 0.40 %, surge 0.99 %).
     assert!(errors[0] <= 0.01, "PtfmPitch NRMSE {}", errors[0]);
     assert!(errors[1] <= 0.01, "PtfmHeave NRMSE {}", errors[1]);
     assert!(errors[2] <= 0.02, "PtfmSurge NRMSE {}", errors[2]);

@@ -233,7 +233,7 @@ fn iti_barge_excitation_model_matches_fourier_synthesis() {
     let table = fit_table(&out.join("ident_excitation_fit.csv"));
     assert_eq!(table.len(), 3, "surge, heave, pitch: {table:?}");
     for r in &table {
-        // Measured 0.112 (surge), 0.015, 0.050; the 12-state baseline 0.27-0.60.
+        // Measured 0.104 (surge), 0.023, 0.050; the 12-state baseline 0.27-0.60.
         assert!(
             r.mimo < 0.12 && r.mimo < r.siso,
             "{}: the direct-MIMO model should fit better than the equal-size baseline: {} vs {}",
@@ -243,7 +243,7 @@ fn iti_barge_excitation_model_matches_fourier_synthesis() {
         );
     }
     // Ranking: the multi-SISO baseline needs about twice the states to match every entry
-    // (measured 30 vs 14).
+    // (measured 28 vs 14).
     assert!(
         table[0].match_states as f64 >= 2.0 * model.n_states() as f64,
         "multi-SISO matches with {} states, MIMO has {}",

@@ -223,10 +223,11 @@ fn main() {
         let (rt, rf, _) = run(&m, Variant::NonlinearConv, th0, duration);
         let fr_range = rf.iter().fold(0.0f64, |a, &b| a.max(b.abs()));
         println!(
-            "\n## from {theta0} deg, {duration} s: NRMSE against nonlinear_conv of θ and Fr, max |Fr − Fr_ref| / max |Fr_ref| (max |Fr_ref| = {fr_range:.1} N m/m), NRMSE of Fr against lpv_balanced, max |Fr| (N m/m), clamped evaluations"
+            "\n## from {theta0} deg, {duration} s: NRMSE against nonlinear_conv of θ and Fr, max |Fr − Fr_ref| / max |Fr_ref| (max |Fr_ref| = {fr_range:.1} N m/m), NRMSE of Fr against lpv_balanced, NRMSE of Fr against nonlinear_conv after 10 s, max |Fr| (N m/m), clamped evaluations"
         );
         let mut runs = Vec::new();
         let mut balanced_fr: Vec<f64> = Vec::new();
+        let late = (10.0 / DT) as usize;
         for (name, mm, v) in [
             ("lpv_balanced", &m, Variant::LpvBalanced),
             ("lpv_raw (N4SID as returned)", &m, Variant::LpvRaw),
@@ -247,11 +248,12 @@ fn main() {
                 balanced_fr = f.clone();
             }
             println!(
-                "| {name} | {:.4} | {:.4} | {:.3} | {:.4} | {:.1} | {clamped} |",
+                "| {name} | {:.4} | {:.4} | {:.3} | {:.4} | {:.4} | {:.1} | {clamped} |",
                 nrmse(&t, &rt),
                 nrmse(&f, &rf),
                 worst / fr_range,
                 nrmse(&f, &balanced_fr),
+                nrmse(&f[late..], &rf[late..]),
                 f.iter().fold(0.0f64, |a, &b| a.max(b.abs()))
             );
             runs.push((name, t, f));

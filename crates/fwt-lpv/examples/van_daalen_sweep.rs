@@ -120,6 +120,30 @@ fn with_linear_statics(m: &GridModels, lambda: bool) -> GridModels {
     out
 }
 
+/// A copy of the models with the statics grid extended beyond ±30 deg to ±`to_deg` every 0.5 deg
+/// by new BEM local models (λ∞ by Ogilvie, Fb and K55 from the hydrostatics of the same run).
+fn extended_statics(m: &GridModels, to_deg: f64) -> GridModels {
+    let mut out = m.clone();
+    let w = out.statics_wide.as_mut().expect("wide statics");
+    let end = w.pitches.last().unwrap().to_degrees();
+    let extra: Vec<f64> = (1..)
+        .map(|i| end + 0.5 * i as f64)
+        .take_while(|d| *d <= to_deg + 1e-9)
+        .flat_map(|d| [-d.to_radians(), d.to_radians()])
+        .collect();
+    let locals = fwt_lpv::local::build_local_models(&m.spec, &m.settings, &extra).expect("BEM");
+    for l in locals {
+        w.pitches.push(l.pitch);
+        w.values
+            .push([l.lambda_inf, l.buoyancy_moment, l.stiffness]);
+    }
+    let mut idx: Vec<usize> = (0..w.pitches.len()).collect();
+    idx.sort_by(|&a, &b| w.pitches[a].total_cmp(&w.pitches[b]));
+    w.pitches = idx.iter().map(|&i| w.pitches[i]).collect();
+    w.values = idx.iter().map(|&i| w.values[i]).collect();
+    out
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let path = args
@@ -308,31 +332,111 @@ fn main() {
         );
     }
 
-    // Backbone: free oscillation frequency about the static offset against amplitude.
-    let mut pn = model(&m, Variant::PartlyNonlinearConv);
+    // Sensitivity to the end of the statics grid: the upper branch reaches 30.7 deg, beyond the
+    // ±30 deg of the shipped statics (clamped there). Extend them to ±34 deg and sweep again.
+    let t = Instant::now();
+    let mx = extended_statics(&m, 34.0);
+    let wx = mx.statics_wide.as_ref().unwrap();
+    println!(
+        "\n## statics extended to ±34 deg by BEM ({:.0} s): deg, λ∞, Fb, K55",
+        t.elapsed().as_secs_f64()
+    );
+    for (p, v) in wx.pitches.iter().zip(&wx.values) {
+        if p.to_degrees() > 29.9 {
+            println!(
+                "  {:.1} {:.1} {:.1} {:.1}",
+                p.to_degrees(),
+                v[0],
+                v[1],
+                v[2]
+            );
+        }
+    }
+    for (dir, fs) in [
+        ("up", &freqs),
+        ("down", &down),
+        ("up, 0.0005 Hz steps", &fine),
+        ("down, 0.0005 Hz steps", &fine_down),
+    ] {
+        let s = frequency_sweep_settled(
+            model(&mx, Variant::PartlyNonlinearConv),
+            fs,
+            MEAN,
+            AMPLITUDE,
+            &settings,
+        )
+        .unwrap();
+        let (fa, fb, aa, ab) = largest_step(&s).unwrap();
+        let top = s
+            .iter()
+            .max_by(|a, b| a.amplitude.total_cmp(&b.amplitude))
+            .unwrap();
+        println!(
+            "partly_nonlinear_conv (statics to ±34 deg) {dir}: peak {:.4} Hz, {:.2} deg, max |θ| {:.2} deg; jump between {fa:.4} and {fb:.4} Hz ({:.2} -> {:.2} deg); clamped {}",
+            top.frequency,
+            top.amplitude.to_degrees(),
+            top.max_abs.to_degrees(),
+            aa.to_degrees(),
+            ab.to_degrees(),
+            s.last().unwrap().clamped
+        );
+    }
+
+    // Is λ∞(θ) needed for the bistability? The same sweeps with λ∞ held at λ∞(0).
+    let lam0 = with_linear_statics(&mx, true);
+    for (dir, fs) in [("up", &freqs), ("down", &down)] {
+        let s = frequency_sweep_settled(
+            model(&lam0, Variant::PartlyNonlinearConv),
+            fs,
+            MEAN,
+            AMPLITUDE,
+            &settings,
+        )
+        .unwrap();
+        let (fa, fb, aa, ab) = largest_step(&s).unwrap();
+        let top = s
+            .iter()
+            .max_by(|a, b| a.amplitude.total_cmp(&b.amplitude))
+            .unwrap();
+        println!(
+            "partly_nonlinear_conv, λ∞ held at λ∞(0), Fb(θ) to ±34 deg, {dir}: peak {:.4} Hz, {:.2} deg, max |θ| {:.2} deg; largest step between {fa:.4} and {fb:.4} Hz ({:.2} -> {:.2} deg)",
+            top.frequency,
+            top.amplitude.to_degrees(),
+            top.max_abs.to_degrees(),
+            aa.to_degrees(),
+            ab.to_degrees()
+        );
+    }
+
+    // Backbone: free oscillation frequency about the static offset against amplitude (statics
+    // to ±34 deg, so that the larger amplitudes stay inside the grid).
+    let mut pn = model(&mx, Variant::PartlyNonlinearConv);
     let eq = static_offset(&mut pn);
     println!(
-        "\n## backbone (first cycle of a free oscillation under the mean moment), static offset {:.3} deg",
+        "\n## backbone (first two cycles of a free oscillation under the mean moment), static offset {:.3} deg",
         eq.to_degrees()
     );
-    let lam_lin = with_linear_statics(&m, true);
-    let fb_lin = with_linear_statics(&m, false);
+    let lam_lin = with_linear_statics(&mx, true);
+    let fb_lin = with_linear_statics(&mx, false);
     println!(
-        "amplitude deg | linear_conv Hz | partly_nonlinear Hz (shift) | λ∞ linear, Fb nonlinear | λ∞ nonlinear, Fb linear"
+        "amplitude deg | linear_conv Hz | partly_nonlinear Hz (shift) | λ∞ linear, Fb nonlinear | λ∞ nonlinear, Fb linear | partly_nonlinear, shipped statics (clamped beyond 30 deg)"
     );
     for a in [
         2.0f64, 10.0, 15.0, 18.0, 20.0, 22.0, 24.0, 25.5, 26.5, 27.5, 28.5,
     ] {
         let ar = a.to_radians();
         let fl = backbone_frequency(&m, Variant::LinearConv, ar);
-        let fp = backbone_frequency(&m, Variant::PartlyNonlinearConv, ar);
+        let fp = backbone_frequency(&mx, Variant::PartlyNonlinearConv, ar);
         let f1 = backbone_frequency(&lam_lin, Variant::PartlyNonlinearConv, ar);
         let f2 = backbone_frequency(&fb_lin, Variant::PartlyNonlinearConv, ar);
+        let f3 = backbone_frequency(&m, Variant::PartlyNonlinearConv, ar);
+        let pc = |f: f64| 100.0 * (f / fl - 1.0);
         println!(
-            "| {a:.1} | {fl:.4} | {fp:.4} ({:+.2}%) | {f1:.4} ({:+.2}%) | {f2:.4} ({:+.2}%) |",
-            100.0 * (fp / fl - 1.0),
-            100.0 * (f1 / fl - 1.0),
-            100.0 * (f2 / fl - 1.0)
+            "| {a:.1} | {fl:.4} | {fp:.4} ({:+.2}%) | {f1:.4} ({:+.2}%) | {f2:.4} ({:+.2}%) | {f3:.4} ({:+.2}%) |",
+            pc(fp),
+            pc(f1),
+            pc(f2),
+            pc(f3)
         );
     }
 }

@@ -1,6 +1,9 @@
 //! Measurements on simulated responses: periods and logarithmic decrements of free
-//! oscillations, and the frequency-sweep driver for pseudo frequency responses (thesis
-//! Fig. 4.27-4.28).
+//! oscillations, and the frequency-sweep drivers for pseudo frequency responses (thesis
+//! Fig. 4.27-4.28): [`frequency_sweep`] (fixed number of periods per frequency) and
+//! [`frequency_sweep_settled`] (settling time with a floor, phase-continuous excitation, drift
+//! of the amplitude, reach and clamping reported), with [`clustered_frequencies`] for a sweep
+//! that is fine around a resonance and [`largest_step`] to locate jumps.
 
 use crate::body::{RollModel, Simulator};
 use crate::error::Result;

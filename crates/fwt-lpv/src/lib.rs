@@ -21,8 +21,17 @@
 //!   balancing → correction → MAC and stores the result as JSON.
 //! - [`body`]: the rolling section `(Iv + λ∞(θ)) θ̈ = Fb(θ) − Fr` (Eq. 4.42) with the radiation
 //!   as convolution (Eq. 4.43) or state space (Eq. 4.44), in the variants of thesis Table 4.2
-//!   ([`body::Variant`]); a fixed-step simulator and the `fwt_core::Subsystem`
+//!   and the gray box ([`body::Variant`]); a fixed-step simulator and the `fwt_core::Subsystem`
 //!   [`body::RollingBody`] (channel `PtfmPitch`, deg).
+//! - [`physical`]: the gray box on the physical basis `x_p = (φ1, φ̇1, φ2)` of free-surface and
+//!   far-field radiation potentials (Eq. 4.22-4.34): potential sensors in the `fwt-bvp2d` BEM
+//!   give the augmented frequency response `K(iω) = (Kε, KΓ, Kr)`; N4SID at `θ_ref` and
+//!   `T = [C1; C1 Â; C2]` (Eq. 4.35-4.39); per pose the fit of Eq. 4.40 in the physical
+//!   coordinates (A21..A33, B2, B3, C3 free; far-field feedthrough for the infinite-frequency
+//!   potential) by trust-region Gauss-Newton with clarabel second-order-cone steps, unstable
+//!   steps rejected, continuation from `θ_ref` outward with a smoothness penalty; the
+//!   optimised form `T⁻¹(A_p, B_p, C_p)T` interpolated as [`body::Variant::LpvPhysical`]
+//!   (thesis 4.3.2.3, Table 4.1 sensor layouts for 8, 12 and 16 states).
 //! - [`analysis`]: periods and log decrements of free oscillations, the up/down frequency
 //!   sweep driver for pseudo frequency responses.
 //! - [`case`]: the `[body2d]` section of `fwt-sim run` case files (`cases/van_daalen/`).
@@ -33,7 +42,11 @@
 //! van Daalen benchmark). λ∞ comes from Ogilvie's relation because `fwt-bvp2d` solves finite
 //! frequencies only. The correction assumes neighbouring models close enough that the
 //! pseudo-similarity is near a signed permutation; the report flags where it is not. The gray
-//! box (physical basis, Eq. 4.22-4.40) is not implemented. Results: `docs/lpv.md`.
+//! box fits each pose only approximately (the sensor potentials carry wave delays a model of
+//! 8-16 states cannot follow exactly) and its LPV interpolation is stable in time only with
+//! the smoothness penalty of [`physical::FitSettings::smoothness`] (every frozen model is
+//! stable by construction, the time-varying system is checked by simulation). Results:
+//! `docs/lpv.md`.
 //!
 //! ## Example: two scrambled neighbouring models brought to one basis
 //! ```

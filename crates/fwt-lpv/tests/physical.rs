@@ -47,9 +47,7 @@ fn lpv_physical_from_20_deg_follows_the_nonlinear_convolution() {
         let tr = simulate(m, theta0, 60.0, &|_| 0.0).unwrap();
         let e = nrmse(&tr.pitch, &reference.pitch);
         println!("n = {}: NRMSE {e:.4}", fam.n_states());
-        if fam.n_states() == 8 {
-            assert!(e < 0.05, "n = 8: NRMSE {e}");
-        }
+        assert!(e < 0.05, "n = {}: NRMSE {e}", fam.n_states());
     }
 }
 

@@ -825,6 +825,12 @@ fn staircase(
 }
 
 /// Block tridiagonal solve: rows of block k couple blocks k-1 (lower), k (diag), k+1 (upper).
+///
+/// The off-diagonal blocks couple the two ends of a strip through e^(-beta_q w): for a strip
+/// w wide most of their columns are below round-off. Columns whose largest entry is below
+/// `NEGLIGIBLE` times the largest entry of the row block are skipped (exactly: their
+/// contribution is below 1e-20 of the equations' scale), which turns the O(n^3) solves and
+/// products with the off-diagonal blocks into O(n^2 c) for c kept columns.
 fn block_thomas(
     diag: Vec<Mat<C64>>,
     lower: Vec<Mat<C64>>,
@@ -832,28 +838,56 @@ fn block_thomas(
     rhs: Vec<Mat<C64>>,
     par: Par,
 ) -> Option<Vec<Mat<C64>>> {
+    const NEGLIGIBLE: f64 = 1e-20;
+    let kept_columns = |m: &Mat<C64>, scale: f64| -> Vec<usize> {
+        (0..m.ncols())
+            .filter(|&j| (0..m.nrows()).any(|i| m[(i, j)].norm() > NEGLIGIBLE * scale))
+            .collect()
+    };
+    let columns =
+        |m: &Mat<C64>, cols: &[usize]| Mat::from_fn(m.nrows(), cols.len(), |i, c| m[(i, cols[c])]);
+    let rows =
+        |m: &Mat<C64>, rws: &[usize]| Mat::from_fn(rws.len(), m.ncols(), |r, j| m[(rws[r], j)]);
     let nb = diag.len();
+    // g_upper[k] = diag_k^-1 upper_k restricted to the kept columns `g_cols[k]`.
     let mut g_upper: Vec<Mat<C64>> = Vec::with_capacity(nb);
+    let mut g_cols: Vec<Vec<usize>> = Vec::with_capacity(nb);
     let mut g_rhs: Vec<Mat<C64>> = Vec::with_capacity(nb);
     let mut diag = diag;
     let mut rhs = rhs;
     for k in 0..nb {
+        let scale = diag[k]
+            .norm_max()
+            .max(lower[k].norm_max())
+            .max(upper[k].norm_max());
         if k > 0 {
-            let l = &lower[k];
-            diag[k] = &diag[k] - crate::linalg::mul(l.as_ref(), g_upper[k - 1].as_ref(), par);
-            rhs[k] = &rhs[k] - crate::linalg::mul(l.as_ref(), g_rhs[k - 1].as_ref(), par);
+            // Only the columns of lower_k (unknowns of block k-1) that are not negligible.
+            let lc = kept_columns(&lower[k], scale);
+            let l = columns(&lower[k], &lc);
+            let gu = rows(&g_upper[k - 1], &lc);
+            let gr = rows(&g_rhs[k - 1], &lc);
+            let update = crate::linalg::mul(l.as_ref(), gu.as_ref(), par);
+            for (c, &j) in g_cols[k - 1].iter().enumerate() {
+                for i in 0..diag[k].nrows() {
+                    diag[k][(i, j)] -= update[(i, c)];
+                }
+            }
+            rhs[k] = &rhs[k] - crate::linalg::mul(l.as_ref(), gr.as_ref(), par);
         }
         let lu = Lu::factor(diag[k].clone(), par);
         if lu.is_singular() {
             return None;
         }
-        g_upper.push(lu.solve(&upper[k], par));
+        let uc = kept_columns(&upper[k], scale);
+        g_upper.push(lu.solve(&columns(&upper[k], &uc), par));
+        g_cols.push(uc);
         g_rhs.push(lu.solve(&rhs[k], par));
     }
     let mut x: Vec<Mat<C64>> = vec![Mat::zeros(0, 0); nb];
     x[nb - 1] = g_rhs[nb - 1].clone();
     for k in (0..nb - 1).rev() {
-        x[k] = &g_rhs[k] - crate::linalg::mul(g_upper[k].as_ref(), x[k + 1].as_ref(), par);
+        let next = rows(&x[k + 1], &g_cols[k]);
+        x[k] = &g_rhs[k] - crate::linalg::mul(g_upper[k].as_ref(), next.as_ref(), par);
     }
     Some(x)
 }

@@ -42,7 +42,7 @@ pub fn radiation_response(
 }
 
 /// Ke(iω): wave elevation at the origin → excitation forces, one column (6 × 1 per frequency).
-/// `force[k][i]` is the complex excitation of DOF i per unit amplitude (N/m, N m/m) at omega[k],
+/// `force[k][i]` is the complex excitation of DOF i per unit amplitude (N/m, N m/m) at `omega[k]`,
 /// phase convention exp(+iωt).
 pub fn excitation_response(omega: &[f64], force: &[Vec<C64>]) -> Result<FrequencyResponse> {
     if force.len() != omega.len() {

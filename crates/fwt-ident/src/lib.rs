@@ -18,13 +18,16 @@
 //! * Radiation frequency response Kr(iω) = B(ω) + iω[A(ω) − A∞] (Eq. 2.4), model
 //!   K̂(iω) = C (iωI − A)⁻¹ B + D (Eq. 2.6–2.7), D = 0 for strictly proper models
 //!   ([`hydro_data`], [`statespace`]).
+//! * Beyond the thesis: K_B(iω) = B(ω) + iω[A(ω) − A∞] with the added mass from the damping by
+//!   Kramers–Kronig (closed form for piecewise-linear B), the frequency response of the Cummins
+//!   kernel built from the same damping ([`hydro_data::radiation_response_from_damping`]).
 //! * Excitation with the negative delay −tc: fit K_e(iω) e^{−iω tc}, drive the model with
 //!   η(t + tc) (Eq. 2.11, Fig. 2.4) ([`frequency::FrequencyResponse::delayed`]).
 //! * Scaling K_ij / (Kf_i Ku_j) and back (Sec. 2.2.1.1) ([`frequency`], [`StateSpace::unscaled`]).
 //! * N4SID through the bilinear map ω_d = 2 atan(ω Tsp/2) (Eq. 4.2), data equation (Eq. 4.6–4.7),
 //!   projection (done with an LQ factorisation instead of the explicit W⊥), SVD (Eq. 4.8), shift
 //!   structure (Eq. 4.9), LS for B, D (Eq. 4.10, in continuous time), back-transform (Eq. 4.11)
-//!   ([`n4sid`]).
+//!   ([`mod@n4sid`]).
 //! * Modal and real Jordan forms (Eq. 2.8–2.10), damping ratio −Re p/|p|, stability by
 //!   reflection or removal, pruning, LS refits of B and C ([`modal`], [`lsfit`]).
 //! * Output-error refinement ([`refine`]), passivity check/enforcement ([`passivity`], beyond the

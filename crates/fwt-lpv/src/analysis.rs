@@ -60,7 +60,9 @@ pub struct SweepPoint {
 /// Sinusoidal moments `mean + amplitude sin(2π f t)` at each frequency in turn (the order
 /// given: pass them increasing for a sweep up, decreasing for a sweep down), continuing from
 /// the state the previous frequency left; at each, `settle` periods are run before the
-/// amplitude is measured over `measure` periods. Starts at rest at θ = 0.
+/// amplitude is measured over `measure` periods. Starts at rest at θ = 0. The sine restarts
+/// at phase 0 at each frequency (the moment jumps at the switch); for sweeps through a
+/// bistable range use [`frequency_sweep_settled`], which keeps the phase continuous.
 pub fn frequency_sweep(
     model: RollModel,
     frequencies: &[f64],

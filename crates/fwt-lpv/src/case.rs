@@ -166,10 +166,10 @@ pub fn assemble(
         ));
     }
     let physical_keys = ["physical_models", "states"];
-    if variant != Variant::LpvPhysical {
-        if let Some(k) = physical_keys.iter().find(|k| table.contains_key(**k)) {
-            return Err(err(k, "only used by variant = \"lpv_physical\""));
-        }
+    if variant != Variant::LpvPhysical
+        && let Some(k) = physical_keys.iter().find(|k| table.contains_key(**k))
+    {
+        return Err(err(k, "only used by variant = \"lpv_physical\""));
     }
     let model = if variant == Variant::LpvPhysical {
         let path = match table.get("physical_models") {

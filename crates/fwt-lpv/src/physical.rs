@@ -891,6 +891,9 @@ pub struct PhysicalFamily {
     pub fits: Vec<PoseFit>,
     /// Wall time of the reference identification and the fits (s), BEM excluded.
     pub fit_seconds: f64,
+    /// The settings the family was built with.
+    #[serde(default)]
+    pub settings: Option<FamilySettings>,
 }
 
 impl PhysicalFamily {
@@ -1049,6 +1052,7 @@ pub fn build_family(
         far_field_feedthrough: feed,
         fits,
         fit_seconds: start.elapsed().as_secs_f64(),
+        settings: Some(settings.clone()),
     })
 }
 

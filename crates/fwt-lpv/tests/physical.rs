@@ -317,3 +317,80 @@ fn lpv_physical_case_is_assembled_and_bad_keys_are_refused() {
         .to_string();
     assert!(e.contains("build_van_daalen_physical"), "{e}");
 }
+
+/// Relative distance between the Kr responses of two models over the BEM frequencies.
+fn kr_distance(
+    a: &fwt_lpv::local::MatrixTriple,
+    b: &fwt_lpv::local::MatrixTriple,
+    w: &[f64],
+) -> f64 {
+    let (ma, mb) = (a.to_model().unwrap(), b.to_model().unwrap());
+    let (mut num, mut den) = (0.0, 0.0);
+    for &x in w {
+        let (ka, kb) = (ma.freq_response(x)[(0, 0)], mb.freq_response(x)[(0, 0)]);
+        num += (ka - kb).norm_sqr();
+        den += 0.5 * (ka.norm_sqr() + kb.norm_sqr());
+    }
+    (num / den).sqrt()
+}
+
+#[test]
+fn gray_box_kr_is_mirror_symmetric_in_pitch() {
+    // The section is symmetric about x = 0, so Kr(θ) = Kr(−θ) (thesis Fig. 4.10, 4.21); the
+    // gray-box models of ±θ are fitted along different continuation paths, so this is a check
+    // of the fits, not of their construction.
+    let omegas = &grid_models().locals[0].omegas;
+    for fam in &physical().families {
+        let mut worst: (f64, f64) = (0.0, 0.0);
+        for (i, &p) in fam.pitches.iter().enumerate() {
+            if p <= 0.0 {
+                continue;
+            }
+            if let Some(j) = fam.pitches.iter().position(|q| (q + p).abs() < 1e-9) {
+                let d = kr_distance(&fam.optimised[i], &fam.optimised[j], omegas);
+                if d > worst.0 {
+                    worst = (d, p.to_degrees());
+                }
+                // Both fit the (symmetric) BEM Kr within their fit errors, so they cannot be
+                // further apart than about the sum of the two.
+                let err = |x: f64| {
+                    fam.fits
+                        .iter()
+                        .find(|f| (f.pitch - x).abs() < 1e-9)
+                        .unwrap()
+                        .kr_error
+                };
+                let bound = 1.25 * (err(p) + err(-p));
+                assert!(
+                    d <= bound,
+                    "n = {}: Kr(±{:.1} deg) differ by {d:.3}, fit errors allow {bound:.3}",
+                    fam.n_states(),
+                    p.to_degrees()
+                );
+            }
+        }
+        println!(
+            "n = {}: worst Kr(θ) vs Kr(−θ) {:.4} at {:.1} deg",
+            fam.n_states(),
+            worst.0,
+            worst.1
+        );
+    }
+    // The BEM data themselves are symmetric to well below the fit errors.
+    let g = grid_models();
+    for (i, &p) in g.pitches.iter().enumerate() {
+        if let Some(j) = g.pitches.iter().position(|q| (q + p).abs() < 1e-9) {
+            let (a, b) = (
+                g.locals[i].radiation_response(),
+                g.locals[j].radiation_response(),
+            );
+            let num: f64 = a.iter().zip(&b).map(|(x, y)| (x - y).norm_sqr()).sum();
+            let den: f64 = a.iter().map(|x| x.norm_sqr()).sum();
+            assert!(
+                (num / den).sqrt() < 0.01,
+                "BEM Kr at ±{} deg",
+                p.to_degrees()
+            );
+        }
+    }
+}

@@ -126,6 +126,21 @@ impl SensorLayout {
         p.extend_from_slice(&self.far_field);
         p
     }
+    /// At least one free-surface sensor, finite positions, positive finite scales.
+    pub fn validate(&self) -> Result<()> {
+        let finite = self.free_surface.iter().all(|x| x.is_finite())
+            && self.far_field.iter().flatten().all(|x| x.is_finite())
+            && self.theta_ref.is_finite();
+        let scales = [self.free_surface_scale, self.far_field_scale]
+            .iter()
+            .all(|s| s.is_finite() && *s > 0.0);
+        if self.free_surface.is_empty() || !finite || !scales {
+            return Err(LpvError::InvalidInput(format!(
+                "sensor layout needs >= 1 free-surface sensor, finite positions and positive scales: {self:?}"
+            )));
+        }
+        Ok(())
+    }
     /// Residual scale per output.
     pub fn output_scales(&self) -> Vec<f64> {
         let mut s = vec![self.free_surface_scale; self.n_fs()];
@@ -152,6 +167,19 @@ pub struct PoseResponse {
 impl PoseResponse {
     /// `K(iω_k)` with the outputs of `layout` (φ1, φ2, Fr), one vector per frequency.
     pub fn augmented(&self, layout: &SensorLayout) -> Result<Vec<Vec<C64>>> {
+        let q = self.omegas.len();
+        if self.kr.len() != q
+            || self.potentials.len() != q
+            || self.potentials.iter().any(|v| v.len() != self.points.len())
+        {
+            return Err(LpvError::Dimension(format!(
+                "pose response at {} deg: {q} frequencies, {} Kr values, {} potential rows for {} sensors",
+                self.pitch.to_degrees(),
+                self.kr.len(),
+                self.potentials.len(),
+                self.points.len()
+            )));
+        }
         let idx: Vec<usize> = layout
             .points()
             .iter()
@@ -797,8 +825,16 @@ pub fn reference_model(
     omegas: &[f64],
     data: &[Vec<C64>],
 ) -> Result<Reference> {
+    layout.validate()?;
     let (n, f, g) = (layout.n_states(), layout.n_fs(), layout.n_ff());
     let l = layout.n_outputs();
+    if data.len() != omegas.len() || data.iter().any(|d| d.len() != l) {
+        return Err(LpvError::Dimension(format!(
+            "{} frequencies, {} samples of {l} outputs expected",
+            omegas.len(),
+            data.len()
+        )));
+    }
     let scales = layout.output_scales();
     let k: Vec<Mat<C64>> = data
         .iter()
@@ -906,6 +942,12 @@ impl PhysicalFamily {
     }
     /// Physical form `T A_opt T⁻¹, T B_opt, C_opt T⁻¹` of the kept node `i` (Fr row of C only).
     pub fn physical_at(&self, i: usize) -> Result<MatrixTriple> {
+        if i >= self.optimised.len() || i >= self.pitches.len() {
+            return Err(LpvError::InvalidInput(format!(
+                "node {i} of a family with {} kept nodes",
+                self.optimised.len()
+            )));
+        }
         let m = self.optimised[i].to_model()?;
         let t = self.t_matrix();
         let n = t.nrows();
@@ -946,6 +988,7 @@ pub fn build_family(
     settings: &FamilySettings,
 ) -> Result<PhysicalFamily> {
     let start = std::time::Instant::now();
+    layout.validate()?;
     if responses.len() < 2 || responses.windows(2).any(|w| !(w[1].pitch > w[0].pitch)) {
         return Err(LpvError::InvalidInput(
             "need at least two pose responses with increasing pitch".into(),

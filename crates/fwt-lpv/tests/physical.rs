@@ -394,3 +394,34 @@ fn gray_box_kr_is_mirror_symmetric_in_pitch() {
         }
     }
 }
+
+#[test]
+fn bad_inputs_are_typed_errors() {
+    let layout = SensorLayout::table_4_1(8).unwrap();
+    assert!(SensorLayout::table_4_1(10).is_err());
+    let mut no_fs = layout.clone();
+    no_fs.free_surface.clear();
+    assert!(no_fs.validate().is_err());
+    let omegas: Vec<f64> = (1..=10).map(|k| 0.5 * k as f64).collect();
+    let mut r = PoseResponse {
+        pitch: 0.0,
+        omegas: omegas.clone(),
+        points: layout.points(),
+        potentials: vec![vec![C64::new(0.0, 0.0); 6]; 10],
+        kr: vec![C64::new(0.0, 0.0); 9],
+        lambda_inf: 0.0,
+    };
+    assert!(r.augmented(&layout).is_err());
+    r.kr.push(C64::new(0.0, 0.0));
+    r.points[0][0] = 1.5; // a sensor the BEM did not evaluate
+    assert!(r.augmented(&layout).is_err());
+    let s = FamilySettings {
+        fit: FitSettings::default(),
+        max_kr_error: 0.2,
+        max_pitch: 1.0,
+    };
+    assert!(build_family(&layout, &[], None, &s).is_err());
+    assert!(physical().families[0].physical_at(10_000).is_err());
+    let m = PhysicalModels::load(Path::new("/nonexistent/models_physical.json"));
+    assert!(m.is_err());
+}

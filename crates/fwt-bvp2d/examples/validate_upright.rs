@@ -2,7 +2,7 @@
 //! with the convergence evidence of both methods. Prints the markdown tables of docs/bvp2d.md
 //! and writes every value to `target/validate_upright.csv`.
 //!
-//! Usage: validate_upright [N] [N_check]   (defaults 800 and 400; about 10 min on one core)
+//! Usage: validate_upright [N] [N_check]   (defaults 800 and 600; a few minutes on one core)
 //!
 //! BEM meshes (body, corners and waterline, free surface, growth ratio):
 //! main 0.0625 / 0.00625 / 0.0625 m / 1.025, grading check the same with growth 1.05,
@@ -57,7 +57,7 @@ fn main() {
             .map(|a| a.parse().expect("integer N"))
             .unwrap_or(d)
     };
-    let (n, n_check) = (arg(1, 800), arg(2, 400));
+    let (n, n_check) = (arg(1, 800), arg(2, 600));
     let s = Section::rectangle(40.0, 10.0, -4.0 + 0.281768, [0.0, -0.281768]).unwrap();
     let w = s.wetted(&Pose::default(), 150.0).unwrap();
     let step = |n: usize| {

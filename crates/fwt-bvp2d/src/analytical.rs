@@ -1152,6 +1152,84 @@ mod tests {
     use super::*;
 
     #[test]
+    fn block_thomas_with_skipped_columns_solves_the_assembled_system() {
+        // Three blocks (5, 7, 6 unknowns); off-diagonal columns decay like the strip
+        // coupling e^(-beta_q w), so the later ones fall below the skipping threshold.
+        let sizes = [5usize, 7, 6];
+        let entry = |seed: usize| {
+            let t = seed as f64;
+            C64::new((0.37 * t).sin(), (0.11 * t).cos())
+        };
+        for decay in [0.0, 10.0] {
+            let diag: Vec<Mat<C64>> = sizes
+                .iter()
+                .enumerate()
+                .map(|(b, &n)| {
+                    Mat::from_fn(n, n, |i, j| {
+                        entry(100 * b + 7 * i + 13 * j)
+                            + if i == j { C64::new(4.0, 0.0) } else { ZERO }
+                    })
+                })
+                .collect();
+            let off = |rows: usize, cols: usize, seed: usize| {
+                Mat::from_fn(rows, cols, |i, j| {
+                    entry(seed + 3 * i + 5 * j) * (-decay * j as f64).exp()
+                })
+            };
+            let lower: Vec<Mat<C64>> = (0..3)
+                .map(|b| off(sizes[b], if b > 0 { sizes[b - 1] } else { 0 }, 1000 + b))
+                .collect();
+            let upper: Vec<Mat<C64>> = (0..3)
+                .map(|b| off(sizes[b], if b < 2 { sizes[b + 1] } else { 0 }, 2000 + b))
+                .collect();
+            let rhs: Vec<Mat<C64>> = sizes
+                .iter()
+                .enumerate()
+                .map(|(b, &n)| Mat::from_fn(n, 2, |i, j| entry(3000 + 10 * b + 2 * i + j)))
+                .collect();
+            let start = [0usize, 5, 12];
+            let total = 18;
+            let mut full = Mat::<C64>::zeros(total, total);
+            let mut full_rhs = Mat::<C64>::zeros(total, 2);
+            for b in 0..3 {
+                for i in 0..sizes[b] {
+                    for j in 0..sizes[b] {
+                        full[(start[b] + i, start[b] + j)] = diag[b][(i, j)];
+                    }
+                    if b > 0 {
+                        for j in 0..sizes[b - 1] {
+                            full[(start[b] + i, start[b - 1] + j)] = lower[b][(i, j)];
+                        }
+                    }
+                    if b < 2 {
+                        for j in 0..sizes[b + 1] {
+                            full[(start[b] + i, start[b + 1] + j)] = upper[b][(i, j)];
+                        }
+                    }
+                    for c in 0..2 {
+                        full_rhs[(start[b] + i, c)] = rhs[b][(i, c)];
+                    }
+                }
+            }
+            let x = block_thomas(diag, lower, upper, rhs, Par::Seq).unwrap();
+            let mut stacked = Mat::<C64>::zeros(total, 2);
+            for b in 0..3 {
+                for i in 0..sizes[b] {
+                    for c in 0..2 {
+                        stacked[(start[b] + i, c)] = x[b][(i, c)];
+                    }
+                }
+            }
+            let residual = &full * &stacked - &full_rhs;
+            assert!(
+                residual.norm_max() < 1e-12 * full_rhs.norm_max(),
+                "decay {decay}: residual {}",
+                residual.norm_max()
+            );
+        }
+    }
+
+    #[test]
     fn closed_form_cross_products_match_quadrature() {
         for &omega in &[0.05, 1.0, 3.0] {
             let t = VerticalModes::free_surface(omega, -150.0, 9.81, 50).unwrap();

@@ -370,45 +370,45 @@ fn analytical_surge_pitch_coupling_needs_more_than_thirty_modes() {
 
 #[test]
 fn upright_barge_bem_and_analytical_agree_within_two_percent() {
+    // Pointwise, for all eleven coefficients, at the two frequencies where the small terms
+    // failed before (lambda15 smallest next to its zero crossing at 1.0 rad/s, lambda11
+    // smallest at 2.0 rad/s), with both methods near convergence: N = 600 (within 0.07% of
+    // N = 800 over the band) and a BEM mesh graded gently (growth 1.05; within 0.2% of the
+    // main validation mesh over the band). The full band is the ignored test below.
     let w = upright();
-    let a = StepSolver::new(&w, &steps(vec![0, 1, 0], 150)).unwrap();
-    let b = BemSolver::new(&w, &bem(0.125)).unwrap();
-    // Peaks over 0.1..2.0 rad/s of the coefficients that cross zero or become small.
-    for omega in [0.2, 0.7, 1.3, 1.9] {
-        let ca = a.solve(omega).unwrap().coefficients().clone();
-        let cb = b.solve(omega).unwrap().coefficients().clone();
-        for (i, j) in [(0, 0), (1, 1), (2, 2), (0, 2)] {
-            let (sa, sb) = scale(&ca, i, j);
-            // lambda15 and lambda11 change sign/vanish near 1.1-2 rad/s: compare on the diagonal scale.
-            let ra = (ca.added_mass[i][j] - cb.added_mass[i][j]).abs()
-                / if i == j && i > 0 {
-                    ca.added_mass[i][j].abs()
-                } else {
-                    sa.max(2e4)
-                };
-            let rb = (ca.damping[i][j] - cb.damping[i][j]).abs()
-                / if i == j { ca.damping[i][j].abs() } else { sb };
+    let a = StepSolver::new(&w, &steps(vec![0, 1, 0], 600)).unwrap();
+    let mesh = BemSettings {
+        body_element: 0.125,
+        corner_element: 0.0125,
+        free_surface_element: 0.0625,
+        growth: 1.05,
+        ..bem(0.125)
+    };
+    let b = BemSolver::new(&w, &mesh).unwrap();
+    let pick = |c: &HydroCoefficients| {
+        [
+            c.added_mass[0][0],
+            c.added_mass[1][1],
+            c.added_mass[2][2],
+            c.added_mass[0][2],
+            c.damping[0][0],
+            c.damping[1][1],
+            c.damping[2][2],
+            c.damping[0][2],
+            c.excitation[0].norm(),
+            c.excitation[1].norm(),
+            c.excitation[2].norm(),
+        ]
+    };
+    for omega in [1.0, 2.0] {
+        let ca = pick(a.solve(omega).unwrap().coefficients());
+        let cb = pick(b.solve(omega).unwrap().coefficients());
+        for k in 0..11 {
             assert!(
-                ra < 0.02,
-                "omega {omega} lambda{i}{j}: an {} bem {}",
-                ca.added_mass[i][j],
-                cb.added_mass[i][j]
-            );
-            assert!(
-                rb < 0.02,
-                "omega {omega} mu{i}{j}: an {} bem {}",
-                ca.damping[i][j],
-                cb.damping[i][j]
-            );
-        }
-        for i in 0..3 {
-            let r =
-                (ca.excitation[i].norm() - cb.excitation[i].norm()).abs() / ca.excitation[i].norm();
-            assert!(
-                r < 0.02,
-                "omega {omega} |X{i}|: an {} bem {}",
-                ca.excitation[i].norm(),
-                cb.excitation[i].norm()
+                (ca[k] - cb[k]).abs() < 0.02 * ca[k].abs(),
+                "omega {omega} quantity {k}: an {} bem {}",
+                ca[k],
+                cb[k]
             );
         }
     }

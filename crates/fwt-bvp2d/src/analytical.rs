@@ -23,7 +23,8 @@
 //! set of the one left of it) makes the interface's equations a square block, coupled only
 //! to the neighbouring interfaces through the far ends of the strips. The system is block
 //! tridiagonal and is solved by block LU (block Thomas) in O(M n^3) for M interfaces of n
-//! unknowns instead of O((M n)^3).
+//! unknowns instead of O((M n)^3). The coupling through a strip w wide decays as
+//! e^(-beta_q w), so the off-diagonal columns below 1e-20 of the block scale are skipped.
 
 use crate::coefficients::{HydroCoefficients, augmented_normal, incident};
 use crate::error::{Bvp2dError, Result};

@@ -523,7 +523,7 @@ fn analytical_method_covers_the_fwt_pose_grid_corners() {
 }
 
 /// Full-band version of the 2% comparison with both methods converged (analytical N = 800,
-/// BEM 0.0625 m elements graded at 1.025 from 0.00625 m corners; a few minutes on one core):
+/// BEM 0.0625 m elements graded at 1.025 from 0.00625 m corners; about 1-2 min on one core):
 /// `cargo test --release -p fwt-bvp2d -- --ignored`. Pointwise 2% for every quantity,
 /// including lambda11 (small at the top of the band) and lambda15 (zero crossing near 1.05 rad/s).
 #[test]

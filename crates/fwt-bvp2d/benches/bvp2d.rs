@@ -1,8 +1,10 @@
 //! Benchmarks (release, one core: every solver runs with `Par::Seq`).
 //!
-//! - `bem_upright_per_frequency`: upright barge at omega = 1 rad/s on the mesh that is within
-//!   1% of the mesh-converged coefficients over 0.1-2.0 rad/s (body 0.5 m, corners and
-//!   waterline 0.05 m, free surface 0.2 m; see docs/bvp2d.md), influence matrices built once.
+//! - `bem_upright_per_frequency`: upright barge at omega = 1 rad/s on the mesh whose every
+//!   coefficient is within 1% pointwise of the mesh-converged one over 0.1-2.0 rad/s (body
+//!   0.4 m, corners and waterline 0.01 m, free surface 0.12 m, growth 1.05, S+- 5 m from the
+//!   body with 40 modes; `examples/bem_mesh_check.rs`, docs/bvp2d.md), influence matrices
+//!   built once.
 //! - `bem_upright_setup`: the frequency-independent part (mesh + influence matrices).
 //! - `analytical_tilted_ab4_bc20_cd1_n30_per_frequency`: the thesis' finest staircase with N = 30.
 //! - `analytical_upright_n200_per_frequency`: the converged upright analytical solution.
@@ -23,14 +25,7 @@ fn barge(pose: Pose) -> WettedSurface {
 
 /// BEM mesh used for the 1% benchmark.
 pub fn bench_mesh() -> BemSettings {
-    BemSettings {
-        body_element: 0.5,
-        corner_element: 0.05,
-        free_surface_element: 0.2,
-        far_field_element: 4.0,
-        growth: 1.15,
-        ..Default::default()
-    }
+    BemSettings::barge_one_percent()
 }
 
 #[divan::bench(sample_count = 10)]

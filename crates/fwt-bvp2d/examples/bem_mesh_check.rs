@@ -2,8 +2,8 @@
 //! Prints the worst relative difference per coefficient (pointwise and against the band peak)
 //! and the time per frequency.
 //!
-//! Usage: bem_mesh_check [body corner free_surface growth]   (default: the benchmark mesh
-//! 0.5 0.05 0.2 1.15). The reference is the BEM main mesh of `validate_upright` (body 0.0625 m,
+//! Usage: bem_mesh_check [body corner free_surface growth [truncation modes]]   (default: the
+//! benchmark mesh 0.5 0.05 0.2 1.15, S+- 30 m from the body, 40 modes). The reference is the BEM main mesh of `validate_upright` (body 0.0625 m,
 //! corners 0.00625 m, free surface 0.0625 m, growth 1.025), read from
 //! `target/validate_upright.csv` when that file exists and recomputed otherwise.
 use fwt_bvp2d::bem::{BemSettings, BemSolver};
@@ -37,12 +37,24 @@ fn mesh(body: f64, corner: f64, fs: f64, growth: f64) -> BemSettings {
     }
 }
 
+/// A mesh with the truncation boundaries at `truncation` m from the body and `modes`
+/// eigenfunctions on them.
+fn truncated_mesh(mesh: BemSettings, truncation: f64, modes: usize) -> BemSettings {
+    BemSettings {
+        truncation_distance: truncation,
+        modes,
+        ..mesh
+    }
+}
+
 fn main() {
     let a: Vec<f64> = std::env::args()
         .skip(1)
         .map(|v| v.parse().expect("number"))
         .collect();
-    let candidate = if a.len() == 4 {
+    let candidate = if a.len() == 6 {
+        truncated_mesh(mesh(a[0], a[1], a[2], a[3]), a[4], a[5] as usize)
+    } else if a.len() == 4 {
         mesh(a[0], a[1], a[2], a[3])
     } else {
         mesh(0.5, 0.05, 0.2, 1.15)

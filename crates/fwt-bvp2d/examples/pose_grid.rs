@@ -24,14 +24,7 @@ fn main() {
         }
     }
     let omegas: Vec<f64> = (1..=60).map(|i| 0.05 * i as f64).collect();
-    let method = Method::Bem(BemSettings {
-        body_element: 0.5,
-        corner_element: 0.05,
-        free_surface_element: 0.2,
-        far_field_element: 4.0,
-        growth: 1.15,
-        ..Default::default()
-    });
+    let method = Method::Bem(BemSettings::barge_one_percent());
     let t = std::time::Instant::now();
     let results = solve_poses(
         &section,

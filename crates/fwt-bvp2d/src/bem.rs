@@ -19,7 +19,7 @@ use crate::coefficients::{HydroCoefficients, augmented_normal, incident};
 use crate::error::{Bvp2dError, Result};
 use crate::geometry::WettedSurface;
 use crate::linalg::Lu;
-use crate::modes::{Quadrature, VerticalModes};
+use crate::modes::VerticalModes;
 use faer::{Mat, Par};
 use num_complex::Complex64 as C64;
 use std::f64::consts::PI;
@@ -68,6 +68,29 @@ impl Default for BemSettings {
             modes: 40,
             rho: 1025.0,
             g: 9.81,
+        }
+    }
+}
+
+/// Largest backward error accepted from the real-LU + Woodbury solve before the complex LU
+/// is used instead (a backward-stable complex LU gives about 1e-16).
+const LOW_RANK_BACKWARD_ERROR: f64 = 1e-12;
+
+impl BemSettings {
+    /// The mesh of the 1% benchmark of the 40 m x 4 m-draft barge section: every coefficient
+    /// within 1% pointwise of the mesh-converged one over 0.1-2.0 rad/s (body 0.4 m, corners
+    /// and waterline 0.01 m, free surface 0.12 m, growth 1.05, S+- 5 m from the body with 40
+    /// modes, 736 elements upright; docs/bvp2d.md). Element sizes scale with the body size.
+    pub fn barge_one_percent() -> Self {
+        Self {
+            body_element: 0.4,
+            corner_element: 0.01,
+            free_surface_element: 0.12,
+            far_field_element: 4.0,
+            growth: 1.05,
+            truncation_distance: 5.0,
+            modes: 40,
+            ..Default::default()
         }
     }
 }
@@ -345,6 +368,12 @@ impl BemSolver {
 
     /// Solve the three radiation problems and the diffraction problem at `omega` (rad/s).
     pub fn solve(&self, omega: f64) -> Result<BemSolution<'_>> {
+        self.solve_with(omega, true)
+    }
+
+    /// `low_rank = false` always factors the complex matrix (the reference for the tests of
+    /// the real-LU + Woodbury path).
+    fn solve_with(&self, omega: f64, low_rank: bool) -> Result<BemSolution<'_>> {
         crate::error::check_positive("omega", omega)?;
         let s = &self.settings;
         let h = self.surface.depth();
@@ -354,62 +383,60 @@ impl BemSolver {
         let kf = omega * omega / s.g;
         let el = &self.elements;
         let n = el.len();
-        let mut a = Mat::<C64>::from_fn(n, n, |i, j| {
+        // The influence matrix is real except for the propagating mode's Dirichlet-to-Neumann
+        // term (beta_0 = i k, real eigenfunctions), which is i (u_L v_L^T + u_R v_R^T):
+        // A = A_re + i U V^T with real A_re and rank 2.
+        let mut a = Mat::<f64>::from_fn(n, n, |i, j| {
             let diag = if i == j { 0.5 } else { 0.0 };
-            let mut v = C64::new(diag + self.double[(i, j)], 0.0);
+            let mut v = diag + self.double[(i, j)];
             if el[j].boundary == Boundary::FreeSurface {
                 v -= kf * self.single[(i, j)];
             }
             v
         });
-        // Element integrals W_ln of the modes on S+- and the Dirichlet-to-Neumann term.
+        // Element integrals W_ln of the modes on S+- (real).
         let far: Vec<usize> = (0..n)
             .filter(|&j| matches!(el[j].boundary, Boundary::Left | Boundary::Right))
             .collect();
-        let mut w = Mat::<C64>::zeros(n, nm);
-        let mut buf = vec![C64::new(0.0, 0.0); nm];
+        let mut w_re = Mat::<f64>::zeros(n, nm);
+        let mut buf = vec![0.0; nm];
         for &l in &far {
             let (z0, z1) = (el[l].a[1].min(el[l].b[1]), el[l].a[1].max(el[l].b[1]));
-            let q = Quadrature::new(z0, z1, modes.max_rate());
-            for (z, wt) in q.nodes.iter().zip(&q.weights) {
-                modes.values_into(*z, &mut buf);
-                for m in 0..nm {
-                    w[(l, m)] += buf[m] * *wt;
-                }
+            modes.integrals_into(z0, z1, &mut buf);
+            for m in 0..nm {
+                w_re[(l, m)] = buf[m];
             }
         }
-        for side in [Boundary::Left, Boundary::Right] {
+        let mut u_low = Mat::<f64>::zeros(n, 2);
+        let mut v_low = Mat::<f64>::zeros(n, 2);
+        for (col, side) in [Boundary::Left, Boundary::Right].into_iter().enumerate() {
             let idx: Vec<usize> = far
                 .iter()
                 .copied()
                 .filter(|&j| el[j].boundary == side)
                 .collect();
-            // P_in = sum_j S_ij (W_jn / L_j) beta_n / C_n.
-            let mut p = Mat::<C64>::zeros(n, nm);
+            // P_in = sum_j S_ij (W_jn / L_j) beta_n / C_n, as S_side (W_side / L) by matmul.
+            let s_side = Mat::<f64>::from_fn(n, idx.len(), |i, c| self.single[(i, idx[c])]);
+            let w_over_len =
+                Mat::<f64>::from_fn(idx.len(), nm, |c, m| w_re[(idx[c], m)] / el[idx[c]].len);
+            let p = crate::linalg::mul(s_side.as_ref(), w_over_len.as_ref(), self.par);
             for i in 0..n {
-                for &j in &idx {
-                    let sij = self.single[(i, j)] / el[j].len;
-                    for m in 0..nm {
-                        p[(i, m)] += w[(j, m)] * sij;
-                    }
-                }
+                u_low[(i, col)] = p[(i, 0)] * k / modes.norm[0];
             }
-            for m in 0..nm {
-                let f = modes.beta[m] / modes.norm[m];
+            // Evanescent part, real: a[:, side] += P_ev diag(beta/C) W_side,ev^T.
+            let w_scaled = Mat::<f64>::from_fn(nm - 1, idx.len(), |m, c| {
+                w_re[(idx[c], m + 1)] * modes.beta[m + 1].re / modes.norm[m + 1]
+            });
+            let p_ev = p.as_ref().subcols(1, nm - 1);
+            let add = crate::linalg::mul(p_ev, w_scaled.as_ref(), self.par);
+            for (c, &l) in idx.iter().enumerate() {
                 for i in 0..n {
-                    p[(i, m)] *= f;
+                    a[(i, l)] += add[(i, c)];
                 }
-            }
-            for i in 0..n {
-                for &l in &idx {
-                    let mut acc = C64::new(0.0, 0.0);
-                    for m in 0..nm {
-                        acc += p[(i, m)] * w[(l, m)];
-                    }
-                    a[(i, l)] += acc;
-                }
+                v_low[(l, col)] = w_re[(l, 0)];
             }
         }
+        let w = Mat::<C64>::from_fn(n, nm, |i, m| C64::new(w_re[(i, m)], 0.0));
         // Body normal derivatives for the 4 problems.
         let reference = self.surface.reference();
         let mut q_body = Mat::<C64>::zeros(n, 4);
@@ -427,25 +454,43 @@ impl BemSolver {
             phi_inc[j] = pi;
             q_body[(j, 3)] = -(grad[0] * e.normal[0] + grad[1] * e.normal[1]);
         }
-        let mut rhs = Mat::<C64>::zeros(n, 4);
-        for i in 0..n {
-            for j in 0..n {
-                if el[j].boundary == Boundary::Body {
-                    let sij = self.single[(i, j)];
-                    for c in 0..4 {
-                        rhs[(i, c)] += q_body[(j, c)] * sij;
-                    }
+        let body: Vec<usize> = (0..n)
+            .filter(|&j| el[j].boundary == Boundary::Body)
+            .collect();
+        let s_body = Mat::<f64>::from_fn(n, body.len(), |i, c| self.single[(i, body[c])]);
+        let q_parts = Mat::<f64>::from_fn(body.len(), 8, |c, p| {
+            let v = q_body[(body[c], p % 4)];
+            if p < 4 { v.re } else { v.im }
+        });
+        let rhs_parts = crate::linalg::mul(s_body.as_ref(), q_parts.as_ref(), self.par);
+        let rhs = Mat::<C64>::from_fn(n, 4, |i, c| {
+            C64::new(rhs_parts[(i, c)], rhs_parts[(i, c + 4)])
+        });
+        let fast = if low_rank {
+            self.solve_low_rank(&a, &u_low, &v_low, &rhs)
+        } else {
+            None
+        };
+        let phi = match fast {
+            Some(phi) => phi,
+            None => {
+                // A_re is near a sloshing resonance of the truncated basin: factor A itself.
+                let full = Mat::<C64>::from_fn(n, n, |i, j| {
+                    C64::new(
+                        a[(i, j)],
+                        u_low[(i, 0)] * v_low[(j, 0)] + u_low[(i, 1)] * v_low[(j, 1)],
+                    )
+                });
+                let lu = Lu::factor(full, self.par);
+                if lu.is_singular() {
+                    return Err(Bvp2dError::Singular {
+                        omega,
+                        what: "BEM influence matrix",
+                    });
                 }
+                lu.solve(&rhs, self.par)
             }
-        }
-        let lu = Lu::factor(a, self.par);
-        if lu.is_singular() {
-            return Err(Bvp2dError::Singular {
-                omega,
-                what: "BEM influence matrix",
-            });
-        }
-        let phi = lu.solve(&rhs, self.par);
+        };
         // Normal derivatives on all elements (for field evaluation).
         let mut q = q_body;
         for (j, e) in el.iter().enumerate() {
@@ -499,6 +544,99 @@ impl BemSolver {
             left,
             coefficients,
         })
+    }
+
+    /// Solves (A_re + i U V^T) X = B by one real LU and the Sherman-Morrison-Woodbury formula
+    /// (a quarter of the flops of a complex LU). A_re is the influence matrix of the basin
+    /// closed at S+- for the propagating mode, whose sloshing resonances can make it nearly
+    /// singular: the solution is accepted only if its backward error is small, else `None`.
+    fn solve_low_rank(
+        &self,
+        a_re: &Mat<f64>,
+        u: &Mat<f64>,
+        v: &Mat<f64>,
+        rhs: &Mat<C64>,
+    ) -> Option<Mat<C64>> {
+        let n = a_re.nrows();
+        let nc = rhs.ncols();
+        let rank = u.ncols();
+        let lu = Lu::factor(a_re.clone(), self.par);
+        if lu.is_singular() {
+            return None;
+        }
+        // Real and imaginary parts of B, then U, as real columns.
+        let mut y = Mat::<f64>::from_fn(n, 2 * nc + rank, |i, c| {
+            if c < nc {
+                rhs[(i, c)].re
+            } else if c < 2 * nc {
+                rhs[(i, c - nc)].im
+            } else {
+                u[(i, c - 2 * nc)]
+            }
+        });
+        lu.solve_in_place(y.as_mut(), self.par);
+        // A_re^-1 B = y_re + i y_im; A_re^-1 (i U) = i Z.
+        let y_c = Mat::<C64>::from_fn(n, nc, |i, c| C64::new(y[(i, c)], y[(i, nc + c)]));
+        // Capacitance M = I + V^T (i Z), right side V^T y_c.
+        let mut m = Mat::<C64>::from_fn(rank, rank, |s, t| {
+            let mut acc = 0.0;
+            for l in 0..n {
+                acc += v[(l, s)] * y[(l, 2 * nc + t)];
+            }
+            C64::new(if s == t { 1.0 } else { 0.0 }, acc)
+        });
+        let mut small = Mat::<C64>::from_fn(rank, nc, |s, c| {
+            let mut acc = C64::new(0.0, 0.0);
+            for l in 0..n {
+                acc += y_c[(l, c)] * v[(l, s)];
+            }
+            acc
+        });
+        let cap = Lu::factor(std::mem::replace(&mut m, Mat::zeros(0, 0)), Par::Seq);
+        if cap.is_singular() {
+            return None;
+        }
+        cap.solve_in_place(small.as_mut(), Par::Seq);
+        let x = Mat::<C64>::from_fn(n, nc, |i, c| {
+            let mut corr = C64::new(0.0, 0.0);
+            for t in 0..rank {
+                corr += small[(t, c)] * y[(i, 2 * nc + t)];
+            }
+            y_c[(i, c)] - C64::new(0.0, 1.0) * corr
+        });
+        // Backward error |A x - b| / (|A| |x| + |b|) in the max norm.
+        let x_re = Mat::<f64>::from_fn(n, nc, |i, c| x[(i, c)].re);
+        let x_im = Mat::<f64>::from_fn(n, nc, |i, c| x[(i, c)].im);
+        let ax_re = crate::linalg::mul(a_re.as_ref(), x_re.as_ref(), self.par);
+        let ax_im = crate::linalg::mul(a_re.as_ref(), x_im.as_ref(), self.par);
+        let a_norm = (0..n)
+            .map(|i| (0..n).map(|j| a_re[(i, j)].abs()).sum::<f64>())
+            .fold(0.0, f64::max);
+        let mut worst = 0.0f64;
+        for c in 0..nc {
+            let vx: Vec<C64> = (0..rank)
+                .map(|t| {
+                    let mut acc = C64::new(0.0, 0.0);
+                    for l in 0..n {
+                        acc += x[(l, c)] * v[(l, t)];
+                    }
+                    acc
+                })
+                .collect();
+            let x_norm = (0..n).map(|i| x[(i, c)].norm()).fold(0.0, f64::max);
+            let b_norm = (0..n).map(|i| rhs[(i, c)].norm()).fold(0.0, f64::max);
+            let scale = a_norm * x_norm + b_norm;
+            for i in 0..n {
+                let mut r = C64::new(ax_re[(i, c)], ax_im[(i, c)]) - rhs[(i, c)];
+                for t in 0..rank {
+                    r += C64::new(0.0, u[(i, t)]) * vx[t];
+                }
+                if scale > 0.0 {
+                    worst = worst.max(r.norm() / scale);
+                }
+            }
+        }
+        (worst.is_finite() && worst <= LOW_RANK_BACKWARD_ERROR).then_some(x)
     }
 
     fn coefficients(
@@ -785,6 +923,36 @@ mod tests {
         for i in 0..n {
             let sum: f64 = (0..n).map(|j| b.double[(i, j)]).sum();
             assert!((sum + 0.5).abs() < 1e-10, "row {i}: {sum}");
+        }
+    }
+
+    #[test]
+    fn woodbury_solution_equals_the_complex_lu_at_every_frequency() {
+        use crate::geometry::{Pose, Section};
+        let section = Section::rectangle(40.0, 10.0, -4.0 + 0.281768, [0.0, -0.281768]).unwrap();
+        let coarse = BemSettings {
+            body_element: 1.0,
+            corner_element: 0.1,
+            free_surface_element: 0.5,
+            far_field_element: 8.0,
+            growth: 1.15,
+            truncation_distance: 5.0,
+            modes: 20,
+            ..Default::default()
+        };
+        for pose in [Pose::default(), Pose::from_degrees(0.0, -2.0, 10.0)] {
+            let surface = section.wetted(&pose, 150.0).unwrap();
+            let solver = BemSolver::new(&surface, &coarse).unwrap();
+            // Steps of 0.01 rad/s cross the sloshing resonances of the closed basin
+            // (50 m long) that make the real part of the matrix nearly singular.
+            for i in 1..=300 {
+                let omega = 0.01 * i as f64;
+                let fast = solver.solve_with(omega, true).unwrap();
+                let full = solver.solve_with(omega, false).unwrap();
+                let scale = full.phi.norm_max();
+                let diff = (&fast.phi - &full.phi).norm_max();
+                assert!(diff <= 1e-9 * scale, "omega {omega}: {diff:e} of {scale:e}");
+            }
         }
     }
 

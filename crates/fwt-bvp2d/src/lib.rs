@@ -5,7 +5,9 @@
 //! two independent methods that check each other (thesis chapter 3):
 //!
 //! - [`bem`]: boundary elements with a simple (Rankine) Green function and eigenfunction
-//!   expansions beyond two truncation boundaries S- and S+ (thesis 3.4);
+//!   expansions beyond two truncation boundaries S- and S+ (thesis 3.4); per frequency one
+//!   real LU and a rank-2 Woodbury update (the propagating mode's Dirichlet-to-Neumann term is
+//!   the only complex part of the matrix), checked by its backward error;
 //! - [`analytical`]: step approximation of the wetted surface and eigenfunction matching
 //!   (thesis 3.3), with a block-tridiagonal solve.
 //!

@@ -1,4 +1,4 @@
-//! Dense complex LU with an explicit parallelism setting, so a solver can run with
+//! Dense LU (real or complex) with an explicit parallelism setting, so a solver can run with
 //! `Par::Seq` inside a rayon loop over poses.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -10,20 +10,38 @@ use faer::linalg::triangular_solve::{
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 use num_complex::Complex64 as C64;
 
+/// The scalars the LU works with: `f64` and `Complex64`.
+pub trait Scalar: faer::traits::ComplexField + Copy {
+    /// |x|.
+    fn magnitude(self) -> f64;
+}
+
+impl Scalar for f64 {
+    fn magnitude(self) -> f64 {
+        self.abs()
+    }
+}
+
+impl Scalar for C64 {
+    fn magnitude(self) -> f64 {
+        self.norm()
+    }
+}
+
 /// LU factors of a square matrix with row permutation: P A = L U.
-pub struct Lu {
-    lu: Mat<C64>,
+pub struct Lu<T: Scalar = C64> {
+    lu: Mat<T>,
     perm: Vec<usize>,
     singular: bool,
 }
 
-impl Lu {
+impl<T: Scalar> Lu<T> {
     /// Factor `a` in place.
-    pub fn factor(mut a: Mat<C64>, par: Par) -> Self {
+    pub fn factor(mut a: Mat<T>, par: Par) -> Self {
         let n = a.nrows();
         let mut perm = vec![0usize; n];
         let mut perm_inv = vec![0usize; n];
-        let req = lu_in_place_scratch::<usize, C64>(n, n, par, Default::default());
+        let req = lu_in_place_scratch::<usize, T>(n, n, par, Default::default());
         let mut buf = MemBuffer::new(req);
         lu_in_place(
             a.as_mut(),
@@ -33,10 +51,13 @@ impl Lu {
             MemStack::new(&mut buf),
             Default::default(),
         );
-        let scale = (0..n).map(|i| a[(i, i)].norm()).fold(0.0, f64::max);
+        // Scalar loops follow every kernel call: leave no dirty upper SIMD state behind.
+        fwt_core::simd::clear_upper_simd_state();
+        let scale = (0..n).map(|i| a[(i, i)].magnitude()).fold(0.0, f64::max);
         let singular = n > 0
             && (0..n).any(|i| {
-                a[(i, i)].norm().partial_cmp(&(1e-14 * scale)) != Some(std::cmp::Ordering::Greater)
+                a[(i, i)].magnitude().partial_cmp(&(1e-14 * scale))
+                    != Some(std::cmp::Ordering::Greater)
             });
         Self {
             lu: a,
@@ -51,10 +72,10 @@ impl Lu {
     }
 
     /// Solve A X = B in place.
-    pub fn solve_in_place(&self, mut b: MatMut<'_, C64>, par: Par) {
+    pub fn solve_in_place(&self, mut b: MatMut<'_, T>, par: Par) {
         let n = self.lu.nrows();
         let k = b.ncols();
-        let mut tmp = vec![C64::new(0.0, 0.0); n];
+        let mut tmp = vec![T::zero_impl(); n];
         for j in 0..k {
             for i in 0..n {
                 tmp[i] = b[(self.perm[i], j)];
@@ -65,10 +86,11 @@ impl Lu {
         }
         solve_unit_lower_triangular_in_place(self.lu.as_ref(), b.as_mut(), par);
         solve_upper_triangular_in_place(self.lu.as_ref(), b.as_mut(), par);
+        fwt_core::simd::clear_upper_simd_state();
     }
 
     /// Solve A X = B.
-    pub fn solve(&self, b: &Mat<C64>, par: Par) -> Mat<C64> {
+    pub fn solve(&self, b: &Mat<T>, par: Par) -> Mat<T> {
         let mut x = b.clone();
         self.solve_in_place(x.as_mut(), par);
         x
@@ -79,6 +101,7 @@ impl Lu {
 pub fn mul<T: faer::traits::ComplexField>(a: MatRef<'_, T>, b: MatRef<'_, T>, par: Par) -> Mat<T> {
     let mut c = Mat::<T>::zeros(a.nrows(), b.ncols());
     matmul(c.as_mut(), Accum::Replace, a, b, T::one_impl(), par);
+    fwt_core::simd::clear_upper_simd_state();
     c
 }
 

@@ -101,6 +101,44 @@ impl VerticalModes {
         self.top - self.bottom
     }
 
+    /// Integrals of Z_n(z) over `z0..z1` for all n, in closed form, written into `out`.
+    /// Differences of sines are written as products so that short intervals lose no digits.
+    pub fn integrals_into(&self, z0: f64, z1: f64, out: &mut [f64]) {
+        let d = self.thickness();
+        let mid = 0.5 * (z0 + z1) - self.bottom;
+        let half = 0.5 * (z1 - z0);
+        match self.kind {
+            LayerKind::FreeSurface => {
+                let k = self.beta[0].im;
+                // cosh(k mid) / cosh(k d) without overflow, times 2 sinh(k half) / k.
+                let ratio =
+                    ((k * (mid - d)).exp() + (-k * (mid + d)).exp()) / (1.0 + (-2.0 * k * d).exp());
+                let sinhc = if (k * half).abs() < 1e-8 {
+                    2.0 * half
+                } else {
+                    2.0 * (k * half).sinh() / k
+                };
+                out[0] = ratio * sinhc;
+                for n in 1..self.len() {
+                    let b = self.beta[n].re;
+                    out[n] = 2.0 * (b * mid).cos() * (b * half).sin() / b * self.inv_cos[n];
+                }
+            }
+            LayerKind::Rigid => {
+                let mut sign = 1.0;
+                for n in 0..self.len() {
+                    out[n] = if n == 0 {
+                        2.0 * half
+                    } else {
+                        let b = n as f64 * std::f64::consts::PI / d;
+                        sign * 2.0 * (b * mid).cos() * (b * half).sin() / b
+                    };
+                    sign = -sign;
+                }
+            }
+        }
+    }
+
     /// Values Z_n(z) for all n, written into `out`.
     pub fn values_into(&self, z: f64, out: &mut [C64]) {
         let mut re = vec![0.0; self.len()];
@@ -300,6 +338,47 @@ mod tests {
                     (dv[n] - v[n] * (omega * omega / 9.81)).norm() < 1e-9 * (1.0 + dv[n].norm()),
                     "mode {n}"
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn closed_form_integrals_equal_quadrature_of_the_mode_values() {
+        let layers = [
+            VerticalModes::free_surface(0.05, -150.0, 9.81, 40).unwrap(),
+            VerticalModes::free_surface(2.0, -150.0, 9.81, 40).unwrap(),
+            VerticalModes::free_surface(1.0, -1.647, 9.81, 30).unwrap(),
+            VerticalModes::rigid(-150.0, -4.0, 30),
+        ];
+        for m in &layers {
+            let (b, t) = (m.bottom, m.top);
+            // A long, a short and a tiny interval.
+            for (z0, z1) in [
+                (b, t),
+                (b + 0.3 * (t - b), b + 0.31 * (t - b)),
+                (t - 1e-4, t),
+            ] {
+                let mut exact = vec![0.0; m.len()];
+                m.integrals_into(z0, z1, &mut exact);
+                let q = Quadrature::new(z0, z1, 2.0 * m.max_rate());
+                let mut v = vec![0.0; m.len()];
+                let mut quad = vec![0.0; m.len()];
+                for (z, w) in q.nodes.iter().zip(&q.weights) {
+                    m.real_values_into(*z, &mut v);
+                    for n in 0..m.len() {
+                        quad[n] += v[n] * w;
+                    }
+                }
+                for n in 0..m.len() {
+                    let scale = quad[n].abs().max(1e-12 * (z1 - z0));
+                    assert!(
+                        (exact[n] - quad[n]).abs() <= 1e-10 * scale + 1e-13 * (z1 - z0),
+                        "{:?} [{z0}, {z1}] mode {n}: {} vs {}",
+                        m.kind,
+                        exact[n],
+                        quad[n]
+                    );
+                }
             }
         }
     }

@@ -49,6 +49,7 @@
 //! ```
 pub mod port;
 pub mod rigid;
+pub mod simd;
 pub mod subsystem;
 pub mod testdata;
 

@@ -5,20 +5,12 @@ use fwt_bvp2d::bem::{BemSettings, BemSolver};
 use fwt_bvp2d::geometry::{Pose, Section};
 
 fn row(c: &fwt_bvp2d::coefficients::HydroCoefficients) -> String {
-    format!(
-        "A11 {:10.4e} A33 {:10.4e} A55 {:10.4e} A15 {:10.4e} B11 {:10.4e} B33 {:10.4e} B55 {:10.4e} B15 {:10.4e} X1 {:10.4e} X3 {:10.4e} X5 {:10.4e}",
-        c.added_mass[0][0],
-        c.added_mass[1][1],
-        c.added_mass[2][2],
-        c.added_mass[0][2],
-        c.damping[0][0],
-        c.damping[1][1],
-        c.damping[2][2],
-        c.damping[0][2],
-        c.excitation[0].norm(),
-        c.excitation[1].norm(),
-        c.excitation[2].norm()
-    )
+    fwt_bvp2d::coefficients::VALIDATION_QUANTITY_NAMES
+        .iter()
+        .zip(c.validation_quantities())
+        .map(|(name, v)| format!("{name} {v:10.4e}"))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 fn main() {

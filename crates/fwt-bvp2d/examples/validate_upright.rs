@@ -19,19 +19,7 @@ const NAMES: [&str; 11] = [
 ];
 
 fn pick(c: &HydroCoefficients) -> [f64; 11] {
-    [
-        c.added_mass[0][0],
-        c.added_mass[1][1],
-        c.added_mass[2][2],
-        c.added_mass[0][2],
-        c.damping[0][0],
-        c.damping[1][1],
-        c.damping[2][2],
-        c.damping[0][2],
-        c.excitation[0].norm(),
-        c.excitation[1].norm(),
-        c.excitation[2].norm(),
-    ]
+    c.validation_quantities()
 }
 
 fn bem(body: f64, corner: f64, fs: f64, growth: f64) -> BemSettings {

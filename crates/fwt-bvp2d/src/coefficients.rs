@@ -36,7 +36,30 @@ pub struct HydroCoefficients {
     pub propagating_norm: f64,
 }
 
+/// Names of [`HydroCoefficients::validation_quantities`], in its order.
+pub const VALIDATION_QUANTITY_NAMES: [&str; 11] = [
+    "A11", "A33", "A55", "A15", "B11", "B33", "B55", "B15", "|X1|", "|X3|", "|X5|",
+];
+
 impl HydroCoefficients {
+    /// The quantities the two methods are validated on (thesis 3.5): lambda11, lambda33,
+    /// lambda55, lambda15, mu11, mu33, mu55, mu15, |X1|, |X3|, |X5|.
+    pub fn validation_quantities(&self) -> [f64; 11] {
+        [
+            self.added_mass[0][0],
+            self.added_mass[1][1],
+            self.added_mass[2][2],
+            self.added_mass[0][2],
+            self.damping[0][0],
+            self.damping[1][1],
+            self.damping[2][2],
+            self.damping[0][2],
+            self.excitation[0].norm(),
+            self.excitation[1].norm(),
+            self.excitation[2].norm(),
+        ]
+    }
+
     /// Damping from the energy radiated to both far fields:
     /// mu_ij = rho omega k C_1 Re(a_i^+ conj a_j^+ + a_i^- conj a_j^-).
     pub fn damping_from_far_field(&self, rho: f64) -> [[f64; 3]; 3] {

@@ -385,21 +385,7 @@ fn upright_barge_bem_and_analytical_agree_within_two_percent() {
         ..bem(0.125)
     };
     let b = BemSolver::new(&w, &mesh).unwrap();
-    let pick = |c: &HydroCoefficients| {
-        [
-            c.added_mass[0][0],
-            c.added_mass[1][1],
-            c.added_mass[2][2],
-            c.added_mass[0][2],
-            c.damping[0][0],
-            c.damping[1][1],
-            c.damping[2][2],
-            c.damping[0][2],
-            c.excitation[0].norm(),
-            c.excitation[1].norm(),
-            c.excitation[2].norm(),
-        ]
-    };
+    let pick = HydroCoefficients::validation_quantities;
     for omega in [1.0, 2.0] {
         let ca = pick(a.solve(omega).unwrap().coefficients());
         let cb = pick(b.solve(omega).unwrap().coefficients());
@@ -539,21 +525,7 @@ fn upright_barge_full_band_bem_and_analytical_agree_within_two_percent() {
         ..bem(0.0625)
     };
     let b = BemSolver::new(&w, &mesh).unwrap();
-    let pick = |c: &HydroCoefficients| {
-        [
-            c.added_mass[0][0],
-            c.added_mass[1][1],
-            c.added_mass[2][2],
-            c.added_mass[0][2],
-            c.damping[0][0],
-            c.damping[1][1],
-            c.damping[2][2],
-            c.damping[0][2],
-            c.excitation[0].norm(),
-            c.excitation[1].norm(),
-            c.excitation[2].norm(),
-        ]
-    };
+    let pick = HydroCoefficients::validation_quantities;
     let rows: Vec<([f64; 11], [f64; 11])> = (1..=20)
         .map(|i| {
             let omega = 0.1 * i as f64;

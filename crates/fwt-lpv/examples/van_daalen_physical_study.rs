@@ -12,48 +12,8 @@ use fwt_lpv::physical::{PhysicalFamily, PhysicalModels};
 use plotters::prelude::*;
 use std::path::Path;
 
-fn plot(
-    path: &str,
-    series: &[(Vec<(f64, f64)>, RGBColor)],
-    xr: (f64, f64),
-    yr: (f64, f64),
-    ticks: (f64, f64),
-) {
-    let (w, h) = (900i32, 450i32);
-    let root = BitMapBackend::new(path, (w as u32, h as u32)).into_drawing_area();
-    root.fill(&WHITE).unwrap();
-    let m = 20;
-    let sx = |x: f64| m + ((x - xr.0) / (xr.1 - xr.0) * (w - 2 * m) as f64) as i32;
-    let sy = |y: f64| h - m - ((y - yr.0) / (yr.1 - yr.0) * (h - 2 * m) as f64) as i32;
-    let light = RGBColor(225, 225, 225);
-    let first = |lo: f64, step: f64| (lo / step).ceil() as i64;
-    for k in first(xr.0, ticks.0)..=(xr.1 / ticks.0).floor() as i64 {
-        let x = k as f64 * ticks.0;
-        root.draw(&PathElement::new(vec![(sx(x), m), (sx(x), h - m)], light))
-            .unwrap();
-    }
-    for k in first(yr.0, ticks.1)..=(yr.1 / ticks.1).floor() as i64 {
-        let y = k as f64 * ticks.1;
-        let c = if k == 0 {
-            RGBColor(120, 120, 120)
-        } else {
-            light
-        };
-        root.draw(&PathElement::new(vec![(m, sy(y)), (w - m, sy(y))], c))
-            .unwrap();
-    }
-    root.draw(&Rectangle::new([(m, m), (w - m, h - m)], BLACK))
-        .unwrap();
-    for (pts, c) in series {
-        let p: Vec<(i32, i32)> = pts
-            .iter()
-            .filter(|(x, _)| *x >= xr.0 && *x <= xr.1)
-            .map(|&(x, y)| (sx(x), sy(y.clamp(yr.0, yr.1))))
-            .collect();
-        root.draw(&PathElement::new(p, c.stroke_width(2))).unwrap();
-    }
-    root.present().unwrap();
-}
+mod common;
+use common::plot;
 
 fn stats(v: &[f64]) -> (f64, f64) {
     let mut s = v.to_vec();

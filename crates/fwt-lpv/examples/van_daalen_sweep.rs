@@ -21,6 +21,9 @@ use fwt_lpv::models::GridModels;
 use plotters::prelude::*;
 use std::time::Instant;
 
+mod common;
+use common::plot;
+
 const DT: f64 = 0.01;
 const MEMORY: f64 = 30.0;
 const MEAN: f64 = 2000.0;
@@ -28,50 +31,6 @@ const AMPLITUDE: f64 = 500.0;
 
 fn model(m: &GridModels, v: Variant) -> RollModel {
     RollModel::new(m, v, OutOfGrid::Clamp, DT, MEMORY).expect("model")
-}
-
-/// Lines with light grid lines every `ticks` units (x, y).
-fn plot(
-    path: &str,
-    series: &[(Vec<(f64, f64)>, RGBColor)],
-    xr: (f64, f64),
-    yr: (f64, f64),
-    ticks: (f64, f64),
-) {
-    let (w, h) = (900i32, 450i32);
-    let root = BitMapBackend::new(path, (w as u32, h as u32)).into_drawing_area();
-    root.fill(&WHITE).unwrap();
-    let m = 20;
-    let px = |x: f64| m + ((x - xr.0) / (xr.1 - xr.0) * (w - 2 * m) as f64) as i32;
-    let py = |y: f64| h - m - ((y - yr.0) / (yr.1 - yr.0) * (h - 2 * m) as f64) as i32;
-    let grey = RGBColor(225, 225, 225);
-    let mut x = (xr.0 / ticks.0).ceil() * ticks.0;
-    while x <= xr.1 + 1e-12 {
-        root.draw(&PathElement::new(vec![(px(x), m), (px(x), h - m)], grey))
-            .unwrap();
-        x += ticks.0;
-    }
-    let mut y = (yr.0 / ticks.1).ceil() * ticks.1;
-    while y <= yr.1 + 1e-12 {
-        root.draw(&PathElement::new(vec![(m, py(y)), (w - m, py(y))], grey))
-            .unwrap();
-        y += ticks.1;
-    }
-    root.draw(&Rectangle::new([(m, m), (w - m, h - m)], BLACK))
-        .unwrap();
-    for (pts, c) in series {
-        let p: Vec<(i32, i32)> = pts
-            .iter()
-            .filter(|(x, _)| *x >= xr.0 && *x <= xr.1)
-            .map(|&(x, y)| (px(x), py(y.clamp(yr.0, yr.1))))
-            .collect();
-        root.draw(&PathElement::new(p.clone(), c.stroke_width(2)))
-            .unwrap();
-        for q in p {
-            root.draw(&Circle::new(q, 3, c.filled())).unwrap();
-        }
-    }
-    root.present().unwrap();
 }
 
 /// Static offset θ_eq with Fb(θ_eq) + MEAN = 0 (bisection on the model's own Fb).

@@ -16,7 +16,7 @@ use crate::error::{LpvError, Result};
 use faer::Mat;
 use fwt_bvp2d::bem::BemSettings;
 use fwt_bvp2d::geometry::{Pose, Section};
-use fwt_bvp2d::sweep::{Method, solve_poses};
+use fwt_bvp2d::sweep::{Method, PoseResult, solve_poses};
 use fwt_ident::{C64, FrequencyResponse, N4sidOptions, StateSpace, n4sid};
 use serde::{Deserialize, Serialize};
 
@@ -179,11 +179,12 @@ impl MatrixTriple {
 impl LocalModel {
     /// Radiation frequency response Kr(iω) = μ + iω(λ − λ∞) at the BEM frequencies.
     pub fn radiation_response(&self) -> Vec<C64> {
-        self.omegas
-            .iter()
-            .zip(self.added_mass.iter().zip(&self.damping))
-            .map(|(&w, (&l, &m))| C64::new(m, w * (l - self.lambda_inf)))
-            .collect()
+        radiation_response(
+            &self.omegas,
+            &self.added_mass,
+            &self.damping,
+            self.lambda_inf,
+        )
     }
 
     /// Impulse response k(t) at `t = 0, dt, 2 dt, ...` for `count` samples.
@@ -269,12 +270,43 @@ pub fn identify(
     Ok((id.model, (num / den).sqrt()))
 }
 
-/// Local models at `pitches` (rad), BEM over poses in parallel (rayon).
-pub fn build_local_models(
+/// The pitch-radiation data of one pose: BEM result, λ55(ω), μ55(ω) and λ∞ (Ogilvie).
+pub(crate) struct PitchRadiation {
+    pub pitch: f64,
+    pub result: PoseResult,
+    pub added_mass: Vec<f64>,
+    pub damping: Vec<f64>,
+    pub lambda_inf: f64,
+}
+
+impl PitchRadiation {
+    /// Kr(iω) = μ + iω(λ − λ∞) at the BEM frequencies.
+    pub fn radiation_response(&self, omegas: &[f64]) -> Vec<C64> {
+        radiation_response(omegas, &self.added_mass, &self.damping, self.lambda_inf)
+    }
+}
+
+fn radiation_response(
+    omegas: &[f64],
+    added_mass: &[f64],
+    damping: &[f64],
+    lambda_inf: f64,
+) -> Vec<C64> {
+    omegas
+        .iter()
+        .zip(added_mass.iter().zip(damping))
+        .map(|(&w, (&l, &m))| C64::new(m, w * (l - lambda_inf)))
+        .collect()
+}
+
+/// BEM at every pitch (rad; rayon over poses) with potential sensors at `points` (m), reduced
+/// to the pitch-radiation data.
+pub(crate) fn pitch_radiation(
     spec: &CylinderSpec,
     settings: &LocalSettings,
     pitches: &[f64],
-) -> Result<Vec<LocalModel>> {
+    points: &[[f64; 2]],
+) -> Result<Vec<PitchRadiation>> {
     let section = spec.section()?;
     let poses: Vec<Pose> = pitches
         .iter()
@@ -290,18 +322,26 @@ pub fn build_local_models(
         spec.depth,
         &Method::Bem(settings.bem.clone()),
         &settings.omegas,
-        &[],
+        points,
     );
     results
         .into_iter()
         .zip(pitches)
         .map(|(r, &pitch)| {
-            let r = r.map_err(|e| LpvError::Bem {
+            let result = r.map_err(|e| LpvError::Bem {
                 pitch_deg: pitch.to_degrees(),
                 source: e,
             })?;
-            let added_mass: Vec<f64> = r.coefficients.iter().map(|c| c.added_mass[2][2]).collect();
-            let damping: Vec<f64> = r.coefficients.iter().map(|c| c.damping[2][2]).collect();
+            let added_mass: Vec<f64> = result
+                .coefficients
+                .iter()
+                .map(|c| c.added_mass[2][2])
+                .collect();
+            let damping: Vec<f64> = result
+                .coefficients
+                .iter()
+                .map(|c| c.damping[2][2])
+                .collect();
             let lambda_inf = lambda_inf_ogilvie(
                 &settings.omegas,
                 &added_mass,
@@ -309,6 +349,33 @@ pub fn build_local_models(
                 settings.kernel_duration,
                 settings.ogilvie_min_omega,
             );
+            Ok(PitchRadiation {
+                pitch,
+                result,
+                added_mass,
+                damping,
+                lambda_inf,
+            })
+        })
+        .collect()
+}
+
+/// Local models at `pitches` (rad), BEM over poses in parallel (rayon).
+pub fn build_local_models(
+    spec: &CylinderSpec,
+    settings: &LocalSettings,
+    pitches: &[f64],
+) -> Result<Vec<LocalModel>> {
+    pitch_radiation(spec, settings, pitches, &[])?
+        .into_iter()
+        .map(|p| {
+            let PitchRadiation {
+                pitch,
+                result: r,
+                added_mass,
+                damping,
+                lambda_inf,
+            } = p;
             let mut local = LocalModel {
                 pitch,
                 buoyancy_moment: r.hydrostatics.buoyancy[2],

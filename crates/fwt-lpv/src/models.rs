@@ -153,14 +153,7 @@ impl GridModels {
 
     /// Writes the models as JSON.
     pub fn save(&self, path: &Path) -> Result<()> {
-        let text = serde_json::to_string(self).map_err(|e| LpvError::File {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
-        std::fs::write(path, text).map_err(|e| LpvError::File {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })
+        save_json(self, path)
     }
 
     /// Reads models written by [`GridModels::save`].
@@ -184,4 +177,14 @@ impl GridModels {
         }
         Ok(m)
     }
+}
+
+/// Writes `value` as JSON to `path`; errors name the file.
+pub(crate) fn save_json(value: &impl Serialize, path: &Path) -> Result<()> {
+    let file_error = |message: String| LpvError::File {
+        path: path.display().to_string(),
+        message,
+    };
+    let text = serde_json::to_string(value).map_err(|e| file_error(e.to_string()))?;
+    std::fs::write(path, text).map_err(|e| file_error(e.to_string()))
 }

@@ -42,15 +42,13 @@
 //! free surface and 1.67·10³ in the far field) so that they weigh like Kr (N m s/rad per m).
 
 use crate::error::{LpvError, Result};
-use crate::local::{CylinderSpec, LocalSettings, MatrixTriple, lambda_inf_ogilvie};
+use crate::local::{CylinderSpec, LocalSettings, MatrixTriple};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SecondOrderConeT, SolverStatus, SupportedConeT,
 };
 use faer::Mat;
 use faer::linalg::solvers::Solve;
-use fwt_bvp2d::geometry::Pose;
-use fwt_bvp2d::sweep::{Method, solve_poses};
 use fwt_ident::{C64, FrequencyResponse, N4sidOptions, StateSpace, n4sid};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -225,46 +223,11 @@ pub fn pose_responses(
     pitches: &[f64],
     points: &[[f64; 2]],
 ) -> Result<Vec<PoseResponse>> {
-    let section = spec.section()?;
-    let poses: Vec<Pose> = pitches
-        .iter()
-        .map(|&p| Pose {
-            xi1: 0.0,
-            xi3: 0.0,
-            xi5: p,
-        })
-        .collect();
-    let results = solve_poses(
-        &section,
-        &poses,
-        spec.depth,
-        &Method::Bem(settings.bem.clone()),
-        &settings.omegas,
-        points,
-    );
-    results
+    crate::local::pitch_radiation(spec, settings, pitches, points)?
         .into_iter()
-        .zip(pitches)
-        .map(|(r, &pitch)| {
-            let r = r.map_err(|e| LpvError::Bem {
-                pitch_deg: pitch.to_degrees(),
-                source: e,
-            })?;
-            let added_mass: Vec<f64> = r.coefficients.iter().map(|c| c.added_mass[2][2]).collect();
-            let damping: Vec<f64> = r.coefficients.iter().map(|c| c.damping[2][2]).collect();
-            let lambda_inf = lambda_inf_ogilvie(
-                &settings.omegas,
-                &added_mass,
-                &damping,
-                settings.kernel_duration,
-                settings.ogilvie_min_omega,
-            );
-            let kr = settings
-                .omegas
-                .iter()
-                .zip(added_mass.iter().zip(&damping))
-                .map(|(&w, (&l, &m))| C64::new(m, w * (l - lambda_inf)))
-                .collect();
+        .map(|p| {
+            let kr = p.radiation_response(&settings.omegas);
+            let (pitch, lambda_inf, r) = (p.pitch, p.lambda_inf, p.result);
             Ok(PoseResponse {
                 pitch,
                 omegas: settings.omegas.clone(),
@@ -1129,14 +1092,7 @@ impl PhysicalModels {
     }
 
     pub fn save(&self, path: &Path) -> Result<()> {
-        let text = serde_json::to_string(self).map_err(|e| LpvError::File {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
-        std::fs::write(path, text).map_err(|e| LpvError::File {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })
+        crate::models::save_json(self, path)
     }
 
     /// Reads and checks a file written by [`PhysicalModels::save`].

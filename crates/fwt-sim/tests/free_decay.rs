@@ -15,15 +15,11 @@ fn case_path(name: &str) -> PathBuf {
         .join(name)
 }
 
-fn simulate_with_summary(name: &str) -> (MemorySink, RunSummary) {
+fn simulate(name: &str) -> (MemorySink, RunSummary) {
     let case = Case::load(&case_path(name), &[]).unwrap();
     let mut sink = MemorySink::default();
     let summary = run_with_sink(&case, &mut sink, false).unwrap();
     (sink, summary)
-}
-
-fn simulate(name: &str) -> MemorySink {
-    simulate_with_summary(name).0
 }
 
 #[test]
@@ -38,8 +34,8 @@ fn free_decay_matches_openfast_with_convolution_and_state_space_radiation() {
     let r = read_openfast_out(&reference).unwrap();
     let rt = r.channel("Time").unwrap();
     let window = Window::new(0.0, 200.0);
-    let (conv, conv_summary) = simulate_with_summary("free_decay_pitch4.toml");
-    let (ss, ss_summary) = simulate_with_summary("free_decay_pitch4_ss.toml");
+    let (conv, conv_summary) = simulate("free_decay_pitch4.toml");
+    let (ss, ss_summary) = simulate("free_decay_pitch4_ss.toml");
     // Mildly nonlinear platform, linear radiation: the frozen Newton matrix contracts by orders
     // of magnitude, so one update per step must do, also with 160 fast radiation states whose
     // update within a step is large.

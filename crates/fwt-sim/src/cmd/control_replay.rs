@@ -232,10 +232,22 @@ mod tests {
 
     #[test]
     fn native_replay_writes_the_commands() {
+        let case_file = cases().join("control_replay_native.toml");
+        let parameters = case_file
+            .parent()
+            .unwrap()
+            .join(load_case(&case_file).unwrap().parameters);
+        if !parameters.is_file() {
+            eprintln!(
+                "SKIPPED: the ROSCO parameter file {} (from ../shared) is absent",
+                parameters.display()
+            );
+            return;
+        }
         let out =
             std::env::temp_dir().join(format!("fwt_sim_control_replay_out_{}", std::process::id()));
         run(&Args {
-            case: cases().join("control_replay_native.toml"),
+            case: case_file,
             out: out.clone(),
         })
         .unwrap();

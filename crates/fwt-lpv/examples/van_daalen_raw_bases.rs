@@ -23,7 +23,7 @@ use fwt_lpv::models::GridModels;
 use plotters::prelude::*;
 
 mod common;
-use common::plot;
+use common::{leave_one_out, plot};
 
 const DT: f64 = 0.01;
 const MEMORY: f64 = 30.0;
@@ -55,27 +55,6 @@ fn coherence(models: &[StateSpace]) -> (usize, f64) {
         worst = worst.max(r.distance);
     }
     (bad, worst)
-}
-
-/// Held-out node k interpolated halfway from k-1 and k+1: relative FRF error against node k.
-fn leave_one_out(m: &GridModels, models: &[StateSpace]) -> (f64, f64, usize) {
-    let mut errs = Vec::new();
-    for k in 1..models.len() - 1 {
-        let mut mid = models[k].clone();
-        mid.a = (&models[k - 1].a + &models[k + 1].a) * 0.5;
-        mid.b = (&models[k - 1].b + &models[k + 1].b) * 0.5;
-        mid.c = (&models[k - 1].c + &models[k + 1].c) * 0.5;
-        let (mut num, mut den) = (0.0, 0.0);
-        for &w in &m.locals[k].omegas {
-            let truth = models[k].freq_response(w)[(0, 0)];
-            num += (mid.freq_response(w)[(0, 0)] - truth).norm_sqr();
-            den += truth.norm_sqr();
-        }
-        errs.push((num / den).sqrt());
-    }
-    let bad = errs.iter().filter(|&&e| e > 0.1).count();
-    errs.sort_by(|a, b| a.total_cmp(b));
-    (errs[errs.len() / 2], errs[errs.len() - 1], bad)
 }
 
 fn main() {

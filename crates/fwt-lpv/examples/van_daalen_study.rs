@@ -14,7 +14,7 @@ use plotters::prelude::*;
 use std::time::Instant;
 
 mod common;
-use common::plot;
+use common::{leave_one_out, plot};
 
 const DT: f64 = 0.01;
 const MEMORY: f64 = 30.0;
@@ -105,28 +105,10 @@ fn main() {
         ("balanced, corrected", m.balanced.clone()),
     ] {
         let models: Vec<_> = set.iter().map(|t| t.to_model().unwrap()).collect();
-        let mut errs = Vec::new();
-        for k in 1..models.len() - 1 {
-            let mut mid = models[k].clone();
-            mid.a = (&models[k - 1].a + &models[k + 1].a) * 0.5;
-            mid.b = (&models[k - 1].b + &models[k + 1].b) * 0.5;
-            mid.c = (&models[k - 1].c + &models[k + 1].c) * 0.5;
-            let (mut num, mut den) = (0.0, 0.0);
-            for &w in &m.locals[k].omegas {
-                let truth = models[k].freq_response(w)[(0, 0)];
-                num += (mid.freq_response(w)[(0, 0)] - truth).norm_sqr();
-                den += truth.norm_sqr();
-            }
-            errs.push((num / den).sqrt());
-        }
-        let mut sorted = errs.clone();
-        sorted.sort_by(|a, b| a.total_cmp(b));
-        let bad = errs.iter().filter(|&&e| e > 0.1).count();
+        let (median, max, bad) = leave_one_out(&m, &models);
         println!(
-            "| {name} | median {:.4} | max {:.3} | {bad} of {} above 10% |",
-            sorted[sorted.len() / 2],
-            sorted[sorted.len() - 1],
-            errs.len()
+            "| {name} | median {median:.4} | max {max:.3} | {bad} of {} above 10% |",
+            models.len() - 2
         );
     }
 

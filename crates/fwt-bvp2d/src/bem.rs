@@ -578,7 +578,7 @@ impl BemSolver {
         // A_re^-1 B = y_re + i y_im; A_re^-1 (i U) = i Z.
         let y_c = Mat::<C64>::from_fn(n, nc, |i, c| C64::new(y[(i, c)], y[(i, nc + c)]));
         // Capacitance M = I + V^T (i Z), right side V^T y_c.
-        let mut m = Mat::<C64>::from_fn(rank, rank, |s, t| {
+        let m = Mat::<C64>::from_fn(rank, rank, |s, t| {
             let mut acc = 0.0;
             for l in 0..n {
                 acc += v[(l, s)] * y[(l, 2 * nc + t)];
@@ -592,7 +592,7 @@ impl BemSolver {
             }
             acc
         });
-        let cap = Lu::factor(std::mem::replace(&mut m, Mat::zeros(0, 0)), Par::Seq);
+        let cap = Lu::factor(m, Par::Seq);
         if cap.is_singular() {
             return None;
         }

@@ -14,7 +14,7 @@ use crate::subsystem::AeroSubsystem;
 use crate::wind::WindField;
 
 /// Top level of the case file.
-#[derive(Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AeroCaseFile {
     /// Free text written into the output header.
@@ -42,7 +42,7 @@ fn default_density() -> f64 {
 }
 
 /// Inflow.
-#[derive(Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WindSection {
     /// `"uniform"`, `"power_law"`, `"bts"` or `"kaimal"` (generated IEC Kaimal box).
@@ -74,12 +74,85 @@ pub struct WindSection {
     pub write_bts: Option<PathBuf>,
 }
 
+impl WindSection {
+    /// The wind field this section describes; `path` is the case file (relative paths and
+    /// error messages refer to it), `hub_height` the default height of a generated Kaimal box.
+    pub fn build(&self, path: &Path, hub_height: f64) -> Result<WindField, AeroError> {
+        let base = path.parent().unwrap_or(Path::new("."));
+        let file_wind = self;
+        let wind = match file_wind.kind.as_str() {
+            "uniform" => WindField::Uniform {
+                speed: file_wind.speed,
+            },
+            "power_law" => {
+                if !(file_wind.ref_height > 0.0) {
+                    return Err(invalid(path, "wind.ref_height", "must be > 0"));
+                }
+                WindField::PowerLaw {
+                    speed: file_wind.speed,
+                    ref_height: file_wind.ref_height,
+                    exponent: file_wind.exponent,
+                }
+            }
+            "bts" => {
+                let f = file_wind
+                    .file
+                    .as_ref()
+                    .ok_or_else(|| invalid(path, "wind.file", "required for type = \"bts\""))?;
+                WindField::Box(Box::new(TurbulenceBox::read(&base.join(f))?))
+            }
+            "kaimal" => {
+                let w = file_wind;
+                let need = |v: Option<f64>, key: &str| {
+                    v.ok_or_else(|| {
+                        invalid(
+                            path,
+                            &format!("wind.{key}"),
+                            "required for type = \"kaimal\"",
+                        )
+                    })
+                };
+                let dt = need(w.grid_dt, "grid_dt")?;
+                let duration = need(w.duration, "duration")?;
+                let spacing = need(w.grid_spacing, "grid_spacing")?;
+                let nt = ((duration / dt).ceil() as usize).max(2).div_ceil(2) * 2;
+                let spec = crate::kaimal::KaimalSpec {
+                    mean_speed: w.speed,
+                    z_hub: w.hub_height.unwrap_or(hub_height),
+                    sigma_u: need(w.sigma_u, "sigma_u")?,
+                    shear_exponent: w.exponent,
+                    ny: w.grid_ny.unwrap_or(15),
+                    nz: w.grid_nz.unwrap_or(15),
+                    dy: spacing,
+                    dz: spacing,
+                    dt,
+                    nt,
+                    seed: w.seed.unwrap_or(1),
+                };
+                let b = crate::kaimal::generate(&spec).map_err(|e| invalid(path, "wind", e))?;
+                if let Some(out) = &w.write_bts {
+                    b.write(&base.join(out))?;
+                }
+                WindField::Box(Box::new(b))
+            }
+            other => {
+                return Err(invalid(
+                    path,
+                    "wind.type",
+                    format!("`{other}` is not one of uniform, power_law, bts, kaimal"),
+                ));
+            }
+        };
+        Ok(wind)
+    }
+}
+
 fn default_ref_height() -> f64 {
     90.0
 }
 
 /// Rigid rotor geometry (AeroDyn driver "basic HAWT" inputs).
-#[derive(Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GeometrySection {
     /// Hub height above the base origin (m).
@@ -95,7 +168,7 @@ pub struct GeometrySection {
 }
 
 /// Prescribed operation.
-#[derive(Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OperationSection {
     /// Rotor speed (rpm).
@@ -109,7 +182,7 @@ pub struct OperationSection {
 }
 
 /// Sinusoidal base motion `amplitude sin(2 pi frequency t)`.
-#[derive(Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BaseMotionSection {
     /// 1..6: surge, sway, heave, roll, pitch, yaw (about the base origin).
@@ -121,7 +194,7 @@ pub struct BaseMotionSection {
 }
 
 /// Time stepping.
-#[derive(Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TimeSection {
     /// Step (s), also the output interval.
@@ -131,7 +204,7 @@ pub struct TimeSection {
 }
 
 /// Model switches (defaults: everything on, as AeroDyn's NREL 5-MW deck).
-#[derive(Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ModelSection {
     /// Oye dynamic inflow.
@@ -173,8 +246,29 @@ impl Default for ModelSection {
     }
 }
 
+impl ModelSection {
+    /// The rotor-model options these switches select, with air density `air_density`.
+    pub fn options(&self, air_density: f64) -> AeroOptions {
+        let mut opt = AeroOptions {
+            dynamic_inflow: self.dynamic_inflow,
+            dynamic_stall: self.dynamic_stall,
+            skewed_wake: self.skewed_wake,
+            use_cm: self.use_cm,
+            air_density,
+            hold_quasi_steady: self.hold_quasi_steady,
+            ..Default::default()
+        };
+        opt.bem.tip_loss = self.tip_loss;
+        opt.bem.hub_loss = self.hub_loss;
+        opt.bem.tangential_induction = self.tangential_induction;
+        opt.bem.axial_drag = self.axial_drag;
+        opt.bem.tangential_drag = self.tangential_drag;
+        opt
+    }
+}
+
 /// Output selection.
-#[derive(Debug, Default, Deserialize)]
+#[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OutputSection {
     /// Blade-1 sections written as node channels, given as span from the blade root (m): the
@@ -198,6 +292,23 @@ fn invalid(path: &Path, key: &str, what: impl std::fmt::Display) -> AeroError {
     }
 }
 
+/// 1-based station numbers nearest to the given spans from the blade root (AeroDyn `BlOutNd`).
+pub fn nearest_stations(rotor: &RotorDef, spans: &[f64]) -> Vec<usize> {
+    spans
+        .iter()
+        .map(|&s| {
+            rotor
+                .blade
+                .stations
+                .iter()
+                .enumerate()
+                .min_by(|a, b| (a.1.span - s).abs().total_cmp(&(b.1.span - s).abs()))
+                .map(|(k, _)| k + 1)
+                .unwrap_or(1)
+        })
+        .collect()
+}
+
 /// Reads and checks a case file.
 pub fn load(path: &Path) -> Result<LoadedCase, AeroError> {
     let text = std::fs::read_to_string(path).map_err(AeroError::io(path))?;
@@ -210,103 +321,12 @@ pub fn load(path: &Path) -> Result<LoadedCase, AeroError> {
     })?;
     let base = path.parent().unwrap_or(Path::new("."));
     let rotor = RotorDef::read_toml(&base.join(&file.rotor))?;
-    let wind = match file.wind.kind.as_str() {
-        "uniform" => WindField::Uniform {
-            speed: file.wind.speed,
-        },
-        "power_law" => {
-            if !(file.wind.ref_height > 0.0) {
-                return Err(invalid(path, "wind.ref_height", "must be > 0"));
-            }
-            WindField::PowerLaw {
-                speed: file.wind.speed,
-                ref_height: file.wind.ref_height,
-                exponent: file.wind.exponent,
-            }
-        }
-        "bts" => {
-            let f = file
-                .wind
-                .file
-                .as_ref()
-                .ok_or_else(|| invalid(path, "wind.file", "required for type = \"bts\""))?;
-            WindField::Box(Box::new(TurbulenceBox::read(&base.join(f))?))
-        }
-        "kaimal" => {
-            let w = &file.wind;
-            let need = |v: Option<f64>, key: &str| {
-                v.ok_or_else(|| {
-                    invalid(
-                        path,
-                        &format!("wind.{key}"),
-                        "required for type = \"kaimal\"",
-                    )
-                })
-            };
-            let dt = need(w.grid_dt, "grid_dt")?;
-            let duration = need(w.duration, "duration")?;
-            let spacing = need(w.grid_spacing, "grid_spacing")?;
-            let nt = ((duration / dt).ceil() as usize).max(2).div_ceil(2) * 2;
-            let spec = crate::kaimal::KaimalSpec {
-                mean_speed: w.speed,
-                z_hub: w.hub_height.unwrap_or(file.geometry.hub_height),
-                sigma_u: need(w.sigma_u, "sigma_u")?,
-                shear_exponent: w.exponent,
-                ny: w.grid_ny.unwrap_or(15),
-                nz: w.grid_nz.unwrap_or(15),
-                dy: spacing,
-                dz: spacing,
-                dt,
-                nt,
-                seed: w.seed.unwrap_or(1),
-            };
-            let b = crate::kaimal::generate(&spec).map_err(|e| invalid(path, "wind", e))?;
-            if let Some(out) = &w.write_bts {
-                b.write(&base.join(out))?;
-            }
-            WindField::Box(Box::new(b))
-        }
-        other => {
-            return Err(invalid(
-                path,
-                "wind.type",
-                format!("`{other}` is not one of uniform, power_law, bts, kaimal"),
-            ));
-        }
-    };
-    let m = &file.model;
-    let mut opt = AeroOptions {
-        dynamic_inflow: m.dynamic_inflow,
-        dynamic_stall: m.dynamic_stall,
-        skewed_wake: m.skewed_wake,
-        use_cm: m.use_cm,
-        air_density: file.air_density,
-        hold_quasi_steady: m.hold_quasi_steady,
-        ..Default::default()
-    };
-    opt.bem.tip_loss = m.tip_loss;
-    opt.bem.hub_loss = m.hub_loss;
-    opt.bem.tangential_induction = m.tangential_induction;
-    opt.bem.axial_drag = m.axial_drag;
-    opt.bem.tangential_drag = m.tangential_drag;
+    let wind = file.wind.build(path, file.geometry.hub_height)?;
+    let opt = file.model.options(file.air_density);
     if !(file.air_density > 0.0) {
         return Err(invalid(path, "air_density", "must be > 0"));
     }
-    let stations: Vec<usize> = file
-        .output
-        .node_spans
-        .iter()
-        .map(|&s| {
-            rotor
-                .blade
-                .stations
-                .iter()
-                .enumerate()
-                .min_by(|a, b| (a.1.span - s).abs().total_cmp(&(b.1.span - s).abs()))
-                .map(|(k, _)| k + 1)
-                .unwrap_or(1)
-        })
-        .collect();
+    let stations = nearest_stations(&rotor, &file.output.node_spans);
     let model = RotorModel::new(rotor, opt).map_err(|e| AeroError::Parse {
         path: path.to_owned(),
         line: 0,

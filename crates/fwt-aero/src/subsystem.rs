@@ -5,7 +5,9 @@
 //! the section axes of [`SectionKinematics`]), 2 `blade_pitch` (Vector(B), rad).
 //! Outputs: 0 `section_loads` (Loads(B n): lumped force and moment at each section, earth
 //! components), 1 `hub_loads` (Loads(1): total about the rotor apex), 2 `rotor` (Vector(3):
-//! thrust N, torque N m, power W). States: [`STATES_PER_NODE`] per section. No coordinates.
+//! thrust N, torque N m, power W), 3 `hub_wind_speed` (Scalar: horizontal undisturbed wind speed
+//! at the hub, m/s; what a controller is given as its measured wind). States: [`STATES_PER_NODE`]
+//! per section. No coordinates.
 
 use fwt_core::rigid::{LOADS_LEN, Loads, MOTION_LEN, RigidMotion};
 use fwt_core::{
@@ -79,6 +81,9 @@ impl AeroSubsystem {
             PortSpec::new("rotor", PortKind::Vector(3), "-")
                 .nominal(1e6)
                 .describe("thrust (N), torque (N m), power (W)"),
+            PortSpec::new("hub_wind_speed", PortKind::Scalar, "m/s")
+                .nominal(10.0)
+                .describe("horizontal undisturbed wind speed at the hub"),
         ];
         let mut states = Vec::with_capacity(model.n_states());
         let ns = model.stations();
@@ -103,6 +108,9 @@ impl AeroSubsystem {
             ("RtTSR", "-"),
             ("RtVAvgxh", "m/s"),
             ("RtSkew", "deg"),
+            ("Wind1VelX", "m/s"),
+            ("Wind1VelY", "m/s"),
+            ("Wind1VelZ", "m/s"),
         ]
         .iter()
         .map(|(a, b)| ChannelSpec::new(*a, *b))
@@ -235,6 +243,12 @@ impl AeroSubsystem {
         Ok(self.cache.as_ref().expect("cache filled above"))
     }
 
+    /// Undisturbed wind at the hub position (m/s, earth components).
+    pub fn hub_wind(&self, t: f64, inputs: &PortValues) -> Vector3<f64> {
+        let hub = RigidMotion::read(inputs.port(0));
+        self.wind.velocity(t, &hub.position)
+    }
+
     /// 1-based output stations.
     pub fn output_stations(&self) -> &[usize] {
         &self.output_stations
@@ -307,6 +321,8 @@ impl Subsystem for AeroSubsystem {
         outputs
             .port(2)
             .copy_from_slice(&[r.thrust, r.torque, r.power]);
+        let w = self.hub_wind(state.t, &inputs);
+        outputs.port(3)[0] = w.x.hypot(w.y);
         Ok(())
     }
     fn dynamics(
@@ -335,6 +351,7 @@ impl Subsystem for AeroSubsystem {
     }
     fn write_channels(&mut self, state: &StateView, inputs: PortValues, values: &mut [f64]) {
         let stations = self.output_stations.clone();
+        let hub_wind = self.hub_wind(state.t, &inputs);
         let Ok(r) = self.evaluate(state.t, state.x, &inputs) else {
             values.iter_mut().for_each(|v| *v = f64::NAN);
             return;
@@ -348,6 +365,9 @@ impl Subsystem for AeroSubsystem {
             r.tsr,
             r.disk_speed,
             r.skew.to_degrees(),
+            hub_wind.x,
+            hub_wind.y,
+            hub_wind.z,
         ];
         for &k in &stations {
             let s = &r.sections[k - 1];

@@ -100,9 +100,9 @@ impl ControllerSubsystem {
         ];
         let mut channels = vec![
             ChannelSpec::new("GenTq", "kN-m"),
-            ChannelSpec::new("BldPitch1", "deg"),
-            ChannelSpec::new("BldPitch2", "deg"),
-            ChannelSpec::new("BldPitch3", "deg"),
+            ChannelSpec::new("BlPitchC1", "deg"),
+            ChannelSpec::new("BlPitchC2", "deg"),
+            ChannelSpec::new("BlPitchC3", "deg"),
         ];
         let mut channel_map = Vec::new();
         for (i, d) in controller.diagnostics().iter().enumerate() {

@@ -65,11 +65,14 @@
 // Index loops mirror the equations (DoF i, j; lag k) and often address several arrays.
 #![allow(clippy::needless_range_loop)]
 
+pub mod catenary;
+pub mod catenary_mooring;
 pub mod convolution;
 pub mod error;
 pub mod kernel;
 pub mod kinematics;
 mod linear;
+pub mod map_input;
 pub mod mooring;
 pub mod platform;
 pub mod statespace;

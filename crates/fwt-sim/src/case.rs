@@ -48,6 +48,110 @@ pub struct CaseFile {
     pub body2d: Option<toml::Table>,
     pub hydro: Option<HydroSection>,
     pub mooring: Option<MooringSection>,
+    /// The rotor and drivetrain: makes the structure the rigid turbine of
+    /// `fwt_struct::RigidTurbine` (platform, tower, nacelle, turning rotor, generator).
+    pub rotor: Option<RotorSection>,
+    /// How the platform moves: free (default), fixed, or prescribed.
+    pub base_motion: Option<BaseMotionSection>,
+    /// Inflow (`fwt_aero::case::WindSection`: uniform, power_law, bts, kaimal); needs `[aero]`.
+    pub wind: Option<fwt_aero::case::WindSection>,
+    /// Rotor aerodynamics on the moving rotor; needs `[rotor]` and `[wind]`.
+    pub aero: Option<AeroSection>,
+    /// The controller (`fwt_control::ControllerConfig`: native ROSCO or a DISCON library);
+    /// needs `[aero]` and a free rotor.
+    pub control: Option<fwt_control::ControllerConfig>,
+}
+
+/// `[rotor]`: drivetrain figures and the rotor's initial state (geometry and mass come from the
+/// structure file's `[rotor]`).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RotorSection {
+    /// Gearbox ratio, generator speed / rotor speed (ElastoDyn GBRatio).
+    pub gearbox_ratio: f64,
+    /// Generator inertia about the high-speed shaft (kg m^2, ElastoDyn GenIner).
+    pub generator_inertia: f64,
+    /// Generator efficiency, 0-1 (ServoDyn GenEff / 100); default 1.
+    #[serde(default = "one")]
+    pub generator_efficiency: f64,
+    /// "free" (default: the azimuth is a degree of freedom) or "held" (constant speed).
+    #[serde(default = "default_speed_mode")]
+    pub speed: String,
+    /// Initial (or held) rotor speed (rpm by default); default 0.
+    pub initial_speed: Option<Quantity>,
+    /// Initial azimuth of blade 1 (deg by default, 0 = up); default 0.
+    pub initial_azimuth: Option<Quantity>,
+    /// Blade pitch (deg by default): fixed without `[control]`, the initial pitch with it.
+    pub pitch: Option<Quantity>,
+    /// Generator torque on the high-speed shaft without `[control]` (N m); default 0.
+    #[serde(default)]
+    pub generator_torque: f64,
+    /// Overrides of the structure file's shaft tilt and precone (deg by default, OpenFAST signs).
+    pub shaft_tilt: Option<Quantity>,
+    pub precone: Option<Quantity>,
+    /// Nacelle IMU position from the tower top (m): ElastoDyn NcIMUxn, NcIMUyn, NcIMUzn.
+    #[serde(default)]
+    pub imu_offset: [f64; 3],
+}
+
+fn default_speed_mode() -> String {
+    "free".into()
+}
+
+/// `[base_motion]`: how the platform moves.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BaseMotionSection {
+    /// "free" (default), "fixed" (held at the `[initial]` pose) or "prescribed".
+    #[serde(default = "default_base_mode")]
+    pub mode: String,
+    /// Prescribed: an OpenFAST `.out` (or `.out.gz`) file whose PtfmSurge..PtfmYaw channels (m,
+    /// deg) are replayed, relative to the case file.
+    pub file: Option<PathBuf>,
+    /// Prescribed: sinusoids per degree of freedom (`[base_motion.pitch]` etc.).
+    pub surge: Option<SinusoidSection>,
+    pub sway: Option<SinusoidSection>,
+    pub heave: Option<SinusoidSection>,
+    pub roll: Option<SinusoidSection>,
+    pub pitch: Option<SinusoidSection>,
+    pub yaw: Option<SinusoidSection>,
+}
+
+fn default_base_mode() -> String {
+    "free".into()
+}
+
+/// `mean + amplitude sin(2 pi frequency t + phase)`: lengths in m, angles in deg by default.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SinusoidSection {
+    pub amplitude: Quantity,
+    /// Hz by default.
+    pub frequency: Quantity,
+    pub mean: Option<Quantity>,
+    /// deg by default.
+    pub phase: Option<Quantity>,
+}
+
+/// `[aero]`: the rotor aerodynamics (`fwt-aero`).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AeroSection {
+    /// Rotor definition (project rotor TOML, e.g. `cases/nrel5mw/nrel5mw_rotor.toml`).
+    pub rotor: PathBuf,
+    /// Air density (kg/m^3); default 1.225.
+    #[serde(default = "default_air_density")]
+    pub air_density: f64,
+    /// Model switches (`fwt_aero::case::ModelSection`; defaults as AeroDyn's NREL 5-MW deck).
+    #[serde(default)]
+    pub model: fwt_aero::case::ModelSection,
+    /// Blade-1 sections written as node channels, as spans from the blade root (m).
+    #[serde(default)]
+    pub node_spans: Vec<f64>,
+}
+
+fn default_air_density() -> f64 {
+    1.225
 }
 
 /// `[simulation]`
@@ -530,6 +634,7 @@ impl Case {
                 return Err(err(path, "mooring.preload", "has a non-finite entry"));
             }
         }
+        check_sections(path, &file)?;
         Ok(Case {
             path: path.to_path_buf(),
             stem,
@@ -543,10 +648,176 @@ impl Case {
         })
     }
 
-    /// A path of the case file made absolute relative to the case's folder.
+    /// Path of the case file made absolute relative to the case's folder.
     pub fn resolve(&self, p: &Path) -> PathBuf {
         resolve(&self.path, p)
     }
+}
+
+/// Sections that do not apply to each other are refused, naming both, instead of being ignored.
+fn check_sections(path: &Path, f: &CaseFile) -> Result<(), CaseError> {
+    let present = |name: &str| -> bool {
+        match name {
+            "body2d" => f.body2d.is_some(),
+            "hydro" => f.hydro.is_some(),
+            "mooring" => f.mooring.is_some(),
+            "rotor" => f.rotor.is_some(),
+            "base_motion" => f.base_motion.is_some(),
+            "wind" => f.wind.is_some(),
+            "aero" => f.aero.is_some(),
+            "control" => f.control.is_some(),
+            "structure" => f.structure.is_some(),
+            _ => false,
+        }
+    };
+    if f.body2d.is_some() {
+        for other in [
+            "structure",
+            "hydro",
+            "mooring",
+            "rotor",
+            "base_motion",
+            "wind",
+            "aero",
+            "control",
+        ] {
+            if present(other) {
+                return Err(err(
+                    path,
+                    other,
+                    format!(
+                        "[{other}] does not apply to a [body2d] case (the 2D body has its own hydrodynamics and no turbine)"
+                    ),
+                ));
+            }
+        }
+    }
+    for (needs, what) in [
+        ("rotor", "base_motion"),
+        ("rotor", "aero"),
+        ("aero", "wind"),
+        ("aero", "control"),
+    ] {
+        if present(what) && !present(needs) {
+            return Err(err(path, what, format!("[{what}] needs [{needs}]")));
+        }
+    }
+    if f.wind.is_some() && f.aero.is_none() {
+        return Err(err(
+            path,
+            "wind",
+            "[wind] is used only by [aero], which is missing",
+        ));
+    }
+    if let Some(r) = &f.rotor {
+        if !["free", "held"].contains(&r.speed.as_str()) {
+            return Err(err(
+                path,
+                "rotor.speed",
+                format!("`{}` is not one of free, held", r.speed),
+            ));
+        }
+        if f.control.is_some() && r.speed == "held" {
+            return Err(err(
+                path,
+                "rotor.speed",
+                "a held rotor speed leaves nothing for [control] to control: use speed = \"free\"",
+            ));
+        }
+        for (key, v) in [
+            ("rotor.gearbox_ratio", r.gearbox_ratio),
+            ("rotor.generator_inertia", r.generator_inertia),
+            ("rotor.generator_efficiency", r.generator_efficiency),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(err(path, key, format!("must be finite and >= 0, got {v}")));
+            }
+        }
+        if !(r.generator_efficiency > 0.0 && r.generator_efficiency <= 1.0) {
+            return Err(err(
+                path,
+                "rotor.generator_efficiency",
+                format!(
+                    "must be in (0, 1] (a fraction, not percent), got {}",
+                    r.generator_efficiency
+                ),
+            ));
+        }
+        finite(path, "rotor.generator_torque", r.generator_torque)?;
+        for v in r.imu_offset {
+            finite(path, "rotor.imu_offset", v)?;
+        }
+        for (key, q, dim, unit) in [
+            (
+                "rotor.initial_speed",
+                &r.initial_speed,
+                Dimension::AngularVelocity,
+                "rpm",
+            ),
+            (
+                "rotor.initial_azimuth",
+                &r.initial_azimuth,
+                Dimension::Angle,
+                "deg",
+            ),
+            ("rotor.pitch", &r.pitch, Dimension::Angle, "deg"),
+            ("rotor.shaft_tilt", &r.shaft_tilt, Dimension::Angle, "deg"),
+            ("rotor.precone", &r.precone, Dimension::Angle, "deg"),
+        ] {
+            q_si(path, key, q, dim, unit, 0.0)?;
+        }
+    }
+    if let Some(b) = &f.base_motion {
+        if !["free", "fixed", "prescribed"].contains(&b.mode.as_str()) {
+            return Err(err(
+                path,
+                "base_motion.mode",
+                format!("`{}` is not one of free, fixed, prescribed", b.mode),
+            ));
+        }
+        if b.mode != "free" {
+            for other in ["hydro", "mooring"] {
+                if present(other) {
+                    return Err(err(
+                        path,
+                        other,
+                        format!(
+                            "[{other}] acts on a free platform; base_motion.mode = \"{}\" moves it regardless",
+                            b.mode
+                        ),
+                    ));
+                }
+            }
+        }
+        if let Some(file) = &b.file
+            && !resolve(path, file).is_file()
+        {
+            return Err(err(
+                path,
+                "base_motion.file",
+                format!("file {} not found", resolve(path, file).display()),
+            ));
+        }
+    }
+    if let Some(a) = &f.aero
+        && !resolve(path, &a.rotor).is_file()
+    {
+        return Err(err(
+            path,
+            "aero.rotor",
+            format!("file {} not found", resolve(path, &a.rotor).display()),
+        ));
+    }
+    if let Some(c) = &f.control
+        && !resolve(path, &c.parameters).is_file()
+    {
+        return Err(err(
+            path,
+            "control.parameters",
+            format!("file {} not found", resolve(path, &c.parameters).display()),
+        ));
+    }
+    Ok(())
 }
 
 fn resolve(case: &Path, p: &Path) -> PathBuf {

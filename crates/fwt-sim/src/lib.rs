@@ -44,6 +44,7 @@ pub mod output;
 pub mod quantity;
 pub mod runner;
 pub mod testkit;
+pub mod turbine;
 
 pub use coordinator::{
     AssemblyBuilder, AssemblyError, Coordinator, FirstOrderScheme, IntegratorSettings, StepError,

@@ -17,6 +17,8 @@ pub enum Dimension {
     Length,
     Angle,
     Time,
+    AngularVelocity,
+    Frequency,
     Dimensionless,
 }
 
@@ -26,6 +28,12 @@ impl Dimension {
             Dimension::Length => &[("m", 1.0), ("mm", 1e-3), ("cm", 1e-2), ("km", 1e3)],
             Dimension::Angle => &[("rad", 1.0), ("deg", std::f64::consts::PI / 180.0)],
             Dimension::Time => &[("s", 1.0), ("ms", 1e-3), ("min", 60.0), ("h", 3600.0)],
+            Dimension::AngularVelocity => &[
+                ("rad/s", 1.0),
+                ("rpm", std::f64::consts::PI / 30.0),
+                ("deg/s", std::f64::consts::PI / 180.0),
+            ],
+            Dimension::Frequency => &[("Hz", 1.0), ("rad/s", 0.5 / std::f64::consts::PI)],
             Dimension::Dimensionless => &[("-", 1.0)],
         }
     }
@@ -34,6 +42,8 @@ impl Dimension {
             Dimension::Length => "a length",
             Dimension::Angle => "an angle",
             Dimension::Time => "a time",
+            Dimension::AngularVelocity => "an angular velocity",
+            Dimension::Frequency => "a frequency",
             Dimension::Dimensionless => "a pure number",
         }
     }

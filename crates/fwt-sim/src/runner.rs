@@ -40,8 +40,20 @@ fn matrix6(rows: &[[f64; 6]; 6]) -> Matrix6<f64> {
     Matrix6::from_fn(|i, j| rows[i][j])
 }
 
-/// Builds the coordinator of a checked case.
+/// Builds the coordinator of a checked case (a controller library writes its files to the
+/// system's temporary folder; see [`build_with_output`]).
 pub fn build(case: &Case) -> Result<Coordinator> {
+    build_with_output(case, &std::env::temp_dir().join(&case.stem))
+}
+
+/// Builds the coordinator of a checked case; `output_root` is where a controller library may
+/// write (ROSCO: `<output_root>.RO.dbg`).
+///
+/// Each case section maps to one builder: `[hydro]` and `[mooring]` add their subsystem and name
+/// the load they put on the platform; the structure (`[structure]` alone: the rigid platform
+/// body; with `[rotor]`: the rigid turbine with `[base_motion]`, `[wind]`, `[aero]`, `[control]`,
+/// see [`crate::turbine`]) is added last with one load input per platform load.
+pub fn build_with_output(case: &Case, output_root: &Path) -> Result<Coordinator> {
     let f = &case.file;
     let env = &f.environment;
     let ig = &f.integrator;
@@ -70,28 +82,15 @@ pub fn build(case: &Case) -> Result<Coordinator> {
         }
         return Ok(b.build(settings, 0.0)?);
     }
-    let structure = case
-        .structure
-        .as_ref()
-        .context("the case has no [structure]")?;
-    let mass = structure.assemble().context("assembling the structure")?;
-    let mut loads = Vec::new();
-    if f.hydro.is_some() {
-        loads.push("hydro_loads");
-    }
-    if f.mooring.is_some() {
-        loads.push("mooring_loads");
-    }
-    let platform = fwt_struct::RigidBody6::new(
-        "platform",
-        mass.total,
-        env.gravity,
-        &loads,
-        case.initial_q,
-        [0.0; 6],
-    );
+    let structure_name = if f.rotor.is_some() {
+        crate::turbine::TURBINE
+    } else {
+        "platform"
+    };
+    let motion = format!("{structure_name}.platform_motion");
     let mut b = AssemblyBuilder::new();
-    b.add(Box::new(platform));
+    // (load input of the structure, the output driving it)
+    let mut platform_loads: Vec<(String, String)> = Vec::new();
     if let Some(h) = &f.hydro {
         let dims = Dimensions {
             rho: env.water_density,
@@ -177,8 +176,8 @@ pub fn build(case: &Case) -> Result<Coordinator> {
         b.add(Box::new(fwt_hydro::platform::PlatformHydro::new(
             "hydro", params,
         )?));
-        b.connect("platform.platform_motion", "hydro.platform_motion");
-        b.connect("hydro.hydro_loads", "platform.hydro_loads");
+        b.connect(&motion, "hydro.platform_motion");
+        platform_loads.push(("hydro_loads".into(), "hydro.hydro_loads".into()));
     }
     if let Some(m) = &f.mooring {
         let params = fwt_hydro::mooring::LinearMooringParams {
@@ -189,8 +188,30 @@ pub fn build(case: &Case) -> Result<Coordinator> {
         b.add(Box::new(fwt_hydro::mooring::LinearMooring::new(
             "mooring", params,
         )?));
-        b.connect("platform.platform_motion", "mooring.platform_motion");
-        b.connect("mooring.mooring_loads", "platform.mooring_loads");
+        b.connect(&motion, "mooring.platform_motion");
+        platform_loads.push(("mooring_loads".into(), "mooring.mooring_loads".into()));
+    }
+    if f.rotor.is_some() {
+        crate::turbine::add_turbine(case, &mut b, &platform_loads, output_root)?;
+    } else {
+        let structure = case
+            .structure
+            .as_ref()
+            .context("the case has no [structure]")?;
+        let mass = structure.assemble().context("assembling the structure")?;
+        let names: Vec<&str> = platform_loads.iter().map(|(n, _)| n.as_str()).collect();
+        let platform = fwt_struct::RigidBody6::new(
+            "platform",
+            mass.total,
+            env.gravity,
+            &names,
+            case.initial_q,
+            [0.0; 6],
+        );
+        b.add(Box::new(platform));
+        for (name, from) in &platform_loads {
+            b.connect(from, &format!("platform.{name}"));
+        }
     }
     Ok(b.build(settings, 0.0)?)
 }
@@ -235,7 +256,7 @@ pub fn run(case: &Case, out_dir: &Path, progress: bool) -> Result<RunSummary> {
     });
     let formats: Vec<&str> = case.outputs.iter().map(String::as_str).collect();
     let mut sinks = open_sinks(out_dir, &case.stem, &formats, &header)?;
-    let mut summary = run_with_sink(case, &mut sinks, progress)
+    let mut summary = run_with_sink_at(case, &mut sinks, progress, &out_dir.join(&case.stem))
         .with_context(|| format!("results up to the failure are in {}", out_dir.display()))?;
     summary.files = formats
         .iter()
@@ -246,8 +267,17 @@ pub fn run(case: &Case, out_dir: &Path, progress: bool) -> Result<RunSummary> {
 
 /// Runs a checked case into any sink; the sink is finished (flushed) also when the run fails.
 pub fn run_with_sink(case: &Case, sink: &mut dyn OutputSink, progress: bool) -> Result<RunSummary> {
+    run_with_sink_at(case, sink, progress, &std::env::temp_dir().join(&case.stem))
+}
+
+fn run_with_sink_at(
+    case: &Case,
+    sink: &mut dyn OutputSink,
+    progress: bool,
+    output_root: &Path,
+) -> Result<RunSummary> {
     let start = Instant::now();
-    let mut co = build(case)?;
+    let mut co = build_with_output(case, output_root)?;
     let steps = (case.duration / case.dt).round() as u64;
     drive(&mut co, sink, steps, case.output_every, progress)?;
     Ok(RunSummary {

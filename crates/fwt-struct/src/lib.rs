@@ -6,12 +6,15 @@
 //!   [`rigid_body`]);
 //! - [`mass`]: mass properties (mass, centre of mass, inertia) of point, rigid and distributed
 //!   components, combined by the parallel-axis theorem;
+//! - [`RigidTurbine`]: the rigid turbine as a multibody chain on the platform (thesis 2.2.2, the
+//!   7-DoF model): platform free, fixed or prescribed, rotor azimuth through an ideal gearbox,
+//!   prescribed blade pitch; hub and blade-section motions out, aerodynamic hub loads and
+//!   generator torque in (equations in [`rigid_turbine`]);
 //! - [`turbine`]: the mass properties of platform, tower, nacelle, hub and blades assembled at
 //!   their locations from ElastoDyn-style figures.
 //!
 //! Not yet here (later issues): flexible tower and blades as Euler-Bernoulli/Saint-Venant beams
-//! reduced by Craig-Bampton (thesis Eq. 2.12-2.27), rotor and drivetrain rotation, blade pitch
-//! joints.
+//! reduced by Craig-Bampton (thesis Eq. 2.12-2.27), drivetrain torsion (ElastoDyn's DrTrDOF).
 //!
 //! Gravity acts along -Z with magnitude `g`; the weight and its moment are computed at the
 //! displaced pose (no small-angle approximation).
@@ -27,12 +30,18 @@
 //! body.residual(&[0.0; 6], &[0.0; 6], &[0.0; 6], &Default::default(), &mut r);
 //! assert!((r[2] - 1.0e6 * 9.80665).abs() < 1e-6); // the unsupported weight
 //! ```
+pub mod beam;
 pub mod mass;
 pub mod rigid_body;
+pub mod rigid_turbine;
 pub mod turbine;
 
 pub use mass::{LineMass, MassProperties};
 pub use rigid_body::RigidBody6;
+pub use rigid_turbine::{
+    BaseMotion, GeneratorTorqueSource, PitchSource, RigidTurbine, RigidTurbineSettings, RotorSpeed,
+    Signal,
+};
 pub use turbine::{TurbineMass, TurbineMassInput};
 
 /// Invalid structural input, naming the field.

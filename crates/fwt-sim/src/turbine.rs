@@ -1,0 +1,333 @@
+//! The turbine sections of a case — `[rotor]`, `[base_motion]`, `[wind]`, `[aero]`, `[control]` —
+//! turned into subsystems and connections: the rigid turbine of `fwt_struct::RigidTurbine`, the
+//! rotor aerodynamics of `fwt_aero` on its moving blade sections, and the controller of
+//! `fwt_control` as a discrete subsystem at its own sample period.
+//!
+//! Wiring (subsystem names `turbine`, `aero`, `control`):
+//!
+//! ```text
+//!   turbine.hub_motion, .section_motion, .blade_pitch  -> aero
+//!   aero.hub_loads                                      -> turbine.aero_loads
+//!   turbine.generator_speed, .rotor_speed, .blade_pitch,
+//!     .tower_top_fa_acceleration, .nacelle_fa_angular_acceleration,
+//!     .platform_pitch_rate; aero.hub_wind_speed         -> control
+//!   control.generator_torque, .blade_pitch_command      -> turbine
+//! ```
+//!
+//! The aerodynamic states start in equilibrium with the initial motion (`AeroSubsystem::prime`),
+//! as AeroDyn initialises its BEM states.
+
+use std::path::Path;
+
+use anyhow::{Context, Result, bail};
+use fwt_core::{PortValues, Subsystem, port_offsets};
+use fwt_struct::{
+    BaseMotion, GeneratorTorqueSource, PitchSource, RigidTurbine, RigidTurbineSettings, RotorSpeed,
+    Signal,
+};
+
+use crate::case::{BaseMotionSection, Case, SinusoidSection};
+use crate::coordinator::AssemblyBuilder;
+use crate::quantity::{Dimension, Quantity};
+
+/// Name of the rigid-turbine subsystem in an assembly.
+pub const TURBINE: &str = "turbine";
+
+fn si(q: &Option<Quantity>, key: &str, dim: Dimension, unit: &str, default: f64) -> Result<f64> {
+    match q {
+        None => Ok(default),
+        Some(q) => q
+            .to_si(dim, unit)
+            .map_err(|m| anyhow::anyhow!("{key}: {m}")),
+    }
+}
+
+/// The platform motion a `[base_motion]` section describes (signals in m and rad).
+pub fn base_motion(case: &Case, section: Option<&BaseMotionSection>) -> Result<BaseMotion> {
+    let Some(b) = section else {
+        return Ok(BaseMotion::Free);
+    };
+    let sinusoids = [&b.surge, &b.sway, &b.heave, &b.roll, &b.pitch, &b.yaw];
+    let names = ["surge", "sway", "heave", "roll", "pitch", "yaw"];
+    let any_sinusoid = sinusoids.iter().any(|s| s.is_some());
+    match b.mode.as_str() {
+        "free" | "fixed" => {
+            if any_sinusoid || b.file.is_some() {
+                bail!(
+                    "base_motion: signals (file or sinusoids) need mode = \"prescribed\", not \"{}\"",
+                    b.mode
+                );
+            }
+            Ok(if b.mode == "free" {
+                BaseMotion::Free
+            } else {
+                BaseMotion::Fixed
+            })
+        }
+        "prescribed" => {
+            let mut signals: [Option<Signal>; 6] = Default::default();
+            if let Some(f) = &b.file {
+                if any_sinusoid {
+                    bail!("base_motion: give either `file` or sinusoids, not both");
+                }
+                let path = case.resolve(f);
+                let out = crate::output::read_openfast_out(&path)
+                    .with_context(|| format!("base_motion.file {}", path.display()))?;
+                let time = out.time().to_vec();
+                for (k, ch) in [
+                    "PtfmSurge",
+                    "PtfmSway",
+                    "PtfmHeave",
+                    "PtfmRoll",
+                    "PtfmPitch",
+                    "PtfmYaw",
+                ]
+                .iter()
+                .enumerate()
+                {
+                    let Some(v) = out.channel(ch) else { continue };
+                    let scale = if k >= 3 { 1f64.to_radians() } else { 1.0 };
+                    signals[k] = Some(Signal::Series {
+                        time: time.clone(),
+                        value: v.iter().map(|x| x * scale).collect(),
+                    });
+                }
+                if signals.iter().all(|s| s.is_none()) {
+                    bail!(
+                        "base_motion.file {}: none of the channels PtfmSurge..PtfmYaw is in it",
+                        path.display()
+                    );
+                }
+            } else {
+                for k in 0..6 {
+                    if let Some(s) = sinusoids[k] {
+                        signals[k] = Some(sinusoid(s, names[k], k >= 3)?);
+                    }
+                }
+                if signals.iter().all(|s| s.is_none()) {
+                    bail!(
+                        "base_motion: mode = \"prescribed\" needs `file` or at least one of [base_motion.surge] .. [base_motion.yaw]"
+                    );
+                }
+            }
+            Ok(BaseMotion::Prescribed(Box::new(signals)))
+        }
+        other => bail!("base_motion.mode: `{other}` is not one of free, fixed, prescribed"),
+    }
+}
+
+fn sinusoid(s: &SinusoidSection, dof: &str, angle: bool) -> Result<Signal> {
+    let (dim, unit) = if angle {
+        (Dimension::Angle, "deg")
+    } else {
+        (Dimension::Length, "m")
+    };
+    let key = |k: &str| format!("base_motion.{dof}.{k}");
+    Ok(Signal::Sinusoid {
+        amplitude: si(
+            &Some(s.amplitude.clone()),
+            &key("amplitude"),
+            dim,
+            unit,
+            0.0,
+        )?,
+        frequency: si(
+            &Some(s.frequency.clone()),
+            &key("frequency"),
+            Dimension::Frequency,
+            "Hz",
+            0.0,
+        )?,
+        mean: si(&s.mean, &key("mean"), dim, unit, 0.0)?,
+        phase: si(&s.phase, &key("phase"), Dimension::Angle, "deg", 0.0)?,
+    })
+}
+
+/// Adds the turbine (and its aerodynamics and controller, when the case has them) to `b`.
+/// `platform_loads` are the `(input name, "subsystem.output")` pairs of the loads acting on the
+/// platform (hydrodynamics, mooring). `output_root` is where a controller library may write.
+pub fn add_turbine(
+    case: &Case,
+    b: &mut AssemblyBuilder,
+    platform_loads: &[(String, String)],
+    output_root: &Path,
+) -> Result<()> {
+    let f = &case.file;
+    let rotor = f.rotor.as_ref().context("the case has no [rotor]")?;
+    let mut structure = case
+        .structure
+        .clone()
+        .context("the case has no [structure]")?;
+    if let Some(t) = &rotor.shaft_tilt {
+        structure.rotor.shaft_tilt_deg = si(
+            &Some(t.clone()),
+            "rotor.shaft_tilt",
+            Dimension::Angle,
+            "deg",
+            0.0,
+        )?
+        .to_degrees();
+    }
+    if let Some(c) = &rotor.precone {
+        structure.rotor.precone_deg = si(
+            &Some(c.clone()),
+            "rotor.precone",
+            Dimension::Angle,
+            "deg",
+            0.0,
+        )?
+        .to_degrees();
+    }
+    let speed = si(
+        &rotor.initial_speed,
+        "rotor.initial_speed",
+        Dimension::AngularVelocity,
+        "rpm",
+        0.0,
+    )?;
+    let azimuth = si(
+        &rotor.initial_azimuth,
+        "rotor.initial_azimuth",
+        Dimension::Angle,
+        "deg",
+        0.0,
+    )?;
+    let pitch = si(&rotor.pitch, "rotor.pitch", Dimension::Angle, "deg", 0.0)?;
+    let rotor_speed = match rotor.speed.as_str() {
+        "free" => RotorSpeed::Free { initial: speed },
+        "held" => RotorSpeed::Held { speed },
+        other => bail!("rotor.speed: `{other}` is not one of free, held"),
+    };
+    let base = base_motion(case, f.base_motion.as_ref())?;
+    // Aerodynamics first: its stations are the turbine's section radii.
+    let aero = match &f.aero {
+        None => None,
+        Some(a) => {
+            let wind = f.wind.as_ref().context("[aero] needs [wind]")?;
+            let rotor_path = case.resolve(&a.rotor);
+            let def = fwt_aero::blade::RotorDef::read_toml(&rotor_path)
+                .with_context(|| format!("aero.rotor {}", rotor_path.display()))?;
+            if def.n_blades != structure.rotor.blades {
+                bail!(
+                    "aero.rotor {} has {} blades, the structure {}",
+                    rotor_path.display(),
+                    def.n_blades,
+                    structure.rotor.blades
+                );
+            }
+            if !(a.air_density > 0.0) {
+                bail!("aero.air_density: must be > 0, got {}", a.air_density);
+            }
+            let field = wind
+                .build(
+                    &case.path,
+                    structure.tower.top_height + structure.rotor.twr2shft,
+                )
+                .context("[wind]")?;
+            let stations = fwt_aero::case::nearest_stations(&def, &a.node_spans);
+            let model = fwt_aero::rotor::RotorModel::new(def, a.model.options(a.air_density))
+                .context("[aero]")?;
+            Some(
+                fwt_aero::subsystem::AeroSubsystem::new("aero", model, field, stations)
+                    .map_err(|e| anyhow::anyhow!("aero.node_spans: {e}"))?,
+            )
+        }
+    };
+    let section_radii: Vec<f64> = aero
+        .as_ref()
+        .map(|a| (0..a.model.stations()).map(|k| a.model.radius(k)).collect())
+        .unwrap_or_default();
+    let controlled = f.control.is_some();
+    let settings = RigidTurbineSettings {
+        gravity: f.environment.gravity,
+        gearbox_ratio: rotor.gearbox_ratio,
+        generator_inertia: rotor.generator_inertia,
+        generator_efficiency: rotor.generator_efficiency,
+        base,
+        rotor_speed,
+        initial_azimuth: azimuth,
+        pitch: if controlled {
+            PitchSource::Commanded
+        } else {
+            PitchSource::Fixed([pitch; 3])
+        },
+        generator_torque: if controlled {
+            GeneratorTorqueSource::Input
+        } else {
+            GeneratorTorqueSource::Constant(rotor.generator_torque)
+        },
+        aero_loads: aero.is_some(),
+        platform_loads: platform_loads.iter().map(|(n, _)| n.clone()).collect(),
+        initial_pose: case.initial_q,
+        initial_rates: [0.0; 6],
+        section_radii,
+        imu_offset: rotor.imu_offset,
+    };
+    let turbine = RigidTurbine::new(TURBINE, &structure, settings)
+        .map_err(|e| anyhow::anyhow!("{}: rotor/structure: {e}", case.path.display()))?;
+    for (name, from) in platform_loads {
+        b.connect(from, &format!("{TURBINE}.{name}"));
+    }
+    if let Some(mut aero) = aero {
+        let (q0, qd0) = turbine.initial_state();
+        let y = turbine.outputs_at(0.0, &q0, &qd0, &vec![0.0; q0.len()], [pitch; 3]);
+        let y_off = port_offsets(turbine.output_ports());
+        let mut u = Vec::new();
+        use fwt_struct::rigid_turbine::output;
+        for p in [
+            output::HUB_MOTION,
+            output::SECTION_MOTION,
+            output::BLADE_PITCH,
+        ] {
+            u.extend_from_slice(&y[y_off[p]..y_off[p + 1]]);
+        }
+        let u_off = port_offsets(aero.input_ports());
+        aero.prime(0.0, &PortValues::new(&u, &u_off))
+            .map_err(|e| anyhow::anyhow!("aero: initial states: {e}"))?;
+        b.add(Box::new(aero));
+        for p in ["hub_motion", "section_motion", "blade_pitch"] {
+            b.connect(&format!("{TURBINE}.{p}"), &format!("aero.{p}"));
+        }
+        b.connect("aero.hub_loads", &format!("{TURBINE}.aero_loads"));
+    }
+    if let Some(c) = &f.control {
+        let controller = c
+            .build(
+                case.path.parent().unwrap_or(Path::new(".")),
+                case.dt,
+                output_root,
+            )
+            .context("[control]")?;
+        let initial = fwt_control::ControllerCommands {
+            generator_torque: rotor.generator_torque,
+            blade_pitch: [pitch; 3],
+        };
+        b.add(Box::new(fwt_control::ControllerSubsystem::new(
+            "control",
+            controller,
+            initial,
+            rotor.generator_efficiency,
+        )));
+        for p in [
+            "generator_speed",
+            "rotor_speed",
+            "blade_pitch",
+            "tower_top_fa_acceleration",
+            "nacelle_fa_angular_acceleration",
+            "platform_pitch_rate",
+        ] {
+            b.connect(&format!("{TURBINE}.{p}"), &format!("control.{p}"));
+        }
+        b.connect("aero.hub_wind_speed", "control.hub_wind_speed");
+        b.connect(
+            "control.generator_torque",
+            &format!("{TURBINE}.generator_torque"),
+        );
+        b.connect(
+            "control.blade_pitch_command",
+            &format!("{TURBINE}.blade_pitch_command"),
+        );
+    }
+    b.add(Box::new(turbine));
+    Ok(())
+}

@@ -1,0 +1,246 @@
+//! Two-node 3D Euler-Bernoulli / Saint-Venant beam element, 12 DoF (thesis Eq. 2.12-2.20).
+//!
+//! Nodal DoFs, in this order, per node: translations (u, v, w) along (x, y, z) and small
+//! rotations (theta_x, theta_y, theta_z) about them; the element lies on the z axis from 0 to
+//! `length`. Bending uses cubic Hermite polynomials (u' = theta_y, v' = -theta_x), axial
+//! extension and torsion linear ones. The strain vector is
+//! eps_t = (w', theta_x', theta_y', theta_z') = B u (Eq. 2.15, 2.17).
+//!
+//! Offsets enter as in Eq. 2.13 and 2.16: the nodal DoFs are carried rigidly to the shear centre
+//! (transverse translations), the tension centre (axial translation) and turned into the
+//! principal axes, k = T_t/e^T [int B^T C_t B dz] T_t/e; the mass integrates the motion of the
+//! mass centre, m = int N^T T_g/e^T rho_g T_g/e N dz. Stiffness and mass magnitudes vary linearly
+//! along the element between its end sections (4-point Gauss, exact for these polynomials); the
+//! offsets and angles are the mean of the two ends because T_t/e multiplies the integral.
+
+use nalgebra::{Matrix3, Matrix4, Matrix6, SMatrix, SVector};
+
+use crate::beam::section::{BeamSection, StiffnessDamping};
+
+pub type Matrix12 = SMatrix<f64, 12, 12>;
+type Matrix6x12 = SMatrix<f64, 6, 12>;
+type Matrix4x12 = SMatrix<f64, 4, 12>;
+pub type Vector12 = SVector<f64, 12>;
+
+/// 4-point Gauss-Legendre rule on [0, 1]: (abscissa, weight).
+pub(crate) const GAUSS4: [(f64, f64); 4] = [
+    (0.069_431_844_202_973_71, 0.173_927_422_568_726_93),
+    (0.330_009_478_207_571_87, 0.326_072_577_431_273_07),
+    (0.669_990_521_792_428_1, 0.326_072_577_431_273_07),
+    (0.930_568_155_797_026_3, 0.173_927_422_568_726_93),
+];
+
+/// Cubic Hermite functions of xi = z / length for the value, and their first and second
+/// derivatives with respect to z: [H1, H2, H3, H4] with H2, H4 multiplying nodal slopes.
+fn hermite(xi: f64, le: f64) -> ([f64; 4], [f64; 4], [f64; 4]) {
+    let (x2, x3) = (xi * xi, xi * xi * xi);
+    let h = [
+        1.0 - 3.0 * x2 + 2.0 * x3,
+        le * (xi - 2.0 * x2 + x3),
+        3.0 * x2 - 2.0 * x3,
+        le * (-x2 + x3),
+    ];
+    let d1 = [
+        (-6.0 * xi + 6.0 * x2) / le,
+        1.0 - 4.0 * xi + 3.0 * x2,
+        (6.0 * xi - 6.0 * x2) / le,
+        -2.0 * xi + 3.0 * x2,
+    ];
+    let d2 = [
+        (-6.0 + 12.0 * xi) / (le * le),
+        (-4.0 + 6.0 * xi) / le,
+        (6.0 - 12.0 * xi) / (le * le),
+        (-2.0 + 6.0 * xi) / le,
+    ];
+    (h, d1, d2)
+}
+
+/// N(z): the 6 x 12 map from nodal DoFs to (u, v, w, theta_x, theta_y, theta_z) at xi.
+pub(crate) fn shape_matrix(xi: f64, le: f64) -> Matrix6x12 {
+    let (h, d1, _) = hermite(xi, le);
+    let mut n = Matrix6x12::zeros();
+    // u = H1 u_a + H2 theta_y,a + H3 u_b + H4 theta_y,b
+    n[(0, 0)] = h[0];
+    n[(0, 4)] = h[1];
+    n[(0, 6)] = h[2];
+    n[(0, 10)] = h[3];
+    // v = H1 v_a - H2 theta_x,a + H3 v_b - H4 theta_x,b   (v' = -theta_x)
+    n[(1, 1)] = h[0];
+    n[(1, 3)] = -h[1];
+    n[(1, 7)] = h[2];
+    n[(1, 9)] = -h[3];
+    n[(2, 2)] = 1.0 - xi;
+    n[(2, 8)] = xi;
+    // theta_x = -v'
+    n[(3, 1)] = -d1[0];
+    n[(3, 3)] = d1[1];
+    n[(3, 7)] = -d1[2];
+    n[(3, 9)] = d1[3];
+    // theta_y = u'
+    n[(4, 0)] = d1[0];
+    n[(4, 4)] = d1[1];
+    n[(4, 6)] = d1[2];
+    n[(4, 10)] = d1[3];
+    n[(5, 5)] = 1.0 - xi;
+    n[(5, 11)] = xi;
+    n
+}
+
+/// B(z): strains (w', theta_x' = -v'', theta_y' = u'', theta_z') from nodal DoFs.
+fn strain_matrix(xi: f64, le: f64) -> Matrix4x12 {
+    let (_, _, d2) = hermite(xi, le);
+    let mut b = Matrix4x12::zeros();
+    b[(0, 2)] = -1.0 / le;
+    b[(0, 8)] = 1.0 / le;
+    b[(1, 1)] = -d2[0];
+    b[(1, 3)] = d2[1];
+    b[(1, 7)] = -d2[2];
+    b[(1, 9)] = d2[3];
+    b[(2, 0)] = d2[0];
+    b[(2, 4)] = d2[1];
+    b[(2, 6)] = d2[2];
+    b[(2, 10)] = d2[3];
+    b[(3, 5)] = -1.0 / le;
+    b[(3, 11)] = 1.0 / le;
+    b
+}
+
+/// Coordinates in a frame turned by `angle` about z: q of Eq. 2.13 / 2.16.
+pub(crate) fn rotation_into(angle: f64) -> Matrix3<f64> {
+    let (s, c) = angle.sin_cos();
+    Matrix3::new(c, s, 0.0, -s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
+/// [q 0; 0 q] [I t; 0 I] with t built from the point (a_x, a_y) that carries the transverse
+/// translations and the point (b_x, b_y) that carries the axial one (Eq. 2.13, 2.16).
+fn offset_transform(transverse: [f64; 2], axial: [f64; 2], angle: f64) -> Matrix6<f64> {
+    let t = Matrix3::new(
+        0.0,
+        0.0,
+        -transverse[1],
+        0.0,
+        0.0,
+        transverse[0],
+        axial[1],
+        -axial[0],
+        0.0,
+    );
+    let q = rotation_into(angle);
+    let mut m = Matrix6::zeros();
+    m.fixed_view_mut::<3, 3>(0, 0).copy_from(&q);
+    m.fixed_view_mut::<3, 3>(0, 3).copy_from(&(q * t));
+    m.fixed_view_mut::<3, 3>(3, 3).copy_from(&q);
+    m
+}
+
+fn two_node(t6: &Matrix6<f64>) -> Matrix12 {
+    let mut t = Matrix12::zeros();
+    t.fixed_view_mut::<6, 6>(0, 0).copy_from(t6);
+    t.fixed_view_mut::<6, 6>(6, 6).copy_from(t6);
+    t
+}
+
+/// C_t of Eq. 2.15 (order: axial, bending x, bending y, torsion).
+fn section_stiffness(s: &BeamSection) -> Matrix4<f64> {
+    Matrix4::new(
+        s.axial_stiffness,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        s.bending_stiffness_x,
+        0.0,
+        s.bend_twist_coupling_x,
+        0.0,
+        0.0,
+        s.bending_stiffness_y,
+        s.bend_twist_coupling_y,
+        0.0,
+        s.bend_twist_coupling_x,
+        s.bend_twist_coupling_y,
+        s.torsional_stiffness,
+    )
+}
+
+/// Mass, stiffness and damping of one element in the member frame.
+#[derive(Clone, Debug)]
+pub struct ElementMatrices {
+    pub mass: Matrix12,
+    pub stiffness: Matrix12,
+    pub damping: Matrix12,
+}
+
+/// Element matrices for end sections `a` (z = 0) and `b` (z = `length`), in the member frame:
+/// the element frame is turned by the mean twist of the two ends (pre-twist, Eq. 2.21 remark).
+pub fn element_matrices(
+    length: f64,
+    a: &BeamSection,
+    b: &BeamSection,
+    damping: &StiffnessDamping,
+) -> ElementMatrices {
+    let mean = a.lerp(b, 0.5);
+    let t_te = two_node(&offset_transform(
+        mean.shear_centre,
+        mean.tension_centre,
+        mean.principal_bending_angle,
+    ));
+    let t_ge = offset_transform(
+        mean.mass_centre,
+        mean.mass_centre,
+        mean.principal_inertia_angle,
+    );
+    // Symmetric form of mu_d C_t (the two agree for the diagonal C_t of uncoupled sections).
+    let mu = Matrix4::from_diagonal(&nalgebra::Vector4::from(damping.as_array()));
+
+    let mut k_t = Matrix12::zeros();
+    let mut c_t = Matrix12::zeros();
+    let mut m = Matrix12::zeros();
+    for (xi, w) in GAUSS4 {
+        let s = a.lerp(b, xi);
+        let c = section_stiffness(&s);
+        let bm = strain_matrix(xi, length);
+        let cd = (mu * c + c * mu) * 0.5;
+        k_t += bm.transpose() * c * bm * (w * length);
+        c_t += bm.transpose() * cd * bm * (w * length);
+        let rho = Matrix6::from_diagonal(&nalgebra::Vector6::new(
+            s.mass_per_length,
+            s.mass_per_length,
+            s.mass_per_length,
+            s.inertia_x,
+            s.inertia_y,
+            s.inertia_polar,
+        ));
+        let tn = t_ge * shape_matrix(xi, length);
+        m += tn.transpose() * rho * tn * (w * length);
+    }
+    let k = t_te.transpose() * k_t * t_te;
+    let c = t_te.transpose() * c_t * t_te;
+    // Pre-twist: element coordinates = q(twist) member coordinates, node by node.
+    let l = {
+        let q = rotation_into(mean.twist);
+        let mut l = Matrix12::zeros();
+        for blk in 0..4 {
+            l.fixed_view_mut::<3, 3>(3 * blk, 3 * blk).copy_from(&q);
+        }
+        l
+    };
+    let sym = |x: Matrix12| (x + x.transpose()) * 0.5;
+    ElementMatrices {
+        mass: sym(l.transpose() * m * l),
+        stiffness: sym(l.transpose() * k * l),
+        damping: sym(l.transpose() * c * l),
+    }
+}
+
+/// Consistent nodal loads int N^T f dz for a distributed load (force and moment per length, in
+/// the member frame) varying linearly from `fa` at z = 0 to `fb` at z = `length` (Eq. 2.14).
+/// N is unchanged by a turn about z (u, v and theta_x, theta_y share the same Hermite functions),
+/// so no pre-twist transformation is needed.
+pub fn consistent_loads(length: f64, fa: &[f64; 6], fb: &[f64; 6]) -> Vector12 {
+    let mut out = Vector12::zeros();
+    for (xi, w) in GAUSS4 {
+        let f = nalgebra::Vector6::from_fn(|i, _| fa[i] + (fb[i] - fa[i]) * xi);
+        out += shape_matrix(xi, length).transpose() * f * (w * length);
+    }
+    out
+}

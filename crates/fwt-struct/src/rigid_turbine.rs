@@ -1,0 +1,1230 @@
+//! The rigid turbine as a small multibody chain on the platform (thesis 2.2.2, the 7-DoF model of
+//! Table 2.4): platform (6 DoF, or fixed, or prescribed) carrying a rigid tower and nacelle, the
+//! shaft tilted by `ShftTilt`, the rotor apex `OverHang` along it, the rotor (hub and coned blades)
+//! turning about the shaft by the azimuth `psi`, and the generator turning at `N psi'` through an
+//! ideal gearbox of ratio `N`. Blade pitch angles are prescribed kinematic inputs.
+//!
+//! ## Frames and coordinates
+//! Platform (body) frame: origin at the platform reference point, axes the earth axes at zero
+//! displacement, rotation `R = Rx(phi) Ry(theta) Rz(psi_yaw)` (see [`fwt_core::rigid`]). Shaft
+//! axis `e = R (cos t, 0, sin t)` with `t` = `ShftTilt` (OpenFAST sign: -5 deg lifts the rotor
+//! end); apex `p_a = (0, 0, TowerHt + Twr2Shft) + OverHang (cos t, 0, sin t)` in the body frame.
+//! Hub frame: `R Ry(-t) Rx(psi)` (x = shaft axis, downwind; blade 1 up at `psi = 0`, rotation
+//! positive about `+x`, i.e. clockwise seen from upwind). Blade `k` at azimuth
+//! `psi_k = psi + 2 pi k / B` has radial unit vector `n_k = R Ry(-t) (0, -sin psi_k, cos psi_k)`
+//! and span axis `s_k = cos(c) n_k + sin(c) e` (`c` = `PreCone`); its section frame (the frame
+//! `fwt-aero` expects) is `x = n_k x e / |n_k x e|` (towards the trailing edge), `y = s_k x x`
+//! (upwind), `z = s_k`; it turns with the rotor but does not pitch.
+//!
+//! Coordinates: `[PtfmSurge, PtfmSway, PtfmHeave, PtfmRoll, PtfmPitch, PtfmYaw]` when the base is
+//! free, then `Azimuth` when the rotor speed is free. A fixed base stays at its pose; a prescribed
+//! base follows given signals `q(t)` with their analytic rates; a held rotor turns at a constant
+//! speed.
+//!
+//! ## Equations (exact for the chain; no small-angle or small-speed approximation)
+//! For `B >= 3` identical, equally spaced blades the rotor's mass centre is on the shaft axis and
+//! its inertia tensor is axisymmetric about it (`sum_k n_k n_k^T = B/2 (1 - e e^T)` and
+//! `sum_k n_k = 0`), so the mass distribution seen from the platform does not change with `psi`.
+//! Blades are line masses on their pitch axes (as ElastoDyn's rigid blades), so pitch moves no mass.
+//! With `J_r` the rotor inertia about the shaft, `J_g` the generator inertia about the high-speed
+//! shaft, `omega` the platform angular velocity, the kinetic energy is
+//!
+//! ```text
+//!   T = T_body(q, q') + J_s (omega . e) psi' + 1/2 J_psi psi'^2,
+//!   J_s = J_r + N J_g,   J_psi = J_r + N^2 J_g,
+//! ```
+//!
+//! where `T_body` is that of the whole turbine frozen at its current azimuth (platform, tower,
+//! nacelle, rotor and the generator's axial inertia `J_g e e^T`). Lagrange's equations give the
+//! platform's Newton-Euler equations (those of [`crate::RigidBody6`], which projects the moment
+//! equation with `H^T`) with the rotor's relative angular momentum `h = J_s psi' e` added,
+//!
+//! ```text
+//!   rigid-body residual(q, q', q'';  F,  M - dh/dt),   dh/dt = J_s (psi'' e + psi' omega x e),
+//!   J_psi psi'' + J_s (alpha . e) = M_aero . e - N T_gen,
+//! ```
+//!
+//! `F`, `M` the platform loads plus the aerodynamic hub loads moved from the apex to the reference
+//! point (`M_ref = M_apex + (p_apex - p_ref) x F_aero`), `alpha` the platform angular acceleration,
+//! `T_gen` the generator torque on the high-speed shaft. The gyroscopic moment of the spinning rotor
+//! under a platform rotation rate, `J_s psi' omega x e`, is the term that couples them. The test
+//! `residual_equals_lagrange_equations_of_the_component_energies` checks these equations against
+//! finite differences of the kinetic energy summed over the components at their actual azimuth
+//! (blade by blade, no axisymmetry assumed).
+//!
+//! ## Outputs
+//! Hub and blade-section motions (position, orientation, velocity, acceleration) for `fwt-aero`;
+//! generator and rotor speed, measured pitch, and the floating-feedback signals ROSCO uses (tower-top
+//! fore-aft acceleration, nacelle fore-aft rotational acceleration, platform pitch rate) for
+//! `fwt-control`. Channels in OpenFAST names and units (ElastoDyn and ServoDyn).
+
+use std::f64::consts::PI;
+
+use fwt_core::rigid::{self, Loads, MOTION_LEN, RigidMotion};
+use fwt_core::{
+    ChannelSpec, DynamicsOut, PortKind, PortSpec, PortValues, PortValuesMut, StateView, Subsystem,
+    SubsystemError, VariableSpec,
+};
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+
+use crate::StructError;
+use crate::mass::MassProperties;
+use crate::rigid_body::RigidBody6;
+use crate::turbine::{TurbineMass, TurbineMassInput};
+
+/// A prescribed signal of one platform degree of freedom (m or rad).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Signal {
+    /// `mean + amplitude sin(2 pi frequency t + phase)`; frequency in Hz, phase in rad.
+    Sinusoid {
+        mean: f64,
+        amplitude: f64,
+        frequency: f64,
+        phase: f64,
+    },
+    /// Samples `(t_i, value_i)` joined by a cubic Hermite spline with Catmull-Rom slopes (C1: the
+    /// rate is continuous, the acceleration piecewise linear); held constant outside.
+    Series { time: Vec<f64>, value: Vec<f64> },
+}
+
+impl Signal {
+    /// Value, rate and second derivative at `t`.
+    pub fn evaluate(&self, t: f64) -> (f64, f64, f64) {
+        match self {
+            Signal::Sinusoid {
+                mean,
+                amplitude,
+                frequency,
+                phase,
+            } => {
+                let w = 2.0 * PI * frequency;
+                let (s, c) = (w * t + phase).sin_cos();
+                (
+                    mean + amplitude * s,
+                    amplitude * w * c,
+                    -amplitude * w * w * s,
+                )
+            }
+            Signal::Series { time, value } => series(time, value, t),
+        }
+    }
+
+    /// Checks a series (increasing times, finite values, at least two samples).
+    pub fn validate(&self, what: &str) -> Result<(), StructError> {
+        match self {
+            Signal::Sinusoid {
+                mean,
+                amplitude,
+                frequency,
+                phase,
+            } => {
+                if ![mean, amplitude, frequency, phase]
+                    .iter()
+                    .all(|v| v.is_finite())
+                {
+                    return Err(StructError::invalid(what, "non-finite sinusoid parameter"));
+                }
+                Ok(())
+            }
+            Signal::Series { time, value } => {
+                if time.len() < 2 || time.len() != value.len() {
+                    return Err(StructError::invalid(
+                        what,
+                        format!(
+                            "a series needs at least two samples and as many times as values (got {} and {})",
+                            time.len(),
+                            value.len()
+                        ),
+                    ));
+                }
+                if let Some(i) = (1..time.len()).find(|&i| !(time[i] > time[i - 1])) {
+                    return Err(StructError::invalid(
+                        what,
+                        format!("times must increase (sample {i}: {} s)", time[i]),
+                    ));
+                }
+                if time.iter().chain(value.iter()).any(|v| !v.is_finite()) {
+                    return Err(StructError::invalid(what, "non-finite sample"));
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+fn series(time: &[f64], value: &[f64], t: f64) -> (f64, f64, f64) {
+    let n = time.len();
+    if t <= time[0] {
+        return (value[0], 0.0, 0.0);
+    }
+    if t >= time[n - 1] {
+        return (value[n - 1], 0.0, 0.0);
+    }
+    let i = time
+        .partition_point(|&ti| ti <= t)
+        .saturating_sub(1)
+        .min(n - 2);
+    let slope = |k: usize| {
+        let (a, b) = (k.saturating_sub(1), (k + 1).min(n - 1));
+        (value[b] - value[a]) / (time[b] - time[a])
+    };
+    let h = time[i + 1] - time[i];
+    let s = (t - time[i]) / h;
+    let (p0, p1, m0, m1) = (value[i], value[i + 1], slope(i) * h, slope(i + 1) * h);
+    let h00 = 2.0 * s * s * s - 3.0 * s * s + 1.0;
+    let h10 = s * s * s - 2.0 * s * s + s;
+    let h01 = -2.0 * s * s * s + 3.0 * s * s;
+    let h11 = s * s * s - s * s;
+    let v = h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1;
+    let d = (6.0 * s * s - 6.0 * s) * p0
+        + (3.0 * s * s - 4.0 * s + 1.0) * m0
+        + (-6.0 * s * s + 6.0 * s) * p1
+        + (3.0 * s * s - 2.0 * s) * m1;
+    let dd = (12.0 * s - 6.0) * p0
+        + (6.0 * s - 4.0) * m0
+        + (-12.0 * s + 6.0) * p1
+        + (6.0 * s - 2.0) * m1;
+    (v, d / h, dd / (h * h))
+}
+
+/// How the platform moves.
+#[derive(Clone, Debug, PartialEq)]
+pub enum BaseMotion {
+    /// Six free degrees of freedom from the initial pose and rates.
+    Free,
+    /// Held at the initial pose.
+    Fixed,
+    /// Each degree of freedom follows its signal (`None`: held at the initial pose value).
+    Prescribed(Box<[Option<Signal>; 6]>),
+}
+
+/// How the rotor turns.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RotorSpeed {
+    /// The azimuth is a coordinate, starting at this speed (rad/s).
+    Free { initial: f64 },
+    /// Constant speed (rad/s), no rotor equation.
+    Held { speed: f64 },
+}
+
+/// Where the blade pitch comes from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PitchSource {
+    /// Constant angles (rad).
+    Fixed([f64; 3]),
+    /// An input port `blade_pitch_command` (ideal actuator: the blades take the command).
+    Commanded,
+}
+
+/// Where the generator torque comes from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GeneratorTorqueSource {
+    /// Constant torque on the high-speed shaft (N m).
+    Constant(f64),
+    /// An input port `generator_torque`.
+    Input,
+}
+
+/// Everything that defines a rigid turbine besides its mass figures.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RigidTurbineSettings {
+    /// Gravity (m/s^2, along -Z).
+    pub gravity: f64,
+    /// Gearbox ratio `N` (generator speed / rotor speed).
+    pub gearbox_ratio: f64,
+    /// Generator inertia about the high-speed shaft (kg m^2), ElastoDyn's GenIner.
+    pub generator_inertia: f64,
+    /// Generator efficiency (0-1) for the electrical power channel.
+    pub generator_efficiency: f64,
+    pub base: BaseMotion,
+    pub rotor_speed: RotorSpeed,
+    /// Azimuth of blade 1 at t = 0 (rad, 0 = up).
+    pub initial_azimuth: f64,
+    pub pitch: PitchSource,
+    pub generator_torque: GeneratorTorqueSource,
+    /// Whether an `aero_loads` input (hub loads about the apex) exists.
+    pub aero_loads: bool,
+    /// Names of `Loads(1)` inputs acting on the platform about its reference point (free base only).
+    pub platform_loads: Vec<String>,
+    /// Initial platform pose `[x, y, z, roll, pitch, yaw]` (m, rad) and rates.
+    pub initial_pose: [f64; 6],
+    pub initial_rates: [f64; 6],
+    /// Distances from the apex along the coned blade of the sections output for aerodynamics (m).
+    pub section_radii: Vec<f64>,
+    /// Nacelle IMU position from the tower top in the nacelle frame (m): NcIMUxn, NcIMUyn, NcIMUzn.
+    pub imu_offset: [f64; 3],
+}
+
+/// Geometry of the chain in the body frame.
+#[derive(Clone, Debug, PartialEq)]
+struct Geometry {
+    tower_top: Vector3<f64>,
+    apex: Vector3<f64>,
+    shaft: Vector3<f64>,
+    /// Body-to-shaft rotation `Ry(-t)`.
+    shaft_rotation: Matrix3<f64>,
+    precone: f64,
+    blades: usize,
+    imu: Vector3<f64>,
+}
+
+/// Kinematics of the platform at one instant (earth components).
+#[derive(Clone, Copy, Debug)]
+struct BaseState {
+    q: [f64; 6],
+    qd: [f64; 6],
+    qdd: [f64; 6],
+    rotation: Matrix3<f64>,
+    omega: Vector3<f64>,
+    alpha: Vector3<f64>,
+}
+
+fn v3(s: &[f64]) -> Vector3<f64> {
+    Vector3::new(s[0], s[1], s[2])
+}
+
+impl BaseState {
+    fn new(q: [f64; 6], qd: [f64; 6], qdd: [f64; 6]) -> Self {
+        let ang = v3(&q[3..]);
+        let rate = v3(&qd[3..]);
+        let h = rigid::angular_velocity_map(&ang);
+        BaseState {
+            rotation: rigid::rotation_xyz(&ang),
+            omega: h * rate,
+            alpha: h * v3(&qdd[3..]) + rigid::angular_acceleration_bias(&ang, &rate),
+            q,
+            qd,
+            qdd,
+        }
+    }
+    fn origin(&self) -> Vector3<f64> {
+        v3(&self.q)
+    }
+    /// Motion of a point fixed in the body at body-frame position `p`.
+    fn point(&self, p: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+        let r = self.rotation * p;
+        (
+            self.origin() + r,
+            v3(&self.qd) + self.omega.cross(&r),
+            v3(&self.qdd) + self.alpha.cross(&r) + self.omega.cross(&self.omega.cross(&r)),
+        )
+    }
+}
+
+/// Rotor state at one instant.
+#[derive(Clone, Copy, Debug)]
+struct RotorState {
+    azimuth: f64,
+    speed: f64,
+    acceleration: f64,
+}
+
+/// Input port roles.
+#[derive(Clone, Debug, Default)]
+struct InputIndex {
+    aero: Option<usize>,
+    generator_torque: Option<usize>,
+    pitch: Option<usize>,
+    platform: Vec<usize>,
+}
+
+/// Output port indices of [`RigidTurbine`].
+pub mod output {
+    pub const PLATFORM_MOTION: usize = 0;
+    pub const HUB_MOTION: usize = 1;
+    pub const SECTION_MOTION: usize = 2;
+    pub const BLADE_PITCH: usize = 3;
+    pub const GENERATOR_SPEED: usize = 4;
+    pub const ROTOR_SPEED: usize = 5;
+    pub const TOWER_TOP_FA_ACCELERATION: usize = 6;
+    pub const NACELLE_FA_ANGULAR_ACCELERATION: usize = 7;
+    pub const PLATFORM_PITCH_RATE: usize = 8;
+}
+
+/// The rigid turbine on its platform (see the module documentation).
+pub struct RigidTurbine {
+    name: String,
+    settings: RigidTurbineSettings,
+    geometry: Geometry,
+    /// The whole turbine frozen at its azimuth, generator axial inertia included.
+    body: RigidBody6,
+    rotor_mass: f64,
+    /// Rotor inertia about the shaft `J_r` (hub and blades).
+    rotor_inertia: f64,
+    inputs: Vec<PortSpec>,
+    outputs: Vec<PortSpec>,
+    coords: Vec<VariableSpec>,
+    channels: Vec<ChannelSpec>,
+    index: InputIndex,
+}
+
+impl RigidTurbine {
+    /// Builds the turbine from the mass figures (`input`) and the settings.
+    pub fn new(
+        name: impl Into<String>,
+        input: &TurbineMassInput,
+        settings: RigidTurbineSettings,
+    ) -> Result<Self, StructError> {
+        let mass = input.assemble()?;
+        let r = &input.rotor;
+        if r.blades < 3 {
+            return Err(StructError::invalid(
+                "rotor.blades",
+                "the rigid turbine needs at least 3 blades (its rotor inertia is then axisymmetric); 1- and 2-bladed rotors are not supported",
+            ));
+        }
+        if r.blades > 3 {
+            return Err(StructError::invalid(
+                "rotor.blades",
+                "pitch inputs and channels are for 3 blades",
+            ));
+        }
+        for (what, v, pos) in [
+            ("gravity", settings.gravity, false),
+            ("gearbox_ratio", settings.gearbox_ratio, true),
+            ("generator_inertia", settings.generator_inertia, false),
+        ] {
+            if !v.is_finite() || v < 0.0 || (pos && v <= 0.0) {
+                return Err(StructError::invalid(
+                    what,
+                    format!(
+                        "must be finite and {}, got {v}",
+                        if pos { "positive" } else { "non-negative" }
+                    ),
+                ));
+            }
+        }
+        if !(settings.generator_efficiency > 0.0 && settings.generator_efficiency <= 1.0) {
+            return Err(StructError::invalid(
+                "generator_efficiency",
+                format!("must be in (0, 1], got {}", settings.generator_efficiency),
+            ));
+        }
+        if settings
+            .section_radii
+            .iter()
+            .any(|v| !v.is_finite() || *v < 0.0)
+        {
+            return Err(StructError::invalid(
+                "section_radii",
+                "must be finite and >= 0",
+            ));
+        }
+        if !matches!(settings.base, BaseMotion::Free) && !settings.platform_loads.is_empty() {
+            return Err(StructError::invalid(
+                "platform_loads",
+                "loads on the platform need a free base (base motion fixed or prescribed takes none)",
+            ));
+        }
+        if let BaseMotion::Prescribed(signals) = &settings.base {
+            for (k, s) in signals.iter().enumerate() {
+                if let Some(s) = s {
+                    s.validate(&format!("base_motion dof {}", k + 1))?;
+                }
+            }
+        }
+        let tilt = r.shaft_tilt_deg.to_radians();
+        let shaft_body = Vector3::new(tilt.cos(), 0.0, tilt.sin());
+        let tower_top = Vector3::new(0.0, 0.0, input.tower.top_height);
+        let geometry = Geometry {
+            tower_top,
+            apex: tower_top + Vector3::new(0.0, 0.0, r.twr2shft) + shaft_body * r.overhang,
+            shaft: shaft_body,
+            shaft_rotation: *Rotation3::from_axis_angle(&Vector3::y_axis(), -tilt).matrix(),
+            precone: r.precone_deg.to_radians(),
+            blades: r.blades,
+            imu: tower_top + Vector3::from(settings.imu_offset),
+        };
+        let (rotor_mass, rotor_inertia) = rotor_figures(&mass, &geometry);
+        let generator = MassProperties {
+            mass: 0.0,
+            center_of_mass: geometry.apex,
+            inertia_about_cm: shaft_body * shaft_body.transpose() * settings.generator_inertia,
+        };
+        let total = mass.total.combine(&generator);
+        let body = RigidBody6::new(
+            "body",
+            total,
+            settings.gravity,
+            &[],
+            settings.initial_pose,
+            settings.initial_rates,
+        );
+        let mut coords = Vec::new();
+        if matches!(settings.base, BaseMotion::Free) {
+            coords.extend_from_slice(fwt_core::Subsystem::coordinates(&body));
+        }
+        let j_psi = rotor_inertia + settings.gearbox_ratio.powi(2) * settings.generator_inertia;
+        if let RotorSpeed::Free { .. } = settings.rotor_speed {
+            // A torque scale of 1 % of J_psi rad/s^2, as the platform's rotations.
+            coords.push(VariableSpec::new(
+                "Azimuth",
+                "rad",
+                0.1,
+                0.01 * j_psi.max(1.0),
+            ));
+        }
+        let weight = total.mass * settings.gravity.max(1.0);
+        let mut inputs = Vec::new();
+        let mut index = InputIndex::default();
+        if settings.aero_loads {
+            index.aero = Some(inputs.len());
+            inputs.push(
+                PortSpec::loads("aero_loads", 1)
+                    .at("rotor apex")
+                    .nominal(1e6)
+                    .describe("aerodynamic loads on the rotor about the apex"),
+            );
+        }
+        if settings.generator_torque == GeneratorTorqueSource::Input {
+            index.generator_torque = Some(inputs.len());
+            inputs.push(
+                PortSpec::new("generator_torque", PortKind::Scalar, "N m")
+                    .nominal(4e4)
+                    .describe("generator torque on the high-speed shaft"),
+            );
+        }
+        if settings.pitch == PitchSource::Commanded {
+            index.pitch = Some(inputs.len());
+            inputs.push(
+                PortSpec::new("blade_pitch_command", PortKind::Vector(3), "rad")
+                    .nominal(0.1)
+                    .describe("demanded blade pitch (ideal actuator)"),
+            );
+        }
+        for n in &settings.platform_loads {
+            index.platform.push(inputs.len());
+            inputs.push(
+                PortSpec::loads(n.clone(), 1)
+                    .at("platform reference point")
+                    .nominal(weight),
+            );
+        }
+        let n_sections = r.blades * settings.section_radii.len();
+        let outputs = vec![
+            PortSpec::motion("platform_motion", 1).at("platform reference point"),
+            PortSpec::motion("hub_motion", 1)
+                .at("rotor apex")
+                .describe("hub frame: x = shaft axis downwind, rotating with the azimuth")
+                .nominal(10.0),
+            PortSpec::motion("section_motion", n_sections)
+                .at("blade sections")
+                .describe("x: towards trailing edge, y: upwind normal, z: span")
+                .nominal(10.0),
+            PortSpec::new("blade_pitch", PortKind::Vector(3), "rad").nominal(0.1),
+            PortSpec::new("generator_speed", PortKind::Scalar, "rad/s").nominal(100.0),
+            PortSpec::new("rotor_speed", PortKind::Scalar, "rad/s").nominal(1.0),
+            PortSpec::new("tower_top_fa_acceleration", PortKind::Scalar, "m/s^2")
+                .describe("yaw-bearing fore-aft translational acceleration, nacelle x"),
+            PortSpec::new(
+                "nacelle_fa_angular_acceleration",
+                PortKind::Scalar,
+                "rad/s^2",
+            )
+            .nominal(0.01)
+            .describe("nacelle rotational acceleration about nacelle y (NcIMURAys)"),
+            PortSpec::new("platform_pitch_rate", PortKind::Scalar, "rad/s").nominal(0.01),
+        ];
+        let mut channels: Vec<ChannelSpec> = fwt_core::Subsystem::channels(&body).to_vec();
+        for (n, u) in [
+            ("Azimuth", "deg"),
+            ("RotSpeed", "rpm"),
+            ("GenSpeed", "rpm"),
+            ("RotAccel", "deg/s^2"),
+            ("BldPitch1", "deg"),
+            ("BldPitch2", "deg"),
+            ("BldPitch3", "deg"),
+            ("GenPwr", "kW"),
+            ("RotThrust", "kN"),
+            ("RotTorq", "kN-m"),
+            ("NcIMURVys", "deg/s"),
+            ("NcIMURAys", "deg/s^2"),
+            ("NcIMUTAxs", "m/s^2"),
+        ] {
+            channels.push(ChannelSpec::new(n, u));
+        }
+        Ok(RigidTurbine {
+            name: name.into(),
+            geometry,
+            body,
+            rotor_mass,
+            rotor_inertia,
+            inputs,
+            outputs,
+            coords,
+            channels,
+            index,
+            settings,
+        })
+    }
+
+    /// Rotor inertia about the shaft `J_r` (kg m^2).
+    pub fn rotor_inertia(&self) -> f64 {
+        self.rotor_inertia
+    }
+    /// Rotor mass (hub and blades, kg).
+    pub fn rotor_mass(&self) -> f64 {
+        self.rotor_mass
+    }
+    /// Inertia of the azimuth equation `J_r + N^2 J_g` (low-speed shaft, kg m^2).
+    pub fn drivetrain_inertia(&self) -> f64 {
+        self.rotor_inertia + self.settings.gearbox_ratio.powi(2) * self.settings.generator_inertia
+    }
+    /// Mass properties of the whole turbine (body frame, at zero displacement).
+    pub fn total_mass(&self) -> &MassProperties {
+        self.body.mass_properties()
+    }
+    /// The settings it was built with.
+    pub fn settings(&self) -> &RigidTurbineSettings {
+        &self.settings
+    }
+
+    fn base_free(&self) -> bool {
+        matches!(self.settings.base, BaseMotion::Free)
+    }
+
+    fn base_state(&self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64]) -> BaseState {
+        let pose = self.settings.initial_pose;
+        match &self.settings.base {
+            BaseMotion::Free => {
+                let (mut a, mut b, mut c) = ([0.0; 6], [0.0; 6], [0.0; 6]);
+                a.copy_from_slice(&q[..6]);
+                b.copy_from_slice(&qd[..6]);
+                c.copy_from_slice(&qdd[..6]);
+                BaseState::new(a, b, c)
+            }
+            BaseMotion::Fixed => BaseState::new(pose, [0.0; 6], [0.0; 6]),
+            BaseMotion::Prescribed(signals) => {
+                let (mut a, mut b, mut c) = (pose, [0.0; 6], [0.0; 6]);
+                for k in 0..6 {
+                    if let Some(s) = &signals[k] {
+                        (a[k], b[k], c[k]) = s.evaluate(t);
+                    }
+                }
+                BaseState::new(a, b, c)
+            }
+        }
+    }
+
+    fn rotor_state(&self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64]) -> RotorState {
+        match self.settings.rotor_speed {
+            RotorSpeed::Free { .. } => {
+                let k = q.len() - 1;
+                RotorState {
+                    azimuth: q[k],
+                    speed: qd[k],
+                    acceleration: qdd[k],
+                }
+            }
+            RotorSpeed::Held { speed } => RotorState {
+                azimuth: self.settings.initial_azimuth + speed * t,
+                speed,
+                acceleration: 0.0,
+            },
+        }
+    }
+
+    fn pitch(&self, inputs: &PortValues) -> [f64; 3] {
+        match (self.settings.pitch, self.index.pitch) {
+            (PitchSource::Commanded, Some(i)) => {
+                let p = inputs.port(i);
+                [p[0], p[1], p[2]]
+            }
+            (PitchSource::Fixed(p), _) => p,
+            (PitchSource::Commanded, None) => [0.0; 3],
+        }
+    }
+
+    fn generator_torque(&self, inputs: &PortValues) -> f64 {
+        match (self.settings.generator_torque, self.index.generator_torque) {
+            (GeneratorTorqueSource::Input, Some(i)) => inputs.port(i)[0],
+            (GeneratorTorqueSource::Constant(v), _) => v,
+            (GeneratorTorqueSource::Input, None) => 0.0,
+        }
+    }
+
+    fn aero(&self, inputs: &PortValues) -> Loads {
+        self.index
+            .aero
+            .map(|i| Loads::read(inputs.port(i)))
+            .unwrap_or_default()
+    }
+
+    /// Shaft axis in earth components.
+    fn shaft_axis(&self, base: &BaseState) -> Vector3<f64> {
+        base.rotation * self.geometry.shaft
+    }
+
+    /// Hub motion (apex; orientation = hub frame) and the rotor's angular velocity/acceleration.
+    fn hub_motion(&self, base: &BaseState, rotor: &RotorState) -> RigidMotion {
+        let e = self.shaft_axis(base);
+        let (position, velocity, acceleration) = base.point(&self.geometry.apex);
+        let hub = base.rotation
+            * self.geometry.shaft_rotation
+            * Rotation3::from_axis_angle(&Vector3::x_axis(), rotor.azimuth).matrix();
+        RigidMotion {
+            position,
+            orientation: UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+                hub,
+            )),
+            velocity,
+            angular_velocity: base.omega + e * rotor.speed,
+            acceleration,
+            angular_acceleration: base.alpha
+                + e * rotor.acceleration
+                + base.omega.cross(&e) * rotor.speed,
+        }
+    }
+
+    /// Writes the section motions, blade by blade from root to tip.
+    fn write_sections(
+        &self,
+        base: &BaseState,
+        rotor: &RotorState,
+        hub: &RigidMotion,
+        out: &mut [f64],
+    ) {
+        let e = self.shaft_axis(base);
+        let shaft = base.rotation * self.geometry.shaft_rotation;
+        let (sc, cc) = self.geometry.precone.sin_cos();
+        let nb = self.geometry.blades;
+        let ns = self.settings.section_radii.len();
+        for b in 0..nb {
+            let psi = rotor.azimuth + 2.0 * PI * b as f64 / nb as f64;
+            let radial = shaft * Vector3::new(0.0, -psi.sin(), psi.cos());
+            let span = radial * cc + e * sc;
+            let te = radial.cross(&e).normalize();
+            let upwind = span.cross(&te);
+            let frame = Matrix3::from_columns(&[te, upwind, span]);
+            let orientation =
+                UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(frame));
+            for (k, &radius) in self.settings.section_radii.iter().enumerate() {
+                let d = span * radius;
+                let w = hub.angular_velocity;
+                let at = MOTION_LEN * (b * ns + k);
+                RigidMotion {
+                    position: hub.position + d,
+                    orientation,
+                    velocity: hub.velocity + w.cross(&d),
+                    angular_velocity: w,
+                    acceleration: hub.acceleration
+                        + hub.angular_acceleration.cross(&d)
+                        + w.cross(&w.cross(&d)),
+                    angular_acceleration: hub.angular_acceleration,
+                }
+                .write(&mut out[at..at + MOTION_LEN]);
+            }
+        }
+    }
+
+    /// Platform residual (6, when free) and azimuth residual (when free) for given loads.
+    fn residual(
+        &self,
+        base: &BaseState,
+        rotor: &RotorState,
+        aero: &Loads,
+        platform: &Loads,
+        generator_torque: f64,
+        r: &mut [f64],
+    ) {
+        let e = self.shaft_axis(base);
+        let n = self.settings.gearbox_ratio;
+        let j_s = self.rotor_inertia + n * self.settings.generator_inertia;
+        let j_psi = self.drivetrain_inertia();
+        if self.base_free() {
+            let origin = base.origin();
+            let (apex, _, _) = base.point(&self.geometry.apex);
+            let aero_ref = aero.shifted(&apex, &origin);
+            let h_rate = j_s * (e * rotor.acceleration + base.omega.cross(&e) * rotor.speed);
+            let total = Loads {
+                force: platform.force + aero_ref.force,
+                moment: platform.moment + aero_ref.moment - h_rate,
+            };
+            self.body
+                .residual(&base.q, &base.qd, &base.qdd, &total, &mut r[..6]);
+        }
+        if let RotorSpeed::Free { .. } = self.settings.rotor_speed {
+            let k = r.len() - 1;
+            r[k] = j_psi * rotor.acceleration + j_s * base.alpha.dot(&e)
+                - (aero.moment.dot(&e) - n * generator_torque);
+        }
+    }
+
+    /// The loads the support must apply at the platform reference point (earth components, about
+    /// the reference point's current position) to make a fixed or prescribed base move as it does,
+    /// with the aerodynamic loads `aero` on the rotor; gravity included. For a free base this is
+    /// the residual of its equations (zero when they hold).
+    pub fn base_reaction(&self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64], aero: &Loads) -> Loads {
+        let base = self.base_state(t, q, qd, qdd);
+        let rotor = self.rotor_state(t, q, qd, qdd);
+        let e = self.shaft_axis(&base);
+        let j_s =
+            self.rotor_inertia + self.settings.gearbox_ratio * self.settings.generator_inertia;
+        let origin = base.origin();
+        let (apex, _, _) = base.point(&self.geometry.apex);
+        let aero_ref = aero.shifted(&apex, &origin);
+        let h_rate = j_s * (e * rotor.acceleration + base.omega.cross(&e) * rotor.speed);
+        // Newton-Euler of the whole turbine with no support: what is left over is the support.
+        let m = self.body.mass_properties();
+        let arm = base.rotation * m.center_of_mass;
+        let a_cm =
+            v3(&base.qdd) + base.alpha.cross(&arm) + base.omega.cross(&base.omega.cross(&arm));
+        let i_cm = base.rotation * m.inertia_about_cm * base.rotation.transpose();
+        let weight = Vector3::new(0.0, 0.0, -m.mass * self.settings.gravity);
+        Loads {
+            force: m.mass * a_cm - aero_ref.force - weight,
+            moment: arm.cross(&(m.mass * a_cm))
+                + i_cm * base.alpha
+                + base.omega.cross(&(i_cm * base.omega))
+                + h_rate
+                - aero_ref.moment
+                - arm.cross(&weight),
+        }
+    }
+
+    fn check_inputs(&self, inputs: &PortValues) -> Result<(), SubsystemError> {
+        for i in 0..inputs.len() {
+            if inputs.port(i).iter().any(|v| !v.is_finite()) {
+                return Err(SubsystemError::InvalidInput {
+                    port: self.inputs[i].name.clone(),
+                    reason: "non-finite value".into(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// All outputs at a state (for priming other subsystems before a coordinator exists): the flat
+    /// output buffer in port order, with the pitch input (if any) given.
+    pub fn outputs_at(
+        &self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        pitch: [f64; 3],
+    ) -> Vec<f64> {
+        let offsets = fwt_core::port_offsets(&self.outputs);
+        let mut y = vec![0.0; *offsets.last().unwrap_or(&0)];
+        let base = self.base_state(t, q, qd, qdd);
+        let rotor = self.rotor_state(t, q, qd, qdd);
+        self.fill_outputs(&base, &rotor, pitch, PortValuesMut::new(&mut y, &offsets));
+        y
+    }
+
+    /// Initial coordinates and rates (as [`Subsystem::initial_conditions`] gives them).
+    pub fn initial_state(&self) -> (Vec<f64>, Vec<f64>) {
+        let n = self.coords.len();
+        let (mut q, mut qd) = (vec![0.0; n], vec![0.0; n]);
+        fwt_core::Subsystem::initial_conditions(self, &mut q, &mut qd, &mut []);
+        (q, qd)
+    }
+
+    fn fill_outputs(
+        &self,
+        base: &BaseState,
+        rotor: &RotorState,
+        pitch: [f64; 3],
+        mut y: PortValuesMut,
+    ) {
+        RigidMotion {
+            position: base.origin(),
+            orientation: UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+                base.rotation,
+            )),
+            velocity: v3(&base.qd),
+            angular_velocity: base.omega,
+            acceleration: v3(&base.qdd),
+            angular_acceleration: base.alpha,
+        }
+        .write(y.port(output::PLATFORM_MOTION));
+        let hub = self.hub_motion(base, rotor);
+        hub.write(y.port(output::HUB_MOTION));
+        self.write_sections(base, rotor, &hub, y.port(output::SECTION_MOTION));
+        y.port(output::BLADE_PITCH).copy_from_slice(&pitch);
+        y.port(output::GENERATOR_SPEED)[0] = rotor.speed * self.settings.gearbox_ratio;
+        y.port(output::ROTOR_SPEED)[0] = rotor.speed;
+        let (_, _, a_top) = base.point(&self.geometry.tower_top);
+        y.port(output::TOWER_TOP_FA_ACCELERATION)[0] = (base.rotation.transpose() * a_top)[0];
+        y.port(output::NACELLE_FA_ANGULAR_ACCELERATION)[0] =
+            (base.rotation.transpose() * base.alpha)[1];
+        y.port(output::PLATFORM_PITCH_RATE)[0] = base.qd[4];
+    }
+}
+
+/// Rotor mass and inertia about the shaft from the assembled breakdown.
+fn rotor_figures(mass: &TurbineMass, g: &Geometry) -> (f64, f64) {
+    let mut parts = vec![mass.hub];
+    parts.extend(mass.blades.iter().copied());
+    let rotor = MassProperties::sum(parts.iter());
+    let inertia = rotor.inertia_about(&g.apex);
+    (rotor.mass, (g.shaft.transpose() * inertia * g.shaft)[0])
+}
+
+impl Subsystem for RigidTurbine {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn input_ports(&self) -> &[PortSpec] {
+        &self.inputs
+    }
+    fn output_ports(&self) -> &[PortSpec] {
+        &self.outputs
+    }
+    fn coordinates(&self) -> &[VariableSpec] {
+        &self.coords
+    }
+    fn initial_conditions(&self, q: &mut [f64], qd: &mut [f64], _x: &mut [f64]) {
+        if self.base_free() {
+            q[..6].copy_from_slice(&self.settings.initial_pose);
+            qd[..6].copy_from_slice(&self.settings.initial_rates);
+        }
+        if let RotorSpeed::Free { initial } = self.settings.rotor_speed {
+            let k = q.len() - 1;
+            q[k] = self.settings.initial_azimuth;
+            qd[k] = initial;
+        }
+    }
+    /// Only the measured pitch follows an input (the command); motions follow the coordinates.
+    fn feedthrough(&self, output: usize, input: usize) -> bool {
+        output == output::BLADE_PITCH && Some(input) == self.index.pitch
+    }
+    fn outputs(
+        &mut self,
+        s: &StateView,
+        inputs: PortValues,
+        outputs: PortValuesMut,
+    ) -> Result<(), SubsystemError> {
+        self.check_inputs(&inputs)?;
+        let base = self.base_state(s.t, s.q, s.qd, s.qdd);
+        let rotor = self.rotor_state(s.t, s.q, s.qd, s.qdd);
+        self.fill_outputs(&base, &rotor, self.pitch(&inputs), outputs);
+        Ok(())
+    }
+    fn dynamics(
+        &mut self,
+        s: &StateView,
+        inputs: PortValues,
+        out: DynamicsOut,
+    ) -> Result<(), SubsystemError> {
+        if out.residual.is_empty() {
+            return Ok(());
+        }
+        self.check_inputs(&inputs)?;
+        let base = self.base_state(s.t, s.q, s.qd, s.qdd);
+        let rotor = self.rotor_state(s.t, s.q, s.qd, s.qdd);
+        let mut platform = Loads::default();
+        for &i in &self.index.platform {
+            let l = Loads::read(inputs.port(i));
+            platform.force += l.force;
+            platform.moment += l.moment;
+        }
+        self.residual(
+            &base,
+            &rotor,
+            &self.aero(&inputs),
+            &platform,
+            self.generator_torque(&inputs),
+            out.residual,
+        );
+        Ok(())
+    }
+    fn channels(&self) -> &[ChannelSpec] {
+        &self.channels
+    }
+    fn write_channels(&mut self, s: &StateView, inputs: PortValues, v: &mut [f64]) {
+        let base = self.base_state(s.t, s.q, s.qd, s.qdd);
+        let rotor = self.rotor_state(s.t, s.q, s.qd, s.qdd);
+        let nb = fwt_core::Subsystem::channels(&self.body).len();
+        let view = StateView {
+            t: s.t,
+            q: &base.q,
+            qd: &base.qd,
+            qdd: &base.qdd,
+            x: &[],
+        };
+        self.body.write_channels(&view, inputs, &mut v[..nb]);
+        let rpm = 30.0 / PI;
+        let n = self.settings.gearbox_ratio;
+        let pitch = self.pitch(&inputs);
+        let tg = self.generator_torque(&inputs);
+        let aero = self.aero(&inputs);
+        let e = self.shaft_axis(&base);
+        // Low-speed-shaft loads on the rotor side (ElastoDyn RotThrust, RotTorq): what the shaft
+        // carries to accelerate the rotor against its aerodynamic loads and weight.
+        let hub = self.hub_motion(&base, &rotor);
+        let g = Vector3::new(0.0, 0.0, -self.settings.gravity);
+        let thrust = (aero.force + self.rotor_mass * (g - hub.acceleration)).dot(&e);
+        let torque =
+            aero.moment.dot(&e) - self.rotor_inertia * (rotor.acceleration + base.alpha.dot(&e));
+        let nacelle_omega = base.rotation.transpose() * base.omega;
+        let nacelle_alpha = base.rotation.transpose() * base.alpha;
+        let (_, _, a_imu) = base.point(&self.geometry.imu);
+        let values = [
+            rotor.azimuth.to_degrees().rem_euclid(360.0),
+            rotor.speed * rpm,
+            rotor.speed * n * rpm,
+            rotor.acceleration.to_degrees(),
+            pitch[0].to_degrees(),
+            pitch[1].to_degrees(),
+            pitch[2].to_degrees(),
+            self.settings.generator_efficiency * tg * n * rotor.speed / 1000.0,
+            thrust / 1000.0,
+            torque / 1000.0,
+            nacelle_omega[1].to_degrees(),
+            nacelle_alpha[1].to_degrees(),
+            (base.rotation.transpose() * a_imu)[0],
+        ];
+        v[nb..nb + values.len()].copy_from_slice(&values);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn nrel5mw() -> TurbineMassInput {
+        let text = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../cases/nrel5mw_itibarge/structure.toml"
+        ))
+        .expect("shipped structure file");
+        toml::from_str(&text).expect("valid structure file")
+    }
+
+    fn settings(base: BaseMotion, rotor_speed: RotorSpeed) -> RigidTurbineSettings {
+        RigidTurbineSettings {
+            gravity: 9.80665,
+            gearbox_ratio: 97.0,
+            generator_inertia: 534.116,
+            generator_efficiency: 0.944,
+            base,
+            rotor_speed,
+            initial_azimuth: 0.3,
+            pitch: PitchSource::Fixed([0.0; 3]),
+            generator_torque: GeneratorTorqueSource::Constant(0.0),
+            aero_loads: false,
+            platform_loads: vec![],
+            initial_pose: [0.0; 6],
+            initial_rates: [0.0; 6],
+            section_radii: vec![10.0, 40.0, 63.0],
+            imu_offset: [-3.09528, 0.0, 2.23336],
+        }
+    }
+
+    #[test]
+    fn rotor_inertia_is_axisymmetric_and_matches_elastodyn() {
+        let input = nrel5mw();
+        let t = RigidTurbine::new(
+            "t",
+            &input,
+            settings(BaseMotion::Free, RotorSpeed::Free { initial: 1.0 }),
+        )
+        .unwrap();
+        // ElastoDyn's summary of this deck (free_decay_pitch4.ED.sum): rotor mass 109 389.842 kg,
+        // rotor inertia 38 677 040.613 kg m^2; with 97^2 x 534.116 kg m^2 of generator the
+        // low-speed-shaft inertia is the deck's DISCON.IN WE_Jtot = 43 702 538.057 kg m^2.
+        let j = t.rotor_inertia();
+        assert!((j / 38_677_040.613 - 1.0).abs() < 1e-9, "J_r = {j}");
+        assert!(
+            (t.rotor_mass() / 109_389.842 - 1.0).abs() < 1e-8,
+            "m_r = {}",
+            t.rotor_mass()
+        );
+        assert!((t.drivetrain_inertia() / 43_702_538.057 - 1.0).abs() < 1e-9);
+        // Axisymmetry: the rotor inertia tensor about the apex does not change with the azimuth.
+        let mut a = input.clone();
+        let mut inertia = Vec::new();
+        for az in [0.0, 17.0, 45.0, 90.0] {
+            a.rotor.azimuth_deg = az;
+            let m = a.assemble().unwrap();
+            let mut parts = vec![m.hub];
+            parts.extend(m.blades.iter().copied());
+            inertia.push(MassProperties::sum(parts.iter()).inertia_about(&t.geometry.apex));
+        }
+        for i in &inertia[1..] {
+            assert!(
+                (i - inertia[0]).norm() < 1e-9 * inertia[0].norm(),
+                "{i} vs {}",
+                inertia[0]
+            );
+        }
+    }
+
+    /// Kinetic energy of the components at their actual azimuth: the body without the rotor, the
+    /// hub and each blade as rigid bodies turning at `omega + psi' e`, the generator.
+    fn component_energy(t: &RigidTurbine, input: &TurbineMassInput, q: &[f64], qd: &[f64]) -> f64 {
+        let base = BaseState::new(
+            q[..6].try_into().unwrap(),
+            qd[..6].try_into().unwrap(),
+            [0.0; 6],
+        );
+        let (psi, psi_d) = (q[6], qd[6]);
+        let mut a = input.clone();
+        a.rotor.azimuth_deg = psi.to_degrees();
+        let m = a.assemble().unwrap();
+        let e = t.shaft_axis(&base);
+        let rigid = |p: &MassProperties,
+                     omega: Vector3<f64>,
+                     about: Vector3<f64>,
+                     v_about: Vector3<f64>| {
+            // velocity of the mass centre: v_about + omega x (R (c - about))
+            let arm = base.rotation * (p.center_of_mass - about);
+            let v = v_about + omega.cross(&arm);
+            let i = base.rotation * p.inertia_about_cm * base.rotation.transpose();
+            0.5 * p.mass * v.norm_squared() + 0.5 * omega.dot(&(i * omega))
+        };
+        let v0 = v3(&base.qd);
+        let mut energy = 0.0;
+        for p in [m.platform, m.tower, m.nacelle] {
+            energy += rigid(&p, base.omega, Vector3::zeros(), v0);
+        }
+        let (_, v_apex, _) = base.point(&t.geometry.apex);
+        let omega_r = base.omega + e * psi_d;
+        energy += rigid(&m.hub, omega_r, t.geometry.apex, v_apex);
+        for b in &m.blades {
+            energy += rigid(b, omega_r, t.geometry.apex, v_apex);
+        }
+        let w_g = base.omega.dot(&e) + t.settings.gearbox_ratio * psi_d;
+        energy + 0.5 * t.settings.generator_inertia * w_g * w_g
+    }
+
+    #[test]
+    fn residual_equals_lagrange_equations_of_the_component_energies() {
+        let input = nrel5mw();
+        let mut s = settings(BaseMotion::Free, RotorSpeed::Free { initial: 1.0 });
+        s.gravity = 0.0;
+        let t = RigidTurbine::new("t", &input, s).unwrap();
+        let q0 = [0.5, -0.3, 0.2, 0.3, -0.4, 0.7, 1.1];
+        let qd0 = [0.2, 0.1, -0.3, 0.05, 0.08, -0.06, 1.3];
+        let qdd = [0.3, -0.2, 0.1, -0.04, 0.06, 0.02, 0.5];
+        let at = |h: f64| {
+            let mut q = [0.0; 7];
+            let mut qd = [0.0; 7];
+            for i in 0..7 {
+                q[i] = q0[i] + qd0[i] * h + 0.5 * qdd[i] * h * h;
+                qd[i] = qd0[i] + qdd[i] * h;
+            }
+            (q, qd)
+        };
+        let eps = 1e-5;
+        let dt_dqd = |q: &[f64; 7], qd: &[f64; 7], j: usize| {
+            let (mut p, mut m) = (*qd, *qd);
+            p[j] += eps;
+            m[j] -= eps;
+            (component_energy(&t, &input, q, &p) - component_energy(&t, &input, q, &m))
+                / (2.0 * eps)
+        };
+        let base = t.base_state(0.0, &q0, &qd0, &qdd);
+        let rotor = t.rotor_state(0.0, &q0, &qd0, &qdd);
+        let mut r = [0.0; 7];
+        t.residual(
+            &base,
+            &rotor,
+            &Loads::default(),
+            &Loads::default(),
+            0.0,
+            &mut r,
+        );
+        let h = 1e-4;
+        for j in 0..7 {
+            let (qp, qdp) = at(h);
+            let (qm, qdm) = at(-h);
+            let ddt = (dt_dqd(&qp, &qdp, j) - dt_dqd(&qm, &qdm, j)) / (2.0 * h);
+            let (mut qpj, mut qmj) = (q0, q0);
+            qpj[j] += eps;
+            qmj[j] -= eps;
+            let dtdq = (component_energy(&t, &input, &qpj, &qd0)
+                - component_energy(&t, &input, &qmj, &qd0))
+                / (2.0 * eps);
+            let lagrange = ddt - dtdq;
+            // The energy is ~1e8 J, so finite differences carry ~1e-3 relative noise.
+            let scale = 1e-4 * (1.0 + r[j].abs()) + 1e-6 * 4e7;
+            assert!(
+                (lagrange - r[j]).abs() < scale,
+                "coordinate {j}: Lagrange {lagrange:.6e} vs residual {:.6e}",
+                r[j]
+            );
+        }
+    }
+
+    #[test]
+    fn sections_lie_on_the_coned_blades_and_move_with_the_rotor() {
+        let input = nrel5mw();
+        let t = RigidTurbine::new(
+            "t",
+            &input,
+            settings(BaseMotion::Fixed, RotorSpeed::Held { speed: 1.2 }),
+        )
+        .unwrap();
+        let y = t.outputs_at(0.0, &[], &[], &[], [0.0; 3]);
+        let offsets = fwt_core::port_offsets(&t.outputs);
+        let hub = RigidMotion::read(&y[offsets[1]..]);
+        // Hub height 90 m (TowerHt + Twr2Shft - OverHang sin 5 deg), 5 m upwind of the tower.
+        assert!((hub.position.z - 90.0).abs() < 0.01, "{}", hub.position);
+        assert!((hub.position.x + 5.0).abs() < 0.01, "{}", hub.position);
+        let sec = &y[offsets[2]..offsets[3]];
+        for b in 0..3 {
+            for k in 0..3 {
+                let m = RigidMotion::read(&sec[MOTION_LEN * (b * 3 + k)..]);
+                let d = m.position - hub.position;
+                assert!((d.norm() - t.settings.section_radii[k]).abs() < 1e-9);
+                // velocity = rotor angular velocity x arm, orthogonal to the arm
+                assert!(m.velocity.dot(&d).abs() < 1e-9 * m.velocity.norm() * d.norm() + 1e-12);
+                // centripetal acceleration Omega^2 times the distance to the axis
+                let e = hub.orientation * Vector3::x();
+                let off_axis = d - e * d.dot(&e);
+                let a = m.acceleration + off_axis * 1.44;
+                assert!(a.norm() < 1e-9 * (1.0 + off_axis.norm()), "{a}");
+                // section axes: z along the span, y upwind (opposite to the shaft)
+                let r = m.orientation.to_rotation_matrix();
+                assert!((r.matrix().column(2) - d / d.norm()).norm() < 1e-12);
+                assert!(r.matrix().column(1).dot(&e) < -0.99);
+            }
+        }
+    }
+
+    #[test]
+    fn prescribed_series_interpolates_with_continuous_rate() {
+        let s = Signal::Series {
+            time: vec![0.0, 1.0, 2.0, 3.0],
+            value: vec![0.0, 1.0, 4.0, 9.0],
+        };
+        s.validate("x").unwrap();
+        let (v, d, _) = s.evaluate(1.5);
+        // t^2 sampled: Catmull-Rom reproduces quadratics in the interior intervals
+        assert!(
+            (v - 2.25).abs() < 1e-12 && (d - 3.0).abs() < 1e-12,
+            "{v} {d}"
+        );
+        let left = s.evaluate(1.0 - 1e-9).1;
+        let right = s.evaluate(1.0 + 1e-9).1;
+        assert!((left - right).abs() < 1e-6);
+        assert!(
+            Signal::Series {
+                time: vec![0.0, 0.0],
+                value: vec![1.0, 2.0]
+            }
+            .validate("x")
+            .is_err()
+        );
+    }
+
+    #[test]
+    fn bad_settings_are_refused_with_the_field_named() {
+        let input = nrel5mw();
+        let mut s = settings(BaseMotion::Fixed, RotorSpeed::Held { speed: 1.0 });
+        s.platform_loads = vec!["hydro_loads".into()];
+        let e = RigidTurbine::new("t", &input, s).err().unwrap();
+        assert_eq!(e.field, "platform_loads");
+        let mut s = settings(BaseMotion::Free, RotorSpeed::Held { speed: 1.0 });
+        s.gearbox_ratio = 0.0;
+        assert_eq!(
+            RigidTurbine::new("t", &input, s).err().unwrap().field,
+            "gearbox_ratio"
+        );
+        let mut s = settings(BaseMotion::Free, RotorSpeed::Held { speed: 1.0 });
+        s.generator_efficiency = f64::NAN;
+        assert!(RigidTurbine::new("t", &input, s).is_err());
+    }
+}

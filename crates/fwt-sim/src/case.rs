@@ -89,6 +89,10 @@ pub struct RotorSection {
     /// Overrides of the structure file's shaft tilt and precone (deg by default, OpenFAST signs).
     pub shaft_tilt: Option<Quantity>,
     pub precone: Option<Quantity>,
+    /// Apex height above the platform reference point (m by default), as the AeroDyn driver's
+    /// HubHt: when given, the structure's Twr2Shft is replaced by the value that puts the apex
+    /// there.
+    pub hub_height: Option<Quantity>,
     /// Nacelle IMU position from the tower top (m): ElastoDyn NcIMUxn, NcIMUyn, NcIMUzn.
     #[serde(default)]
     pub imu_offset: [f64; 3],
@@ -763,6 +767,7 @@ fn check_sections(path: &Path, f: &CaseFile) -> Result<(), CaseError> {
             ("rotor.pitch", &r.pitch, Dimension::Angle, "deg"),
             ("rotor.shaft_tilt", &r.shaft_tilt, Dimension::Angle, "deg"),
             ("rotor.precone", &r.precone, Dimension::Angle, "deg"),
+            ("rotor.hub_height", &r.hub_height, Dimension::Length, "m"),
         ] {
             q_si(path, key, q, dim, unit, 0.0)?;
         }

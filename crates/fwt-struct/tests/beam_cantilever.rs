@@ -147,7 +147,7 @@ fn static_tip_deflections_match_closed_forms() {
 
 #[test]
 fn natural_frequencies_within_0p1_percent() {
-    let member = BeamMember::uniform(LENGTH, section(), 60).unwrap();
+    let member = BeamMember::uniform(LENGTH, section(), 100).unwrap();
     let list = family_frequencies(&member, 40);
     for (fam, count) in [
         (Family::BendingX, 4),
@@ -166,9 +166,13 @@ fn natural_frequencies_within_0p1_percent() {
                 fe[k],
                 exact[k]
             );
-            // Target 1e-3 (0.1 %); measured 60 elements: bending <= 1e-8, torsion/axial
-            // mode 3 ~ +4.3e-4.
-            assert!(err.abs() < 1e-3, "{fam:?} mode {}: error {err}", k + 1);
+            // Target 1e-3 (0.1 %). Measured with 100 elements: bending <= 1.2e-7 (round-off
+            // level), torsion/axial mode 3 +2.6e-4 (linear elements, h^2).
+            let tol = match fam {
+                Family::BendingX | Family::BendingY => 1e-6,
+                Family::Torsion | Family::Axial => 1e-3,
+            };
+            assert!(err.abs() < tol, "{fam:?} mode {}: error {err}", k + 1);
             // Consistent mass and conforming elements bound the exact frequency from above, up
             // to the round-off of the eigen solve (measured down to -6e-9 on converged modes).
             assert!(

@@ -395,9 +395,15 @@ pub(crate) fn static_solution(
     Ok(out)
 }
 
-/// K phi = lambda M phi for symmetric K and positive-definite M: Cholesky M = L L^T, the
-/// self-adjoint eigenproblem of L^-1 K L^-T, phi = L^-T y. Eigenvalues ascending, vectors
-/// mass-normalised (phi^T M phi = I).
+/// K phi = lambda M phi for symmetric positive semi-definite K and positive-definite M.
+///
+/// Solved in the inverse (flexibility) form, which resolves the low modes to round-off
+/// relative to themselves: (K + sigma M) = L L^T (Cholesky), y = eigenvectors of the
+/// self-adjoint L^-1 M L^-T with eigenvalues mu = 1 / (lambda + sigma), phi = L^-T y / sqrt(mu).
+/// sigma = 0 when K is positive definite, else a small shift that admits rigid-body modes.
+/// (The direct form, Cholesky of M, lost 3e-3 on the first bending frequency of a 100-element
+/// cantilever: the rotational DoFs of Hermite elements carry little mass and blow up the
+/// spectrum of L_M^-1 K L_M^-T.) Eigenvalues ascending, vectors mass-normalised.
 pub fn generalized_eigen(
     stiffness: MatRef<'_, f64>,
     mass: MatRef<'_, f64>,
@@ -406,17 +412,31 @@ pub fn generalized_eigen(
     if n == 0 {
         return Ok((Vec::new(), Mat::zeros(0, 0)));
     }
-    let l = mass
-        .llt(Side::Lower)
-        .map_err(|e| {
-            BeamError::numerical(
-                "generalized eigenproblem",
-                format!("mass matrix not positive definite ({e:?}): a DoF without inertia?"),
-            )
-        })?
-        .L()
-        .to_owned();
-    let mut x = stiffness.to_owned();
+    let (sigma, llt) = match stiffness.llt(Side::Lower) {
+        Ok(llt) => (0.0, llt),
+        Err(_) => {
+            let trace = |a: MatRef<'_, f64>| (0..n).map(|i| a[(i, i)]).sum::<f64>();
+            let sigma = 1e-6 * trace(stiffness) / trace(mass);
+            if !(sigma.is_finite() && sigma > 0.0) {
+                return Err(BeamError::numerical(
+                    "generalized eigenproblem",
+                    "mass or stiffness matrix has a non-positive trace",
+                ));
+            }
+            let shifted = Mat::from_fn(n, n, |i, j| stiffness[(i, j)] + sigma * mass[(i, j)]);
+            let llt = shifted.llt(Side::Lower).map_err(|e| {
+                BeamError::numerical(
+                    "generalized eigenproblem",
+                    format!(
+                        "K + sigma M not positive definite ({e:?}): K indefinite or M singular"
+                    ),
+                )
+            })?;
+            (sigma, llt)
+        }
+    };
+    let l = llt.L().to_owned();
+    let mut x = mass.to_owned();
     l.solve_lower_triangular_in_place(x.as_mut());
     let mut c = x.transpose().to_owned();
     l.solve_lower_triangular_in_place(c.as_mut());
@@ -428,8 +448,24 @@ pub fn generalized_eigen(
         )
     })?;
     let s = evd.S().column_vector();
-    let lambda: Vec<f64> = (0..n).map(|i| s[i]).collect();
-    let mut phi = evd.U().to_owned();
-    l.transpose().solve_upper_triangular_in_place(phi.as_mut());
+    let mut y = evd.U().to_owned();
+    l.transpose().solve_upper_triangular_in_place(y.as_mut());
+    // Largest mu first = lowest frequency first.
+    let mut lambda = Vec::with_capacity(n);
+    let mut phi = Mat::<f64>::zeros(n, n);
+    for (out, col) in (0..n).rev().enumerate() {
+        let mu = s[col];
+        if !(mu > 0.0) {
+            return Err(BeamError::numerical(
+                "generalized eigenproblem",
+                "mass matrix singular (a DoF without inertia)",
+            ));
+        }
+        lambda.push(1.0 / mu - sigma);
+        let scale = 1.0 / mu.sqrt();
+        for r in 0..n {
+            phi[(r, out)] = y[(r, col)] * scale;
+        }
+    }
     Ok((lambda, phi))
 }

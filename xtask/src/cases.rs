@@ -126,6 +126,46 @@ pub const CASES: &[ValidationCase] = &[
         ],
         openfast_cpu_seconds: Some(7.5),
     },
+    // 3c again, through `fwt-sim run`: the rotor on the rigid turbine with a prescribed base
+    // pitch and a held rotor speed, integrated by the coordinator. Tolerances guard the measured
+    // values (RtAeroMxh 0.17 %, RtAeroFxh 0.82 %, AxInd 0.23 %, Alpha 0.13 %); issue target 1 %.
+    ValidationCase {
+        name: "pitching_platform_run",
+        runner: Runner::Run,
+        case_file: "cases/nrel5mw/pitching_platform_run.toml",
+        reference: "openfast/aero_pitching_platform/aero_pitching_platform.out.gz",
+        window: (20.0, 59.9875),
+        decay_min_relative_height: 0.05,
+        checks: &[
+            check("RtAeroMxh", Metric::Nrmse, Some(0.005)),
+            check("RtAeroFxh", Metric::Nrmse, Some(0.015)),
+            check("RtAeroPwr", Metric::Nrmse, Some(0.005)),
+            check("B1N1AxInd", Metric::Nrmse, Some(0.006)),
+            check("B1N1Alpha", Metric::Nrmse, Some(0.004)),
+        ],
+        openfast_cpu_seconds: Some(7.5),
+    },
+    // Fixed-base start-up at 14 m/s from 6 rpm with native ROSCO: rotor DoF, aero and control in
+    // the coordinator. Measured NRMSE RotSpeed 0.08 %, GenTq 0.24 %, GenPwr 0.22 %, BldPitch1
+    // 0.64 % (the pitch settles 0.14 deg higher: the BEM rotor's above-rated power gap),
+    // RotThrust 0.38 %, RotTorq 0.23 %.
+    ValidationCase {
+        name: "startup_14mps_fixed",
+        runner: Runner::Run,
+        case_file: "cases/nrel5mw/startup_14mps_fixed.toml",
+        reference: "openfast/startup_14mps_fixed/startup_14mps_fixed.out.gz",
+        window: (0.0, 300.0),
+        decay_min_relative_height: 0.05,
+        checks: &[
+            check("RotSpeed", Metric::Nrmse, Some(0.003)),
+            check("GenTq", Metric::Nrmse, Some(0.008)),
+            check("GenPwr", Metric::Nrmse, Some(0.008)),
+            check("BldPitch1", Metric::Nrmse, Some(0.02)),
+            check("RotThrust", Metric::Nrmse, Some(0.012)),
+            check("RotTorq", Metric::Nrmse, Some(0.008)),
+        ],
+        openfast_cpu_seconds: Some(73.6),
+    },
 ];
 
 pub fn find(name: &str) -> Option<&'static ValidationCase> {

@@ -32,6 +32,7 @@
 //! ```
 pub mod beam;
 pub mod mass;
+pub mod readers;
 pub mod rigid_body;
 pub mod rigid_turbine;
 pub mod turbine;

@@ -1185,6 +1185,47 @@ mod tests {
     }
 
     #[test]
+    fn spinning_rotor_under_a_yaw_rate_needs_the_gyroscopic_moment_j_omega_psi_dot() {
+        // Base yawing at a constant rate r (a linear series), rotor held at Omega: the support
+        // must supply, on top of what the non-spinning turbine needs, M = J_s Omega (r z x e),
+        // the classic gyroscopic moment I Omega psi_dot (about the pitch axis for e ~ x).
+        let input = nrel5mw();
+        let r = 0.05; // rad/s yaw rate
+        let yaw = Signal::Series {
+            time: vec![-10.0, 0.0, 10.0, 20.0],
+            value: vec![-10.0 * r, 0.0, 10.0 * r, 20.0 * r],
+        };
+        let base = BaseMotion::Prescribed(Box::new([None, None, None, None, None, Some(yaw)]));
+        let omega = 12.1 * PI / 30.0;
+        let spinning = RigidTurbine::new(
+            "t",
+            &input,
+            settings(base.clone(), RotorSpeed::Held { speed: omega }),
+        )
+        .unwrap();
+        let parked =
+            RigidTurbine::new("t", &input, settings(base, RotorSpeed::Held { speed: 0.0 }))
+                .unwrap();
+        let j_s = spinning.rotor_inertia() + 97.0 * 534.116;
+        for t in [1.0, 4.0, 7.5] {
+            let a = spinning.base_reaction(t, &[], &[], &[], &Loads::default());
+            let b = parked.base_reaction(t, &[], &[], &[], &Loads::default());
+            let base_state = spinning.base_state(t, &[], &[], &[]);
+            let e = spinning.shaft_axis(&base_state);
+            let expect = Vector3::new(0.0, 0.0, r).cross(&e) * (j_s * omega);
+            let got = a.moment - b.moment;
+            assert!(
+                (got - expect).norm() < 1e-9 * expect.norm(),
+                "t {t}: {got} vs {expect}"
+            );
+            assert!((a.force - b.force).norm() < 1e-6, "the spin adds no force");
+            // magnitude J Omega psi_dot cos(tilt) (the shaft is tilted 5 deg out of the yaw plane)
+            let tilt = 5f64.to_radians();
+            assert!((expect.norm() / (j_s * omega * r * tilt.cos()) - 1.0).abs() < 1e-12);
+        }
+    }
+
+    #[test]
     fn prescribed_series_interpolates_with_continuous_rate() {
         let s = Signal::Series {
             time: vec![0.0, 1.0, 2.0, 3.0],

@@ -81,7 +81,8 @@ impl TextFile {
     pub fn number(&self, name: &str) -> Result<f64, ReadError> {
         let i = self.find_entry(name)?;
         let token = self.lines[i].split_whitespace().next().unwrap_or("");
-        parse_number(token).ok_or_else(|| self.error(i + 1, name, format!("not a number: \"{token}\"")))
+        parse_number(token)
+            .ok_or_else(|| self.error(i + 1, name, format!("not a number: \"{token}\"")))
     }
 
     /// A count entry (non-negative integer).
@@ -91,7 +92,11 @@ impl TextFile {
             Ok(v as usize)
         } else {
             let i = self.find_entry(name)?;
-            Err(self.error(i + 1, name, format!("must be a non-negative integer, got {v}")))
+            Err(self.error(
+                i + 1,
+                name,
+                format!("must be a non-negative integer, got {v}"),
+            ))
         }
     }
 
@@ -102,7 +107,10 @@ impl TextFile {
             .get(i)
             .ok_or_else(|| self.error(i + 1, field, "file ends here"))?;
         line.split_whitespace()
-            .map(|t| parse_number(t).ok_or_else(|| self.error(i + 1, field, format!("not a number: \"{t}\""))))
+            .map(|t| {
+                parse_number(t)
+                    .ok_or_else(|| self.error(i + 1, field, format!("not a number: \"{t}\"")))
+            })
             .collect()
     }
 }

@@ -255,8 +255,9 @@ fn sweep_through_slack_touchdown_suspended_and_taut_is_smooth() {
             Regime::Suspended
         ]
     );
-    // measured 0.0x; a jump in force or slope at a regime change would give >= 1
-    assert!(worst < 0.5, "{worst}");
+    // measured 2.8e-3 (at the slack end, where dHF/dl has its log singularity); a jump in force
+    // or slope at a regime change would give >= 1
+    assert!(worst < 1e-2, "{worst}");
     // the chord exceeds the unstretched length at the end: taut, stretched line
     assert!(455f64.hypot(h) > p.unstretched_length);
 }

@@ -170,11 +170,11 @@ fn moorpy_cross_check_of_tensions_loads_and_stiffness() {
         worst_f = worst_f.max(wf);
         worst_k = worst_k.max(wk);
     }
-    // target 0.5 % (issue 11); measured: tensions ~1e-8, loads ~1e-8, stiffness ~1e-5 (MoorPy's
-    // catenary tolerance), so the asserts are a few times the measured gaps
-    assert!(worst_t < 1e-6, "tensions {worst_t}");
-    assert!(worst_f < 1e-6, "loads {worst_f}");
-    assert!(worst_k < 1e-4, "stiffness {worst_k}");
+    // target 0.5 % (issue 11). Measured: tensions 1.6e-10, loads 1.2e-6 and stiffness 4e-6 (both set
+    // by MoorPy's System solve tolerance, largest at +-10 m); asserted at a few times these.
+    assert!(worst_t < 1e-9, "tensions {worst_t}");
+    assert!(worst_f < 5e-6, "loads {worst_f}");
+    assert!(worst_k < 2e-5, "stiffness {worst_k}");
 }
 
 #[test]
@@ -203,10 +203,11 @@ fn stiffness_at_the_undisplaced_pose_vs_the_thesis_linear_matrix() {
         k[(4, 0)],
         thesis[(4, 0)]
     );
-    // target (issue 11): every diagonal term within 5 %. Measured: surge/sway/heave/yaw within
-    // 0.2 %, roll/pitch -0.8 %; asserted at a few times these.
+    // target (issue 11): every diagonal term within 5 %. Measured: surge/sway +0.18 %, heave +0.20 %
+    // (the thesis gives 3 digits: 15.9e3 and 24.9e3 N/m), roll/pitch -0.72 %, yaw +0.35 %; asserted
+    // at about three times these. See docs/mooring.md for what was ruled out as the cause.
     for i in 0..6 {
-        let allowed = if i == 3 || i == 4 { 0.02 } else { 0.006 };
+        let allowed = if i == 3 || i == 4 { 0.02 } else { 0.01 };
         assert!(gaps[i].abs() < allowed, "{}: gap {:.4}", names[i], gaps[i]);
     }
 }
@@ -360,8 +361,8 @@ fn surge_sweep_through_slack_and_taut_lines_is_smooth_and_never_fails() {
     ] {
         assert!(seen.contains(&r), "{r:?} not met");
     }
-    // a jump of force or stiffness at a regime change would give O(1); measured ~1e-2
-    assert!(worst < 0.1, "{worst}");
+    // a jump of force or stiffness at a regime change would give O(1); measured 3.1e-4
+    assert!(worst < 2e-3, "{worst}");
 }
 
 fn write_variant(tag: &str, from: &str, to: &str) -> PathBuf {

@@ -28,6 +28,8 @@ enum Command {
     Aero(cmd::aero::Args),
     /// Replays a recorded measurement sequence through a controller.
     ControlReplay(cmd::control_replay::Args),
+    /// Replays the platform motion of an OpenFAST output through a MAP++ catenary mooring.
+    Mooring(cmd::mooring::Args),
 }
 
 fn main() {
@@ -39,6 +41,7 @@ fn main() {
         Command::Ident(a) => cmd::ident::run(a),
         Command::Aero(a) => cmd::aero::run(a),
         Command::ControlReplay(a) => cmd::control_replay::run(a),
+        Command::Mooring(a) => cmd::mooring::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -3,4 +3,5 @@ pub mod aero;
 pub mod bvp2d;
 pub mod control_replay;
 pub mod ident;
+pub mod mooring;
 pub mod run;

@@ -209,7 +209,7 @@ pub fn section_from_matrices(k: &Matrix6<f64>, m: &Matrix6<f64>) -> BeamSection 
     let b00 = k[(3, 3)] - ea * yt * yt;
     let b11 = k[(4, 4)] - ea * xt * xt;
     let b01 = k[(3, 4)] + ea * xt * yt;
-    let alpha_t = 0.5 * (2.0 * b01).atan2(b00 - b11);
+    let alpha_t = principal_angle(b00, b11, b01);
     let (s, c) = alpha_t.sin_cos();
     let ei_x = c * c * b00 + 2.0 * c * s * b01 + s * s * b11;
     let ei_y = s * s * b00 - 2.0 * c * s * b01 + c * c * b11;
@@ -230,7 +230,7 @@ pub fn section_from_matrices(k: &Matrix6<f64>, m: &Matrix6<f64>) -> BeamSection 
     let i00 = m[(3, 3)] - mass * yg * yg;
     let i11 = m[(4, 4)] - mass * xg * xg;
     let i01 = m[(3, 4)] + mass * xg * yg;
-    let alpha_g = 0.5 * (2.0 * i01).atan2(i00 - i11);
+    let alpha_g = principal_angle(i00, i11, i01);
     let (sg, cg) = alpha_g.sin_cos();
     BeamSection {
         mass_per_length: mass,
@@ -249,6 +249,18 @@ pub fn section_from_matrices(k: &Matrix6<f64>, m: &Matrix6<f64>) -> BeamSection 
         principal_bending_angle: alpha_t,
         principal_inertia_angle: alpha_g,
         twist: 0.0,
+    }
+}
+
+/// The angle in [-pi/4, pi/4] that diagonalises [[a, c], [c, b]] (0 when already diagonal),
+/// so that x stays the axis nearest the file's x1.
+fn principal_angle(a: f64, b: f64, c: f64) -> f64 {
+    if c == 0.0 {
+        0.0
+    } else if a == b {
+        std::f64::consts::FRAC_PI_4.copysign(c)
+    } else {
+        0.5 * (2.0 * c / (a - b)).atan()
     }
 }
 

@@ -188,6 +188,13 @@ pub trait Subsystem: Send {
         None
     }
 
+    /// Can this subsystem take a step shorter than the coordinator's nominal one (the coordinator
+    /// retries a failed step as two halves)? Default: yes. A convolution sampled at the nominal
+    /// step says no.
+    fn allows_shorter_steps(&self) -> bool {
+        true
+    }
+
     /// Called once at the start of each step towards `t_next`, before any evaluation, e.g. to
     /// evaluate the part of a convolution that depends only on the past.
     fn begin_step(&mut self, _t_next: f64, _h: f64) -> Result<(), SubsystemError> {

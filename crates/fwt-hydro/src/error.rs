@@ -20,6 +20,17 @@ pub enum HydroError {
         expected: String,
         found: String,
     },
+    /// A field of a delimited (CSV) file is missing or not what its column holds.
+    #[error("{path}:{line}: column {column} (`{name}`): {reason}")]
+    Field {
+        path: PathBuf,
+        line: usize,
+        /// 1-based column number.
+        column: usize,
+        /// The column's header name.
+        name: String,
+        reason: String,
+    },
     /// The file parsed but its content is inconsistent (missing entries, duplicate periods ...).
     #[error("{path}: {reason}")]
     Content { path: PathBuf, reason: String },

@@ -28,6 +28,14 @@
 //! - [`platform`]: the [`fwt_core::Subsystem`] `PlatformHydro` (`platform_motion` in,
 //!   `hydro_loads` out, channels `B1HdS*`, `B1Rdt*`, `B1Add*`, `Hydro*`).
 //! - [`mooring`]: the subsystem `LinearMooring` (`mooring_loads`, channels `B1Add*`).
+//! - [`catenary`]: the quasi-static elastic catenary line with seabed contact and friction of
+//!   MAP++/FAST (closure equations solved by Newton, analytic `d(HF, VF)/d(l, h)`).
+//! - [`map_input`]: reader of MAP++ input files (line dictionary, nodes, lines, `repeat`, `depth`).
+//! - [`catenary_mooring`]: the mooring system of such lines and its subsystem `CatenaryMooring`, a
+//!   drop-in replacement of `LinearMooring` (same ports; channels `T[n]`, `TAnch[n]`, `Moor*`;
+//!   analytic Jacobians; `stiffness_6x6` about any pose).
+//! - [`mooring_table`]: catenary mooring loads tabulated over (surge, heave, pitch), trilinear or
+//!   tricubic interpolation (thesis 4.4.1). Equations and measured accuracy: `docs/mooring.md`.
 //! - [`waves`]: JONSWAP spectrum and seeded random-phase synthesis of elevation and excitation.
 //!
 //! ## Assumptions
@@ -68,15 +76,18 @@
 pub mod catenary;
 pub mod catenary_mooring;
 pub mod convolution;
+pub mod drag;
 pub mod error;
 pub mod kernel;
 pub mod kinematics;
 mod linear;
 pub mod map_input;
 pub mod mooring;
+pub mod mooring_table;
 pub mod platform;
 pub mod statespace;
 pub mod wamit;
+pub mod wave_components;
 pub mod waves;
 
 pub use error::HydroError;

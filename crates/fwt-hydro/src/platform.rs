@@ -23,7 +23,7 @@ use crate::kinematics::{ANG_VEL, PlatformDofs, VEL};
 use crate::linear::{add_input_jacobian, linear_load};
 use crate::mooring::{LinearMooringParams, load_channels, read_dofs};
 use crate::statespace::{RadiationStateSpace, SparseStateSpace};
-use crate::waves::ExcitationTrain;
+use crate::waves::{ExcitationTrain, WaveTrain, phasors};
 
 /// How the radiation memory force `F_r` is computed.
 #[derive(Clone, Debug)]
@@ -95,9 +95,12 @@ pub struct PlatformHydro {
     additional: Option<LinearMooringParams>,
     radiation: Radiation,
     excitation: Option<ExcitationTrain>,
-    /// Last `(t, F_e(t))`: the excitation is a sum over many components and the coordinator
-    /// evaluates the outputs several times at the same time.
-    excitation_cache: Option<(f64, Vector6<f64>)>,
+    /// The incident wave whose elevation at the origin is written as `Wave1Elev`.
+    elevation: Option<WaveTrain>,
+    /// Last `(t, F_e(t), eta(t))`: the excitation is a sum over many components and the
+    /// coordinator evaluates the outputs several times at the same time.
+    excitation_cache: Option<(f64, Vector6<f64>, f64)>,
+    phasors: Vec<nalgebra::Complex<f64>>,
     inputs: Vec<PortSpec>,
     outputs: Vec<PortSpec>,
     states: Vec<VariableSpec>,
@@ -160,7 +163,7 @@ impl PlatformHydro {
                 Radiation::StateSpace(Box::new((ss, sparse)))
             }
         };
-        let channels = channel_list(additional.is_some(), false);
+        let channels = channel_list(additional.is_some(), false, false);
         Ok(PlatformHydro {
             name: name.into(),
             buoyancy,
@@ -169,7 +172,9 @@ impl PlatformHydro {
             additional,
             radiation,
             excitation: None,
+            elevation: None,
             excitation_cache: None,
+            phasors: Vec::new(),
             inputs: vec![PortSpec::motion("platform_motion", 1).at("platform reference point").describe("platform motion")],
             outputs: vec![
                 PortSpec::loads("hydro_loads", 1)
@@ -188,22 +193,52 @@ impl PlatformHydro {
     pub fn with_excitation(mut self, excitation: ExcitationTrain) -> Self {
         self.excitation = Some(excitation);
         self.excitation_cache = None;
-        self.channels = channel_list(self.additional.is_some(), true);
+        self.channels = channel_list(self.additional.is_some(), true, self.elevation.is_some());
         self
     }
 
-    fn excitation_at(&mut self, t: f64) -> Vector6<f64> {
-        let Some(e) = &self.excitation else {
-            return Vector6::zeros();
-        };
-        match self.excitation_cache {
-            Some((tc, f)) if tc == t => f,
-            _ => {
-                let f = e.force(t);
-                self.excitation_cache = Some((t, f));
-                f
-            }
+    /// Writes the elevation of `waves` at the origin as the channel `Wave1Elev` (m), as SeaState
+    /// does for `WaveElevxi = WaveElevyi = 0` (the sea the excitation was computed from).
+    pub fn with_wave_elevation(mut self, waves: WaveTrain) -> Self {
+        self.elevation = Some(waves);
+        self.excitation_cache = None;
+        self.channels = channel_list(self.additional.is_some(), self.excitation.is_some(), true);
+        self
+    }
+
+    /// `(F_e(t), eta(t))`, zero when not configured.
+    fn waves_at(&mut self, t: f64) -> (Vector6<f64>, f64) {
+        if self.excitation.is_none() && self.elevation.is_none() {
+            return (Vector6::zeros(), 0.0);
         }
+        if let Some((tc, f, eta)) = self.excitation_cache
+            && tc == t
+        {
+            return (f, eta);
+        }
+        let f = match &self.excitation {
+            Some(e) => {
+                phasors(&e.omega, t, &mut self.phasors);
+                e.force_from_phasors(&self.phasors)
+            }
+            None => Vector6::zeros(),
+        };
+        let eta = match &self.elevation {
+            Some(w) => {
+                let same = self.excitation.as_ref().is_some_and(|e| e.omega == w.omega);
+                if !same {
+                    phasors(&w.omega, t, &mut self.phasors);
+                }
+                w.elevation_from_phasors(&self.phasors)
+            }
+            None => 0.0,
+        };
+        self.excitation_cache = Some((t, f, eta));
+        (f, eta)
+    }
+
+    fn excitation_at(&mut self, t: f64) -> Vector6<f64> {
+        self.waves_at(t).0
     }
 
     /// The load components at a given state (for inspection and channel output); the
@@ -238,8 +273,12 @@ impl PlatformHydro {
     }
 }
 
-fn channel_list(additional: bool, excitation: bool) -> Vec<ChannelSpec> {
-    let mut channels = load_channels("B1HdS");
+fn channel_list(additional: bool, excitation: bool, elevation: bool) -> Vec<ChannelSpec> {
+    let mut channels = Vec::new();
+    if elevation {
+        channels.push(ChannelSpec::new("Wave1Elev", "m"));
+    }
+    channels.extend(load_channels("B1HdS"));
     channels.extend(load_channels("B1Rdt"));
     if additional {
         channels.extend(load_channels("B1Add"));
@@ -289,6 +328,10 @@ impl Subsystem for PlatformHydro {
     }
     fn feedthrough(&self, _output: usize, _input: usize) -> bool {
         true
+    }
+    /// The convolution history is sampled at the nominal step.
+    fn allows_shorter_steps(&self) -> bool {
+        !matches!(self.radiation, Radiation::Convolution(_))
     }
     fn begin_step(&mut self, t_next: f64, h: f64) -> Result<(), SubsystemError> {
         if let Radiation::Convolution(c) = &mut self.radiation {
@@ -380,7 +423,14 @@ impl Subsystem for PlatformHydro {
     }
     fn write_channels(&mut self, state: &StateView, inputs: PortValues, values: &mut [f64]) {
         let mut p = self.load_parts(state.x, &PlatformDofs::from_motion(inputs.port(0)));
-        p.excitation = self.excitation_at(state.t);
+        let (excitation, eta) = self.waves_at(state.t);
+        p.excitation = excitation;
+        let values = if self.elevation.is_some() {
+            values[0] = eta;
+            &mut values[1..]
+        } else {
+            values
+        };
         let mut blocks = vec![p.hydrostatic, p.radiation];
         if self.additional.is_some() {
             blocks.push(p.additional);

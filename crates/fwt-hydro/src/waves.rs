@@ -144,6 +144,11 @@ impl WaveTrain {
         Ok(WaveTrain { omega, amplitude })
     }
 
+    /// Elevation at the origin (m) from the phasors `exp(i w_k t)` of [`phasors`].
+    pub fn elevation_from_phasors(&self, phasors: &[Complex<f64>]) -> f64 {
+        real_dot(&self.amplitude, phasors)
+    }
+
     /// Elevation at the origin (m).
     pub fn elevation(&self, t: f64) -> f64 {
         self.omega
@@ -184,6 +189,162 @@ impl WaveTrain {
     }
 }
 
+/// `exp(i w_k t)` for every frequency, into `out` (resized).
+pub fn phasors(omega: &[f64], t: f64, out: &mut Vec<Complex<f64>>) {
+    out.clear();
+    out.extend(omega.iter().map(|w| {
+        let (s, c) = (w * t).sin_cos();
+        Complex::new(c, s)
+    }));
+}
+
+/// `Re sum_k c_k p_k`.
+fn real_dot(c: &[Complex<f64>], p: &[Complex<f64>]) -> f64 {
+    c.iter()
+        .zip(p)
+        .map(|(a, b)| a.re * b.re - a.im * b.im)
+        .sum()
+}
+
+/// Wavenumber `k` (rad/m) of the finite-depth dispersion relation `w^2 = g k tanh(k h)`
+/// (Newton iteration from the deep-water value; `h` in m, `w` in rad/s).
+pub fn wavenumber(omega: f64, g: f64, depth: f64) -> f64 {
+    if !(omega > 0.0) {
+        return 0.0;
+    }
+    let w2 = omega * omega;
+    // Deep- or shallow-water start, whichever is larger (both bound the root from below).
+    let mut k = (w2 / g).max(omega / (g * depth).sqrt());
+    for _ in 0..50 {
+        let th = (k * depth).tanh();
+        let f = g * k * th - w2;
+        let df = g * th + g * k * depth * (1.0 - th * th);
+        let step = f / df;
+        k -= step;
+        if step.abs() <= 1e-15 * k {
+            break;
+        }
+    }
+    k
+}
+
+/// Airy (linear, finite-depth) wave kinematics of a [`WaveTrain`] at fixed points, for waves
+/// travelling in direction `heading`: per point, the complex transfer of the horizontal speed
+/// along the heading and of the vertical velocity,
+///
+/// ```text
+///   u_h(t) = Re sum_k A_k w_k cosh(k (z + h)) / sinh(k h) exp(i (w_k t - k_k (x cos b + y sin b)))
+///   u_z(t) = Re sum_k A_k i w_k sinh(k (z + h)) / sinh(k h) exp(i (w_k t - k_k (x cos b + y sin b)))
+/// ```
+///
+/// (no stretching: points above the still-water level get zero velocity, as SeaState's
+/// `WaveStMod = 0`).
+#[derive(Clone, Debug)]
+pub struct PointKinematics {
+    direction: [f64; 2],
+    /// Per point: `(horizontal, vertical)` coefficients, or `None` above the still-water level.
+    points: Vec<Option<(Vec<Complex<f64>>, Vec<Complex<f64>>)>>,
+}
+
+impl PointKinematics {
+    /// Kinematics of `train` at `points` (`[x, y, z]`, m, `z` up from the still-water level) in
+    /// water of depth `depth` (m) under gravity `g`.
+    pub fn new(
+        train: &WaveTrain,
+        heading: f64,
+        depth: f64,
+        g: f64,
+        points: &[[f64; 3]],
+    ) -> Result<Self, HydroError> {
+        if !(depth > 0.0 && depth.is_finite()) {
+            return Err(HydroError::invalid(
+                "water depth",
+                format!("must be positive, got {depth}"),
+            ));
+        }
+        if !(g > 0.0 && g.is_finite() && heading.is_finite()) {
+            return Err(HydroError::invalid(
+                "g / heading",
+                format!("g must be positive and the heading finite, got {g}, {heading}"),
+            ));
+        }
+        let (sb, cb) = heading.sin_cos();
+        let k: Vec<f64> = train
+            .omega
+            .iter()
+            .map(|&w| wavenumber(w, g, depth))
+            .collect();
+        let mut out = Vec::with_capacity(points.len());
+        for (n, p) in points.iter().enumerate() {
+            if !p.iter().all(|v| v.is_finite()) {
+                return Err(HydroError::invalid(
+                    "kinematics point",
+                    format!("point {n} is not finite: {p:?}"),
+                ));
+            }
+            let z = p[2];
+            if z > 0.0 {
+                out.push(None);
+                continue;
+            }
+            if z < -depth {
+                return Err(HydroError::invalid(
+                    "kinematics point",
+                    format!("point {n} at z = {z} m is below the sea bed (depth {depth} m)"),
+                ));
+            }
+            let along = p[0] * cb + p[1] * sb;
+            let (mut hor, mut ver) = (Vec::new(), Vec::new());
+            for ((&w, &kk), a) in train.omega.iter().zip(&k).zip(&train.amplitude) {
+                // cosh(k(z+h))/sinh(kh) and sinh(k(z+h))/sinh(kh) without overflow.
+                let e1 = (kk * z).exp();
+                let e2 = (-kk * (z + 2.0 * depth)).exp();
+                let den = 1.0 - (-2.0 * kk * depth).exp();
+                let (ch, sh) = ((e1 + e2) / den, (e1 - e2) / den);
+                let c = a * Complex::from_polar(w, -kk * along);
+                hor.push(c * ch);
+                ver.push(c * Complex::new(0.0, sh));
+            }
+            out.push(Some((hor, ver)));
+        }
+        Ok(PointKinematics {
+            direction: [cb, sb],
+            points: out,
+        })
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// True without points.
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// Is point `n` in the water (at or below the still-water level)?
+    pub fn in_water(&self, n: usize) -> bool {
+        self.points[n].is_some()
+    }
+
+    /// Fluid velocity (m/s, earth frame) at point `n` from the phasors `exp(i w_k t)` of
+    /// [`phasors`]; zero above the still-water level.
+    pub fn velocity(&self, n: usize, phasors: &[Complex<f64>]) -> [f64; 3] {
+        match &self.points[n] {
+            None => [0.0; 3],
+            Some((h, v)) => {
+                let uh = real_dot(h, phasors);
+                [
+                    uh * self.direction[0],
+                    uh * self.direction[1],
+                    real_dot(v, phasors),
+                ]
+            }
+        }
+    }
+}
+
 /// Excitation force components: `F_e(t) = Re sum F_k exp(i w_k t)` (N, N m).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ExcitationTrain {
@@ -192,6 +353,17 @@ pub struct ExcitationTrain {
 }
 
 impl ExcitationTrain {
+    /// The excitation loads from the phasors `exp(i w_k t)` of [`phasors`] (same frequencies).
+    pub fn force_from_phasors(&self, phasors: &[Complex<f64>]) -> Vector6<f64> {
+        let mut f = Vector6::zeros();
+        for (c, e) in self.force.iter().zip(phasors) {
+            for d in 0..6 {
+                f[d] += c[d].re * e.re - c[d].im * e.im;
+            }
+        }
+        f
+    }
+
     /// The excitation loads at time `t` about the WAMIT origin, earth components.
     pub fn force(&self, t: f64) -> Vector6<f64> {
         let mut f = Vector6::zeros();
@@ -277,6 +449,75 @@ mod tests {
                 .abs()
                 < 0.01
         );
+    }
+
+    #[test]
+    fn dispersion_relation_and_its_deep_and_shallow_limits() {
+        let g = 9.80665;
+        for (w, h) in [
+            (0.2, 150.0),
+            (0.6, 150.0),
+            (4.0, 150.0),
+            (0.5, 10.0),
+            (1.0, 5000.0),
+        ] {
+            let k = wavenumber(w, g, h);
+            assert!(
+                (g * k * (k * h).tanh() / (w * w) - 1.0).abs() < 1e-12,
+                "w {w} h {h}"
+            );
+        }
+        assert!((wavenumber(4.0, g, 150.0) / (16.0 / g) - 1.0).abs() < 1e-12);
+        let shallow = wavenumber(0.01, g, 10.0);
+        assert!((shallow / (0.01 / (g * 10.0f64).sqrt()) - 1.0).abs() < 1e-4);
+    }
+
+    #[test]
+    fn airy_kinematics_satisfy_continuity_and_the_kinematic_surface_condition() {
+        let train = WaveTrain {
+            omega: vec![0.35, 0.8, 1.7],
+            amplitude: vec![
+                Complex::new(0.7, -0.2),
+                Complex::new(-0.1, 0.4),
+                Complex::new(0.05, 0.02),
+            ],
+        };
+        let (g, h, beta) = (9.80665, 30.0, 0.4f64);
+        let (cb, sb) = (beta.cos(), beta.sin());
+        let d = 1e-3;
+        // Points around (3, -2, -5) along the heading and in z, plus the origin at the SWL.
+        let p0 = [3.0, -2.0, -5.0];
+        let pts = [
+            [p0[0] + d * cb, p0[1] + d * sb, p0[2]],
+            [p0[0] - d * cb, p0[1] - d * sb, p0[2]],
+            [p0[0], p0[1], p0[2] + d],
+            [p0[0], p0[1], p0[2] - d],
+            [0.0, 0.0, 0.0],
+            [0.0, 0.0, 0.5],
+        ];
+        let kin = PointKinematics::new(&train, beta, h, g, &pts).unwrap();
+        assert!(!kin.in_water(5));
+        let mut p = Vec::new();
+        for t in [0.0, 3.7, 11.1] {
+            phasors(&train.omega, t, &mut p);
+            let v: Vec<[f64; 3]> = (0..pts.len()).map(|n| kin.velocity(n, &p)).collect();
+            // du_h/ds + du_z/dz = 0 (s along the heading).
+            let duh = ((v[0][0] * cb + v[0][1] * sb) - (v[1][0] * cb + v[1][1] * sb)) / (2.0 * d);
+            let dwz = (v[2][2] - v[3][2]) / (2.0 * d);
+            let scale = duh.abs().max(dwz.abs()).max(1e-3);
+            assert!((duh + dwz).abs() < 1e-6 * scale, "t {t}: {duh} + {dwz}");
+            // u_z(0) = d eta / dt at the origin.
+            let deta = (train.elevation(t + 1e-5) - train.elevation(t - 1e-5)) / 2e-5;
+            assert!(
+                (v[4][2] - deta).abs() < 1e-7,
+                "t {t}: {} vs {deta}",
+                v[4][2]
+            );
+            // Horizontal velocity along the heading only.
+            assert!((v[4][0] * sb - v[4][1] * cb).abs() < 1e-12);
+            assert_eq!(v[5], [0.0; 3]);
+        }
+        assert!(PointKinematics::new(&train, 0.0, h, g, &[[0.0, 0.0, -31.0]]).is_err());
     }
 
     #[test]

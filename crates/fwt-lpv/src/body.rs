@@ -547,6 +547,10 @@ impl Subsystem for RollingBody {
     fn feedthrough(&self, _output: usize, _input: usize) -> bool {
         false
     }
+    /// The convolution memory is sampled at the nominal step.
+    fn allows_shorter_steps(&self) -> bool {
+        self.model.memory_len() == 0
+    }
     fn begin_step(&mut self, _t_next: f64, h: f64) -> std::result::Result<(), SubsystemError> {
         if self.model.memory_len() > 0 && (h - self.step).abs() > 1e-9 * self.step {
             return Err(SubsystemError::Failed(format!(

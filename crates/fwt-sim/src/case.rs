@@ -98,6 +98,27 @@ pub struct RotorSection {
     pub imu_offset: [f64; 3],
 }
 
+impl RotorSection {
+    /// A parked rotor (held at zero speed, no drivetrain): what a case with `[base_motion]` but
+    /// no `[rotor]` gets.
+    pub fn parked() -> Self {
+        RotorSection {
+            gearbox_ratio: 1.0,
+            generator_inertia: 0.0,
+            generator_efficiency: 1.0,
+            speed: "held".into(),
+            initial_speed: None,
+            initial_azimuth: None,
+            pitch: None,
+            generator_torque: 0.0,
+            shaft_tilt: None,
+            precone: None,
+            hub_height: None,
+            imu_offset: [0.0; 3],
+        }
+    }
+}
+
 fn default_speed_mode() -> String {
     "free".into()
 }
@@ -185,9 +206,17 @@ pub struct IntegratorSection {
     /// Newton tolerance on scaled increments and residuals; default 1e-6.
     #[serde(default = "default_tol")]
     pub tolerance: f64,
-    /// Newton iterations per step before the run stops with an error; default 20.
+    /// Newton iterations per step before the step is retried or the run stops; default 20.
     #[serde(default = "default_iter")]
     pub max_iterations: usize,
+    /// A failed step is retried as two halves, recursively, down to dt / 2^max_step_halvings;
+    /// 0 stops at the first failure. Default 4.
+    #[serde(default = "default_halvings")]
+    pub max_step_halvings: usize,
+}
+
+fn default_halvings() -> usize {
+    4
 }
 
 fn default_rho() -> f64 {
@@ -210,6 +239,7 @@ impl Default for IntegratorSection {
             first_order: FirstOrderScheme::Bdf2,
             tolerance: 1e-6,
             max_iterations: 20,
+            max_step_halvings: 4,
         }
     }
 }
@@ -696,12 +726,7 @@ fn check_sections(path: &Path, f: &CaseFile) -> Result<(), CaseError> {
             }
         }
     }
-    for (needs, what) in [
-        ("rotor", "base_motion"),
-        ("rotor", "aero"),
-        ("aero", "wind"),
-        ("aero", "control"),
-    ] {
+    for (needs, what) in [("rotor", "aero"), ("aero", "wind"), ("aero", "control")] {
         if present(what) && !present(needs) {
             return Err(err(path, what, format!("[{what}] needs [{needs}]")));
         }
@@ -779,20 +804,6 @@ fn check_sections(path: &Path, f: &CaseFile) -> Result<(), CaseError> {
                 "base_motion.mode",
                 format!("`{}` is not one of free, fixed, prescribed", b.mode),
             ));
-        }
-        if b.mode != "free" {
-            for other in ["hydro", "mooring"] {
-                if present(other) {
-                    return Err(err(
-                        path,
-                        other,
-                        format!(
-                            "[{other}] acts on a free platform; base_motion.mode = \"{}\" moves it regardless",
-                            b.mode
-                        ),
-                    ));
-                }
-            }
         }
         if let Some(file) = &b.file
             && !resolve(path, file).is_file()

@@ -80,6 +80,10 @@ pub struct IntegratorSettings {
     pub tolerance: f64,
     /// Newton iterations before a step is declared failed.
     pub max_iterations: usize,
+    /// A failed step is retried as two halves, each half again if it fails, down to
+    /// `dt / 2^max_step_halvings`; 0 disables retries. Only when every subsystem allows shorter
+    /// steps ([`Subsystem::allows_shorter_steps`]).
+    pub max_step_halvings: usize,
 }
 
 impl Default for IntegratorSettings {
@@ -90,6 +94,7 @@ impl Default for IntegratorSettings {
             first_order: FirstOrderScheme::Bdf2,
             tolerance: 1e-6,
             max_iterations: 20,
+            max_step_halvings: 4,
         }
     }
 }
@@ -155,6 +160,14 @@ pub enum StepError {
     },
     #[error("t = {t:.4} s: the Newton matrix is singular (check that every coordinate has mass)")]
     Singular { t: f64 },
+    #[error(
+        "{first}; retried with the step halved up to {halvings} times, the last attempt failed too: {last}"
+    )]
+    RetriesFailed {
+        first: Box<StepError>,
+        last: Box<StepError>,
+        halvings: usize,
+    },
 }
 
 /// Counters of solver work, for tests and benchmarks.
@@ -164,6 +177,8 @@ pub struct SolverStats {
     pub residual_evaluations: u64,
     pub newton_iterations: u64,
     pub jacobians: u64,
+    /// Nominal steps that needed shorter substeps.
+    pub retried_steps: u64,
 }
 
 /// A channel of the assembled system.
@@ -253,6 +268,15 @@ pub struct Coordinator {
     n_x: usize,
     t0: f64,
     tick: u64,
+    /// Length of the step being taken (the nominal `dt`, or a substep of a retried step).
+    h: f64,
+    /// Time reached within the current nominal step by its converged substeps.
+    sub_offset: f64,
+    /// Newton iterations and substeps of the last nominal step (diagnostic channels).
+    last_iterations: usize,
+    last_substeps: usize,
+    /// (start time, substeps) of every nominal step that was retried.
+    retries: Vec<(f64, usize)>,
     // converged state at t_n
     q: Vec<f64>,
     qd: Vec<f64>,
@@ -277,6 +301,8 @@ pub struct Coordinator {
     r: Vec<f64>,
     jac: Mat<f64>,
     lu: Option<PartialPivLu<f64>>,
+    /// Factored matrix of the consistent-acceleration problem (restarts after held jumps).
+    lu_accelerations: Option<PartialPivLu<f64>>,
     rhs: Mat<f64>,
     first_step: bool,
     initialized: bool,
@@ -536,6 +562,17 @@ impl Coordinator {
             k += node.q.len();
         }
         ordered_names.extend(names[k..].iter().cloned());
+        // Solver diagnostics as OpenFAST v5 writes them (ConvIter), and the substeps of a retried step.
+        channels.push(Channel {
+            name: "ConvIter".into(),
+            unit: "-".into(),
+            group: "coordinator".into(),
+        });
+        channels.push(Channel {
+            name: "NumSubSteps".into(),
+            unit: "-".into(),
+            group: "coordinator".into(),
+        });
         let nz = nq + nx;
         let mut z_scale = vec![1.0; nz];
         let mut r_scale = vec![1.0; nz];
@@ -560,6 +597,11 @@ impl Coordinator {
             n_x: nx,
             t0,
             tick: 0,
+            h: settings.dt,
+            sub_offset: 0.0,
+            last_iterations: 0,
+            last_substeps: 1,
+            retries: Vec::new(),
             q: vec![0.0; nq],
             qd: vec![0.0; nq],
             qdd: vec![0.0; nq],
@@ -581,6 +623,7 @@ impl Coordinator {
             r: vec![0.0; nz],
             jac: Mat::zeros(nz, nz),
             lu: None,
+            lu_accelerations: None,
             rhs: Mat::zeros(nz, 1),
             first_step: true,
             initialized: false,
@@ -602,7 +645,11 @@ impl Coordinator {
 
     /// Current time (s).
     pub fn time(&self) -> f64 {
-        self.t0 + self.tick as f64 * self.settings.dt
+        self.t0 + self.tick as f64 * self.settings.dt + self.sub_offset
+    }
+    /// `(start time, substeps)` of every nominal step that had to be retried in shorter substeps.
+    pub fn retries(&self) -> &[(f64, usize)] {
+        &self.retries
     }
     /// Integrator settings.
     pub fn settings(&self) -> &IntegratorSettings {
@@ -714,7 +761,7 @@ impl Coordinator {
 
     /// Maps the unknowns z to the trial coordinates and state rates at t_{n+1}.
     fn kinematics_from_unknowns(&mut self, initial: bool) {
-        let h = self.settings.dt;
+        let h = self.h;
         let Alpha {
             am,
             af,
@@ -752,7 +799,7 @@ impl Coordinator {
     /// Derivatives of the trial coordinates, rates and state rates with respect to the unknowns:
     /// `(dq/dq'', dq'/dq'', dx'/dx)`.
     fn unknown_sensitivities(&self, initial: bool) -> (f64, f64, f64) {
-        let h = self.settings.dt;
+        let h = self.h;
         let Alpha {
             am,
             af,
@@ -1071,12 +1118,17 @@ impl Coordinator {
             // Wanner's estimate of the error left in the unknowns), is. The last test ends the
             // iteration after one update when first-order states change a lot within a step
             // (so |dz| is large) but the frozen Jacobian still contracts by orders of magnitude.
+            // A small update is accepted only when the residual fell with it: an update that is
+            // small because the Newton matrix is wrong (stale, or a wrong analytic Jacobian) while
+            // the residual grows is not convergence.
             if iterations > 0 {
                 let theta = r_norm / last_norm;
                 if r_norm <= tol
-                    || last_increment <= tol
-                    || (theta < 0.5 && theta / (1.0 - theta) * last_increment <= tol)
+                    || (theta < 1.0
+                        && (last_increment <= tol
+                            || (theta < 0.5 && theta / (1.0 - theta) * last_increment <= tol)))
                 {
+                    self.last_iterations = iterations;
                     return Ok(iterations);
                 }
             }
@@ -1148,6 +1200,7 @@ impl Coordinator {
     }
 
     fn discrete_updates(&mut self, t: f64, at_start: bool) -> Result<(), StepError> {
+        let mut coarse = false;
         for i in 0..self.nodes.len() {
             let node = &mut self.nodes[i];
             let Some(k) = node.period_ticks else { continue };
@@ -1156,17 +1209,107 @@ impl Coordinator {
                 if let Err(e) = node.sub.update_discrete(t, u) {
                     return Err(self.sub_err(i, t, e));
                 }
+                coarse |= k > 1;
+            }
+        }
+        if coarse && !at_start {
+            self.restart_after_jump(t)?;
+        }
+        Ok(())
+    }
+
+    /// After held outputs jumped at a sample instant `t`, the right-hand sides jump too: the BDF2
+    /// history and the generalized-alpha acceleration variable would carry the pre-jump
+    /// derivatives into the next step (an O(h) error per jump, so first order overall). Restart
+    /// both from the post-jump state: consistent accelerations are re-solved and the BDF2 history
+    /// is replaced by the one consistent with the new derivatives (`x_{n-1} = x_n - h x'_n+`).
+    /// Done for samples coarser than the step only: when a controller samples every step, its
+    /// zero-order hold is itself first order in the step and a restart would double the cost.
+    fn restart_after_jump(&mut self, t: f64) -> Result<(), StepError> {
+        let nq = self.n_q;
+        self.z[nq..].clone_from_slice(&self.x);
+        self.z[..nq].clone_from_slice(&self.qdd);
+        if nq > 0 {
+            std::mem::swap(&mut self.lu, &mut self.lu_accelerations);
+            let solved = self.newton(t, nq, true);
+            std::mem::swap(&mut self.lu, &mut self.lu_accelerations);
+            solved?;
+            self.qdd.copy_from_slice(&self.z[..nq]);
+            self.acc_like.clone_from(&self.qdd);
+        } else {
+            self.kinematics_from_unknowns(true);
+            self.evaluate(t)?;
+        }
+        let h = self.settings.dt;
+        for k in 0..self.n_x {
+            self.xdot[k] = self.g_x[k];
+            self.x_prev[k] = self.x[k] - h * self.g_x[k];
+        }
+        Ok(())
+    }
+
+    /// Advances one nominal step `dt`. A step whose Newton iteration fails is retried as two
+    /// halves (each half again, down to `dt / 2^max_step_halvings`) when every subsystem allows
+    /// shorter steps; discrete subsystems are updated at the end of the nominal step either way.
+    /// The retries are counted in [`SolverStats::retried_steps`], listed by
+    /// [`Coordinator::retries`] and written in the `NumSubSteps` channel.
+    pub fn step(&mut self) -> Result<(), StepError> {
+        if !self.initialized {
+            self.initialize()?;
+        }
+        let dt = self.settings.dt;
+        let start = self.time();
+        self.last_substeps = 1;
+        if let Err(first) = self.advance(dt) {
+            let allowed = self.settings.max_step_halvings > 0
+                && self.nodes.iter().all(|n| n.sub.allows_shorter_steps());
+            if !allowed {
+                return Err(first);
+            }
+            self.last_substeps = 0;
+            if let Err(last) = self.substeps(dt, 1) {
+                // The state stays at the last converged substep; `time()` says where.
+                return Err(StepError::RetriesFailed {
+                    first: Box::new(first),
+                    last: Box::new(last),
+                    halvings: self.settings.max_step_halvings,
+                });
+            }
+            self.stats.retried_steps += 1;
+            self.retries.push((start, self.last_substeps));
+            // BDF2's history has unequal steps now: restart it with backward Euler.
+            self.first_step = true;
+            self.lu = None;
+            self.h = dt;
+        }
+        self.sub_offset = 0.0;
+        self.tick += 1;
+        self.stats.steps += 1;
+        let t = self.time();
+        self.discrete_updates(t, false)
+    }
+
+    /// Covers a failed interval `h` by two steps of `h/2`, halving again where one fails.
+    fn substeps(&mut self, h: f64, depth: usize) -> Result<(), StepError> {
+        let half = 0.5 * h;
+        for _ in 0..2 {
+            self.first_step = true;
+            self.lu = None;
+            match self.advance(half) {
+                Ok(()) => self.last_substeps += 1,
+                Err(e) if depth >= self.settings.max_step_halvings => return Err(e),
+                Err(_) => self.substeps(half, depth + 1)?,
             }
         }
         Ok(())
     }
 
-    /// Advances one step.
-    pub fn step(&mut self) -> Result<(), StepError> {
-        if !self.initialized {
-            self.initialize()?;
+    /// One step of length `h` from the converged state; commits it only when Newton converged.
+    fn advance(&mut self, h: f64) -> Result<(), StepError> {
+        if (h - self.h).abs() > 1e-15 * h {
+            self.h = h;
+            self.lu = None;
         }
-        let h = self.settings.dt;
         let t = self.time() + h;
         let nq = self.n_q;
         for i in 0..self.nodes.len() {
@@ -1194,8 +1337,7 @@ impl Coordinator {
             self.lu = None;
         }
         self.first_step = false;
-        self.tick += 1;
-        self.stats.steps += 1;
+        self.sub_offset += h;
         for i in 0..self.nodes.len() {
             let node = &mut self.nodes[i];
             let state = StateView {
@@ -1210,7 +1352,7 @@ impl Coordinator {
                 return Err(self.sub_err(i, t, e));
             }
         }
-        self.discrete_updates(t, false)
+        Ok(())
     }
 
     /// Writes every channel's value at the current converged state.
@@ -1228,6 +1370,9 @@ impl Coordinator {
             node.sub
                 .write_channels(&state, u, &mut values[node.channels.clone()]);
         }
+        let n = values.len();
+        values[n - 2] = self.last_iterations as f64;
+        values[n - 1] = self.last_substeps as f64;
     }
 }
 

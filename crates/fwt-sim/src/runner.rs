@@ -25,13 +25,21 @@ impl RunSummary {
     /// The one-line summary printed at the end of a run.
     pub fn line(&self) -> String {
         format!(
-            "simulated {:.2} s in {:.3} s wall (real-time factor {:.0}); {} steps, {} Newton iterations, {} Jacobians",
+            "simulated {:.2} s in {:.3} s wall (real-time factor {:.0}); {} steps, {} Newton iterations, {} Jacobians{}",
             self.simulated_time,
             self.wall_time,
             self.simulated_time / self.wall_time.max(1e-12),
             self.stats.steps,
             self.stats.newton_iterations,
-            self.stats.jacobians
+            self.stats.jacobians,
+            if self.stats.retried_steps > 0 {
+                format!(
+                    "; {} steps retried in shorter substeps (channel NumSubSteps)",
+                    self.stats.retried_steps
+                )
+            } else {
+                String::new()
+            }
         )
     }
 }
@@ -63,6 +71,7 @@ pub fn build_with_output(case: &Case, output_root: &Path) -> Result<Coordinator>
         first_order: ig.first_order,
         tolerance: ig.tolerance,
         max_iterations: ig.max_iterations,
+        max_step_halvings: ig.max_step_halvings,
     };
     if let Some(table) = &f.body2d {
         let env2d = fwt_lpv::case::Environment {
@@ -82,7 +91,7 @@ pub fn build_with_output(case: &Case, output_root: &Path) -> Result<Coordinator>
         }
         return Ok(b.build(settings, 0.0)?);
     }
-    let structure_name = if f.rotor.is_some() {
+    let structure_name = if f.rotor.is_some() || f.base_motion.is_some() {
         crate::turbine::TURBINE
     } else {
         "platform"
@@ -191,7 +200,7 @@ pub fn build_with_output(case: &Case, output_root: &Path) -> Result<Coordinator>
         b.connect(&motion, "mooring.platform_motion");
         platform_loads.push(("mooring_loads".into(), "mooring.mooring_loads".into()));
     }
-    if f.rotor.is_some() {
+    if f.rotor.is_some() || f.base_motion.is_some() {
         crate::turbine::add_turbine(case, &mut b, &platform_loads, output_root)?;
     } else {
         let structure = case

@@ -145,7 +145,10 @@ fn sinusoid(s: &SinusoidSection, dof: &str, angle: bool) -> Result<Signal> {
 
 /// Adds the turbine (and its aerodynamics and controller, when the case has them) to `b`.
 /// `platform_loads` are the `(input name, "subsystem.output")` pairs of the loads acting on the
-/// platform (hydrodynamics, mooring). `output_root` is where a controller library may write.
+/// platform (hydrodynamics, mooring); they move a free base only: with a fixed or prescribed base
+/// they are computed (their channels are written) but do not act. Without `[rotor]` the turbine is
+/// parked (rotor held at zero speed, azimuth 0). `output_root` is where a controller library may
+/// write.
 pub fn add_turbine(
     case: &Case,
     b: &mut AssemblyBuilder,
@@ -153,7 +156,8 @@ pub fn add_turbine(
     output_root: &Path,
 ) -> Result<()> {
     let f = &case.file;
-    let rotor = f.rotor.as_ref().context("the case has no [rotor]")?;
+    let parked = crate::case::RotorSection::parked();
+    let rotor = f.rotor.as_ref().unwrap_or(&parked);
     let mut structure = case
         .structure
         .clone()
@@ -199,6 +203,8 @@ pub fn add_turbine(
         other => bail!("rotor.speed: `{other}` is not one of free, held"),
     };
     let base = base_motion(case, f.base_motion.as_ref())?;
+    let free_base = matches!(base, BaseMotion::Free);
+    let platform_loads: &[(String, String)] = if free_base { platform_loads } else { &[] };
     // Aerodynamics first: its stations are the turbine's section radii.
     let aero = match &f.aero {
         None => None,

@@ -17,6 +17,7 @@ fn settings(dt: f64, rho: f64, scheme: FirstOrderScheme) -> IntegratorSettings {
         first_order: scheme,
         tolerance: 1e-10,
         max_iterations: 20,
+        max_step_halvings: 0,
     }
 }
 

@@ -13,8 +13,17 @@
 //! - [`turbine`]: the mass properties of platform, tower, nacelle, hub and blades assembled at
 //!   their locations from ElastoDyn-style figures.
 //!
-//! Not yet here (later issues): flexible tower and blades as Euler-Bernoulli/Saint-Venant beams
-//! reduced by Craig-Bampton (thesis Eq. 2.12-2.27), drivetrain torsion (ElastoDyn's DrTrDOF).
+//! - [`beam`]: flexible members (blades, tower) as 3D Euler-Bernoulli / Saint-Venant beam finite
+//!   elements with section offsets, principal-axis angles, pre-twist and stiffness-proportional
+//!   damping (thesis Eq. 2.12-2.21), reduced per substructure by Craig-Bampton (Eq. 2.22-2.27)
+//!   into the reduced mass, stiffness and damping, boundary-node positions, recovery matrix and
+//!   load mapping the multibody chain needs (see [`beam`] for the API, `docs/structure.md` for
+//!   equations and validation);
+//! - [`readers`]: section properties from ElastoDyn blade and tower files and BeamDyn blade
+//!   files, with errors naming file, line and field.
+//!
+//! Not yet here (later issues): the flexible members as multibody chains of floating-frame
+//! substructures (issue 14, parts 3-4), drivetrain torsion (ElastoDyn's DrTrDOF).
 //!
 //! Gravity acts along -Z with magnitude `g`; the weight and its moment are computed at the
 //! displaced pose (no small-angle approximation).

@@ -234,3 +234,47 @@ fn convergence_with_element_count() {
         assert!((order(5) - 2.0).abs() < 0.1, "axial order {}", order(5));
     }
 }
+
+#[test]
+fn stiffness_proportional_damping_gives_mu_omega_over_two() {
+    // Eq. 2.20 with a different coefficient per strain component: in an uncoupled uniform beam
+    // each mode strains one component only, so its damping ratio is mu_k omega / 2 exactly.
+    use fwt_struct::beam::StiffnessDamping;
+    let mu = StiffnessDamping {
+        axial: 1.0e-4,
+        bending_x: 2.0e-3,
+        bending_y: 3.0e-3,
+        torsion: 5.0e-4,
+    };
+    let member = BeamMember::uniform(LENGTH, section(), 20)
+        .unwrap()
+        .with_damping(mu);
+    let modes = member.modes(Supports::CANTILEVER, 12).unwrap();
+    let c = member.assemble().damping;
+    let kinds = family_frequencies(&member, 12);
+    for (k, (fam, f)) in kinds.iter().enumerate() {
+        let omega = 2.0 * PI * f;
+        let n = member.n_dofs();
+        let modal_c: f64 = (0..n)
+            .map(|i| {
+                (0..n)
+                    .map(|j| modes.shapes[(i, k)] * c[(i, j)] * modes.shapes[(j, k)])
+                    .sum::<f64>()
+            })
+            .sum();
+        let zeta = modal_c / (2.0 * omega);
+        let coefficient = match fam {
+            Family::BendingX => mu.bending_y, // deflection along x bends about y
+            Family::BendingY => mu.bending_x,
+            Family::Axial => mu.axial,
+            Family::Torsion => mu.torsion,
+        };
+        let want = coefficient * omega / 2.0;
+        println!("{fam:?} {f:.3} Hz: zeta {zeta:.6e}, mu omega / 2 = {want:.6e}");
+        // Measured relative difference <= 1e-12.
+        assert!(
+            (zeta / want - 1.0).abs() < 1e-9,
+            "{fam:?}: {zeta} vs {want}"
+        );
+    }
+}

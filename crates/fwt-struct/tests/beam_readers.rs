@@ -6,14 +6,14 @@ use std::path::{Path, PathBuf};
 
 use fwt_core::testdata::reference_file;
 use fwt_struct::beam::BeamMember;
+use fwt_struct::readers::ReadError;
 use fwt_struct::readers::beamdyn::{
     beamdyn_blade_stations, read_beamdyn_blade, read_beamdyn_primary,
 };
 use fwt_struct::readers::elastodyn::{
-    elastodyn_blade_stations, elastodyn_tower_stations, read_elastodyn_blade,
-    read_elastodyn_tower, MissingBladeProperties, TowerMaterial,
+    MissingBladeProperties, TowerMaterial, elastodyn_blade_stations, elastodyn_tower_stations,
+    read_elastodyn_blade, read_elastodyn_tower,
 };
-use fwt_struct::readers::ReadError;
 
 const ED_BLADE: &str = "openfast/deck/NRELOffshrBsline5MW_Blade.dat";
 const ED_TOWER: &str = "openfast/deck/NRELOffshrBsline5MW_ElastoDyn_Tower.dat";
@@ -24,7 +24,11 @@ const BD_BLADE: &str =
 /// A copy of `original` with `from` replaced by `to` (exactly once) in a scratch folder.
 fn corrupted(original: &Path, name: &str, from: &str, to: &str) -> PathBuf {
     let text = std::fs::read_to_string(original).unwrap();
-    assert_eq!(text.matches(from).count(), 1, "pattern {from:?} must be unique");
+    assert_eq!(
+        text.matches(from).count(),
+        1,
+        "pattern {from:?} must be unique"
+    );
     let dir = std::env::temp_dir().join(format!("fwt_beam_readers_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join(name);
@@ -34,19 +38,33 @@ fn corrupted(original: &Path, name: &str, from: &str, to: &str) -> PathBuf {
 
 #[test]
 fn elastodyn_blade_file_values_and_mass() {
-    let Some(path) = reference_file(ED_BLADE) else { return };
+    let Some(path) = reference_file(ED_BLADE) else {
+        return;
+    };
     let blade = read_elastodyn_blade(&path).unwrap();
     assert_eq!(blade.stations.len(), 49);
     let s = blade.stations[2]; // line 19 of the file
     assert_eq!(
-        (s.span_fraction, s.structural_twist_deg, s.mass_density, s.flap_stiffness, s.edge_stiffness),
+        (
+            s.span_fraction,
+            s.structural_twist_deg,
+            s.mass_density,
+            s.flap_stiffness,
+            s.edge_stiffness
+        ),
         (0.01951, 13.308, 773.363, 1.94249e10, 1.95586e10)
     );
     assert_eq!(s.pitch_axis, None); // v5 layout without the PitchAxis column
     assert_eq!(blade.mass_factor, 1.04536);
     assert_eq!(blade.damping_percent, [0.477465; 3]);
-    assert_eq!(blade.flap_mode_1, Some([0.0622, 1.7254, -3.2452, 4.7131, -2.2555]));
-    assert_eq!(blade.edge_mode_1, Some([0.3627, 2.5337, -3.5772, 2.376, -0.6952]));
+    assert_eq!(
+        blade.flap_mode_1,
+        Some([0.0622, 1.7254, -3.2452, 4.7131, -2.2555])
+    );
+    assert_eq!(
+        blade.edge_mode_1,
+        Some([0.3627, 2.5337, -3.5772, 2.376, -0.6952])
+    );
 
     let ratios = MissingBladeProperties::Ratios {
         axial_per_bending: 0.5,
@@ -84,16 +102,26 @@ fn elastodyn_blade_file_values_and_mass() {
 
 #[test]
 fn elastodyn_tower_file_values_and_mass() {
-    let Some(path) = reference_file(ED_TOWER) else { return };
+    let Some(path) = reference_file(ED_TOWER) else {
+        return;
+    };
     let tower = read_elastodyn_tower(&path).unwrap();
     assert_eq!(tower.stations.len(), 11);
     let top = tower.stations[10];
     assert_eq!(
-        (top.height_fraction, top.mass_density, top.fore_aft_stiffness, top.side_side_stiffness),
+        (
+            top.height_fraction,
+            top.mass_density,
+            top.fore_aft_stiffness,
+            top.side_side_stiffness
+        ),
         (1.0, 2536.27, 1.1582e11, 1.1582e11)
     );
     assert_eq!(tower.damping_percent, [1.0; 4]);
-    assert_eq!(tower.fore_aft_mode_1, Some([0.7004, 2.1963, -5.6202, 6.2275, -2.504]));
+    assert_eq!(
+        tower.fore_aft_mode_1,
+        Some([0.7004, 2.1963, -5.6202, 6.2275, -2.504])
+    );
     let stations = elastodyn_tower_stations(&tower, 87.6, &TowerMaterial::NREL_5MW_STEEL).unwrap();
     let member = BeamMember::from_stations(&stations, 1).unwrap();
     // ElastoDyn summary: tower mass 347 460.232 kg (20-node midpoint rule; exact for the
@@ -113,7 +141,9 @@ fn elastodyn_tower_file_values_and_mass() {
 
 #[test]
 fn beamdyn_files_values_and_mass() {
-    let (Some(primary_path), Some(blade_path)) = (reference_file(BD_PRIMARY), reference_file(BD_BLADE)) else {
+    let (Some(primary_path), Some(blade_path)) =
+        (reference_file(BD_PRIMARY), reference_file(BD_BLADE))
+    else {
         return;
     };
     let primary = read_beamdyn_primary(&primary_path).unwrap();
@@ -125,13 +155,22 @@ fn beamdyn_files_values_and_mass() {
     assert_eq!(blade.stations.len(), 49);
     assert_eq!(blade.damping_mu, [1e-3, 1e-3, 1e-3, 0.0014, 0.0022, 0.0022]);
     let root = &blade.stations[0];
-    assert_eq!((root.stiffness[(2, 2)], root.stiffness[(5, 5)]), (9.72948e9, 5.5644e9));
+    assert_eq!(
+        (root.stiffness[(2, 2)], root.stiffness[(5, 5)]),
+        (9.72948e9, 5.5644e9)
+    );
     assert_eq!((root.mass[(2, 2)], root.mass[(5, 5)]), (678.935, 1945.9));
     let stations = beamdyn_blade_stations(&primary, &blade).unwrap();
     let s = stations[2].section;
     // K44 = 1.95586e10 is EI about x (the ElastoDyn EdgStff), K55 = 1.94249e10 about y (FlpStff).
-    assert_eq!((s.bending_stiffness_x, s.bending_stiffness_y), (1.95586e10, 1.94249e10));
-    assert_eq!((s.inertia_x, s.inertia_y, s.inertia_polar), (1066.38, 1091.52, 2157.9));
+    assert_eq!(
+        (s.bending_stiffness_x, s.bending_stiffness_y),
+        (1.95586e10, 1.94249e10)
+    );
+    assert_eq!(
+        (s.inertia_x, s.inertia_y, s.inertia_polar),
+        (1066.38, 1091.52, 2157.9)
+    );
     let member = BeamMember::from_stations(&stations, 1).unwrap();
     // BeamDyn summary (trapezoidal quadrature over the same 49 stations): 16 844.752 kg.
     let mass = member.beam_mass();
@@ -139,7 +178,11 @@ fn beamdyn_files_values_and_mass() {
     assert!((mass - 16_844.752).abs() < 0.01, "{mass}");
 }
 
-fn expect_error(result: Result<impl std::fmt::Debug, ReadError>, line: usize, field: &str) -> ReadError {
+fn expect_error(
+    result: Result<impl std::fmt::Debug, ReadError>,
+    line: usize,
+    field: &str,
+) -> ReadError {
     let e = result.expect_err("corrupted file must be refused");
     println!("{e}");
     assert_eq!(e.line, line, "{e}");
@@ -165,7 +208,12 @@ fn errors_name_file_line_and_field() {
     let p = corrupted(&blade, "no_flap.dat", "FlpStff  ", "FlpStiff ");
     expect_error(read_elastodyn_blade(&p), 15, "FlpStff");
     // A negative stiffness in the tower's last row (line 30).
-    let p = corrupted(&tower, "negative.dat", "2.5362700E+03  1.1582000E+11", "2.5362700E+03 -1.1582000E+11");
+    let p = corrupted(
+        &tower,
+        "negative.dat",
+        "2.5362700E+03  1.1582000E+11",
+        "2.5362700E+03 -1.1582000E+11",
+    );
     expect_error(read_elastodyn_tower(&p), 30, "TwFAStif");
     // More stations announced than rows present: the first non-number line after the table.
     let p = corrupted(&tower, "count.dat", "11   NTwInpSt", "12   NTwInpSt");

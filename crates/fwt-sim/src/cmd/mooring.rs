@@ -5,16 +5,20 @@
 //! tensions `T[1] .. T[n]` (N, MAP++'s names) and the six loads on the platform about its
 //! reference point, earth components (`MoorFxi .. MoorMzi`, N and N-m).
 //!
-//! The angles are taken as the X-Y'-Z'' Euler angles of `fwt_core::rigid` (the simulator's
-//! convention); ElastoDyn's own small-angle-based orientation differs from it at second order
-//! in the angles, which is below 1e-3 of the tensions for the few-degree motions of a barge.
+//! Orientation from the three angles (`--angles`): ElastoDyn builds the platform orientation from
+//! its small-rotation DoFs with `SmllRotTrans` (an exact rotation about the axis of the vector
+//! `(roll, pitch, yaw)` by the angle `atan(|(roll, pitch, yaw)|)`), while `fwt-sim` writes X-Y'-Z''
+//! Euler angles (`fwt_core::rigid`). `auto` (default) takes Euler angles for a file written by
+//! fwt-sim (its header says so) and ElastoDyn's convention otherwise. The two differ at second
+//! order in the angles; for the barge runs of the reference pack ElastoDyn's halves the gap to
+//! MAP++ (NRMSE 0.13 % -> 0.05 % for the worst line of `controller_platform_14mps/FlOff`).
 //! Each row starts Newton from the previous row's solution.
 
 use anyhow::{Context, bail};
 use fwt_core::rigid::rotation_xyz;
 use fwt_hydro::catenary_mooring::{CatenarySystem, MooringEnvironment, SystemState};
 use fwt_sim::output::{ChannelInfo, OpenFastOutWriter, OutHeader, OutputSink, read_openfast_out};
-use nalgebra::{Vector3, Vector6};
+use nalgebra::{Matrix3, Rotation3, Unit, Vector3, Vector6};
 use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
@@ -36,6 +40,29 @@ pub struct Args {
     /// Gravitational acceleration (m/s^2).
     #[arg(long, default_value_t = 9.80665)]
     pub gravity: f64,
+    /// How PtfmRoll/Pitch/Yaw define the orientation: `elastodyn` (OpenFAST's small-rotation
+    /// parameterisation), `euler` (X-Y'-Z'', as fwt-sim writes them) or `auto` (euler for a file
+    /// written by fwt-sim, elastodyn otherwise).
+    #[arg(long, value_enum, default_value_t = Angles::Auto)]
+    pub angles: Angles,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Angles {
+    Auto,
+    Elastodyn,
+    Euler,
+}
+
+/// ElastoDyn's platform orientation (body to earth) from its small-rotation DoFs
+/// `theta = (roll, pitch, yaw)` (rad): the transpose of NWTC `SmllRotTrans`, which is the rotation
+/// about `theta / |theta|` by `atan(|theta|)`.
+fn elastodyn_rotation(theta: &Vector3<f64>) -> Matrix3<f64> {
+    let n = theta.norm();
+    if n == 0.0 {
+        return Matrix3::identity();
+    }
+    Rotation3::from_axis_angle(&Unit::new_normalize(*theta), n.atan()).into_inner()
 }
 
 const MOTION_CHANNELS: [&str; 6] = [
@@ -67,20 +94,26 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let n = system.lines().len();
     let input = read_openfast_out(&args.motion)?;
     let time = input.time().to_vec();
+    let euler = match args.angles {
+        Angles::Euler => true,
+        Angles::Elastodyn => false,
+        Angles::Auto => input.header.iter().any(|l| l.contains("using fwt-sim")),
+    };
     if time.is_empty() {
         bail!("{}: no `Time` column or no rows", args.motion.display());
     }
     let mut columns = Vec::with_capacity(6);
     for name in MOTION_CHANNELS {
-        let c = input.channel(name).with_context(|| {
-            format!("{}: channel `{name}` not found", args.motion.display())
-        })?;
+        let c = input
+            .channel(name)
+            .with_context(|| format!("{}: channel `{name}` not found", args.motion.display()))?;
         let unit = input.unit(name).unwrap_or("");
-        let expected = if name.ends_with("Surge") || name.ends_with("Sway") || name.ends_with("Heave") {
-            "m"
-        } else {
-            "deg"
-        };
+        let expected =
+            if name.ends_with("Surge") || name.ends_with("Sway") || name.ends_with("Heave") {
+                "m"
+            } else {
+                "deg"
+            };
         if unit != expected {
             bail!(
                 "{}: channel `{name}` is in `{unit}`, expected `{expected}`",
@@ -96,9 +129,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut writer = OpenFastOutWriter::create(
         &path,
         OutHeader::new(format!(
-            "quasi-static catenary mooring of {} replaying the platform motion of {}",
+            "quasi-static catenary mooring of {} replaying the platform motion of {} ({} angles)",
             args.map_file.display(),
-            args.motion.display()
+            args.motion.display(),
+            if euler {
+                "X-Y'-Z'' Euler"
+            } else {
+                "ElastoDyn small-rotation"
+            }
         )),
     )?
     .with_flush_interval(2000);
@@ -130,7 +168,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         system
             .solve_into(
                 &Vector3::new(xi[0], xi[1], xi[2]),
-                &rotation_xyz(&angles),
+                &if euler {
+                    rotation_xyz(&angles)
+                } else {
+                    elastodyn_rotation(&angles)
+                },
                 &warm,
                 &mut state,
             )
@@ -157,6 +199,37 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// NWTC Library `SmllRotTrans` written out entry by entry (earth-to-body transformation).
+    fn smll_rot_trans(t: [f64; 3]) -> Matrix3<f64> {
+        let s: f64 = t.iter().map(|v| v * v).sum();
+        let q = (1.0 + s).sqrt();
+        let d = s * q;
+        let c = (q - 1.0) / d;
+        Matrix3::new(
+            (t[0] * t[0] * q + t[1] * t[1] + t[2] * t[2]) / d,
+            t[2] / q + t[0] * t[1] * c,
+            -t[1] / q + t[0] * t[2] * c,
+            -t[2] / q + t[0] * t[1] * c,
+            (t[1] * t[1] * q + t[0] * t[0] + t[2] * t[2]) / d,
+            t[0] / q + t[1] * t[2] * c,
+            t[1] / q + t[0] * t[2] * c,
+            -t[0] / q + t[1] * t[2] * c,
+            (t[2] * t[2] * q + t[0] * t[0] + t[1] * t[1]) / d,
+        )
+    }
+
+    #[test]
+    fn elastodyn_rotation_is_the_transpose_of_smllrottrans() {
+        for t in [[0.02, 0.1, -0.05], [0.0, 0.12, 0.0], [-0.3, 0.2, 0.4]] {
+            let r = elastodyn_rotation(&Vector3::from(t));
+            assert!(
+                (r.transpose() - smll_rot_trans(t)).abs().max() < 1e-14,
+                "{t:?}"
+            );
+        }
+        assert_eq!(elastodyn_rotation(&Vector3::zeros()), Matrix3::identity());
+    }
 
     #[test]
     fn stem_drops_out_and_gz() {

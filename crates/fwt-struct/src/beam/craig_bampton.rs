@@ -13,7 +13,7 @@ use nalgebra::Vector3;
 use crate::beam::BeamError;
 use crate::beam::member::{
     BeamMember, FeMatrices, Modes, NODE_DOFS, Supports, fixed_dofs, generalized_eigen, modes_of,
-    submatrix,
+    static_solution, submatrix,
 };
 
 /// How many fixed-interface modes each substructure keeps.
@@ -328,6 +328,104 @@ impl ReducedMember {
             }
         }
         out
+    }
+
+    /// Generalized forces of the coupled model of [`ReducedMember::assemble_linear`] from
+    /// nodal loads on the whole member (6 per member node, member frame): each substructure
+    /// receives T^T f of its nodes, a shared boundary node's load counted once.
+    pub fn generalized_forces(&self, member_loads: &[f64]) -> Result<Vec<f64>, BeamError> {
+        let n_nodes = self.substructures.last().map_or(0, |s| s.last_node + 1);
+        if member_loads.len() != NODE_DOFS * n_nodes {
+            return Err(BeamError::invalid(
+                "nodal loads",
+                format!(
+                    "{} values for {} member DoFs",
+                    member_loads.len(),
+                    NODE_DOFS * n_nodes
+                ),
+            ));
+        }
+        let mut out = vec![0.0; self.n_coordinates()];
+        let last = self.substructures.len() - 1;
+        for (k, (s, off)) in self
+            .substructures
+            .iter()
+            .zip(self.modal_offsets())
+            .enumerate()
+        {
+            let mut local =
+                member_loads[NODE_DOFS * s.first_node..NODE_DOFS * (s.last_node + 1)].to_vec();
+            if k < last {
+                // The next substructure owns this boundary node's load.
+                let n = local.len();
+                local[n - NODE_DOFS..].fill(0.0);
+            }
+            let g = s.generalized_forces(&local)?;
+            for (i, v) in g.iter().enumerate() {
+                let target = if i < 2 * NODE_DOFS {
+                    NODE_DOFS * k + i
+                } else {
+                    off + i - 2 * NODE_DOFS
+                };
+                out[target] += v;
+            }
+        }
+        Ok(out)
+    }
+
+    /// Nodal displacements of the whole member (6 per node) from coupled coordinates.
+    pub fn recover(&self, coupled: &[f64]) -> Result<Vec<f64>, BeamError> {
+        if coupled.len() != self.n_coordinates() {
+            return Err(BeamError::invalid(
+                "coupled coordinates",
+                format!(
+                    "{} values for {} coordinates",
+                    coupled.len(),
+                    self.n_coordinates()
+                ),
+            ));
+        }
+        let n_nodes = self.substructures.last().map_or(0, |s| s.last_node + 1);
+        let mut out = vec![0.0; NODE_DOFS * n_nodes];
+        for (k, (s, off)) in self
+            .substructures
+            .iter()
+            .zip(self.modal_offsets())
+            .enumerate()
+        {
+            let x: Vec<f64> = (NODE_DOFS * k..NODE_DOFS * (k + 2))
+                .chain(off..off + s.n_modes())
+                .map(|i| coupled[i])
+                .collect();
+            let u = s.recover(&x)?;
+            // Boundary nodes come out identical from both neighbours; interior ones once.
+            out[NODE_DOFS * s.first_node..NODE_DOFS * (s.last_node + 1)].copy_from_slice(&u);
+        }
+        Ok(out)
+    }
+
+    /// Static coupled coordinates under coupled generalized forces with the given supports.
+    pub fn static_deflection(
+        &self,
+        supports: Supports,
+        forces: &[f64],
+    ) -> Result<Vec<f64>, BeamError> {
+        if forces.len() != self.n_coordinates() {
+            return Err(BeamError::invalid(
+                "generalized forces",
+                format!(
+                    "{} values for {} coordinates",
+                    forces.len(),
+                    self.n_coordinates()
+                ),
+            ));
+        }
+        let fe = self.assemble_linear();
+        static_solution(
+            &fe.stiffness,
+            &fixed_dofs(self.substructures.len() + 1, supports),
+            forces,
+        )
     }
 
     /// Modes of the coupled reduced model with the member's supports (shapes over the coupled

@@ -455,7 +455,7 @@ pub fn generalized_eigen(
     let mut phi = Mat::<f64>::zeros(n, n);
     for (out, col) in (0..n).rev().enumerate() {
         let mu = s[col];
-        if !(mu > 0.0) {
+        if mu.is_nan() || mu <= 0.0 {
             return Err(BeamError::numerical(
                 "generalized eigenproblem",
                 "mass matrix singular (a DoF without inertia)",

@@ -67,6 +67,10 @@ pub struct ElastoDynTower {
     pub side_side_mode_2: Option<[f64; 5]>,
 }
 
+/// Per requested column its values (None when optional and absent), and the 1-based line of
+/// each row.
+type Table = (Vec<Option<Vec<f64>>>, Vec<usize>);
+
 /// Reads the table after the line containing `marker`: a header of column names, a units line,
 /// then `rows` rows. Returns, per requested column (None when optional and absent), the values
 /// and the 1-based line of each row.
@@ -75,7 +79,7 @@ fn read_table(
     marker: &str,
     rows: usize,
     columns: &[(&str, bool)],
-) -> Result<(Vec<Option<Vec<f64>>>, Vec<usize>), ReadError> {
+) -> Result<Table, ReadError> {
     let m = f.find_line(0, marker, marker)?;
     let header_line = m + 1;
     let header: Vec<String> = f

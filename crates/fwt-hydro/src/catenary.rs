@@ -359,10 +359,11 @@ impl CatenaryLine {
         }
         let warm =
             start.filter(|&(hf, vf)| hf > 0.0 && vf > 0.0 && hf.is_finite() && vf.is_finite());
-        if let Some(s) = warm {
-            if let Ok(sol) = self.newton(l, h, s) {
-                return Ok(sol);
-            }
+        // A warm start that fails (e.g. a jump across a regime far away) falls back to the cold start.
+        if let Some(s) = warm
+            && let Ok(sol) = self.newton(l, h, s)
+        {
+            return Ok(sol);
         }
         self.newton(l, h, self.initial_guess(l, h))
     }

@@ -343,3 +343,45 @@ fn warm_start_needs_fewer_iterations() {
     );
     assert!(warm.iterations <= 3 && cold.iterations > warm.iterations);
 }
+
+/// Halton point `k` in base `b`, in [0, 1).
+fn halton(mut k: usize, b: usize) -> f64 {
+    let (mut f, mut r) = (1.0, 0.0);
+    while k > 0 {
+        f /= b as f64;
+        r += f * (k % b) as f64;
+        k /= b;
+    }
+    r
+}
+
+#[test]
+fn cold_and_warm_starts_converge_over_a_wide_range_of_lines_and_geometries() {
+    // lines from a light taut synthetic rope to a heavy chain, spans from slack to 5 % stretch
+    let mut counts = std::collections::HashMap::new();
+    for k in 1..=20_000 {
+        let p = LineProperties {
+            unstretched_length: 50.0 + 950.0 * halton(k, 2),
+            weight_per_length: 10f64.powf(1.0 + 3.0 * halton(k, 3)),
+            axial_stiffness: 10f64.powf(7.0 + 3.0 * halton(k, 5)),
+            seabed_friction: 2.0 * halton(k, 7),
+            seabed_contact: k % 10 != 0,
+        };
+        let cat = line(p);
+        let h = p.unstretched_length * (0.02 + 0.9 * halton(k, 11));
+        let chord = h + (1.05 * p.unstretched_length - h) * halton(k, 13);
+        let l = (chord * chord - h * h).max(0.0).sqrt();
+        let s = match cat.solve(l, h, None) {
+            Ok(s) => s,
+            // omit_contact with a vertical slack line is the one refused geometry
+            Err(CatenaryError::Geometry { .. }) if !p.seabed_contact && l == 0.0 => continue,
+            Err(e) => panic!("{p:?} l {l} h {h}: {e}"),
+        };
+        *counts.entry(format!("{:?}", s.regime)).or_insert(0) += 1;
+        assert!(s.horizontal >= 0.0 && s.vertical > 0.0 && s.fairlead_tension().is_finite());
+        // warm start from a neighbouring geometry
+        let w = cat.solve(l * 1.01, h * 0.99, Some((s.horizontal, s.vertical)));
+        assert!(w.is_ok(), "{p:?} l {l} h {h}: warm {w:?}");
+    }
+    println!("regimes over 20000 random lines: {counts:?}");
+}

@@ -442,3 +442,42 @@ fn timing_of_one_warm_evaluation_with_jacobian() {
     println!("8 lines, warm start, loads + Jacobian: {us:.2} us per evaluation ({acc:.1})");
     assert!(acc.is_finite());
 }
+
+#[test]
+fn random_large_poses_solve_cold_and_from_the_committed_start() {
+    let mut m = CatenaryMooring::new("mooring", iti_system()).unwrap();
+    let offsets = fwt_core::port_offsets(m.input_ports());
+    let halton = |mut k: usize, b: usize| {
+        let (mut f, mut r) = (1.0, 0.0);
+        while k > 0 {
+            f /= b as f64;
+            r += f * (k % b) as f64;
+            k /= b;
+        }
+        r
+    };
+    let mut max_t: f64 = 0.0;
+    for k in 1..=3000 {
+        let c = |b: usize, a: f64| a * (2.0 * halton(k, b) - 1.0);
+        let xi = [
+            c(2, 60.0),
+            c(3, 60.0),
+            c(5, 5.0),
+            c(7, 0.2),
+            c(11, 0.2),
+            c(13, 0.6),
+        ];
+        let u = motion(xi, [0.0; 6], [0.0; 6]);
+        // from the previous pose's committed solution (a jump of up to ~100 m): warm start or its fallback
+        let y = outputs(&mut m, 0.0, &[], &u);
+        let ch = channels(&mut m, 0.0, &[], &u);
+        assert!(y.iter().chain(&ch).all(|v| v.is_finite()), "pose {xi:?}");
+        max_t = ch[..8].iter().copied().fold(max_t, f64::max);
+        m.end_step(&view(0.0, &[]), PortValues::new(&u, &offsets))
+            .unwrap();
+    }
+    println!(
+        "largest fairlead tension over the random poses: {:.1} kN",
+        max_t / 1e3
+    );
+}

@@ -48,6 +48,9 @@ pub struct CaseFile {
     pub body2d: Option<toml::Table>,
     pub hydro: Option<HydroSection>,
     pub mooring: Option<MooringSection>,
+    /// Irregular waves (needs `[hydro]`): JONSWAP synthesis with a seed, or the components of
+    /// a reference sea state read from file; drives the excitation and the drag members.
+    pub waves: Option<WavesSection>,
     /// The rotor and drivetrain: makes the structure the rigid turbine of
     /// `fwt_struct::RigidTurbine` (platform, tower, nacelle, turning rotor, generator).
     pub rotor: Option<RotorSection>,
@@ -327,6 +330,234 @@ pub struct HydroSection {
     /// States per coupled DoF group of the ERA realisation; default that of
     /// `fwt_hydro::statespace::EraSettings` (40).
     pub state_space_order: Option<usize>,
+    /// Viscous-drag members (HydroDyn Morison members with `PropPot = TRUE`: drag only),
+    /// `[[hydro.drag_members]]`; default none.
+    #[serde(default)]
+    pub drag_members: Vec<DragMemberSection>,
+}
+
+/// `[[hydro.drag_members]]`: a straight cylinder loaded by quadratic drag of the relative
+/// velocity (`fwt_hydro::drag`), strip-integrated as HydroDyn.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DragMemberSection {
+    /// Start joint `[x, y, z]` (m) at the undisplaced position relative to the platform
+    /// reference point (HydroDyn joint coordinates), z up from the still-water level.
+    pub start: [f64; 3],
+    /// End joint (m).
+    pub end: [f64; 3],
+    /// Outer diameter (m).
+    pub diameter: f64,
+    /// Transverse drag coefficient (HydroDyn `Cd`).
+    pub cd_transverse: f64,
+    /// Drag coefficient of each end plate in the water (HydroDyn joint `AxCd`, `AxFDMod = 0`:
+    /// 1/4 rho AxCd A |v_n| v_n per plate); default 0.
+    #[serde(default)]
+    pub cd_axial: f64,
+    /// Number of strips (equal elements); default `ceil(length / 0.5 m)` (HydroDyn
+    /// `MDivSize = 0.5`).
+    pub strips: Option<usize>,
+}
+
+impl DragMemberSection {
+    /// The number of strips in use.
+    pub fn strip_count(&self) -> usize {
+        self.strips.unwrap_or_else(|| {
+            let l = (0..3)
+                .map(|i| (self.end[i] - self.start[i]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            ((l / 0.5 - 1e-9).ceil() as usize).max(1)
+        })
+    }
+}
+
+/// `[waves]`: long-crested irregular waves. Either a JONSWAP / Pierson-Moskowitz synthesis
+/// (`hs`, `tp`, ...) or `components = "file"` (exclusive).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WavesSection {
+    /// A `*_wave_components.csv` (SeaState's complex DFT of the elevation at the origin, see
+    /// `fwt_hydro::wave_components`), relative to the case file.
+    pub components: Option<PathBuf>,
+    /// For `components`: SeaState's FFT size `N = WaveTMax / WaveDT` of the `2/N`
+    /// normalisation; default the file's `N = ...` comment.
+    pub fft_points: Option<usize>,
+    /// Significant wave height (m) of the synthesis.
+    pub hs: Option<Quantity>,
+    /// Peak period (s) of the synthesis.
+    pub tp: Option<Quantity>,
+    /// JONSWAP peak-shape factor (1 = Pierson-Moskowitz); default the IEC value from Hs, Tp.
+    pub gamma: Option<f64>,
+    /// Lower end of the synthesised band (rad/s by default); default 0.1 (SeaState WvLowCOff).
+    pub omega_min: Option<Quantity>,
+    /// Upper end of the band (rad/s by default); default 4.0 (SeaState WvHiCOff).
+    pub omega_max: Option<Quantity>,
+    /// Number of components across the band (frequency step `(max - min) / count`; the record
+    /// repeats after `2 pi / step`); default 2000.
+    pub count: Option<usize>,
+    /// Seed of the random phases; default 0.
+    pub seed: Option<u64>,
+    /// Propagation direction (deg by default, 0 = towards +x); default 0, or the file's
+    /// direction for `components` (a different value is refused).
+    pub heading: Option<Quantity>,
+    /// Excitation model: "frequency" (default: synthesis from the WAMIT `.3` file, thesis
+    /// Eq. 2.5, HydroDyn `ExctnMod = 1`).
+    #[serde(default = "default_excitation")]
+    pub excitation: String,
+}
+
+fn default_excitation() -> String {
+    "frequency".into()
+}
+
+/// The sea of `[waves]`, numbers in SI units.
+#[derive(Clone, Debug, PartialEq)]
+pub enum WaveSpec {
+    /// JONSWAP random-phase synthesis on `w_k = k d_omega` in `[omega_min, omega_max]`.
+    Jonswap {
+        hs: f64,
+        tp: f64,
+        gamma: Option<f64>,
+        omega_min: f64,
+        omega_max: f64,
+        d_omega: f64,
+        seed: u64,
+    },
+    /// Components from file (resolved path).
+    Components {
+        file: PathBuf,
+        fft_points: Option<usize>,
+    },
+}
+
+impl WavesSection {
+    /// The sea in SI units, and the heading (rad) if given; checks every key.
+    pub fn resolve(&self, path: &Path) -> Result<(WaveSpec, Option<f64>), CaseError> {
+        let heading = self
+            .heading
+            .as_ref()
+            .map(|q| q.to_si(Dimension::Angle, "deg"))
+            .transpose()
+            .map_err(|m| err(path, "waves.heading", m))?;
+        if let Some(h) = heading {
+            finite(path, "waves.heading", h)?;
+        }
+        if !["frequency"].contains(&self.excitation.as_str()) {
+            return Err(err(
+                path,
+                "waves.excitation",
+                format!(
+                    "unknown model `{}`: expected frequency (the state-space excitation is not available yet)",
+                    self.excitation
+                ),
+            ));
+        }
+        let synthesis_keys = [
+            ("waves.hs", self.hs.is_some()),
+            ("waves.tp", self.tp.is_some()),
+            ("waves.gamma", self.gamma.is_some()),
+            ("waves.omega_min", self.omega_min.is_some()),
+            ("waves.omega_max", self.omega_max.is_some()),
+            ("waves.count", self.count.is_some()),
+            ("waves.seed", self.seed.is_some()),
+        ];
+        if let Some(file) = &self.components {
+            if let Some((key, _)) = synthesis_keys.iter().find(|(_, given)| *given) {
+                return Err(err(
+                    path,
+                    key,
+                    "does not apply with waves.components (the sea comes from the file)",
+                ));
+            }
+            let file = resolve(path, file);
+            if !file.is_file() {
+                return Err(err(
+                    path,
+                    "waves.components",
+                    format!("file {} not found", file.display()),
+                ));
+            }
+            if self.fft_points == Some(0) {
+                return Err(err(path, "waves.fft_points", "must be positive"));
+            }
+            return Ok((
+                WaveSpec::Components {
+                    file,
+                    fft_points: self.fft_points,
+                },
+                heading,
+            ));
+        }
+        if self.fft_points.is_some() {
+            return Err(err(
+                path,
+                "waves.fft_points",
+                "applies only with waves.components",
+            ));
+        }
+        let need = |key: &str, q: &Option<Quantity>, dim: Dimension, unit: &str| {
+            let q = q.as_ref().ok_or_else(|| {
+                err(
+                    path,
+                    key,
+                    "missing: [waves] needs either components = \"file\" or hs and tp",
+                )
+            })?;
+            let v = q.to_si(dim, unit).map_err(|m| err(path, key, m))?;
+            positive(path, key, v)
+        };
+        let hs = need("waves.hs", &self.hs, Dimension::Length, "m")?;
+        let tp = need("waves.tp", &self.tp, Dimension::Time, "s")?;
+        if let Some(g) = self.gamma
+            && !(g.is_finite() && g >= 1.0)
+        {
+            return Err(err(path, "waves.gamma", format!("must be >= 1, got {g}")));
+        }
+        let omega_min = q_si(
+            path,
+            "waves.omega_min",
+            &self.omega_min,
+            Dimension::AngularVelocity,
+            "rad/s",
+            0.1,
+        )?;
+        let omega_max = q_si(
+            path,
+            "waves.omega_max",
+            &self.omega_max,
+            Dimension::AngularVelocity,
+            "rad/s",
+            4.0,
+        )?;
+        if !(omega_min.is_finite()
+            && omega_min >= 0.0
+            && omega_max > omega_min
+            && omega_max.is_finite())
+        {
+            return Err(err(
+                path,
+                "waves.omega_max",
+                format!("need 0 <= omega_min < omega_max, got {omega_min} and {omega_max} rad/s"),
+            ));
+        }
+        let count = self.count.unwrap_or(2000);
+        if count == 0 {
+            return Err(err(path, "waves.count", "must be positive"));
+        }
+        Ok((
+            WaveSpec::Jonswap {
+                hs,
+                tp,
+                gamma: self.gamma,
+                omega_min,
+                omega_max,
+                d_omega: (omega_max - omega_min) / count as f64,
+                seed: self.seed.unwrap_or(0),
+            },
+            heading,
+        ))
+    }
 }
 
 fn one() -> f64 {
@@ -695,6 +926,7 @@ fn check_sections(path: &Path, f: &CaseFile) -> Result<(), CaseError> {
             "body2d" => f.body2d.is_some(),
             "hydro" => f.hydro.is_some(),
             "mooring" => f.mooring.is_some(),
+            "waves" => f.waves.is_some(),
             "rotor" => f.rotor.is_some(),
             "base_motion" => f.base_motion.is_some(),
             "wind" => f.wind.is_some(),
@@ -726,11 +958,17 @@ fn check_sections(path: &Path, f: &CaseFile) -> Result<(), CaseError> {
             }
         }
     }
-    for (needs, what) in [("rotor", "aero"), ("aero", "wind"), ("aero", "control")] {
+    for (needs, what) in [
+        ("hydro", "waves"),
+        ("rotor", "aero"),
+        ("aero", "wind"),
+        ("aero", "control"),
+    ] {
         if present(what) && !present(needs) {
             return Err(err(path, what, format!("[{what}] needs [{needs}]")));
         }
     }
+    check_waves_and_drag(path, f)?;
     if f.wind.is_some() && f.aero.is_none() {
         return Err(err(
             path,
@@ -832,6 +1070,87 @@ fn check_sections(path: &Path, f: &CaseFile) -> Result<(), CaseError> {
             "control.parameters",
             format!("file {} not found", resolve(path, &c.parameters).display()),
         ));
+    }
+    Ok(())
+}
+
+/// `[waves]` (including the components file, read to report its problems with the case) and
+/// `[[hydro.drag_members]]`.
+fn check_waves_and_drag(path: &Path, f: &CaseFile) -> Result<(), CaseError> {
+    if let Some(w) = &f.waves {
+        let (spec, heading) = w.resolve(path)?;
+        if let Some(h) = &f.hydro {
+            let mut three = resolve(path, &h.potential_file).into_os_string();
+            three.push(".3");
+            if !Path::new(&three).is_file() {
+                return Err(err(
+                    path,
+                    "hydro.potential_file",
+                    format!(
+                        "file {} (the excitation of [waves]) not found",
+                        Path::new(&three).display()
+                    ),
+                ));
+            }
+        }
+        if let WaveSpec::Components { file, fft_points } = spec {
+            let c = fwt_hydro::wave_components::read_wave_components(&file)
+                .map_err(|e| err(path, "waves.components", e.to_string()))?;
+            c.wave_train(fft_points)
+                .map_err(|e| err(path, "waves.fft_points", e.to_string()))?;
+            if let Some(h) = heading
+                && (h - c.direction).abs() > 1e-9
+            {
+                return Err(err(
+                    path,
+                    "waves.heading",
+                    format!(
+                        "{} deg differs from the direction {} deg of {}",
+                        h.to_degrees(),
+                        c.direction.to_degrees(),
+                        file.display()
+                    ),
+                ));
+            }
+        }
+    }
+    if let Some(h) = &f.hydro {
+        for (n, m) in h.drag_members.iter().enumerate() {
+            let key = |k: &str| format!("hydro.drag_members[{n}].{k}");
+            for (k, v) in m.start.iter().chain(&m.end).map(|v| ("start/end", *v)) {
+                finite(path, &key(k), v)?;
+            }
+            if m.start == m.end {
+                return Err(err(
+                    path,
+                    &key("end"),
+                    "equals start: the member has no length",
+                ));
+            }
+            positive(path, &key("diameter"), m.diameter)?;
+            for (k, v) in [("cd_transverse", m.cd_transverse), ("cd_axial", m.cd_axial)] {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(err(
+                        path,
+                        &key(k),
+                        format!("must be finite and >= 0, got {v}"),
+                    ));
+                }
+            }
+            if m.strips == Some(0) {
+                return Err(err(path, &key("strips"), "must be at least 1"));
+            }
+            let depth = f.environment.water_depth;
+            if m.start[2].min(m.end[2]) < -depth {
+                return Err(err(
+                    path,
+                    &key("start"),
+                    format!(
+                        "the member reaches below the sea bed (environment.water_depth = {depth} m)"
+                    ),
+                ));
+            }
+        }
     }
     Ok(())
 }

@@ -51,6 +51,7 @@ use std::ops::Range;
 
 use faer::Mat;
 use faer::linalg::solvers::{PartialPivLu, Solve};
+use faer::sparse::{SparseColMat, Triplet};
 use fwt_core::{
     ChannelSpec, DynamicsOut, PortSpec, PortValues, PortValuesMut, StateView, Subsystem,
     SubsystemError,
@@ -300,9 +301,9 @@ pub struct Coordinator {
     r_scale: Vec<f64>,
     r: Vec<f64>,
     jac: Mat<f64>,
-    lu: Option<PartialPivLu<f64>>,
+    lu: Option<Factored>,
     /// Factored matrix of the consistent-acceleration problem (restarts after held jumps).
-    lu_accelerations: Option<PartialPivLu<f64>>,
+    lu_accelerations: Option<Factored>,
     rhs: Mat<f64>,
     first_step: bool,
     initialized: bool,
@@ -1039,17 +1040,8 @@ impl Coordinator {
     }
 
     fn factor(&mut self, jac: Mat<f64>, t: f64) -> Result<(), StepError> {
-        let n = jac.nrows();
-        let lu = jac.partial_piv_lu();
-        let diag_ok = (0..n).all(|i| {
-            let d = lu.U()[(i, i)];
-            d.is_finite() && d.abs() > 1e-300
-        });
-        if !diag_ok {
-            return Err(StepError::Singular { t });
-        }
+        self.lu = Some(Factored::new(&jac).ok_or(StepError::Singular { t })?);
         self.jac = jac;
-        self.lu = Some(lu);
         Ok(())
     }
 
@@ -1100,11 +1092,7 @@ impl Coordinator {
         let mut last_norm = f64::INFINITY;
         let mut last_increment = f64::INFINITY;
         let mut iterations = 0;
-        if self
-            .lu
-            .as_ref()
-            .is_some_and(|lu| lu.U().nrows() != n_active)
-        {
+        if self.lu.as_ref().is_some_and(|lu| lu.dim() != n_active) {
             self.lu = None;
         }
         loop {
@@ -1373,6 +1361,120 @@ impl Coordinator {
         let n = values.len();
         values[n - 2] = self.last_iterations as f64;
         values[n - 1] = self.last_substeps as f64;
+    }
+}
+
+/// The factored Newton matrix: dense partial-pivoting LU, or a sparse LU (faer, COLAMD ordering,
+/// sequential) when the matrix is large and mostly zero — an assembly with a rotor's aerodynamic
+/// states is block-diagonal in them apart from a few coupling rows and columns (rotor speed,
+/// torque): 870 non-zeros of 85 264 for the start-up case, so a sparse solve costs a small
+/// fraction of the dense one. Sequential on purpose: rayon's dispatch costs more than such a
+/// solve (measured: 4.9 s per 300 s run with the default parallelism, 3.6 s sequential, 4.35 s
+/// dense).
+enum Factored {
+    Dense(PartialPivLu<f64>),
+    Sparse(Box<SparseLu>),
+}
+
+struct SparseLu {
+    symbolic: faer::sparse::linalg::lu::SymbolicLu<usize>,
+    numeric: faer::sparse::linalg::lu::NumericLu<usize, f64>,
+    /// Scratch of the solves, allocated once.
+    scratch: std::cell::RefCell<faer::dyn_stack::MemBuffer>,
+    n: usize,
+}
+
+/// Sparse factorisation from this many unknowns, when at most this fraction is non-zero.
+const SPARSE_MIN_UNKNOWNS: usize = 96;
+const SPARSE_MAX_DENSITY: f64 = 0.15;
+
+impl SparseLu {
+    fn new(jac: &Mat<f64>) -> Option<Self> {
+        use faer::dyn_stack::{MemBuffer, MemStack};
+        use faer::sparse::linalg::lu::{NumericLu, factorize_symbolic_lu};
+        let n = jac.nrows();
+        let mut entries = Vec::new();
+        for c in 0..n {
+            for r in 0..n {
+                let v = jac[(r, c)];
+                if v != 0.0 {
+                    entries.push(Triplet::new(r, c, v));
+                }
+            }
+        }
+        if (entries.len() as f64) > SPARSE_MAX_DENSITY * (n * n) as f64 {
+            return None;
+        }
+        let m = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &entries).ok()?;
+        let symbolic = factorize_symbolic_lu(m.symbolic(), Default::default()).ok()?;
+        let mut numeric = NumericLu::new();
+        let mut work = MemBuffer::try_new(
+            symbolic.factorize_numeric_lu_scratch::<f64>(faer::Par::Seq, Default::default()),
+        )
+        .ok()?;
+        symbolic
+            .factorize_numeric_lu(
+                &mut numeric,
+                m.as_ref(),
+                faer::Par::Seq,
+                MemStack::new(&mut work),
+                Default::default(),
+            )
+            .ok()?;
+        let scratch =
+            MemBuffer::try_new(symbolic.solve_in_place_scratch::<f64>(1, faer::Par::Seq)).ok()?;
+        Some(SparseLu {
+            symbolic,
+            numeric,
+            scratch: std::cell::RefCell::new(scratch),
+            n,
+        })
+    }
+
+    fn solve(&self, rhs: faer::MatRef<'_, f64>) -> Mat<f64> {
+        use faer::sparse::linalg::lu::LuRef;
+        let mut x = rhs.to_owned();
+        let mut scratch = self.scratch.borrow_mut();
+        LuRef::new_unchecked(&self.symbolic, &self.numeric).solve_in_place_with_conj(
+            faer::Conj::No,
+            x.as_mut(),
+            faer::Par::Seq,
+            faer::dyn_stack::MemStack::new(&mut scratch),
+        );
+        x
+    }
+}
+
+impl Factored {
+    /// `None` when the matrix is singular (a zero or non-finite pivot).
+    fn new(jac: &Mat<f64>) -> Option<Self> {
+        let n = jac.nrows();
+        // A structurally or numerically singular sparse factorisation fails; the dense LU decides.
+        if n >= SPARSE_MIN_UNKNOWNS
+            && let Some(lu) = SparseLu::new(jac)
+        {
+            return Some(Factored::Sparse(Box::new(lu)));
+        }
+        let lu = jac.partial_piv_lu();
+        let ok = (0..n).all(|i| {
+            let d = lu.U()[(i, i)];
+            d.is_finite() && d.abs() > 1e-300
+        });
+        ok.then_some(Factored::Dense(lu))
+    }
+
+    fn dim(&self) -> usize {
+        match self {
+            Factored::Dense(lu) => lu.U().nrows(),
+            Factored::Sparse(lu) => lu.n,
+        }
+    }
+
+    fn solve(&self, rhs: faer::MatRef<'_, f64>) -> Mat<f64> {
+        match self {
+            Factored::Dense(lu) => lu.solve(rhs),
+            Factored::Sparse(lu) => lu.solve(rhs),
+        }
     }
 }
 

@@ -43,6 +43,7 @@ pub mod coordinator;
 pub mod output;
 pub mod quantity;
 pub mod runner;
+pub mod sea;
 pub mod testkit;
 pub mod turbine;
 

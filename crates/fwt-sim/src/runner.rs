@@ -182,11 +182,20 @@ pub fn build_with_output(case: &Case, output_root: &Path) -> Result<Coordinator>
             radiation,
             additional: None,
         };
-        b.add(Box::new(fwt_hydro::platform::PlatformHydro::new(
-            "hydro", params,
-        )?));
+        let mut hydro = fwt_hydro::platform::PlatformHydro::new("hydro", params)?;
+        // [waves]: excitation and Wave1Elev on the platform, the same sea on the drag members.
+        let sea = crate::sea::sea_state(case)?;
+        if let Some(sea) = &sea {
+            hydro = crate::sea::with_waves(hydro, &root, &dims, sea)?;
+        }
+        b.add(Box::new(hydro));
         b.connect(&motion, "hydro.platform_motion");
         platform_loads.push(("hydro_loads".into(), "hydro.hydro_loads".into()));
+        if let Some(drag) = crate::sea::drag_subsystem(case, sea.as_ref())? {
+            b.add(Box::new(drag));
+            b.connect(&motion, "drag.platform_motion");
+            platform_loads.push(("drag_loads".into(), "drag.drag_loads".into()));
+        }
     }
     if let Some(m) = &f.mooring {
         let params = fwt_hydro::mooring::LinearMooringParams {

@@ -130,3 +130,22 @@ fn replay_floff_matches_map_tensions() {
 fn replay_flon_matches_map_tensions() {
     check_run("FlOn");
 }
+
+#[test]
+fn missing_depth_is_a_clear_error() {
+    let map =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fwt-hydro/tests/data/iti_barge_map.dat");
+    let out = Command::new(env!("CARGO_BIN_EXE_fwt-sim"))
+        .arg("mooring")
+        .arg(&map)
+        .args(["--motion", "no_such_run.out", "--out"])
+        .arg(std::env::temp_dir().join("fwt_mooring_replay_nodepth"))
+        .output()
+        .expect("running fwt-sim");
+    assert!(!out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains("iti_barge_map.dat:8") && e.contains("depth"),
+        "{e}"
+    );
+}

@@ -335,6 +335,35 @@ fn substructure_layout_and_errors() {
         assert!((s.stiffness[(12 + k, 12 + k)] / w2 - 1.0).abs() < 1e-9);
         assert!((s.mass[(12 + k, 12 + k)] - 1.0).abs() < 1e-9);
     }
+    // Rigid-body modes: strain-free, and their mass matrix is the substructure's rigid-body one
+    // about its first node (mass = integral of rho, first moment about the node).
+    let r = s.rigid_body_modes();
+    let kr = &s.stiffness * &r;
+    let mr = r.transpose() * &s.mass * &r;
+    let length = z[4] - z[0];
+    let mass = 25.0 * length;
+    println!(
+        "rigid-body mass {:.9} kg (rho L = {mass}), |K R| {:.1e}",
+        mr[(0, 0)],
+        kr.norm_max()
+    );
+    assert!(kr.norm_max() < 1e-6 * s.stiffness.norm_max());
+    for i in 0..3 {
+        assert!((mr[(i, i)] / mass - 1.0).abs() < 1e-12);
+    }
+    // Static moment: a rotation about x moves the mass centre (at length / 2) along -y.
+    assert!(
+        (mr[(1, 3)] / (-mass * length / 2.0) - 1.0).abs() < 1e-12,
+        "{}",
+        mr[(1, 3)]
+    );
+    // Rotary inertia about x through the first node: rho L^3 / 3 + (i_x) L.
+    let ix = mass * length * length / 3.0 + 0.05 * length;
+    assert!(
+        (mr[(3, 3)] / ix - 1.0).abs() < 1e-12,
+        "{} vs {ix}",
+        mr[(3, 3)]
+    );
     // Typed errors for bad input.
     assert!(reduce(&member, 3, 3, ModeSelection::All).is_err());
     assert!(reduce(&member, 0, 11, ModeSelection::All).is_err());

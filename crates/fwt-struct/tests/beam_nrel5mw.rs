@@ -7,8 +7,9 @@
 //!   collective edge 1.045 Hz, ElastoDyn blades coupled to the tower on the barge) and, for the
 //!   tower, NREL's statement of ~0.32 Hz for the first fore-aft and side-to-side modes of the
 //!   land-based 5-MW tower with its top mass and inertia (forums.nrel.gov "Tower
-//!   eigenfrequencies of NREL 5MW turbine"; Jonkman et al. 2009, NREL/TP-500-38060, Table 9-1
-//!   full-system FAST values 0.3240 / 0.3120 Hz).
+//!   eigenfrequencies of NREL 5MW turbine"). Jonkman et al. 2009, NREL/TP-500-38060, Table 9-1
+//!   full-system FAST values 0.3240 / 0.3120 Hz are printed for comparison only (recalled, the
+//!   report was not available to re-check them).
 
 use std::f64::consts::PI;
 

@@ -169,9 +169,9 @@ fn principal_angle_and_twist_rotate_the_bending_stiffness() {
         let got = fe_compliance(&BeamMember::uniform(L, section, 4).unwrap());
         let err = (got - want).norm() / want.norm();
         println!("{label}: compliance error {err:.2e}");
-        // Measured ~1e-9 (the trapezoid of the reference; FE exact); off-diagonal terms
-        // exist only if the rotation is applied.
-        assert!(err < 1e-7, "{label}: {got} vs {want}");
+        // Measured 1.25e-9 (the trapezoid of the reference; the FE is exact for a tip load);
+        // off-diagonal terms exist only if the rotation is applied.
+        assert!(err < 5e-9, "{label}: {got} vs {want}");
         assert!(want[(0, 1)].abs() > 0.1 * want[(0, 0)].abs());
     }
 }
@@ -210,7 +210,7 @@ fn linear_pretwist_converges_to_the_unit_load_integral() {
         }
         last = err;
     }
-    // Measured 80 elements: ~5e-5.
+    // Measured 80 elements: 3.8e-5.
     assert!(last < 2e-4, "error {last}");
 }
 

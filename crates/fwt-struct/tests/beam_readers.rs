@@ -229,4 +229,7 @@ fn errors_name_file_line_and_field() {
     // A missing file.
     let e = read_elastodyn_blade("/nonexistent/blade.dat").unwrap_err();
     assert_eq!((e.line, e.field.as_str()), (0, "file"));
+    if let Some(dir) = p.parent() {
+        let _ = std::fs::remove_dir_all(dir);
+    }
 }

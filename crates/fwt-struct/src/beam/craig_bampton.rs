@@ -97,6 +97,29 @@ impl CraigBamptonSubstructure {
         ]
     }
 
+    /// R ((12 + p) x 6): reduced coordinates of a rigid motion (translation t, small rotation
+    /// theta) of the substructure about its first boundary node: u_b1 = (t, theta),
+    /// u_b2 = (t + theta x (p_b2 - p_b1), theta), q = 0 (the constraint modes reproduce rigid
+    /// motion exactly). R^T M R is the substructure's rigid-body mass matrix about that node and
+    /// K R = 0; the floating-frame multibody terms can be built from these blocks.
+    pub fn rigid_body_modes(&self) -> Mat<f64> {
+        let [p1, p2] = self.boundary_positions();
+        let d = p2 - p1;
+        let mut r = Mat::<f64>::zeros(self.n_reduced(), NODE_DOFS);
+        for i in 0..NODE_DOFS {
+            r[(i, i)] = 1.0;
+            r[(NODE_DOFS + i, i)] = 1.0;
+        }
+        // theta x d = -d x theta: translation of the second node per unit rotation.
+        let s = d.cross_matrix();
+        for i in 0..3 {
+            for j in 0..3 {
+                r[(NODE_DOFS + i, 3 + j)] -= s[(i, j)];
+            }
+        }
+        r
+    }
+
     /// Generalized forces T^T f of nodal loads `f` (6 per node of this substructure, member frame;
     /// e.g. from [`BeamMember::nodal_loads_from_distributed`] restricted to these nodes).
     pub fn generalized_forces(&self, nodal_loads: &[f64]) -> Result<Vec<f64>, BeamError> {

@@ -276,8 +276,8 @@ fn jonswap_synthesis_has_the_spectrum_hs_and_turns_with_its_heading() {
         1.0,
     );
     println!("heading 90 vs 0 deg: Fy/Fx {fy:.2e}, Mx/My {mx:.2e}, Fz {fz:.2e} of peak");
-    // The Capytaine panels of the barge are symmetric to the quarter turn to this accuracy.
-    assert!(fy < 5e-3 && mx < 5e-3 && fz < 5e-3, "{fy} {mx} {fz}");
+    // Barge.3 holds X(90 deg) equal to the turned X(0 deg) to all its digits (measured 0).
+    assert!(fy < 1e-9 && mx < 1e-9 && fz < 1e-9, "{fy} {mx} {fz}");
     let drag = rel(
         &channel(&turned, "MrsnFDyi"),
         &channel(&head, "MrsnFDxi"),

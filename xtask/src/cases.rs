@@ -166,6 +166,39 @@ pub const CASES: &[ValidationCase] = &[
         ],
         openfast_cpu_seconds: Some(73.6),
     },
+    // 3b: the held barge in OpenFAST's wave record (SeaState's components), excitation by
+    // frequency synthesis from Barge.3 and the deck's drag member. Measured NRMSE (Hs 2 / 5 m):
+    // Wave1Elev 0.013 / 0.012 %, B1WvsFxi 0.0072 / 0.0067 %, B1WvsFzi 0.0027 / 0.0026 %,
+    // B1WvsMyi 0.0035 / 0.0033 %; issue target 1 %.
+    ValidationCase {
+        name: "wave_excitation_hs2",
+        runner: Runner::Run,
+        case_file: "cases/nrel5mw_itibarge/wave_excitation_hs2.toml",
+        reference: "openfast/wave_excitation_irregular/Hs2/wave_excitation_irregular_Hs2.out.gz",
+        window: (0.0, 300.0),
+        decay_min_relative_height: 0.05,
+        checks: WAVE_EXCITATION_CHECKS,
+        openfast_cpu_seconds: Some(76.8),
+    },
+    ValidationCase {
+        name: "wave_excitation_hs5",
+        runner: Runner::Run,
+        case_file: "cases/nrel5mw_itibarge/wave_excitation_hs5.toml",
+        reference: "openfast/wave_excitation_irregular/Hs5/wave_excitation_irregular_Hs5.out.gz",
+        window: (0.0, 300.0),
+        decay_min_relative_height: 0.05,
+        checks: WAVE_EXCITATION_CHECKS,
+        openfast_cpu_seconds: Some(79.8),
+    },
+];
+
+/// Case 3b (both sea states). The drag member (`MrsnFD*`, no HydroDyn channel of its own) is
+/// checked in `tests/wave_excitation.rs` against HydroDyn's `HydroF* - B1Wvs* - B1HdS*`.
+const WAVE_EXCITATION_CHECKS: &[Check] = &[
+    check("Wave1Elev", Metric::Nrmse, Some(0.0005)),
+    check("B1WvsFxi", Metric::Nrmse, Some(0.0003)),
+    check("B1WvsFzi", Metric::Nrmse, Some(0.0003)),
+    check("B1WvsMyi", Metric::Nrmse, Some(0.0003)),
 ];
 
 pub fn find(name: &str) -> Option<&'static ValidationCase> {

@@ -44,6 +44,23 @@
 //! A chord longer than `L` is not an error here: the elastic line stretches (taut, suspended
 //! solution), as in MAP++. Whether such a pose is acceptable as the *initial* layout is decided by
 //! the mooring system (`catenary_mooring`), which refuses it.
+//!
+//! ## Example: line 1 of the ITI barge at rest (MAP++ summary: H = 95259.486 N, V = 257299.002 N)
+//! ```
+//! use fwt_hydro::catenary::{CatenaryLine, LineProperties, Regime};
+//! let line = CatenaryLine::new(LineProperties {
+//!     unstretched_length: 473.312,
+//!     weight_per_length: LineProperties::weight_in_water(130.403, 0.0809, 1025.0, 9.80665),
+//!     axial_stiffness: 589.0e6,
+//!     seabed_friction: 1.0,
+//!     seabed_contact: true,
+//! }).unwrap();
+//! let s = line.solve(366.92f64.hypot(151.985), 146.0, None).unwrap();
+//! assert!((s.horizontal - 95259.486).abs() < 0.01 && (s.vertical - 257299.002).abs() < 0.01);
+//! assert_eq!(s.regime, Regime::TouchdownNoAnchorTension); // friction takes all before the anchor
+//! let dh_dl = s.derivatives[(0, 0)]; // N/m, horizontal line stiffness at the fairlead
+//! assert!(dh_dl > 0.0);
+//! ```
 
 use nalgebra::Matrix2;
 

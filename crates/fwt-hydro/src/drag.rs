@@ -103,6 +103,8 @@ pub struct DragModel {
     /// Kinematics at the nodes, then at the plates (`None`: still water).
     kinematics: Option<(Vec<f64>, PointKinematics)>,
     phasors: Vec<Complex<f64>>,
+    scratch: Vec<Complex<f64>>,
+    velocities: Vec<[f64; 3]>,
     /// Fluid velocity at the nodes and plates at the cached time.
     fluid: Vec<Vector3<f64>>,
     fluid_time: Option<f64>,
@@ -214,6 +216,8 @@ impl DragModel {
             plates,
             kinematics,
             phasors: Vec::new(),
+            scratch: Vec::new(),
+            velocities: Vec::new(),
             fluid: vec![Vector3::zeros(); n_points],
             fluid_time: None,
         })
@@ -225,8 +229,9 @@ impl DragModel {
         }
         if let Some((omega, kin)) = &self.kinematics {
             phasors(omega, t, &mut self.phasors);
-            for (n, f) in self.fluid.iter_mut().enumerate() {
-                *f = Vector3::from(kin.velocity(n, &self.phasors));
+            kin.velocities(&self.phasors, &mut self.scratch, &mut self.velocities);
+            for (f, v) in self.fluid.iter_mut().zip(&self.velocities) {
+                *f = Vector3::from(*v);
             }
         }
         self.fluid_time = Some(t);

@@ -242,8 +242,19 @@ pub fn wavenumber(omega: f64, g: f64, depth: f64) -> f64 {
 #[derive(Clone, Debug)]
 pub struct PointKinematics {
     direction: [f64; 2],
-    /// Per point: `(horizontal, vertical)` coefficients, or `None` above the still-water level.
-    points: Vec<Option<(Vec<Complex<f64>>, Vec<Complex<f64>>)>>,
+    /// Points sharing a horizontal position along the heading share `A_k w_k exp(-i k s)`.
+    groups: Vec<Group>,
+    /// Per point: `(group, index in the group)`, or `None` above the still-water level.
+    points: Vec<Option<(usize, usize)>>,
+}
+
+#[derive(Clone, Debug)]
+struct Group {
+    /// `A_k w_k exp(-i k_k s)`, `s` the position along the heading.
+    coefficient: Vec<Complex<f64>>,
+    /// Per point of the group: the real depth factors `cosh(k(z+h))/sinh(kh)` and
+    /// `sinh(k(z+h))/sinh(kh)`.
+    depth: Vec<(Vec<f64>, Vec<f64>)>,
 }
 
 impl PointKinematics {
@@ -274,6 +285,8 @@ impl PointKinematics {
             .iter()
             .map(|&w| wavenumber(w, g, depth))
             .collect();
+        let mut along_of_group: Vec<f64> = Vec::new();
+        let mut groups: Vec<Group> = Vec::new();
         let mut out = Vec::with_capacity(points.len());
         for (n, p) in points.iter().enumerate() {
             if !p.iter().all(|v| v.is_finite()) {
@@ -294,21 +307,40 @@ impl PointKinematics {
                 ));
             }
             let along = p[0] * cb + p[1] * sb;
-            let (mut hor, mut ver) = (Vec::new(), Vec::new());
-            for ((&w, &kk), a) in train.omega.iter().zip(&k).zip(&train.amplitude) {
-                // cosh(k(z+h))/sinh(kh) and sinh(k(z+h))/sinh(kh) without overflow.
-                let e1 = (kk * z).exp();
-                let e2 = (-kk * (z + 2.0 * depth)).exp();
-                let den = 1.0 - (-2.0 * kk * depth).exp();
-                let (ch, sh) = ((e1 + e2) / den, (e1 - e2) / den);
-                let c = a * Complex::from_polar(w, -kk * along);
-                hor.push(c * ch);
-                ver.push(c * Complex::new(0.0, sh));
-            }
-            out.push(Some((hor, ver)));
+            let g_idx = match along_of_group.iter().position(|&a| a == along) {
+                Some(i) => i,
+                None => {
+                    along_of_group.push(along);
+                    groups.push(Group {
+                        coefficient: train
+                            .omega
+                            .iter()
+                            .zip(&k)
+                            .zip(&train.amplitude)
+                            .map(|((&w, &kk), a)| a * Complex::from_polar(w, -kk * along))
+                            .collect(),
+                        depth: Vec::new(),
+                    });
+                    groups.len() - 1
+                }
+            };
+            // cosh(k(z+h))/sinh(kh) and sinh(k(z+h))/sinh(kh) without overflow.
+            let (ch, sh): (Vec<f64>, Vec<f64>) = k
+                .iter()
+                .map(|&kk| {
+                    let e1 = (kk * z).exp();
+                    let e2 = (-kk * (z + 2.0 * depth)).exp();
+                    let den = 1.0 - (-2.0 * kk * depth).exp();
+                    ((e1 + e2) / den, (e1 - e2) / den)
+                })
+                .unzip();
+            let group = &mut groups[g_idx];
+            group.depth.push((ch, sh));
+            out.push(Some((g_idx, group.depth.len() - 1)));
         }
         Ok(PointKinematics {
             direction: [cb, sb],
+            groups,
             points: out,
         })
     }
@@ -329,17 +361,51 @@ impl PointKinematics {
     }
 
     /// Fluid velocity (m/s, earth frame) at point `n` from the phasors `exp(i w_k t)` of
-    /// [`phasors`]; zero above the still-water level.
+    /// [`phasors`]; zero above the still-water level. [`Self::velocities`] does all points at
+    /// once, faster.
     pub fn velocity(&self, n: usize, phasors: &[Complex<f64>]) -> [f64; 3] {
-        match &self.points[n] {
-            None => [0.0; 3],
-            Some((h, v)) => {
-                let uh = real_dot(h, phasors);
-                [
-                    uh * self.direction[0],
-                    uh * self.direction[1],
-                    real_dot(v, phasors),
-                ]
+        let Some((g, j)) = self.points[n] else {
+            return [0.0; 3];
+        };
+        let group = &self.groups[g];
+        let c: Vec<Complex<f64>> = group
+            .coefficient
+            .iter()
+            .zip(phasors)
+            .map(|(a, b)| a * b)
+            .collect();
+        self.from_group(&c, &group.depth[j])
+    }
+
+    fn from_group(&self, c: &[Complex<f64>], depth: &(Vec<f64>, Vec<f64>)) -> [f64; 3] {
+        // u_h = Re sum ch c_k, u_z = Re sum i sh c_k = -sum sh Im c_k.
+        let (mut uh, mut uz) = (0.0, 0.0);
+        for ((ck, ch), sh) in c.iter().zip(&depth.0).zip(&depth.1) {
+            uh += ch * ck.re;
+            uz -= sh * ck.im;
+        }
+        [uh * self.direction[0], uh * self.direction[1], uz]
+    }
+
+    /// The fluid velocity at every point (see [`Self::velocity`]) into `out` (resized);
+    /// `scratch` is reused between calls.
+    pub fn velocities(
+        &self,
+        phasors: &[Complex<f64>],
+        scratch: &mut Vec<Complex<f64>>,
+        out: &mut Vec<[f64; 3]>,
+    ) {
+        out.clear();
+        out.resize(self.points.len(), [0.0; 3]);
+        for (g, group) in self.groups.iter().enumerate() {
+            scratch.clear();
+            scratch.extend(group.coefficient.iter().zip(phasors).map(|(a, b)| a * b));
+            for (n, p) in self.points.iter().enumerate() {
+                if let Some((pg, j)) = *p
+                    && pg == g
+                {
+                    out[n] = self.from_group(scratch, &group.depth[j]);
+                }
             }
         }
     }

@@ -206,6 +206,12 @@ fn stiffness_at_the_undisplaced_pose_vs_the_thesis_linear_matrix() {
     // target (issue 11): every diagonal term within 5 %. Measured: surge/sway +0.18 %, heave +0.20 %
     // (the thesis gives 3 digits: 15.9e3 and 24.9e3 N/m), roll/pitch -0.72 %, yaw +0.35 %; asserted
     // at about three times these. See docs/mooring.md for what was ruled out as the cause.
+    // the layout is symmetric about x, y and the diagonals: roll-yaw and surge-heave couplings
+    // vanish (the thesis has K64 = -6.66e5, K46 = -3.1e3)
+    for (i, j) in [(3, 5), (5, 3), (0, 2), (2, 0), (0, 1)] {
+        let scale = (k[(i, i)] * k[(j, j)]).sqrt();
+        assert!(k[(i, j)].abs() < 1e-9 * scale, "K[{i},{j}] = {}", k[(i, j)]);
+    }
     for i in 0..6 {
         let allowed = if i == 3 || i == 4 { 0.02 } else { 0.01 };
         assert!(gaps[i].abs() < allowed, "{}: gap {:.4}", names[i], gaps[i]);

@@ -180,6 +180,8 @@ pub struct SolverStats {
     pub jacobians: u64,
     /// Nominal steps that needed shorter substeps.
     pub retried_steps: u64,
+    /// Wall time spent assembling and factoring Newton matrices (ns).
+    pub jacobian_nanos: u64,
 }
 
 /// A channel of the assembled system.
@@ -963,7 +965,19 @@ impl Coordinator {
         n_active: usize,
         initial: bool,
     ) -> Result<(), StepError> {
+        let started = std::time::Instant::now();
+        let result = self.assemble_and_factor(t, n_active, initial);
         self.stats.jacobians += 1;
+        self.stats.jacobian_nanos += started.elapsed().as_nanos() as u64;
+        result
+    }
+
+    fn assemble_and_factor(
+        &mut self,
+        t: f64,
+        n_active: usize,
+        initial: bool,
+    ) -> Result<(), StepError> {
         let n = n_active;
         let nq = self.n_q;
         let (cq, cqd, cx) = self.unknown_sensitivities(initial);
@@ -975,14 +989,22 @@ impl Coordinator {
         let column = |g: usize| (g < n).then_some(g);
         let gather = |node: &Node, dy: &Mat<f64>| {
             let mut du = Mat::<f64>::zeros(node.u.len(), n);
+            let mut used = vec![false; n];
             for &(s, d, l) in &node.copies {
-                for r in 0..l {
-                    for c in 0..n {
-                        du[(d - node.u.start + r, c)] = dy[(s + r, c)];
+                for c in 0..n {
+                    for r in 0..l {
+                        let v = dy[(s + r, c)];
+                        if v != 0.0 {
+                            du[(d - node.u.start + r, c)] = v;
+                            used[c] = true;
+                        }
                     }
                 }
             }
-            du
+            // Inputs usually depend on a few unknowns (the section motions of a rotor on the
+            // turbine's coordinates only): the chain rule visits only those columns.
+            let columns = (0..n).filter(|&c| used[c]).collect();
+            InputSensitivity { du, columns }
         };
         let chain = ChainRule { n, nq, cq, cqd };
         for &i in &self.order {
@@ -1508,7 +1530,7 @@ impl ChainRule {
         a: usize,
         p: &RowPartials,
         node: &Node,
-        du: &Mat<f64>,
+        du: &InputSensitivity,
     ) {
         let active = |g: usize| (g < self.n).then_some(g);
         for k in 0..node.q.len() {
@@ -1525,10 +1547,17 @@ impl ChainRule {
         for b in 0..node.u.len() {
             let w = sign * p.u[(a, b)];
             if w != 0.0 {
-                for c in 0..self.n {
-                    target[(row, c)] += w * du[(b, c)];
+                for &c in &du.columns {
+                    target[(row, c)] += w * du.du[(b, c)];
                 }
             }
         }
     }
+}
+
+/// Derivatives of a subsystem's inputs with respect to the unknowns, and the unknowns they
+/// depend on at all.
+struct InputSensitivity {
+    du: Mat<f64>,
+    columns: Vec<usize>,
 }

@@ -25,13 +25,14 @@ impl RunSummary {
     /// The one-line summary printed at the end of a run.
     pub fn line(&self) -> String {
         format!(
-            "simulated {:.2} s in {:.3} s wall (real-time factor {:.0}); {} steps, {} Newton iterations, {} Jacobians{}",
+            "simulated {:.2} s in {:.3} s wall (real-time factor {:.0}); {} steps, {} Newton iterations, {} Jacobians ({:.3} s){}",
             self.simulated_time,
             self.wall_time,
             self.simulated_time / self.wall_time.max(1e-12),
             self.stats.steps,
             self.stats.newton_iterations,
             self.stats.jacobians,
+            self.stats.jacobian_nanos as f64 * 1e-9,
             if self.stats.retried_steps > 0 {
                 format!(
                     "; {} steps retried in shorter substeps (channel NumSubSteps)",

@@ -364,6 +364,28 @@ fn substructure_layout_and_errors() {
         "{} vs {ix}",
         mr[(3, 3)]
     );
+    // Seen from a frame clamped at its first node, the substructure is a cantilever: with all
+    // modes kept its frequencies are those of the clamped part of the member.
+    let all = reduce(&member, 0, 4, ModeSelection::All).unwrap();
+    let floating = all.floating_frame_matrices();
+    let (lambda, _) =
+        fwt_struct::beam::generalized_eigen(floating.stiffness.as_ref(), floating.mass.as_ref())
+            .unwrap();
+    let part = BeamMember::uniform(
+        z[4] - z[0],
+        BeamSection {
+            inertia_polar: 2.0,
+            ..BeamSection::centred(25.0, 0.05, 0.08, 4.0e8, 3.0e6, 8.0e6, 1.5e6)
+        },
+        4,
+    )
+    .unwrap();
+    let direct = part.modes(Supports::CANTILEVER, 6).unwrap();
+    for (l, want) in lambda.iter().zip(&direct.frequencies_hz) {
+        let f = l.sqrt() / (2.0 * std::f64::consts::PI);
+        // Measured ~1e-12: the same model in another basis.
+        assert!((f / want - 1.0).abs() < 1e-9, "{f} vs {want}");
+    }
     // Typed errors for bad input.
     assert!(reduce(&member, 3, 3, ModeSelection::All).is_err());
     assert!(reduce(&member, 0, 11, ModeSelection::All).is_err());

@@ -333,3 +333,80 @@ fn nrel5mw_tower_with_top_mass() {
     // "Around 0.32 Hz" (NREL); measured +0.7 % (FA) and -0.06 % (SS).
     assert!((fa1 / 0.32 - 1.0).abs() < 0.03 && (ss1 / 0.32 - 1.0).abs() < 0.03);
 }
+
+/// Least-squares slope of `x` on `y` (both centred).
+fn slope(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len() as f64;
+    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+    let syy: f64 = y.iter().map(|b| (b - my).powi(2)).sum();
+    sxy / syy
+}
+
+#[test]
+fn twist_sign_matches_the_beamdyn_rotating_blade() {
+    // In the BeamDyn run of `rotating_blade_gravity` (12.1 rpm, gravity only) the 1P edgewise
+    // tip deflection drags a flapwise one through the structural twist; the 1P forcing is far
+    // below the first flap mode, so the flap/edge ratio is nearly the static one. Our static
+    // response to an edgewise load proportional to the mass must have the same sign (this
+    // fixes twist = -StrcTwst); its size differs somewhat because the reference spins
+    // (centrifugal stiffening, stronger in flap).
+    use std::io::Read;
+    let (Some(p), Some(b), Some(out)) = (
+        reference_file(BD_PRIMARY),
+        reference_file(BD_BLADE),
+        reference_file("openfast/rotating_blade_gravity/rotating_blade_gravity_BD.out.gz"),
+    ) else {
+        return;
+    };
+    let mut text = String::new();
+    flate2::read::GzDecoder::new(std::fs::File::open(out).unwrap())
+        .read_to_string(&mut text)
+        .unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let head = lines.iter().position(|l| l.starts_with("Time")).unwrap();
+    let names: Vec<&str> = lines[head].split_whitespace().collect();
+    let col = |n: &str| names.iter().position(|h| *h == n).unwrap();
+    let (it, ix, iy) = (col("Time"), col("B1TipTDxr"), col("B1TipTDyr"));
+    let (mut flap, mut edge) = (Vec::new(), Vec::new());
+    for l in &lines[head + 2..] {
+        let v: Vec<f64> = l.split_whitespace().map(|t| t.parse().unwrap()).collect();
+        if v.len() > iy && v[it] >= 20.0 {
+            flap.push(v[ix]);
+            edge.push(v[iy]);
+        }
+    }
+    let reference = slope(&flap, &edge);
+
+    let stations = beamdyn_blade_stations(
+        &read_beamdyn_primary(p).unwrap(),
+        &read_beamdyn_blade(b).unwrap(),
+    )
+    .unwrap();
+    let member = BeamMember::from_stations(&stations, 1).unwrap();
+    let per_length: Vec<[f64; 6]> = stations
+        .iter()
+        .map(|s| [0.0, s.section.mass_per_length * 9.80665, 0.0, 0.0, 0.0, 0.0])
+        .collect();
+    let loads = member.nodal_loads_from_distributed(&per_length).unwrap();
+    let u = member
+        .static_deflection(Supports::CANTILEVER, &loads)
+        .unwrap();
+    let tip = 6 * (member.n_nodes() - 1);
+    let ours = u[tip] / u[tip + 1];
+    println!(
+        "flap/edge tip ratio: BeamDyn rotating (t >= 20 s) {reference:+.4}, static clamped blade {ours:+.4}"
+    );
+    println!(
+        "static tip deflection under 1 g edgewise: edge {:.4} m, flap {:.4} m",
+        u[tip + 1],
+        u[tip]
+    );
+    assert!(
+        reference < 0.0 && ours < 0.0,
+        "signs: reference {reference}, ours {ours}"
+    );
+    // Measured -0.199 vs -0.176 (ratio 1.13); with twist = +StrcTwst the sign would flip.
+    let r = ours / reference;
+    assert!((0.9..1.4).contains(&r), "ratio {r}");
+}

@@ -374,3 +374,95 @@ fn mass_centre_offset_couples_bending_and_torsion_modes() {
         .fold(0.0, f64::max);
     assert!(shift > 0.02, "coupling shift only {shift}");
 }
+
+#[test]
+fn offsets_are_given_in_the_twisted_element_frame() {
+    // Shear centre at x_s in the element frame, element frame twisted by beta: the shear centre
+    // sits at x_s (cos beta, sin beta) in the member frame, so a force F along member y at the
+    // reference axis twists the beam by -x_s cos(beta) F L / GJ, a force along x by
+    // +x_s sin(beta) F L / GJ.
+    let (xs, beta, f) = (0.35, 0.6, 4.0e3);
+    let section = BeamSection {
+        shear_centre: [xs, 0.0],
+        twist: beta,
+        ..base()
+    };
+    let u = tip_response(section, [0.0, f, 0.0, 0.0, 0.0, 0.0]);
+    close(
+        u[5],
+        -xs * beta.cos() * f * L / GJ,
+        1e-10,
+        "twist, Fy, twisted frame",
+    );
+    let u = tip_response(section, [f, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    close(
+        u[5],
+        xs * beta.sin() * f * L / GJ,
+        1e-10,
+        "twist, Fx, twisted frame",
+    );
+}
+
+#[test]
+fn rigid_body_mass_of_an_offset_twisted_section() {
+    // A free member moved rigidly (translation t, rotation theta about the root node) must
+    // carry the rigid-body mass matrix of its mass distribution: m = rho L, first moment
+    // m c with c = (R(beta) (x_g, y_g), L / 2), inertia about the root
+    // int [Q diag(i_x, i_y, i_z) Q^T + rho (|r|^2 I - r r^T)] dz, Q the turn by beta + alpha_g.
+    use nalgebra::{Matrix3, Vector3};
+    let (rho, ix, iy, iz) = (30.0, 4.0, 1.5, 5.5);
+    let (xg, yg, alpha_g, beta) = (0.3, -0.2, 0.4, 0.3);
+    let section = BeamSection {
+        mass_centre: [xg, yg],
+        principal_inertia_angle: alpha_g,
+        twist: beta,
+        inertia_polar: iz,
+        ..BeamSection::centred(rho, ix, iy, EA, EI_X, EI_Y, GJ)
+    };
+    let member = BeamMember::uniform(L, section, 6).unwrap();
+    let mass = member.assemble().mass;
+    // Rigid-body modes: node at z moves t + theta x (0, 0, z) and turns by theta.
+    let n = member.n_dofs();
+    let mut r = DMatrix::<f64>::zeros(n, 6);
+    for (node, &z) in member.node_z().iter().enumerate() {
+        let o = 6 * node;
+        for i in 0..6 {
+            r[(o + i, i)] = 1.0;
+        }
+        // theta x (0, 0, z) = (theta_y z, -theta_x z, 0)
+        r[(o, 4)] += z;
+        r[(o + 1, 3)] -= z;
+    }
+    let m = DMatrix::from_fn(n, n, |i, j| mass[(i, j)]);
+    let got = r.transpose() * m * r;
+
+    let total = rho * L;
+    let (cb, sb) = (beta.cos(), beta.sin());
+    let cxy = Vector3::new(cb * xg - sb * yg, sb * xg + cb * yg, 0.0);
+    let c = cxy + Vector3::new(0.0, 0.0, L / 2.0);
+    let (ca, sa) = ((beta + alpha_g).cos(), (beta + alpha_g).sin());
+    let q = Matrix3::new(ca, -sa, 0.0, sa, ca, 0.0, 0.0, 0.0, 1.0);
+    let own = q * Matrix3::from_diagonal(&Vector3::new(ix, iy, iz)) * q.transpose() * L;
+    // rho int (|r|^2 I - r r^T) dz with r = cxy + z e_z, z from 0 to L.
+    let (z1, z2) = (L * L / 2.0, L.powi(3) / 3.0);
+    let rr = cxy * cxy.transpose() * L
+        + (cxy * Vector3::z().transpose() + Vector3::z() * cxy.transpose()) * z1
+        + Vector3::z() * Vector3::z().transpose() * z2;
+    let r2 = cxy.norm_squared() * L + z2;
+    let parallel = (Matrix3::identity() * r2 - rr) * rho;
+    let s = c.cross_matrix();
+    let mut want = DMatrix::<f64>::zeros(6, 6);
+    for i in 0..3 {
+        want[(i, i)] = total;
+        for j in 0..3 {
+            want[(i, 3 + j)] = -total * s[(i, j)];
+            want[(3 + i, j)] = total * s[(i, j)];
+            want[(3 + i, 3 + j)] = own[(i, j)] + parallel[(i, j)];
+        }
+    }
+    let err = (&got - &want).abs().max() / want.abs().max();
+    println!("rigid-body mass matrix, relative error {err:.2e}");
+    println!("got {got:.6}want {want:.6}");
+    // Quadrature exact for these polynomials: measured ~1e-15.
+    assert!(err < 1e-12, "{err}");
+}

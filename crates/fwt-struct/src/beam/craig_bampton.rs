@@ -97,6 +97,19 @@ impl CraigBamptonSubstructure {
         ]
     }
 
+    /// Reduced mass, stiffness and damping with the first boundary node fixed: the
+    /// substructure seen from a floating frame attached to that node (Fig. 2.5), coordinates
+    /// [u_b2 (6), q (p)].
+    pub fn floating_frame_matrices(&self) -> FeMatrices {
+        let n = self.n_reduced() - NODE_DOFS;
+        let block = |a: &Mat<f64>| Mat::from_fn(n, n, |i, j| a[(NODE_DOFS + i, NODE_DOFS + j)]);
+        FeMatrices {
+            mass: block(&self.mass),
+            stiffness: block(&self.stiffness),
+            damping: block(&self.damping),
+        }
+    }
+
     /// R ((12 + p) x 6): reduced coordinates of a rigid motion (translation t, small rotation
     /// theta) of the substructure about its first boundary node: u_b1 = (t, theta),
     /// u_b2 = (t + theta x (p_b2 - p_b1), theta), q = 0 (the constraint modes reproduce rigid

@@ -32,8 +32,9 @@
 //! ```
 //! In a floating-frame chain, substructure k's frame sits at its first boundary node (the
 //! previous substructure's tip); its first-boundary DoFs are then zero in that frame (clamped
-//! in the floating frame) and its elastic coordinates are [u_b2, q]: use the rows/columns
-//! 6..12+p of the reduced matrices. [`ReducedMember::assemble_linear`] couples the
+//! in the floating frame) and its elastic coordinates are [u_b2, q]:
+//! [`CraigBamptonSubstructure::floating_frame_matrices`] (rows/columns 6..12+p), and
+//! [`CraigBamptonSubstructure::rigid_body_modes`] for the frame-motion coupling. [`ReducedMember::assemble_linear`] couples the
 //! substructures linearly (shared boundary nodes, no floating frames); at zero speed the chain
 //! must reproduce its modes.
 //!

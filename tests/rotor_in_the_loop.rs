@@ -385,6 +385,47 @@ fn rotor_energy_balance_aero_power_minus_generator_power_is_the_kinetic_energy_r
     assert!((gap / d_kinetic).abs() < 1e-2);
 }
 
+#[test]
+fn drivetrain_torsion_oscillates_at_the_two_inertia_frequency() {
+    // ElastoDyn DrTrDOF figures: DTTorSpr 867 637 000 N m/rad, DTTorDmp 6 215 000 N m s/rad.
+    // Undamped, a generator-torque step makes the rotor and the generator twist against each
+    // other at omega = sqrt(k (1/J_r + 1/(N^2 J_g))) about their common acceleration.
+    let k: f64 = 867_637_000.0;
+    let mut text = free_rotor_case(20_000.0, false, 8.0);
+    text = text.replace(
+        "[base_motion]",
+        &format!("drivetrain_stiffness = {k}\n[base_motion]"),
+    );
+    text = text.replace("duration = 8", "duration = 8\noutput_dt = 0.0125");
+    let (sink, _) = run_text("torsion", &text);
+    let j_r: f64 = 38_677_040.613;
+    let j_g = 97.0 * 97.0 * 534.116;
+    let expected = (k * (1.0 / j_r + 1.0 / j_g)).sqrt() / (2.0 * std::f64::consts::PI);
+    // The twist shows in the speed difference RotSpeed - GenSpeed / N.
+    let rot = channel(&sink, "RotSpeed");
+    let gen_speed = channel(&sink, "GenSpeed");
+    let diff: Vec<f64> = rot
+        .iter()
+        .zip(&gen_speed)
+        .map(|(r, g)| r - g / 97.0)
+        .collect();
+    let t = &sink.time;
+    let ups: Vec<f64> = (1..diff.len())
+        .filter(|&i| diff[i - 1] < 0.0 && diff[i] >= 0.0)
+        .map(|i| t[i - 1] + (t[i] - t[i - 1]) * (-diff[i - 1]) / (diff[i] - diff[i - 1]))
+        .collect();
+    assert!(ups.len() > 10, "{} zero crossings", ups.len());
+    let period = (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64;
+    println!(
+        "drivetrain torsion: {:.4} Hz measured, {:.4} Hz analytic (two-inertia)",
+        1.0 / period,
+        expected
+    );
+    // Measured -0.26 %: the period elongation of the trapezoidal-like scheme, (omega h)^2 / 12 =
+    // 0.24 % at omega h = 0.175.
+    assert!((1.0 / period / expected - 1.0).abs() < 0.006);
+}
+
 /// Writes a case text to a temporary folder and runs it.
 fn run_text(name: &str, text: &str) -> (fwt_sim::runner::MemorySink, fwt_sim::runner::RunSummary) {
     let dir = std::env::temp_dir().join(format!("fwt_rotor_loop_{}_{name}", std::process::id()));

@@ -106,6 +106,26 @@ pub const CASES: &[ValidationCase] = &[
         checks: FREE_DECAY_CHECKS,
         openfast_cpu_seconds: Some(41.8),
     },
+    // 3a with the barge's catenary mooring (MAP++ file) instead of the linear matrix the
+    // reference used. Measured PtfmPitch NRMSE 0.023 %, PtfmSurge 3.05 %; heave is reported only:
+    // the lines' 2.06 MN vertical pull moves the equilibrium to -0.137 m, where the reference
+    // (linear matrix, no preload) settles at 0.
+    ValidationCase {
+        name: "free_decay_pitch4_catenary",
+        runner: Runner::Run,
+        case_file: "cases/nrel5mw_itibarge/free_decay_pitch4_catenary.toml",
+        reference: "openfast/free_decay_pitch4/free_decay_pitch4.out",
+        window: (0.0, 200.0),
+        decay_min_relative_height: 0.05,
+        checks: &[
+            check("PtfmPitch", Metric::Nrmse, Some(0.001)),
+            check("PtfmPitch", Metric::DampedPeriodRelativeError, Some(0.001)),
+            check("PtfmPitch", Metric::DampingRatioAbsoluteError, None),
+            check("PtfmHeave", Metric::Nrmse, None),
+            check("PtfmSurge", Metric::Nrmse, Some(0.06)),
+        ],
+        openfast_cpu_seconds: Some(41.8),
+    },
     // 3c: AeroDyn driver, rigid rotor on a platform pitching 4 deg / 10 s. The first two periods
     // are left out: the two codes start their dynamic-inflow and stall states differently.
     ValidationCase {

@@ -202,16 +202,22 @@ mod tests {
         }
     }
 
+    /// The free-decay reference, or a skip (a failure with `FWT_REQUIRE_REFERENCE=1`).
     fn free_decay_reference() -> Option<OutFile> {
         let case = &CASES[0];
-        let path = crate::reference_path(None, case)?;
+        let Some(path) = crate::reference_path(None, case) else {
+            fwt_core::testdata::require_or_skip(&format!(
+                "free-decay reference {} not found",
+                case.reference
+            ));
+            return None;
+        };
         Some(fwt_sim::output::read_openfast_out(path).unwrap())
     }
 
     #[test]
     fn reference_against_itself_passes_every_check_with_zero_error() {
         let Some(reference) = free_decay_reference() else {
-            eprintln!("SKIPPED: free-decay reference not found");
             return;
         };
         let outcomes = evaluate_case(&CASES[0], &reference, &reference);
@@ -237,7 +243,6 @@ mod tests {
     #[test]
     fn a_two_percent_longer_pitch_period_fails_the_period_check() {
         let Some(reference) = free_decay_reference() else {
-            eprintln!("SKIPPED: free-decay reference not found");
             return;
         };
         // sim(t) = ref(t / 1.02): every period 2 % longer, amplitudes per cycle unchanged.
@@ -266,7 +271,6 @@ mod tests {
     #[test]
     fn nrmse_of_a_pitch_gain_is_the_gain_times_rms_over_range() {
         let Some(reference) = free_decay_reference() else {
-            eprintln!("SKIPPED: free-decay reference not found");
             return;
         };
         let mut sim = reference.clone();

@@ -134,14 +134,37 @@ impl TurbulenceBox {
         for k in 0..3 {
             slope[k] = r.f32()?;
             offset[k] = r.f32()?;
-            if slope[k] == 0.0 {
-                return Err(AeroError::parse(path, r.at, "zero scaling slope"));
+            if slope[k] == 0.0 || !slope[k].is_finite() || !offset[k].is_finite() {
+                return Err(AeroError::parse(
+                    path,
+                    r.at,
+                    "scaling slope must be finite and non-zero, offset finite",
+                ));
             }
         }
         let nchar = r.i32()?.max(0) as usize;
         let desc = r.take(nchar)?;
         let description = String::from_utf8_lossy(desc).into_owned();
-        let expected = nt * (nz * ny + n_tower) * 3 * 2;
+        // The header's sizes come from the file: their product is checked (no overflow) and the
+        // data must be in the file before anything is allocated, so the allocation is bounded by
+        // twice the file size.
+        let too_big = || {
+            AeroError::parse(
+                path,
+                2,
+                format!(
+                    "grid size nz {nz} x ny {ny} (+ {n_tower} tower points) x nt {nt} is too large"
+                ),
+            )
+        };
+        let points = nz
+            .checked_mul(ny)
+            .and_then(|p| p.checked_add(n_tower))
+            .ok_or_else(too_big)?;
+        let expected = points
+            .checked_mul(nt)
+            .and_then(|p| p.checked_mul(3 * 2))
+            .ok_or_else(too_big)?;
         if bytes.len() - r.at < expected {
             return Err(AeroError::parse(
                 path,
@@ -167,6 +190,13 @@ impl TurbulenceBox {
                 path,
                 0,
                 "grid spacings and time step must be positive",
+            ));
+        }
+        if ![dz, dy, dt, z_hub, z_bottom].iter().all(|x| x.is_finite()) {
+            return Err(AeroError::parse(
+                path,
+                0,
+                "grid spacings, time step and heights must be finite",
             ));
         }
         Ok(TurbulenceBox {
@@ -340,5 +370,33 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.contains("too short"), "{err}");
+    }
+
+    // Issue 19: the header's sizes were multiplied unchecked (overflow) and allocated before the
+    // file length was compared; now an absurd header is an error and nothing is allocated.
+    #[test]
+    fn absurd_header_sizes_are_refused_before_allocating() {
+        let bytes = linear_box().to_bts_bytes();
+        let with = |at: usize, v: i32| {
+            let mut b = bytes.clone();
+            b[at..at + 4].copy_from_slice(&v.to_le_bytes());
+            b
+        };
+        let mut huge = with(2, i32::MAX); // nz
+        huge[6..10].copy_from_slice(&i32::MAX.to_le_bytes()); // ny
+        huge[14..18].copy_from_slice(&i32::MAX.to_le_bytes()); // nt
+        let err = TurbulenceBox::parse(&huge, Path::new("h.bts"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("too large"), "{err}");
+        // large but representable: refused by the length check, not by an allocation failure
+        let err = TurbulenceBox::parse(&with(14, i32::MAX), Path::new("h.bts"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("too short"), "{err}");
+        // a NaN slope (bytes 42..46: after id, 4 sizes and 6 floats) is refused
+        let mut nan = bytes.clone();
+        nan[42..46].copy_from_slice(&f32::NAN.to_le_bytes());
+        assert!(TurbulenceBox::parse(&nan, Path::new("n.bts")).is_err());
     }
 }

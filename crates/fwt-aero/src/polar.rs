@@ -213,7 +213,9 @@ impl Polar {
         } else if a >= self.alpha[n - 1] {
             (n - 2, 1.0)
         } else {
-            let j = self.alpha.partition_point(|&x| x <= a);
+            // A NaN angle falls through both comparisons: clamped so that it indexes the table
+            // and gives NaN coefficients (propagated, as every other NaN state) instead of a panic.
+            let j = self.alpha.partition_point(|&x| x <= a).clamp(1, n - 1);
             let k = j - 1;
             (k, (a - self.alpha[k]) / (self.alpha[k + 1] - self.alpha[k]))
         };
@@ -718,6 +720,15 @@ mod tests {
         let lo = p.at(30f64.to_radians()).cd;
         let hi = p.at(31f64.to_radians()).cd;
         assert!((mid - 0.5 * (lo + hi)).abs() < 1e-12);
+    }
+
+    // Found by tests/fuzz_parsers.rs (issue 19): `at(NaN)` indexed the table at usize::MAX.
+    #[test]
+    fn a_nan_angle_gives_nan_coefficients_not_a_panic() {
+        let (p, _) = kirchhoff_polar();
+        let q = p.at(f64::NAN);
+        assert!(q.cl.is_nan() && q.cd.is_nan(), "{q:?}");
+        assert!(p.at(0.1).cl.is_finite());
     }
 
     #[test]

@@ -171,7 +171,9 @@ pub fn read_sequence(path: &Path) -> Result<Vec<ControllerInputs>, ControlError>
         for (f, slot) in fields.iter().zip(m) {
             let v: f64 = f
                 .parse()
-                .map_err(|_| bad(i + 1, format!("`{f}` is not a number")))?;
+                .ok()
+                .filter(|v: &f64| v.is_finite())
+                .ok_or_else(|| bad(i + 1, format!("`{f}` is not a finite number")))?;
             if let Some(k) = slot {
                 row[*k] = v;
             }
@@ -189,9 +191,21 @@ pub fn read_sequence(path: &Path) -> Result<Vec<ControllerInputs>, ControlError>
 
 /// The uniform time step of a sequence, checked (relative tolerance 1e-6).
 pub fn sequence_step(path: &Path, samples: &[ControllerInputs]) -> Result<f64, ControlError> {
-    let dt = samples[1].time - samples[0].time;
+    let [first, second, ..] = samples else {
+        return Err(ControlError::MalformedTable {
+            path: path.to_path_buf(),
+            line: 0,
+            what: format!(
+                "a sequence needs at least two rows for its time step, found {}",
+                samples.len()
+            ),
+        });
+    };
+    let dt = second.time - first.time;
     for (k, w) in samples.windows(2).enumerate() {
-        if ((w[1].time - w[0].time) - dt).abs() > 1e-6 * dt.abs().max(1e-9) || dt <= 0.0 {
+        let step = w[1].time - w[0].time;
+        // written so that a NaN time fails the test
+        if !((step - dt).abs() <= 1e-6 * dt.abs().max(1e-9) && dt > 0.0) {
             return Err(ControlError::MalformedTable {
                 path: path.to_path_buf(),
                 line: 0,
@@ -387,7 +401,7 @@ mod tests {
         let p = tmp("num.csv", "Time,GenSpeed\n0,1\n0.1,x\n");
         let e = read_sequence(&p).unwrap_err().to_string();
         assert!(
-            e.contains("line 3") && e.contains("`x` is not a number"),
+            e.contains("line 3") && e.contains("`x` is not a finite number"),
             "{e}"
         );
         let p = tmp("step.csv", "Time,GenSpeed\n0,1\n0.1,2\n0.3,2\n");
@@ -414,5 +428,23 @@ mod tests {
         let c = compare(&r, &t);
         assert!((c.nrmse - (0.09f64 / 4.0).sqrt() / 3.0).abs() < 1e-12);
         assert_eq!(c.at, 3);
+    }
+
+    // Issue 19: `samples[1]` was indexed without a length check, and a NaN time passed.
+    #[test]
+    fn short_or_non_finite_sequences_are_errors() {
+        let p = std::path::Path::new("seq.csv");
+        let one = [ControllerInputs::default()];
+        let e = sequence_step(p, &one).unwrap_err().to_string();
+        assert!(e.contains("at least two rows"), "{e}");
+        assert!(sequence_step(p, &[]).is_err());
+        let mut two = [ControllerInputs::default(), ControllerInputs::default()];
+        two[1].time = f64::NAN;
+        assert!(sequence_step(p, &two).is_err());
+        two[1].time = 0.05;
+        assert_eq!(sequence_step(p, &two).unwrap(), 0.05);
+        let f = tmp("nan.csv", "Time,GenSpeed\n0,1\n0.05,NaN\n");
+        let e = read_sequence(&f).unwrap_err().to_string();
+        assert!(e.contains("NaN") && e.contains("line 3"), "{e}");
     }
 }

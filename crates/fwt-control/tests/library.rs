@@ -8,14 +8,9 @@ use fwt_control::{
 };
 use std::path::{Path, PathBuf};
 
+/// The ROSCO library, or a skip (a failure with `FWT_REQUIRE_REFERENCE=1`) naming why it is absent.
 fn library() -> Option<PathBuf> {
-    match find_rosco_library() {
-        Ok(p) => Some(p),
-        Err(why) => {
-            eprintln!("SKIPPED: ROSCO library not available: {why}");
-            None
-        }
-    }
+    fwt_core::testdata::or_skip(find_rosco_library(), "ROSCO library not available")
 }
 
 fn scratch(name: &str) -> PathBuf {

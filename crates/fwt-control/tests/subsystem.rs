@@ -154,12 +154,11 @@ fn native_and_library_plug_in_the_same_way() {
     let (rpm, power) = closed_loop_through_ports(native_subsystem(), 14.0, 200.0);
     println!("native through ports: {rpm:.3} rpm, {:.1} kW", power / 1e3);
     assert!((rpm - 12.1).abs() < 0.05 && (power - 5e6).abs() < 0.005 * 5e6);
-    let lib = match fwt_control::find_rosco_library() {
-        Ok(l) => l,
-        Err(why) => {
-            eprintln!("SKIPPED (library part): {why}");
-            return;
-        }
+    let Some(lib) = fwt_core::testdata::or_skip(
+        fwt_control::find_rosco_library(),
+        "(library part) ROSCO library not available",
+    ) else {
+        return;
     };
     let out = std::env::temp_dir().join(format!("fwt_control_subsystem_{}", std::process::id()));
     let ext = DisconLibrary::load(DisconConfig {

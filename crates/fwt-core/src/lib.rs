@@ -47,6 +47,7 @@
 //!     coords: vec![VariableSpec::new("x", "m", 1.0, 4.0)] };
 //! assert_eq!(s.output_ports()[0].kind.len(), 1);
 //! ```
+pub mod fuzz;
 pub mod port;
 pub mod rigid;
 pub mod simd;

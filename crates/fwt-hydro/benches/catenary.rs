@@ -15,8 +15,10 @@ fn main() {
 }
 
 fn system() -> CatenarySystem {
+    // The deck's MAP++ file, read from ../shared (third-party, not copied into the repository).
     let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/iti_barge_map.dat");
+        fwt_core::testdata::reference_file("openfast/deck/NRELOffshrBsline5MW_ITIBarge4_MAP.dat")
+            .expect("the benchmark needs ../shared/reference");
     let env = MooringEnvironment {
         water_depth: Some(150.0),
         ..Default::default()

@@ -37,7 +37,7 @@ use nalgebra::{Complex, Matrix3, Vector3, Vector6};
 
 use crate::error::HydroError;
 use crate::mooring::load_channels;
-use crate::waves::{PointKinematics, WaveTrain, phasors};
+use crate::waves::{PhasorCache, PointKinematics, WaveTrain};
 
 /// One straight cylindrical member (SI units).
 #[derive(Clone, Debug, PartialEq)]
@@ -101,8 +101,7 @@ pub struct DragModel {
     nodes: Vec<Node>,
     plates: Vec<Plate>,
     /// Kinematics at the nodes, then at the plates (`None`: still water).
-    kinematics: Option<(Vec<f64>, PointKinematics)>,
-    phasors: Vec<Complex<f64>>,
+    kinematics: Option<(PhasorCache, PointKinematics)>,
     scratch: Vec<Complex<f64>>,
     velocities: Vec<[f64; 3]>,
     /// Fluid velocity at the nodes and plates at the cached time.
@@ -204,7 +203,7 @@ impl DragModel {
                     .map(|v| [v.x, v.y, v.z])
                     .collect();
                 Some((
-                    s.waves.omega.clone(),
+                    PhasorCache::new(s.waves.omega.clone()),
                     PointKinematics::new(s.waves, s.heading, s.depth, s.g, &points)?,
                 ))
             }
@@ -215,7 +214,6 @@ impl DragModel {
             nodes,
             plates,
             kinematics,
-            phasors: Vec::new(),
             scratch: Vec::new(),
             velocities: Vec::new(),
             fluid: vec![Vector3::zeros(); n_points],
@@ -227,9 +225,8 @@ impl DragModel {
         if self.fluid_time == Some(t) {
             return;
         }
-        if let Some((omega, kin)) = &self.kinematics {
-            phasors(omega, t, &mut self.phasors);
-            kin.velocities(&self.phasors, &mut self.scratch, &mut self.velocities);
+        if let Some((cache, kin)) = &mut self.kinematics {
+            kin.velocities(cache.at(t), &mut self.scratch, &mut self.velocities);
             for (f, v) in self.fluid.iter_mut().zip(&self.velocities) {
                 *f = Vector3::from(*v);
             }
@@ -377,6 +374,7 @@ impl Subsystem for MorisonDrag {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::waves::phasors;
     use nalgebra::UnitQuaternion;
 
     const RHO: f64 = 1025.0;

@@ -15,8 +15,11 @@
 //! `xi = [x, y, z, roll, pitch, yaw]` of the platform reference point (Euler angles X-Y'-Z'' from
 //! the orientation, see `fwt_core::rigid`), `xi' = [v; omega]`, `xi'' = [a; alpha]` (earth-frame
 //! velocity and angular velocity, as HydroDyn uses them); loads are about the reference point,
-//! earth components. The excitation `F_e` is not part of the platform subsystem yet (still water);
-//! [`waves`] synthesises it from the `.3` data for a JONSWAP sea (Eq. 2.5).
+//! earth components. The first-order wave excitation `F_e` (Eq. 2.5) is part of the platform
+//! subsystem when a sea is given (`PlatformHydro::with_excitation`, frequency synthesis from the
+//! `.3` data, HydroDyn `ExctnMod = 1`); the sea comes from [`waves`] (JONSWAP synthesis) or
+//! [`wave_components`] (SeaState's components, OpenFAST's very wave record). The viscous drag of
+//! Morison members ([`drag`]) is a subsystem of its own.
 //!
 //! ## Modules
 //! - [`wamit`]: readers for `.1` (added mass, damping; `PER = -1`/`0` rows), `.3` (excitation
@@ -36,7 +39,12 @@
 //!   analytic Jacobians; `stiffness_6x6` about any pose).
 //! - [`mooring_table`]: catenary mooring loads tabulated over (surge, heave, pitch), trilinear or
 //!   tricubic interpolation (thesis 4.4.1). Equations and measured accuracy: `docs/mooring.md`.
-//! - [`waves`]: JONSWAP spectrum and seeded random-phase synthesis of elevation and excitation.
+//! - [`waves`]: JONSWAP spectrum and seeded random-phase synthesis of elevation and excitation;
+//!   finite-depth Airy kinematics at fixed points; cached phasors `exp(i w_k t)`.
+//! - [`wave_components`]: reader of SeaState's complex wave components (`*_wave_components.csv`).
+//! - [`drag`]: viscous drag of cylindrical members, strip-integrated as HydroDyn's Morison
+//!   members with `PropPot = TRUE` (the subsystem `MorisonDrag`, `drag_loads`, channels
+//!   `MrsnFD*`/`MrsnMD*`).
 //!
 //! ## Assumptions
 //! - Linear potential flow about the undisplaced position; `K_hs` holds buoyancy terms only

@@ -1,8 +1,11 @@
-//! The platform potential-flow subsystem (HydroDyn-like, thesis Eq. 2.1), still water:
+//! The platform potential-flow subsystem (HydroDyn-like, thesis Eq. 2.1):
 //!
 //! ```text
-//!   F = F_b0 - C_hs xi - A_inf xi_ddot - F_r [+ F0_add - K_add xi - B_add xi_dot]
+//!   F = F_b0 - C_hs xi - A_inf xi_ddot - F_r [+ F0_add - K_add xi - B_add xi_dot] [+ F_e(t)]
 //! ```
+//!
+//! with the first-order wave excitation `F_e` of [`PlatformHydro::with_excitation`] (still water
+//! without it) and the elevation channel `Wave1Elev` of [`PlatformHydro::with_wave_elevation`].
 //!
 //! about the platform reference point, earth components; `xi = [position; roll, pitch, yaw]`
 //! (X-Y'-Z''), `xi_dot = [v; omega]`, `xi_ddot = [a; alpha]` of the reference point.
@@ -23,7 +26,7 @@ use crate::kinematics::{ANG_VEL, PlatformDofs, VEL};
 use crate::linear::{add_input_jacobian, linear_load};
 use crate::mooring::{LinearMooringParams, load_channels, read_dofs};
 use crate::statespace::{RadiationStateSpace, SparseStateSpace};
-use crate::waves::{ExcitationTrain, WaveTrain, phasors};
+use crate::waves::{ExcitationTrain, PhasorCache, WaveTrain};
 
 /// How the radiation memory force `F_r` is computed.
 #[derive(Clone, Debug)]
@@ -100,7 +103,7 @@ pub struct PlatformHydro {
     /// Last `(t, F_e(t), eta(t))`: the excitation is a sum over many components and the
     /// coordinator evaluates the outputs several times at the same time.
     excitation_cache: Option<(f64, Vector6<f64>, f64)>,
-    phasors: Vec<nalgebra::Complex<f64>>,
+    phasors: PhasorCache,
     inputs: Vec<PortSpec>,
     outputs: Vec<PortSpec>,
     states: Vec<VariableSpec>,
@@ -174,7 +177,7 @@ impl PlatformHydro {
             excitation: None,
             elevation: None,
             excitation_cache: None,
-            phasors: Vec::new(),
+            phasors: PhasorCache::default(),
             inputs: vec![PortSpec::motion("platform_motion", 1).at("platform reference point").describe("platform motion")],
             outputs: vec![
                 PortSpec::loads("hydro_loads", 1)
@@ -191,6 +194,7 @@ impl PlatformHydro {
     /// `ExctnDisp = 0`: evaluated at the undisplaced position), e.g. from
     /// [`crate::waves::WaveTrain::excitation`]; adds the channels `B1Wvs{F,M}{x,y,z}i`.
     pub fn with_excitation(mut self, excitation: ExcitationTrain) -> Self {
+        self.phasors = PhasorCache::new(excitation.omega.clone());
         self.excitation = Some(excitation);
         self.excitation_cache = None;
         self.channels = channel_list(self.additional.is_some(), true, self.elevation.is_some());
@@ -200,6 +204,9 @@ impl PlatformHydro {
     /// Writes the elevation of `waves` at the origin as the channel `Wave1Elev` (m), as SeaState
     /// does for `WaveElevxi = WaveElevyi = 0` (the sea the excitation was computed from).
     pub fn with_wave_elevation(mut self, waves: WaveTrain) -> Self {
+        if self.excitation.is_none() {
+            self.phasors = PhasorCache::new(waves.omega.clone());
+        }
         self.elevation = Some(waves);
         self.excitation_cache = None;
         self.channels = channel_list(self.additional.is_some(), self.excitation.is_some(), true);
@@ -216,21 +223,17 @@ impl PlatformHydro {
         {
             return (f, eta);
         }
+        // The cache runs on the excitation's frequencies, else on the elevation's.
+        let p = self.phasors.at(t);
         let f = match &self.excitation {
-            Some(e) => {
-                phasors(&e.omega, t, &mut self.phasors);
-                e.force_from_phasors(&self.phasors)
-            }
+            Some(e) => e.force_from_phasors(p),
             None => Vector6::zeros(),
         };
         let eta = match &self.elevation {
-            Some(w) => {
-                let same = self.excitation.as_ref().is_some_and(|e| e.omega == w.omega);
-                if !same {
-                    phasors(&w.omega, t, &mut self.phasors);
-                }
-                w.elevation_from_phasors(&self.phasors)
+            Some(w) if self.excitation.as_ref().is_none_or(|e| e.omega == w.omega) => {
+                w.elevation_from_phasors(p)
             }
+            Some(w) => w.elevation(t),
             None => 0.0,
         };
         self.excitation_cache = Some((t, f, eta));

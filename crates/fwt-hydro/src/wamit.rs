@@ -12,8 +12,11 @@
 //! Periods `PER = 2 pi / omega` (s); in `.1`, `PER = -1` is omega = 0 and `PER = 0` is omega = infinity
 //! (added mass only). Phase convention of `.3` as in WAMIT/HydroDyn: `exp(+i omega t)`, i.e. the force
 //! is `Re{a X exp(i omega t)}` for an incident elevation `Re{a exp(i omega t)}` at the origin.
-//! Entries missing from a file are zero (WAMIT omits negligible ones). Only single-body files
-//! (indices 1..6) are supported.
+//! An entry missing at every period (and heading) is zero: WAMIT omits negligible ones, the same
+//! set at every period. An entry listed at some periods (headings) but missing at others is
+//! refused with the file, the period and the missing entries: that is a truncated or edited file,
+//! not an omission by WAMIT, and reading it as zero would change the model without a word. Only
+//! single-body files (indices 1..6) are supported.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -149,6 +152,15 @@ fn period_key(per: f64) -> u64 {
     per.to_bits()
 }
 
+/// `(I, J)` pairs (1-based) of the bits set in `mask` (bit 6 i + j).
+fn missing_pairs(mask: u64) -> String {
+    (0..36)
+        .filter(|b| mask & (1 << b) != 0)
+        .map(|b| format!("({}, {})", b / 6 + 1, b % 6 + 1))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 /// Reads a WAMIT `.1` file (added mass and damping).
 pub fn read_wamit1(path: impl AsRef<Path>, dims: &Dimensions) -> Result<RadiationData, HydroError> {
     let path = path.as_ref();
@@ -156,6 +168,8 @@ pub fn read_wamit1(path: impl AsRef<Path>, dims: &Dimensions) -> Result<Radiatio
     const EXPECTED: &str =
         "`PER I J Abar Bbar` (5 numbers; 4 allowed for PER <= 0) with I, J in 1..6";
     let mut finite: BTreeMap<u64, (f64, Matrix6<f64>, Matrix6<f64>)> = BTreeMap::new();
+    // per period: which (i, j) entries were listed (bit 6 i + j)
+    let mut listed: BTreeMap<u64, (f64, u64)> = BTreeMap::new();
     let (mut zero, mut inf): (Option<Matrix6<f64>>, Option<Matrix6<f64>>) = (None, None);
     for (line_no, line) in data_lines(&text) {
         let p = LineParser {
@@ -187,6 +201,7 @@ pub fn read_wamit1(path: impl AsRef<Path>, dims: &Dimensions) -> Result<Radiatio
             ));
             entry.1[(i, j)] = v[3] * scale;
             entry.2[(i, j)] = v[4] * scale * omega;
+            listed.entry(period_key(per)).or_insert((per, 0)).1 |= 1 << (6 * i + j);
         } else {
             return Err(p.error(
                 "a period PER > 0, or PER = -1 (zero frequency) or PER = 0 (infinite frequency)",
@@ -197,6 +212,16 @@ pub fn read_wamit1(path: impl AsRef<Path>, dims: &Dimensions) -> Result<Radiatio
         return Err(HydroError::Content {
             path: path.to_path_buf(),
             reason: "no rows with a finite period".into(),
+        });
+    }
+    let all = listed.values().fold(0u64, |acc, (_, m)| acc | m);
+    if let Some((per, mask)) = listed.values().find(|(_, m)| *m != all) {
+        return Err(HydroError::Content {
+            path: path.to_path_buf(),
+            reason: format!(
+                "period {per} s lacks entries (I, J) {} that other periods list (a truncated file?)",
+                missing_pairs(all & !mask)
+            ),
         });
     }
     let mut rows: Vec<(f64, Matrix6<f64>, Matrix6<f64>)> = finite.into_values().collect();
@@ -222,6 +247,8 @@ pub fn read_wamit3(
     // period -> (omega, heading-deg bits -> (heading deg, vector))
     type Row = (f64, BTreeMap<u64, (f64, Vector6<Complex<f64>>)>);
     let mut table: BTreeMap<u64, Row> = BTreeMap::new();
+    // per (period, heading): which DoFs were listed (bit i)
+    let mut listed: BTreeMap<(u64, u64), (f64, f64, u8)> = BTreeMap::new();
     for (line_no, line) in data_lines(&text) {
         let p = LineParser {
             path,
@@ -243,11 +270,29 @@ pub fn read_wamit3(
             .entry(period_key(v[1]))
             .or_insert((v[1], Vector6::zeros()));
         slot.1[i] = Complex::new(v[5] * scale, v[6] * scale);
+        listed
+            .entry((period_key(v[0]), period_key(v[1])))
+            .or_insert((v[0], v[1], 0))
+            .2 |= 1 << i;
     }
     if table.is_empty() {
         return Err(HydroError::Content {
             path: path.to_path_buf(),
             reason: "no data rows".into(),
+        });
+    }
+    let all = listed.values().fold(0u8, |acc, (_, _, m)| acc | m);
+    if let Some((per, beta, mask)) = listed.values().find(|(_, _, m)| *m != all) {
+        let missing: Vec<String> = (0..6)
+            .filter(|i| (all & !mask) & (1 << i) != 0)
+            .map(|i| (i + 1).to_string())
+            .collect();
+        return Err(HydroError::Content {
+            path: path.to_path_buf(),
+            reason: format!(
+                "period {per} s, heading {beta} deg lacks DoF {} that other rows list (a truncated file?)",
+                missing.join(", ")
+            ),
         });
     }
     let mut rows: Vec<Row> = table.into_values().collect();
@@ -351,7 +396,7 @@ mod tests {
     fn scales_by_rho_omega_and_powers_of_ulen() {
         let p = write_tmp(
             "a.1",
-            "-1 1 1 7.0\n0 1 1 5.0\n 6.283185307179586 1 1 2.0 3.0\n6.283185307179586 5 5 2.0 3.0\n6.283185307179586 1 5 1.0D0 1.0\n3.141592653589793 1 1 4.0 1.0\n",
+            "-1 1 1 7.0\n0 1 1 5.0\n 6.283185307179586 1 1 2.0 3.0\n6.283185307179586 5 5 2.0 3.0\n6.283185307179586 1 5 1.0D0 1.0\n3.141592653589793 1 1 4.0 1.0\n3.141592653589793 5 5 0 0\n3.141592653589793 1 5 0 0\n",
         );
         let r = read_wamit1(&p, &DIMS).unwrap();
         assert_eq!(r.omega.len(), 2);
@@ -417,5 +462,45 @@ mod tests {
             read_wamit3(&p, &DIMS),
             Err(HydroError::Content { .. })
         ));
+    }
+
+    // Issue 19: an entry listed at some periods but not at others (a truncated file) was read as
+    // zero without a word; an entry missing at every period is WAMIT's omission and stays zero.
+    #[test]
+    fn entries_missing_at_some_periods_are_refused_naming_them() {
+        let p = write_tmp(
+            "partial.1",
+            "6.28 1 1 2.0 3.0\n6.28 3 5 1.0 1.0\n3.14 1 1 4.0 1.0\n",
+        );
+        let e = read_wamit1(&p, &DIMS).unwrap_err();
+        let msg = e.to_string();
+        assert!(matches!(e, HydroError::Content { .. }), "{msg}");
+        assert!(
+            msg.contains("partial.1") && msg.contains("3.14") && msg.contains("(3, 5)"),
+            "{msg}"
+        );
+        let p = write_tmp("omitted.1", "6.28 1 1 2.0 3.0\n3.14 1 1 4.0 1.0\n");
+        let r = read_wamit1(&p, &DIMS).unwrap();
+        assert_eq!(r.added_mass[1][(2, 4)], 0.0);
+        let p = write_tmp(
+            "partial.3",
+            "10 0 1 1 0 1 0\n10 0 3 1 0 1 0\n5 0 1 1 0 1 0\n",
+        );
+        let msg = read_wamit3(&p, &DIMS).unwrap_err().to_string();
+        assert!(
+            msg.contains("partial.3") && msg.contains("period 5") && msg.contains("DoF 3"),
+            "{msg}"
+        );
+    }
+
+    // Issue 19: a NaN (or inf) anywhere in a row is refused with the file and line.
+    #[test]
+    fn non_finite_numbers_are_refused_with_file_and_line() {
+        let p = write_tmp("nan.3", "10 0 1 1 0 1 0\n10 0 2 NaN 0 1 0\n");
+        let msg = read_wamit3(&p, &DIMS).unwrap_err().to_string();
+        assert!(msg.contains("nan.3:2"), "{msg}");
+        let p = write_tmp("inf.1", "6.28 1 1 inf 3.0\n");
+        let msg = read_wamit1(&p, &DIMS).unwrap_err().to_string();
+        assert!(msg.contains("inf.1:1"), "{msg}");
     }
 }

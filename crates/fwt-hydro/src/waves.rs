@@ -198,6 +198,69 @@ pub fn phasors(omega: &[f64], t: f64, out: &mut Vec<Complex<f64>>) {
     }));
 }
 
+/// [`phasors`] for a sequence of times, cheaply: a time one step `h` after the last one is
+/// reached by multiplying with the cached `exp(i w_k h)` instead of evaluating `sin`/`cos` for
+/// every component (re-anchored on exact values every 256 steps; the recurrence adds about
+/// 1e-14 relative error per step). A step counts as `h` when it differs from it by less than
+/// `1e-9 h` (times accumulated by the integrator carry rounding of their magnitude); the last
+/// two times are kept.
+#[derive(Clone, Debug, Default)]
+pub struct PhasorCache {
+    omega: Vec<f64>,
+    /// `(t, exp(i w t))`, newest last.
+    entries: Vec<(f64, Vec<Complex<f64>>)>,
+    /// `(h, exp(i w h))`.
+    step: Option<(f64, Vec<Complex<f64>>)>,
+    since_exact: u32,
+    /// Evaluations with `sin`/`cos` (for tests).
+    exact_evaluations: usize,
+}
+
+impl PhasorCache {
+    pub fn new(omega: Vec<f64>) -> Self {
+        PhasorCache {
+            omega,
+            ..Default::default()
+        }
+    }
+
+    /// `exp(i w_k t)` for every frequency.
+    pub fn at(&mut self, t: f64) -> &[Complex<f64>] {
+        if std::env::var("FWT_DEBUG_PHASORS").is_ok() {
+            eprintln!("phasors at {t:.17}");
+        }
+        if let Some(k) = self.entries.iter().position(|(te, _)| *te == t) {
+            return &self.entries[k].1;
+        }
+        let next = match (self.entries.last(), &self.step) {
+            (Some((tl, el)), Some((h, r)))
+                if self.since_exact < 256 && ((t - tl) - h).abs() <= 1e-9 * h.abs() =>
+            {
+                self.since_exact += 1;
+                el.iter().zip(r).map(|(a, b)| a * b).collect()
+            }
+            (last, _) => {
+                self.exact_evaluations += 1;
+                if let Some((tl, _)) = last {
+                    let h = t - tl;
+                    let mut r = Vec::new();
+                    phasors(&self.omega, h, &mut r);
+                    self.step = Some((h, r));
+                }
+                self.since_exact = 0;
+                let mut e = Vec::new();
+                phasors(&self.omega, t, &mut e);
+                e
+            }
+        };
+        if self.entries.len() == 2 {
+            self.entries.remove(0);
+        }
+        self.entries.push((t, next));
+        &self.entries[self.entries.len() - 1].1
+    }
+}
+
 /// `Re sum_k c_k p_k`.
 fn real_dot(c: &[Complex<f64>], p: &[Complex<f64>]) -> f64 {
     c.iter()
@@ -515,6 +578,34 @@ mod tests {
                 .abs()
                 < 0.01
         );
+    }
+
+    #[test]
+    fn phasor_cache_follows_the_exact_phasors() {
+        let omega: Vec<f64> = (1..=300).map(|k| 0.1 + 0.013 * k as f64).collect();
+        let mut cache = PhasorCache::new(omega.clone());
+        let mut exact = Vec::new();
+        let mut worst: f64 = 0.0;
+        // Steps forward, repeated times, a look back and a changed step.
+        // Times accumulated step by step (rounding of their magnitude), up to 300 s.
+        let mut times: Vec<f64> = Vec::new();
+        let mut t = 250.0;
+        for _ in 0..2000 {
+            times.push(t);
+            t += 0.0125;
+        }
+        times.extend([274.9875, 274.975, 274.9875, 275.0, 275.05, 275.1, 275.15]);
+        for &t in &times {
+            for _ in 0..2 {
+                let p = cache.at(t).to_vec();
+                phasors(&omega, t, &mut exact);
+                for (a, b) in p.iter().zip(&exact) {
+                    worst = worst.max((a - b).norm());
+                }
+            }
+        }
+        assert!(worst < 1e-12, "{worst}");
+        assert!(cache.exact_evaluations < 30, "{}", cache.exact_evaluations);
     }
 
     #[test]

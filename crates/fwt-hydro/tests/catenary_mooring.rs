@@ -18,6 +18,15 @@ fn data(name: &str) -> PathBuf {
         .join(name)
 }
 
+/// The deck's MAP++ file (third-party, read from ../shared, not copied into the repository).
+fn map_file() -> Option<PathBuf> {
+    reference_file("openfast/deck/NRELOffshrBsline5MW_ITIBarge4_MAP.dat")
+}
+
+fn map_path() -> PathBuf {
+    map_file().expect("checked by the test")
+}
+
 fn env() -> MooringEnvironment {
     MooringEnvironment {
         gravity: 9.80665,
@@ -27,12 +36,12 @@ fn env() -> MooringEnvironment {
 }
 
 fn iti_system() -> CatenarySystem {
-    CatenarySystem::from_map_file(data("iti_barge_map.dat"), &env()).unwrap()
+    CatenarySystem::from_map_file(map_path(), &env()).unwrap()
 }
 
 /// The same system with another seabed friction coefficient (MoorPy's System uses CB = 0).
 fn iti_system_cb(cb: f64) -> CatenarySystem {
-    let text = std::fs::read_to_string(data("iti_barge_map.dat")).unwrap();
+    let text = std::fs::read_to_string(map_path()).unwrap();
     let text = text.replace("589.0E6   1.0", &format!("589.0E6   {cb}"));
     let path = scratch("cb").join("map.dat");
     std::fs::write(&path, text).unwrap();
@@ -46,18 +55,10 @@ fn scratch(tag: &str) -> PathBuf {
 }
 
 #[test]
-fn shipped_map_file_is_the_reference_deck_file() {
-    let Some(deck) = reference_file("openfast/deck/NRELOffshrBsline5MW_ITIBarge4_MAP.dat") else {
-        return;
-    };
-    assert_eq!(
-        std::fs::read_to_string(deck).unwrap(),
-        std::fs::read_to_string(data("iti_barge_map.dat")).unwrap()
-    );
-}
-
-#[test]
 fn initial_state_matches_the_map_summary() {
+    if map_file().is_none() {
+        return;
+    }
     let sys = iti_system();
     let st = sys.solve_pose(&Vector6::zeros()).unwrap();
     // controller_platform_14mps/FlOff/*.MAP.sum: odd lines H 95259.486 N, V 257299.002 N, Lb 263.640 m,
@@ -122,6 +123,9 @@ fn moorpy_rows() -> Vec<(f64, String, usize, usize, f64)> {
 
 #[test]
 fn moorpy_cross_check_of_tensions_loads_and_stiffness() {
+    if map_file().is_none() {
+        return;
+    }
     let rows = moorpy_rows();
     let with_friction = iti_system();
     let no_friction = iti_system_cb(0.0);
@@ -179,6 +183,9 @@ fn moorpy_cross_check_of_tensions_loads_and_stiffness() {
 
 #[test]
 fn stiffness_at_the_undisplaced_pose_vs_the_thesis_linear_matrix() {
+    if map_file().is_none() {
+        return;
+    }
     let k = iti_system().stiffness_6x6(&Vector6::zeros()).unwrap();
     let k0 = iti_system_cb(0.0).stiffness_6x6(&Vector6::zeros()).unwrap();
     let thesis = LinearMooringParams::thesis_iti_barge().stiffness;
@@ -235,6 +242,9 @@ fn fd_stiffness(sys: &CatenarySystem, pose: &Vector6<f64>) -> Matrix6<f64> {
 
 #[test]
 fn stiffness_matches_finite_differences_at_displaced_poses() {
+    if map_file().is_none() {
+        return;
+    }
     let sys = iti_system();
     for pose in [
         Vector6::zeros(),
@@ -260,6 +270,9 @@ fn stiffness_matches_finite_differences_at_displaced_poses() {
 
 #[test]
 fn subsystem_jacobian_matches_finite_differences_of_the_port_inputs() {
+    if map_file().is_none() {
+        return;
+    }
     let mut m = CatenaryMooring::new("mooring", iti_system()).unwrap();
     let u = motion([12.0, -3.0, 0.5, 0.04, 0.09, -0.2], [0.0; 6], [0.0; 6]);
     let j = analytic_jacobians(&mut m, 0.0, &[], &u);
@@ -290,6 +303,9 @@ fn subsystem_jacobian_matches_finite_differences_of_the_port_inputs() {
 
 #[test]
 fn channels_are_named_as_map_and_warm_start_commits_in_end_step() {
+    if map_file().is_none() {
+        return;
+    }
     let mut m = CatenaryMooring::new("mooring", iti_system()).unwrap();
     let names: Vec<&str> = m.channels().iter().map(|c| c.name.as_str()).collect();
     assert_eq!(names[0], "T[1]");
@@ -327,6 +343,9 @@ fn channels_are_named_as_map_and_warm_start_commits_in_end_step() {
 
 #[test]
 fn surge_sweep_through_slack_and_taut_lines_is_smooth_and_never_fails() {
+    if map_file().is_none() {
+        return;
+    }
     let mut m = CatenaryMooring::new("mooring", iti_system()).unwrap();
     let offsets = fwt_core::port_offsets(m.input_ports());
     let ds = 0.05;
@@ -372,7 +391,7 @@ fn surge_sweep_through_slack_and_taut_lines_is_smooth_and_never_fails() {
 }
 
 fn write_variant(tag: &str, from: &str, to: &str) -> PathBuf {
-    let text = std::fs::read_to_string(data("iti_barge_map.dat")).unwrap();
+    let text = std::fs::read_to_string(map_path()).unwrap();
     assert!(text.contains(from), "{from}");
     let p = scratch(tag).join("bad.dat");
     std::fs::write(&p, text.replacen(from, to, 1)).unwrap();
@@ -387,6 +406,9 @@ fn error_of(path: &Path) -> String {
 
 #[test]
 fn bad_map_input_gives_one_clear_error_each() {
+    if map_file().is_none() {
+        return;
+    }
     // line too short to reach its anchor (chord 422.6 m)
     let p = write_variant(
         "short",
@@ -414,7 +436,7 @@ fn bad_map_input_gives_one_clear_error_each() {
         e.contains("bad.dat:16") && e.contains("node 7 does not exist"),
         "{e}"
     );
-    let text = std::fs::read_to_string(data("iti_barge_map.dat")).unwrap();
+    let text = std::fs::read_to_string(map_path()).unwrap();
     let p = scratch("trunc").join("bad.dat");
     std::fs::write(&p, &text[..text.find("2    Vessel").unwrap()]).unwrap();
     let e = error_of(&p);
@@ -423,15 +445,17 @@ fn bad_map_input_gives_one_clear_error_each() {
         e.contains("bad.dat") && e.contains("LINE PROPERTIES missing"),
         "{e}"
     );
-    let e =
-        CatenarySystem::from_map_file(data("iti_barge_map.dat"), &MooringEnvironment::default())
-            .unwrap_err()
-            .to_string();
+    let e = CatenarySystem::from_map_file(map_path(), &MooringEnvironment::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("depth"), "{e}");
 }
 
 #[test]
 fn timing_of_one_warm_evaluation_with_jacobian() {
+    if map_file().is_none() {
+        return;
+    }
     let mut m = CatenaryMooring::new("mooring", iti_system()).unwrap();
     let n = 20_000;
     let t0 = std::time::Instant::now();
@@ -451,6 +475,9 @@ fn timing_of_one_warm_evaluation_with_jacobian() {
 
 #[test]
 fn random_large_poses_solve_cold_and_from_the_committed_start() {
+    if map_file().is_none() {
+        return;
+    }
     let mut m = CatenaryMooring::new("mooring", iti_system()).unwrap();
     let offsets = fwt_core::port_offsets(m.input_ports());
     let halton = |mut k: usize, b: usize| {

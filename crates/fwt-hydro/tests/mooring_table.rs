@@ -7,13 +7,15 @@ use fwt_hydro::catenary_mooring::{CatenarySystem, MooringEnvironment};
 use fwt_hydro::mooring_table::{Axis, Interpolation, MooringTable};
 use nalgebra::Vector6;
 
-fn system() -> CatenarySystem {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/iti_barge_map.dat");
+/// The deck's MAP++ file (third-party, read from ../shared, not copied into the repository).
+fn system() -> Option<CatenarySystem> {
+    let p: PathBuf =
+        fwt_core::testdata::reference_file("openfast/deck/NRELOffshrBsline5MW_ITIBarge4_MAP.dat")?;
     let env = MooringEnvironment {
         water_depth: Some(150.0),
         ..Default::default()
     };
-    CatenarySystem::from_map_file(p, &env).unwrap()
+    Some(CatenarySystem::from_map_file(p, &env).unwrap())
 }
 
 /// Halton point `k` in [0, 1)^3 (bases 2, 3, 5): deterministic, fills the box evenly.
@@ -82,7 +84,9 @@ fn accuracy(sys: &CatenarySystem, t: &MooringTable, method: Interpolation) -> (f
 
 #[test]
 fn tabulated_loads_match_the_direct_model() {
-    let sys = system();
+    let Some(sys) = system() else {
+        return;
+    };
     // exact at the nodes
     let t1 = table(&sys, 1);
     let node = sys

@@ -193,7 +193,8 @@ fn check_no_feedthrough(model: &StateSpace, what: &str) -> Result<()> {
 }
 
 fn check_states_per_dof(r: &LineReader, spdof: &[i64], n: usize) -> Result<()> {
-    if spdof.iter().any(|&k| k < 0) || spdof.iter().sum::<i64>() != n as i64 {
+    let sum = spdof.iter().try_fold(0i64, |acc, &k| acc.checked_add(k));
+    if spdof.iter().any(|&k| k < 0) || sum != i64::try_from(n).ok() {
         return Err(r.error(
             &format!("non-negative states per DOF summing to the number of states ({n})"),
             &ints_i64(spdof),
@@ -362,20 +363,24 @@ impl LineReader {
         Ok(v)
     }
 
+    /// A `rows` x `cols` matrix, one row per line. The sizes come from the file: the numbers are
+    /// read first and the matrix allocated only once they are all there, so an absurd size in the
+    /// header is an error (end of file, short row), never an allocation of that size.
     fn matrix(&mut self, rows: usize, cols: usize, expected: &str) -> Result<Mat<f64>> {
-        let mut m = Mat::<f64>::zeros(rows, cols);
-        for i in 0..rows {
+        let mut values = Vec::new();
+        for _ in 0..rows {
             let line = self.next_line(expected)?;
             let tok = Self::tokens(&line);
             if tok.len() < cols {
                 return Err(self.error(&format!("{expected} ({cols} numbers)"), &line));
             }
-            for j in 0..cols {
-                m[(i, j)] = parse_f64(&tok[j])
-                    .ok_or_else(|| self.error(&format!("{expected} (a number)"), &tok[j]))?;
+            for t in tok.iter().take(cols) {
+                values.push(
+                    parse_f64(t).ok_or_else(|| self.error(&format!("{expected} (a number)"), t))?,
+                );
             }
         }
-        Ok(m)
+        Ok(Mat::from_fn(rows, cols, |i, j| values[i * cols + j]))
     }
 
     fn expect_end(&mut self) -> Result<()> {
@@ -398,6 +403,30 @@ fn parse_f64(t: &str) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    // Issue 19: the number of states is taken from the file; A (n x n) was allocated before the
+    // rows were read, so a claimed 10^12 states aborted the process. Now: an error naming the line.
+    #[test]
+    fn an_absurd_state_count_is_an_error_not_an_allocation() {
+        let dir = std::env::temp_dir().join(format!("fwt_ident_ss_huge_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("huge.ss");
+        std::fs::write(
+            &p,
+            "title\n1 1 1 1 1 1\n1000000000000\n1000000000000 0 0 0 0 0\n-1.0\n",
+        )
+        .unwrap();
+        let e = read_ss(&p).unwrap_err().to_string();
+        assert!(e.contains("huge.ss"), "{e}");
+        // per-DOF counts whose sum overflows i64
+        std::fs::write(
+            &p,
+            "title\n1 1 1 1 1 1\n3\n9223372036854775807 9223372036854775807 0 0 0 0\n",
+        )
+        .unwrap();
+        assert!(read_ss(&p).is_err());
+        std::fs::remove_dir_all(&dir).ok();
+    }
 
     fn sample_model(nin: usize, nout: usize, n: usize) -> StateSpace {
         let a = Mat::<f64>::from_fn(n, n, |i, j| {

@@ -59,6 +59,15 @@ pub fn real_jordan(model: &StateSpace) -> Result<(StateSpace, Vec<Mode>)> {
     if n == 0 {
         return Ok((model.clone(), Vec::new()));
     }
+    // The fields are public: a model read from a file or edited may carry NaN/inf, which would
+    // make the eigen-decomposition and the ordering below meaningless.
+    for (name, m) in [("A", &model.a), ("B", &model.b), ("C", &model.c)] {
+        if !crate::statespace::all_finite(m) {
+            return Err(IdentError::InvalidInput(format!(
+                "real Jordan form: matrix {name} has non-finite entries"
+            )));
+        }
+    }
     let evd = model
         .a
         .eigen()
@@ -66,6 +75,11 @@ pub fn real_jordan(model: &StateSpace) -> Result<(StateSpace, Vec<Mode>)> {
     let s = evd.S().column_vector();
     let u = evd.U();
     let lam: Vec<C64> = (0..n).map(|i| s[i]).collect();
+    if lam.iter().any(|p| !(p.re.is_finite() && p.im.is_finite())) {
+        return Err(IdentError::Numerical(
+            "eigen-decomposition of A gave non-finite poles".into(),
+        ));
+    }
     let scale = lam.iter().map(|p| p.norm()).fold(0.0, f64::max).max(1e-300);
     let tol = 1e-9 * scale;
     let mut used = vec![false; n];
@@ -86,8 +100,7 @@ pub fn real_jordan(model: &StateSpace) -> Result<(StateSpace, Vec<Mode>)> {
                 .min_by(|&a, &b| {
                     (lam[a] - target)
                         .norm()
-                        .partial_cmp(&(lam[b] - target).norm())
-                        .unwrap()
+                        .total_cmp(&(lam[b] - target).norm())
                 })
                 .ok_or_else(|| {
                     IdentError::Numerical("unpaired complex eigenvalue of a real matrix".into())
@@ -105,8 +118,8 @@ pub fn real_jordan(model: &StateSpace) -> Result<(StateSpace, Vec<Mode>)> {
             pairs.push((p, idx));
         }
     }
-    reals.sort_by(|a, b| a.0.norm().partial_cmp(&b.0.norm()).unwrap());
-    pairs.sort_by(|a, b| a.0.norm().partial_cmp(&b.0.norm()).unwrap());
+    reals.sort_by(|a, b| a.0.norm().total_cmp(&b.0.norm()));
+    pairs.sort_by(|a, b| a.0.norm().total_cmp(&b.0.norm()));
     let mut t = Mat::<f64>::zeros(n, n);
     let mut a = Mat::<f64>::zeros(n, n);
     let mut modes = Vec::with_capacity(reals.len() + pairs.len());
@@ -114,7 +127,7 @@ pub fn real_jordan(model: &StateSpace) -> Result<(StateSpace, Vec<Mode>)> {
     for &(p, idx) in &reals {
         // Rotate the (possibly complex-phased) eigenvector to be real.
         let imax = (0..n)
-            .max_by(|&x, &y| u[(x, idx)].norm().partial_cmp(&u[(y, idx)].norm()).unwrap())
+            .max_by(|&x, &y| u[(x, idx)].norm().total_cmp(&u[(y, idx)].norm()))
             .unwrap();
         let ph = u[(imax, idx)].conj() / u[(imax, idx)].norm();
         let v: Vec<f64> = (0..n).map(|r| (u[(r, idx)] * ph).re).collect();
@@ -351,4 +364,24 @@ pub fn postprocess(
         unstable_poles,
         pruned_poles,
     })
+}
+
+#[cfg(test)]
+mod nan_tests {
+    use super::*;
+
+    // Regression (issue 19): a NaN in A reached `partial_cmp(..).unwrap()` and panicked.
+    #[test]
+    fn a_nan_in_a_is_an_error_not_a_panic() {
+        let mut a = Mat::<f64>::zeros(2, 2);
+        a[(0, 1)] = 1.0;
+        a[(1, 0)] = -4.0;
+        a[(1, 1)] = -0.4;
+        let mut m = StateSpace::strictly_proper(a, Mat::ones(2, 1), Mat::ones(1, 2)).unwrap();
+        assert_eq!(real_jordan(&m).unwrap().1.len(), 1);
+        m.a[(1, 1)] = f64::NAN;
+        let e = real_jordan(&m).unwrap_err();
+        assert!(matches!(e, IdentError::InvalidInput(_)), "{e}");
+        assert!(e.to_string().contains("matrix A"), "{e}");
+    }
 }

@@ -74,7 +74,9 @@ fn eig_h(h: &Mat<C64>) -> Result<(Vec<f64>, Mat<C64>)> {
     Ok(((0..s.nrows()).map(|i| s[i].re).collect(), e.U().to_owned()))
 }
 
-/// Checks passivity of a square model on `grid` (rad/s). `congruence` optionally divides H by
+/// Checks passivity of a square model on `grid` (rad/s, finite, ≥ 0) and always at ω = 0 (added
+/// to the front of the report's grid when `grid` lacks it), so [`enforce_passivity`] enforces the
+/// DC end too. `congruence` optionally divides H by
 /// s_i s_j (e.g. the DOF scaling Ku), which does not change the sign of its eigenvalues but
 /// balances translational and rotational entries. `tol` is relative to the largest eigenvalue.
 pub fn check_passivity(
@@ -98,24 +100,54 @@ pub fn check_passivity(
     if grid.is_empty() {
         return Err(IdentError::InvalidInput("empty passivity grid".into()));
     }
-    let mut min_eig = Vec::with_capacity(grid.len());
+    if let Some(w) = grid.iter().find(|w| !(w.is_finite() && **w >= 0.0)) {
+        return Err(IdentError::InvalidInput(format!(
+            "passivity grid frequency {w} rad/s: must be finite and >= 0"
+        )));
+    }
+    for (name, m) in [
+        ("A", &model.a),
+        ("B", &model.b),
+        ("C", &model.c),
+        ("D", &model.d),
+    ] {
+        if !crate::statespace::all_finite(m) {
+            return Err(IdentError::InvalidInput(format!(
+                "passivity check: matrix {name} has non-finite entries"
+            )));
+        }
+    }
+    // The DC end is always checked: a log grid never reaches ω = 0, and a fitted radiation model
+    // can be non-passive below the data (K(0) = −C A⁻¹ B + D).
+    let omega: Vec<f64> = if grid.contains(&0.0) {
+        grid.to_vec()
+    } else {
+        std::iter::once(0.0).chain(grid.iter().copied()).collect()
+    };
+    let mut min_eig = Vec::with_capacity(omega.len());
     let mut reference = 0.0f64;
-    for &w in grid {
+    for &w in &omega {
         let k = model.rational_response(w);
         let (ev, _) = eig_h(&hermitian_part(&k, congruence))?;
-        min_eig.push(ev[0]);
-        reference = reference.max(*ev.last().unwrap());
+        let (lo, hi) = (ev[0], ev[ev.len() - 1]);
+        if !(lo.is_finite() && hi.is_finite()) {
+            return Err(IdentError::Numerical(format!(
+                "passivity check: K(iω) is not finite at ω = {w} rad/s (a pole on the imaginary axis?)"
+            )));
+        }
+        min_eig.push(lo);
+        reference = reference.max(hi);
     }
     let (iw, &worst) = min_eig
         .iter()
         .enumerate()
-        .min_by(|a, b| a.1.partial_cmp(b.1).unwrap())
-        .unwrap();
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .ok_or_else(|| IdentError::InvalidInput("empty passivity grid".into()))?;
     Ok(PassivityReport {
-        omega: grid.to_vec(),
+        omega: omega.clone(),
         passive: worst >= -tol * reference,
         reference,
-        worst_omega: grid[iw],
+        worst_omega: omega[iw],
         worst_eigenvalue: worst,
         min_eigenvalue: min_eig,
     })
@@ -242,7 +274,7 @@ pub fn enforce_passivity(
                 let worst = cons
                     .iter()
                     .cloned()
-                    .max_by(|a, b| a.1.partial_cmp(&b.1).unwrap())
+                    .max_by(|a, b| a.1.total_cmp(&b.1))
                     .into_iter()
                     .collect::<Vec<_>>();
                 match solve_qp(&g, gmax, l, n, &worst) {

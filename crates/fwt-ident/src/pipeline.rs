@@ -195,8 +195,10 @@ pub fn identify(data: &FrequencyResponse, settings: &IdentSettings) -> Result<Id
     let mut passivity = None;
     if settings.enforce_passivity && scaled_model.n_inputs() == scaled_model.n_outputs() {
         let (lo, hi) = (data.omega[0], data.omega[data.len() - 1]);
+        // From three decades below the data (and ω = 0, which check_passivity always adds) to
+        // 20x above: a fitted model can be non-passive below the first sample (issue 19).
         let opts = EnforceOptions {
-            grid: log_grid(lo / 10.0, hi * 20.0, 1500),
+            grid: log_grid(lo / 1000.0, hi * 20.0, 2000),
             congruence: None,
             margin: 1e-6,
             tol: 1e-9,

@@ -303,3 +303,78 @@ fn refinement_recovers_true_poles_from_a_perturbed_start() {
         assert!(pole_err < 3e-3, "{name}: pole error {pole_err}");
     }
 }
+
+/// s/(s² + s + 1) (Re ≥ 0, zero at DC) plus −0.1·0.01/(s + 0.01): passive on every grid from
+/// 0.2 rad/s up, non-passive below about 0.05 rad/s with K(0) = −0.1 (issue 19: the DC end).
+fn non_passive_only_near_dc() -> StateSpace {
+    let mut a = Mat::<f64>::zeros(3, 3);
+    a[(0, 1)] = 1.0;
+    a[(1, 0)] = -1.0;
+    a[(1, 1)] = -1.0;
+    a[(2, 2)] = -0.01;
+    let mut b = Mat::<f64>::zeros(3, 1);
+    b[(1, 0)] = 1.0;
+    b[(2, 0)] = 1.0;
+    let mut c = Mat::<f64>::zeros(1, 3);
+    c[(0, 1)] = 1.0;
+    c[(0, 2)] = -0.001;
+    StateSpace::strictly_proper(a, b, c).unwrap()
+}
+
+#[test]
+fn passivity_is_checked_and_enforced_at_dc() {
+    let model = non_passive_only_near_dc();
+    let grid = log_grid(0.2, 100.0, 400);
+    let r = check_passivity(&model, &grid, None, 1e-9).unwrap();
+    // the DC end is part of every check, whatever the grid
+    assert_eq!(r.omega.len(), grid.len() + 1);
+    assert_eq!(r.omega[0], 0.0);
+    assert!(!r.passive);
+    assert_eq!(r.worst_omega, 0.0);
+    assert!(
+        (r.min_eigenvalue[0] + 0.1).abs() < 1e-12,
+        "{}",
+        r.min_eigenvalue[0]
+    );
+    // on the grid alone (DC excluded) the model would pass
+    assert!(r.min_eigenvalue[1..].iter().all(|&l| l > 0.0));
+    let data = FrequencyResponse::from_model(&model, &log_grid(0.2, 10.0, 100)).unwrap();
+    let w = vec![1.0; data.len()];
+    let opts = EnforceOptions {
+        grid: log_grid(1e-4, 100.0, 800),
+        congruence: None,
+        margin: 1e-6,
+        tol: 1e-9,
+        max_iterations: 20,
+    };
+    let e = enforce_passivity(&model, &data, &w, &opts).unwrap();
+    assert!(
+        !e.before.passive && e.after.passive,
+        "{:?}",
+        e.after.worst_relative()
+    );
+    let k0 = e.model.rational_response(0.0)[(0, 0)].re;
+    assert!(k0 >= 0.0, "K(0) = {k0} after enforcement");
+    // independent dense check from DC up
+    let fine = check_passivity(&e.model, &log_grid(1e-5, 1000.0, 4000), None, 1e-9).unwrap();
+    assert!(
+        fine.passive,
+        "worst {:.3e} at {}",
+        fine.worst_relative(),
+        fine.worst_omega
+    );
+}
+
+#[test]
+fn a_nan_in_the_model_or_grid_is_an_error() {
+    let mut model = non_passive_only_near_dc();
+    assert!(check_passivity(&model, &[f64::NAN], None, 1e-9).is_err());
+    assert!(check_passivity(&model, &[-1.0], None, 1e-9).is_err());
+    model.c[(0, 1)] = f64::NAN;
+    let e = check_passivity(&model, &[1.0], None, 1e-9).unwrap_err();
+    assert!(e.to_string().contains("non-finite"), "{e}");
+    // a pole at the origin: K(0) is not finite, reported instead of a NaN ordering
+    let mut integ = non_passive_only_near_dc();
+    integ.a[(2, 2)] = 0.0;
+    assert!(check_passivity(&integ, &[1.0], None, 1e-9).is_err());
+}

@@ -99,6 +99,10 @@ pub struct RotorSection {
     /// Nacelle IMU position from the tower top (m): ElastoDyn NcIMUxn, NcIMUyn, NcIMUzn.
     #[serde(default)]
     pub imu_offset: [f64; 3],
+    /// Drivetrain torsion (ElastoDyn DrTrDOF): spring (N m/rad) and damper (N m s/rad) on the
+    /// low-speed shaft, DTTorSpr and DTTorDmp; absent: rigid drivetrain.
+    pub drivetrain_stiffness: Option<f64>,
+    pub drivetrain_damping: Option<f64>,
 }
 
 impl RotorSection {
@@ -118,6 +122,8 @@ impl RotorSection {
             precone: None,
             hub_height: None,
             imu_offset: [0.0; 3],
+            drivetrain_stiffness: None,
+            drivetrain_damping: None,
         }
     }
 }
@@ -567,15 +573,21 @@ fn default_radiation() -> String {
     "convolution".into()
 }
 
-/// `[mooring]`: linear 6x6 mooring (thesis Eq. 2.28-2.29), F = F0 - K xi - C xi'.
+/// `[mooring]`: quasi-static catenary lines from a MAP++ input file (`map_file`), and/or the
+/// linear 6x6 law of thesis Eq. 2.28-2.29, F = F0 - K xi - C xi' (with `map_file`, the linear
+/// part adds to the lines, e.g. the damping the quasi-static lines do not have).
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MooringSection {
+    /// MAP++ input file (relative to the case file): elastic catenary lines with seabed contact
+    /// (`fwt_hydro::catenary_mooring`); `depth` anchors use `environment.water_depth`.
+    pub map_file: Option<PathBuf>,
     /// Preload (N, N m); default zero.
     #[serde(default)]
     pub preload: [f64; 6],
-    /// Stiffness rows (N/m, N/rad, N m/m, N m/rad).
-    pub stiffness: [[f64; 6]; 6],
+    /// Stiffness rows (N/m, N/rad, N m/m, N m/rad); required without `map_file`, default zero
+    /// with it.
+    pub stiffness: Option<[[f64; 6]; 6]>,
     /// Damping rows (N s/m, N s/rad, N m s/m, N m s/rad).
     #[serde(default)]
     pub damping: [[f64; 6]; 6],
@@ -887,8 +899,26 @@ impl Case {
             }
         }
         if let Some(m) = &file.mooring {
+            match (&m.map_file, &m.stiffness) {
+                (None, None) => {
+                    return Err(err(
+                        path,
+                        "mooring",
+                        "needs `map_file` (catenary lines) or `stiffness` (the linear law)",
+                    ));
+                }
+                (Some(f), _) if !resolve(path, f).is_file() => {
+                    return Err(err(
+                        path,
+                        "mooring.map_file",
+                        format!("file {} not found", resolve(path, f).display()),
+                    ));
+                }
+                _ => {}
+            }
+            let zero = [[0.0; 6]; 6];
             for (name, rows) in [
-                ("mooring.stiffness", &m.stiffness),
+                ("mooring.stiffness", m.stiffness.as_ref().unwrap_or(&zero)),
                 ("mooring.damping", &m.damping),
             ] {
                 if rows.iter().flatten().any(|v| !v.is_finite()) {
@@ -1011,6 +1041,25 @@ fn check_sections(path: &Path, f: &CaseFile) -> Result<(), CaseError> {
             ));
         }
         finite(path, "rotor.generator_torque", r.generator_torque)?;
+        match (r.drivetrain_stiffness, r.drivetrain_damping) {
+            (None, None) => {}
+            (Some(k), c)
+                if k > 0.0 && k.is_finite() && c.is_none_or(|c| c >= 0.0 && c.is_finite()) => {}
+            (None, Some(_)) => {
+                return Err(err(
+                    path,
+                    "rotor.drivetrain_damping",
+                    "needs rotor.drivetrain_stiffness (the torsion DoF)",
+                ));
+            }
+            (k, c) => {
+                return Err(err(
+                    path,
+                    "rotor.drivetrain_stiffness",
+                    format!("stiffness must be > 0 and damping >= 0, got {k:?} and {c:?}"),
+                ));
+            }
+        }
         for v in r.imu_offset {
             finite(path, "rotor.imu_offset", v)?;
         }

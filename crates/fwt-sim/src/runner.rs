@@ -199,16 +199,48 @@ pub fn build_with_output(case: &Case, output_root: &Path) -> Result<Coordinator>
         }
     }
     if let Some(m) = &f.mooring {
-        let params = fwt_hydro::mooring::LinearMooringParams {
-            preload: Vector6::from_column_slice(&m.preload),
-            stiffness: matrix6(&m.stiffness),
-            damping: matrix6(&m.damping),
+        let zero = [[0.0; 6]; 6];
+        let stiffness = m.stiffness.as_ref().unwrap_or(&zero);
+        let linear_name = if let Some(map) = &m.map_file {
+            let env_m = fwt_hydro::catenary_mooring::MooringEnvironment {
+                gravity: env.gravity,
+                water_density: env.water_density,
+                water_depth: Some(env.water_depth),
+            };
+            let path = case.resolve(map);
+            let lines = fwt_hydro::catenary_mooring::CatenaryMooring::from_map_file(
+                "mooring", &path, &env_m,
+            )
+            .with_context(|| format!("mooring.map_file {}", path.display()))?;
+            b.add(Box::new(lines));
+            b.connect(&motion, "mooring.platform_motion");
+            platform_loads.push(("mooring_loads".into(), "mooring.mooring_loads".into()));
+            "mooring_linear"
+        } else {
+            "mooring"
         };
-        b.add(Box::new(fwt_hydro::mooring::LinearMooring::new(
-            "mooring", params,
-        )?));
-        b.connect(&motion, "mooring.platform_motion");
-        platform_loads.push(("mooring_loads".into(), "mooring.mooring_loads".into()));
+        let linear_needed = m.map_file.is_none()
+            || m.preload
+                .iter()
+                .chain(stiffness.iter().flatten())
+                .chain(m.damping.iter().flatten())
+                .any(|v| *v != 0.0);
+        if linear_needed {
+            let params = fwt_hydro::mooring::LinearMooringParams {
+                preload: Vector6::from_column_slice(&m.preload),
+                stiffness: matrix6(stiffness),
+                damping: matrix6(&m.damping),
+            };
+            b.add(Box::new(fwt_hydro::mooring::LinearMooring::new(
+                linear_name,
+                params,
+            )?));
+            b.connect(&motion, &format!("{linear_name}.platform_motion"));
+            platform_loads.push((
+                format!("{linear_name}_loads"),
+                format!("{linear_name}.mooring_loads"),
+            ));
+        }
     }
     if f.rotor.is_some() || f.base_motion.is_some() {
         crate::turbine::add_turbine(case, &mut b, &platform_loads, output_root)?;

@@ -268,6 +268,12 @@ pub fn add_turbine(
         initial_rates: [0.0; 6],
         section_radii,
         imu_offset: rotor.imu_offset,
+        drivetrain_torsion: rotor.drivetrain_stiffness.map(|stiffness| {
+            fwt_struct::DrivetrainTorsion {
+                stiffness,
+                damping: rotor.drivetrain_damping.unwrap_or(0.0),
+            }
+        }),
     };
     let turbine = RigidTurbine::new(TURBINE, &structure, settings)
         .map_err(|e| anyhow::anyhow!("{}: rotor/structure: {e}", case.path.display()))?;

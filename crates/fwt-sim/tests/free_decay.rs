@@ -27,10 +27,11 @@ fn free_decay_matches_openfast_with_convolution_and_state_space_radiation() {
     let Some(reference) = reference_file("openfast/free_decay_pitch4/free_decay_pitch4.out") else {
         return;
     };
-    if !case_path("hydro/Barge.1").exists() {
-        eprintln!("SKIPPED: cases/nrel5mw_itibarge/hydro/Barge.1 missing");
-        return;
-    }
+    // shipped in the repository: a missing database is a failure, not a skip
+    assert!(
+        case_path("hydro/Barge.1").is_file(),
+        "cases/nrel5mw_itibarge/hydro/Barge.1 is shipped with the repository"
+    );
     let r = read_openfast_out(&reference).unwrap();
     let rt = r.channel("Time").unwrap();
     let window = Window::new(0.0, 200.0);
@@ -98,10 +99,11 @@ fn free_decay_matches_openfast_with_convolution_and_state_space_radiation() {
 #[test]
 fn hydrostatic_load_at_release_matches_hydrodyn() {
     // Reference README, t = 0: B1HdSFzi = 6.2226e7 N = rho g (V + Awp 0.127), B1HdSMyi = -1.4070e8 N m.
-    if !case_path("hydro/Barge.1").exists() {
-        eprintln!("SKIPPED: cases/nrel5mw_itibarge/hydro/Barge.1 missing");
-        return;
-    }
+    // shipped in the repository: a missing database is a failure, not a skip
+    assert!(
+        case_path("hydro/Barge.1").is_file(),
+        "cases/nrel5mw_itibarge/hydro/Barge.1 is shipped with the repository"
+    );
     let mut case = Case::load(
         &case_path("free_decay_pitch4.toml"),
         &["simulation.duration=0.05".into()],

@@ -7,9 +7,8 @@
 //! * excitation force of the state-space model (driven by η(t + tc)) vs the frequency-domain
 //!   synthesis of thesis Eq. 2.5 for a JONSWAP sea (Hs 2 m, Tp 10 s).
 //!
-//! Skips when the reference data are absent.
+//! Runs on the database shipped in `cases/nrel5mw_itibarge/hydro` (never skipped).
 
-use fwt_core::testdata::reference_file;
 use fwt_ident::timedomain::{nrmse, simulate};
 use fwt_ident::{C64, StateSpace};
 use std::path::{Path, PathBuf};
@@ -81,9 +80,8 @@ fn phase(k: usize, seed: u64) -> f64 {
 
 #[test]
 fn iti_barge_radiation_model_matches_cummins_convolution() {
-    let Some(one) = reference_file("hydro/iti_barge/Barge.1") else {
-        return;
-    };
+    // the reference database as shipped in cases/nrel5mw_itibarge/hydro (copied unchanged)
+    let one = case("hydro/Barge.1");
     let out = std::env::temp_dir().join(format!("fwt_ident_iti_rad_{}", std::process::id()));
     run_ident(&case("ident_radiation.toml"), &out);
     let model = fwt_ident::hydrodyn::read_ss(out.join("ident_radiation.ss")).unwrap();
@@ -100,6 +98,25 @@ fn iti_barge_radiation_model_matches_cummins_convolution() {
         table.len(),
         10,
         "non-zero entries of the barge (double symmetry): {table:?}"
+    );
+    // Passivity down to DC (issue 19): before the DC end was enforced, the Hermitian part of
+    // K(iω) had λmin/λmax = -5.5e-4 at 0.001 rad/s and was negative below 0.0046 rad/s. Checked on
+    // an independent 4000-point grid (not the enforcement's), ω = 0 included, balanced by Ku.
+    let ku = [1.0, 1.0, 1.0, 10.0, 10.0, 10.0];
+    let mut grid = vec![0.0];
+    grid.extend(fwt_ident::passivity::log_grid(1e-5, 100.0, 4000));
+    let p = fwt_ident::passivity::check_passivity(&model, &grid, Some(&ku), 1e-9).unwrap();
+    eprintln!(
+        "identified radiation model: worst λmin/λmax {:.3e} at {} rad/s, λmin(H(0)) = {:.3e}",
+        p.worst_relative(),
+        p.worst_omega,
+        p.min_eigenvalue[0]
+    );
+    assert!(
+        p.passive && p.min_eigenvalue[0] >= 0.0,
+        "not passive: λmin/λmax {:.3e} at {} rad/s",
+        p.worst_relative(),
+        p.worst_omega
     );
     // Per-entry errors against K_B (the identified response) over 0-3 rad/s: measured 0.059-0.116
     // (docs/ident.md); the 4-states-per-entry baseline 0.026-0.109.
@@ -215,9 +232,8 @@ fn jonswap(omega: &[f64], hs: f64, tp: f64) -> Vec<f64> {
 
 #[test]
 fn iti_barge_excitation_model_matches_fourier_synthesis() {
-    let Some(three) = reference_file("hydro/iti_barge/Barge.3") else {
-        return;
-    };
+    // the reference database as shipped in cases/nrel5mw_itibarge/hydro (copied unchanged)
+    let three = case("hydro/Barge.3");
     let out = std::env::temp_dir().join(format!("fwt_ident_iti_exc_{}", std::process::id()));
     run_ident(&case("ident_excitation.toml"), &out);
     let exc = fwt_ident::hydrodyn::read_ssexctn(out.join("ident_excitation.ssexctn")).unwrap();
@@ -328,9 +344,8 @@ fn csv_column(path: &Path, name: &str) -> Vec<f64> {
 
 #[test]
 fn iti_barge_free_decay_with_identified_radiation_model_follows_convolution_run() {
-    let Some(one) = reference_file("hydro/iti_barge/Barge.1") else {
-        return;
-    };
+    // the reference database as shipped in cases/nrel5mw_itibarge/hydro (copied unchanged)
+    let one = case("hydro/Barge.1");
     let dir = std::env::temp_dir().join(format!("fwt_ident_iti_fd_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     // The radiation case without its multi-SISO baselines (not needed here; they take most of

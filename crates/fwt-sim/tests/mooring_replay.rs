@@ -133,8 +133,11 @@ fn replay_flon_matches_map_tensions() {
 
 #[test]
 fn missing_depth_is_a_clear_error() {
-    let map =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fwt-hydro/tests/data/iti_barge_map.dat");
+    let Some(map) =
+        fwt_core::testdata::reference_file("openfast/deck/NRELOffshrBsline5MW_ITIBarge4_MAP.dat")
+    else {
+        return;
+    };
     let out = Command::new(env!("CARGO_BIN_EXE_fwt-sim"))
         .arg("mooring")
         .arg(&map)
@@ -145,7 +148,7 @@ fn missing_depth_is_a_clear_error() {
     assert!(!out.status.success());
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(
-        e.contains("iti_barge_map.dat:8") && e.contains("depth"),
+        e.contains("NRELOffshrBsline5MW_ITIBarge4_MAP.dat:8") && e.contains("depth"),
         "{e}"
     );
 }

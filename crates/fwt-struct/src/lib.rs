@@ -49,8 +49,8 @@ pub mod turbine;
 pub use mass::{LineMass, MassProperties};
 pub use rigid_body::RigidBody6;
 pub use rigid_turbine::{
-    BaseMotion, GeneratorTorqueSource, PitchSource, RigidTurbine, RigidTurbineSettings, RotorSpeed,
-    Signal,
+    BaseMotion, DrivetrainTorsion, GeneratorTorqueSource, PitchSource, RigidTurbine,
+    RigidTurbineSettings, RotorSpeed, Signal,
 };
 pub use turbine::{TurbineMass, TurbineMassInput};
 

@@ -253,6 +253,19 @@ pub struct RigidTurbineSettings {
     pub section_radii: Vec<f64>,
     /// Nacelle IMU position from the tower top in the nacelle frame (m): NcIMUxn, NcIMUyn, NcIMUzn.
     pub imu_offset: [f64; 3],
+    /// Drivetrain torsion (ElastoDyn DrTrDOF): a low-speed-shaft spring and damper between the
+    /// rotor and the generator, which then get an azimuth each. Needs a free rotor.
+    pub drivetrain_torsion: Option<DrivetrainTorsion>,
+}
+
+/// Torsional flexibility of the drivetrain, as seen on the low-speed shaft (ElastoDyn DTTorSpr,
+/// DTTorDmp).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DrivetrainTorsion {
+    /// N m/rad.
+    pub stiffness: f64,
+    /// N m s/rad.
+    pub damping: f64,
 }
 
 /// Geometry of the chain in the body frame.
@@ -311,12 +324,16 @@ impl BaseState {
     }
 }
 
-/// Rotor state at one instant.
+/// Rotor and generator state at one instant (the generator's angle, speed and acceleration in
+/// low-speed-shaft terms; equal to the rotor's with a rigid drivetrain).
 #[derive(Clone, Copy, Debug)]
 struct RotorState {
     azimuth: f64,
     speed: f64,
     acceleration: f64,
+    generator_azimuth: f64,
+    generator_speed: f64,
+    generator_acceleration: f64,
 }
 
 /// Input port roles.
@@ -463,6 +480,34 @@ impl RigidTurbine {
                 0.1,
                 0.01 * j_psi.max(1.0),
             ));
+            if settings.drivetrain_torsion.is_some() {
+                // The generator's angle in low-speed-shaft terms (ElastoDyn GeAz).
+                coords.push(VariableSpec::new(
+                    "GenAzimuth",
+                    "rad",
+                    0.1,
+                    0.01 * j_psi.max(1.0),
+                ));
+            }
+        } else if settings.drivetrain_torsion.is_some() {
+            return Err(StructError::invalid(
+                "drivetrain_torsion",
+                "needs a free rotor (a held rotor speed leaves the drivetrain nothing to twist)",
+            ));
+        }
+        if let Some(d) = settings.drivetrain_torsion
+            && !(d.stiffness.is_finite()
+                && d.stiffness > 0.0
+                && d.damping.is_finite()
+                && d.damping >= 0.0)
+        {
+            return Err(StructError::invalid(
+                "drivetrain_torsion",
+                format!(
+                    "stiffness must be > 0 and damping >= 0, got {} and {}",
+                    d.stiffness, d.damping
+                ),
+            ));
         }
         let weight = total.mass * settings.gravity.max(1.0);
         let mut inputs = Vec::new();
@@ -607,21 +652,59 @@ impl RigidTurbine {
     }
 
     fn rotor_state(&self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64]) -> RotorState {
-        match self.settings.rotor_speed {
-            RotorSpeed::Free { .. } => {
+        match (self.settings.rotor_speed, self.settings.drivetrain_torsion) {
+            (RotorSpeed::Free { .. }, None) => {
                 let k = q.len() - 1;
                 RotorState {
                     azimuth: q[k],
                     speed: qd[k],
                     acceleration: qdd[k],
+                    generator_azimuth: q[k],
+                    generator_speed: qd[k],
+                    generator_acceleration: qdd[k],
                 }
             }
-            RotorSpeed::Held { speed } => RotorState {
-                azimuth: self.settings.initial_azimuth + speed * t,
-                speed,
-                acceleration: 0.0,
-            },
+            (RotorSpeed::Free { .. }, Some(_)) => {
+                let k = q.len() - 2;
+                RotorState {
+                    azimuth: q[k],
+                    speed: qd[k],
+                    acceleration: qdd[k],
+                    generator_azimuth: q[k + 1],
+                    generator_speed: qd[k + 1],
+                    generator_acceleration: qdd[k + 1],
+                }
+            }
+            (RotorSpeed::Held { speed }, _) => {
+                let azimuth = self.settings.initial_azimuth + speed * t;
+                RotorState {
+                    azimuth,
+                    speed,
+                    acceleration: 0.0,
+                    generator_azimuth: azimuth,
+                    generator_speed: speed,
+                    generator_acceleration: 0.0,
+                }
+            }
         }
+    }
+
+    /// Rate of the rotor's and generator's angular momentum relative to the platform,
+    /// `d/dt [(J_r psi_r' + N J_g psi_g') e]`.
+    fn spin_momentum_rate(&self, base: &BaseState, rotor: &RotorState) -> Vector3<f64> {
+        let e = self.shaft_axis(base);
+        let ng = self.settings.gearbox_ratio * self.settings.generator_inertia;
+        let h = self.rotor_inertia * rotor.speed + ng * rotor.generator_speed;
+        let h_dot = self.rotor_inertia * rotor.acceleration + ng * rotor.generator_acceleration;
+        e * h_dot + base.omega.cross(&e) * h
+    }
+
+    /// Low-speed-shaft torque carried by the torsion spring and damper (N m), with torsion.
+    fn shaft_torque(&self, rotor: &RotorState) -> Option<f64> {
+        self.settings.drivetrain_torsion.map(|d| {
+            d.stiffness * (rotor.azimuth - rotor.generator_azimuth)
+                + d.damping * (rotor.speed - rotor.generator_speed)
+        })
     }
 
     fn pitch(&self, inputs: &PortValues) -> [f64; 3] {
@@ -729,13 +812,14 @@ impl RigidTurbine {
     ) {
         let e = self.shaft_axis(base);
         let n = self.settings.gearbox_ratio;
-        let j_s = self.rotor_inertia + n * self.settings.generator_inertia;
+        let j_g = self.settings.generator_inertia;
+        let j_s = self.rotor_inertia + n * j_g;
         let j_psi = self.drivetrain_inertia();
         if self.base_free() {
             let origin = base.origin();
             let (apex, _, _) = base.point(&self.geometry.apex);
             let aero_ref = aero.shifted(&apex, &origin);
-            let h_rate = j_s * (e * rotor.acceleration + base.omega.cross(&e) * rotor.speed);
+            let h_rate = self.spin_momentum_rate(base, rotor);
             let total = Loads {
                 force: platform.force + aero_ref.force,
                 moment: platform.moment + aero_ref.moment - h_rate,
@@ -743,10 +827,22 @@ impl RigidTurbine {
             self.body
                 .residual(&base.q, &base.qd, &base.qdd, &total, &mut r[..6]);
         }
-        if let RotorSpeed::Free { .. } = self.settings.rotor_speed {
-            let k = r.len() - 1;
-            r[k] = j_psi * rotor.acceleration + j_s * base.alpha.dot(&e)
-                - (aero.moment.dot(&e) - n * generator_torque);
+        match (self.settings.rotor_speed, self.shaft_torque(rotor)) {
+            (RotorSpeed::Free { .. }, None) => {
+                let k = r.len() - 1;
+                r[k] = j_psi * rotor.acceleration + j_s * base.alpha.dot(&e)
+                    - (aero.moment.dot(&e) - n * generator_torque);
+            }
+            (RotorSpeed::Free { .. }, Some(shaft)) => {
+                // rotor:     J_r (psi_r'' + alpha.e)          = M_aero.e - T_shaft
+                // generator: N J_g (N psi_g'' + alpha.e)      = T_shaft - N T_gen
+                let k = r.len() - 2;
+                r[k] = self.rotor_inertia * (rotor.acceleration + base.alpha.dot(&e))
+                    - (aero.moment.dot(&e) - shaft);
+                r[k + 1] = n * j_g * (n * rotor.generator_acceleration + base.alpha.dot(&e))
+                    - (shaft - n * generator_torque);
+            }
+            (RotorSpeed::Held { .. }, _) => {}
         }
     }
 
@@ -757,13 +853,10 @@ impl RigidTurbine {
     pub fn base_reaction(&self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64], aero: &Loads) -> Loads {
         let base = self.base_state(t, q, qd, qdd);
         let rotor = self.rotor_state(t, q, qd, qdd);
-        let e = self.shaft_axis(&base);
-        let j_s =
-            self.rotor_inertia + self.settings.gearbox_ratio * self.settings.generator_inertia;
         let origin = base.origin();
         let (apex, _, _) = base.point(&self.geometry.apex);
         let aero_ref = aero.shifted(&apex, &origin);
-        let h_rate = j_s * (e * rotor.acceleration + base.omega.cross(&e) * rotor.speed);
+        let h_rate = self.spin_momentum_rate(&base, &rotor);
         // Newton-Euler of the whole turbine with no support: what is left over is the support.
         let m = self.body.mass_properties();
         let arm = base.rotation * m.center_of_mass;
@@ -842,7 +935,7 @@ impl RigidTurbine {
         hub.write(y.port(output::HUB_MOTION));
         self.write_sections(base, rotor, &hub, y.port(output::SECTION_MOTION));
         y.port(output::BLADE_PITCH).copy_from_slice(&pitch);
-        y.port(output::GENERATOR_SPEED)[0] = rotor.speed * self.settings.gearbox_ratio;
+        y.port(output::GENERATOR_SPEED)[0] = rotor.generator_speed * self.settings.gearbox_ratio;
         y.port(output::ROTOR_SPEED)[0] = rotor.speed;
         let (_, _, a_top) = base.point(&self.geometry.tower_top);
         y.port(output::TOWER_TOP_FA_ACCELERATION)[0] = (base.rotation.transpose() * a_top)[0];
@@ -880,9 +973,12 @@ impl Subsystem for RigidTurbine {
             qd[..6].copy_from_slice(&self.settings.initial_rates);
         }
         if let RotorSpeed::Free { initial } = self.settings.rotor_speed {
-            let k = q.len() - 1;
-            q[k] = self.settings.initial_azimuth;
-            qd[k] = initial;
+            let first = if self.base_free() { 6 } else { 0 };
+            // The generator (with torsion) starts untwisted at the rotor's angle and speed.
+            for k in first..q.len() {
+                q[k] = self.settings.initial_azimuth;
+                qd[k] = initial;
+            }
         }
     }
     /// Only the measured pitch follows an input (the command); motions follow the coordinates.
@@ -963,12 +1059,12 @@ impl Subsystem for RigidTurbine {
         let values = [
             rotor.azimuth.to_degrees().rem_euclid(360.0),
             rotor.speed * rpm,
-            rotor.speed * n * rpm,
+            rotor.generator_speed * n * rpm,
             rotor.acceleration.to_degrees(),
             pitch[0].to_degrees(),
             pitch[1].to_degrees(),
             pitch[2].to_degrees(),
-            self.settings.generator_efficiency * tg * n * rotor.speed / 1000.0,
+            self.settings.generator_efficiency * tg * n * rotor.generator_speed / 1000.0,
             thrust / 1000.0,
             torque / 1000.0,
             nacelle_omega[1].to_degrees(),
@@ -1009,6 +1105,7 @@ mod tests {
             initial_rates: [0.0; 6],
             section_radii: vec![10.0, 40.0, 63.0],
             imu_offset: [-3.09528, 0.0, 2.23336],
+            drivetrain_torsion: None,
         }
     }
 

@@ -5,7 +5,9 @@
 //! - principal-axis angle and pre-twist: tip compliance of a rotated (and of a linearly
 //!   pre-twisted) section, the latter by the unit-load integral;
 //! - mass-centre offset: coupled bending-torsion natural frequencies from the exact
-//!   characteristic determinant of the coupled equations (Banerjee-type dynamic stiffness).
+//!   characteristic determinant of the coupled equations (Banerjee-type dynamic stiffness);
+//! - offsets are given in the twisted element frame; the rigid-body mass matrix of an offset,
+//!   rotated, twisted section equals the closed-form one.
 
 use std::f64::consts::PI;
 
@@ -462,7 +464,6 @@ fn rigid_body_mass_of_an_offset_twisted_section() {
     }
     let err = (&got - &want).abs().max() / want.abs().max();
     println!("rigid-body mass matrix, relative error {err:.2e}");
-    println!("got {got:.6}want {want:.6}");
     // Quadrature exact for these polynomials: measured ~1e-15.
     assert!(err < 1e-12, "{err}");
 }

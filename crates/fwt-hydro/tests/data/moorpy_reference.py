@@ -14,7 +14,7 @@ expands `repeat` as MAP++ does (node positions rotated by -angle about z), and w
   (`self.cb = -depthA - self.rA[2]`), so these two kinds are for CB = 0.
 
 Usage: pip install moorpy==1.3.0; python3 moorpy_reference.py MAP_FILE
-(run from crates/fwt-hydro/tests/data with MAP_FILE = iti_barge_map.dat).
+(run from crates/fwt-hydro/tests/data with MAP_FILE = ../../../../../shared/reference/openfast/deck/NRELOffshrBsline5MW_ITIBarge4_MAP.dat, the deck file, which is not copied into the repository).
 """
 import importlib.metadata
 import math

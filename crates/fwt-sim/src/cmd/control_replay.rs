@@ -237,11 +237,12 @@ mod tests {
             .parent()
             .unwrap()
             .join(load_case(&case_file).unwrap().parameters);
-        if !parameters.is_file() {
-            eprintln!(
-                "SKIPPED: the ROSCO parameter file {} (from ../shared) is absent",
+        if !parameters.is_file()
+            && !fwt_core::testdata::require_or_skip(&format!(
+                "the ROSCO parameter file {} (from ../shared) is absent",
                 parameters.display()
-            );
+            ))
+        {
             return;
         }
         let out =

@@ -456,9 +456,9 @@ fn write_png(path: &Path, kind: Kind, r: &IdentRun) -> anyhow::Result<()> {
             .iter()
             .chain(&mimo)
             .map(|z| z.norm())
-            .filter(|v| *v > 0.0)
+            .filter(|v| v.is_finite() && *v > 0.0)
             .collect();
-        mags.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        mags.sort_by(f64::total_cmp);
         let (mlo, mhi) = (
             mags.first()
                 .copied()

@@ -38,6 +38,25 @@
 //! substructures linearly (shared boundary nodes, no floating frames); at zero speed the chain
 //! must reproduce its modes.
 //!
+//! ## Example
+//! ```
+//! use fwt_struct::beam::{BeamMember, BeamSection, ModeSelection, ReducedMember, Supports};
+//! // A uniform steel-like cantilever, 40 elements, reduced into 4 substructures x 1/8 modes.
+//! let section = BeamSection { inertia_polar: 1.0,
+//!     ..BeamSection::centred(100.0, 0.0, 0.0, 2.0e9, 5.0e7, 5.0e7, 4.0e7) };
+//! let member = BeamMember::uniform(20.0, section, 40)?;
+//! let full = member.modes(Supports::CANTILEVER, 1)?;
+//! let exact = 1.875_104_f64.powi(2) * (5.0e7 / (100.0 * 20.0f64.powi(4))).sqrt()
+//!     / (2.0 * std::f64::consts::PI);
+//! assert!((full.frequencies_hz[0] / exact - 1.0).abs() < 1e-6);
+//! let reduced = ReducedMember::split_evenly(&member, 4, ModeSelection::THESIS)?;
+//! let sub = &reduced.substructures[0];
+//! assert_eq!(sub.n_reduced(), 12 + sub.n_modes());  // [u_b1, u_b2, q]
+//! let f = reduced.modes(Supports::CANTILEVER, 1)?.frequencies_hz[0];
+//! assert!((f / full.frequencies_hz[0] - 1.0).abs() < 1e-4);
+//! # Ok::<(), fwt_struct::beam::BeamError>(())
+//! ```
+//!
 //! Rigid bodies attached to a node ([`BeamMember::attach_rigid_body`],
 //! [`rigid_body_mass_matrix`]) enter only the member's full model (for checks such as the tower
 //! with its top mass); substructures never include them.

@@ -1,0 +1,111 @@
+//! Mutation fuzzing of the OpenFAST `.out` reader (`fwt_sim::output::read_openfast_out`, on the
+//! reference free-decay output) and of case files (`Case::load` on mutated shipped cases, in a
+//! scratch copy of `cases/` so that relative paths resolve) (`fwt_core::fuzz`; budget per parser
+//! `FWT_FUZZ_SECONDS`, default 2 s; docs/validation.md). Asserts no panic, no hang and no single
+//! allocation above 256 MiB.
+
+use fwt_core::fuzz::{Budget, CappedAllocator, fuzz, head_lines};
+use fwt_core::testdata::reference_file;
+use fwt_sim::case::Case;
+use std::path::{Path, PathBuf};
+
+#[global_allocator]
+static ALLOCATOR: CappedAllocator = CappedAllocator;
+
+#[test]
+fn openfast_out_reader_survives_mutations() {
+    let Some(p) = reference_file("openfast/free_decay_pitch4/free_decay_pitch4.out") else {
+        return;
+    };
+    let full = std::fs::read(p).unwrap();
+    // header (6 lines), names, units and 10 / 300 rows
+    let seeds = vec![head_lines(&full, 18), head_lines(&full, 308)];
+    let r = fuzz("openfast_out", "out", &seeds, &Budget::default(), |_, p| {
+        read_openfast_out_and_use(p)
+    });
+    assert!(r.accepted >= 2, "the unchanged seeds parse: {r}");
+}
+
+fn read_openfast_out_and_use(p: &Path) -> bool {
+    match fwt_sim::output::read_openfast_out(p) {
+        Ok(f) => {
+            std::hint::black_box((f.time().len(), f.n_rows(), f.channel("PtfmPitch")));
+            true
+        }
+        Err(_) => false,
+    }
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        let target = to.join(e.file_name());
+        if e.file_type().unwrap().is_dir() {
+            copy_dir(&e.path(), &target);
+        } else {
+            std::fs::copy(e.path(), target).unwrap();
+        }
+    }
+}
+
+/// Fuzzes `Case::load` with mutations of the named cases of `cases/<folder>`, written into a
+/// scratch copy of that folder (and of its sibling `nrel5mw_itibarge`, which others refer to),
+/// with the cases' `../../../shared/` paths made absolute.
+fn fuzz_cases(folder: &str, names: &[&str]) {
+    let cases = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../cases");
+    let root = fwt_core::fuzz::scratch_root().join(format!(
+        "fwt_sim_fuzz_cases_{}_{folder}",
+        std::process::id()
+    ));
+    for f in [folder, "nrel5mw_itibarge"] {
+        copy_dir(&cases.join(f), &root.join(f));
+    }
+    let target = root.join(folder).join("fuzz_case.toml");
+    // the cases refer to ../shared relative to the repository: make those paths absolute
+    let Some(shared) = fwt_core::testdata::shared_dir() else {
+        return;
+    };
+    let seeds: Vec<Vec<u8>> = names
+        .iter()
+        .map(|n| {
+            std::fs::read_to_string(cases.join(folder).join(n))
+                .unwrap()
+                .replace("\"../../../shared/", &format!("\"{}/", shared.display()))
+                .into_bytes()
+        })
+        .collect();
+    let r = fuzz(
+        &format!("case_{folder}"),
+        "toml",
+        &seeds,
+        &Budget::default(),
+        |b, _| {
+            fwt_core::fuzz::write_fresh(&target, b).unwrap();
+            Case::load(&target, &[]).is_ok()
+        },
+    );
+    assert!(r.accepted >= names.len(), "the unchanged seeds load: {r}");
+    std::fs::remove_dir_all(&root).ok();
+}
+
+#[test]
+fn case_files_of_the_barge_survive_mutations() {
+    fuzz_cases(
+        "nrel5mw_itibarge",
+        &[
+            "free_decay_pitch4.toml",
+            "free_decay_pitch4_catenary.toml",
+            "controller_14mps_floff.toml",
+        ],
+    );
+}
+
+#[test]
+fn case_files_of_the_turbine_and_the_2d_section_survive_mutations() {
+    fuzz_cases(
+        "nrel5mw",
+        &["startup_14mps_fixed.toml", "aero_pitching_platform.toml"],
+    );
+    fuzz_cases("van_daalen", &["lpv_balanced.toml", "lpv_physical.toml"]);
+}

@@ -89,7 +89,9 @@ impl BladeDef {
             .and_then(|v| v.parse().ok())
             .filter(|&n| n >= 2)
             .ok_or_else(|| AeroError::parse(path, at + 1, "NumBlNds must be an integer >= 2"))?;
-        let mut stations = Vec::with_capacity(n);
+        // `n` comes from the file: reserve no more than the rows that can follow (a huge NumBlNds
+        // is then the "only k rows follow" error below, not an allocation of n stations).
+        let mut stations = Vec::with_capacity(n.min(lines.len().saturating_sub(at)));
         for k in 0..n {
             let ln = at + 3 + k;
             let Some(line) = lines.get(ln) else {
@@ -99,10 +101,10 @@ impl BladeDef {
                     format!("NumBlNds = {n} but only {k} rows follow"),
                 ));
             };
-            let v: Result<Vec<f64>, _> = line
+            let v: Result<Vec<f64>, ()> = line
                 .split_whitespace()
                 .take(7)
-                .map(str::parse::<f64>)
+                .map(|t| t.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or(()))
                 .collect();
             let v = v.map_err(|_| AeroError::parse(path, ln + 1, format!("expected `BlSpn BlCrvAC BlSwpAC BlCrvAng BlTwist BlChord BlAFID`, found `{}`", line.trim())))?;
             if v.len() < 7 || v[6] < 1.0 || v[6].fract() != 0.0 {
@@ -277,6 +279,18 @@ impl RotorDef {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    // Found by tests/fuzz_parsers.rs (issue 19): NumBlNds = 4294967295 reserved 64 GiB before
+    // the rows were read (the process aborted); a NaN chord was accepted.
+    #[test]
+    fn a_huge_node_count_or_nan_is_an_error() {
+        let huge = "=== Blade\n  4294967295 NumBlNds - n\nBlSpn ...\n(m) ...\n0 0 0 0 13.3 3.5 1\n10 0 0 0 10 4 2\n";
+        let e = BladeDef::parse_aerodyn(huge, Path::new("b.dat")).unwrap_err().to_string();
+        assert!(e.contains("only 2 rows follow"), "{e}");
+        let nan = "=== Blade\n  2 NumBlNds - n\nBlSpn ...\n(m) ...\n0 0 0 0 13.3 NaN 1\n10 0 0 0 10 4 2\n";
+        let e = BladeDef::parse_aerodyn(nan, Path::new("b.dat")).unwrap_err().to_string();
+        assert!(e.contains("b.dat:5") || e.contains("line 5"), "{e}");
+    }
 
     #[test]
     fn aerodyn_blade_rows_are_read_and_bad_rows_named() {

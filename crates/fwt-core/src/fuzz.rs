@@ -27,6 +27,16 @@ use std::time::{Duration, Instant};
 pub const ALLOCATION_CAP: usize = 256 << 20;
 
 static LARGEST: AtomicUsize = AtomicUsize::new(0);
+/// The input being executed (scratch file and mutations), named when an allocation is refused.
+static CURRENT: Mutex<String> = Mutex::new(String::new());
+
+fn refuse(size: usize) -> *mut u8 {
+    // small allocations for the message are under the cap; `try_lock` cannot deadlock
+    if let Ok(c) = CURRENT.try_lock() {
+        eprintln!("fuzz: allocation of {size} bytes refused (cap {ALLOCATION_CAP}); input: {c}");
+    }
+    std::ptr::null_mut()
+}
 
 /// The system allocator, refusing any single allocation above [`ALLOCATION_CAP`] and recording
 /// the largest request. Declare it in a fuzz test binary:
@@ -38,14 +48,14 @@ unsafe impl GlobalAlloc for CappedAllocator {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         LARGEST.fetch_max(layout.size(), Ordering::Relaxed);
         if layout.size() > ALLOCATION_CAP {
-            return std::ptr::null_mut();
+            return refuse(layout.size());
         }
         unsafe { System.alloc(layout) }
     }
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
         LARGEST.fetch_max(layout.size(), Ordering::Relaxed);
         if layout.size() > ALLOCATION_CAP {
-            return std::ptr::null_mut();
+            return refuse(layout.size());
         }
         unsafe { System.alloc_zeroed(layout) }
     }
@@ -55,7 +65,7 @@ unsafe impl GlobalAlloc for CappedAllocator {
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         LARGEST.fetch_max(new_size, Ordering::Relaxed);
         if new_size > ALLOCATION_CAP {
-            return std::ptr::null_mut();
+            return refuse(new_size);
         }
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -388,6 +398,9 @@ pub fn fuzz(
         }
         if let Ok(mut c) = current.lock() {
             c.clone_from(&how);
+        }
+        if let Ok(mut c) = CURRENT.lock() {
+            *c = format!("fuzz {name}, {} ({how})", scratch.display());
         }
         started_ms.store(start.elapsed().as_millis() as u64, Ordering::Relaxed);
         running.store(true, Ordering::Relaxed);

@@ -241,6 +241,7 @@ impl PhasorCache {
             }
             (last, _) => {
                 self.exact_evaluations += 1;
+                if std::env::var_os("FWT_DBG").is_some() { eprintln!("miss t {t:.17} last {:?} step {:?} since {}", last.map(|l| l.0), self.step.as_ref().map(|s| s.0), self.since_exact); }
                 if let Some((tl, _)) = last {
                     let h = t - tl;
                     let mut r = Vec::new();

@@ -210,6 +210,49 @@ pub const CASES: &[ValidationCase] = &[
         checks: WAVE_EXCITATION_CHECKS,
         openfast_cpu_seconds: Some(79.8),
     },
+    // 3d: the floating turbine in Hs 2 m waves at 14 m/s, catenary moorings, ROSCO with floating
+    // feedback off / on (statistics and the thrust channel, named RtFld* in OpenFAST v5, are
+    // checked in tests/floating_turbine.rs). Measured NRMSE over 100-300 s in the comments.
+    ValidationCase {
+        name: "controller_14mps_floff",
+        runner: Runner::Run,
+        case_file: "cases/nrel5mw_itibarge/controller_14mps_floff.toml",
+        reference: "openfast/controller_platform_14mps/FlOff/controller_platform_14mps_FlOff.out.gz",
+        window: (100.0, 300.0),
+        decay_min_relative_height: 0.05,
+        checks: &[
+            check("PtfmPitch", Metric::Nrmse, Some(0.012)), // 0.45 %
+            check("BldPitch1", Metric::Nrmse, Some(0.025)), // 0.96 %
+            check("RotSpeed", Metric::Nrmse, Some(0.016)),  // 0.65 %
+            check("GenPwr", Metric::Nrmse, Some(0.02)),     // 0.88 %
+            check("GenTq", Metric::Nrmse, Some(0.02)),      // 0.85 %
+            check("PtfmSurge", Metric::Nrmse, Some(0.03)),  // 1.27 %
+            check("PtfmHeave", Metric::Nrmse, Some(0.004)), // 0.12 %
+            check("T[1]", Metric::Nrmse, Some(0.025)),      // 1.10 %
+            check("Wave1Elev", Metric::Nrmse, Some(0.0005)), // 0.014 %
+        ],
+        openfast_cpu_seconds: Some(171.6),
+    },
+    ValidationCase {
+        name: "controller_14mps_flon",
+        runner: Runner::Run,
+        case_file: "cases/nrel5mw_itibarge/controller_14mps_flon.toml",
+        reference: "openfast/controller_platform_14mps/FlOn/controller_platform_14mps_FlOn.out.gz",
+        window: (100.0, 300.0),
+        decay_min_relative_height: 0.05,
+        checks: &[
+            check("PtfmPitch", Metric::Nrmse, Some(0.01)), // 0.38 %; issue target 5 %
+            check("BldPitch1", Metric::Nrmse, Some(0.04)), // 2.01 %; target 5 %
+            check("RotSpeed", Metric::Nrmse, Some(0.01)),  // 0.44 %; target 5 %
+            check("GenPwr", Metric::Nrmse, Some(0.025)),   // 1.17 %; target 5 %
+            check("GenTq", Metric::Nrmse, Some(0.02)),     // 0.99 %
+            check("PtfmSurge", Metric::Nrmse, Some(0.035)), // 1.69 %
+            check("PtfmHeave", Metric::Nrmse, Some(0.004)), // 0.13 %
+            check("T[1]", Metric::Nrmse, Some(0.035)),     // 1.69 %
+            check("Wave1Elev", Metric::Nrmse, Some(0.0005)), // 0.014 %
+        ],
+        openfast_cpu_seconds: Some(156.5),
+    },
 ];
 
 /// Case 3b (both sea states). The drag member (`MrsnFD*`, no HydroDyn channel of its own) is

@@ -285,10 +285,14 @@ mod tests {
     #[test]
     fn a_huge_node_count_or_nan_is_an_error() {
         let huge = "=== Blade\n  4294967295 NumBlNds - n\nBlSpn ...\n(m) ...\n0 0 0 0 13.3 3.5 1\n10 0 0 0 10 4 2\n";
-        let e = BladeDef::parse_aerodyn(huge, Path::new("b.dat")).unwrap_err().to_string();
+        let e = BladeDef::parse_aerodyn(huge, Path::new("b.dat"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("only 2 rows follow"), "{e}");
         let nan = "=== Blade\n  2 NumBlNds - n\nBlSpn ...\n(m) ...\n0 0 0 0 13.3 NaN 1\n10 0 0 0 10 4 2\n";
-        let e = BladeDef::parse_aerodyn(nan, Path::new("b.dat")).unwrap_err().to_string();
+        let e = BladeDef::parse_aerodyn(nan, Path::new("b.dat"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("b.dat:5") || e.contains("line 5"), "{e}");
     }
 

@@ -202,8 +202,8 @@ pub fn phasors(omega: &[f64], t: f64, out: &mut Vec<Complex<f64>>) {
 /// reached by multiplying with the cached `exp(i w_k h)` instead of evaluating `sin`/`cos` for
 /// every component (re-anchored on exact values every 256 steps; the recurrence adds about
 /// 1e-14 relative error per step). A step counts as `h` when it differs from it by less than
-/// `1e-9 h` (times accumulated by the integrator carry rounding of their magnitude); the last
-/// two times are kept.
+/// `1e-9 h`, and two times within `1e-13 |t|` as the same (times accumulated by the integrator
+/// carry rounding of their magnitude); the last two times are kept.
 #[derive(Clone, Debug, Default)]
 pub struct PhasorCache {
     omega: Vec<f64>,
@@ -229,7 +229,10 @@ impl PhasorCache {
         if std::env::var("FWT_DEBUG_PHASORS").is_ok() {
             eprintln!("phasors at {t:.17}");
         }
-        if let Some(k) = self.entries.iter().position(|(te, _)| *te == t) {
+        // The same instant reached through different sums (n h or accumulated steps) differs in
+        // the last bits: within 1e-13 |t| it is the same time (phase error below 1e-12 rad).
+        let same = |te: f64| (te - t).abs() <= 1e-13 * t.abs().max(1.0);
+        if let Some(k) = self.entries.iter().position(|(te, _)| same(*te)) {
             return &self.entries[k].1;
         }
         let next = match (self.entries.last(), &self.step) {
@@ -241,7 +244,6 @@ impl PhasorCache {
             }
             (last, _) => {
                 self.exact_evaluations += 1;
-                if std::env::var_os("FWT_DBG").is_some() { eprintln!("miss t {t:.17} last {:?} step {:?} since {}", last.map(|l| l.0), self.step.as_ref().map(|s| s.0), self.since_exact); }
                 if let Some((tl, _)) = last {
                     let h = t - tl;
                     let mut r = Vec::new();
@@ -596,6 +598,8 @@ mod tests {
             t += 0.0125;
         }
         times.extend([274.9875, 274.975, 274.9875, 275.0, 275.05, 275.1, 275.15]);
+        // The same instant written two ways.
+        times.extend([275.15 + 0.0125, 275.1625, 275.1625 + 0.0125]);
         for &t in &times {
             for _ in 0..2 {
                 let p = cache.at(t).to_vec();
@@ -605,7 +609,8 @@ mod tests {
                 }
             }
         }
-        assert!(worst < 1e-12, "{worst}");
+        // Bounded by the "same instant" tolerance: w t 1e-13 = 1.2e-10 rad at w = 4.0, t = 300.
+        assert!(worst < 2e-10, "{worst}");
         assert!(cache.exact_evaluations < 30, "{}", cache.exact_evaluations);
     }
 

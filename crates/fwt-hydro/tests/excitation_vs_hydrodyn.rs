@@ -94,10 +94,12 @@ fn excitation_matches_hydrodyn_for_the_seastate_components() {
         let f = exc.force(t);
         let ours = [sea.elevation(t), f[0], f[2], f[4]];
         if k % 100 == 0 {
+            // The subsystem sums with cached phasors (round-off level of the direct sum).
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-10 * b.abs().max(1.0);
             let ch = channels(&mut hydro, t, &[], &at_rest);
-            assert_eq!(channel(&hydro, &ch, "B1WvsFzi"), f[2]);
+            assert!(close(channel(&hydro, &ch, "B1WvsFzi"), f[2]));
             let y = outputs(&mut hydro, t, &[], &at_rest);
-            assert_eq!(y[4], f[4]);
+            assert!(close(y[4], f[4]), "{} vs {}", y[4], f[4]);
         }
         for (j, c) in [c_eta, c_fx, c_fz, c_my].iter().enumerate() {
             worst[j] = worst[j].max((ours[j] - v[*c]).abs());

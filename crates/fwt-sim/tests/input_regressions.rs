@@ -1,5 +1,5 @@
 //! Regression tests of issue 19 for inputs that reach `fwt-sim check`: a bad number in a file the
-//! case reads is refused with the file and line, never accepted or turned into a panic.
+//! case names is refused with the file and line, never accepted or turned into a panic.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -67,6 +67,13 @@ fn a_nan_in_the_excitation_file_is_refused_with_file_and_line() {
     });
     let (ok, err) = check(&bad);
     assert!(!ok, "a NaN in Barge.3 must be refused");
+    assert!(err.contains("Barge.3:3"), "{err}");
+    // without [waves] the run does not use the .3, but `check` reads the whole database
+    let text = std::fs::read_to_string(&bad).unwrap();
+    let no_sea = bad.with_file_name("no_sea.toml");
+    std::fs::write(&no_sea, text.split("\n[waves]").next().unwrap()).unwrap();
+    let (ok, err) = check(&no_sea);
+    assert!(!ok, "check reads every file of hydro.potential_file");
     assert!(err.contains("Barge.3:3"), "{err}");
     std::fs::remove_dir_all(good.parent().unwrap()).ok();
     std::fs::remove_dir_all(bad.parent().unwrap()).ok();

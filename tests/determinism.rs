@@ -64,8 +64,16 @@ fn the_coupled_turbine_gives_bit_identical_out_files_run_to_run_and_on_one_threa
     assert_eq!(dated, 1, "exactly one dated header line is left out");
     let rows = a.iter().filter(|&&x| x == b'\n').count();
     assert!(rows > 400, "20 s at output_dt = 0.05 s: {rows} lines");
-    assert!(a == b, "two runs of the same case differ ({} vs {} bytes)", a.len(), b.len());
-    assert!(a == c, "the run on one rayon thread differs from the default pool");
+    assert!(
+        a == b,
+        "two runs of the same case differ ({} vs {} bytes)",
+        a.len(),
+        b.len()
+    );
+    assert!(
+        a == c,
+        "the run on one rayon thread differs from the default pool"
+    );
     for d in ["a", "b", "c"] {
         std::fs::remove_dir_all(scratch(d)).ok();
     }
@@ -104,15 +112,26 @@ fn the_bvp2d_pose_sweep_is_bit_identical_on_one_and_four_threads() {
             let bits = |c: &fwt_bvp2d::coefficients::HydroCoefficients| {
                 let mut v: Vec<u64> = c.added_mass.iter().flatten().map(|f| f.to_bits()).collect();
                 v.extend(c.damping.iter().flatten().map(|f| f.to_bits()));
-                v.extend(c.excitation.iter().flat_map(|z| [z.re.to_bits(), z.im.to_bits()]));
+                v.extend(
+                    c.excitation
+                        .iter()
+                        .flat_map(|z| [z.re.to_bits(), z.im.to_bits()]),
+                );
                 v
             };
             assert_eq!(bits(x), bits(y), "pose {:?}, omega {}", p.pose, x.omega);
-            assert!(x.added_mass[1][1] > 0.0, "heave added mass {}", x.added_mass[1][1]);
+            assert!(
+                x.added_mass[1][1] > 0.0,
+                "heave added mass {}",
+                x.added_mass[1][1]
+            );
         }
         for (s, t) in p.sensors.iter().zip(&q.sensors) {
             let b = |v: &Vec<[num_complex::Complex64; 4]>| -> Vec<u64> {
-                v.iter().flatten().flat_map(|z| [z.re.to_bits(), z.im.to_bits()]).collect()
+                v.iter()
+                    .flatten()
+                    .flat_map(|z| [z.re.to_bits(), z.im.to_bits()])
+                    .collect()
             };
             assert_eq!(b(s), b(t));
         }

@@ -185,6 +185,52 @@ fn wave_excitation_hs5_matches_openfast() {
     );
 }
 
+#[test]
+fn state_space_excitation_matches_openfast_within_the_identification_error() {
+    // The identified 14-state model of Barge.3 (hydro/Barge.ssexctn, tc = 12 s) in place of the
+    // frequency synthesis, both sea states. Measured NRMSE (Hs 2 / 5 m): Fx 3.31 / 3.08 %,
+    // Fz 0.84 / 0.78 %, My 1.05 / 0.97 % (the model's fit errors X1 0.104, X3 0.023, X5 0.050 of
+    // docs/ident.md); issue target 5 %.
+    for (hs, tolerances) in [(2, [0.05, 0.025, 0.03]), (5, [0.05, 0.025, 0.03])] {
+        let Some(reference) = have_reference(&format!(
+            "openfast/wave_excitation_irregular/Hs{hs}/wave_excitation_irregular_Hs{hs}.out.gz"
+        )) else {
+            return;
+        };
+        let (sink, summary) = run_case(
+            &format!("nrel5mw_itibarge/wave_excitation_hs{hs}.toml"),
+            &[
+                "waves.excitation=state_space",
+                "waves.excitation_file=hydro/Barge.ssexctn",
+            ],
+        );
+        println!("Hs {hs} m, state space: {}", summary.line());
+        let r = read_openfast_out(&reference).unwrap();
+        for (name, tolerance) in ["B1WvsFxi", "B1WvsFzi", "B1WvsMyi"].iter().zip(tolerances) {
+            let e = nrmse(
+                &sink.time,
+                &channel(&sink, name),
+                r.time(),
+                r.channel(name).unwrap(),
+                Window::new(0.0, 300.0),
+            )
+            .unwrap();
+            println!("Hs {hs} m, state space: {name} NRMSE {:.3} %", 100.0 * e);
+            assert!(e < tolerance, "{name}: NRMSE {e}");
+        }
+        // The states start on the periodic solution: no start-up transient in the first 20 s.
+        let early = nrmse(
+            &sink.time,
+            &channel(&sink, "B1WvsFxi"),
+            r.time(),
+            r.channel("B1WvsFxi").unwrap(),
+            Window::new(0.0, 20.0),
+        )
+        .unwrap();
+        assert!(early < 0.05, "first 20 s: {early}");
+    }
+}
+
 /// The Hs 2 m case turned into a JONSWAP synthesis (absolute paths, scratch folder).
 fn synthesis_case(test: &str, waves: &str) -> PathBuf {
     let dir = case_path("nrel5mw_itibarge");

@@ -304,7 +304,8 @@ impl Subsystem for AeroSubsystem {
         inputs: PortValues,
         mut outputs: PortValuesMut,
     ) -> Result<(), SubsystemError> {
-        let r = self.evaluate(state.t, state.x, &inputs)?.clone();
+        let hub_wind = self.hub_wind(state.t, &inputs);
+        let r = self.evaluate(state.t, state.x, &inputs)?;
         let sl = outputs.port(0);
         for i in 0..r.nodal_force.len() {
             Loads {
@@ -321,8 +322,7 @@ impl Subsystem for AeroSubsystem {
         outputs
             .port(2)
             .copy_from_slice(&[r.thrust, r.torque, r.power]);
-        let w = self.hub_wind(state.t, &inputs);
-        outputs.port(3)[0] = w.x.hypot(w.y);
+        outputs.port(3)[0] = hub_wind.x.hypot(hub_wind.y);
         Ok(())
     }
     fn dynamics(

@@ -17,7 +17,8 @@
 //! velocity and angular velocity, as HydroDyn uses them); loads are about the reference point,
 //! earth components. The first-order wave excitation `F_e` (Eq. 2.5) is part of the platform
 //! subsystem when a sea is given (`PlatformHydro::with_excitation`, frequency synthesis from the
-//! `.3` data, HydroDyn `ExctnMod = 1`); the sea comes from [`waves`] (JONSWAP synthesis) or
+//! `.3` data, HydroDyn `ExctnMod = 1`, or `with_excitation_state_space`, `ExctnMod = 2`); the
+//! sea comes from [`waves`] (JONSWAP synthesis) or
 //! [`wave_components`] (SeaState's components, OpenFAST's very wave record). The viscous drag of
 //! Morison members ([`drag`]) is a subsystem of its own.
 //!
@@ -42,6 +43,8 @@
 //! - [`waves`]: JONSWAP spectrum and seeded random-phase synthesis of elevation and excitation;
 //!   finite-depth Airy kinematics at fixed points; cached phasors `exp(i w_k t)`.
 //! - [`wave_components`]: reader of SeaState's complex wave components (`*_wave_components.csv`).
+//! - [`excitation_ss`]: the state-space excitation model (HydroDyn `ExctnMod = 2`, driven by the
+//!   elevation `tc` ahead), as states of `PlatformHydro::with_excitation_state_space`.
 //! - [`drag`]: viscous drag of cylindrical members, strip-integrated as HydroDyn's Morison
 //!   members with `PropPot = TRUE` (the subsystem `MorisonDrag`, `drag_loads`, channels
 //!   `MrsnFD*`/`MrsnMD*`).
@@ -86,6 +89,7 @@ pub mod catenary_mooring;
 pub mod convolution;
 pub mod drag;
 pub mod error;
+pub mod excitation_ss;
 pub mod kernel;
 pub mod kinematics;
 mod linear;

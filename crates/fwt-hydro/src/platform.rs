@@ -21,6 +21,7 @@ use nalgebra::{Matrix6, Vector6};
 
 use crate::convolution::Convolution;
 use crate::error::HydroError;
+use crate::excitation_ss::ExcitationStateSpace;
 use crate::kernel::RadiationKernel;
 use crate::kinematics::{ANG_VEL, PlatformDofs, VEL};
 use crate::linear::{add_input_jacobian, linear_load};
@@ -100,6 +101,8 @@ pub struct PlatformHydro {
     excitation: Option<ExcitationTrain>,
     /// The incident wave whose elevation at the origin is written as `Wave1Elev`.
     elevation: Option<WaveTrain>,
+    /// State-space excitation (`ExctnMod = 2`) instead of the frequency synthesis.
+    excitation_ss: Option<Box<ExcitationSs>>,
     /// Last `(t, F_e(t), eta(t))`: the excitation is a sum over many components and the
     /// coordinator evaluates the outputs several times at the same time.
     excitation_cache: Option<(f64, Vector6<f64>, f64)>,
@@ -176,6 +179,7 @@ impl PlatformHydro {
             radiation,
             excitation: None,
             elevation: None,
+            excitation_ss: None,
             excitation_cache: None,
             phasors: PhasorCache::default(),
             inputs: vec![PortSpec::motion("platform_motion", 1).at("platform reference point").describe("platform motion")],
@@ -209,7 +213,7 @@ impl PlatformHydro {
         }
         self.elevation = Some(waves);
         self.excitation_cache = None;
-        self.channels = channel_list(self.additional.is_some(), self.excitation.is_some(), true);
+        self.channels = channel_list(self.additional.is_some(), self.has_excitation(), true);
         self
     }
 
@@ -240,8 +244,61 @@ impl PlatformHydro {
         (f, eta)
     }
 
-    fn excitation_at(&mut self, t: f64) -> Vector6<f64> {
-        self.waves_at(t).0
+    /// State-space excitation `x' = A x + B eta(t + tc)`, `F_e = C x` (HydroDyn `ExctnMod = 2`,
+    /// thesis 2.4.1.2) driven by the elevation of `waves` at the origin, instead of the frequency
+    /// synthesis of [`Self::with_excitation`]; its states follow the radiation states and start
+    /// on the periodic steady state of the record at `t = 0` (no start-up transient). Adds the
+    /// channels `B1Wvs{F,M}{x,y,z}i`.
+    pub fn with_excitation_state_space(
+        mut self,
+        model: ExcitationStateSpace,
+        waves: WaveTrain,
+    ) -> Result<Self, HydroError> {
+        model.validate()?;
+        let steady = model.steady_state(&waves)?;
+        let n = model.order();
+        let offset = self.states.len();
+        let mut initial = vec![0.0; n];
+        for k in 0..n {
+            initial[k] = steady.iter().map(|v| v[k].re).sum();
+            // rms of the steady state: the state's scale for the coordinator.
+            let rms = (steady.iter().map(|v| v[k].norm_sqr()).sum::<f64>() / 2.0).sqrt();
+            let nominal = if rms.is_finite() && rms > 0.0 {
+                rms
+            } else {
+                1.0
+            };
+            let rate = model.a[(k, k)].abs().max(1e-3);
+            self.states.push(VariableSpec::new(
+                format!("ExctnSS{}", k + 1),
+                "-",
+                nominal,
+                nominal * rate,
+            ));
+        }
+        self.excitation = None;
+        self.excitation_cache = None;
+        self.excitation_ss = Some(Box::new(ExcitationSs {
+            cache: PhasorCache::new(waves.omega.clone()),
+            model,
+            offset,
+            initial,
+            waves,
+        }));
+        self.channels = channel_list(self.additional.is_some(), true, self.elevation.is_some());
+        Ok(self)
+    }
+
+    fn has_excitation(&self) -> bool {
+        self.excitation.is_some() || self.excitation_ss.is_some()
+    }
+
+    fn excitation_at(&mut self, t: f64, x: &[f64]) -> Vector6<f64> {
+        let mut f = self.waves_at(t).0;
+        if let Some(e) = &self.excitation_ss {
+            f += e.model.force(&x[e.offset..]);
+        }
+        f
     }
 
     /// The load components at a given state (for inspection and channel output); the
@@ -274,6 +331,17 @@ impl PlatformHydro {
             _ => 0,
         }
     }
+}
+
+/// The state-space excitation and its input record.
+struct ExcitationSs {
+    model: ExcitationStateSpace,
+    /// Index of the first excitation state among the subsystem's states.
+    offset: usize,
+    /// Periodic steady state at `t = 0`.
+    initial: Vec<f64>,
+    waves: WaveTrain,
+    cache: PhasorCache,
 }
 
 fn channel_list(additional: bool, excitation: bool, elevation: bool) -> Vec<ChannelSpec> {
@@ -349,7 +417,7 @@ impl Subsystem for PlatformHydro {
         mut outputs: PortValuesMut,
     ) -> Result<(), SubsystemError> {
         let dofs = read_dofs("platform_motion", inputs.port(0))?;
-        let f = self.load_parts(state.x, &dofs).total() + self.excitation_at(state.t);
+        let f = self.load_parts(state.x, &dofs).total() + self.excitation_at(state.t, state.x);
         if !f.iter().all(|v| v.is_finite()) {
             return Err(SubsystemError::NonFinite {
                 what: format!("{} hydro_loads", self.name),
@@ -368,7 +436,18 @@ impl Subsystem for PlatformHydro {
             let dofs = read_dofs("platform_motion", inputs.port(0))?;
             m.1.derivative(state.x, &dofs.velocity, out.xdot);
         }
+        if let Some(e) = &mut self.excitation_ss {
+            let tc = e.model.time_advance;
+            let eta = e.waves.elevation_from_phasors(e.cache.at(state.t + tc));
+            let o = e.offset;
+            e.model.derivative(&state.x[o..], eta, &mut out.xdot[o..]);
+        }
         Ok(())
+    }
+    fn initial_conditions(&self, _q: &mut [f64], _qd: &mut [f64], x: &mut [f64]) {
+        if let Some(e) = &self.excitation_ss {
+            x[e.offset..e.offset + e.initial.len()].copy_from_slice(&e.initial);
+        }
     }
     fn jacobians(
         &mut self,
@@ -405,6 +484,19 @@ impl Subsystem for PlatformHydro {
                 }
             }
         }
+        if let Some(e) = &self.excitation_ss {
+            let (o, n) = (e.offset, e.model.order());
+            for i in 0..n {
+                for k in 0..n {
+                    jac.g_x[(o + i, o + k)] += e.model.a[(i, k)];
+                }
+            }
+            for r in 0..6 {
+                for k in 0..n {
+                    jac.y_x[(r, o + k)] += e.model.c[(r, k)];
+                }
+            }
+        }
         add_input_jacobian(
             motion,
             &stiffness,
@@ -426,8 +518,8 @@ impl Subsystem for PlatformHydro {
     }
     fn write_channels(&mut self, state: &StateView, inputs: PortValues, values: &mut [f64]) {
         let mut p = self.load_parts(state.x, &PlatformDofs::from_motion(inputs.port(0)));
-        let (excitation, eta) = self.waves_at(state.t);
-        p.excitation = excitation;
+        let (_, eta) = self.waves_at(state.t);
+        p.excitation = self.excitation_at(state.t, state.x);
         let values = if self.elevation.is_some() {
             values[0] = eta;
             &mut values[1..]
@@ -438,7 +530,7 @@ impl Subsystem for PlatformHydro {
         if self.additional.is_some() {
             blocks.push(p.additional);
         }
-        if self.excitation.is_some() {
+        if self.has_excitation() {
             blocks.push(p.excitation);
         }
         blocks.push(p.total());

@@ -440,10 +440,10 @@ impl PointKinematics {
             .zip(phasors)
             .map(|(a, b)| a * b)
             .collect();
-        self.from_group(&c, &group.depth[j])
+        self.sum_group(&c, &group.depth[j])
     }
 
-    fn from_group(&self, c: &[Complex<f64>], depth: &(Vec<f64>, Vec<f64>)) -> [f64; 3] {
+    fn sum_group(&self, c: &[Complex<f64>], depth: &(Vec<f64>, Vec<f64>)) -> [f64; 3] {
         // u_h = Re sum ch c_k, u_z = Re sum i sh c_k = -sum sh Im c_k.
         let (mut uh, mut uz) = (0.0, 0.0);
         for ((ck, ch), sh) in c.iter().zip(&depth.0).zip(&depth.1) {
@@ -470,7 +470,7 @@ impl PointKinematics {
                 if let Some((pg, j)) = *p
                     && pg == g
                 {
-                    out[n] = self.from_group(scratch, &group.depth[j]);
+                    out[n] = self.sum_group(scratch, &group.depth[j]);
                 }
             }
         }

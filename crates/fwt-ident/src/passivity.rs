@@ -6,7 +6,9 @@
 //! Eq. 2.4 with symmetric coefficient matrices, H(ω) = B(ω), the radiation damping). A fitted
 //! model can violate this between or beyond the samples and then creates energy in long runs.
 //!
-//! [`check_passivity`] evaluates the smallest eigenvalue of H on a dense grid.
+//! [`check_passivity`] evaluates the smallest eigenvalue of H on a dense grid and always at the DC
+//! end ω = 0 (K(0) = −C A⁻¹ B + D), which a log grid never reaches and below the data a fit is
+//! least constrained.
 //! [`enforce_passivity`] corrects C by the smallest change of the model's response on the data
 //! grid, Σ_k w_k² ‖ΔC (iω_k I − A)⁻¹ B‖²_F, subject to linearised constraints
 //! vᴴ H_ΔC(ω_j) v ≥ margin − λ at the violating frequencies ω_j with eigenpairs (λ < margin, v):

@@ -408,9 +408,13 @@ pub struct WavesSection {
     /// direction for `components` (a different value is refused).
     pub heading: Option<Quantity>,
     /// Excitation model: "frequency" (default: synthesis from the WAMIT `.3` file, thesis
-    /// Eq. 2.5, HydroDyn `ExctnMod = 1`).
+    /// Eq. 2.5, HydroDyn `ExctnMod = 1`) or "state_space" (the identified model of
+    /// `excitation_file`, HydroDyn `ExctnMod = 2`).
     #[serde(default = "default_excitation")]
     pub excitation: String,
+    /// For "state_space": a HydroDyn `.ssexctn` file (e.g. written by `fwt-sim ident`), relative
+    /// to the case file; its wave direction must be the heading of the sea.
+    pub excitation_file: Option<PathBuf>,
 }
 
 fn default_excitation() -> String {
@@ -449,15 +453,38 @@ impl WavesSection {
         if let Some(h) = heading {
             finite(path, "waves.heading", h)?;
         }
-        if !["frequency"].contains(&self.excitation.as_str()) {
-            return Err(err(
-                path,
-                "waves.excitation",
-                format!(
-                    "unknown model `{}`: expected frequency (the state-space excitation is not available yet)",
-                    self.excitation
-                ),
-            ));
+        match (self.excitation.as_str(), &self.excitation_file) {
+            ("frequency", None) => {}
+            ("frequency", Some(_)) => {
+                return Err(err(
+                    path,
+                    "waves.excitation_file",
+                    "applies only with waves.excitation = \"state_space\"",
+                ));
+            }
+            ("state_space", None) => {
+                return Err(err(
+                    path,
+                    "waves.excitation_file",
+                    "missing: waves.excitation = \"state_space\" needs a .ssexctn file",
+                ));
+            }
+            ("state_space", Some(f)) => {
+                if !resolve(path, f).is_file() {
+                    return Err(err(
+                        path,
+                        "waves.excitation_file",
+                        format!("file {} not found", resolve(path, f).display()),
+                    ));
+                }
+            }
+            (other, _) => {
+                return Err(err(
+                    path,
+                    "waves.excitation",
+                    format!("unknown model `{other}`: expected frequency or state_space"),
+                ));
+            }
         }
         let synthesis_keys = [
             ("waves.hs", self.hs.is_some()),
@@ -1127,7 +1154,7 @@ fn check_sections(path: &Path, f: &CaseFile) -> Result<(), CaseError> {
 /// `[[hydro.drag_members]]`.
 fn check_waves_and_drag(path: &Path, f: &CaseFile) -> Result<(), CaseError> {
     if let Some(w) = &f.waves {
-        let (spec, heading) = w.resolve(path)?;
+        let (spec, mut heading) = w.resolve(path)?;
         if let Some(h) = &f.hydro {
             let mut three = resolve(path, &h.potential_file).into_os_string();
             three.push(".3");
@@ -1154,10 +1181,29 @@ fn check_waves_and_drag(path: &Path, f: &CaseFile) -> Result<(), CaseError> {
                     path,
                     "waves.heading",
                     format!(
-                        "{} deg differs from the direction {} deg of {}",
+                        "{:.3} deg differs from the direction {:.3} deg of {}",
                         h.to_degrees(),
                         c.direction.to_degrees(),
                         file.display()
+                    ),
+                ));
+            }
+            heading = Some(c.direction);
+        }
+        if let Some(file) = &w.excitation_file {
+            let file = resolve(path, file);
+            let m = fwt_ident::hydrodyn::read_ssexctn(&file)
+                .map_err(|e| err(path, "waves.excitation_file", e.to_string()))?;
+            let h = heading.unwrap_or(0.0);
+            if (m.wave_direction - h).abs() > 1e-9 {
+                return Err(err(
+                    path,
+                    "waves.excitation_file",
+                    format!(
+                        "{} was identified for waves towards {:.3} deg, the sea travels towards {:.3} deg",
+                        file.display(),
+                        m.wave_direction.to_degrees(),
+                        h.to_degrees()
                     ),
                 ));
             }

@@ -25,12 +25,13 @@ impl RunSummary {
     /// The one-line summary printed at the end of a run.
     pub fn line(&self) -> String {
         format!(
-            "simulated {:.2} s in {:.3} s wall (real-time factor {:.0}); {} steps, {} Newton iterations, {} Jacobians ({:.3} s){}",
+            "simulated {:.2} s in {:.3} s wall (real-time factor {:.0}); {} steps, {} Newton iterations, {} residual evaluations, {} Jacobians ({:.3} s){}",
             self.simulated_time,
             self.wall_time,
             self.simulated_time / self.wall_time.max(1e-12),
             self.stats.steps,
             self.stats.newton_iterations,
+            self.stats.residual_evaluations,
             self.stats.jacobians,
             self.stats.jacobian_nanos as f64 * 1e-9,
             if self.stats.retried_steps > 0 {
@@ -187,7 +188,7 @@ pub fn build_with_output(case: &Case, output_root: &Path) -> Result<Coordinator>
         // [waves]: excitation and Wave1Elev on the platform, the same sea on the drag members.
         let sea = crate::sea::sea_state(case)?;
         if let Some(sea) = &sea {
-            hydro = crate::sea::with_waves(hydro, &root, &dims, sea)?;
+            hydro = crate::sea::with_waves(case, hydro, &root, &dims, sea)?;
         }
         b.add(Box::new(hydro));
         b.connect(&motion, "hydro.platform_motion");

@@ -46,14 +46,36 @@ pub fn sea_state(case: &Case) -> Result<Option<(WaveTrain, f64)>> {
     }))
 }
 
-/// Adds the excitation of `sea` (frequency synthesis from `<wamit_root>.3`, thesis Eq. 2.5,
-/// HydroDyn `ExctnMod = 1`, `ExctnDisp = 0`) and its `Wave1Elev` to the platform subsystem.
+/// Adds the excitation of `sea` and its `Wave1Elev` to the platform subsystem: frequency
+/// synthesis from `<wamit_root>.3` (thesis Eq. 2.5, HydroDyn `ExctnMod = 1`, `ExctnDisp = 0`), or
+/// the state-space model of `waves.excitation_file` (`ExctnMod = 2`).
 pub fn with_waves(
+    case: &Case,
     hydro: PlatformHydro,
     wamit_root: &Path,
     dims: &Dimensions,
     sea: &(WaveTrain, f64),
 ) -> Result<PlatformHydro> {
+    if let Some(w) = &case.file.waves
+        && w.excitation == "state_space"
+    {
+        let file = case.resolve(
+            w.excitation_file
+                .as_ref()
+                .context("waves.excitation_file is missing")?,
+        );
+        let m = fwt_ident::hydrodyn::read_ssexctn(&file)?;
+        let model = fwt_hydro::excitation_ss::ExcitationStateSpace {
+            a: m.model.a,
+            b: m.model.b,
+            c: m.model.c,
+            time_advance: m.model.time_advance,
+        };
+        return Ok(hydro
+            .with_excitation_state_space(model, sea.0.clone())
+            .with_context(|| format!("{}: the excitation model", file.display()))?
+            .with_wave_elevation(sea.0.clone()));
+    }
     let mut three = wamit_root.as_os_str().to_owned();
     three.push(".3");
     let table = read_wamit3(Path::new(&three), dims)?;

@@ -127,3 +127,39 @@ fn override_is_validated_like_the_file() {
     let ok = Case::load(&c, &["initial.pitch=8.59".into()]).unwrap();
     assert!((ok.initial_q[4] - 8.59f64.to_radians()).abs() < 1e-15);
 }
+
+#[test]
+fn turbine_sections_that_do_not_apply_to_each_other_are_refused_naming_both() {
+    let add = |extra: &'static str| move |c: String| format!("{c}\n{extra}\n");
+    let same = |s: String| s;
+    // [wind] without [aero]
+    let p = scratch("wind_no_aero", add("[wind]\ntype = \"uniform\"\nspeed = 10.0"), same);
+    expect_error(&p, "case.toml", "wind", "[aero]");
+    // [aero] without [rotor]
+    let p = scratch(
+        "aero_no_rotor",
+        add("[aero]\nrotor = \"r.toml\"\n[wind]\ntype = \"uniform\"\nspeed = 10.0"),
+        same,
+    );
+    expect_error(&p, "case.toml", "aero", "[rotor]");
+    // [body2d] with [hydro] (the free-decay case has [hydro])
+    let p = scratch("body2d_hydro", add("[body2d]\nx = 1"), same);
+    expect_error(&p, "case.toml", "structure", "[body2d]");
+    // [control] with a held rotor
+    let p = scratch(
+        "control_held",
+        add("[rotor]\ngearbox_ratio = 97.0\ngenerator_inertia = 534.0\nspeed = \"held\"\n[control]\ncontroller = \"native\"\nparameters = \"x.in\"\n[aero]\nrotor = \"r.toml\"\n[wind]\ntype = \"uniform\"\nspeed = 10.0"),
+        same,
+    );
+    expect_error(&p, "case.toml", "rotor.speed", "held");
+    // a generator efficiency given in percent
+    let p = scratch(
+        "efficiency",
+        add("[rotor]\ngearbox_ratio = 97.0\ngenerator_inertia = 534.0\ngenerator_efficiency = 94.4"),
+        same,
+    );
+    expect_error(&p, "case.toml", "rotor.generator_efficiency", "fraction");
+    // an unknown base-motion mode
+    let p = scratch("base_mode", add("[base_motion]\nmode = \"floating\""), same);
+    expect_error(&p, "case.toml", "base_motion.mode", "floating");
+}

@@ -56,6 +56,11 @@ pub struct Polar {
     cl_fs: Vec<f64>,
     /// `None` when the polar has no lift slope (a cylinder): dynamic stall is off.
     pub stall: Option<StallParams>,
+    /// Uniform buckets over the angle range, each holding the first table row above the
+    /// bucket's start: the interval search costs a step or two instead of a binary search (the
+    /// look-up is the most frequent operation of the BEM solve).
+    buckets: Vec<u32>,
+    bucket_width: f64,
 }
 
 /// Wraps an angle into [-pi, pi].
@@ -120,7 +125,10 @@ impl Polar {
             f_st: vec![0.0; n],
             cl_fs: vec![0.0; n],
             stall: None,
+            buckets: Vec::new(),
+            bucket_width: 1.0,
         };
+        polar.build_buckets();
         let t_f0 = t_f0.unwrap_or(3.0);
         if let Some((a0, slope)) =
             derive_stall_line(&polar.alpha, &polar.cl, &polar.cd, alpha0, cl_alpha)
@@ -135,6 +143,35 @@ impl Polar {
             polar.cl_fs.clone_from(&polar.cl);
         }
         Ok(polar)
+    }
+
+    fn build_buckets(&mut self) {
+        let n = self.alpha.len();
+        let count = 4 * n;
+        let (lo, hi) = (self.alpha[0], self.alpha[n - 1]);
+        self.bucket_width = (hi - lo) / count as f64;
+        self.buckets = (0..count)
+            .map(|b| {
+                let start = lo + b as f64 * self.bucket_width;
+                self.alpha.partition_point(|&x| x <= start) as u32
+            })
+            .collect();
+    }
+
+    /// Index of the first row with `alpha > a`, for `alpha[0] < a < alpha[n-1]` (the same as
+    /// `partition_point(|x| x <= a)`).
+    fn first_above(&self, a: f64) -> usize {
+        let n = self.alpha.len();
+        let b = (((a - self.alpha[0]) / self.bucket_width) as usize).min(self.buckets.len() - 1);
+        let mut j = self.buckets[b] as usize;
+        // The bucket's start is at or below `a` (rounding aside, which the backward step fixes).
+        while j > 0 && self.alpha[j - 1] > a {
+            j -= 1;
+        }
+        while j < n && self.alpha[j] <= a {
+            j += 1;
+        }
+        j
     }
 
     /// Steady separation function and fully separated lift, following the Kirchhoff relation
@@ -215,7 +252,7 @@ impl Polar {
         } else {
             // A NaN angle falls through both comparisons: clamped so that it indexes the table
             // and gives NaN coefficients (propagated, as every other NaN state) instead of a panic.
-            let j = self.alpha.partition_point(|&x| x <= a).clamp(1, n - 1);
+            let j = self.first_above(a).clamp(1, n - 1);
             let k = j - 1;
             (k, (a - self.alpha[k]) / (self.alpha[k + 1] - self.alpha[k]))
         };
@@ -644,6 +681,30 @@ pub fn derive_stall_line(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bucketed_interval_search_equals_the_binary_search_everywhere() {
+        // Irregular breakpoints (dense near zero as real polars), queries at and between them.
+        let alpha: Vec<f64> = (-60..=60)
+            .map(|k| {
+                let x = k as f64 / 60.0;
+                (x * x * x * 170.0 + x * 10.0).to_radians()
+            })
+            .collect();
+        let n = alpha.len();
+        let p = Polar::new("t", alpha.clone(), vec![0.1; n], vec![0.01; n], vec![0.0; n], None, None, None)
+            .unwrap();
+        let mut queries: Vec<f64> = alpha.clone();
+        queries.extend((0..20_000).map(|k| alpha[0] + (alpha[n - 1] - alpha[0]) * (k as f64 + 0.37) / 20_000.0));
+        queries.extend(alpha.iter().map(|a| a + 1e-15));
+        queries.extend(alpha.iter().map(|a| a - 1e-15));
+        for a in queries {
+            if a <= alpha[0] || a >= alpha[n - 1] {
+                continue;
+            }
+            assert_eq!(p.first_above(a), alpha.partition_point(|&x| x <= a), "at {a}");
+        }
+    }
 
     /// A thin-airfoil polar with a Kirchhoff stall: Cl = 2 pi a ((1 + sqrt f)/2)^2 with f falling
     /// from 1 at 8 deg to 0 at 20 deg, flat-plate values beyond.

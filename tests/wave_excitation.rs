@@ -188,7 +188,7 @@ fn wave_excitation_hs5_matches_openfast() {
 #[test]
 fn state_space_excitation_matches_openfast_within_the_identification_error() {
     // The identified 14-state model of Barge.3 (hydro/Barge.ssexctn, tc = 12 s) in place of the
-    // frequency synthesis, both sea states. Measured NRMSE (Hs 2 / 5 m): Fx 3.31 / 3.08 %,
+    // frequency synthesis, both sea states (cases wave_excitation_hs{2,5}_ss.toml). Measured NRMSE (Hs 2 / 5 m): Fx 3.31 / 3.08 %,
     // Fz 0.84 / 0.78 %, My 1.05 / 0.97 % (the model's fit errors X1 0.104, X3 0.023, X5 0.050 of
     // docs/ident.md); issue target 5 %.
     for (hs, tolerances) in [(2, [0.05, 0.025, 0.03]), (5, [0.05, 0.025, 0.03])] {
@@ -198,11 +198,8 @@ fn state_space_excitation_matches_openfast_within_the_identification_error() {
             return;
         };
         let (sink, summary) = run_case(
-            &format!("nrel5mw_itibarge/wave_excitation_hs{hs}.toml"),
-            &[
-                "waves.excitation=state_space",
-                "waves.excitation_file=hydro/Barge.ssexctn",
-            ],
+            &format!("nrel5mw_itibarge/wave_excitation_hs{hs}_ss.toml"),
+            &[],
         );
         println!("Hs {hs} m, state space: {}", summary.line());
         let r = read_openfast_out(&reference).unwrap();

@@ -210,6 +210,29 @@ pub const CASES: &[ValidationCase] = &[
         checks: WAVE_EXCITATION_CHECKS,
         openfast_cpu_seconds: Some(79.8),
     },
+    // 3b with the identified state-space excitation (hydro/Barge.ssexctn, 14 states, tc = 12 s)
+    // against the same (frequency-synthesis) reference. Measured NRMSE (Hs 2 / 5 m): B1WvsFxi
+    // 3.31 / 3.08 %, B1WvsFzi 0.84 / 0.78 %, B1WvsMyi 1.05 / 0.97 %; issue target 5 %.
+    ValidationCase {
+        name: "wave_excitation_hs2_ss",
+        runner: Runner::Run,
+        case_file: "cases/nrel5mw_itibarge/wave_excitation_hs2_ss.toml",
+        reference: "openfast/wave_excitation_irregular/Hs2/wave_excitation_irregular_Hs2.out.gz",
+        window: (0.0, 300.0),
+        decay_min_relative_height: 0.05,
+        checks: WAVE_EXCITATION_SS_CHECKS,
+        openfast_cpu_seconds: Some(76.8),
+    },
+    ValidationCase {
+        name: "wave_excitation_hs5_ss",
+        runner: Runner::Run,
+        case_file: "cases/nrel5mw_itibarge/wave_excitation_hs5_ss.toml",
+        reference: "openfast/wave_excitation_irregular/Hs5/wave_excitation_irregular_Hs5.out.gz",
+        window: (0.0, 300.0),
+        decay_min_relative_height: 0.05,
+        checks: WAVE_EXCITATION_SS_CHECKS,
+        openfast_cpu_seconds: Some(79.8),
+    },
     // 3d: the floating turbine in Hs 2 m waves at 14 m/s, catenary moorings, ROSCO with floating
     // feedback off / on (statistics and the thrust channel, named RtFld* in OpenFAST v5, are
     // checked in tests/floating_turbine.rs). Measured NRMSE over 100-300 s in the comments.
@@ -253,6 +276,14 @@ pub const CASES: &[ValidationCase] = &[
         ],
         openfast_cpu_seconds: Some(156.5),
     },
+];
+
+/// Case 3b with the state-space excitation: tolerances above the identification error.
+const WAVE_EXCITATION_SS_CHECKS: &[Check] = &[
+    check("Wave1Elev", Metric::Nrmse, Some(0.0005)),
+    check("B1WvsFxi", Metric::Nrmse, Some(0.05)),
+    check("B1WvsFzi", Metric::Nrmse, Some(0.025)),
+    check("B1WvsMyi", Metric::Nrmse, Some(0.03)),
 ];
 
 /// Case 3b (both sea states). The drag member (`MrsnFD*`, no HydroDyn channel of its own) is

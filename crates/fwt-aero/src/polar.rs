@@ -692,17 +692,33 @@ mod tests {
             })
             .collect();
         let n = alpha.len();
-        let p = Polar::new("t", alpha.clone(), vec![0.1; n], vec![0.01; n], vec![0.0; n], None, None, None)
-            .unwrap();
+        let p = Polar::new(
+            "t",
+            alpha.clone(),
+            vec![0.1; n],
+            vec![0.01; n],
+            vec![0.0; n],
+            None,
+            None,
+            None,
+        )
+        .unwrap();
         let mut queries: Vec<f64> = alpha.clone();
-        queries.extend((0..20_000).map(|k| alpha[0] + (alpha[n - 1] - alpha[0]) * (k as f64 + 0.37) / 20_000.0));
+        queries.extend(
+            (0..20_000)
+                .map(|k| alpha[0] + (alpha[n - 1] - alpha[0]) * (k as f64 + 0.37) / 20_000.0),
+        );
         queries.extend(alpha.iter().map(|a| a + 1e-15));
         queries.extend(alpha.iter().map(|a| a - 1e-15));
         for a in queries {
             if a <= alpha[0] || a >= alpha[n - 1] {
                 continue;
             }
-            assert_eq!(p.first_above(a), alpha.partition_point(|&x| x <= a), "at {a}");
+            assert_eq!(
+                p.first_above(a),
+                alpha.partition_point(|&x| x <= a),
+                "at {a}"
+            );
         }
     }
 

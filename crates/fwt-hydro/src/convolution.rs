@@ -51,7 +51,7 @@ pub struct Convolution {
 
 /// Dot product, the whole cost of the convolution: with AVX2/FMA when the CPU has them
 /// (runtime detection; the portable build targets plain x86-64), else a portable loop.
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     #[cfg(target_arch = "x86_64")]
     {

@@ -33,7 +33,7 @@ use fwt_core::rigid::RigidMotion;
 use fwt_core::{
     ChannelSpec, PortSpec, PortValues, PortValuesMut, StateView, Subsystem, SubsystemError,
 };
-use nalgebra::{Complex, Matrix3, Vector3, Vector6};
+use nalgebra::{Matrix3, Vector3, Vector6};
 
 use crate::error::HydroError;
 use crate::mooring::load_channels;
@@ -102,7 +102,7 @@ pub struct DragModel {
     plates: Vec<Plate>,
     /// Kinematics at the nodes, then at the plates (`None`: still water).
     kinematics: Option<(PhasorCache, PointKinematics)>,
-    scratch: Vec<Complex<f64>>,
+    scratch: (Vec<f64>, Vec<f64>),
     velocities: Vec<[f64; 3]>,
     /// Fluid velocity at the nodes and plates at the cached time.
     fluid: Vec<Vector3<f64>>,
@@ -214,7 +214,7 @@ impl DragModel {
             nodes,
             plates,
             kinematics,
-            scratch: Vec::new(),
+            scratch: (Vec::new(), Vec::new()),
             velocities: Vec::new(),
             fluid: vec![Vector3::zeros(); n_points],
             fluid_time: None,
@@ -375,7 +375,7 @@ impl Subsystem for MorisonDrag {
 mod tests {
     use super::*;
     use crate::waves::phasors;
-    use nalgebra::UnitQuaternion;
+    use nalgebra::{Complex, UnitQuaternion};
 
     const RHO: f64 = 1025.0;
 

@@ -454,23 +454,33 @@ impl PointKinematics {
     }
 
     /// The fluid velocity at every point (see [`Self::velocity`]) into `out` (resized);
-    /// `scratch` is reused between calls.
+    /// `scratch` (real and imaginary parts of the group sums) is reused between calls.
     pub fn velocities(
         &self,
         phasors: &[Complex<f64>],
-        scratch: &mut Vec<Complex<f64>>,
+        scratch: &mut (Vec<f64>, Vec<f64>),
         out: &mut Vec<[f64; 3]>,
     ) {
         out.clear();
         out.resize(self.points.len(), [0.0; 3]);
         for (g, group) in self.groups.iter().enumerate() {
-            scratch.clear();
-            scratch.extend(group.coefficient.iter().zip(phasors).map(|(a, b)| a * b));
+            let (re, im) = scratch;
+            re.clear();
+            im.clear();
+            for (a, b) in group.coefficient.iter().zip(phasors) {
+                let c = a * b;
+                re.push(c.re);
+                im.push(c.im);
+            }
             for (n, p) in self.points.iter().enumerate() {
                 if let Some((pg, j)) = *p
                     && pg == g
                 {
-                    out[n] = self.sum_group(scratch, &group.depth[j]);
+                    // u_h = sum ch Re c_k, u_z = -sum sh Im c_k (SIMD dot products).
+                    let (ch, sh) = &group.depth[j];
+                    let uh = crate::convolution::dot(ch, re);
+                    let uz = -crate::convolution::dot(sh, im);
+                    out[n] = [uh * self.direction[0], uh * self.direction[1], uz];
                 }
             }
         }

@@ -133,7 +133,11 @@ fn turbine_sections_that_do_not_apply_to_each_other_are_refused_naming_both() {
     let add = |extra: &'static str| move |c: String| format!("{c}\n{extra}\n");
     let same = |s: String| s;
     // [wind] without [aero]
-    let p = scratch("wind_no_aero", add("[wind]\ntype = \"uniform\"\nspeed = 10.0"), same);
+    let p = scratch(
+        "wind_no_aero",
+        add("[wind]\ntype = \"uniform\"\nspeed = 10.0"),
+        same,
+    );
     expect_error(&p, "case.toml", "wind", "[aero]");
     // [aero] without [rotor]
     let p = scratch(
@@ -148,14 +152,18 @@ fn turbine_sections_that_do_not_apply_to_each_other_are_refused_naming_both() {
     // [control] with a held rotor
     let p = scratch(
         "control_held",
-        add("[rotor]\ngearbox_ratio = 97.0\ngenerator_inertia = 534.0\nspeed = \"held\"\n[control]\ncontroller = \"native\"\nparameters = \"x.in\"\n[aero]\nrotor = \"r.toml\"\n[wind]\ntype = \"uniform\"\nspeed = 10.0"),
+        add(
+            "[rotor]\ngearbox_ratio = 97.0\ngenerator_inertia = 534.0\nspeed = \"held\"\n[control]\ncontroller = \"native\"\nparameters = \"x.in\"\n[aero]\nrotor = \"r.toml\"\n[wind]\ntype = \"uniform\"\nspeed = 10.0",
+        ),
         same,
     );
     expect_error(&p, "case.toml", "rotor.speed", "held");
     // a generator efficiency given in percent
     let p = scratch(
         "efficiency",
-        add("[rotor]\ngearbox_ratio = 97.0\ngenerator_inertia = 534.0\ngenerator_efficiency = 94.4"),
+        add(
+            "[rotor]\ngearbox_ratio = 97.0\ngenerator_inertia = 534.0\ngenerator_efficiency = 94.4",
+        ),
         same,
     );
     expect_error(&p, "case.toml", "rotor.generator_efficiency", "fraction");

@@ -78,3 +78,45 @@ fn a_nan_in_the_excitation_file_is_refused_with_file_and_line() {
     std::fs::remove_dir_all(good.parent().unwrap()).ok();
     std::fs::remove_dir_all(bad.parent().unwrap()).ok();
 }
+
+// Issue 19: `fwt-sim ident` sorted magnitudes with `partial_cmp(..).unwrap()`; a NaN in the
+// database must stop it at the reader with the file and line, not reach the identification.
+#[test]
+fn a_nan_in_the_radiation_database_stops_ident_with_file_and_line() {
+    let dir = std::env::temp_dir().join(format!("fwt-input-regr-{}-ident", std::process::id()));
+    std::fs::create_dir_all(dir.join("hydro")).unwrap();
+    let one = std::fs::read_to_string(cases_dir().join("hydro/Barge.1")).unwrap();
+    let one: Vec<String> = one
+        .lines()
+        .enumerate()
+        .map(|(k, l)| {
+            if k == 40 {
+                // an added-mass entry (every row has one; the PER <= 0 rows have no damping)
+                let mut f: Vec<&str> = l.split_whitespace().collect();
+                f[3] = "NaN";
+                f.join(" ")
+            } else {
+                l.to_string()
+            }
+        })
+        .collect();
+    std::fs::write(dir.join("hydro/Barge.1"), one.join("\n")).unwrap();
+    let case = std::fs::read_to_string(cases_dir().join("ident_radiation.toml")).unwrap();
+    assert!(
+        case.contains("wamit_root = \"hydro/Barge\""),
+        "the shipped case reads hydro/Barge"
+    );
+    std::fs::write(dir.join("ident_radiation.toml"), case).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_fwt-sim"))
+        .arg("ident")
+        .arg(dir.join("ident_radiation.toml"))
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "a NaN in Barge.1 must be refused");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(stderr.contains("Barge.1:41"), "{stderr}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -246,6 +246,12 @@ pub struct IdentRun {
 
 /// Runs the identification of a case (no files written).
 pub fn run_case(case: &IdentCase, case_dir: &Path) -> anyhow::Result<IdentRun> {
+    // faer's high-level decompositions (the SVDs of N4SID, eigen-decompositions, LU) use faer's
+    // global parallelism, by default the whole rayon pool; their blocking and hence the last
+    // bits depend on the thread count, and the identified model with them (measured: fit errors
+    // differing in the 4th digit between RAYON_NUM_THREADS=1 and 2). Sequential dense kernels
+    // give the same model on every machine, at no cost on these sizes (1.9 s vs 2.0 s).
+    faer::set_global_parallelism(faer::Par::Seq);
     let data = load_response(case, case_dir)?;
     let tc = match (case.kind, case.time_advance) {
         (Kind::Radiation, _) => 0.0,

@@ -7,7 +7,8 @@
 //!   (`Predictions were generated on ...`); a third run inside a one-thread rayon pool (what
 //!   `RAYON_NUM_THREADS=1` gives the global pool) is identical too. The time loop itself is
 //!   sequential (the coordinator's sparse products are sequential on purpose); rayon is used by
-//!   faer's dense kernels only where faer picks its global parallelism.
+//!   faer's dense kernels only where faer picks its global parallelism. (`fwt-sim ident`:
+//!   `crates/fwt-sim/tests/ident_determinism.rs`.)
 //! * The 2D BEM pose sweep (`fwt_bvp2d::sweep::solve_poses`, rayon over poses, `Par::Seq` inside
 //!   each solver) on a one-thread and a four-thread pool: every coefficient bit-identical.
 

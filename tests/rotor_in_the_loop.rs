@@ -86,7 +86,7 @@ fn steady_points_through_the_coordinator_equal_the_standalone_aero_and_match_aer
         // Same bounds as the stand-alone check (fwt-aero/tests/steady_points.rs): 5 % everywhere,
         // 1 % in region 2 (8-10 m/s).
         assert!(ep.abs() < 0.05 && et.abs() < 0.05, "V {wind}: {ep} {et}");
-        if rpm >= 9.0 && rpm < 11.5 {
+        if (9.0..11.5).contains(&rpm) {
             worst_region2 = worst_region2.max(ep.abs()).max(et.abs());
         }
     }

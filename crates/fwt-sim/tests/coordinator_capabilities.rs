@@ -142,7 +142,7 @@ fn sampled_controller_with_zero_order_hold_follows_the_exact_discrete_recursion(
     let (a, b, k, period): (f64, f64, f64, f64) = (0.7, 2.0, 0.4, 0.5);
     let decay = (-a * period).exp();
     let rho = decay - b * k / a * (1.0 - decay);
-    let samples = 8;
+    let samples: i32 = 8;
     let mut errors = Vec::new();
     for steps_per_sample in [10usize, 20, 40, 80] {
         let dt = period / steps_per_sample as f64;
@@ -154,7 +154,7 @@ fn sampled_controller_with_zero_order_hold_follows_the_exact_discrete_recursion(
                 c.step().unwrap();
             }
             let x = c.states()[0];
-            worst = worst.max((x - rho.powi(s as i32)).abs());
+            worst = worst.max((x - rho.powi(s)).abs());
         }
         errors.push(worst);
     }

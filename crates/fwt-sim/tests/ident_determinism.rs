@@ -48,7 +48,10 @@ fn the_identified_radiation_model_does_not_depend_on_the_thread_count() {
     let again = ident(&case, &dir.join("td2"), None);
     assert!(one.len() > 1000, "{} bytes", one.len());
     assert!(one == four, "1 and 4 threads give different models");
-    assert!(one == default, "1 thread and the default pool give different models");
+    assert!(
+        one == default,
+        "1 thread and the default pool give different models"
+    );
     assert!(default == again, "two runs give different models");
     std::fs::remove_dir_all(&dir).ok();
 }

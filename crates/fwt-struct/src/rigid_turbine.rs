@@ -137,7 +137,10 @@ impl Signal {
                         ),
                     ));
                 }
-                if let Some(i) = (1..time.len()).find(|&i| !(time[i] > time[i - 1])) {
+                // NaN times fail `>` too and are refused here.
+                if let Some(i) = (1..time.len()).find(|&i| {
+                    time[i].partial_cmp(&time[i - 1]) != Some(std::cmp::Ordering::Greater)
+                }) {
                     return Err(StructError::invalid(
                         what,
                         format!("times must increase (sample {i}: {} s)", time[i]),

@@ -221,8 +221,8 @@ fn native_rosco_equals_the_discon_library_in_the_floating_loop() {
     if reference("FlOn").is_none() {
         return;
     }
-    if let Err(e) = fwt_control::find_rosco_library() {
-        eprintln!("SKIPPED: no ROSCO library ({e})");
+    if fwt_core::testdata::or_skip(fwt_control::find_rosco_library(), "no ROSCO library").is_none()
+    {
         return;
     }
     let (native, _) = run_case(

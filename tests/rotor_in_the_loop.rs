@@ -222,8 +222,8 @@ fn startup_native_rosco_equals_the_discon_library_in_the_same_assembly() {
     if have_reference("openfast/deck/DISCON.IN").is_none() {
         return;
     }
-    if let Err(e) = fwt_control::find_rosco_library() {
-        eprintln!("SKIPPED: no ROSCO library ({e})");
+    if fwt_core::testdata::or_skip(fwt_control::find_rosco_library(), "no ROSCO library").is_none()
+    {
         return;
     }
     let native = startup(&["simulation.duration=120"]);

@@ -259,10 +259,11 @@ fn run(path: &std::path::Path, overrides: &[&str]) -> MemorySink {
 
 #[test]
 fn jonswap_synthesis_has_the_spectrum_hs_and_turns_with_its_heading() {
-    if !case_path("nrel5mw_itibarge/hydro/Barge.3").is_file() {
-        eprintln!("SKIPPED: the barge database is not in the repository");
-        return;
-    }
+    // The barge database ships in the repository: its absence is a failure, not a skip.
+    assert!(
+        case_path("nrel5mw_itibarge/hydro/Barge.3").is_file(),
+        "the barge database is missing from cases/nrel5mw_itibarge/hydro"
+    );
     // Pierson-Moskowitz (gamma = 1: int S = Hs^2/16 exactly), 200 components on
     // [0.1, 0.1 + 200 dw] with dw = 2 pi / 320 s: the record repeats after 320 s, so the mean of
     // eta^2 over 6400 samples of one period is sum |A_k|^2 / 2, a Riemann sum of m0.

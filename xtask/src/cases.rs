@@ -320,7 +320,10 @@ mod tests {
     fn every_checked_channel_exists_in_its_reference_file() {
         for case in CASES {
             let Some(path) = crate::reference_path(None, case) else {
-                eprintln!("SKIPPED: reference {} not found", case.reference);
+                fwt_core::testdata::require_or_skip(&format!(
+                    "reference {} not found",
+                    case.reference
+                ));
                 continue;
             };
             let out = fwt_sim::output::read_openfast_out(&path).unwrap();

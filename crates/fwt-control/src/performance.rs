@@ -37,22 +37,34 @@ impl RotorPerformance {
         n_pitch: usize,
         n_tsr: usize,
     ) -> Result<Self, ControlError> {
+        // the sizes come from DISCON.IN (PerfTableSize): an empty table would be indexed later
+        if n_pitch == 0 || n_tsr == 0 {
+            return Err(ControlError::MalformedTable {
+                path: path.to_path_buf(),
+                line: 0,
+                what: format!(
+                    "the table size must be at least 1 x 1 (PerfTableSize = {n_pitch} {n_tsr})"
+                ),
+            });
+        }
         let mut rows: Vec<(usize, Vec<f64>)> = Vec::new();
         for (i, raw) in text.lines().enumerate() {
             let line = raw.trim();
             if line.is_empty() || line.starts_with('#') {
                 continue;
             }
-            let values: Result<Vec<f64>, _> =
-                line.split_whitespace().map(str::parse::<f64>).collect();
-            let values = values.map_err(|_| ControlError::MalformedTable {
+            let values: Option<Vec<f64>> = line
+                .split_whitespace()
+                .map(|t| t.parse::<f64>().ok().filter(|v| v.is_finite()))
+                .collect();
+            let values = values.ok_or_else(|| ControlError::MalformedTable {
                 path: path.to_path_buf(),
                 line: i + 1,
-                what: format!("expected numbers, found `{line}`"),
+                what: format!("expected finite numbers, found `{line}`"),
             })?;
             rows.push((i + 1, values));
         }
-        let needed = 3 + 3 * n_tsr;
+        let needed = n_tsr.saturating_mul(3).saturating_add(3);
         if rows.len() < needed {
             return Err(ControlError::MalformedTable {
                 path: path.to_path_buf(),
@@ -170,6 +182,27 @@ pub fn interp2d(x: &[f64], y: &[f64], z: &[Vec<f64>], xq: f64, yq: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    // Found by tests/fuzz_parsers.rs (issue 19): `PerfTableSize = 36 0` in DISCON.IN gave an
+    // empty table that `interp2d` indexed at 0 on the first controller step; a NaN entry passed
+    // the monotonicity check. Both are refused with the file (and line).
+    #[test]
+    fn empty_or_non_finite_tables_are_refused() {
+        let p = Path::new("Cp.txt");
+        let good = "0 1\n2 3\n5\n0.1 0.2\n0.3 0.4\n0.1 0.2\n0.3 0.4\n0.1 0.2\n0.3 0.4\n";
+        assert!(RotorPerformance::parse(p, good, 2, 2).is_ok());
+        let e = RotorPerformance::parse(p, good, 36, 0)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("at least 1 x 1"), "{e}");
+        assert!(RotorPerformance::parse(p, good, 0, 2).is_err());
+        assert!(RotorPerformance::parse(p, good, 2, usize::MAX).is_err());
+        let nan = good.replacen("2 3", "2 NaN", 1);
+        let e = RotorPerformance::parse(p, &nan, 2, 2)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 2"), "{e}");
+    }
 
     #[test]
     fn interpolation_reproduces_bilinear_functions_and_clamps() {

@@ -86,3 +86,34 @@ fn replay_sequence_reader_survives_mutations() {
     );
     assert!(r.accepted >= 2, "the unchanged seeds parse: {r}");
 }
+
+// The crash of the 20 s fuzz run (issue 19): `PerfTableSize = 36 0` built a controller whose first
+// step indexed the empty Cp table. Now `Rosco::from_file` refuses it naming the Cp file.
+#[test]
+fn an_empty_performance_table_size_is_refused() {
+    let (Some(off), Some(cp)) = (
+        reference_file("openfast/deck/DISCON.IN"),
+        reference_file("openfast/deck/Cp_Ct_Cq.NREL5MW.txt"),
+    ) else {
+        return;
+    };
+    let dir = scratch("perf_size");
+    std::fs::copy(&cp, dir.join("Cp_Ct_Cq.NREL5MW.txt")).unwrap();
+    let text = std::fs::read_to_string(off).unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.contains("PerfTableSize"))
+        .expect("PerfTableSize line");
+    let bad = text.replace(line, &line.replacen("26", "0", 1));
+    assert_ne!(bad, text);
+    std::fs::write(dir.join("DISCON.IN"), bad).unwrap();
+    let e = match Rosco::from_file(&dir.join("DISCON.IN"), 0.0125) {
+        Ok(_) => panic!("an empty table must be refused"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        e.contains("at least 1 x 1") && e.contains("Cp_Ct_Cq"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

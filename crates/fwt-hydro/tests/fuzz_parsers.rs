@@ -51,3 +51,20 @@ fn hst_reader_survives_mutations() {
     });
     assert!(r.accepted >= 1, "the unchanged seed parses: {r}");
 }
+
+#[test]
+fn map_input_reader_survives_mutations() {
+    let Some(p) =
+        fwt_core::testdata::reference_file("openfast/deck/NRELOffshrBsline5MW_ITIBarge4_MAP.dat")
+    else {
+        return;
+    };
+    let seeds = vec![std::fs::read(p).unwrap()];
+    let env = fwt_hydro::map_input::MapEnvironment {
+        water_depth: Some(150.0),
+    };
+    let r = fuzz("map_input", "dat", &seeds, &Budget::default(), |b, p| {
+        fwt_hydro::map_input::MapFile::parse(p, &String::from_utf8_lossy(b), &env).is_ok()
+    });
+    assert!(r.accepted >= 1, "the unchanged seed parses: {r}");
+}

@@ -49,10 +49,11 @@ fn error(test: &str, waves: &str, csv: &str, overrides: &[&str]) -> String {
 
 #[test]
 fn wave_and_drag_keys_are_checked() {
-    if !cases_dir().join("hydro/Barge.3").is_file() {
-        eprintln!("SKIPPED: no barge database");
-        return;
-    }
+    // shipped in the repository: a missing database is a failure, not a skip (issue 19)
+    assert!(
+        cases_dir().join("hydro/Barge.3").is_file(),
+        "the barge database is shipped in cases/nrel5mw_itibarge/hydro"
+    );
     // A good components case and a good synthesis case load.
     Case::load(&scratch("ok1", "components = \"sea.csv\"", CSV), &[]).unwrap();
     Case::load(

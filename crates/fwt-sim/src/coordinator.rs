@@ -41,7 +41,9 @@
 //!
 //! Discrete subsystems are updated every `k` steps (`k` an integer, the sample period divided by
 //! the step) from converged inputs, counted in integer ticks; their outputs are held in between
-//! (zero-order hold).
+//! (zero-order hold). After an update with `k > 1` the multistep history is restarted from the
+//! post-jump derivatives (`restart_after_jump`), which keeps the sampled loop second order. A
+//! failed step is retried as halves (`IntegratorSettings::max_step_halvings`).
 //!
 //! Rotations: the rigid-body coordinates are X-Y'-Z'' angles, so the Newton update and the
 //! finite differences act on the angles (the tangent parameterisation), never on matrix entries.
@@ -61,7 +63,7 @@ use fwt_core::{
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum FirstOrderScheme {
-    /// Second-order backward differentiation (L-stable), trapezoidal first step.
+    /// Second-order backward differentiation (L-stable), backward-Euler first step.
     Bdf2,
     /// Trapezoidal rule (A-stable, no numerical damping).
     Trapezoidal,

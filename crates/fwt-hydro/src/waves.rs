@@ -226,9 +226,6 @@ impl PhasorCache {
 
     /// `exp(i w_k t)` for every frequency.
     pub fn at(&mut self, t: f64) -> &[Complex<f64>] {
-        if std::env::var("FWT_DEBUG_PHASORS").is_ok() {
-            eprintln!("phasors at {t:.17}");
-        }
         // The same instant reached through different sums (n h or accumulated steps) differs in
         // the last bits: within 1e-13 |t| it is the same time (phase error below 1e-12 rad).
         let same = |te: f64| (te - t).abs() <= 1e-13 * t.abs().max(1.0);

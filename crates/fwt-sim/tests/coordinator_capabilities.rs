@@ -8,68 +8,6 @@ use fwt_core::{
 };
 use fwt_sim::{AssemblyBuilder, FirstOrderScheme, IntegratorSettings, StepError};
 
-/// `x' = -a x + b u` with output `y = x`.
-struct Plant {
-    a: f64,
-    b: f64,
-    x0: f64,
-    states: Vec<VariableSpec>,
-    inputs: Vec<PortSpec>,
-    outputs: Vec<PortSpec>,
-}
-
-impl Plant {
-    fn new(a: f64, b: f64, x0: f64) -> Self {
-        Plant {
-            a,
-            b,
-            x0,
-            states: vec![VariableSpec::new("x", "-", 1.0, 1.0)],
-            inputs: vec![PortSpec::new("u", PortKind::Scalar, "-")],
-            outputs: vec![PortSpec::new("y", PortKind::Scalar, "-")],
-        }
-    }
-}
-
-impl Subsystem for Plant {
-    fn name(&self) -> &str {
-        "plant"
-    }
-    fn input_ports(&self) -> &[PortSpec] {
-        &self.inputs
-    }
-    fn output_ports(&self) -> &[PortSpec] {
-        &self.outputs
-    }
-    fn states(&self) -> &[VariableSpec] {
-        &self.states
-    }
-    fn initial_conditions(&self, _q: &mut [f64], _qd: &mut [f64], x: &mut [f64]) {
-        x[0] = self.x0;
-    }
-    fn feedthrough(&self, _o: usize, _i: usize) -> bool {
-        false
-    }
-    fn outputs(
-        &mut self,
-        s: &StateView,
-        _u: PortValues,
-        mut y: PortValuesMut,
-    ) -> Result<(), SubsystemError> {
-        y.port(0)[0] = s.x[0];
-        Ok(())
-    }
-    fn dynamics(
-        &mut self,
-        s: &StateView,
-        u: PortValues,
-        out: DynamicsOut,
-    ) -> Result<(), SubsystemError> {
-        out.xdot[0] = -self.a * s.x[0] + self.b * u.port(0)[0];
-        Ok(())
-    }
-}
-
 /// A sampled proportional controller `u_k = -K y(t_k)`, held between samples.
 struct SampledGain {
     gain: f64,
@@ -112,13 +50,23 @@ impl Subsystem for SampledGain {
 
 fn sampled_loop(dt: f64, period: f64) -> fwt_sim::Coordinator {
     let mut b = AssemblyBuilder::new();
-    b.add(Box::new(Plant::new(0.7, 2.0, 1.0)));
+    // x' = -a x + b u, y = x
+    b.add(Box::new(fwt_sim::testkit::LinearFirstOrder::new(
+        "plant",
+        nalgebra::DMatrix::from_element(1, 1, -0.7),
+        nalgebra::DMatrix::from_element(1, 1, 2.0),
+        nalgebra::DMatrix::from_element(1, 1, 1.0),
+        nalgebra::DMatrix::zeros(1, 1),
+        vec![1.0],
+        "-",
+        "-",
+    )));
     b.add(Box::new(SampledGain {
         gain: 0.4,
         period,
         held: 0.0,
-        inputs: vec![PortSpec::new("y", PortKind::Scalar, "-")],
-        outputs: vec![PortSpec::new("u", PortKind::Scalar, "-")],
+        inputs: vec![PortSpec::new("y", PortKind::Vector(1), "-")],
+        outputs: vec![PortSpec::new("u", PortKind::Vector(1), "-")],
     }));
     b.connect("plant.y", "controller.y");
     b.connect("controller.u", "plant.u");

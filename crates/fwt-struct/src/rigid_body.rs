@@ -154,21 +154,42 @@ impl RigidBody6 {
 
     /// Residual of the equations of motion for given total external loads about the reference point.
     pub fn residual(&self, q: &[f64], qd: &[f64], qdd: &[f64], loads: &Loads, r: &mut [f64]) {
+        let (unbalanced, h) = self.newton_euler(q, qd, qdd, loads);
+        r[..3].copy_from_slice(unbalanced.force.as_slice());
+        r[3..6].copy_from_slice((h.transpose() * unbalanced.moment).as_slice());
+    }
+
+    /// Newton-Euler about the reference point before the projection on the coordinates:
+    /// `m a_G - F - m g` and `c x m a_G + I_G alpha + omega x I_G omega - M - c x m g` (earth
+    /// components). Zero when the body moves as its loads say; otherwise the loads a support
+    /// would have to add.
+    pub fn unbalanced_loads(&self, q: &[f64], qd: &[f64], qdd: &[f64], loads: &Loads) -> Loads {
+        self.newton_euler(q, qd, qdd, loads).0
+    }
+
+    /// [`Self::unbalanced_loads`] and the angular-velocity map `H` that projects the moment.
+    fn newton_euler(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        loads: &Loads,
+    ) -> (Loads, Matrix3<f64>) {
         let k = kinematics(&self.mass, q, qd, qdd);
         let m = self.mass.mass;
         let acc = Vector3::new(qdd[0], qdd[1], qdd[2]);
         let a_cm = acc + k.alpha.cross(&k.arm) + k.omega.cross(&k.omega.cross(&k.arm));
         let inertia_cm = k.rotation * self.mass.inertia_about_cm * k.rotation.transpose();
         let weight = Vector3::new(0.0, 0.0, -m * self.gravity);
-        let force = m * a_cm - loads.force - weight;
-        let moment = k.arm.cross(&(m * a_cm))
-            + inertia_cm * k.alpha
-            + k.omega.cross(&(inertia_cm * k.omega))
-            - loads.moment
-            - k.arm.cross(&weight);
-        let projected = k.h.transpose() * moment;
-        r[..3].copy_from_slice(force.as_slice());
-        r[3..6].copy_from_slice(projected.as_slice());
+        let unbalanced = Loads {
+            force: m * a_cm - loads.force - weight,
+            moment: k.arm.cross(&(m * a_cm))
+                + inertia_cm * k.alpha
+                + k.omega.cross(&(inertia_cm * k.omega))
+                - loads.moment
+                - k.arm.cross(&weight),
+        };
+        (unbalanced, k.h)
     }
 }
 

@@ -819,14 +819,7 @@ impl RigidTurbine {
         let j_s = self.rotor_inertia + n * j_g;
         let j_psi = self.drivetrain_inertia();
         if self.base_free() {
-            let origin = base.origin();
-            let (apex, _, _) = base.point(&self.geometry.apex);
-            let aero_ref = aero.shifted(&apex, &origin);
-            let h_rate = self.spin_momentum_rate(base, rotor);
-            let total = Loads {
-                force: platform.force + aero_ref.force,
-                moment: platform.moment + aero_ref.moment - h_rate,
-            };
+            let total = self.body_loads(base, rotor, aero, platform);
             self.body
                 .residual(&base.q, &base.qd, &base.qdd, &total, &mut r[..6]);
         }
@@ -856,25 +849,27 @@ impl RigidTurbine {
     pub fn base_reaction(&self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64], aero: &Loads) -> Loads {
         let base = self.base_state(t, q, qd, qdd);
         let rotor = self.rotor_state(t, q, qd, qdd);
-        let origin = base.origin();
-        let (apex, _, _) = base.point(&self.geometry.apex);
-        let aero_ref = aero.shifted(&apex, &origin);
-        let h_rate = self.spin_momentum_rate(&base, &rotor);
+        let total = self.body_loads(&base, &rotor, aero, &Loads::default());
         // Newton-Euler of the whole turbine with no support: what is left over is the support.
-        let m = self.body.mass_properties();
-        let arm = base.rotation * m.center_of_mass;
-        let a_cm =
-            v3(&base.qdd) + base.alpha.cross(&arm) + base.omega.cross(&base.omega.cross(&arm));
-        let i_cm = base.rotation * m.inertia_about_cm * base.rotation.transpose();
-        let weight = Vector3::new(0.0, 0.0, -m.mass * self.settings.gravity);
+        self.body
+            .unbalanced_loads(&base.q, &base.qd, &base.qdd, &total)
+    }
+
+    /// The loads on the frozen whole-turbine body about the platform reference point: the
+    /// platform loads, the aerodynamic hub loads moved from the apex, and the rotor's relative
+    /// angular-momentum rate as an inertial moment (`- dh/dt`).
+    fn body_loads(
+        &self,
+        base: &BaseState,
+        rotor: &RotorState,
+        aero: &Loads,
+        platform: &Loads,
+    ) -> Loads {
+        let (apex, _, _) = base.point(&self.geometry.apex);
+        let aero_ref = aero.shifted(&apex, &base.origin());
         Loads {
-            force: m.mass * a_cm - aero_ref.force - weight,
-            moment: arm.cross(&(m.mass * a_cm))
-                + i_cm * base.alpha
-                + base.omega.cross(&(i_cm * base.omega))
-                + h_rate
-                - aero_ref.moment
-                - arm.cross(&weight),
+            force: platform.force + aero_ref.force,
+            moment: platform.moment + aero_ref.moment - self.spin_momentum_rate(base, rotor),
         }
     }
 

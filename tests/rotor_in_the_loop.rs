@@ -134,10 +134,32 @@ fn pitching_platform_through_the_coordinator_matches_aerodyn() {
         "pitching platform vs AeroDyn, 20-60 s: {report:?}; {}",
         summary.line()
     );
-    // Measured 0.17 % (RtAeroMxh); issue target 1 %.
-    assert!(report[0].1 < 0.005, "RtAeroMxh NRMSE {}", report[0].1);
-    // Measured 0.82 % (thrust, the quantity the stand-alone check also finds 0.84 %).
+    // Measured 0.051 % (RtAeroMxh); issue target 1 %.
+    assert!(report[0].1 < 0.0015, "RtAeroMxh NRMSE {}", report[0].1);
+    // Measured 0.84 % (thrust, the quantity the stand-alone check also finds 0.84 %).
     assert!(report[1].1 < 0.015, "RtAeroFxh NRMSE {}", report[1].1);
+    // The same test through the stand-alone RK4 driver (`fwt-sim aero`, an independent
+    // integrator kept as an oracle): the rotor on the rigid turbine must see the same motion.
+    // Measured 2e-5 for torque and thrust over 0-60 s; before the case's `rotor.hub_height`
+    // was applied (the apex sat 0.44 m low) it was 1.4e-3.
+    let mut aero = fwt_aero::case::load(&fwt_integration_tests::case_path(
+        "nrel5mw/aero_pitching_platform.toml",
+    ))
+    .unwrap();
+    let driver = fwt_aero::driver::run(&mut aero.subsystem, &aero.driver).unwrap();
+    let t_driver: Vec<f64> = driver.rows.iter().map(|r| r[0]).collect();
+    for name in ["RtAeroMxh", "RtAeroFxh"] {
+        let e = nrmse(
+            &sink.time,
+            &channel(&sink, name),
+            &t_driver,
+            &driver.column(name).unwrap(),
+            Window::new(0.0, 59.9875),
+        )
+        .unwrap();
+        println!("pitching platform, coordinator vs stand-alone driver {name}: NRMSE {e:.1e}");
+        assert!(e < 1e-4, "{name} {e}");
+    }
 }
 
 /// The start-up run, with its reference.

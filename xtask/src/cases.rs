@@ -148,7 +148,7 @@ pub const CASES: &[ValidationCase] = &[
     },
     // 3c again, through `fwt-sim run`: the rotor on the rigid turbine with a prescribed base
     // pitch and a held rotor speed, integrated by the coordinator. Tolerances guard the measured
-    // values (RtAeroMxh 0.17 %, RtAeroFxh 0.82 %, AxInd 0.23 %, Alpha 0.13 %); issue target 1 %.
+    // values (RtAeroMxh 0.051 %, RtAeroFxh 0.84 %, AxInd 0.19 %, Alpha 0.10 %); issue target 1 %.
     ValidationCase {
         name: "pitching_platform_run",
         runner: Runner::Run,
@@ -157,11 +157,11 @@ pub const CASES: &[ValidationCase] = &[
         window: (20.0, 59.9875),
         decay_min_relative_height: 0.05,
         checks: &[
-            check("RtAeroMxh", Metric::Nrmse, Some(0.005)),
+            check("RtAeroMxh", Metric::Nrmse, Some(0.0015)),
             check("RtAeroFxh", Metric::Nrmse, Some(0.015)),
-            check("RtAeroPwr", Metric::Nrmse, Some(0.005)),
+            check("RtAeroPwr", Metric::Nrmse, Some(0.0015)),
             check("B1N1AxInd", Metric::Nrmse, Some(0.006)),
-            check("B1N1Alpha", Metric::Nrmse, Some(0.004)),
+            check("B1N1Alpha", Metric::Nrmse, Some(0.003)),
         ],
         openfast_cpu_seconds: Some(7.5),
     },

@@ -2,6 +2,12 @@
 //! moves sinusoidally in one degree of freedom, constant rotor speed and pitch, the continuous
 //! states integrated with the classical 4th-order Runge-Kutta method through the
 //! [`fwt_core::Subsystem`] interface.
+//!
+//! An integrator of its own on purpose: it is kept as an independent oracle for the coupled
+//! runs (the test `pitching_platform_through_the_coordinator_matches_aerodyn` in the top-level
+//! `tests/` crate checks the coordinator's run of the same case against it, to 2.4e-5) and for
+//! aerodynamic unit checks that need no structure. Coupled results come from the coordinator
+//! (`fwt-sim run`).
 
 use std::f64::consts::PI;
 

@@ -6,6 +6,10 @@
 //! the gearbox ratio and `T_g` the generator torque on the high-speed shaft. The pitch actuator is
 //! ideal (the blades take the commanded angle) and the measured electrical power is
 //! `eta T_g N Omega`.
+//!
+//! It integrates with its own RK4 on purpose: it is an independent reference plant for the
+//! controller checks and for the coupled start-up (`tests/rotor_in_the_loop.rs` compares the
+//! coordinator's settled state with it). Turbine results come from the coordinator.
 
 use crate::ControlError;
 use crate::controller::{Controller, ControllerCommands, ControllerInputs};

@@ -182,6 +182,19 @@ pub fn add_turbine(
         )?
         .to_degrees();
     }
+    if let Some(h) = &rotor.hub_height {
+        // The AeroDyn driver's HubHt: the apex at this height, Twr2Shft follows.
+        let h = si(
+            &Some(h.clone()),
+            "rotor.hub_height",
+            Dimension::Length,
+            "m",
+            0.0,
+        )?;
+        let r = &mut structure.rotor;
+        r.twr2shft =
+            h - structure.tower.top_height - r.overhang * r.shaft_tilt_deg.to_radians().sin();
+    }
     let speed = si(
         &rotor.initial_speed,
         "rotor.initial_speed",

@@ -244,3 +244,115 @@ pub fn consistent_loads(length: f64, fa: &[f64; 6], fb: &[f64; 6]) -> Vector12 {
     }
     out
 }
+
+/// One mass point of an element: a Gauss point of the element's mass integral, carrying the
+/// mass and the rotary inertia of its share of the element at the section's mass centre.
+///
+/// `motion_map` (6 x 12) gives the translation of the mass centre and the small rotation of the
+/// section (member frame) from the element's nodal DoFs (member frame). The points are the
+/// quadrature of the consistent mass matrix: `sum_g G_g^T diag(m_g I, J_g) G_g` equals
+/// [`element_matrices`]`.mass`, so a multibody model that moves these points with the large
+/// motion of a floating frame has exactly the finite-element mass in its linear limit and the
+/// member's exact total mass, first and second moments (4-point Gauss is exact for the cubic
+/// Hermite products with linearly varying section properties).
+#[derive(Clone, Debug)]
+pub struct ElementMassPoint {
+    /// Mass (kg).
+    pub mass: f64,
+    /// Rotary inertia about the mass centre (kg m^2), member frame.
+    pub inertia: Matrix3<f64>,
+    /// Undeformed position of the mass centre relative to the element's first node (member
+    /// frame, m).
+    pub position: nalgebra::Vector3<f64>,
+    /// (translation of the mass centre, rotation of the section) = `motion_map` x nodal DoFs.
+    pub motion_map: Matrix6x12,
+}
+
+/// The four mass points of the element between sections `a` and `b` (see [`ElementMassPoint`]).
+pub fn element_mass_points(length: f64, a: &BeamSection, b: &BeamSection) -> [ElementMassPoint; 4] {
+    let mean = a.lerp(b, 0.5);
+    let offset = offset_transform(mean.mass_centre, mean.mass_centre, 0.0);
+    let to_member = rotation_into(mean.twist).transpose();
+    let principal_to_member = (rotation_into(mean.principal_inertia_angle)
+        * rotation_into(mean.twist))
+    .transpose();
+    let l = {
+        let q = rotation_into(mean.twist);
+        let mut l = Matrix12::zeros();
+        for blk in 0..4 {
+            l.fixed_view_mut::<3, 3>(3 * blk, 3 * blk).copy_from(&q);
+        }
+        l
+    };
+    let mut back = Matrix6::zeros();
+    back.fixed_view_mut::<3, 3>(0, 0).copy_from(&to_member);
+    back.fixed_view_mut::<3, 3>(3, 3).copy_from(&to_member);
+    let centre = to_member * nalgebra::Vector3::new(mean.mass_centre[0], mean.mass_centre[1], 0.0);
+    GAUSS4.map(|(xi, w)| {
+        let s = a.lerp(b, xi);
+        let weight = w * length;
+        let principal = Matrix3::from_diagonal(&nalgebra::Vector3::new(
+            s.inertia_x,
+            s.inertia_y,
+            s.inertia_polar,
+        ));
+        ElementMassPoint {
+            mass: s.mass_per_length * weight,
+            inertia: principal_to_member * principal * principal_to_member.transpose() * weight,
+            position: centre + nalgebra::Vector3::new(0.0, 0.0, xi * length),
+            motion_map: back * offset * shape_matrix(xi, length) * l,
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A section with every offset, angle and coupling non-zero, so no term is trivially absent.
+    fn skew_section(scale: f64) -> BeamSection {
+        BeamSection {
+            mass_per_length: 400.0 * scale,
+            inertia_x: 30.0 * scale,
+            inertia_y: 5.0 * scale,
+            inertia_polar: 36.0 * scale,
+            axial_stiffness: 4.0e9 * scale,
+            bending_stiffness_x: 2.0e9 * scale,
+            bending_stiffness_y: 6.0e8 * scale,
+            torsional_stiffness: 3.0e8 * scale,
+            bend_twist_coupling_x: 1.0e7,
+            bend_twist_coupling_y: -2.0e7,
+            tension_centre: [0.05, -0.02],
+            shear_centre: [-0.03, 0.04],
+            mass_centre: [0.12 * scale, -0.07],
+            principal_bending_angle: 0.1,
+            principal_inertia_angle: -0.2 * scale,
+            twist: 0.3 * scale,
+        }
+    }
+
+    #[test]
+    fn mass_points_integrate_the_consistent_mass_matrix() {
+        let (a, b) = (skew_section(1.0), skew_section(0.7));
+        let le = 2.5;
+        let m = element_matrices(le, &a, &b, &StiffnessDamping::default()).mass;
+        let mut sum = Matrix12::zeros();
+        for p in element_mass_points(le, &a, &b) {
+            let mut d = Matrix6::zeros();
+            d.fixed_view_mut::<3, 3>(0, 0)
+                .copy_from(&(Matrix3::identity() * p.mass));
+            d.fixed_view_mut::<3, 3>(3, 3).copy_from(&p.inertia);
+            sum += p.motion_map.transpose() * d * p.motion_map;
+        }
+        let err = (sum - m).abs().max() / m.abs().max();
+        assert!(err < 1e-14, "relative difference {err:e}");
+        // total mass and first moment: linear rho integrated exactly
+        let pts = element_mass_points(le, &a, &b);
+        let mass: f64 = pts.iter().map(|p| p.mass).sum();
+        let exact = 0.5 * le * (a.mass_per_length + b.mass_per_length);
+        assert!((mass / exact - 1.0).abs() < 1e-14);
+        let first: f64 = pts.iter().map(|p| p.mass * p.position.z).sum();
+        let exact_first = le * le * (a.mass_per_length / 6.0 + b.mass_per_length / 3.0);
+        assert!((first / exact_first - 1.0).abs() < 1e-13);
+    }
+}

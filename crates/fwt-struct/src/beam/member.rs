@@ -219,6 +219,14 @@ impl BeamMember {
             .sum()
     }
 
+    /// (length, start section, end section) of every element, root to tip.
+    pub(crate) fn element_sections(&self) -> Vec<(f64, BeamSection, BeamSection)> {
+        self.elements
+            .iter()
+            .map(|e| (e.length, e.start, e.end))
+            .collect()
+    }
+
     /// Free-free matrices of the whole member including attached rigid bodies.
     pub fn assemble(&self) -> FeMatrices {
         let mut m = self.assemble_nodes(0, self.n_nodes() - 1);

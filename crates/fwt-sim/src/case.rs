@@ -56,6 +56,9 @@ pub struct CaseFile {
     pub rotor: Option<RotorSection>,
     /// How the platform moves: free (default), fixed, or prescribed.
     pub base_motion: Option<BaseMotionSection>,
+    /// The blades' structural model (needs `[rotor]`): rigid line masses of the structure file
+    /// (default) or flexible chains of Craig-Bampton substructures (`fwt_struct::FlexibleBlade`).
+    pub blades: Option<BladesSection>,
     /// Inflow (`fwt_aero::case::WindSection`: uniform, power_law, bts, kaimal); needs `[aero]`.
     pub wind: Option<fwt_aero::case::WindSection>,
     /// Rotor aerodynamics on the moving rotor; needs `[rotor]` and `[wind]`.
@@ -126,6 +129,47 @@ impl RotorSection {
             drivetrain_damping: None,
         }
     }
+}
+
+/// `[blades]`: the blade structural model. Keys (all settable with `--set blades.<key>=...`):
+/// `model` (`"rigid"` default, `"flexible"`), the section files (`beamdyn_primary` and
+/// `beamdyn_blade`, or `elastodyn_blade` with `beamdyn_blade` for the properties ElastoDyn's
+/// file lacks), `elements_per_interval` (finite elements between consecutive stations),
+/// `substructures` (floating-frame substructures per blade), `modes` (fixed-interface modes kept
+/// per substructure: a fraction such as 0.125, the thesis' default, or `"all"`, or `modes_count`
+/// for a count), `initial_deflection` (`"zero"` or `"static"`: the quasi-static deflection under
+/// gravity and the rotor's motion at t = 0, as BeamDyn's `QuasiStaticInit`).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BladesSection {
+    #[serde(default = "default_blade_model")]
+    pub model: String,
+    pub beamdyn_primary: Option<PathBuf>,
+    pub beamdyn_blade: Option<PathBuf>,
+    pub elastodyn_blade: Option<PathBuf>,
+    #[serde(default = "default_one")]
+    pub elements_per_interval: usize,
+    #[serde(default = "default_substructures")]
+    pub substructures: usize,
+    /// A fraction in [0, 1] of each substructure's interior modes, or the string `"all"`.
+    pub modes: Option<toml::Value>,
+    /// A fixed number of modes per substructure (instead of `modes`).
+    pub modes_count: Option<usize>,
+    #[serde(default = "default_initial_deflection")]
+    pub initial_deflection: String,
+}
+
+fn default_blade_model() -> String {
+    "rigid".into()
+}
+fn default_one() -> usize {
+    1
+}
+fn default_substructures() -> usize {
+    10
+}
+fn default_initial_deflection() -> String {
+    "zero".into()
 }
 
 fn default_speed_mode() -> String {
@@ -986,6 +1030,7 @@ fn check_sections(path: &Path, f: &CaseFile) -> Result<(), CaseError> {
             "waves" => f.waves.is_some(),
             "rotor" => f.rotor.is_some(),
             "base_motion" => f.base_motion.is_some(),
+            "blades" => f.blades.is_some(),
             "wind" => f.wind.is_some(),
             "aero" => f.aero.is_some(),
             "control" => f.control.is_some(),
@@ -1000,6 +1045,7 @@ fn check_sections(path: &Path, f: &CaseFile) -> Result<(), CaseError> {
             "mooring",
             "rotor",
             "base_motion",
+            "blades",
             "wind",
             "aero",
             "control",
@@ -1018,6 +1064,7 @@ fn check_sections(path: &Path, f: &CaseFile) -> Result<(), CaseError> {
     for (needs, what) in [
         ("hydro", "waves"),
         ("rotor", "aero"),
+        ("rotor", "blades"),
         ("aero", "wind"),
         ("aero", "control"),
     ] {

@@ -38,6 +38,7 @@
 // `!(x > 0.0)` is how the input checks reject NaN along with non-positive values.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod blades;
 pub mod case;
 pub mod coordinator;
 pub mod output;

@@ -293,6 +293,7 @@ pub fn add_turbine(
     for (name, from) in platform_loads {
         b.connect(from, &format!("{TURBINE}.{name}"));
     }
+    let aero_present = aero.is_some();
     if let Some(mut aero) = aero {
         let (q0, qd0) = turbine.initial_state();
         let y = turbine.outputs_at(0.0, &q0, &qd0, &vec![0.0; q0.len()], [pitch; 3]);
@@ -352,6 +353,37 @@ pub fn add_turbine(
             "control.blade_pitch_command",
             &format!("{TURBINE}.blade_pitch_command"),
         );
+    }
+    if let Some(blades) = f.blades.as_ref().filter(|s| s.model != "rigid") {
+        if blades.model != "flexible" {
+            bail!(
+                "blades.model: `{}` is not one of rigid, flexible",
+                blades.model
+            );
+        }
+        if free_base || !matches!(rotor_speed, RotorSpeed::Held { .. }) || aero_present {
+            bail!(
+                "blades.model = \"flexible\": the flexible blades' loads do not act on the turbine yet, so they need rotor.speed = \"held\", a fixed or prescribed [base_motion] and no [aero] (the fully coupled flexible turbine is issue 15)"
+            );
+        }
+        let (q0, qd0) = turbine.initial_state();
+        let y = turbine.outputs_at(0.0, &q0, &qd0, &vec![0.0; q0.len()], [pitch; 3]);
+        let y_off = port_offsets(turbine.output_ports());
+        use fwt_struct::rigid_turbine::output;
+        let hub = &y[y_off[output::HUB_MOTION]..y_off[output::HUB_MOTION + 1]];
+        let r = &structure.rotor;
+        crate::blades::add_flexible_blades(
+            case,
+            blades,
+            b,
+            TURBINE,
+            r.blades,
+            r.hub_radius,
+            r.tip_radius,
+            r.precone_deg.to_radians(),
+            pitch,
+            hub,
+        )?;
     }
     b.add(Box::new(turbine));
     Ok(())

@@ -55,10 +55,11 @@
 //! integral of a spinning member under the coordinator.
 
 use faer::Mat;
+use faer::linalg::solvers::Solve;
 use fwt_core::rigid::{
     Loads, RigidMotion, angular_acceleration_bias, angular_velocity_map, rotation_xyz,
 };
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
 
 use crate::beam::element::element_mass_points;
 use crate::beam::{BeamError, BeamMember, NODE_DOFS, ReducedMember};
@@ -69,10 +70,28 @@ struct ChainMassPoint {
     mass: f64,
     inertia: Matrix3<f64>,
     rest: Vector3<f64>,
-    /// 3 x n: translation of the point from the link coordinates.
-    translation: DMatrix<f64>,
-    /// 3 x n: small rotation of the section from the link coordinates.
-    rotation: DMatrix<f64>,
+    /// Column j: (translation of the point, small rotation of the section) per unit of link
+    /// coordinate j.
+    columns: Vec<Vector6<f64>>,
+}
+
+impl ChainMassPoint {
+    /// (translation, rotation) for link coordinates `q` (or their rates).
+    fn motion(&self, q: &[f64]) -> (Vector3<f64>, Vector3<f64>) {
+        let mut m = Vector6::zeros();
+        for (c, v) in self.columns.iter().zip(q) {
+            m += c * *v;
+        }
+        (m.fixed_rows::<3>(0).into_owned(), m.fixed_rows::<3>(3).into_owned())
+    }
+
+    /// res_j += (force, moment) . column j: the generalized force of a load on the point.
+    fn add_generalized(&self, force: &Vector3<f64>, moment: &Vector3<f64>, res: &mut [f64]) {
+        let w = Vector6::new(force.x, force.y, force.z, moment.x, moment.y, moment.z);
+        for (c, r) in self.columns.iter().zip(res.iter_mut()) {
+            *r += c.dot(&w);
+        }
+    }
 }
 
 /// One substructure of the chain in its floating frame.
@@ -147,8 +166,9 @@ impl FlexibleChain {
                         mass: p.mass,
                         inertia: p.inertia,
                         rest: node_start + p.position,
-                        translation: map.rows(0, 3).into_owned(),
-                        rotation: map.rows(3, 3).into_owned(),
+                        columns: (0..n)
+                            .map(|j| Vector6::from_fn(|i, _| map[(i, j)]))
+                            .collect(),
                     });
                 }
             }
@@ -177,6 +197,11 @@ impl FlexibleChain {
     /// Number of coordinates of the whole chain.
     pub fn n_coordinates(&self) -> usize {
         self.n
+    }
+
+    /// Floating-frame stiffness of link `k` (its coordinates).
+    pub fn link_stiffness(&self, k: usize) -> &DMatrix<f64> {
+        &self.links[k].stiffness
     }
 
     /// Total mass of the mass points (kg): the member's mass.
@@ -224,32 +249,38 @@ impl FlexibleChain {
             let (f, r) = (&kin.frames[k], &kin.rotations[k]);
             let o = link.offset;
             let (qk, qdk, qddk) = (
-                DVector::from_column_slice(&q[o..o + link.n]),
-                DVector::from_column_slice(&qd[o..o + link.n]),
-                DVector::from_column_slice(&qdd[o..o + link.n]),
+                &q[o..o + link.n],
+                &qd[o..o + link.n],
+                &qdd[o..o + link.n],
             );
-            let mut res = &link.stiffness * &qk + &link.damping * &qdk;
+            let res = &mut out[o..o + link.n];
+            for (i, r) in res.iter_mut().enumerate() {
+                *r = (0..link.n)
+                    .map(|j| link.stiffness[(i, j)] * qk[j] + link.damping[(i, j)] * qdk[j])
+                    .sum();
+            }
             let omega_b = r.transpose() * f.angular_velocity;
             let alpha_b = r.transpose() * f.angular_acceleration;
             let accel_b = r.transpose() * (f.acceleration - gravity);
             let mut force_b = Vector3::zeros();
             let mut moment_b = Vector3::zeros();
             for p in &link.points {
-                let x = p.rest + v3(&(&p.translation * &qk));
-                let xd = v3(&(&p.translation * &qdk));
-                let xdd = v3(&(&p.translation * &qddk));
+                let (u, _) = p.motion(qk);
+                let (xd, thd) = p.motion(qdk);
+                let (xdd, thdd) = p.motion(qddk);
+                let x = p.rest + u;
                 // acceleration (minus gravity) in the link frame
-                let a = accel_b + alpha_b.cross(&x) + omega_b.cross(&omega_b.cross(&x))
-                    + 2.0 * omega_b.cross(&xd) + xdd;
+                let a = accel_b
+                    + alpha_b.cross(&x)
+                    + omega_b.cross(&omega_b.cross(&x))
+                    + 2.0 * omega_b.cross(&xd)
+                    + xdd;
                 let fg = p.mass * a;
-                let thd = v3(&(&p.rotation * &qdk));
-                let thdd = v3(&(&p.rotation * &qddk));
                 // Gyrostat: the section's own equation has no velocity-product term (T does
                 // not depend on theta); the frame's moment has omega_k x (J w).
                 let spin = p.inertia * (alpha_b + thdd);
                 let hg = spin + omega_b.cross(&(p.inertia * (omega_b + thd)));
-                res += p.translation.transpose() * DVector::from_column_slice(fg.as_slice())
-                    + p.rotation.transpose() * DVector::from_column_slice(spin.as_slice());
+                p.add_generalized(&fg, &spin, res);
                 force_b += fg;
                 moment_b += x.cross(&fg) + hg;
             }
@@ -257,11 +288,15 @@ impl FlexibleChain {
                 let rows = NODE_DOFS * l.node;
                 let tr = link.recovery.rows(rows, 3);
                 let rot = link.recovery.rows(rows + 3, 3);
-                let x = link.node_rest[l.node] + v3(&(tr * &qk));
+                let qv = DVector::from_column_slice(qk);
+                let x = link.node_rest[l.node] + v3(&(tr * &qv));
                 let fb = r.transpose() * l.loads.force;
                 let mb = r.transpose() * l.loads.moment;
-                res -= tr.transpose() * DVector::from_column_slice(fb.as_slice())
+                let g = tr.transpose() * DVector::from_column_slice(fb.as_slice())
                     + rot.transpose() * DVector::from_column_slice(mb.as_slice());
+                for (ri, gi) in res.iter_mut().zip(g.iter()) {
+                    *ri -= gi;
+                }
                 force_b -= fb;
                 moment_b -= x.cross(&fb) + mb;
             }
@@ -277,10 +312,80 @@ impl FlexibleChain {
             }
             force_b += fb;
             moment_b += mb + tip.cross(&fb);
-            out[o..o + link.n].copy_from_slice(res.as_slice());
-            beyond = Loads { force: r * force_b, moment: r * moment_b };
+            beyond = Loads {
+                force: r * force_b,
+                moment: r * moment_b,
+            };
         }
         beyond
+    }
+
+    /// Quasi-static deflection for a root moving as `root` (its velocity and acceleration
+    /// included: centrifugal, Coriolis-free since the deflection is at rest relative to the
+    /// root), under `gravity` and `loads`: Newton on `r(q, 0, 0) = 0` with a finite-difference
+    /// tangent, from `q = 0`. `scales` are the coordinates' typical magnitudes (finite-difference
+    /// steps are 1e-6 of them); converged when every residual is below 1e-10 of the elastic force
+    /// of that magnitude (`K_jj scale_j`) or the largest scaled increment below 1e-12.
+    pub fn static_deflection(
+        &self,
+        root: &RigidMotion,
+        gravity: &Vector3<f64>,
+        loads: &[NodeLoad],
+        scales: &[f64],
+    ) -> Result<Vec<f64>, BeamError> {
+        let n = self.n;
+        if scales.len() != n || scales.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
+            return Err(BeamError::invalid("static deflection", "one positive scale per coordinate"));
+        }
+        let force_scale: Vec<f64> = self
+            .links
+            .iter()
+            .flat_map(|l| (0..l.n).map(move |j| l.stiffness[(j, j)].abs()))
+            .zip(scales)
+            .map(|(k, s)| (k * s).max(1e-30))
+            .collect();
+        let zero = vec![0.0; n];
+        let mut q = vec![0.0; n];
+        let mut r = vec![0.0; n];
+        let mut rp = vec![0.0; n];
+        for _ in 0..50 {
+            self.residual(root, &q, &zero, &zero, gravity, loads, &mut r);
+            let worst = r
+                .iter()
+                .zip(&force_scale)
+                .map(|(v, f)| (v / f).abs())
+                .fold(0.0, f64::max);
+            if worst < 1e-10 {
+                return Ok(q);
+            }
+            let mut k = Mat::<f64>::zeros(n, n);
+            for j in 0..n {
+                let h = 1e-6 * scales[j];
+                let mut qp = q.clone();
+                qp[j] += h;
+                self.residual(root, &qp, &zero, &zero, gravity, loads, &mut rp);
+                for i in 0..n {
+                    k[(i, j)] = (rp[i] - r[i]) / h;
+                }
+            }
+            let rhs = Mat::from_fn(n, 1, |i, _| -r[i]);
+            let dq = k.partial_piv_lu().solve(&rhs);
+            let mut step: f64 = 0.0;
+            for i in 0..n {
+                if !dq[(i, 0)].is_finite() {
+                    return Err(BeamError::numerical("static deflection", "singular tangent"));
+                }
+                q[i] += dq[(i, 0)];
+                step = step.max((dq[(i, 0)] / scales[i]).abs());
+            }
+            if step < 1e-12 {
+                return Ok(q);
+            }
+        }
+        Err(BeamError::numerical(
+            "static deflection",
+            "Newton did not converge in 50 iterations",
+        ))
     }
 
     /// Kinetic energy (J) of the chain.
@@ -294,9 +399,10 @@ impl FlexibleChain {
             let omega_b = r.transpose() * f.angular_velocity;
             let v_b = r.transpose() * f.velocity;
             for p in &link.points {
-                let x = p.rest + v3(&(&p.translation * &qk));
-                let v = v_b + omega_b.cross(&x) + v3(&(&p.translation * &qdk));
-                let w = omega_b + v3(&(&p.rotation * &qdk));
+                let x = p.rest + p.motion(qk.as_slice()).0;
+                let (ud, thd) = p.motion(qdk.as_slice());
+                let v = v_b + omega_b.cross(&x) + ud;
+                let w = omega_b + thd;
                 t += 0.5 * p.mass * v.norm_squared() + 0.5 * w.dot(&(p.inertia * w));
             }
         }
@@ -313,7 +419,7 @@ impl FlexibleChain {
             let (qk, _) = link.slices(q, &zero);
             v += 0.5 * qk.dot(&(&link.stiffness * &qk));
             for p in &link.points {
-                let x = f.position + r * (p.rest + v3(&(&p.translation * &qk)));
+                let x = f.position + r * (p.rest + p.motion(qk.as_slice()).0);
                 v -= p.mass * gravity.dot(&x);
             }
         }
@@ -330,9 +436,10 @@ impl FlexibleChain {
             let (qk, qdk) = link.slices(q, qd);
             let omega_b = r.transpose() * f.angular_velocity;
             for p in &link.points {
-                let x = p.rest + v3(&(&p.translation * &qk));
-                let v = r * (r.transpose() * f.velocity + omega_b.cross(&x) + v3(&(&p.translation * &qdk)));
-                let w = omega_b + v3(&(&p.rotation * &qdk));
+                let x = p.rest + p.motion(qk.as_slice()).0;
+                let (ud, thd) = p.motion(qdk.as_slice());
+                let v = r * (r.transpose() * f.velocity + omega_b.cross(&x) + ud);
+                let w = omega_b + thd;
                 let pos = f.position + r * x;
                 h += (pos - about).cross(&(p.mass * v)) + r * (p.inertia * w);
             }
@@ -609,5 +716,97 @@ mod tests {
         let weight = m.beam_mass() * 9.80665;
         assert!((load.force.z - weight).abs() < 1e-9 * weight, "{:?}", load.force);
         let _ = load;
+    }
+
+    /// Tip deflection of a uniform cantilever spinning at `spin` about an axis through the hub
+    /// centre, perpendicular to it, under a uniform load `q` along the spin axis (flapwise: no
+    /// centrifugal softening), from an independent Ritz solution of
+    /// `EI w'''' - (T w')' = q`, `T(x) = m spin^2 (R (L - x) + (L^2 - x^2) / 2)`,
+    /// `w = sum a_k (x / L)^(k + 2)`.
+    fn ritz_spinning_tip(ei: f64, m: f64, length: f64, hub: f64, spin: f64, q: f64) -> f64 {
+        let terms = 12;
+        let mut k = DMatrix::<f64>::zeros(terms, terms);
+        let mut f = DVector::<f64>::zeros(terms);
+        let gauss = [
+            (0.069_431_844_202_973_71, 0.173_927_422_568_726_93),
+            (0.330_009_478_207_571_87, 0.326_072_577_431_273_07),
+            (0.669_990_521_792_428_1, 0.326_072_577_431_273_07),
+            (0.930_568_155_797_026_3, 0.173_927_422_568_726_93),
+        ];
+        let panels = 40;
+        let h = length / panels as f64;
+        for p in 0..panels {
+            for (xi, w) in gauss {
+                let x = (p as f64 + xi) * h;
+                let wt = w * h;
+                let tension =
+                    m * spin * spin * (hub * (length - x) + 0.5 * (length * length - x * x));
+                let xs = x / length;
+                let power = |i: usize| (i + 2) as f64;
+                let v: Vec<f64> = (0..terms).map(|i| xs.powi(i as i32 + 2)).collect();
+                let d1: Vec<f64> = (0..terms)
+                    .map(|i| power(i) * xs.powi(i as i32 + 1) / length)
+                    .collect();
+                let d2: Vec<f64> = (0..terms)
+                    .map(|i| power(i) * (power(i) - 1.0) * xs.powi(i as i32) / (length * length))
+                    .collect();
+                for i in 0..terms {
+                    f[i] += q * v[i] * wt;
+                    for j in 0..terms {
+                        k[(i, j)] += (ei * d2[i] * d2[j] + tension * d1[i] * d1[j]) * wt;
+                    }
+                }
+            }
+        }
+        let a = k.lu().solve(&f).unwrap();
+        a.iter().sum()
+    }
+
+    #[test]
+    fn centrifugal_stiffening_emerges_from_the_chain_and_converges_to_the_rotating_beam() {
+        // Uniform blade-like beam, flap along the spin axis (gravity as the flapwise load).
+        let (length, m, ei, hub, spin, g) = (30.0, 200.0, 2.0e8, 2.0, 1.5, 9.80665);
+        let section = BeamSection {
+            inertia_polar: 10.0,
+            ..BeamSection::centred(m, 5.0, 5.0, 4.0e10, 5.0 * ei, ei, 1.0e9)
+        };
+        let member = BeamMember::uniform(length, section, 32).unwrap();
+        // root on the X axis at the hub radius, member z along X, member x (flap) along Z
+        let r0 = Matrix3::new(0.0, 0.0, 1.0, 0.0, -1.0, 0.0, 1.0, 0.0, 0.0);
+        let omega = Vector3::new(0.0, 0.0, spin);
+        let p0 = Vector3::new(hub, 0.0, 0.0);
+        let root = RigidMotion {
+            position: p0,
+            orientation: UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r0)),
+            velocity: omega.cross(&p0),
+            angular_velocity: omega,
+            acceleration: omega.cross(&omega.cross(&p0)),
+            angular_acceleration: Vector3::zeros(),
+        };
+        let gravity = Vector3::new(0.0, 0.0, -g);
+        let exact = ritz_spinning_tip(ei, m, length, hub, spin, -m * g);
+        let still = ritz_spinning_tip(ei, m, length, hub, 0.0, -m * g);
+        let mut errors = Vec::new();
+        for parts in [1, 2, 4, 8, 16, 32] {
+            let reduced =
+                ReducedMember::split_evenly(&member, parts, ModeSelection::Count(4)).unwrap();
+            let c = FlexibleChain::new(&member, &reduced).unwrap();
+            let scales = vec![1e-2; c.n_coordinates()];
+            let q = c.static_deflection(&root, &gravity, &[], &scales).unwrap();
+            let tip = c.deformed_nodes(&q).last().unwrap().0; // root frame: x is flapwise
+            println!(
+                "{parts:2} substructures: tip flap {:.6} m, rotating beam {exact:.6} m ({:+.2e}), non-rotating {still:.6} m",
+                tip.x,
+                tip.x / exact - 1.0
+            );
+            errors.push((tip.x / exact - 1.0).abs());
+        }
+        // Measured: 1.9e-1 (one substructure: exactly the non-rotating deflection, the chain
+        // being linear in its frame), 7.3e-2, 1.7e-2, 3.8e-3, 5.6e-4, 2.4e-4 (second order in
+        // the substructure length); the rotating tip deflects 16 % less than the still one.
+        assert!(errors.windows(2).all(|w| w[1] < w[0]), "no convergence: {errors:?}");
+        assert!(exact / still < 0.9, "{exact} vs {still}");
+        assert!(errors[0] > 0.15);
+        assert!(errors[3] < 1e-2 && errors[5] < 1e-3, "{errors:?}");
     }
 }

@@ -40,6 +40,7 @@
 //! assert!((r[2] - 1.0e6 * 9.80665).abs() < 1e-6); // the unsupported weight
 //! ```
 pub mod beam;
+pub mod flexible_blade;
 pub mod flexible_chain;
 pub mod mass;
 pub mod readers;
@@ -47,6 +48,7 @@ pub mod rigid_body;
 pub mod rigid_turbine;
 pub mod turbine;
 
+pub use flexible_blade::{BladeMounting, FlexibleBlade};
 pub use flexible_chain::{FlexibleChain, NodeLoad};
 pub use mass::{LineMass, MassProperties};
 pub use rigid_body::RigidBody6;

@@ -1,0 +1,169 @@
+//! `[blades] model = "flexible"`: each blade a [`fwt_struct::FlexibleBlade`] (a chain of
+//! floating-frame Craig-Bampton substructures) on the turbine's hub.
+//!
+//! Wiring (subsystem names `blade1`, `blade2`, ...): `turbine.hub_motion -> bladeK.hub_motion`.
+//! The blades' root loads are an output (`bladeK.root_loads`) and channels; in this version they
+//! do not act back on the turbine, so flexible blades need a held rotor and a fixed or prescribed
+//! base (a free rotor or platform with flexible blades is the full flexible turbine of a later
+//! issue, refused with that reason rather than run with the rigid blades' inertia).
+//!
+//! Section properties: a BeamDyn blade (`beamdyn_primary`, its `BldFile`, or `beamdyn_blade`
+//! overriding it), or an ElastoDyn blade (`elastodyn_blade`, with the BeamDyn blade for EA, GJ
+//! and the rotary inertias ElastoDyn's file lacks). Structural damping: the BeamDyn file's
+//! stiffness-proportional coefficients in both cases.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use fwt_core::rigid::{MOTION_LEN, RigidMotion};
+use fwt_struct::beam::{BeamMember, ModeSelection, ReducedMember};
+use fwt_struct::readers::beamdyn::{
+    beamdyn_blade_stations, read_beamdyn_blade, read_beamdyn_primary,
+};
+use fwt_struct::readers::elastodyn::{
+    MissingBladeProperties, elastodyn_blade_stations, read_elastodyn_blade,
+};
+use fwt_struct::{BladeMounting, FlexibleBlade, FlexibleChain};
+
+use crate::case::{BladesSection, Case};
+use crate::coordinator::AssemblyBuilder;
+
+/// The built blade model: member, reduction and chain of one blade (all blades are identical).
+pub struct BladeModel {
+    pub member: BeamMember,
+    pub reduced: ReducedMember,
+    pub chain: FlexibleChain,
+    pub length: f64,
+}
+
+fn mode_selection(s: &BladesSection) -> Result<ModeSelection> {
+    match (&s.modes, s.modes_count) {
+        (Some(_), Some(_)) => bail!("blades: give `modes` or `modes_count`, not both"),
+        (None, Some(n)) => Ok(ModeSelection::Count(n)),
+        (None, None) => Ok(ModeSelection::THESIS),
+        (Some(toml::Value::String(v)), None) if v == "all" => Ok(ModeSelection::All),
+        (Some(toml::Value::Float(f)), None) if (0.0..=1.0).contains(f) => {
+            Ok(ModeSelection::Fraction(*f))
+        }
+        (Some(toml::Value::Integer(i)), None) if *i == 0 || *i == 1 => {
+            Ok(ModeSelection::Fraction(*i as f64))
+        }
+        (Some(v), None) => bail!(
+            "blades.modes: expected a fraction in [0, 1] (e.g. 0.125) or \"all\", got {v} (a count is `modes_count`)"
+        ),
+    }
+}
+
+/// Reads the blade files and builds the member, its reduction and the chain.
+pub fn blade_model(case: &Case, s: &BladesSection, span: f64) -> Result<BladeModel> {
+    if s.elements_per_interval == 0 {
+        bail!("blades.elements_per_interval: must be at least 1");
+    }
+    let primary_path = s
+        .beamdyn_primary
+        .as_ref()
+        .map(|p| case.resolve(p))
+        .context("blades: `beamdyn_primary` (the BeamDyn blade's key points) is required")?;
+    let primary = read_beamdyn_primary(&primary_path)
+        .with_context(|| format!("blades.beamdyn_primary {}", primary_path.display()))?;
+    let blade_path: PathBuf = match &s.beamdyn_blade {
+        Some(p) => case.resolve(p),
+        None => {
+            let named = Path::new(&primary.blade_file);
+            if named.is_absolute() {
+                named.to_path_buf()
+            } else {
+                primary_path
+                    .parent()
+                    .unwrap_or(Path::new("."))
+                    .join(named)
+            }
+        }
+    };
+    let bd = read_beamdyn_blade(&blade_path)
+        .with_context(|| format!("blades: BeamDyn blade {}", blade_path.display()))?;
+    let (stations, length) = match &s.elastodyn_blade {
+        None => {
+            let st = beamdyn_blade_stations(&primary, &bd)
+                .map_err(|e| anyhow::anyhow!("blades: {e}"))?;
+            let l = st.last().map(|x| x.z).unwrap_or(0.0) - st[0].z;
+            (st, l)
+        }
+        Some(p) => {
+            let path = case.resolve(p);
+            let ed = read_elastodyn_blade(&path)
+                .with_context(|| format!("blades.elastodyn_blade {}", path.display()))?;
+            let st = elastodyn_blade_stations(&ed, span, MissingBladeProperties::BeamDyn(&bd))
+                .map_err(|e| anyhow::anyhow!("blades: {e}"))?;
+            (st, span)
+        }
+    };
+    if (length - span).abs() > 1e-6 * span {
+        bail!(
+            "blades: the blade is {length} m long but the structure's rotor spans {span} m from hub to tip (TipRad - HubRad)"
+        );
+    }
+    let member = BeamMember::from_stations(&stations, s.elements_per_interval)
+        .map_err(|e| anyhow::anyhow!("blades: {e}"))?
+        .with_damping(bd.damping());
+    let modes = mode_selection(s)?;
+    let reduced = ReducedMember::split_evenly(&member, s.substructures, modes)
+        .map_err(|e| anyhow::anyhow!("blades.substructures: {e}"))?;
+    let chain = FlexibleChain::new(&member, &reduced).map_err(|e| anyhow::anyhow!("blades: {e}"))?;
+    Ok(BladeModel {
+        member,
+        reduced,
+        chain,
+        length,
+    })
+}
+
+/// Adds one flexible blade per rotor blade, fed by `turbine.hub_motion`; `hub_at_start` is the
+/// hub motion at t = 0 (for the quasi-static initial deflection).
+#[allow(clippy::too_many_arguments)]
+pub fn add_flexible_blades(
+    case: &Case,
+    s: &BladesSection,
+    b: &mut AssemblyBuilder,
+    turbine: &str,
+    blades: usize,
+    hub_radius: f64,
+    tip_radius: f64,
+    precone: f64,
+    pitch: f64,
+    hub_at_start: &[f64],
+) -> Result<()> {
+    let model = blade_model(case, s, tip_radius - hub_radius)?;
+    if hub_at_start.len() < MOTION_LEN {
+        bail!("blades: the turbine gave no hub motion");
+    }
+    let hub = RigidMotion::read(hub_at_start);
+    for k in 0..blades {
+        let mounting = BladeMounting {
+            index: k,
+            blades,
+            hub_radius,
+            precone,
+            pitch,
+            gravity: case.file.environment.gravity,
+        };
+        let name = format!("blade{}", k + 1);
+        let mut blade = FlexibleBlade::new(&name, model.chain.clone(), mounting, model.length)
+            .map_err(|e| anyhow::anyhow!("blades: {e}"))?;
+        match s.initial_deflection.as_str() {
+            "zero" => {}
+            "static" => {
+                let q = blade
+                    .static_deflection(&hub)
+                    .map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+                blade = blade
+                    .with_initial_deflection(q)
+                    .map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+            }
+            other => bail!("blades.initial_deflection: `{other}` is not one of zero, static"),
+        }
+        b.add(Box::new(blade));
+        b.connect(&format!("{turbine}.hub_motion"), &format!("{name}.hub_motion"));
+    }
+    Ok(())
+}

@@ -98,6 +98,17 @@ pub fn blade_model(case: &Case, s: &BladesSection, span: f64) -> Result<BladeMod
             (st, span)
         }
     };
+    let stations: Vec<_> = if s.shear_deformation {
+        stations
+    } else {
+        stations
+            .into_iter()
+            .map(|mut st| {
+                st.section.shear_stiffness = [0.0; 2];
+                st
+            })
+            .collect()
+    };
     if (length - span).abs() > 1e-6 * span {
         bail!(
             "blades: the blade is {length} m long but the structure's rotor spans {span} m from hub to tip (TipRad - HubRad)"

@@ -138,7 +138,9 @@ impl RotorSection {
 /// `substructures` (floating-frame substructures per blade), `modes` (fixed-interface modes kept
 /// per substructure: a fraction such as 0.125, the thesis' default, or `"all"`, or `modes_count`
 /// for a count), `initial_deflection` (`"zero"` or `"static"`: the quasi-static deflection under
-/// gravity and the rotor's motion at t = 0, as BeamDyn's `QuasiStaticInit`).
+/// gravity and the rotor's motion at t = 0, as BeamDyn's `QuasiStaticInit`), `shear_deformation`
+/// (`true` default: Timoshenko shear flexibility from BeamDyn's K11, K22; `false`:
+/// Euler-Bernoulli).
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BladesSection {
@@ -157,6 +159,14 @@ pub struct BladesSection {
     pub modes_count: Option<usize>,
     #[serde(default = "default_initial_deflection")]
     pub initial_deflection: String,
+    /// Transverse shear flexibility from the BeamDyn blade's K11, K22 (Timoshenko); `false` is
+    /// the thesis' Euler-Bernoulli element. Default true (ElastoDyn files have none either way).
+    #[serde(default = "default_true")]
+    pub shear_deformation: bool,
+}
+
+fn default_true() -> bool {
+    true
 }
 
 fn default_blade_model() -> String {

@@ -543,6 +543,7 @@ mod tests {
             tension_centre: [0.03 * s, -0.01],
             shear_centre: [-0.02, 0.03 * s],
             mass_centre: [0.10 * s, -0.05],
+            shear_stiffness: [4.0e8 * s, 6.0e8 * s],
             principal_bending_angle: 0.05 * s,
             principal_inertia_angle: -0.1,
             twist: 0.25 * s,

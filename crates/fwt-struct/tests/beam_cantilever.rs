@@ -245,6 +245,7 @@ fn stiffness_proportional_damping_gives_mu_omega_over_two() {
         bending_x: 2.0e-3,
         bending_y: 3.0e-3,
         torsion: 5.0e-4,
+        shear: [0.0; 2],
     };
     let member = BeamMember::uniform(LENGTH, section(), 20)
         .unwrap()

@@ -14,7 +14,7 @@
 use std::f64::consts::PI;
 
 use fwt_core::testdata::reference_file;
-use fwt_struct::beam::{BeamMember, BeamStation, Supports, rigid_body_mass_matrix};
+use fwt_struct::beam::{BeamMember, BeamSection, BeamStation, Supports, rigid_body_mass_matrix};
 use fwt_struct::readers::beamdyn::{
     beamdyn_blade_stations, read_beamdyn_blade, read_beamdyn_primary,
 };
@@ -207,6 +207,8 @@ fn elastodyn_and_beamdyn_blades_differ_only_by_the_mass_factor() {
     // Same stiffness tables; the ElastoDyn mass is the BeamDyn one times AdjBlMs = 1.04536 and
     // our conversion scales the BeamDyn inertias by the same ratio, so every frequency must
     // scale by 1 / sqrt(1.04536): a cross-check of both readers, twist and units included.
+    // ElastoDyn blades are shear-rigid, so the BeamDyn blade's shear rigidities (K11, K22) are
+    // set aside here; `beamdyn_shear_flexibility_lowers_the_blade_frequencies` checks them.
     let Some((blade, member)) = ed_blade_member(2) else {
         return;
     };
@@ -218,7 +220,17 @@ fn elastodyn_and_beamdyn_blades_differ_only_by_the_mass_factor() {
         &read_beamdyn_blade(b).unwrap(),
     )
     .unwrap();
-    let bd_member = BeamMember::from_stations(&stations, 2).unwrap();
+    let shear_rigid: Vec<BeamStation> = stations
+        .iter()
+        .map(|s| BeamStation {
+            z: s.z,
+            section: BeamSection {
+                shear_stiffness: [0.0; 2],
+                ..s.section
+            },
+        })
+        .collect();
+    let bd_member = BeamMember::from_stations(&shear_rigid, 2).unwrap();
     let ed = member.modes(Supports::CANTILEVER, 10).unwrap();
     let bd = bd_member.modes(Supports::CANTILEVER, 10).unwrap();
     let factor = blade.mass_factor.sqrt();

@@ -162,6 +162,69 @@ fn section_stiffness(s: &BeamSection) -> Matrix4<f64> {
     )
 }
 
+/// Shear compliance int dz / GA of the element along x and y (0 for shear-rigid sections),
+/// GA varying linearly between the end sections.
+fn shear_compliance(length: f64, a: &BeamSection, b: &BeamSection) -> [f64; 2] {
+    let mut out = [0.0; 2];
+    for (i, c) in out.iter_mut().enumerate() {
+        if a.shear_stiffness[i] > 0.0 && b.shear_stiffness[i] > 0.0 {
+            *c = GAUSS4
+                .iter()
+                .map(|(xi, w)| w * length / a.lerp(b, *xi).shear_stiffness[i])
+                .sum();
+        }
+    }
+    out
+}
+
+/// Adds transverse shear flexibility to a 2-node element's stiffness `k` and damping `c`
+/// (element frame) by the flexibility method. With node a clamped, the tip flexibility is
+/// `F = F_b + diag(s_x, s_y, 0, 0, 0, 0)`, `F_b = K_bb^-1`, `s = int dz / GA`; the element
+/// stiffness is rebuilt from `F^-1` and the rigid transfer from node a to node b,
+/// `k = A^T F^-1 A`, `A = [-G, I]`, so rigid-body motions stay strain-free. Exact for a uniform
+/// Timoshenko beam's end loads (the shear force is constant along an unloaded element).
+///
+/// Damping: a Kelvin-Voigt section (stress = C (strain + mu strain rate)) has, to first order in
+/// mu, the damping `K (sum_c mu_c F_c) K` with `F_c` the flexibility of strain component `c`; the
+/// bending, axial and torsion part of that sum is `F_b C_bb F_b` (from the Euler-Bernoulli
+/// damping `c`), the shear part `mu_s s`. Both reduce to `(k, c)` when the compliances are zero.
+fn shear_flexible(
+    k: &Matrix12,
+    c: &Matrix12,
+    length: f64,
+    compliance: [f64; 2],
+    shear_mu: [f64; 2],
+) -> (Matrix12, Matrix12) {
+    if compliance == [0.0, 0.0] {
+        return (*k, *c);
+    }
+    let kbb: Matrix6<f64> = k.fixed_view::<6, 6>(6, 6).into_owned();
+    let cbb: Matrix6<f64> = c.fixed_view::<6, 6>(6, 6).into_owned();
+    let Some(fb) = kbb.try_inverse() else {
+        return (*k, *c);
+    };
+    let mut f = fb;
+    let mut damped = fb * cbb * fb;
+    for i in 0..2 {
+        f[(i, i)] += compliance[i];
+        damped[(i, i)] += shear_mu[i] * compliance[i];
+    }
+    let Some(kb) = f.try_inverse() else {
+        return (*k, *c);
+    };
+    let kb = (kb + kb.transpose()) * 0.5;
+    let cb = kb * damped * kb;
+    let cb = (cb + cb.transpose()) * 0.5;
+    // u_b = t + theta x (0, 0, L) for a rigid motion (t, theta) of node a
+    let mut g = Matrix6::<f64>::identity();
+    g[(0, 4)] = length;
+    g[(1, 3)] = -length;
+    let mut a = SMatrix::<f64, 6, 12>::zeros();
+    a.fixed_view_mut::<6, 6>(0, 0).copy_from(&(-g));
+    a.fixed_view_mut::<6, 6>(0, 6).copy_from(&Matrix6::identity());
+    (a.transpose() * kb * a, a.transpose() * cb * a)
+}
+
 /// Mass, stiffness and damping of one element in the member frame.
 #[derive(Clone, Debug)]
 pub struct ElementMatrices {
@@ -213,8 +276,13 @@ pub fn element_matrices(
         let tn = t_ge * shape_matrix(xi, length);
         m += tn.transpose() * rho * tn * (w * length);
     }
-    let k = t_te.transpose() * k_t * t_te;
-    let c = t_te.transpose() * c_t * t_te;
+    let (k, c) = shear_flexible(
+        &(t_te.transpose() * k_t * t_te),
+        &(t_te.transpose() * c_t * t_te),
+        length,
+        shear_compliance(length, a, b),
+        damping.shear,
+    );
     // Pre-twist: element coordinates = q(twist) member coordinates, node by node.
     let l = {
         let q = rotation_into(mean.twist);
@@ -325,6 +393,7 @@ mod tests {
             tension_centre: [0.05, -0.02],
             shear_centre: [-0.03, 0.04],
             mass_centre: [0.12 * scale, -0.07],
+            shear_stiffness: [5.0e8 * scale, 7.0e8],
             principal_bending_angle: 0.1,
             principal_inertia_angle: -0.2 * scale,
             twist: 0.3 * scale,
@@ -354,5 +423,62 @@ mod tests {
         let first: f64 = pts.iter().map(|p| p.mass * p.position.z).sum();
         let exact_first = le * le * (a.mass_per_length / 6.0 + b.mass_per_length / 3.0);
         assert!((first / exact_first - 1.0).abs() < 1e-13);
+    }
+
+    #[test]
+    fn shear_flexibility_keeps_rigid_modes_and_gives_the_timoshenko_tip_deflection() {
+        let (a, b) = (skew_section(1.0), skew_section(0.7));
+        let le = 2.5;
+        let k = element_matrices(le, &a, &b, &StiffnessDamping::default()).stiffness;
+        // rigid motions about node a: translation t and rotation theta
+        for dof in 0..6 {
+            let mut u = Vector12::zeros();
+            let (t, th) = if dof < 3 {
+                (nalgebra::Vector3::ith(dof, 1.0), nalgebra::Vector3::zeros())
+            } else {
+                (nalgebra::Vector3::zeros(), nalgebra::Vector3::ith(dof - 3, 1.0))
+            };
+            let tb = t + th.cross(&nalgebra::Vector3::new(0.0, 0.0, le));
+            for i in 0..3 {
+                u[i] = t[i];
+                u[3 + i] = th[i];
+                u[6 + i] = tb[i];
+                u[9 + i] = th[i];
+            }
+            let f = k * u;
+            assert!(f.norm() < 1e-6 * k.norm(), "rigid mode {dof}: {:e}", f.norm() / k.norm());
+        }
+        // no shear flexibility: the Euler-Bernoulli matrix itself
+        let mut rigid = skew_section(1.0);
+        rigid.shear_stiffness = [0.0; 2];
+        let k0 = element_matrices(le, &rigid, &rigid, &StiffnessDamping::default()).stiffness;
+        let c0 = k0 * 1e-3;
+        let (k1, c1) = shear_flexible(&k0, &c0, le, [0.0, 0.0], [1e-3; 2]);
+        assert_eq!((k0, c0), (k1, c1));
+        // one damping coefficient for every strain component, shear included: c = mu k
+        let mu = 2.0e-3;
+        let all = StiffnessDamping {
+            axial: mu,
+            bending_x: mu,
+            bending_y: mu,
+            torsion: mu,
+            shear: [mu; 2],
+        };
+        let (a0, b0) = (skew_section(1.0), skew_section(0.7));
+        let em = element_matrices(le, &a0, &b0, &all);
+        let err = (em.damping - em.stiffness * mu).abs().max() / (em.stiffness * mu).abs().max();
+        assert!(err < 1e-9, "c - mu k: {err:e}");
+        // a uniform centred section: tip deflection under a tip force P = P L^3/3EI + P L/GA
+        let s = BeamSection {
+            shear_stiffness: [3.0e7, 5.0e7],
+            ..BeamSection::centred(100.0, 1.0, 1.0, 1e9, 2.0e7, 4.0e7, 1e7)
+        };
+        let k = element_matrices(le, &s, &s, &StiffnessDamping::default()).stiffness;
+        let kbb: Matrix6<f64> = k.fixed_view::<6, 6>(6, 6).into_owned();
+        let flex = kbb.try_inverse().unwrap();
+        let ux = le.powi(3) / (3.0 * 4.0e7) + le / 3.0e7; // force along x bends about y
+        let uy = le.powi(3) / (3.0 * 2.0e7) + le / 5.0e7;
+        assert!((flex[(0, 0)] / ux - 1.0).abs() < 1e-12, "{} vs {ux}", flex[(0, 0)]);
+        assert!((flex[(1, 1)] / uy - 1.0).abs() < 1e-12, "{} vs {uy}", flex[(1, 1)]);
     }
 }

@@ -40,6 +40,11 @@ pub struct BeamSection {
     pub shear_centre: [f64; 2],
     /// Mass centre (x_g, y_g) in Oe-xe ye (m).
     pub mass_centre: [f64; 2],
+    /// Transverse shear rigidities (GA_x, GA_y) along Oe-xe and Oe-ye (N), BeamDyn's K11 and
+    /// K22; 0 is shear-rigid (Euler-Bernoulli, the thesis' element and ElastoDyn's blades). A
+    /// positive value adds the shear flexibility of a Timoshenko beam to the element (see
+    /// [`crate::beam::element::element_matrices`]).
+    pub shear_stiffness: [f64; 2],
     /// Angle alpha_t from Oe-xe to the principal bending axis T-xt, right-handed about ze (rad).
     pub principal_bending_angle: f64,
     /// Angle alpha_g from Oe-xe to the principal inertia axis G-xg, right-handed about ze (rad).
@@ -115,6 +120,14 @@ impl BeamSection {
             ("principal_inertia_angle", self.principal_inertia_angle),
             ("twist", self.twist),
         ];
+        for (i, v) in self.shear_stiffness.iter().enumerate() {
+            if !(v.is_finite() && *v >= 0.0) {
+                return Err(BeamError::invalid(
+                    &format!("{what}.shear_stiffness[{i}]"),
+                    format!("must be finite and non-negative (0: shear-rigid), got {v}"),
+                ));
+            }
+        }
         for (name, v) in finite {
             if !v.is_finite() {
                 return Err(BeamError::invalid(
@@ -158,6 +171,7 @@ impl BeamSection {
             tension_centre: l2(self.tension_centre, other.tension_centre),
             shear_centre: l2(self.shear_centre, other.shear_centre),
             mass_centre: l2(self.mass_centre, other.mass_centre),
+            shear_stiffness: l2(self.shear_stiffness, other.shear_stiffness),
             principal_bending_angle: l(self.principal_bending_angle, other.principal_bending_angle),
             principal_inertia_angle: l(self.principal_inertia_angle, other.principal_inertia_angle),
             twist: l(self.twist, other.twist),
@@ -181,13 +195,16 @@ pub struct StiffnessDamping {
     pub bending_x: f64,
     pub bending_y: f64,
     pub torsion: f64,
+    /// Transverse shear strains along x and y (BeamDyn's mu1, mu2); act only on sections with
+    /// shear flexibility ([`BeamSection::shear_stiffness`]).
+    pub shear: [f64; 2],
 }
 
 impl StiffnessDamping {
-    /// BeamDyn's mu1..mu6 (shear x, shear y, axial, bending about x, about y, torsion); the shear
-    /// coefficients have no Euler-Bernoulli counterpart and are dropped.
+    /// BeamDyn's mu1..mu6 (shear x, shear y, axial, bending about x, about y, torsion).
     pub fn from_beamdyn(mu: [f64; 6]) -> Self {
         StiffnessDamping {
+            shear: [mu[0], mu[1]],
             axial: mu[2],
             bending_x: mu[3],
             bending_y: mu[4],

@@ -245,6 +245,7 @@ pub fn section_from_matrices(k: &Matrix6<f64>, m: &Matrix6<f64>) -> BeamSection 
         bend_twist_coupling_y: -s * k46 + c * k56,
         tension_centre: [xt, yt],
         shear_centre: [shear_x, shear_y],
+        shear_stiffness: [k[(0, 0)].max(0.0), k[(1, 1)].max(0.0)],
         mass_centre: [xg, yg],
         principal_bending_angle: alpha_t,
         principal_inertia_angle: alpha_g,

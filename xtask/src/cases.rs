@@ -10,6 +10,11 @@ pub enum Metric {
     DampedPeriodRelativeError,
     /// `|ζ_sim - ζ_ref|` of the damping ratio from the logarithmic decrement.
     DampingRatioAbsoluteError,
+    /// `|A_sim / A_ref - 1|`, `A = (max - min) / 2` over the case window: the amplitude of an
+    /// oscillating channel.
+    HalfRangeRelativeError,
+    /// `|mean_sim / mean_ref - 1|` over the case window (for channels with a clear mean).
+    MeanRelativeError,
 }
 
 impl Metric {
@@ -18,6 +23,8 @@ impl Metric {
             Metric::Nrmse => "NRMSE",
             Metric::DampedPeriodRelativeError => "period rel. error",
             Metric::DampingRatioAbsoluteError => "damping ratio abs. error",
+            Metric::HalfRangeRelativeError => "amplitude rel. error",
+            Metric::MeanRelativeError => "mean rel. error",
         }
     }
 }
@@ -64,6 +71,8 @@ pub struct ValidationCase {
     pub runner: Runner,
     /// Relative to the workspace root.
     pub case_file: &'static str,
+    /// `--set key=value` overrides applied to the case (a model setting of the same case).
+    pub overrides: &'static [&'static str],
     /// Relative to the reference folder (`$FWT_REFERENCE_DIR` or `../shared/reference`).
     pub reference: &'static str,
     /// Comparison window `[start, end]` in seconds.
@@ -90,6 +99,7 @@ pub const CASES: &[ValidationCase] = &[
         name: "free_decay_pitch4",
         runner: Runner::Run,
         case_file: "cases/nrel5mw_itibarge/free_decay_pitch4.toml",
+        overrides: &[],
         reference: "openfast/free_decay_pitch4/free_decay_pitch4.out",
         window: (0.0, 200.0),
         decay_min_relative_height: 0.05,
@@ -100,6 +110,7 @@ pub const CASES: &[ValidationCase] = &[
         name: "free_decay_pitch4_ss",
         runner: Runner::Run,
         case_file: "cases/nrel5mw_itibarge/free_decay_pitch4_ss.toml",
+        overrides: &[],
         reference: "openfast/free_decay_pitch4/free_decay_pitch4.out",
         window: (0.0, 200.0),
         decay_min_relative_height: 0.05,
@@ -114,6 +125,7 @@ pub const CASES: &[ValidationCase] = &[
         name: "free_decay_pitch4_catenary",
         runner: Runner::Run,
         case_file: "cases/nrel5mw_itibarge/free_decay_pitch4_catenary.toml",
+        overrides: &[],
         reference: "openfast/free_decay_pitch4/free_decay_pitch4.out",
         window: (0.0, 200.0),
         decay_min_relative_height: 0.05,
@@ -132,6 +144,7 @@ pub const CASES: &[ValidationCase] = &[
         name: "aero_pitching_platform",
         runner: Runner::Aero,
         case_file: "cases/nrel5mw/aero_pitching_platform.toml",
+        overrides: &[],
         reference: "openfast/aero_pitching_platform/aero_pitching_platform.out.gz",
         window: (20.0, 59.9875),
         decay_min_relative_height: 0.05,
@@ -153,6 +166,7 @@ pub const CASES: &[ValidationCase] = &[
         name: "pitching_platform_run",
         runner: Runner::Run,
         case_file: "cases/nrel5mw/pitching_platform_run.toml",
+        overrides: &[],
         reference: "openfast/aero_pitching_platform/aero_pitching_platform.out.gz",
         window: (20.0, 59.9875),
         decay_min_relative_height: 0.05,
@@ -173,6 +187,7 @@ pub const CASES: &[ValidationCase] = &[
         name: "startup_14mps_fixed",
         runner: Runner::Run,
         case_file: "cases/nrel5mw/startup_14mps_fixed.toml",
+        overrides: &[],
         reference: "openfast/startup_14mps_fixed/startup_14mps_fixed.out.gz",
         window: (0.0, 300.0),
         decay_min_relative_height: 0.05,
@@ -194,6 +209,7 @@ pub const CASES: &[ValidationCase] = &[
         name: "wave_excitation_hs2",
         runner: Runner::Run,
         case_file: "cases/nrel5mw_itibarge/wave_excitation_hs2.toml",
+        overrides: &[],
         reference: "openfast/wave_excitation_irregular/Hs2/wave_excitation_irregular_Hs2.out.gz",
         window: (0.0, 300.0),
         decay_min_relative_height: 0.05,
@@ -204,6 +220,7 @@ pub const CASES: &[ValidationCase] = &[
         name: "wave_excitation_hs5",
         runner: Runner::Run,
         case_file: "cases/nrel5mw_itibarge/wave_excitation_hs5.toml",
+        overrides: &[],
         reference: "openfast/wave_excitation_irregular/Hs5/wave_excitation_irregular_Hs5.out.gz",
         window: (0.0, 300.0),
         decay_min_relative_height: 0.05,
@@ -217,6 +234,7 @@ pub const CASES: &[ValidationCase] = &[
         name: "wave_excitation_hs2_ss",
         runner: Runner::Run,
         case_file: "cases/nrel5mw_itibarge/wave_excitation_hs2_ss.toml",
+        overrides: &[],
         reference: "openfast/wave_excitation_irregular/Hs2/wave_excitation_irregular_Hs2.out.gz",
         window: (0.0, 300.0),
         decay_min_relative_height: 0.05,
@@ -227,6 +245,7 @@ pub const CASES: &[ValidationCase] = &[
         name: "wave_excitation_hs5_ss",
         runner: Runner::Run,
         case_file: "cases/nrel5mw_itibarge/wave_excitation_hs5_ss.toml",
+        overrides: &[],
         reference: "openfast/wave_excitation_irregular/Hs5/wave_excitation_irregular_Hs5.out.gz",
         window: (0.0, 300.0),
         decay_min_relative_height: 0.05,
@@ -240,6 +259,7 @@ pub const CASES: &[ValidationCase] = &[
         name: "controller_14mps_floff",
         runner: Runner::Run,
         case_file: "cases/nrel5mw_itibarge/controller_14mps_floff.toml",
+        overrides: &[],
         reference: "openfast/controller_platform_14mps/FlOff/controller_platform_14mps_FlOff.out.gz",
         window: (100.0, 300.0),
         decay_min_relative_height: 0.05,
@@ -260,6 +280,7 @@ pub const CASES: &[ValidationCase] = &[
         name: "controller_14mps_flon",
         runner: Runner::Run,
         case_file: "cases/nrel5mw_itibarge/controller_14mps_flon.toml",
+        overrides: &[],
         reference: "openfast/controller_platform_14mps/FlOn/controller_platform_14mps_FlOn.out.gz",
         window: (100.0, 300.0),
         decay_min_relative_height: 0.05,
@@ -276,6 +297,52 @@ pub const CASES: &[ValidationCase] = &[
         ],
         openfast_cpu_seconds: Some(156.5),
     },
+    ValidationCase {
+        // Thesis 2.4.4: the rotor at 12.1 rpm under gravity, flexible blades (48 substructures,
+        // Timoshenko shear), against BeamDyn. Window t >= 20 s as the reference README.
+        name: "rotating_blade_gravity",
+        runner: Runner::Run,
+        case_file: "cases/nrel5mw/rotating_blade_gravity.toml",
+        overrides: &[],
+        reference: "openfast/rotating_blade_gravity/rotating_blade_gravity_BD.out.gz",
+        window: (20.0, 60.0),
+        decay_min_relative_height: 0.05,
+        checks: &ROTATING_BLADE_CHECKS,
+        openfast_cpu_seconds: Some(225.0),
+    },
+    ValidationCase {
+        // The thesis' 10 substructures x 1/8 modes (96 elements).
+        name: "rotating_blade_gravity_10x8",
+        runner: Runner::Run,
+        case_file: "cases/nrel5mw/rotating_blade_gravity.toml",
+        overrides: &[
+            "blades.substructures=10",
+            "blades.modes=0.125",
+            "blades.elements_per_interval=2",
+        ],
+        reference: "openfast/rotating_blade_gravity/rotating_blade_gravity_BD.out.gz",
+        window: (20.0, 60.0),
+        decay_min_relative_height: 0.05,
+        checks: &ROTATING_BLADE_CHECKS,
+        openfast_cpu_seconds: Some(225.0),
+    },
+];
+
+/// Rotating blade vs BeamDyn: issue target 5 % on the amplitudes and means of the tip
+/// deflections and root moments. Measured (48 / 10x8 substructures): TipTDxr +1.4 / +2.4 %,
+/// TipTDyr +0.5 / +0.9 %, TipTDzr +1.3 / +1.2 %, RootMxr -0.2 / +0.2 %, RootMyr -1.5 / +0.4 %,
+/// RootMzr -0.2 / +1.2 %; means TipTDzr +0.5 %, RootFzr +0.06 %.
+const ROTATING_BLADE_CHECKS: [Check; 10] = [
+    check("B1TipTDxr", Metric::HalfRangeRelativeError, Some(0.05)),
+    check("B1TipTDyr", Metric::HalfRangeRelativeError, Some(0.02)),
+    check("B1TipTDzr", Metric::HalfRangeRelativeError, Some(0.03)),
+    check("B1TipTDzr", Metric::MeanRelativeError, Some(0.015)),
+    check("B1RootMxr", Metric::HalfRangeRelativeError, Some(0.01)),
+    check("B1RootMyr", Metric::HalfRangeRelativeError, Some(0.04)),
+    check("B1RootMzr", Metric::HalfRangeRelativeError, Some(0.03)),
+    check("B1RootFzr", Metric::MeanRelativeError, Some(0.003)),
+    check("B1TipTDyr", Metric::Nrmse, None),
+    check("B1RootMxr", Metric::Nrmse, None),
 ];
 
 /// Case 3b with the state-space excitation: tolerances above the identification error.

@@ -174,6 +174,9 @@ fn run_command(binary: &Path, case: &ValidationCase) -> Result<Command> {
         .arg(&case_file)
         .arg("--out")
         .arg(format!("{}/", out_dir.display()));
+    for set in case.overrides {
+        command.arg("--set").arg(set);
+    }
     command.current_dir(workspace_root());
     Ok(command)
 }

@@ -4,7 +4,9 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use fwt_sim::output::OutFile;
-use fwt_sim::output::metrics::{FreeDecay, Window, analyse_free_decay, nrmse};
+use fwt_sim::output::metrics::{
+    FreeDecay, Window, analyse_free_decay, nrmse, window_statistics,
+};
 
 use crate::cases::{Check, Metric, ValidationCase};
 
@@ -103,6 +105,28 @@ pub fn evaluate_case(
                         )
                         .map_err(|e| format!("NRMSE of {channel}: {e}"))
                     })();
+                }
+                Metric::HalfRangeRelativeError | Metric::MeanRelativeError => {
+                    let stats = |file: &OutFile, role: &str| -> Result<f64, String> {
+                        let s = window_statistics(
+                            time_column(file, role)?,
+                            column(file, channel, role)?,
+                            Window::new(case.window.0, case.window.1),
+                        )
+                        .map_err(|e| format!("statistics of {role} {channel}: {e}"))?;
+                        Ok(match check.metric {
+                            Metric::HalfRangeRelativeError => s.half_range(),
+                            _ => s.mean,
+                        })
+                    };
+                    let (s, r) = (stats(sim, "simulation"), stats(reference, "reference"));
+                    outcome.sim_value = s.as_ref().ok().copied();
+                    outcome.ref_value = r.as_ref().ok().copied();
+                    outcome.error = match (s, r) {
+                        (Ok(s), Ok(r)) if r != 0.0 => Ok((s / r - 1.0).abs()),
+                        (Ok(_), Ok(_)) => Err(format!("reference {channel} is zero")),
+                        (Err(e), _) | (_, Err(e)) => Err(e),
+                    };
                 }
                 Metric::DampedPeriodRelativeError | Metric::DampingRatioAbsoluteError => {
                     let (sim_decay, ref_decay) = decays.entry(channel).or_insert_with(|| {

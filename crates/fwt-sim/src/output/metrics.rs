@@ -87,6 +87,53 @@ fn check_signal(times: &[f64], values: &[f64], needed: usize) -> Result<(), Metr
     Ok(())
 }
 
+/// Statistics of a signal over a window (samples with times in it, unweighted).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WindowStatistics {
+    pub mean: f64,
+    /// Population standard deviation.
+    pub std: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
+impl WindowStatistics {
+    /// Half the range, (max - min) / 2: the amplitude of an oscillation about its mean.
+    pub fn half_range(&self) -> f64 {
+        0.5 * (self.max - self.min)
+    }
+}
+
+/// Mean, standard deviation, minimum and maximum of the samples inside `window`.
+pub fn window_statistics(
+    times: &[f64],
+    values: &[f64],
+    window: Window,
+) -> Result<WindowStatistics, MetricsError> {
+    check_signal(times, values, 2)?;
+    let inside: Vec<f64> = times
+        .iter()
+        .zip(values)
+        .filter(|(t, _)| window.contains(**t))
+        .map(|(_, v)| *v)
+        .collect();
+    if inside.len() < 2 {
+        return Err(MetricsError::TooFewSamples {
+            needed: 2,
+            got: inside.len(),
+        });
+    }
+    let n = inside.len() as f64;
+    let mean = inside.iter().sum::<f64>() / n;
+    let var = inside.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
+    Ok(WindowStatistics {
+        mean,
+        std: var.sqrt(),
+        min: inside.iter().copied().fold(f64::INFINITY, f64::min),
+        max: inside.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    })
+}
+
 /// Linear interpolation of `(times, values)` at each of `at`. Times outside the signal's span by
 /// more than 1e-9 of it are an error (no extrapolation); within that they take the end value.
 pub fn resample_linear(
@@ -510,5 +557,17 @@ mod tests {
             ),
             Err(MetricsError::EmptyWindow { .. })
         ));
+    }
+
+    #[test]
+    fn window_statistics_of_a_sine_over_whole_periods() {
+        let t: Vec<f64> = (0..=4000).map(|i| i as f64 * 0.005).collect();
+        let v: Vec<f64> = t.iter().map(|t| 1.5 + 2.0 * (2.0 * PI * 0.5 * t).sin()).collect();
+        // 5 periods: 2000 samples from t = 2 (the window ends between two samples)
+        let s = window_statistics(&t, &v, Window::new(2.0, 11.9975)).unwrap();
+        assert!((s.mean - 1.5).abs() < 1e-12, "{}", s.mean);
+        assert!((s.std - 2.0 / 2f64.sqrt()).abs() < 1e-12, "{}", s.std);
+        assert!((s.half_range() - 2.0).abs() < 1e-9 && (s.max - 3.5).abs() < 1e-9);
+        assert!(window_statistics(&t, &v, Window::new(50.0, 60.0)).is_err());
     }
 }

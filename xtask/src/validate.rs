@@ -4,9 +4,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use fwt_sim::output::OutFile;
-use fwt_sim::output::metrics::{
-    FreeDecay, Window, analyse_free_decay, nrmse, window_statistics,
-};
+use fwt_sim::output::metrics::{FreeDecay, Window, analyse_free_decay, nrmse, window_statistics};
 
 use crate::cases::{Check, Metric, ValidationCase};
 

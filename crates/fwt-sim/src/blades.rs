@@ -73,10 +73,7 @@ pub fn blade_model(case: &Case, s: &BladesSection, span: f64) -> Result<BladeMod
             if named.is_absolute() {
                 named.to_path_buf()
             } else {
-                primary_path
-                    .parent()
-                    .unwrap_or(Path::new("."))
-                    .join(named)
+                primary_path.parent().unwrap_or(Path::new(".")).join(named)
             }
         }
     };
@@ -120,7 +117,8 @@ pub fn blade_model(case: &Case, s: &BladesSection, span: f64) -> Result<BladeMod
     let modes = mode_selection(s)?;
     let reduced = ReducedMember::split_evenly(&member, s.substructures, modes)
         .map_err(|e| anyhow::anyhow!("blades.substructures: {e}"))?;
-    let chain = FlexibleChain::new(&member, &reduced).map_err(|e| anyhow::anyhow!("blades: {e}"))?;
+    let chain =
+        FlexibleChain::new(&member, &reduced).map_err(|e| anyhow::anyhow!("blades: {e}"))?;
     Ok(BladeModel {
         member,
         reduced,
@@ -174,7 +172,10 @@ pub fn add_flexible_blades(
             other => bail!("blades.initial_deflection: `{other}` is not one of zero, static"),
         }
         b.add(Box::new(blade));
-        b.connect(&format!("{turbine}.hub_motion"), &format!("{name}.hub_motion"));
+        b.connect(
+            &format!("{turbine}.hub_motion"),
+            &format!("{name}.hub_motion"),
+        );
     }
     Ok(())
 }

@@ -169,7 +169,7 @@ impl FlexibleBlade {
                 let kjj = chain.link_stiffness(k)[(j, j)].abs();
                 coordinates.push(VariableSpec::new(
                     format!("{name}.s{}.{label}", k + 1),
-                    if j < 6 && j >= 3 { "rad" } else { "m" },
+                    if (3..6).contains(&j) { "rad" } else { "m" },
                     nominal,
                     (kjj * nominal).max(1.0),
                 ));
@@ -177,7 +177,12 @@ impl FlexibleBlade {
         }
         let b = mounting.index + 1;
         let mut channels = Vec::new();
-        for (what, unit) in [("TipTD", "m"), ("TipRD", "-"), ("RootF", "N"), ("RootM", "N-m")] {
+        for (what, unit) in [
+            ("TipTD", "m"),
+            ("TipRD", "-"),
+            ("RootF", "N"),
+            ("RootM", "N-m"),
+        ] {
             for axis in ["x", "y", "z"] {
                 channels.push(ChannelSpec::new(format!("B{b}{what}{axis}r"), unit));
             }
@@ -232,7 +237,6 @@ impl FlexibleBlade {
             .map_err(|e| StructError::invalid("quasi-static initial deflection", e.to_string()))
     }
 }
-
 
 impl Subsystem for FlexibleBlade {
     fn name(&self) -> &str {
@@ -308,7 +312,11 @@ impl Subsystem for FlexibleBlade {
 impl FlexibleBlade {
     /// The chain's residual and root reaction at this state, from the cache when the state and
     /// hub motion are those of the last call.
-    fn evaluate(&mut self, s: &StateView, inputs: &PortValues) -> Result<&Evaluation, SubsystemError> {
+    fn evaluate(
+        &mut self,
+        s: &StateView,
+        inputs: &PortValues,
+    ) -> Result<&Evaluation, SubsystemError> {
         let hub = inputs.port(0);
         let same = self.cache.as_ref().is_some_and(|e| {
             let n = s.q.len();

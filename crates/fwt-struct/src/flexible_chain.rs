@@ -82,7 +82,10 @@ impl ChainMassPoint {
         for (c, v) in self.columns.iter().zip(q) {
             m += c * *v;
         }
-        (m.fixed_rows::<3>(0).into_owned(), m.fixed_rows::<3>(3).into_owned())
+        (
+            m.fixed_rows::<3>(0).into_owned(),
+            m.fixed_rows::<3>(3).into_owned(),
+        )
     }
 
     /// res_j += (force, moment) . column j: the generalized force of a load on the point.
@@ -138,8 +141,14 @@ pub struct FlexibleChain {
     n: usize,
 }
 
-fn faer_to_nalgebra(a: &Mat<f64>, rows: std::ops::Range<usize>, cols: std::ops::Range<usize>) -> DMatrix<f64> {
-    DMatrix::from_fn(rows.len(), cols.len(), |i, j| a[(rows.start + i, cols.start + j)])
+fn faer_to_nalgebra(
+    a: &Mat<f64>,
+    rows: std::ops::Range<usize>,
+    cols: std::ops::Range<usize>,
+) -> DMatrix<f64> {
+    DMatrix::from_fn(rows.len(), cols.len(), |i, j| {
+        a[(rows.start + i, cols.start + j)]
+    })
 }
 
 impl FlexibleChain {
@@ -155,11 +164,10 @@ impl FlexibleChain {
             let full = NODE_DOFS..sub.n_reduced();
             let recovery = faer_to_nalgebra(&sub.recovery, 0..sub.recovery.nrows(), full);
             let mut points = Vec::new();
-            for e in sub.first_node..sub.last_node {
-                let (length, a, b) = &elements[e];
-                let local = NODE_DOFS * (e - sub.first_node);
-                let element_dofs = recovery.rows(local, 2 * NODE_DOFS);
-                let node_start = sub.node_positions[e - sub.first_node] - origin;
+            let own = &elements[sub.first_node..sub.last_node];
+            for (i, (length, a, b)) in own.iter().enumerate() {
+                let element_dofs = recovery.rows(NODE_DOFS * i, 2 * NODE_DOFS);
+                let node_start = sub.node_positions[i] - origin;
                 for p in element_mass_points(*length, a, b) {
                     let map = DMatrix::from_fn(6, 12, |i, j| p.motion_map[(i, j)]) * element_dofs;
                     points.push(ChainMassPoint {
@@ -173,7 +181,10 @@ impl FlexibleChain {
                 }
             }
             if points.iter().any(|p| !(p.mass.is_finite() && p.mass > 0.0)) {
-                return Err(BeamError::invalid("flexible chain", "a mass point has no positive mass"));
+                return Err(BeamError::invalid(
+                    "flexible chain",
+                    "a mass point has no positive mass",
+                ));
             }
             let [_, tip] = sub.boundary_positions();
             links.push(ChainLink {
@@ -206,12 +217,22 @@ impl FlexibleChain {
 
     /// Total mass of the mass points (kg): the member's mass.
     pub fn mass(&self) -> f64 {
-        self.links.iter().flat_map(|l| &l.points).map(|p| p.mass).sum()
+        self.links
+            .iter()
+            .flat_map(|l| &l.points)
+            .map(|p| p.mass)
+            .sum()
     }
 
     /// Motion of the link frames and of the tip frame from the root motion and the coordinates
     /// `q`, rates `qd` and accelerations `qdd`.
-    pub fn kinematics(&self, root: &RigidMotion, q: &[f64], qd: &[f64], qdd: &[f64]) -> ChainKinematics {
+    pub fn kinematics(
+        &self,
+        root: &RigidMotion,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+    ) -> ChainKinematics {
         let mut frames = Vec::with_capacity(self.links.len() + 1);
         let mut rotations = Vec::with_capacity(self.links.len() + 1);
         let mut f = *root;
@@ -219,7 +240,13 @@ impl FlexibleChain {
         for link in &self.links {
             frames.push(f);
             rotations.push(r);
-            let (next, rn) = link.tip_frame(&f, &r, &q[link.offset..], &qd[link.offset..], &qdd[link.offset..]);
+            let (next, rn) = link.tip_frame(
+                &f,
+                &r,
+                &q[link.offset..],
+                &qd[link.offset..],
+                &qdd[link.offset..],
+            );
             f = next;
             r = rn;
         }
@@ -244,15 +271,14 @@ impl FlexibleChain {
         out: &mut [f64],
     ) -> Loads {
         let kin = self.kinematics(root, q, qd, qdd);
-        let mut beyond = Loads { force: Vector3::zeros(), moment: Vector3::zeros() };
+        let mut beyond = Loads {
+            force: Vector3::zeros(),
+            moment: Vector3::zeros(),
+        };
         for (k, link) in self.links.iter().enumerate().rev() {
             let (f, r) = (&kin.frames[k], &kin.rotations[k]);
             let o = link.offset;
-            let (qk, qdk, qddk) = (
-                &q[o..o + link.n],
-                &qd[o..o + link.n],
-                &qdd[o..o + link.n],
-            );
+            let (qk, qdk, qddk) = (&q[o..o + link.n], &qd[o..o + link.n], &qdd[o..o + link.n]);
             let res = &mut out[o..o + link.n];
             for (i, r) in res.iter_mut().enumerate() {
                 *r = (0..link.n)
@@ -335,7 +361,10 @@ impl FlexibleChain {
     ) -> Result<Vec<f64>, BeamError> {
         let n = self.n;
         if scales.len() != n || scales.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
-            return Err(BeamError::invalid("static deflection", "one positive scale per coordinate"));
+            return Err(BeamError::invalid(
+                "static deflection",
+                "one positive scale per coordinate",
+            ));
         }
         let force_scale: Vec<f64> = self
             .links
@@ -373,7 +402,10 @@ impl FlexibleChain {
             let mut step: f64 = 0.0;
             for i in 0..n {
                 if !dq[(i, 0)].is_finite() {
-                    return Err(BeamError::numerical("static deflection", "singular tangent"));
+                    return Err(BeamError::numerical(
+                        "static deflection",
+                        "singular tangent",
+                    ));
                 }
                 q[i] += dq[(i, 0)];
                 step = step.max((dq[(i, 0)] / scales[i]).abs());
@@ -427,7 +459,13 @@ impl FlexibleChain {
     }
 
     /// Angular momentum about the earth-frame point `about` (kg m^2/s).
-    pub fn angular_momentum(&self, root: &RigidMotion, q: &[f64], qd: &[f64], about: &Vector3<f64>) -> Vector3<f64> {
+    pub fn angular_momentum(
+        &self,
+        root: &RigidMotion,
+        q: &[f64],
+        qd: &[f64],
+        about: &Vector3<f64>,
+    ) -> Vector3<f64> {
         let zero = vec![0.0; self.n];
         let kin = self.kinematics(root, q, qd, &zero);
         let mut h = Vector3::zeros();
@@ -504,7 +542,9 @@ impl ChainLink {
         let rn = r * rotation_xyz(&th);
         let next = RigidMotion {
             position: f.position + d,
-            orientation: nalgebra::UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(rn)),
+            orientation: nalgebra::UnitQuaternion::from_rotation_matrix(
+                &nalgebra::Rotation3::from_matrix_unchecked(rn),
+            ),
             velocity: f.velocity + w.cross(&d) + dd,
             angular_velocity: w + w_rel,
             acceleration: f.acceleration
@@ -549,9 +589,18 @@ mod tests {
             twist: 0.25 * s,
         };
         let stations = [
-            BeamStation { z: 0.0, section: section(1.0) },
-            BeamStation { z: 10.0, section: section(0.7) },
-            BeamStation { z: 20.0, section: section(0.4) },
+            BeamStation {
+                z: 0.0,
+                section: section(1.0),
+            },
+            BeamStation {
+                z: 10.0,
+                section: section(0.7),
+            },
+            BeamStation {
+                z: 20.0,
+                section: section(0.4),
+            },
         ];
         BeamMember::from_stations(&stations, 4).unwrap()
     }
@@ -564,7 +613,11 @@ mod tests {
     }
 
     /// Mass matrix from the residual's q''-linear part; stiffness by central differences.
-    fn linear_matrices(c: &FlexibleChain, root: &RigidMotion, g: &Vector3<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
+    fn linear_matrices(
+        c: &FlexibleChain,
+        root: &RigidMotion,
+        g: &Vector3<f64>,
+    ) -> (DMatrix<f64>, DMatrix<f64>) {
         let n = c.n_coordinates();
         let zero = vec![0.0; n];
         let mut r0 = vec![0.0; n];
@@ -597,7 +650,10 @@ mod tests {
         let n = m.nrows();
         let to_faer = |a: &DMatrix<f64>| Mat::from_fn(n, n, |i, j| 0.5 * (a[(i, j)] + a[(j, i)]));
         let (lambda, _) = generalized_eigen(to_faer(k).as_ref(), to_faer(m).as_ref()).unwrap();
-        lambda.iter().map(|l| l.max(0.0).sqrt() / (2.0 * std::f64::consts::PI)).collect()
+        lambda
+            .iter()
+            .map(|l| l.max(0.0).sqrt() / (2.0 * std::f64::consts::PI))
+            .collect()
     }
 
     #[test]
@@ -608,7 +664,11 @@ mod tests {
 
     #[test]
     fn at_rest_without_gravity_the_chain_has_the_modes_of_the_coupled_substructures() {
-        for (parts, modes) in [(1, ModeSelection::Count(3)), (4, ModeSelection::Count(1)), (8, ModeSelection::All)] {
+        for (parts, modes) in [
+            (1, ModeSelection::Count(3)),
+            (4, ModeSelection::Count(1)),
+            (8, ModeSelection::All),
+        ] {
             let (_, reduced, c) = chain(parts, modes);
             // any root pose: the linear limit does not depend on it
             let root = RigidMotion {
@@ -618,10 +678,17 @@ mod tests {
             };
             let (m, k) = linear_matrices(&c, &root, &Vector3::zeros());
             let chain_f = frequencies(&m, &k);
-            let linear = reduced.modes(Supports::CANTILEVER, 8).unwrap().frequencies_hz;
+            let linear = reduced
+                .modes(Supports::CANTILEVER, 8)
+                .unwrap()
+                .frequencies_hz;
             for (i, f) in linear.iter().enumerate() {
                 let err = (chain_f[i] / f - 1.0).abs();
-                assert!(err < 1e-11, "{parts} parts, mode {i}: chain {} Hz, coupled {f} Hz ({err:e})", chain_f[i]);
+                assert!(
+                    err < 1e-11,
+                    "{parts} parts, mode {i}: chain {} Hz, coupled {f} Hz ({err:e})",
+                    chain_f[i]
+                );
             }
         }
     }
@@ -634,7 +701,9 @@ mod tests {
         let base = Rotation3::from_euler_angles(0.1, 0.2, -0.3);
         let rot = Rotation3::from_axis_angle(&axis, phi) * base;
         RigidMotion {
-            position: Vector3::new(1.0, 2.0, 3.0) + Vector3::new(0.5, -0.2, 0.1) * t + Vector3::new(0.3, 0.4, -0.6) * (0.5 * t * t),
+            position: Vector3::new(1.0, 2.0, 3.0)
+                + Vector3::new(0.5, -0.2, 0.1) * t
+                + Vector3::new(0.3, 0.4, -0.6) * (0.5 * t * t),
             orientation: UnitQuaternion::from_rotation_matrix(&rot),
             velocity: Vector3::new(0.5, -0.2, 0.1) + Vector3::new(0.3, 0.4, -0.6) * t,
             angular_velocity: axis.into_inner() * phid,
@@ -650,8 +719,12 @@ mod tests {
         let g = Vector3::new(0.0, 0.0, -9.80665);
         // a large deflection state (tip rotations of 0.1-0.2 rad per link) with large rates
         let q: Vec<f64> = (0..n).map(|i| 0.15 * ((i as f64) * 1.7).sin()).collect();
-        let qd: Vec<f64> = (0..n).map(|i| 0.8 * ((i as f64) * 0.9 + 0.3).cos()).collect();
-        let qdd: Vec<f64> = (0..n).map(|i| 2.0 * ((i as f64) * 2.3 + 1.0).sin()).collect();
+        let qd: Vec<f64> = (0..n)
+            .map(|i| 0.8 * ((i as f64) * 0.9 + 0.3).cos())
+            .collect();
+        let qdd: Vec<f64> = (0..n)
+            .map(|i| 2.0 * ((i as f64) * 2.3 + 1.0).sin())
+            .collect();
         let t0 = 0.7;
         let mut r = vec![0.0; n];
         // undamped comparison: the damping term is D q', checked separately
@@ -686,7 +759,9 @@ mod tests {
         let (qm, qdm) = shift(-eps);
         let pp = momentum(t0 + eps, &qp, &qdp);
         let pm = momentum(t0 - eps, &qm, &qdm);
-        let lagrangian = |q: &[f64]| c0.kinetic_energy(&root_at(t0), q, &qd) - c0.potential_energy(&root_at(t0), q, &g);
+        let lagrangian = |q: &[f64]| {
+            c0.kinetic_energy(&root_at(t0), q, &qd) - c0.potential_energy(&root_at(t0), q, &g)
+        };
         let mut worst: f64 = 0.0;
         let scale = r.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         for j in 0..n {
@@ -700,7 +775,10 @@ mod tests {
             worst = worst.max((lagrange - r[j]).abs() / scale);
         }
         // measured 8e-11 (finite-difference error; 7e-7 when the gyrostat term was wrong)
-        assert!(worst < 1e-9, "largest difference {worst:e} of the largest residual {scale:e}");
+        assert!(
+            worst < 1e-9,
+            "largest difference {worst:e} of the largest residual {scale:e}"
+        );
     }
 
     #[test]
@@ -715,7 +793,11 @@ mod tests {
         let load = c.residual(&root, &zero, &zero, &zero, &g, &[], &mut r);
         // W = sum m (a - g): the support pushes up with the weight; the member loads it down.
         let weight = m.beam_mass() * 9.80665;
-        assert!((load.force.z - weight).abs() < 1e-9 * weight, "{:?}", load.force);
+        assert!(
+            (load.force.z - weight).abs() < 1e-9 * weight,
+            "{:?}",
+            load.force
+        );
         let _ = load;
     }
 
@@ -778,7 +860,9 @@ mod tests {
         let p0 = Vector3::new(hub, 0.0, 0.0);
         let root = RigidMotion {
             position: p0,
-            orientation: UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r0)),
+            orientation: UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+                r0,
+            )),
             velocity: omega.cross(&p0),
             angular_velocity: omega,
             acceleration: omega.cross(&omega.cross(&p0)),
@@ -805,7 +889,10 @@ mod tests {
         // Measured: 1.9e-1 (one substructure: exactly the non-rotating deflection, the chain
         // being linear in its frame), 7.3e-2, 1.7e-2, 3.8e-3, 5.6e-4, 2.4e-4 (second order in
         // the substructure length); the rotating tip deflects 16 % less than the still one.
-        assert!(errors.windows(2).all(|w| w[1] < w[0]), "no convergence: {errors:?}");
+        assert!(
+            errors.windows(2).all(|w| w[1] < w[0]),
+            "no convergence: {errors:?}"
+        );
         assert!(exact / still < 0.9, "{exact} vs {still}");
         assert!(errors[0] > 0.15);
         assert!(errors[3] < 1e-2 && errors[5] < 1e-3, "{errors:?}");

@@ -562,7 +562,10 @@ mod tests {
     #[test]
     fn window_statistics_of_a_sine_over_whole_periods() {
         let t: Vec<f64> = (0..=4000).map(|i| i as f64 * 0.005).collect();
-        let v: Vec<f64> = t.iter().map(|t| 1.5 + 2.0 * (2.0 * PI * 0.5 * t).sin()).collect();
+        let v: Vec<f64> = t
+            .iter()
+            .map(|t| 1.5 + 2.0 * (2.0 * PI * 0.5 * t).sin())
+            .collect();
         // 5 periods: 2000 samples from t = 2 (the window ends between two samples)
         let s = window_statistics(&t, &v, Window::new(2.0, 11.9975)).unwrap();
         assert!((s.mean - 1.5).abs() < 1e-12, "{}", s.mean);

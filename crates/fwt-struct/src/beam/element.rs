@@ -221,7 +221,8 @@ fn shear_flexible(
     g[(1, 3)] = -length;
     let mut a = SMatrix::<f64, 6, 12>::zeros();
     a.fixed_view_mut::<6, 6>(0, 0).copy_from(&(-g));
-    a.fixed_view_mut::<6, 6>(0, 6).copy_from(&Matrix6::identity());
+    a.fixed_view_mut::<6, 6>(0, 6)
+        .copy_from(&Matrix6::identity());
     (a.transpose() * kb * a, a.transpose() * cb * a)
 }
 
@@ -341,9 +342,8 @@ pub fn element_mass_points(length: f64, a: &BeamSection, b: &BeamSection) -> [El
     let mean = a.lerp(b, 0.5);
     let offset = offset_transform(mean.mass_centre, mean.mass_centre, 0.0);
     let to_member = rotation_into(mean.twist).transpose();
-    let principal_to_member = (rotation_into(mean.principal_inertia_angle)
-        * rotation_into(mean.twist))
-    .transpose();
+    let principal_to_member =
+        (rotation_into(mean.principal_inertia_angle) * rotation_into(mean.twist)).transpose();
     let l = {
         let q = rotation_into(mean.twist);
         let mut l = Matrix12::zeros();
@@ -436,7 +436,10 @@ mod tests {
             let (t, th) = if dof < 3 {
                 (nalgebra::Vector3::ith(dof, 1.0), nalgebra::Vector3::zeros())
             } else {
-                (nalgebra::Vector3::zeros(), nalgebra::Vector3::ith(dof - 3, 1.0))
+                (
+                    nalgebra::Vector3::zeros(),
+                    nalgebra::Vector3::ith(dof - 3, 1.0),
+                )
             };
             let tb = t + th.cross(&nalgebra::Vector3::new(0.0, 0.0, le));
             for i in 0..3 {
@@ -446,7 +449,11 @@ mod tests {
                 u[9 + i] = th[i];
             }
             let f = k * u;
-            assert!(f.norm() < 1e-6 * k.norm(), "rigid mode {dof}: {:e}", f.norm() / k.norm());
+            assert!(
+                f.norm() < 1e-6 * k.norm(),
+                "rigid mode {dof}: {:e}",
+                f.norm() / k.norm()
+            );
         }
         // no shear flexibility: the Euler-Bernoulli matrix itself
         let mut rigid = skew_section(1.0);
@@ -478,7 +485,15 @@ mod tests {
         let flex = kbb.try_inverse().unwrap();
         let ux = le.powi(3) / (3.0 * 4.0e7) + le / 3.0e7; // force along x bends about y
         let uy = le.powi(3) / (3.0 * 2.0e7) + le / 5.0e7;
-        assert!((flex[(0, 0)] / ux - 1.0).abs() < 1e-12, "{} vs {ux}", flex[(0, 0)]);
-        assert!((flex[(1, 1)] / uy - 1.0).abs() < 1e-12, "{} vs {uy}", flex[(1, 1)]);
+        assert!(
+            (flex[(0, 0)] / ux - 1.0).abs() < 1e-12,
+            "{} vs {ux}",
+            flex[(0, 0)]
+        );
+        assert!(
+            (flex[(1, 1)] / uy - 1.0).abs() < 1e-12,
+            "{} vs {uy}",
+            flex[(1, 1)]
+        );
     }
 }

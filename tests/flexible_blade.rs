@@ -1,0 +1,234 @@
+//! Flexible blades on the turning rotor through the one coordinator: the conservation law of a
+//! blade spinning at a constant speed (the Jacobi integral), and the thesis' rotating-blade test
+//! against BeamDyn.
+
+use fwt_core::rigid::{MOTION_LEN, RigidMotion};
+use fwt_integration_tests::{channel, have_reference, run_case};
+use fwt_sim::output::metrics::{Window, window_statistics};
+use fwt_sim::output::read_openfast_out;
+use fwt_sim::{AssemblyBuilder, IntegratorSettings};
+use fwt_struct::beam::{BeamMember, BeamSection, BeamStation, ModeSelection, ReducedMember};
+use fwt_struct::flexible_blade::root_motion;
+use fwt_struct::rigid_turbine::{
+    BaseMotion, GeneratorTorqueSource, PitchSource, RigidTurbineSettings, RotorSpeed, output,
+};
+use fwt_struct::{BladeMounting, FlexibleBlade, FlexibleChain, RigidTurbine, TurbineMassInput};
+use nalgebra::Vector3;
+
+/// A tapered 40 m blade with offsets, pre-twist and shear flexibility, undamped.
+fn blade() -> (FlexibleChain, f64) {
+    let section = |s: f64, twist: f64| BeamSection {
+        mass_per_length: 500.0 * s,
+        inertia_x: 40.0 * s,
+        inertia_y: 8.0 * s,
+        inertia_polar: 50.0 * s,
+        axial_stiffness: 8.0e9 * s,
+        bending_stiffness_x: 1.5e10 * s * s,
+        bending_stiffness_y: 5.0e9 * s * s,
+        torsional_stiffness: 6.0e8 * s * s,
+        tension_centre: [0.02, 0.05 * s],
+        shear_centre: [-0.03, 0.02],
+        mass_centre: [0.05, 0.15 * s],
+        shear_stiffness: [1.0e9 * s, 1.5e9 * s],
+        principal_bending_angle: 0.03,
+        principal_inertia_angle: -0.02,
+        twist,
+        ..Default::default()
+    };
+    let stations = [
+        BeamStation {
+            z: 0.0,
+            section: section(1.0, -0.23),
+        },
+        BeamStation {
+            z: 20.0,
+            section: section(0.6, -0.08),
+        },
+        BeamStation {
+            z: 40.0,
+            section: section(0.25, 0.0),
+        },
+    ];
+    let member = BeamMember::from_stations(&stations, 8).unwrap();
+    let reduced = ReducedMember::split_evenly(&member, 8, ModeSelection::Count(1)).unwrap();
+    (FlexibleChain::new(&member, &reduced).unwrap(), 40.0)
+}
+
+fn structure() -> TurbineMassInput {
+    let path = fwt_integration_tests::case_path("nrel5mw_itibarge/structure.toml");
+    toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+const SPIN: f64 = 1.6; // rad/s, well above the NREL 5-MW's rated speed
+
+fn turbine(input: &TurbineMassInput) -> RigidTurbine {
+    let settings = RigidTurbineSettings {
+        gravity: 0.0,
+        gearbox_ratio: 97.0,
+        generator_inertia: 534.116,
+        generator_efficiency: 1.0,
+        base: BaseMotion::Fixed,
+        rotor_speed: RotorSpeed::Held { speed: SPIN },
+        initial_azimuth: 0.3,
+        pitch: PitchSource::Fixed([0.0; 3]),
+        generator_torque: GeneratorTorqueSource::Constant(0.0),
+        aero_loads: false,
+        platform_loads: vec![],
+        initial_pose: [0.0; 6],
+        initial_rates: [0.0; 6],
+        section_radii: vec![],
+        imu_offset: [0.0; 3],
+        drivetrain_torsion: None,
+    };
+    RigidTurbine::new("turbine", input, settings).unwrap()
+}
+
+fn hub_at(t: &RigidTurbine, time: f64) -> RigidMotion {
+    let y = t.outputs_at(time, &[], &[], &[], [0.0; 3]);
+    let off = fwt_core::port_offsets(fwt_core::Subsystem::output_ports(t));
+    let hub = &y[off[output::HUB_MOTION]..off[output::HUB_MOTION] + MOTION_LEN];
+    RigidMotion::read(hub)
+}
+
+/// Largest drift of the Jacobi integral `T + V - Omega . L` over `t_end` for step `dt`,
+/// relative to the blade's initial strain energy and to the integral itself.
+fn jacobi_drift(dt: f64, t_end: f64) -> (f64, f64) {
+    let input = structure();
+    let (chain, length) = blade();
+    let mounting = BladeMounting {
+        index: 1,
+        blades: 3,
+        hub_radius: 1.5,
+        precone: -0.05,
+        pitch: 0.1,
+        gravity: 0.0,
+    };
+    // released from the shape it would take under gravity at this speed
+    let deflected = FlexibleBlade::new(
+        "blade2",
+        chain.clone(),
+        BladeMounting {
+            gravity: 60.0,
+            ..mounting.clone()
+        },
+        length,
+    )
+    .unwrap();
+    let t = turbine(&input);
+    let q0 = deflected.static_deflection(&hub_at(&t, 0.0)).unwrap();
+    let blade = FlexibleBlade::new("blade2", chain.clone(), mounting.clone(), length)
+        .unwrap()
+        .with_initial_deflection(q0.clone())
+        .unwrap();
+    let mut b = AssemblyBuilder::new();
+    b.add(Box::new(turbine(&input)));
+    b.add(Box::new(blade));
+    b.connect("turbine.hub_motion", "blade2.hub_motion");
+    let mut c = b
+        .build(
+            IntegratorSettings {
+                dt,
+                rho_inf: 1.0,
+                tolerance: 1e-13,
+                ..Default::default()
+            },
+            0.0,
+        )
+        .unwrap();
+    c.initialize().unwrap();
+    let g = Vector3::zeros();
+    let jacobi = |time: f64, q: &[f64], qd: &[f64]| {
+        let hub = hub_at(&t, time);
+        let root = root_motion(&hub, &mounting);
+        let omega = hub.angular_velocity;
+        chain.kinetic_energy(&root, q, qd) + chain.potential_energy(&root, q, &g)
+            - omega.dot(&chain.angular_momentum(&root, q, qd, &hub.position))
+    };
+    let strain = chain.potential_energy(&root_motion(&hub_at(&t, 0.0), &mounting), &q0, &g);
+    let (q, qd, _) = c.coordinates();
+    let j0 = jacobi(0.0, q, qd);
+    let mut drift: f64 = 0.0;
+    for k in 1..=(t_end / dt).round() as usize {
+        c.step().unwrap();
+        let (q, qd, _) = c.coordinates();
+        drift = drift.max((jacobi(k as f64 * dt, q, qd) - j0).abs());
+    }
+    (drift / strain, drift / j0.abs())
+}
+
+#[test]
+fn a_spinning_undamped_blade_conserves_its_jacobi_integral() {
+    let (d1, r1) = jacobi_drift(0.01, 20.0);
+    let (d2, r2) = jacobi_drift(0.005, 20.0);
+    println!(
+        "Jacobi integral drift over 20 s at 1.6 rad/s: {d1:.2e} / {d2:.2e} of the initial strain energy, {r1:.2e} / {r2:.2e} of the integral (dt 0.01 / 0.005 s)"
+    );
+    // Measured 3.8e-4 and 9.7e-5 of the strain energy (second order: the scheme's error, not
+    // the equations'); 1.7e-6 and 4.4e-7 of the integral itself.
+    let order = (d1 / d2).log2();
+    assert!(d1 < 1e-3 && r1 < 5e-6, "{d1:e} {r1:e}");
+    assert!(order > 1.7 && order < 2.3, "order {order}");
+}
+
+/// Amplitude (half range) and mean over t >= 20 s of a channel, ours and BeamDyn's.
+fn compare(
+    sink: &fwt_sim::runner::MemorySink,
+    reference: &fwt_sim::output::OutFile,
+    name: &str,
+) -> (f64, f64, f64, f64) {
+    let w = Window::new(20.0, 60.0);
+    let ours = window_statistics(&sink.time, &channel(sink, name), w).unwrap();
+    let theirs = window_statistics(reference.time(), reference.channel(name).unwrap(), w).unwrap();
+    (
+        ours.half_range(),
+        theirs.half_range(),
+        ours.mean,
+        theirs.mean,
+    )
+}
+
+#[test]
+fn rotating_blade_under_gravity_matches_beamdyn_with_the_thesis_substructures() {
+    let Some(path) =
+        have_reference("openfast/rotating_blade_gravity/rotating_blade_gravity_BD.out.gz")
+    else {
+        return;
+    };
+    let reference = read_openfast_out(&path).unwrap();
+    let (sink, _) = run_case(
+        "nrel5mw/rotating_blade_gravity.toml",
+        &[
+            "blades.substructures=10",
+            "blades.modes=0.125",
+            "blades.elements_per_interval=2",
+        ],
+    );
+    // Issue target 5 % (amplitudes and means of tip deflections and root moments); measured
+    // +2.4, +0.9, +1.2, +0.2, +0.4, +1.2 %; means TipTDzr +0.6 %, RootFzr +0.06 %.
+    for (name, tolerance) in [
+        ("B1TipTDxr", 0.05),
+        ("B1TipTDyr", 0.02),
+        ("B1TipTDzr", 0.03),
+        ("B1RootMxr", 0.01),
+        ("B1RootMyr", 0.02),
+        ("B1RootMzr", 0.03),
+    ] {
+        let (a, b, _, _) = compare(&sink, &reference, name);
+        println!(
+            "{name}: amplitude {a:.5e} vs BeamDyn {b:.5e} ({:+.2} %)",
+            100.0 * (a / b - 1.0)
+        );
+        assert!((a / b - 1.0).abs() < tolerance, "{name}: {a} vs {b}");
+    }
+    for (name, tolerance) in [("B1TipTDzr", 0.015), ("B1RootFzr", 0.003)] {
+        let (_, _, m, r) = compare(&sink, &reference, name);
+        println!(
+            "{name}: mean {m:.5e} vs BeamDyn {r:.5e} ({:+.2} %)",
+            100.0 * (m / r - 1.0)
+        );
+        assert!((m / r - 1.0).abs() < tolerance, "{name}: {m} vs {r}");
+    }
+    // The rotor turns at exactly 12.1 rpm (held), blade 1 up at t = 0.
+    let speed = channel(&sink, "RotSpeed");
+    assert!(speed.iter().all(|v| (v - 12.1).abs() < 1e-9));
+}

@@ -45,6 +45,12 @@
 //! post-jump derivatives (`restart_after_jump`), which keeps the sampled loop second order. A
 //! failed step is retried as halves (`IntegratorSettings::max_step_halvings`).
 //!
+//! Linearisation: [`Coordinator::system_jacobians`] differentiates every equation with respect
+//! to all coordinates, rates, accelerations and states at the converged state, by the same chain
+//! rule through the port connections with the `q`, `q'`, `q''` columns kept apart (central
+//! differences where a subsystem has no analytic Jacobians); `crate::linearize` builds the
+//! state matrix and the modes from it.
+//!
 //! Rotations: the rigid-body coordinates are X-Y'-Z'' angles, so the Newton update and the
 //! finite differences act on the angles (the tangent parameterisation), never on matrix entries.
 
@@ -261,6 +267,78 @@ impl Alpha {
             gamma,
         }
     }
+}
+
+/// How a subsystem without analytic Jacobians is differentiated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Differences {
+    /// Forward differences, step `1e-7` of the variable's scale: the Newton matrix (only its
+    /// convergence rate depends on the accuracy).
+    Forward,
+    /// Central differences, step `6e-6` of the scale (about the cube root of the machine epsilon,
+    /// truncation and round-off errors both near 1e-11): linearisations, whose eigenvalues are
+    /// results.
+    Central,
+}
+
+impl Differences {
+    fn relative_step(self) -> f64 {
+        match self {
+            Differences::Forward => 1e-7,
+            Differences::Central => 6e-6,
+        }
+    }
+}
+
+/// The partial derivatives of every equation of an assembly with respect to every coordinate,
+/// rate, acceleration and first-order state, at one converged state, the port connections
+/// eliminated (each input is the output driving it, differentiated by the chain rule through
+/// the port graph in feedthrough order, as for the Newton matrix). Row and column order: the
+/// coordinates and states as [`Coordinator::unknown_names`] lists them.
+///
+/// The equations linearise to
+///
+/// ```text
+///   r_qdd dq'' + r_qd dq' + r_q dq + r_x dx = 0           (second-order coordinates)
+///   dx' = g_q dq + g_qd dq' + g_qdd dq'' + g_x dx        (first-order states)
+/// ```
+///
+/// Discrete subsystems are frozen (their held outputs do not depend on the present state), and a
+/// convolution memory contributes only what depends on the present velocity (see
+/// `docs/linearisation.md`).
+#[derive(Clone, Debug)]
+pub struct SystemJacobians {
+    /// Time of the operating point (s).
+    pub t: f64,
+    /// Operating point: coordinates, rates, accelerations, states.
+    pub q: Vec<f64>,
+    pub qd: Vec<f64>,
+    pub qdd: Vec<f64>,
+    pub x: Vec<f64>,
+    /// The coordinates' declarations, in order, each with the name of its subsystem.
+    pub coordinates: Vec<(String, fwt_core::VariableSpec)>,
+    /// The first-order states' declarations, in order, each with the name of its subsystem.
+    pub states: Vec<(String, fwt_core::VariableSpec)>,
+    /// Subsystems with a memory sampled at the step (a convolution: those that refuse shorter
+    /// steps, [`Subsystem::allows_shorter_steps`]): their history is not a state, so the linear
+    /// model holds only the weight of the present sample (none before the first step).
+    pub step_sampled_memory: Vec<String>,
+    /// d r / d q'' (`n_q x n_q`): the system mass matrix, added mass included.
+    pub r_qdd: Mat<f64>,
+    /// d r / d q' (`n_q x n_q`): damping (and gyroscopic) matrix.
+    pub r_qd: Mat<f64>,
+    /// d r / d q (`n_q x n_q`): stiffness matrix.
+    pub r_q: Mat<f64>,
+    /// d r / d x (`n_q x n_x`).
+    pub r_x: Mat<f64>,
+    /// d x' / d q (`n_x x n_q`).
+    pub g_q: Mat<f64>,
+    /// d x' / d q' (`n_x x n_q`).
+    pub g_qd: Mat<f64>,
+    /// d x' / d q'' (`n_x x n_q`): states driven by an output that depends on accelerations.
+    pub g_qdd: Mat<f64>,
+    /// d x' / d x (`n_x x n_x`).
+    pub g_x: Mat<f64>,
 }
 
 /// The assembled, integrable system.
@@ -825,8 +903,14 @@ impl Coordinator {
     }
 
     /// Partial derivatives of node `i` at the current trial point: analytic when the subsystem
-    /// provides them, otherwise forward differences of that subsystem alone.
-    fn node_jacobians(&mut self, i: usize, t: f64) -> Result<fwt_core::Jacobians, StepError> {
+    /// provides them, otherwise finite differences of that subsystem alone (forward for the
+    /// Newton matrix, central for a linearisation).
+    fn node_jacobians(
+        &mut self,
+        i: usize,
+        t: f64,
+        differences: Differences,
+    ) -> Result<fwt_core::Jacobians, StepError> {
         let nq = self.n_q;
         let node = &mut self.nodes[i];
         let (n_q, n_x, n_u, n_y) = (node.q.len(), node.x.len(), node.u.len(), node.y.len());
@@ -888,6 +972,7 @@ impl Coordinator {
         };
         let (mut y0, mut r0, mut g0) = (vec![0.0; n_y], vec![0.0; n_q], vec![0.0; n_x]);
         let (mut y1, mut r1, mut g1) = (vec![0.0; n_y], vec![0.0; n_q], vec![0.0; n_x]);
+        let (mut y2, mut r2, mut g2) = (vec![0.0; n_y], vec![0.0; n_q], vec![0.0; n_x]);
         let fail = |node: &Node, e| StepError::Subsystem {
             t,
             subsystem: node.sub.name().to_string(),
@@ -929,10 +1014,30 @@ impl Coordinator {
                     3 => state_nominal[k],
                     _ => input_nominal[k],
                 };
-                let d = 1e-7 * nominal.max(target.abs());
-                *target += d;
+                let base = *target;
+                let d = differences.relative_step() * nominal.max(base.abs());
+                *target = base + d;
                 eval(node, &qp, &qdp, &qddp, &xp, &up, &mut y1, &mut r1, &mut g1)
                     .map_err(|e| fail(node, e))?;
+                // Forward: (f(p + d) - f(p)) / d; central: (f(p + d) - f(p - d)) / 2d.
+                let (span, lows) = match differences {
+                    Differences::Forward => (d, (&y0, &r0, &g0)),
+                    Differences::Central => {
+                        let target = match which {
+                            0 => &mut qp[k],
+                            1 => &mut qdp[k],
+                            2 => &mut qddp[k],
+                            3 => &mut xp[k],
+                            _ => &mut up[k],
+                        };
+                        *target = base - d;
+                        eval(node, &qp, &qdp, &qddp, &xp, &up, &mut y2, &mut r2, &mut g2)
+                            .map_err(|e| fail(node, e))?;
+                        // The representable span, not 2d: exact steps keep linear models exact.
+                        ((base + d) - (base - d), (&y2, &r2, &g2))
+                    }
+                };
+                let (lo_y, lo_r, lo_g) = lows;
                 let (ry, rr, rg) = match which {
                     0 => (&mut jac.y_q, &mut jac.r_q, Some(&mut jac.g_q)),
                     1 => (&mut jac.y_qd, &mut jac.r_qd, Some(&mut jac.g_qd)),
@@ -941,14 +1046,14 @@ impl Coordinator {
                     _ => (&mut jac.y_u, &mut jac.r_u, Some(&mut jac.g_u)),
                 };
                 for a in 0..n_y {
-                    ry[(a, k)] = (y1[a] - y0[a]) / d;
+                    ry[(a, k)] = (y1[a] - lo_y[a]) / span;
                 }
                 for a in 0..n_q {
-                    rr[(a, k)] = (r1[a] - r0[a]) / d;
+                    rr[(a, k)] = (r1[a] - lo_r[a]) / span;
                 }
                 if let Some(rg) = rg {
                     for a in 0..n_x {
-                        rg[(a, k)] = (g1[a] - g0[a]) / d;
+                        rg[(a, k)] = (g1[a] - lo_g[a]) / span;
                     }
                 }
             }
@@ -984,7 +1089,7 @@ impl Coordinator {
         let nq = self.n_q;
         let (cq, cqd, cx) = self.unknown_sensitivities(initial);
         let blocks: Vec<fwt_core::Jacobians> = (0..self.nodes.len())
-            .map(|i| self.node_jacobians(i, t))
+            .map(|i| self.node_jacobians(i, t, Differences::Forward))
             .collect::<Result<_, _>>()?;
         let ny = self.y_all.len();
         let mut dy = Mat::<f64>::zeros(ny, n);
@@ -1106,6 +1211,175 @@ impl Coordinator {
         self.evaluate(t)?;
         self.lu = None;
         Ok((chain, fd))
+    }
+
+    /// The partial derivatives of all equations at the current converged state (at `t0` after
+    /// [`Coordinator::initialize`], which this calls if needed), with the port couplings
+    /// eliminated: see [`SystemJacobians`]. Subsystems without analytic Jacobians are
+    /// differentiated by central differences. The state is not changed: stepping may continue.
+    pub fn system_jacobians(&mut self) -> Result<SystemJacobians, StepError> {
+        if !self.initialized {
+            self.initialize()?;
+        }
+        let t = self.time();
+        let (nq, nx) = (self.n_q, self.n_x);
+        // Trial point = converged point, so every input holds its converged value.
+        self.q_new.clone_from(&self.q);
+        self.qd_new.clone_from(&self.qd);
+        self.z[..nq].copy_from_slice(&self.qdd);
+        self.z[nq..].copy_from_slice(&self.x);
+        self.evaluate(t)?;
+        let blocks: Vec<fwt_core::Jacobians> = (0..self.nodes.len())
+            .map(|i| self.node_jacobians(i, t, Differences::Central))
+            .collect::<Result<_, _>>()?;
+        // Columns: q, q', q'', x.
+        let nw = 3 * nq + nx;
+        let ny = self.y_all.len();
+        let mut dy = Mat::<f64>::zeros(ny, nw);
+        // Derivatives of node rows (partials `p`, local row `a`) with respect to the columns.
+        let total = |node: &Node, p: &RowPartials, du: &Mat<f64>, rows: usize| -> Mat<f64> {
+            let mut out = Mat::<f64>::zeros(rows, nw);
+            for a in 0..rows {
+                for k in 0..node.q.len() {
+                    let c = node.q.start + k;
+                    out[(a, c)] += p.q[(a, k)];
+                    out[(a, nq + c)] += p.qd[(a, k)];
+                    if let Some(m) = p.qdd {
+                        out[(a, 2 * nq + c)] += m[(a, k)];
+                    }
+                }
+                for k in 0..node.x.len() {
+                    out[(a, 3 * nq + node.x.start + k)] += p.x[(a, k)];
+                }
+            }
+            if !node.u.is_empty() && rows > 0 {
+                out += p.u * du;
+            }
+            out
+        };
+        let gather = |node: &Node, dy: &Mat<f64>| -> Mat<f64> {
+            let mut du = Mat::<f64>::zeros(node.u.len(), nw);
+            for &(s, d, l) in &node.copies {
+                for r in 0..l {
+                    for c in 0..nw {
+                        du[(d - node.u.start + r, c)] = dy[(s + r, c)];
+                    }
+                }
+            }
+            du
+        };
+        // Outputs in feedthrough order: an output's inputs are differentiated before it (an
+        // input not fed through has no partial, so its driver's order does not matter).
+        for &i in &self.order {
+            let node = &self.nodes[i];
+            let jb = &blocks[i];
+            let du = gather(node, &dy);
+            let partials = RowPartials {
+                q: &jb.y_q,
+                qd: &jb.y_qd,
+                qdd: Some(&jb.y_qdd),
+                x: &jb.y_x,
+                u: &jb.y_u,
+            };
+            let rows = total(node, &partials, &du, node.y.len());
+            for a in 0..node.y.len() {
+                for c in 0..nw {
+                    dy[(node.y.start + a, c)] = rows[(a, c)];
+                }
+            }
+        }
+        let mut r_all = Mat::<f64>::zeros(nq, nw);
+        let mut g_all = Mat::<f64>::zeros(nx, nw);
+        for (i, node) in self.nodes.iter().enumerate() {
+            if node.q.is_empty() && node.x.is_empty() {
+                continue;
+            }
+            let jb = &blocks[i];
+            let du = gather(node, &dy);
+            let residual = RowPartials {
+                q: &jb.r_q,
+                qd: &jb.r_qd,
+                qdd: Some(&jb.r_qdd),
+                x: &jb.r_x,
+                u: &jb.r_u,
+            };
+            let rows = total(node, &residual, &du, node.q.len());
+            for a in 0..node.q.len() {
+                for c in 0..nw {
+                    r_all[(node.q.start + a, c)] = rows[(a, c)];
+                }
+            }
+            let rates = RowPartials {
+                q: &jb.g_q,
+                qd: &jb.g_qd,
+                qdd: None,
+                x: &jb.g_x,
+                u: &jb.g_u,
+            };
+            let rows = total(node, &rates, &du, node.x.len());
+            for a in 0..node.x.len() {
+                for c in 0..nw {
+                    g_all[(node.x.start + a, c)] = rows[(a, c)];
+                }
+            }
+        }
+        if let Some((k, _)) = r_all
+            .col_iter()
+            .chain(g_all.col_iter())
+            .enumerate()
+            .find(|(_, c)| c.iter().any(|v| !v.is_finite()))
+        {
+            let col = k % nw.max(1);
+            let name = if col < 3 * nq {
+                &self.names[col % nq.max(1)]
+            } else {
+                &self.names[nq + col - 3 * nq]
+            };
+            return Err(StepError::Subsystem {
+                t,
+                subsystem: name.split('.').next().unwrap_or("").to_string(),
+                cause: SubsystemError::NonFinite {
+                    what: format!("Jacobian column of `{name}`"),
+                },
+            });
+        }
+        let block = |m: &Mat<f64>, c0: usize, n: usize| m.subcols(c0, n).to_owned();
+        let mut coordinates = Vec::with_capacity(nq);
+        let mut states = Vec::with_capacity(nx);
+        for node in &self.nodes {
+            let name = node.sub.name().to_string();
+            coordinates.extend(
+                node.sub
+                    .coordinates()
+                    .iter()
+                    .map(|v| (name.clone(), v.clone())),
+            );
+            states.extend(node.sub.states().iter().map(|v| (name.clone(), v.clone())));
+        }
+        let step_sampled_memory = self
+            .nodes
+            .iter()
+            .filter(|n| !n.sub.allows_shorter_steps())
+            .map(|n| n.sub.name().to_string())
+            .collect();
+        Ok(SystemJacobians {
+            t,
+            step_sampled_memory,
+            q: self.q.clone(),
+            qd: self.qd.clone(),
+            qdd: self.qdd.clone(),
+            x: self.x.clone(),
+            coordinates,
+            states,
+            r_q: block(&r_all, 0, nq),
+            r_qd: block(&r_all, nq, nq),
+            r_qdd: block(&r_all, 2 * nq, nq),
+            r_x: block(&r_all, 3 * nq, nx),
+            g_q: block(&g_all, 0, nq),
+            g_qd: block(&g_all, nq, nq),
+            g_qdd: block(&g_all, 2 * nq, nq),
+            g_x: block(&g_all, 3 * nq, nx),
+        })
     }
 
     /// Newton iteration on the first `n_active` unknowns. Returns the iterations used. On

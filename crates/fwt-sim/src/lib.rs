@@ -41,6 +41,7 @@
 pub mod blades;
 pub mod case;
 pub mod coordinator;
+pub mod linearize;
 pub mod output;
 pub mod quantity;
 pub mod runner;
@@ -50,4 +51,5 @@ pub mod turbine;
 
 pub use coordinator::{
     AssemblyBuilder, AssemblyError, Coordinator, FirstOrderScheme, IntegratorSettings, StepError,
+    SystemJacobians,
 };

@@ -30,6 +30,8 @@ enum Command {
     ControlReplay(cmd::control_replay::Args),
     /// Replays the platform motion of an OpenFAST output through a MAP++ catenary mooring.
     Mooring(cmd::mooring::Args),
+    /// Linearises a case (at t = 0 or --time T) and writes its modes (CSV) and mode shapes (PNG).
+    Modes(cmd::modes::Args),
 }
 
 fn main() {
@@ -42,6 +44,7 @@ fn main() {
         Command::Aero(a) => cmd::aero::run(a),
         Command::ControlReplay(a) => cmd::control_replay::run(a),
         Command::Mooring(a) => cmd::mooring::run(a),
+        Command::Modes(a) => cmd::modes::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

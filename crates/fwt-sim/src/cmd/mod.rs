@@ -3,5 +3,6 @@ pub mod aero;
 pub mod bvp2d;
 pub mod control_replay;
 pub mod ident;
+pub mod modes;
 pub mod mooring;
 pub mod run;

@@ -3,8 +3,11 @@
 
 use std::path::{Path, PathBuf};
 
+use fwt_core::rigid::{angular_velocity_map, rotation_xyz};
 use fwt_sim::case::Case;
 use fwt_sim::runner::{MemorySink, RunSummary, run_with_sink};
+use fwt_struct::{MassProperties, TurbineMassInput};
+use nalgebra::Vector3;
 
 /// A shipped case file, by its path relative to `cases/`.
 pub fn case_path(relative: &str) -> PathBuf {
@@ -43,4 +46,67 @@ pub fn mean_between(times: &[f64], values: &[f64], t0: f64, t1: f64) -> f64 {
 /// True when the shared reference data is there; otherwise prints why the caller skips.
 pub fn have_reference(relative: &str) -> Option<PathBuf> {
     fwt_core::testdata::reference_file(relative)
+}
+
+/// The NREL 5-MW on the ITI barge: mass and geometry figures of the shipped structure file.
+pub fn turbine_structure() -> TurbineMassInput {
+    let path = case_path("nrel5mw_itibarge/structure.toml");
+    toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// (linear momentum, angular momentum about the origin, kinetic energy) of the rigid turbine's
+/// components summed one by one (platform, tower, nacelle, hub, every blade at its actual
+/// azimuth, the generator turning at `gearbox_ratio` times the rotor), for the coordinates
+/// `[6 platform DoFs, azimuth]` and their rates: an independent reference for the chain's
+/// conservation laws.
+pub fn rigid_turbine_invariants(
+    input: &TurbineMassInput,
+    q: &[f64],
+    qd: &[f64],
+    gearbox_ratio: f64,
+    generator_inertia: f64,
+) -> (Vector3<f64>, Vector3<f64>, f64) {
+    let ang = Vector3::new(q[3], q[4], q[5]);
+    let r = rotation_xyz(&ang);
+    let omega = angular_velocity_map(&ang) * Vector3::new(qd[3], qd[4], qd[5]);
+    let origin = Vector3::new(q[0], q[1], q[2]);
+    let v0 = Vector3::new(qd[0], qd[1], qd[2]);
+    let (psi, psi_d) = (q[6], qd[6]);
+    let mut a = input.clone();
+    a.rotor.azimuth_deg = psi.to_degrees();
+    let m = a.assemble().unwrap();
+    let rt = &input.rotor;
+    let tilt = rt.shaft_tilt_deg.to_radians();
+    let shaft_body = Vector3::new(tilt.cos(), 0.0, tilt.sin());
+    let apex_body =
+        Vector3::new(0.0, 0.0, input.tower.top_height + rt.twr2shft) + shaft_body * rt.overhang;
+    let e = r * shaft_body;
+    let omega_r = omega + e * psi_d;
+    let body_velocity = |c: &MassProperties| v0 + omega.cross(&(r * c.center_of_mass));
+    let rotor_velocity = |c: &MassProperties| {
+        v0 + omega.cross(&(r * apex_body)) + omega_r.cross(&(r * (c.center_of_mass - apex_body)))
+    };
+    let mut p = Vector3::zeros();
+    let mut h = Vector3::zeros();
+    let mut t = 0.0;
+    let mut part = |c: &MassProperties, v: Vector3<f64>, w: Vector3<f64>| {
+        let pos = origin + r * c.center_of_mass;
+        let i = r * c.inertia_about_cm * r.transpose();
+        p += c.mass * v;
+        h += pos.cross(&(c.mass * v)) + i * w;
+        t += 0.5 * c.mass * v.norm_squared() + 0.5 * w.dot(&(i * w));
+    };
+    for c in [m.platform, m.tower, m.nacelle] {
+        part(&c, body_velocity(&c), omega);
+    }
+    part(&m.hub, rotor_velocity(&m.hub), omega_r);
+    for b in &m.blades {
+        part(b, rotor_velocity(b), omega_r);
+    }
+    // The generator: axial inertia J_g about the shaft, turning at omega + N psi' e.
+    let w_g = omega + e * (gearbox_ratio * psi_d);
+    let i_g = e * e.transpose() * generator_inertia;
+    h += i_g * w_g;
+    t += 0.5 * w_g.dot(&(i_g * w_g));
+    (p, h, t)
 }

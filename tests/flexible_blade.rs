@@ -3,7 +3,7 @@
 //! against BeamDyn.
 
 use fwt_core::rigid::{MOTION_LEN, RigidMotion};
-use fwt_integration_tests::{channel, have_reference, run_case};
+use fwt_integration_tests::{channel, have_reference, rigid_turbine_invariants, run_case};
 use fwt_sim::output::metrics::{Window, window_statistics};
 use fwt_sim::output::read_openfast_out;
 use fwt_sim::{AssemblyBuilder, IntegratorSettings};
@@ -55,8 +55,7 @@ fn blade() -> (FlexibleChain, f64) {
 }
 
 fn structure() -> TurbineMassInput {
-    let path = fwt_integration_tests::case_path("nrel5mw_itibarge/structure.toml");
-    toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    fwt_integration_tests::turbine_structure()
 }
 
 const SPIN: f64 = 1.6; // rad/s, well above the NREL 5-MW's rated speed
@@ -74,6 +73,8 @@ fn turbine(input: &TurbineMassInput) -> RigidTurbine {
         generator_torque: GeneratorTorqueSource::Constant(0.0),
         aero_loads: false,
         platform_loads: vec![],
+        rotor_loads: vec![],
+        tower: None,
         initial_pose: [0.0; 6],
         initial_rates: [0.0; 6],
         section_radii: vec![],
@@ -168,6 +169,156 @@ fn a_spinning_undamped_blade_conserves_its_jacobi_integral() {
     let order = (d1 / d2).log2();
     assert!(d1 < 1e-3 && r1 < 5e-6, "{d1:e} {r1:e}");
     assert!(order > 1.7 && order < 2.3, "order {order}");
+}
+
+/// Energy and angular momentum drift of the free flexible turbine in vacuum: platform free and
+/// tumbling, rotor free at 12.1 rpm, three undamped flexible blades released from a deflected
+/// shape; no gravity, aerodynamics, hydrodynamics or generator torque. Returns the largest
+/// relative drift of (energy, angular momentum) over `t_end` at step `dt`.
+fn free_flexible_turbine_drift(dt: f64, t_end: f64) -> (f64, f64, f64) {
+    let mut input = structure();
+    input.rotor.blade.density_scale = 0.0; // the chains carry the blades
+    let (chain, length) = blade();
+    let (n_gear, j_gen) = (97.0, 534.116);
+    let settings = RigidTurbineSettings {
+        gravity: 0.0,
+        gearbox_ratio: n_gear,
+        generator_inertia: j_gen,
+        generator_efficiency: 1.0,
+        base: BaseMotion::Free,
+        rotor_speed: RotorSpeed::Free { initial: 1.267 },
+        initial_azimuth: 0.4,
+        pitch: PitchSource::Fixed([0.0; 3]),
+        generator_torque: GeneratorTorqueSource::Constant(0.0),
+        aero_loads: false,
+        platform_loads: vec![],
+        rotor_loads: (1..=3).map(|k| format!("blade{k}_loads")).collect(),
+        tower: None,
+        initial_pose: [1.0, -2.0, 0.5, 0.05, -0.08, 0.1],
+        initial_rates: [0.1, -0.05, 0.05, 0.02, 0.03, -0.02],
+        section_radii: vec![],
+        imu_offset: [0.0; 3],
+        drivetrain_torsion: None,
+    };
+    let probe = RigidTurbine::new("turbine", &input, settings.clone()).unwrap();
+    let mut b = AssemblyBuilder::new();
+    b.add(Box::new(
+        RigidTurbine::new("turbine", &input, settings).unwrap(),
+    ));
+    let mountings: Vec<BladeMounting> = (0..3)
+        .map(|k| BladeMounting {
+            index: k,
+            blades: 3,
+            hub_radius: 1.5,
+            precone: -0.0436,
+            pitch: 0.05,
+            gravity: 0.0,
+        })
+        .collect();
+    let (q_t0, qd_t0) = probe.initial_state();
+    let hub_of = |q: &[f64], qd: &[f64]| {
+        let y = probe.outputs_at(0.0, q, qd, &[0.0; 7], [0.0; 3]);
+        let off = fwt_core::port_offsets(fwt_core::Subsystem::output_ports(&probe));
+        RigidMotion::read(&y[off[output::HUB_MOTION]..off[output::HUB_MOTION] + MOTION_LEN])
+    };
+    for (k, m) in mountings.iter().enumerate() {
+        // each blade bent differently: as under gravity of 40 m/s^2 at its own azimuth
+        let bent = FlexibleBlade::new(
+            "probe",
+            chain.clone(),
+            BladeMounting {
+                gravity: 40.0,
+                ..m.clone()
+            },
+            length,
+        )
+        .unwrap();
+        let q0 = bent.static_deflection(&hub_of(&q_t0, &qd_t0)).unwrap();
+        let name = format!("blade{}", k + 1);
+        let blade = FlexibleBlade::new(&name, chain.clone(), m.clone(), length)
+            .unwrap()
+            .with_initial_deflection(q0)
+            .unwrap();
+        b.add(Box::new(blade));
+        b.connect("turbine.hub_motion", &format!("{name}.hub_motion"));
+        b.connect(
+            &format!("{name}.root_loads"),
+            &format!("turbine.{name}_loads"),
+        );
+    }
+    let mut c = b
+        .build(
+            IntegratorSettings {
+                dt,
+                rho_inf: 1.0,
+                tolerance: 1e-13,
+                ..Default::default()
+            },
+            0.0,
+        )
+        .unwrap();
+    c.initialize().unwrap();
+    let nb = chain.n_coordinates();
+    let g = Vector3::zeros();
+    let invariants = |q: &[f64], qd: &[f64]| {
+        assert_eq!(q.len(), 7 + 3 * nb);
+        let (_, mut h, mut e) = rigid_turbine_invariants(&input, &q[..7], &qd[..7], n_gear, j_gen);
+        let hub = hub_of(&q[..7], &qd[..7]);
+        for (k, m) in mountings.iter().enumerate() {
+            let (qb, qdb) = (
+                &q[7 + k * nb..7 + (k + 1) * nb],
+                &qd[7 + k * nb..7 + (k + 1) * nb],
+            );
+            let root = root_motion(&hub, m);
+            e += chain.kinetic_energy(&root, qb, qdb) + chain.potential_energy(&root, qb, &g);
+            h += chain.angular_momentum(&root, qb, qdb, &Vector3::zeros());
+        }
+        (e, h)
+    };
+    let (q, qd, _) = c.coordinates();
+    let (e0, h0) = invariants(q, qd);
+    let (mut de, mut dh, mut pitch): (f64, f64, f64) = (0.0, 0.0, 0.0);
+    for _ in 0..(t_end / dt).round() as usize {
+        c.step().unwrap();
+        let (q, qd, _) = c.coordinates();
+        let (e, h) = invariants(q, qd);
+        de = de.max((e - e0).abs() / e0);
+        dh = dh.max((h - h0).norm() / h0.norm());
+        pitch = pitch.max(q[4].abs());
+    }
+    (de, dh, pitch)
+}
+
+#[test]
+fn the_free_flexible_turbine_in_vacuum_conserves_energy_and_angular_momentum() {
+    let (de, dh, pitch) = free_flexible_turbine_drift(0.01, 20.0);
+    let (de2, dh2, _) = free_flexible_turbine_drift(0.005, 20.0);
+    println!(
+        "free flexible turbine, 20 s, platform pitch up to {:.1} deg: energy drift {de:.2e} / {de2:.2e}, angular momentum {dh:.2e} / {dh2:.2e} (dt 0.01 / 0.005 s)",
+        pitch.to_degrees()
+    );
+    // Measured over 20 s (platform pitch up to 28 deg): energy 1.3e-5 / 3.8e-6, angular
+    // momentum 4.1e-5 / 1.05e-5; over 60 s (up to 48 deg) 1.5e-5 / 3.8e-6 and 4.1e-5 / 1.1e-5:
+    // the largest error comes early and does not accumulate. Second order: the scheme's error,
+    // the equations conserve both. The 1e-6 over 60 s needs a finer step
+    // (`the_free_flexible_turbine_conserves_energy_to_1e_6_over_60_s`, ignored: minutes).
+    assert!(pitch > 0.1, "the platform should tumble ({pitch})");
+    assert!(de < 3e-5 && dh < 8e-5, "{de:e} {dh:e}");
+    for (a, b) in [(de, de2), (dh, dh2)] {
+        let order = (a / b).log2();
+        assert!(order > 1.7 && order < 2.3, "order {order}");
+    }
+}
+
+#[test]
+#[ignore = "4 minutes: the issue's 60 s energy figure at a fine step"]
+fn the_free_flexible_turbine_conserves_energy_to_1e_6_over_60_s() {
+    let (de, dh, pitch) = free_flexible_turbine_drift(0.0025, 60.0);
+    println!(
+        "free flexible turbine, 60 s at dt 0.0025 s, platform pitch up to {:.1} deg: energy drift {de:.2e}, angular momentum {dh:.2e}",
+        pitch.to_degrees()
+    );
+    assert!(de < 1e-6, "{de:e}");
 }
 
 /// Amplitude (half range) and mean over t >= 20 s of a channel, ours and BeamDyn's.

@@ -5,71 +5,24 @@
 //! tower, nacelle, hub, every blade at its actual azimuth and the generator. A wrong gyroscopic
 //! or Coriolis coupling in the chain shows as a drift of these.
 
-use fwt_core::rigid::{angular_velocity_map, rotation_xyz};
 use fwt_sim::{AssemblyBuilder, IntegratorSettings};
 use fwt_struct::rigid_turbine::{
     BaseMotion, GeneratorTorqueSource, PitchSource, RigidTurbineSettings, RotorSpeed,
 };
-use fwt_struct::{MassProperties, RigidTurbine, TurbineMassInput};
+use fwt_struct::{RigidTurbine, TurbineMassInput};
 use nalgebra::Vector3;
 
-fn structure() -> TurbineMassInput {
-    let path = fwt_integration_tests::case_path("nrel5mw_itibarge/structure.toml");
-    toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
+use fwt_integration_tests::{rigid_turbine_invariants, turbine_structure as structure};
 
 const N: f64 = 97.0;
 const J_G: f64 = 534.116;
 
-/// (linear momentum, angular momentum about the origin, kinetic energy) of the components.
 fn invariants(
     input: &TurbineMassInput,
     q: &[f64],
     qd: &[f64],
 ) -> (Vector3<f64>, Vector3<f64>, f64) {
-    let ang = Vector3::new(q[3], q[4], q[5]);
-    let r = rotation_xyz(&ang);
-    let omega = angular_velocity_map(&ang) * Vector3::new(qd[3], qd[4], qd[5]);
-    let origin = Vector3::new(q[0], q[1], q[2]);
-    let v0 = Vector3::new(qd[0], qd[1], qd[2]);
-    let (psi, psi_d) = (q[6], qd[6]);
-    let mut a = input.clone();
-    a.rotor.azimuth_deg = psi.to_degrees();
-    let m = a.assemble().unwrap();
-    let rt = &input.rotor;
-    let tilt = rt.shaft_tilt_deg.to_radians();
-    let shaft_body = Vector3::new(tilt.cos(), 0.0, tilt.sin());
-    let apex_body =
-        Vector3::new(0.0, 0.0, input.tower.top_height + rt.twr2shft) + shaft_body * rt.overhang;
-    let e = r * shaft_body;
-    let omega_r = omega + e * psi_d;
-    let body_velocity = |c: &MassProperties| v0 + omega.cross(&(r * c.center_of_mass));
-    let rotor_velocity = |c: &MassProperties| {
-        v0 + omega.cross(&(r * apex_body)) + omega_r.cross(&(r * (c.center_of_mass - apex_body)))
-    };
-    let mut p = Vector3::zeros();
-    let mut h = Vector3::zeros();
-    let mut t = 0.0;
-    let mut part = |c: &MassProperties, v: Vector3<f64>, w: Vector3<f64>| {
-        let pos = origin + r * c.center_of_mass;
-        let i = r * c.inertia_about_cm * r.transpose();
-        p += c.mass * v;
-        h += pos.cross(&(c.mass * v)) + i * w;
-        t += 0.5 * c.mass * v.norm_squared() + 0.5 * w.dot(&(i * w));
-    };
-    for c in [m.platform, m.tower, m.nacelle] {
-        part(&c, body_velocity(&c), omega);
-    }
-    part(&m.hub, rotor_velocity(&m.hub), omega_r);
-    for b in &m.blades {
-        part(b, rotor_velocity(b), omega_r);
-    }
-    // The generator: axial inertia J_g about the shaft, turning at omega + N psi' e.
-    let w_g = omega + e * (N * psi_d);
-    let i_g = e * e.transpose() * J_G;
-    h += i_g * w_g;
-    t += 0.5 * w_g.dot(&(i_g * w_g));
-    (p, h, t)
+    rigid_turbine_invariants(input, q, qd, N, J_G)
 }
 
 /// Largest relative drift of (linear momentum, angular momentum, kinetic energy) over `t_end`
@@ -87,6 +40,8 @@ fn drift(input: &TurbineMassInput, dt: f64, t_end: f64) -> (f64, f64, f64, f64) 
         generator_torque: GeneratorTorqueSource::Constant(0.0),
         aero_loads: false,
         platform_loads: vec![],
+        rotor_loads: vec![],
+        tower: None,
         // Tumbling at large angles: platform rotations of tens of degrees over the run.
         initial_pose: [1.0, -2.0, 0.5, 0.2, -0.3, 0.4],
         initial_rates: [0.3, -0.1, 0.2, 0.05, 0.08, -0.06],

@@ -332,7 +332,7 @@ pub const CASES: &[ValidationCase] = &[
 /// deflections and root moments. Measured (48 / 10x8 substructures): TipTDxr +1.4 / +2.4 %,
 /// TipTDyr +0.5 / +0.9 %, TipTDzr +1.3 / +1.2 %, RootMxr -0.2 / +0.2 %, RootMyr -1.5 / +0.4 %,
 /// RootMzr -0.2 / +1.2 %; means TipTDzr +0.5 %, RootFzr +0.06 %.
-const ROTATING_BLADE_CHECKS: [Check; 10] = [
+const ROTATING_BLADE_CHECKS: [Check; 11] = [
     check("B1TipTDxr", Metric::HalfRangeRelativeError, Some(0.05)),
     check("B1TipTDyr", Metric::HalfRangeRelativeError, Some(0.02)),
     check("B1TipTDzr", Metric::HalfRangeRelativeError, Some(0.03)),
@@ -341,6 +341,8 @@ const ROTATING_BLADE_CHECKS: [Check; 10] = [
     check("B1RootMyr", Metric::HalfRangeRelativeError, Some(0.04)),
     check("B1RootMzr", Metric::HalfRangeRelativeError, Some(0.03)),
     check("B1RootFzr", Metric::MeanRelativeError, Some(0.003)),
+    // the 3P shaft torque of the three blades' gravity deflections, +3.3 % (48 substructures)
+    check("RotTorq", Metric::HalfRangeRelativeError, Some(0.07)),
     check("B1TipTDyr", Metric::Nrmse, None),
     check("B1RootMxr", Metric::Nrmse, None),
 ];

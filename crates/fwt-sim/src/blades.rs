@@ -37,8 +37,17 @@ pub struct BladeModel {
 }
 
 fn mode_selection(s: &BladesSection) -> Result<ModeSelection> {
-    match (&s.modes, s.modes_count) {
-        (Some(_), Some(_)) => bail!("blades: give `modes` or `modes_count`, not both"),
+    modes_from(&s.modes, s.modes_count, "blades")
+}
+
+/// `modes` (a fraction or "all") / `modes_count` of a `[blades]` or `[tower]` section.
+pub fn modes_from(
+    modes: &Option<toml::Value>,
+    count: Option<usize>,
+    section: &str,
+) -> Result<ModeSelection> {
+    match (modes, count) {
+        (Some(_), Some(_)) => bail!("{section}: give `modes` or `modes_count`, not both"),
         (None, Some(n)) => Ok(ModeSelection::Count(n)),
         (None, None) => Ok(ModeSelection::THESIS),
         (Some(toml::Value::String(v)), None) if v == "all" => Ok(ModeSelection::All),
@@ -49,7 +58,7 @@ fn mode_selection(s: &BladesSection) -> Result<ModeSelection> {
             Ok(ModeSelection::Fraction(*i as f64))
         }
         (Some(v), None) => bail!(
-            "blades.modes: expected a fraction in [0, 1] (e.g. 0.125) or \"all\", got {v} (a count is `modes_count`)"
+            "{section}.modes: expected a fraction in [0, 1] (e.g. 0.125) or \"all\", got {v} (a count is `modes_count`)"
         ),
     }
 }
@@ -178,4 +187,55 @@ pub fn add_flexible_blades(
         );
     }
     Ok(())
+}
+
+/// The flexible tower of a `[tower] model = "flexible"` section, `length` = TowerHt - TowerBsHt.
+pub fn tower_model(
+    case: &Case,
+    s: &crate::case::TowerSection,
+    length: f64,
+) -> Result<(BeamMember, ReducedMember, FlexibleChain)> {
+    use fwt_struct::beam::StiffnessDamping;
+    use fwt_struct::readers::elastodyn::{
+        TowerMaterial, elastodyn_tower_stations, read_elastodyn_tower,
+    };
+    if s.elements_per_interval == 0 {
+        bail!("tower.elements_per_interval: must be at least 1");
+    }
+    let path = s
+        .elastodyn_tower
+        .as_ref()
+        .map(|p| case.resolve(p))
+        .context("tower: `elastodyn_tower` (the ElastoDyn tower file) is required")?;
+    let tower = read_elastodyn_tower(&path)
+        .with_context(|| format!("tower.elastodyn_tower {}", path.display()))?;
+    let mut stations = elastodyn_tower_stations(&tower, length, &TowerMaterial::NREL_5MW_STEEL)
+        .map_err(|e| anyhow::anyhow!("tower: {e}"))?;
+    let scale = s.torsional_stiffness_scale;
+    if !(scale.is_finite() && scale > 0.0) {
+        bail!("tower.torsional_stiffness_scale: must be positive, got {scale}");
+    }
+    for st in &mut stations {
+        st.section.torsional_stiffness *= scale;
+    }
+    if s.damping.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+        bail!(
+            "tower.damping: must be finite and >= 0, got {:?}",
+            s.damping
+        );
+    }
+    let member = BeamMember::from_stations(&stations, s.elements_per_interval)
+        .map_err(|e| anyhow::anyhow!("tower: {e}"))?
+        .with_damping(StiffnessDamping {
+            axial: s.damping[0],
+            bending_x: s.damping[1],
+            bending_y: s.damping[2],
+            torsion: s.damping[3],
+            shear: [0.0; 2],
+        });
+    let modes = modes_from(&s.modes, s.modes_count, "tower")?;
+    let reduced = ReducedMember::split_evenly(&member, s.substructures, modes)
+        .map_err(|e| anyhow::anyhow!("tower.substructures: {e}"))?;
+    let chain = FlexibleChain::new(&member, &reduced).map_err(|e| anyhow::anyhow!("tower: {e}"))?;
+    Ok((member, reduced, chain))
 }

@@ -59,6 +59,9 @@ pub struct CaseFile {
     /// The blades' structural model (needs `[rotor]`): rigid line masses of the structure file
     /// (default) or flexible chains of Craig-Bampton substructures (`fwt_struct::FlexibleBlade`).
     pub blades: Option<BladesSection>,
+    /// The tower's structural model (needs `[rotor]` or `[base_motion]` and a free base): rigid
+    /// (default) or a flexible chain of Craig-Bampton substructures (`fwt_struct::FlexibleTower`).
+    pub tower: Option<TowerSection>,
     /// Inflow (`fwt_aero::case::WindSection`: uniform, power_law, bts, kaimal); needs `[aero]`.
     pub wind: Option<fwt_aero::case::WindSection>,
     /// Rotor aerodynamics on the moving rotor; needs `[rotor]` and `[wind]`.
@@ -167,6 +170,40 @@ pub struct BladesSection {
 
 fn default_true() -> bool {
     true
+}
+
+/// `[tower]`: the tower's structural model. Keys (settable with `--set tower.<key>=...`): `model`
+/// (`"rigid"` default, `"flexible"`), `elastodyn_tower` (the ElastoDyn tower file; EA, GJ and
+/// inertias from the NREL 5-MW steel), `elements_per_interval`, `substructures` (default 11,
+/// the thesis' tower), `modes` / `modes_count` as for `[blades]`, `damping` (stiffness-
+/// proportional coefficients [axial, bending x, bending y, torsion] in s, default 0),
+/// `torsional_stiffness_scale` (factor on GJ, default 1).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TowerSection {
+    #[serde(default = "default_blade_model")]
+    pub model: String,
+    pub elastodyn_tower: Option<PathBuf>,
+    #[serde(default = "default_one")]
+    pub elements_per_interval: usize,
+    #[serde(default = "default_tower_substructures")]
+    pub substructures: usize,
+    pub modes: Option<toml::Value>,
+    pub modes_count: Option<usize>,
+    #[serde(default)]
+    pub damping: [f64; 4],
+    /// Factor on the tower's torsional rigidity GJ; ElastoDyn's tower has no torsion DOF, so
+    /// a like-for-like comparison with it makes the tower effectively rigid in torsion (1000).
+    #[serde(default = "default_one_f")]
+    pub torsional_stiffness_scale: f64,
+}
+
+fn default_one_f() -> f64 {
+    1.0
+}
+
+fn default_tower_substructures() -> usize {
+    11
 }
 
 fn default_blade_model() -> String {
@@ -1041,6 +1078,7 @@ fn check_sections(path: &Path, f: &CaseFile) -> Result<(), CaseError> {
             "rotor" => f.rotor.is_some(),
             "base_motion" => f.base_motion.is_some(),
             "blades" => f.blades.is_some(),
+            "tower" => f.tower.is_some(),
             "wind" => f.wind.is_some(),
             "aero" => f.aero.is_some(),
             "control" => f.control.is_some(),
@@ -1056,6 +1094,7 @@ fn check_sections(path: &Path, f: &CaseFile) -> Result<(), CaseError> {
             "rotor",
             "base_motion",
             "blades",
+            "tower",
             "wind",
             "aero",
             "control",

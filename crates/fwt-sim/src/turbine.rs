@@ -143,6 +143,15 @@ fn sinusoid(s: &SinusoidSection, dof: &str, angle: bool) -> Result<Signal> {
     })
 }
 
+/// Whether the case's tower is flexible (`[tower] model = "flexible"`).
+pub fn flexible_tower(case: &Case) -> Result<bool> {
+    match case.file.tower.as_ref().map(|t| t.model.as_str()) {
+        None | Some("rigid") => Ok(false),
+        Some("flexible") => Ok(true),
+        Some(other) => bail!("tower.model: `{other}` is not one of rigid, flexible"),
+    }
+}
+
 /// Adds the turbine (and its aerodynamics and controller, when the case has them) to `b`.
 /// `platform_loads` are the `(input name, "subsystem.output")` pairs of the loads acting on the
 /// platform (hydrodynamics, mooring); they move a free base only: with a fixed or prescribed base
@@ -215,9 +224,36 @@ pub fn add_turbine(
         "held" => RotorSpeed::Held { speed },
         other => bail!("rotor.speed: `{other}` is not one of free, held"),
     };
+    let flexible_blades = match f.blades.as_ref().map(|b| b.model.as_str()) {
+        None | Some("rigid") => false,
+        Some("flexible") => true,
+        Some(other) => bail!("blades.model: `{other}` is not one of rigid, flexible"),
+    };
+    if flexible_blades {
+        if f.aero.is_some() {
+            bail!(
+                "blades.model = \"flexible\" with [aero]: aerodynamic loads on flexible blades are not implemented yet (the flexible turbine in wind is issue 15); use rigid blades with [aero]"
+            );
+        }
+        // The chains carry the blades' mass; the rigid rotor keeps the hub's.
+        structure.rotor.blade.density_scale = 0.0;
+    }
     let base = base_motion(case, f.base_motion.as_ref())?;
     let free_base = matches!(base, BaseMotion::Free);
     let platform_loads: &[(String, String)] = if free_base { platform_loads } else { &[] };
+    // A flexible tower: a chain between the platform and the nacelle, inside the turbine.
+    let tower = if flexible_tower(case)? {
+        let t = f.tower.as_ref().context("[tower]")?;
+        let tw = &structure.tower;
+        let length = tw.top_height - tw.base_height;
+        let (_, _, chain) = crate::blades::tower_model(case, t, length)?;
+        Some(
+            fwt_struct::FlexibleTower::new(chain, tw.base_height, length)
+                .map_err(|e| anyhow::anyhow!("tower: {e}"))?,
+        )
+    } else {
+        None
+    };
     // Aerodynamics first: its stations are the turbine's section radii.
     let aero = match &f.aero {
         None => None,
@@ -277,6 +313,14 @@ pub fn add_turbine(
         },
         aero_loads: aero.is_some(),
         platform_loads: platform_loads.iter().map(|(n, _)| n.clone()).collect(),
+        tower,
+        rotor_loads: if flexible_blades {
+            (1..=structure.rotor.blades)
+                .map(|k| format!("blade{k}_loads"))
+                .collect()
+        } else {
+            vec![]
+        },
         initial_pose: case.initial_q,
         initial_rates: [0.0; 6],
         section_radii,
@@ -293,7 +337,6 @@ pub fn add_turbine(
     for (name, from) in platform_loads {
         b.connect(from, &format!("{TURBINE}.{name}"));
     }
-    let aero_present = aero.is_some();
     if let Some(mut aero) = aero {
         let (q0, qd0) = turbine.initial_state();
         let y = turbine.outputs_at(0.0, &q0, &qd0, &vec![0.0; q0.len()], [pitch; 3]);
@@ -354,18 +397,7 @@ pub fn add_turbine(
             &format!("{TURBINE}.blade_pitch_command"),
         );
     }
-    if let Some(blades) = f.blades.as_ref().filter(|s| s.model != "rigid") {
-        if blades.model != "flexible" {
-            bail!(
-                "blades.model: `{}` is not one of rigid, flexible",
-                blades.model
-            );
-        }
-        if free_base || !matches!(rotor_speed, RotorSpeed::Held { .. }) || aero_present {
-            bail!(
-                "blades.model = \"flexible\": the flexible blades' loads do not act on the turbine yet, so they need rotor.speed = \"held\", a fixed or prescribed [base_motion] and no [aero] (the fully coupled flexible turbine is issue 15)"
-            );
-        }
+    if let Some(blades) = f.blades.as_ref().filter(|_| flexible_blades) {
         let (q0, qd0) = turbine.initial_state();
         let y = turbine.outputs_at(0.0, &q0, &qd0, &vec![0.0; q0.len()], [pitch; 3]);
         let y_off = port_offsets(turbine.output_ports());
@@ -384,6 +416,12 @@ pub fn add_turbine(
             pitch,
             hub,
         )?;
+        for k in 1..=structure.rotor.blades {
+            b.connect(
+                &format!("blade{k}.root_loads"),
+                &format!("{TURBINE}.blade{k}_loads"),
+            );
+        }
     }
     b.add(Box::new(turbine));
     Ok(())

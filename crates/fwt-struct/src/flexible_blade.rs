@@ -15,7 +15,8 @@
 //! The member frame of the blade's beam model is the root frame.
 //!
 //! ## Outputs
-//! Port `root_loads`: the load the blade applies to the hub at its root point (earth frame).
+//! Port `root_loads`: the load the blade applies to the hub, about the hub frame's origin (the
+//! rotor apex; earth frame), for [`crate::RigidTurbine`]'s `rotor_loads` inputs.
 //! Channels in BeamDyn's names and units, blade-root frame `r`: `BkTipTDxr`..`zr` (m) the tip
 //! translation relative to the undeflected tip, `BkTipRDxr`..`zr` (-) the tip rotation relative to
 //! the undeflected orientation as Wiener-Milenkovic parameters `4 tan(phi/4) n`, `BkRootFxr`..
@@ -32,7 +33,7 @@ use fwt_core::{
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
 use crate::StructError;
-use crate::flexible_chain::FlexibleChain;
+use crate::flexible_chain::{FlexibleChain, ResidualCache};
 
 /// Where the blade sits on the hub.
 #[derive(Clone, Debug, PartialEq)]
@@ -62,16 +63,7 @@ pub struct FlexibleBlade {
     channels: Vec<ChannelSpec>,
     initial_q: Vec<f64>,
     length: f64,
-    /// The last evaluation (state and hub motion in, residual and root reaction out): outputs
-    /// and dynamics are evaluated at the same state by the coordinator, so the chain's pass is
-    /// done once.
-    cache: Option<Evaluation>,
-}
-
-struct Evaluation {
-    key: Vec<f64>,
-    residual: Vec<f64>,
-    reaction: Loads,
+    cache: ResidualCache,
 }
 
 /// The fixed rotation from the hub frame to blade `index`'s root frame, and the root position in
@@ -111,6 +103,52 @@ pub fn wiener_milenkovic(r: &Matrix3<f64>) -> Vector3<f64> {
     }
 }
 
+/// The coordinates of a chain named `name` (`name.s<k>.ux`, ... `.m<j>`) with their scales: 1 cm
+/// (or 1 mrad) of tip motion; a mode's amplitude giving 1 cm of nodal translation or 1 mrad of
+/// rotation, whichever comes first; the residual by the elastic force of that motion.
+pub(crate) fn chain_coordinates(name: &str, chain: &FlexibleChain) -> Vec<VariableSpec> {
+    let mut coordinates = Vec::new();
+    for (k, link) in chain.links.iter().enumerate() {
+        // Scales: 1 cm (or 1 mrad) of tip motion; a mode's amplitude giving 1 cm of nodal
+        // translation or 1 mrad of rotation, whichever comes first; the residual by the
+        // elastic force of that motion.
+        for j in 0..link.n {
+            let label = match j {
+                0 => "ux".to_string(),
+                1 => "uy".to_string(),
+                2 => "uz".to_string(),
+                3 => "rx".to_string(),
+                4 => "ry".to_string(),
+                5 => "rz".to_string(),
+                m => format!("m{}", m - 5),
+            };
+            let nominal = if j < 6 {
+                if j < 3 { 1e-2 } else { 1e-3 }
+            } else {
+                // a torsion mode barely translates the axis: its rotation sets the scale
+                let peak = |rotation: bool| {
+                    (0..link.recovery.nrows())
+                        .filter(|i| (i % 6 >= 3) == rotation)
+                        .map(|i| link.recovery[(i, j)].abs())
+                        .fold(0.0, f64::max)
+                };
+                let (pt, pr) = (peak(false), peak(true));
+                let by = |scale: f64, p: f64| if p > 0.0 { scale / p } else { f64::INFINITY };
+                let n = by(1e-2, pt).min(by(1e-3, pr));
+                if n.is_finite() { n } else { 1.0 }
+            };
+            let kjj = chain.link_stiffness(k)[(j, j)].abs();
+            coordinates.push(VariableSpec::new(
+                format!("{name}.s{}.{label}", k + 1),
+                if (3..6).contains(&j) { "rad" } else { "m" },
+                nominal,
+                (kjj * nominal).max(1.0),
+            ));
+        }
+    }
+    coordinates
+}
+
 impl FlexibleBlade {
     /// A blade named `name` (e.g. `"blade1"`), from its chain and mounting. `initial_q` is the
     /// initial deflection (zeros, or a quasi-static solution from [`FlexibleBlade::static_deflection`]).
@@ -136,45 +174,7 @@ impl FlexibleBlade {
                 return Err(StructError::invalid(what, "must be finite"));
             }
         }
-        let mut coordinates = Vec::new();
-        for (k, link) in chain.links.iter().enumerate() {
-            // Scales: 1 cm (or 1 mrad) of tip motion; a mode's amplitude giving 1 cm of nodal
-            // translation or 1 mrad of rotation, whichever comes first; the residual by the
-            // elastic force of that motion.
-            for j in 0..link.n {
-                let label = match j {
-                    0 => "ux".to_string(),
-                    1 => "uy".to_string(),
-                    2 => "uz".to_string(),
-                    3 => "rx".to_string(),
-                    4 => "ry".to_string(),
-                    5 => "rz".to_string(),
-                    m => format!("m{}", m - 5),
-                };
-                let nominal = if j < 6 {
-                    if j < 3 { 1e-2 } else { 1e-3 }
-                } else {
-                    // a torsion mode barely translates the axis: its rotation sets the scale
-                    let peak = |rotation: bool| {
-                        (0..link.recovery.nrows())
-                            .filter(|i| (i % 6 >= 3) == rotation)
-                            .map(|i| link.recovery[(i, j)].abs())
-                            .fold(0.0, f64::max)
-                    };
-                    let (pt, pr) = (peak(false), peak(true));
-                    let by = |scale: f64, p: f64| if p > 0.0 { scale / p } else { f64::INFINITY };
-                    let n = by(1e-2, pt).min(by(1e-3, pr));
-                    if n.is_finite() { n } else { 1.0 }
-                };
-                let kjj = chain.link_stiffness(k)[(j, j)].abs();
-                coordinates.push(VariableSpec::new(
-                    format!("{name}.s{}.{label}", k + 1),
-                    if (3..6).contains(&j) { "rad" } else { "m" },
-                    nominal,
-                    (kjj * nominal).max(1.0),
-                ));
-            }
-        }
+        let coordinates = chain_coordinates(name, &chain);
         let b = mounting.index + 1;
         let mut channels = Vec::new();
         for (what, unit) in [
@@ -194,11 +194,11 @@ impl FlexibleBlade {
             mounting,
             coordinates,
             inputs: vec![PortSpec::motion("hub_motion", 1).at("hub frame")],
-            outputs: vec![PortSpec::loads("root_loads", 1).at("blade root")],
+            outputs: vec![PortSpec::loads("root_loads", 1).at("rotor apex")],
             channels,
             initial_q: vec![0.0; n],
             length,
-            cache: None,
+            cache: ResidualCache::default(),
         })
     }
 
@@ -310,44 +310,29 @@ impl Subsystem for FlexibleBlade {
 }
 
 impl FlexibleBlade {
-    /// The chain's residual and root reaction at this state, from the cache when the state and
-    /// hub motion are those of the last call.
+    /// The chain's residual and root reaction at this state (cached).
     fn evaluate(
         &mut self,
         s: &StateView,
         inputs: &PortValues,
-    ) -> Result<&Evaluation, SubsystemError> {
-        let hub = inputs.port(0);
-        let same = self.cache.as_ref().is_some_and(|e| {
-            let n = s.q.len();
-            e.key.len() == 3 * n + hub.len()
-                && e.key[..n] == *s.q
-                && e.key[n..2 * n] == *s.qd
-                && e.key[2 * n..3 * n] == *s.qdd
-                && e.key[3 * n..] == *hub
-        });
-        if !same {
-            let root = self.root(inputs)?;
-            let mut residual = vec![0.0; self.chain.n_coordinates()];
-            let reaction =
-                self.chain
-                    .residual(&root, s.q, s.qd, s.qdd, &self.gravity(), &[], &mut residual);
-            if residual.iter().any(|v| !v.is_finite()) {
-                return Err(SubsystemError::NonFinite {
-                    what: format!("{} residual", self.name),
-                });
-            }
-            let mut key = Vec::with_capacity(3 * s.q.len() + hub.len());
-            for part in [s.q, s.qd, s.qdd, hub] {
-                key.extend_from_slice(part);
-            }
-            self.cache = Some(Evaluation {
-                key,
-                residual,
-                reaction,
-            });
-        }
-        Ok(self.cache.as_ref().expect("just filled"))
+    ) -> Result<&ResidualCache, SubsystemError> {
+        let root = self.root(inputs)?;
+        let g = self.gravity();
+        let name = &self.name;
+        self.cache
+            .evaluate(
+                &self.chain,
+                s.q,
+                s.qd,
+                s.qdd,
+                inputs.port(0),
+                &root,
+                &g,
+                &[],
+            )
+            .ok_or_else(|| SubsystemError::NonFinite {
+                what: format!("{name} residual"),
+            })
     }
 
     fn root(&self, inputs: &PortValues) -> Result<RigidMotion, SubsystemError> {
@@ -361,12 +346,16 @@ impl FlexibleBlade {
         Ok(root_motion(&RigidMotion::read(hub), &self.mounting))
     }
 
-    /// The load the blade applies to the hub at its root (earth frame).
+    /// The load the blade applies to the hub, about the hub frame's origin (the rotor apex),
+    /// earth frame.
     fn root_load(&mut self, s: &StateView, inputs: &PortValues) -> Result<Loads, SubsystemError> {
         let reaction = self.evaluate(s, inputs)?.reaction;
-        Ok(Loads {
+        let hub = RigidMotion::read(inputs.port(0));
+        let root = root_motion(&hub, &self.mounting);
+        let at_root = Loads {
             force: -reaction.force,
             moment: -reaction.moment,
-        })
+        };
+        Ok(at_root.shifted(&root.position, &hub.position))
     }
 }

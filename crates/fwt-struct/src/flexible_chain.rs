@@ -65,7 +65,7 @@ use crate::beam::element::element_mass_points;
 use crate::beam::{BeamError, BeamMember, NODE_DOFS, ReducedMember};
 
 /// A mass point of a link (see the module documentation), in the link's frame.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 struct ChainMassPoint {
     mass: f64,
     inertia: Matrix3<f64>,
@@ -98,7 +98,7 @@ impl ChainMassPoint {
 }
 
 /// One substructure of the chain in its floating frame.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct ChainLink {
     /// Index of this link's first coordinate in the chain's coordinate vector.
     pub offset: usize,
@@ -135,7 +135,7 @@ pub struct NodeLoad {
 }
 
 /// The flexible member as a chain of floating-frame substructures.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct FlexibleChain {
     pub links: Vec<ChainLink>,
     n: usize,
@@ -505,6 +505,54 @@ impl FlexibleChain {
             }
         }
         out
+    }
+}
+
+/// The last residual pass of a chain, reused while the state and the inputs it depended on are
+/// unchanged (the coordinator evaluates outputs and dynamics at the same state).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct ResidualCache {
+    key: Vec<f64>,
+    pub residual: Vec<f64>,
+    pub reaction: Loads,
+    valid: bool,
+}
+
+impl ResidualCache {
+    /// The residual and root reaction of `chain` at (`q`, `qd`, `qdd`), `inputs` being every
+    /// input value the pass depends on (root motion, applied loads); `None` if non-finite.
+    #[allow(clippy::too_many_arguments)]
+    pub fn evaluate(
+        &mut self,
+        chain: &FlexibleChain,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        inputs: &[f64],
+        root: &RigidMotion,
+        gravity: &Vector3<f64>,
+        loads: &[NodeLoad],
+    ) -> Option<&Self> {
+        let n = q.len();
+        let same = self.valid
+            && self.key.len() == 3 * n + inputs.len()
+            && self.key[..n] == *q
+            && self.key[n..2 * n] == *qd
+            && self.key[2 * n..3 * n] == *qdd
+            && self.key[3 * n..] == *inputs;
+        if !same {
+            self.residual.resize(chain.n_coordinates(), 0.0);
+            self.reaction = chain.residual(root, q, qd, qdd, gravity, loads, &mut self.residual);
+            self.key.clear();
+            for part in [q, qd, qdd, inputs] {
+                self.key.extend_from_slice(part);
+            }
+            self.valid = self.residual.iter().all(|v| v.is_finite());
+            if !self.valid {
+                return None;
+            }
+        }
+        Some(self)
     }
 }
 

@@ -42,6 +42,7 @@
 pub mod beam;
 pub mod flexible_blade;
 pub mod flexible_chain;
+pub mod flexible_tower;
 pub mod mass;
 pub mod readers;
 pub mod rigid_body;
@@ -50,6 +51,7 @@ pub mod turbine;
 
 pub use flexible_blade::{BladeMounting, FlexibleBlade};
 pub use flexible_chain::{FlexibleChain, NodeLoad};
+pub use flexible_tower::FlexibleTower;
 pub use mass::{LineMass, MassProperties};
 pub use rigid_body::RigidBody6;
 pub use rigid_turbine::{

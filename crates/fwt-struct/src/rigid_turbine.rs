@@ -249,6 +249,15 @@ pub struct RigidTurbineSettings {
     pub aero_loads: bool,
     /// Names of `Loads(1)` inputs acting on the platform about its reference point (free base only).
     pub platform_loads: Vec<String>,
+    /// Names of `Loads(1)` inputs acting on the rotor about the apex (earth frame), added to the
+    /// aerodynamic loads: the root loads of flexible blades ([`crate::FlexibleBlade`]), whose mass
+    /// is then carried by their chains (give the structure's blades zero mass).
+    pub rotor_loads: Vec<String>,
+    /// A flexible tower between the platform and the nacelle ([`crate::FlexibleTower`]): its
+    /// coordinates follow the platform's, the structure's tower mass is then carried by the
+    /// chain (the structure file's tower line mass is not used) and everything above the tower
+    /// top rides on its top frame. `None`: rigid tower.
+    pub tower: Option<crate::FlexibleTower>,
     /// Initial platform pose `[x, y, z, roll, pitch, yaw]` (m, rad) and rates.
     pub initial_pose: [f64; 6],
     pub initial_rates: [f64; 6],
@@ -316,6 +325,37 @@ impl BaseState {
     fn origin(&self) -> Vector3<f64> {
         v3(&self.q)
     }
+    /// The frame's motion.
+    fn motion(&self) -> RigidMotion {
+        RigidMotion {
+            position: self.origin(),
+            orientation: UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+                self.rotation,
+            )),
+            velocity: v3(&self.qd),
+            angular_velocity: self.omega,
+            acceleration: v3(&self.qdd),
+            angular_acceleration: self.alpha,
+        }
+    }
+    /// The base state of a frame moving as `m` (Euler x-y-z coordinates, |pitch| < 90 deg).
+    fn from_motion(m: &RigidMotion) -> Self {
+        let r = m.orientation.to_rotation_matrix().into_inner();
+        let ang = rigid::euler_xyz_from_rotation(&r);
+        let h = rigid::angular_velocity_map(&ang);
+        let h_inv = h.try_inverse().unwrap_or_else(Matrix3::identity);
+        let rate = h_inv * m.angular_velocity;
+        let acc = h_inv * (m.angular_acceleration - rigid::angular_acceleration_bias(&ang, &rate));
+        let pack = |a: Vector3<f64>, b: Vector3<f64>| [a.x, a.y, a.z, b.x, b.y, b.z];
+        BaseState {
+            q: pack(m.position, ang),
+            qd: pack(m.velocity, rate),
+            qdd: pack(m.acceleration, acc),
+            rotation: r,
+            omega: m.angular_velocity,
+            alpha: m.angular_acceleration,
+        }
+    }
     /// Motion of a point fixed in the body at body-frame position `p`.
     fn point(&self, p: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
         let r = self.rotation * p;
@@ -343,6 +383,7 @@ struct RotorState {
 #[derive(Clone, Debug, Default)]
 struct InputIndex {
     aero: Option<usize>,
+    rotor: Vec<usize>,
     generator_torque: Option<usize>,
     pitch: Option<usize>,
     platform: Vec<usize>,
@@ -376,6 +417,9 @@ pub struct RigidTurbine {
     coords: Vec<VariableSpec>,
     channels: Vec<ChannelSpec>,
     index: InputIndex,
+    /// With a flexible tower: the platform alone (the tower is the chain, and `body` is then
+    /// what the tower top carries: nacelle, rotor, generator).
+    platform_body: Option<RigidBody6>,
 }
 
 impl RigidTurbine {
@@ -461,7 +505,26 @@ impl RigidTurbine {
             center_of_mass: geometry.apex,
             inertia_about_cm: shaft_body * shaft_body.transpose() * settings.generator_inertia,
         };
-        let total = mass.total.combine(&generator);
+        // With a flexible tower the body is what the tower top carries; the platform is its own
+        // body and the tower's mass is in its chain.
+        let (total, platform_body) = match &settings.tower {
+            None => (mass.total.combine(&generator), None),
+            Some(_) => {
+                let mut carried = mass.nacelle.combine(&mass.hub).combine(&generator);
+                for b in &mass.blades {
+                    carried = carried.combine(b);
+                }
+                let platform = RigidBody6::new(
+                    "platform",
+                    mass.platform,
+                    settings.gravity,
+                    &[],
+                    settings.initial_pose,
+                    settings.initial_rates,
+                );
+                (carried, Some(platform))
+            }
+        };
         let body = RigidBody6::new(
             "body",
             total,
@@ -473,6 +536,19 @@ impl RigidTurbine {
         let mut coords = Vec::new();
         if matches!(settings.base, BaseMotion::Free) {
             coords.extend_from_slice(fwt_core::Subsystem::coordinates(&body));
+        }
+        if let Some(tower) = &settings.tower {
+            if (tower.top_height() - input.tower.top_height).abs() > 1e-6 * tower.top_height() {
+                return Err(StructError::invalid(
+                    "tower",
+                    format!(
+                        "the flexible tower's top is at {} m, the structure's at {} m",
+                        tower.top_height(),
+                        input.tower.top_height
+                    ),
+                ));
+            }
+            coords.extend(tower.coordinates());
         }
         let j_psi = rotor_inertia + settings.gearbox_ratio.powi(2) * settings.generator_inertia;
         if let RotorSpeed::Free { .. } = settings.rotor_speed {
@@ -515,6 +591,7 @@ impl RigidTurbine {
         let weight = total.mass * settings.gravity.max(1.0);
         let mut inputs = Vec::new();
         let mut index = InputIndex::default();
+
         if settings.aero_loads {
             index.aero = Some(inputs.len());
             inputs.push(
@@ -538,6 +615,15 @@ impl RigidTurbine {
                 PortSpec::new("blade_pitch_command", PortKind::Vector(3), "rad")
                     .nominal(0.1)
                     .describe("demanded blade pitch (ideal actuator)"),
+            );
+        }
+        for n in &settings.rotor_loads {
+            index.rotor.push(inputs.len());
+            inputs.push(
+                PortSpec::loads(n.clone(), 1)
+                    .at("rotor apex")
+                    .nominal(weight * 0.1)
+                    .describe("loads on the rotor about the apex (a flexible blade's root)"),
             );
         }
         for n in &settings.platform_loads {
@@ -591,6 +677,9 @@ impl RigidTurbine {
         ] {
             channels.push(ChannelSpec::new(n, u));
         }
+        if settings.tower.is_some() {
+            channels.extend(crate::flexible_tower::FlexibleTower::channels());
+        }
         Ok(RigidTurbine {
             name: name.into(),
             geometry,
@@ -602,6 +691,7 @@ impl RigidTurbine {
             coords,
             channels,
             index,
+            platform_body,
             settings,
         })
     }
@@ -631,7 +721,38 @@ impl RigidTurbine {
         matches!(self.settings.base, BaseMotion::Free)
     }
 
+    /// Coordinates of the flexible tower: (first index, count); (0, 0) without one.
+    fn tower_slice(&self) -> (usize, usize) {
+        match &self.settings.tower {
+            Some(t) => (
+                if self.base_free() { 6 } else { 0 },
+                t.chain.n_coordinates(),
+            ),
+            None => (0, 0),
+        }
+    }
+
+    /// The frame everything above the tower top is computed in: the platform frame with a rigid
+    /// tower, the carried base of a flexible one ([`crate::flexible_tower`]).
     fn base_state(&self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64]) -> BaseState {
+        let platform = self.platform_state(t, q, qd, qdd);
+        match &self.settings.tower {
+            None => platform,
+            Some(tower) => {
+                let (o, n) = self.tower_slice();
+                let (carried, _, _) = tower.carried_base(
+                    &platform.motion(),
+                    &q[o..o + n],
+                    &qd[o..o + n],
+                    &qdd[o..o + n],
+                );
+                BaseState::from_motion(&carried)
+            }
+        }
+    }
+
+    /// The platform reference frame's state.
+    fn platform_state(&self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64]) -> BaseState {
         let pose = self.settings.initial_pose;
         match &self.settings.base {
             BaseMotion::Free => {
@@ -729,11 +850,19 @@ impl RigidTurbine {
         }
     }
 
+    /// Loads on the rotor about the apex: aerodynamic plus those of flexible blades.
     fn aero(&self, inputs: &PortValues) -> Loads {
-        self.index
+        let mut l = self
+            .index
             .aero
             .map(|i| Loads::read(inputs.port(i)))
-            .unwrap_or_default()
+            .unwrap_or_default();
+        for &i in &self.index.rotor {
+            let b = Loads::read(inputs.port(i));
+            l.force += b.force;
+            l.moment += b.moment;
+        }
+        l
     }
 
     /// Shaft axis in earth components.
@@ -813,16 +942,28 @@ impl RigidTurbine {
         generator_torque: f64,
         r: &mut [f64],
     ) {
-        let e = self.shaft_axis(base);
-        let n = self.settings.gearbox_ratio;
-        let j_g = self.settings.generator_inertia;
-        let j_s = self.rotor_inertia + n * j_g;
-        let j_psi = self.drivetrain_inertia();
         if self.base_free() {
             let total = self.body_loads(base, rotor, aero, platform);
             self.body
                 .residual(&base.q, &base.qd, &base.qdd, &total, &mut r[..6]);
         }
+        self.rotor_residual(base, rotor, aero, generator_torque, r);
+    }
+
+    /// The rotor (and generator) equations, the last rows of `r`.
+    fn rotor_residual(
+        &self,
+        base: &BaseState,
+        rotor: &RotorState,
+        aero: &Loads,
+        generator_torque: f64,
+        r: &mut [f64],
+    ) {
+        let e = self.shaft_axis(base);
+        let n = self.settings.gearbox_ratio;
+        let j_g = self.settings.generator_inertia;
+        let j_s = self.rotor_inertia + n * j_g;
+        let j_psi = self.drivetrain_inertia();
         match (self.settings.rotor_speed, self.shaft_torque(rotor)) {
             (RotorSpeed::Free { .. }, None) => {
                 let k = r.len() - 1;
@@ -840,6 +981,95 @@ impl RigidTurbine {
             }
             (RotorSpeed::Held { .. }, _) => {}
         }
+    }
+
+    /// The equations with a flexible tower: the platform (free base) under its loads and the
+    /// tower's, the tower chain under the load of what it carries, the rotor on the carried base.
+    #[allow(clippy::too_many_arguments)]
+    fn residual_with_tower(
+        &self,
+        tower: &crate::FlexibleTower,
+        t: f64,
+        s: &StateView,
+        aero: &Loads,
+        platform_loads: &Loads,
+        generator_torque: f64,
+        r: &mut [f64],
+    ) {
+        let platform = self.platform_state(t, s.q, s.qd, s.qdd);
+        let base = self.base_state(t, s.q, s.qd, s.qdd);
+        let rotor = self.rotor_state(t, s.q, s.qd, s.qdd);
+        // what the tower top must supply to the carried body, about the carried base's origin
+        let total = self.body_loads(&base, &rotor, aero, &Loads::default());
+        let support = self
+            .body
+            .unbalanced_loads(&base.q, &base.qd, &base.qdd, &total);
+        let (top, _, _) = base.point(&self.geometry.tower_top);
+        let on_tower = Loads {
+            force: -support.force,
+            moment: -support.moment,
+        }
+        .shifted(&base.origin(), &top);
+        let (o, n) = self.tower_slice();
+        let g = Vector3::new(0.0, 0.0, -self.settings.gravity);
+        let pass = tower.pass(
+            &platform.motion(),
+            &s.q[o..o + n],
+            &s.qd[o..o + n],
+            &s.qdd[o..o + n],
+            &on_tower,
+            &g,
+            &mut r[o..o + n],
+        );
+        if self.base_free() {
+            let body = self.platform_body.as_ref().expect("built with the tower");
+            let loads = Loads {
+                force: platform_loads.force + pass.on_platform.force,
+                moment: platform_loads.moment + pass.on_platform.moment,
+            };
+            body.residual(
+                &platform.q,
+                &platform.qd,
+                &platform.qdd,
+                &loads,
+                &mut r[..6],
+            );
+        }
+        self.rotor_residual(&base, &rotor, aero, generator_torque, r);
+    }
+
+    /// The tower's channel values at a state.
+    fn tower_channels(&self, t: f64, s: &StateView, inputs: &PortValues, v: &mut [f64]) {
+        let Some(tower) = &self.settings.tower else {
+            return;
+        };
+        let platform = self.platform_state(t, s.q, s.qd, s.qdd);
+        let base = self.base_state(t, s.q, s.qd, s.qdd);
+        let rotor = self.rotor_state(t, s.q, s.qd, s.qdd);
+        let total = self.body_loads(&base, &rotor, &self.aero(inputs), &Loads::default());
+        let support = self
+            .body
+            .unbalanced_loads(&base.q, &base.qd, &base.qdd, &total);
+        let (top, _, _) = base.point(&self.geometry.tower_top);
+        let on_tower = Loads {
+            force: -support.force,
+            moment: -support.moment,
+        }
+        .shifted(&base.origin(), &top);
+        let (o, n) = self.tower_slice();
+        let g = Vector3::new(0.0, 0.0, -self.settings.gravity);
+        let mut scratch = vec![0.0; n];
+        let pm = platform.motion();
+        let pass = tower.pass(
+            &pm,
+            &s.q[o..o + n],
+            &s.qd[o..o + n],
+            &s.qdd[o..o + n],
+            &on_tower,
+            &g,
+            &mut scratch,
+        );
+        tower.write_channels(&pm, &pass, v);
     }
 
     /// The loads the support must apply at the platform reference point (earth components, about
@@ -897,9 +1127,16 @@ impl RigidTurbine {
     ) -> Vec<f64> {
         let offsets = fwt_core::port_offsets(&self.outputs);
         let mut y = vec![0.0; *offsets.last().unwrap_or(&0)];
+        let platform = self.platform_state(t, q, qd, qdd);
         let base = self.base_state(t, q, qd, qdd);
         let rotor = self.rotor_state(t, q, qd, qdd);
-        self.fill_outputs(&base, &rotor, pitch, PortValuesMut::new(&mut y, &offsets));
+        self.fill_outputs(
+            &platform,
+            &base,
+            &rotor,
+            pitch,
+            PortValuesMut::new(&mut y, &offsets),
+        );
         y
     }
 
@@ -913,22 +1150,13 @@ impl RigidTurbine {
 
     fn fill_outputs(
         &self,
+        platform: &BaseState,
         base: &BaseState,
         rotor: &RotorState,
         pitch: [f64; 3],
         mut y: PortValuesMut,
     ) {
-        RigidMotion {
-            position: base.origin(),
-            orientation: UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
-                base.rotation,
-            )),
-            velocity: v3(&base.qd),
-            angular_velocity: base.omega,
-            acceleration: v3(&base.qdd),
-            angular_acceleration: base.alpha,
-        }
-        .write(y.port(output::PLATFORM_MOTION));
+        platform.motion().write(y.port(output::PLATFORM_MOTION));
         let hub = self.hub_motion(base, rotor);
         hub.write(y.port(output::HUB_MOTION));
         self.write_sections(base, rotor, &hub, y.port(output::SECTION_MOTION));
@@ -939,7 +1167,7 @@ impl RigidTurbine {
         y.port(output::TOWER_TOP_FA_ACCELERATION)[0] = (base.rotation.transpose() * a_top)[0];
         y.port(output::NACELLE_FA_ANGULAR_ACCELERATION)[0] =
             (base.rotation.transpose() * base.alpha)[1];
-        y.port(output::PLATFORM_PITCH_RATE)[0] = base.qd[4];
+        y.port(output::PLATFORM_PITCH_RATE)[0] = platform.qd[4];
     }
 }
 
@@ -990,9 +1218,10 @@ impl Subsystem for RigidTurbine {
         outputs: PortValuesMut,
     ) -> Result<(), SubsystemError> {
         self.check_inputs(&inputs)?;
+        let platform = self.platform_state(s.t, s.q, s.qd, s.qdd);
         let base = self.base_state(s.t, s.q, s.qd, s.qdd);
         let rotor = self.rotor_state(s.t, s.q, s.qd, s.qdd);
-        self.fill_outputs(&base, &rotor, self.pitch(&inputs), outputs);
+        self.fill_outputs(&platform, &base, &rotor, self.pitch(&inputs), outputs);
         Ok(())
     }
     fn dynamics(
@@ -1013,6 +1242,18 @@ impl Subsystem for RigidTurbine {
             platform.force += l.force;
             platform.moment += l.moment;
         }
+        if let Some(tower) = &self.settings.tower {
+            self.residual_with_tower(
+                tower,
+                s.t,
+                s,
+                &self.aero(&inputs),
+                &platform,
+                self.generator_torque(&inputs),
+                out.residual,
+            );
+            return Ok(());
+        }
         self.residual(
             &base,
             &rotor,
@@ -1027,14 +1268,15 @@ impl Subsystem for RigidTurbine {
         &self.channels
     }
     fn write_channels(&mut self, s: &StateView, inputs: PortValues, v: &mut [f64]) {
+        let platform = self.platform_state(s.t, s.q, s.qd, s.qdd);
         let base = self.base_state(s.t, s.q, s.qd, s.qdd);
         let rotor = self.rotor_state(s.t, s.q, s.qd, s.qdd);
         let nb = fwt_core::Subsystem::channels(&self.body).len();
         let view = StateView {
             t: s.t,
-            q: &base.q,
-            qd: &base.qd,
-            qdd: &base.qdd,
+            q: &platform.q,
+            qd: &platform.qd,
+            qdd: &platform.qdd,
             x: &[],
         };
         self.body.write_channels(&view, inputs, &mut v[..nb]);
@@ -1070,6 +1312,8 @@ impl Subsystem for RigidTurbine {
             (base.rotation.transpose() * a_imu)[0],
         ];
         v[nb..nb + values.len()].copy_from_slice(&values);
+        let done = nb + values.len();
+        self.tower_channels(s.t, s, &inputs, &mut v[done..]);
     }
 }
 
@@ -1099,6 +1343,8 @@ mod tests {
             generator_torque: GeneratorTorqueSource::Constant(0.0),
             aero_loads: false,
             platform_loads: vec![],
+            rotor_loads: vec![],
+            tower: None,
             initial_pose: [0.0; 6],
             initial_rates: [0.0; 6],
             section_radii: vec![10.0, 40.0, 63.0],

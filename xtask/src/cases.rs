@@ -15,6 +15,8 @@ pub enum Metric {
     HalfRangeRelativeError,
     /// `|mean_sim / mean_ref - 1|` over the case window (for channels with a clear mean).
     MeanRelativeError,
+    /// `|std_sim / std_ref - 1|` over the case window.
+    StdRelativeError,
 }
 
 impl Metric {
@@ -25,6 +27,7 @@ impl Metric {
             Metric::DampingRatioAbsoluteError => "damping ratio abs. error",
             Metric::HalfRangeRelativeError => "amplitude rel. error",
             Metric::MeanRelativeError => "mean rel. error",
+            Metric::StdRelativeError => "std rel. error",
         }
     }
 }
@@ -326,6 +329,48 @@ pub const CASES: &[ValidationCase] = &[
         checks: &ROTATING_BLADE_CHECKS,
         openfast_cpu_seconds: Some(225.0),
     },
+    ValidationCase {
+        // The fully flexible turbine (tower, blades, drivetrain) on the barge in steady 14 m/s
+        // and Hs 2 m waves, against OpenFAST ElastoDyn; statistics over t >= 100 s.
+        name: "full_14mps_steady",
+        runner: Runner::Run,
+        case_file: "cases/nrel5mw_itibarge/full_14mps_steady.toml",
+        overrides: &[],
+        reference: "openfast/full_14mps_steady/full_14mps_steady.out.gz",
+        window: (100.0, 300.0),
+        decay_min_relative_height: 0.05,
+        checks: &FULL_14MPS_CHECKS,
+        openfast_cpu_seconds: Some(162.6),
+    },
+];
+
+/// The full flexible turbine vs OpenFAST: means and standard deviations (t >= 100 s). Measured
+/// (blades and tower rigid in torsion, as ElastoDyn): mean / std RotSpeed +0.1 / -4.2 %, GenPwr
+/// +0.6 / -7.7 %, BldPitch1 +0.4 / -1.2 %, PtfmPitch +1.1 / -3.8 %, PtfmSurge +1.8 / +2.2 %,
+/// OoPDefl1 +5.3 / -4.0 %, TTDspFA +7.0 / +2.5 %, RootMyc1 +2.2 / -3.0 %, TwrBsMyt +1.5 / -3.1 %,
+/// T[1] -0.3 / +1.3 %. The deflection means are above ElastoDyn's because our finite-element
+/// blade and tower are softer than its assumed mode shapes (Rayleigh-Ritz upper bounds).
+const FULL_14MPS_CHECKS: [Check; 20] = [
+    check("RotSpeed", Metric::MeanRelativeError, Some(0.01)),
+    check("RotSpeed", Metric::StdRelativeError, Some(0.12)),
+    check("GenPwr", Metric::MeanRelativeError, Some(0.02)),
+    check("GenPwr", Metric::StdRelativeError, Some(0.15)),
+    check("BldPitch1", Metric::MeanRelativeError, Some(0.02)),
+    check("BldPitch1", Metric::StdRelativeError, Some(0.06)),
+    check("PtfmPitch", Metric::MeanRelativeError, Some(0.04)),
+    check("PtfmPitch", Metric::StdRelativeError, Some(0.10)),
+    check("PtfmSurge", Metric::MeanRelativeError, Some(0.05)),
+    check("PtfmSurge", Metric::StdRelativeError, Some(0.06)),
+    check("OoPDefl1", Metric::MeanRelativeError, Some(0.10)),
+    check("OoPDefl1", Metric::StdRelativeError, Some(0.10)),
+    check("TTDspFA", Metric::MeanRelativeError, Some(0.12)),
+    check("TTDspFA", Metric::StdRelativeError, Some(0.08)),
+    check("RootMyc1", Metric::MeanRelativeError, Some(0.05)),
+    check("RootMyc1", Metric::StdRelativeError, Some(0.08)),
+    check("TwrBsMyt", Metric::MeanRelativeError, Some(0.04)),
+    check("TwrBsMyt", Metric::StdRelativeError, Some(0.08)),
+    check("T[1]", Metric::MeanRelativeError, Some(0.01)),
+    check("T[1]", Metric::StdRelativeError, Some(0.04)),
 ];
 
 /// Rotating blade vs BeamDyn: issue target 5 % on the amplitudes and means of the tip

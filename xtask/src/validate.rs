@@ -104,7 +104,9 @@ pub fn evaluate_case(
                         .map_err(|e| format!("NRMSE of {channel}: {e}"))
                     })();
                 }
-                Metric::HalfRangeRelativeError | Metric::MeanRelativeError => {
+                Metric::HalfRangeRelativeError
+                | Metric::MeanRelativeError
+                | Metric::StdRelativeError => {
                     let stats = |file: &OutFile, role: &str| -> Result<f64, String> {
                         let s = window_statistics(
                             time_column(file, role)?,
@@ -114,6 +116,7 @@ pub fn evaluate_case(
                         .map_err(|e| format!("statistics of {role} {channel}: {e}"))?;
                         Ok(match check.metric {
                             Metric::HalfRangeRelativeError => s.half_range(),
+                            Metric::StdRelativeError => s.std,
                             _ => s.mean,
                         })
                     };

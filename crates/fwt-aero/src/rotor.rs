@@ -440,6 +440,16 @@ impl RotorModel {
             };
             o.cd = pt.cd;
             o.cm = if self.opt.use_cm { pt.cm } else { 0.0 };
+            if crate::bem::carries_no_circulation(sec, &self.opt.bem) {
+                // F = 0 (a blade tip with the tip loss on): no bound circulation, so no loads
+                // whatever the inflow; its lagged induction and stall states are meaningless and,
+                // on a vibrating flexible blade, their inflow swings through +-90 deg of angle of
+                // attack: hold them.
+                o.cl = 0.0;
+                o.cd = 0.0;
+                o.cm = 0.0;
+                xd.fill(0.0);
+            }
             let q = 0.5 * rho * o.vrel * o.vrel * sec.chord;
             let (sp, cp) = o.phi.sin_cos();
             o.fn_ = q * (o.cl * cp + o.cd * sp);

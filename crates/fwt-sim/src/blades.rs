@@ -104,6 +104,17 @@ pub fn blade_model(case: &Case, s: &BladesSection, span: f64) -> Result<BladeMod
             (st, span)
         }
     };
+    let scale = s.torsional_stiffness_scale;
+    if !(scale.is_finite() && scale > 0.0) {
+        bail!("blades.torsional_stiffness_scale: must be positive, got {scale}");
+    }
+    let stations: Vec<_> = stations
+        .into_iter()
+        .map(|mut st| {
+            st.section.torsional_stiffness *= scale;
+            st
+        })
+        .collect();
     let stations: Vec<_> = if s.shear_deformation {
         stations
     } else {
@@ -136,8 +147,11 @@ pub fn blade_model(case: &Case, s: &BladesSection, span: f64) -> Result<BladeMod
     })
 }
 
-/// Adds one flexible blade per rotor blade, fed by `turbine.hub_motion`; `hub_at_start` is the
-/// hub motion at t = 0 (for the quasi-static initial deflection).
+/// Adds the flexible rotor (`rotor`: one chain per blade, `fwt_struct::FlexibleRotor`) fed by
+/// `turbine.hub_motion` and `turbine.blade_pitch`, its root loads into `turbine.blade_loads`;
+/// `hub_at_start` is the hub motion at t = 0 (for the quasi-static initial deflection) and
+/// `section_radii` the aerodynamic sections' distances from the apex (empty: no aerodynamics;
+/// otherwise the caller wires `rotor.section_motion` and `rotor.section_loads` to the aero).
 #[allow(clippy::too_many_arguments)]
 pub fn add_flexible_blades(
     case: &Case,
@@ -150,12 +164,14 @@ pub fn add_flexible_blades(
     precone: f64,
     pitch: f64,
     hub_at_start: &[f64],
+    section_radii: &[f64],
 ) -> Result<()> {
     let model = blade_model(case, s, tip_radius - hub_radius)?;
     if hub_at_start.len() < MOTION_LEN {
         bail!("blades: the turbine gave no hub motion");
     }
     let hub = RigidMotion::read(hub_at_start);
+    let mut list = Vec::with_capacity(blades);
     for k in 0..blades {
         let mounting = BladeMounting {
             index: k,
@@ -180,12 +196,15 @@ pub fn add_flexible_blades(
             }
             other => bail!("blades.initial_deflection: `{other}` is not one of zero, static"),
         }
-        b.add(Box::new(blade));
-        b.connect(
-            &format!("{turbine}.hub_motion"),
-            &format!("{name}.hub_motion"),
-        );
+        list.push(blade);
     }
+    let spans: Vec<f64> = section_radii.iter().map(|r| r - hub_radius).collect();
+    let rotor = fwt_struct::FlexibleRotor::new("rotor", list, &spans)
+        .map_err(|e| anyhow::anyhow!("blades: {e}"))?;
+    b.add(Box::new(rotor));
+    b.connect(&format!("{turbine}.hub_motion"), "rotor.hub_motion");
+    b.connect(&format!("{turbine}.blade_pitch"), "rotor.blade_pitch");
+    b.connect("rotor.root_loads", &format!("{turbine}.blade_loads"));
     Ok(())
 }
 

@@ -143,7 +143,7 @@ impl RotorSection {
 /// for a count), `initial_deflection` (`"zero"` or `"static"`: the quasi-static deflection under
 /// gravity and the rotor's motion at t = 0, as BeamDyn's `QuasiStaticInit`), `shear_deformation`
 /// (`true` default: Timoshenko shear flexibility from BeamDyn's K11, K22; `false`:
-/// Euler-Bernoulli).
+/// Euler-Bernoulli), `torsional_stiffness_scale` (factor on GJ, default 1).
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BladesSection {
@@ -166,6 +166,10 @@ pub struct BladesSection {
     /// the thesis' Euler-Bernoulli element. Default true (ElastoDyn files have none either way).
     #[serde(default = "default_true")]
     pub shear_deformation: bool,
+    /// Factor on the blades' torsional rigidity GJ (default 1); ElastoDyn's blades have no
+    /// torsion DOF, so a like-for-like comparison with it makes them rigid in torsion (1000).
+    #[serde(default = "default_one_f")]
+    pub torsional_stiffness_scale: f64,
 }
 
 fn default_true() -> bool {

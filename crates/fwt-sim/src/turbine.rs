@@ -230,11 +230,6 @@ pub fn add_turbine(
         Some(other) => bail!("blades.model: `{other}` is not one of rigid, flexible"),
     };
     if flexible_blades {
-        if f.aero.is_some() {
-            bail!(
-                "blades.model = \"flexible\" with [aero]: aerodynamic loads on flexible blades are not implemented yet (the flexible turbine in wind is issue 15); use rigid blades with [aero]"
-            );
-        }
         // The chains carry the blades' mass; the rigid rotor keeps the hub's.
         structure.rotor.blade.density_scale = 0.0;
     }
@@ -292,6 +287,7 @@ pub fn add_turbine(
         .as_ref()
         .map(|a| (0..a.model.stations()).map(|k| a.model.radius(k)).collect())
         .unwrap_or_default();
+    let section_radii_for_blades = section_radii.clone();
     let controlled = f.control.is_some();
     let settings = RigidTurbineSettings {
         gravity: f.environment.gravity,
@@ -315,9 +311,7 @@ pub fn add_turbine(
         platform_loads: platform_loads.iter().map(|(n, _)| n.clone()).collect(),
         tower,
         rotor_loads: if flexible_blades {
-            (1..=structure.rotor.blades)
-                .map(|k| format!("blade{k}_loads"))
-                .collect()
+            vec!["blade_loads".into()]
         } else {
             vec![]
         },
@@ -354,8 +348,15 @@ pub fn add_turbine(
         aero.prime(0.0, &PortValues::new(&u, &u_off))
             .map_err(|e| anyhow::anyhow!("aero: initial states: {e}"))?;
         b.add(Box::new(aero));
-        for p in ["hub_motion", "section_motion", "blade_pitch"] {
+        for p in ["hub_motion", "blade_pitch"] {
             b.connect(&format!("{TURBINE}.{p}"), &format!("aero.{p}"));
+        }
+        if flexible_blades {
+            // the sections of the deformed blades, and their loads back onto them
+            b.connect("rotor.section_motion", "aero.section_motion");
+            b.connect("aero.section_loads", "rotor.section_loads");
+        } else {
+            b.connect(&format!("{TURBINE}.section_motion"), "aero.section_motion");
         }
         b.connect("aero.hub_loads", &format!("{TURBINE}.aero_loads"));
     }
@@ -415,13 +416,8 @@ pub fn add_turbine(
             r.precone_deg.to_radians(),
             pitch,
             hub,
+            &section_radii_for_blades,
         )?;
-        for k in 1..=structure.rotor.blades {
-            b.connect(
-                &format!("blade{k}.root_loads"),
-                &format!("{TURBINE}.blade{k}_loads"),
-            );
-        }
     }
     b.add(Box::new(turbine));
     Ok(())

@@ -21,13 +21,15 @@
 //! translation relative to the undeflected tip, `BkTipRDxr`..`zr` (-) the tip rotation relative to
 //! the undeflected orientation as Wiener-Milenkovic parameters `4 tan(phi/4) n`, `BkRootFxr`..
 //! `Fzr` (N) and `BkRootMxr`..`Mzr` (N m) the root loads (the load the blade applies to the hub,
-//! i.e. a positive `RootFzr` is tension).
+//! i.e. a positive `RootFzr` is tension). ElastoDyn's `OoPDeflk`, `IPDeflk` (m) and `RootMxck`,
+//! `RootMyck` (kN-m): the tip deflection and root moments in the coned frame (the root frame
+//! turned back by the pitch).
 
 use std::f64::consts::PI;
 
 use fwt_core::rigid::{Loads, MOTION_LEN, RigidMotion};
 use fwt_core::{
-    ChannelSpec, DynamicsOut, PortSpec, PortValues, PortValuesMut, StateView, Subsystem,
+    ChannelSpec, DynamicsOut, PortKind, PortSpec, PortValues, PortValuesMut, StateView, Subsystem,
     SubsystemError, VariableSpec,
 };
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
@@ -187,6 +189,15 @@ impl FlexibleBlade {
                 channels.push(ChannelSpec::new(format!("B{b}{what}{axis}r"), unit));
             }
         }
+        // ElastoDyn's: tip deflection and root moments in the coned (unpitched) frame
+        for (n, unit) in [
+            (format!("OoPDefl{b}"), "m"),
+            (format!("IPDefl{b}"), "m"),
+            (format!("RootMxc{b}"), "kN-m"),
+            (format!("RootMyc{b}"), "kN-m"),
+        ] {
+            channels.push(ChannelSpec::new(n, unit));
+        }
         let n = chain.n_coordinates();
         Ok(FlexibleBlade {
             name: name.to_string(),
@@ -261,7 +272,7 @@ impl Subsystem for FlexibleBlade {
         inputs: PortValues,
         mut outputs: PortValuesMut,
     ) -> Result<(), SubsystemError> {
-        let load = self.root_load(s, &inputs)?;
+        let load = self.root_load(s.q, s.qd, s.qdd, inputs.port(0))?;
         load.write(outputs.port(0));
         Ok(())
     }
@@ -272,7 +283,7 @@ impl Subsystem for FlexibleBlade {
         inputs: PortValues,
         out: DynamicsOut,
     ) -> Result<(), SubsystemError> {
-        let e = self.evaluate(s, &inputs)?;
+        let e = self.evaluate(s.q, s.qd, s.qdd, inputs.port(0))?;
         out.residual.copy_from_slice(&e.residual);
         Ok(())
     }
@@ -282,61 +293,32 @@ impl Subsystem for FlexibleBlade {
     }
 
     fn write_channels(&mut self, s: &StateView, inputs: PortValues, v: &mut [f64]) {
-        let Ok(root) = self.root(&inputs) else {
-            v.fill(f64::NAN);
-            return;
-        };
-        let rr = root.orientation.to_rotation_matrix().into_inner();
-        let kin = self.chain.kinematics(&root, s.q, s.qd, s.qdd);
-        let tip = kin.frames.last().expect("a chain has a tip");
-        let tip_r = kin.rotations.last().expect("a chain has a tip");
-        let undeflected = root.position + rr * Vector3::new(0.0, 0.0, self.length);
-        let td = rr.transpose() * (tip.position - undeflected);
-        let rd = wiener_milenkovic(&(rr.transpose() * tip_r));
-        let Ok(reaction) = self.evaluate(s, &inputs).map(|e| e.reaction) else {
-            v.fill(f64::NAN);
-            return;
-        };
-        // the chain returns what the support must supply; the blade loads the hub with minus that
-        let f = rr.transpose() * (-reaction.force);
-        let m = rr.transpose() * (-reaction.moment);
-        for i in 0..3 {
-            v[i] = td[i];
-            v[3 + i] = rd[i];
-            v[6 + i] = f[i];
-            v[9 + i] = m[i];
-        }
+        self.channel_values(s.q, s.qd, s.qdd, inputs.port(0), &Loads::default(), v);
     }
 }
 
 impl FlexibleBlade {
-    /// The chain's residual and root reaction at this state (cached).
+    /// The chain's residual and root reaction at this state (cached), the hub moving as `hub`.
     fn evaluate(
         &mut self,
-        s: &StateView,
-        inputs: &PortValues,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        hub: &[f64],
     ) -> Result<&ResidualCache, SubsystemError> {
-        let root = self.root(inputs)?;
+        let root = self.root(hub)?;
         let g = self.gravity();
         let name = &self.name;
+        let mut key = hub.to_vec();
+        key.push(self.mounting.pitch);
         self.cache
-            .evaluate(
-                &self.chain,
-                s.q,
-                s.qd,
-                s.qdd,
-                inputs.port(0),
-                &root,
-                &g,
-                &[],
-            )
+            .evaluate(&self.chain, q, qd, qdd, &key, &root, &g, &[])
             .ok_or_else(|| SubsystemError::NonFinite {
                 what: format!("{name} residual"),
             })
     }
 
-    fn root(&self, inputs: &PortValues) -> Result<RigidMotion, SubsystemError> {
-        let hub = inputs.port(0);
+    fn root(&self, hub: &[f64]) -> Result<RigidMotion, SubsystemError> {
         if hub.len() < MOTION_LEN || hub.iter().any(|v| !v.is_finite()) {
             return Err(SubsystemError::InvalidInput {
                 port: "hub_motion".into(),
@@ -347,15 +329,297 @@ impl FlexibleBlade {
     }
 
     /// The load the blade applies to the hub, about the hub frame's origin (the rotor apex),
-    /// earth frame.
-    fn root_load(&mut self, s: &StateView, inputs: &PortValues) -> Result<Loads, SubsystemError> {
-        let reaction = self.evaluate(s, inputs)?.reaction;
-        let hub = RigidMotion::read(inputs.port(0));
-        let root = root_motion(&hub, &self.mounting);
+    /// earth frame, without applied section loads.
+    fn root_load(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        hub: &[f64],
+    ) -> Result<Loads, SubsystemError> {
+        let reaction = self.evaluate(q, qd, qdd, hub)?.reaction;
+        let hub_m = RigidMotion::read(hub);
+        let root = root_motion(&hub_m, &self.mounting);
         let at_root = Loads {
             force: -reaction.force,
             moment: -reaction.moment,
         };
-        Ok(at_root.shifted(&root.position, &hub.position))
+        Ok(at_root.shifted(&root.position, &hub_m.position))
+    }
+
+    /// BeamDyn's channels (see the module documentation); `applied` is the resultant of the
+    /// applied section loads about the root (earth frame), which the root also carries.
+    fn channel_values(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        hub: &[f64],
+        applied: &Loads,
+        v: &mut [f64],
+    ) {
+        let Ok(root) = self.root(hub) else {
+            v.fill(f64::NAN);
+            return;
+        };
+        let rr = root.orientation.to_rotation_matrix().into_inner();
+        let kin = self.chain.kinematics(&root, q, qd, qdd);
+        let tip = kin.frames.last().expect("a chain has a tip");
+        let tip_r = kin.rotations.last().expect("a chain has a tip");
+        let undeflected = root.position + rr * Vector3::new(0.0, 0.0, self.length);
+        let td = rr.transpose() * (tip.position - undeflected);
+        let rd = wiener_milenkovic(&(rr.transpose() * tip_r));
+        let Ok(reaction) = self.evaluate(q, qd, qdd, hub).map(|e| e.reaction) else {
+            v.fill(f64::NAN);
+            return;
+        };
+        // the chain returns what the support must supply; the blade loads the hub with minus that
+        let f = rr.transpose() * (applied.force - reaction.force);
+        let m = rr.transpose() * (applied.moment - reaction.moment);
+        for i in 0..3 {
+            v[i] = td[i];
+            v[3 + i] = rd[i];
+            v[6 + i] = f[i];
+            v[9 + i] = m[i];
+        }
+        // coned frame c (x out of plane, y in plane): R_root = R_c Rz(-pitch), so coned
+        // coordinates are Rz(-pitch) times root-frame ones
+        let unpitch = Rotation3::from_axis_angle(&Vector3::z_axis(), -self.mounting.pitch);
+        let (tdc, mc) = (unpitch * td, unpitch * m);
+        v[12] = tdc.x;
+        v[13] = tdc.y;
+        v[14] = mc.x / 1000.0;
+        v[15] = mc.y / 1000.0;
+    }
+}
+
+/// The B flexible blades of a rotor in one subsystem, with the aerodynamic sections on the
+/// deformed blades: the shape [`crate::RigidTurbine`]'s rigid sections have, for `fwt-aero`.
+///
+/// Ports: in `hub_motion`, `blade_pitch` (Vector(B), rad; the root frames turn with it, its rate
+/// taken as zero: a held or slowly varying pitch), and with sections `section_loads`
+/// (Loads(B n): lumped loads at the sections, earth frame, blade by blade); out `root_loads`
+/// (Loads(1): the blades' load on the hub about the apex, *without* the section loads, so that
+/// it does not depend on them: the aerodynamic hub loads, which the aerodynamics computes at
+/// the deformed sections, carry that part) and with sections `section_motion` (Motion(B n):
+/// position, orientation x towards the trailing edge, y upwind, z along the deformed span,
+/// without pitch, velocities and accelerations). Channels: each blade's BeamDyn channels, the
+/// root loads including the section loads.
+pub struct FlexibleRotor {
+    name: String,
+    blades: Vec<FlexibleBlade>,
+    sections: Vec<crate::flexible_chain::ChainPoint>,
+    coordinates: Vec<VariableSpec>,
+    inputs: Vec<PortSpec>,
+    outputs: Vec<PortSpec>,
+    channels: Vec<ChannelSpec>,
+}
+
+/// Section axes (x towards the trailing edge, y upwind, z span) in the blade-root frame's
+/// (x downwind / flapwise, y towards the trailing edge, z span).
+fn section_axes() -> Matrix3<f64> {
+    Matrix3::new(0.0, -1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+}
+
+impl FlexibleRotor {
+    /// `blades` (the same chain, mounted at each index), `section_spans`: span positions (m from
+    /// the root) of the aerodynamic sections, the same on every blade (empty: no aerodynamics).
+    pub fn new(
+        name: &str,
+        blades: Vec<FlexibleBlade>,
+        section_spans: &[f64],
+    ) -> Result<Self, StructError> {
+        let b = blades.len();
+        if b == 0 {
+            return Err(StructError::invalid("flexible rotor", "no blades"));
+        }
+        let sections = section_spans
+            .iter()
+            .map(|&z| blades[0].chain.point_at(z))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| StructError::invalid("aerodynamic sections", e.to_string()))?;
+        let ns = sections.len();
+        let mut inputs = vec![
+            PortSpec::motion("hub_motion", 1).at("hub frame"),
+            PortSpec::new("blade_pitch", PortKind::Vector(b), "rad").nominal(0.1),
+        ];
+        let mut outputs = vec![PortSpec::loads("root_loads", 1).at("rotor apex")];
+        if ns > 0 {
+            inputs.push(PortSpec::loads("section_loads", b * ns).at("blade sections"));
+            outputs.push(PortSpec::motion("section_motion", b * ns).at("blade sections"));
+        }
+        Ok(FlexibleRotor {
+            name: name.to_string(),
+            coordinates: blades.iter().flat_map(|x| x.coordinates.clone()).collect(),
+            channels: blades.iter().flat_map(|x| x.channels.clone()).collect(),
+            blades,
+            sections,
+            inputs,
+            outputs,
+        })
+    }
+
+    fn n_blade(&self) -> usize {
+        self.blades[0].chain.n_coordinates()
+    }
+
+    fn set_pitch(&mut self, inputs: &PortValues) -> Result<(), SubsystemError> {
+        let pitch = inputs.port(1);
+        if pitch.len() != self.blades.len() || pitch.iter().any(|v| !v.is_finite()) {
+            return Err(SubsystemError::InvalidInput {
+                port: "blade_pitch".into(),
+                reason: "one finite pitch per blade needed".into(),
+            });
+        }
+        for (b, p) in self.blades.iter_mut().zip(pitch) {
+            b.mounting.pitch = *p;
+        }
+        Ok(())
+    }
+
+    /// Section loads of blade `k` with the points they act at.
+    fn section_loads<'a>(
+        &'a self,
+        inputs: &PortValues,
+        k: usize,
+    ) -> Vec<(&'a crate::flexible_chain::ChainPoint, Loads)> {
+        if self.sections.is_empty() {
+            return Vec::new();
+        }
+        let ns = self.sections.len();
+        let flat = inputs.port(2);
+        self.sections
+            .iter()
+            .enumerate()
+            .map(|(j, p)| {
+                let i = (k * ns + j) * fwt_core::rigid::LOADS_LEN;
+                (p, Loads::read(&flat[i..i + fwt_core::rigid::LOADS_LEN]))
+            })
+            .collect()
+    }
+}
+
+impl Subsystem for FlexibleRotor {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn input_ports(&self) -> &[PortSpec] {
+        &self.inputs
+    }
+    fn output_ports(&self) -> &[PortSpec] {
+        &self.outputs
+    }
+    fn coordinates(&self) -> &[VariableSpec] {
+        &self.coordinates
+    }
+    fn initial_conditions(&self, q: &mut [f64], _qd: &mut [f64], _x: &mut [f64]) {
+        let n = self.n_blade();
+        for (k, b) in self.blades.iter().enumerate() {
+            q[k * n..(k + 1) * n].copy_from_slice(&b.initial_q);
+        }
+    }
+    fn feedthrough(&self, _output: usize, input: usize) -> bool {
+        // the section loads act through the residual only
+        input != 2
+    }
+
+    fn outputs(
+        &mut self,
+        s: &StateView,
+        inputs: PortValues,
+        mut outputs: PortValuesMut,
+    ) -> Result<(), SubsystemError> {
+        self.set_pitch(&inputs)?;
+        let n = self.n_blade();
+        let hub = inputs.port(0);
+        let mut total = Loads::default();
+        let ns = self.sections.len();
+        for k in 0..self.blades.len() {
+            let r = k * n..(k + 1) * n;
+            let (q, qd, qdd) = (&s.q[r.clone()], &s.qd[r.clone()], &s.qdd[r]);
+            let l = self.blades[k].root_load(q, qd, qdd, hub)?;
+            total.force += l.force;
+            total.moment += l.moment;
+            if ns > 0 {
+                let b = &self.blades[k];
+                let root = b.root(hub)?;
+                let kin = b.chain.kinematics(&root, q, qd, qdd);
+                let unpitch = Rotation3::from_axis_angle(&Vector3::z_axis(), b.mounting.pitch)
+                    .into_inner()
+                    * section_axes();
+                let out = outputs.port(1);
+                for (j, p) in self.sections.iter().enumerate() {
+                    let (mut m, rot) = b.chain.point_motion(&kin, p, q, qd, qdd);
+                    m.orientation = UnitQuaternion::from_rotation_matrix(
+                        &Rotation3::from_matrix_unchecked(rot * unpitch),
+                    );
+                    let i = (k * ns + j) * MOTION_LEN;
+                    m.write(&mut out[i..i + MOTION_LEN]);
+                }
+            }
+        }
+        total.write(outputs.port(0));
+        Ok(())
+    }
+
+    fn dynamics(
+        &mut self,
+        s: &StateView,
+        inputs: PortValues,
+        out: DynamicsOut,
+    ) -> Result<(), SubsystemError> {
+        self.set_pitch(&inputs)?;
+        let n = self.n_blade();
+        let hub = inputs.port(0);
+        for k in 0..self.blades.len() {
+            let r = k * n..(k + 1) * n;
+            let (q, qd, qdd) = (&s.q[r.clone()], &s.qd[r.clone()], &s.qdd[r.clone()]);
+            let residual = self.blades[k].evaluate(q, qd, qdd, hub)?.residual.clone();
+            out.residual[r.clone()].copy_from_slice(&residual);
+            if !self.sections.is_empty() {
+                let loads = self.section_loads(&inputs, k);
+                let b = &self.blades[k];
+                let kin = b.chain.kinematics(&b.root(hub)?, q, qd, qdd);
+                b.chain
+                    .add_point_loads(&kin, q, &loads, &mut out.residual[r]);
+            }
+        }
+        Ok(())
+    }
+
+    fn channels(&self) -> &[ChannelSpec] {
+        &self.channels
+    }
+
+    fn write_channels(&mut self, s: &StateView, inputs: PortValues, v: &mut [f64]) {
+        if self.set_pitch(&inputs).is_err() {
+            v.fill(f64::NAN);
+            return;
+        }
+        let n = self.n_blade();
+        let hub = inputs.port(0);
+        let per = self.blades[0].channels.len();
+        for k in 0..self.blades.len() {
+            let r = k * n..(k + 1) * n;
+            let (q, qd, qdd) = (&s.q[r.clone()], &s.qd[r.clone()], &s.qdd[r]);
+            let mut applied = Loads::default();
+            if !self.sections.is_empty() {
+                let loads = self.section_loads(&inputs, k);
+                let b = &self.blades[k];
+                if let Ok(root) = b.root(hub) {
+                    let kin = b.chain.kinematics(&root, q, qd, qdd);
+                    let mut scratch = vec![0.0; n];
+                    applied = b.chain.add_point_loads(&kin, q, &loads, &mut scratch);
+                }
+            }
+            self.blades[k].channel_values(
+                q,
+                qd,
+                qdd,
+                hub,
+                &applied,
+                &mut v[k * per..(k + 1) * per],
+            );
+        }
     }
 }

@@ -59,6 +59,7 @@ use faer::linalg::solvers::Solve;
 use fwt_core::rigid::{
     Loads, RigidMotion, angular_acceleration_bias, angular_velocity_map, rotation_xyz,
 };
+use nalgebra::UnitQuaternion;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
 
 use crate::beam::element::element_mass_points;
@@ -508,6 +509,154 @@ impl FlexibleChain {
     }
 }
 
+/// A point of the deformed member at a span position (e.g. an aerodynamic section): which link
+/// carries it, where it is at rest in that link's frame, and how it moves with the link's
+/// coordinates (the element's Hermite interpolation of the nodal DoFs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChainPoint {
+    pub link: usize,
+    rest: Vector3<f64>,
+    columns: Vec<Vector6<f64>>,
+}
+
+impl FlexibleChain {
+    /// The point of the reference axis at `span` (m from the member root along z).
+    pub fn point_at(&self, span: f64) -> Result<ChainPoint, BeamError> {
+        let mut origin_z = 0.0;
+        for (k, link) in self.links.iter().enumerate() {
+            let z: Vec<f64> = link.node_rest.iter().map(|p| p.z + origin_z).collect();
+            let last = k + 1 == self.links.len();
+            if span >= z[0] - 1e-9 && (span <= z[z.len() - 1] + 1e-9 || last) {
+                if span > z[z.len() - 1] + 1e-9 {
+                    break;
+                }
+                let e = (0..z.len() - 1)
+                    .find(|&i| span <= z[i + 1] + 1e-12)
+                    .unwrap_or(z.len() - 2);
+                let le = z[e + 1] - z[e];
+                let xi = ((span - z[e]) / le).clamp(0.0, 1.0);
+                let n = crate::beam::element::shape_matrix(xi, le);
+                let dofs = link.recovery.rows(NODE_DOFS * e, 2 * NODE_DOFS);
+                let map = DMatrix::from_fn(6, 12, |i, j| n[(i, j)]) * dofs;
+                return Ok(ChainPoint {
+                    link: k,
+                    rest: Vector3::new(0.0, 0.0, span - origin_z),
+                    columns: (0..link.n)
+                        .map(|j| Vector6::from_fn(|i, _| map[(i, j)]))
+                        .collect(),
+                });
+            }
+            origin_z += link.tip_rest.z;
+        }
+        Err(BeamError::invalid(
+            "chain point",
+            format!("span {span} m is outside the member (0..{origin_z} m)"),
+        ))
+    }
+
+    /// Motion of a point (position, orientation of its section frame = link frame turned by the
+    /// section's small rotation, velocities, accelerations) from the chain's kinematics.
+    pub fn point_motion(
+        &self,
+        kin: &ChainKinematics,
+        point: &ChainPoint,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+    ) -> (RigidMotion, Matrix3<f64>) {
+        let link = &self.links[point.link];
+        let o = link.offset;
+        let motion = |v: &[f64]| {
+            let mut m = Vector6::zeros();
+            for (c, x) in point.columns.iter().zip(v) {
+                m += c * *x;
+            }
+            (
+                m.fixed_rows::<3>(0).into_owned(),
+                m.fixed_rows::<3>(3).into_owned(),
+            )
+        };
+        let (u, th) = motion(&q[o..o + link.n]);
+        let (ud, thd) = motion(&qd[o..o + link.n]);
+        let (udd, thdd) = motion(&qdd[o..o + link.n]);
+        let (f, r) = (&kin.frames[point.link], &kin.rotations[point.link]);
+        let x = r * (point.rest + u);
+        let (xd, xdd) = (r * ud, r * udd);
+        let (w, a) = (f.angular_velocity, f.angular_acceleration);
+        let rot = r * rotation_xyz(&th);
+        let w_rel = r * thd;
+        (
+            RigidMotion {
+                position: f.position + x,
+                orientation: UnitQuaternion::from_rotation_matrix(
+                    &nalgebra::Rotation3::from_matrix_unchecked(rot),
+                ),
+                velocity: f.velocity + w.cross(&x) + xd,
+                angular_velocity: w + w_rel,
+                acceleration: f.acceleration
+                    + a.cross(&x)
+                    + w.cross(&w.cross(&x))
+                    + 2.0 * w.cross(&xd)
+                    + xdd,
+                angular_acceleration: a + w.cross(&w_rel) + r * thdd,
+            },
+            rot,
+        )
+    }
+
+    /// Adds to `out` the generalized forces of point loads (earth-frame force and moment at each
+    /// point's current position), with the sign of the residual (`-` work), and returns their
+    /// resultant about the root frame origin: the virtual work of a load through the point's
+    /// own kinematics, plus its transmission to the upstream frames.
+    pub fn add_point_loads(
+        &self,
+        kin: &ChainKinematics,
+        q: &[f64],
+        points: &[(&ChainPoint, Loads)],
+        out: &mut [f64],
+    ) -> Loads {
+        let root = kin.frames[0].position;
+        let mut total = Loads::default();
+        for (p, l) in points {
+            let k = p.link;
+            let (f, r) = (&kin.frames[k], &kin.rotations[k]);
+            let link = &self.links[k];
+            let o = link.offset;
+            let mut u = Vector3::zeros();
+            for (c, x) in p.columns.iter().zip(&q[o..o + link.n]) {
+                u += c.fixed_rows::<3>(0) * *x;
+            }
+            let x_link = p.rest + u;
+            let (fb, mb) = (r.transpose() * l.force, r.transpose() * l.moment);
+            // the point's own coordinates
+            let w = Vector6::new(fb.x, fb.y, fb.z, mb.x, mb.y, mb.z);
+            for (c, res) in p.columns.iter().zip(out[o..o + link.n].iter_mut()) {
+                *res -= c.dot(&w);
+            }
+            // upstream links: the load moved to each frame, through its tip coordinates
+            let pos = f.position + r * x_link;
+            for j in (0..k).rev() {
+                let lj = &self.links[j];
+                let (fj, rj) = (&kin.frames[j + 1], &kin.rotations[j]);
+                let at_tip = l.shifted(&pos, &fj.position);
+                let fb = rj.transpose() * at_tip.force;
+                let mb = rj.transpose() * at_tip.moment;
+                let qj = &q[lj.offset..lj.offset + lj.n];
+                let h = angular_velocity_map(&Vector3::new(qj[3], qj[4], qj[5]));
+                let mt = h.transpose() * mb;
+                for i in 0..3 {
+                    out[lj.offset + i] -= fb[i];
+                    out[lj.offset + 3 + i] -= mt[i];
+                }
+            }
+            let at_root = l.shifted(&pos, &root);
+            total.force += at_root.force;
+            total.moment += at_root.moment;
+        }
+        total
+    }
+}
+
 /// The last residual pass of a chain, reused while the state and the inputs it depended on are
 /// unchanged (the coordinator evaluates outputs and dynamics at the same state).
 #[derive(Clone, Debug, Default)]
@@ -944,5 +1093,62 @@ mod tests {
         assert!(exact / still < 0.9, "{exact} vs {still}");
         assert!(errors[0] > 0.15);
         assert!(errors[3] < 1e-2 && errors[5] < 1e-3, "{errors:?}");
+    }
+
+    #[test]
+    fn a_point_load_at_a_node_equals_the_node_load_and_moves_the_root_reaction() {
+        let (_, _, c) = chain(3, ModeSelection::Count(2));
+        let n = c.n_coordinates();
+        let q: Vec<f64> = (0..n).map(|i| 0.05 * ((i as f64) * 1.3).sin()).collect();
+        let zero = vec![0.0; n];
+        let root = root_at(0.3);
+        let g = Vector3::new(0.0, 0.0, -9.81);
+        let load = Loads {
+            force: Vector3::new(1.0e3, -2.0e3, 5.0e2),
+            moment: Vector3::new(3.0e2, 1.0e2, -4.0e2),
+        };
+        // node 2 of link 1 sits at z = 10 m + 2 elements of 2.5 m... find it from the rest data
+        let z_node = c.links[0].tip_rest.z + c.links[1].node_rest[2].z;
+        let point = c.point_at(z_node).unwrap();
+        let mut with = vec![0.0; n];
+        let r_with = c.residual(
+            &root,
+            &q,
+            &zero,
+            &zero,
+            &g,
+            &[NodeLoad {
+                link: 1,
+                node: 2,
+                loads: load,
+            }],
+            &mut with,
+        );
+        let mut without = vec![0.0; n];
+        let r_without = c.residual(&root, &q, &zero, &zero, &g, &[], &mut without);
+        let kin = c.kinematics(&root, &q, &zero, &zero);
+        let mut added = without.clone();
+        let total = c.add_point_loads(&kin, &q, &[(&point, load)], &mut added);
+        let scale = with.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let worst = with
+            .iter()
+            .zip(&added)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-9 * scale, "{worst:e} of {scale:e}");
+        let df = (r_without.force - total.force - r_with.force).norm();
+        let dm = (r_without.moment - total.moment - r_with.moment).norm();
+        assert!(df < 1e-6 && dm < 1e-5, "{df:e} {dm:e}");
+        // a section's motion at a node is the node's
+        let (m, _) = c.point_motion(&kin, &point, &q, &zero, &zero);
+        let nodes = c.deformed_nodes(&q);
+        let rr = root.orientation.to_rotation_matrix().into_inner();
+        let node_pos = root.position + rr * nodes[c.links[0].node_rest.len() - 1 + 2].0;
+        assert!(
+            (m.position - node_pos).norm() < 1e-9,
+            "{:?} vs {:?}",
+            m.position,
+            node_pos
+        );
     }
 }

@@ -49,7 +49,7 @@ pub mod rigid_body;
 pub mod rigid_turbine;
 pub mod turbine;
 
-pub use flexible_blade::{BladeMounting, FlexibleBlade};
+pub use flexible_blade::{BladeMounting, FlexibleBlade, FlexibleRotor};
 pub use flexible_chain::{FlexibleChain, NodeLoad};
 pub use flexible_tower::FlexibleTower;
 pub use mass::{LineMass, MassProperties};

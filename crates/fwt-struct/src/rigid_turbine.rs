@@ -1199,7 +1199,7 @@ impl Subsystem for RigidTurbine {
             qd[..6].copy_from_slice(&self.settings.initial_rates);
         }
         if let RotorSpeed::Free { initial } = self.settings.rotor_speed {
-            let first = if self.base_free() { 6 } else { 0 };
+            let first = if self.base_free() { 6 } else { 0 } + self.tower_slice().1;
             // The generator (with torsion) starts untwisted at the rotor's angle and speed.
             for k in first..q.len() {
                 q[k] = self.settings.initial_azimuth;
@@ -1608,5 +1608,93 @@ mod tests {
         let mut s = settings(BaseMotion::Free, RotorSpeed::Held { speed: 1.0 });
         s.generator_efficiency = f64::NAN;
         assert!(RigidTurbine::new("t", &input, s).is_err());
+    }
+
+    #[test]
+    fn undeflected_flexible_sections_equal_the_rigid_turbine_sections() {
+        use crate::beam::{BeamMember, BeamSection, ModeSelection, ReducedMember};
+        use crate::{BladeMounting, FlexibleBlade, FlexibleChain, FlexibleRotor};
+        let input = nrel5mw();
+        let mut s = settings(BaseMotion::Free, RotorSpeed::Free { initial: 1.0 });
+        s.initial_pose = [0.5, -0.3, 0.2, 0.05, -0.08, 0.3];
+        s.initial_rates = [0.2, 0.1, -0.3, 0.05, 0.08, -0.06];
+        s.pitch = PitchSource::Fixed([0.1, 0.2, 0.3]);
+        let t = RigidTurbine::new("t", &input, s).unwrap();
+        let (q, qd) = t.initial_state();
+        let qdd = vec![0.3, -0.2, 0.1, -0.04, 0.06, 0.02, 0.5];
+        let y = t.outputs_at(0.7, &q, &qd, &qdd, [0.1, 0.2, 0.3]);
+        let off = fwt_core::port_offsets(fwt_core::Subsystem::output_ports(&t));
+        let hub = &y[off[output::HUB_MOTION]..off[output::HUB_MOTION + 1]];
+        let rigid = &y[off[output::SECTION_MOTION]..off[output::SECTION_MOTION + 1]];
+        let r = &input.rotor;
+        let length = r.tip_radius - r.hub_radius;
+        let member = BeamMember::uniform(
+            length,
+            BeamSection::centred(300.0, 1.0, 1.0, 1e10, 1e10, 1e10, 1e9),
+            12,
+        )
+        .unwrap();
+        let reduced = ReducedMember::split_evenly(&member, 3, ModeSelection::Count(1)).unwrap();
+        let chain = FlexibleChain::new(&member, &reduced).unwrap();
+        let blades = (0..3)
+            .map(|k| {
+                let m = BladeMounting {
+                    index: k,
+                    blades: 3,
+                    hub_radius: r.hub_radius,
+                    precone: r.precone_deg.to_radians(),
+                    pitch: 0.0,
+                    gravity: 9.81,
+                };
+                FlexibleBlade::new("b", chain.clone(), m, length).unwrap()
+            })
+            .collect();
+        let spans: Vec<f64> = [10.0, 40.0, 63.0]
+            .iter()
+            .map(|x| x - r.hub_radius)
+            .collect();
+        let mut rotor = FlexibleRotor::new("rotor", blades, &spans).unwrap();
+        let n = fwt_core::Subsystem::coordinates(&rotor).len();
+        let zero = vec![0.0; n];
+        let in_specs = fwt_core::Subsystem::input_ports(&rotor).to_vec();
+        let in_off = fwt_core::port_offsets(&in_specs);
+        let mut u = vec![0.0; in_off[in_off.len() - 1]];
+        u[in_off[0]..in_off[1]].copy_from_slice(hub);
+        u[in_off[1]..in_off[2]].copy_from_slice(&[0.1, 0.2, 0.3]);
+        let out_specs = fwt_core::Subsystem::output_ports(&rotor).to_vec();
+        let out_off = fwt_core::port_offsets(&out_specs);
+        let mut yr = vec![0.0; out_off[out_off.len() - 1]];
+        let state = StateView {
+            t: 0.7,
+            q: &zero,
+            qd: &zero,
+            qdd: &zero,
+            x: &[],
+        };
+        fwt_core::Subsystem::outputs(
+            &mut rotor,
+            &state,
+            PortValues::new(&u, &in_off),
+            PortValuesMut::new(&mut yr, &out_off),
+        )
+        .unwrap();
+        let flex = &yr[out_off[1]..out_off[2]];
+        assert_eq!(flex.len(), rigid.len());
+        for (k, (a, b)) in rigid
+            .chunks(MOTION_LEN)
+            .zip(flex.chunks(MOTION_LEN))
+            .enumerate()
+        {
+            let (ma, mb) = (RigidMotion::read(a), RigidMotion::read(b));
+            let d = [
+                (ma.position - mb.position).norm(),
+                ma.orientation.angle_to(&mb.orientation),
+                (ma.velocity - mb.velocity).norm(),
+                (ma.angular_velocity - mb.angular_velocity).norm(),
+                (ma.acceleration - mb.acceleration).norm(),
+                (ma.angular_acceleration - mb.angular_acceleration).norm(),
+            ];
+            assert!(d.iter().all(|x| *x < 1e-9), "section {k}: {d:?}");
+        }
     }
 }

@@ -23,7 +23,7 @@
 //! `Fzr` (N) and `BkRootMxr`..`Mzr` (N m) the root loads (the load the blade applies to the hub,
 //! i.e. a positive `RootFzr` is tension). ElastoDyn's `OoPDeflk`, `IPDeflk` (m) and `RootMxck`,
 //! `RootMyck` (kN-m): the tip deflection and root moments in the coned frame (the root frame
-//! turned back by the pitch).
+//! turned back by the pitch), and `TipDxck`, `TipDyck` (= `OoPDeflk`, `IPDeflk`, as in ElastoDyn).
 
 use std::f64::consts::PI;
 
@@ -195,6 +195,8 @@ impl FlexibleBlade {
             (format!("IPDefl{b}"), "m"),
             (format!("RootMxc{b}"), "kN-m"),
             (format!("RootMyc{b}"), "kN-m"),
+            (format!("TipDxc{b}"), "m"),
+            (format!("TipDyc{b}"), "m"),
         ] {
             channels.push(ChannelSpec::new(n, unit));
         }
@@ -390,6 +392,9 @@ impl FlexibleBlade {
         v[13] = tdc.y;
         v[14] = mc.x / 1000.0;
         v[15] = mc.y / 1000.0;
+        // ElastoDyn's TipDxc/TipDyc are OoPDefl/IPDefl under other names
+        v[16] = tdc.x;
+        v[17] = tdc.y;
     }
 }
 

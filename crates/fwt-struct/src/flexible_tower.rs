@@ -15,7 +15,9 @@
 //! `TwrBsFxt`..`TwrBsFzt` (kN), `TwrBsMxt`..`TwrBsMzt` (kN-m): the tower's load on the platform at
 //! the tower base, platform frame; `TTDspFA`, `TTDspSS`, `TTDspAx` (m): tower-top translation
 //! relative to the undeflected top, platform frame; `TTDspRoll`, `TTDspPtch`, `TTDspTwst` (deg):
-//! tower-top rotation relative to the platform (Euler x-y-z angles).
+//! tower-top rotation relative to the platform (Euler x-y-z angles); `YawBrMxp`..`YawBrMzp`
+//! (kN-m): the moment the nacelle applies to the tower top, in the tower-top frame; `NacYaw`
+//! (deg): 0, the yaw bearing being rigid (no yaw DOF).
 
 use fwt_core::rigid::{self, Loads, RigidMotion};
 use fwt_core::{ChannelSpec, VariableSpec};
@@ -39,6 +41,8 @@ pub struct FlexibleTower {
 /// reference point) and its base and top frames.
 pub(crate) struct TowerPass {
     pub on_platform: Loads,
+    /// What the turbine above applies at the top (earth frame, about the top point).
+    pub top_load: Loads,
     pub root: RigidMotion,
     pub top: RigidMotion,
 }
@@ -97,6 +101,11 @@ impl FlexibleTower {
         for n in ["TTDspRoll", "TTDspPtch", "TTDspTwst"] {
             channels.push(ChannelSpec::new(n, "deg"));
         }
+        for n in ["YawBrMxp", "YawBrMyp", "YawBrMzp"] {
+            channels.push(ChannelSpec::new(n, "kN-m"));
+        }
+        // no yaw DOF: the nacelle stays at the tower top's heading
+        channels.push(ChannelSpec::new("NacYaw", "deg"));
         channels
     }
 
@@ -149,6 +158,7 @@ impl FlexibleTower {
         .shifted(&root.position, &platform.position);
         TowerPass {
             on_platform,
+            top_load: *top_load,
             root,
             top,
         }
@@ -166,11 +176,14 @@ impl FlexibleTower {
             .shifted(&platform.position, &pass.root.position);
         let f = rp.transpose() * at_base.force;
         let m = rp.transpose() * at_base.moment;
+        let yaw_bearing = rt.transpose() * pass.top_load.moment;
         for i in 0..3 {
             v[i] = f[i] / 1000.0;
             v[3 + i] = m[i] / 1000.0;
             v[6 + i] = d[i];
             v[9 + i] = turn[i].to_degrees();
+            v[12 + i] = yaw_bearing[i] / 1000.0;
         }
+        v[15] = 0.0;
     }
 }

@@ -21,17 +21,16 @@ const CHANNELS: &[(&str, &str)] = &[
     ("T[1]", "T[1]"),
 ];
 
+/// Mean and standard deviation from `from` on (the one metric module's window statistics).
 fn stats(t: &[f64], v: &[f64], from: f64) -> (f64, f64) {
-    let sel: Vec<f64> = t
-        .iter()
-        .zip(v)
-        .filter(|(t, _)| **t >= from - 1e-9)
-        .map(|(_, v)| *v)
-        .collect();
-    let n = sel.len() as f64;
-    let mean = sel.iter().sum::<f64>() / n;
-    let var = sel.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / n;
-    (mean, var.sqrt())
+    let end = t.last().copied().unwrap_or(from);
+    let s = fwt_sim::output::metrics::window_statistics(
+        t,
+        v,
+        fwt_sim::output::metrics::Window::new(from - 1e-9, end),
+    )
+    .expect("a window with samples");
+    (s.mean, s.std)
 }
 
 struct Comparison {

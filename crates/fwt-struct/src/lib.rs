@@ -22,8 +22,19 @@
 //! - [`readers`]: section properties from ElastoDyn blade and tower files and BeamDyn blade
 //!   files, with errors naming file, line and field.
 //!
-//! Not yet here (later issues): the flexible members as multibody chains of floating-frame
-//! substructures (issue 14, parts 3-4), drivetrain torsion (ElastoDyn's DrTrDOF).
+//! - [`flexible_chain`]: a flexible member as a multibody chain of floating-frame Craig-Bampton
+//!   substructures (thesis 2.2.2, Fig. 2.5): exact large rotations between substructure frames,
+//!   linear deformation inside, the elements' Gauss-point mass points (exactly the consistent
+//!   mass), Lagrange's equations by a recursive Newton-Euler pass; static deflection, section
+//!   points on the deformed member, point loads through their kinematics;
+//! - [`FlexibleBlade`], [`FlexibleRotor`]: flexible blades on the hub as subsystems (BeamDyn and
+//!   ElastoDyn channels; aerodynamic sections on the deformed blades), their root loads acting on
+//!   the [`RigidTurbine`] (`rotor_loads`);
+//! - [`FlexibleTower`]: the tower as a chain inside [`RigidTurbine`] (setting `tower`): everything
+//!   above the tower top rides on its top frame.
+//!
+//! Not here: nacelle yaw DOF, pitch-rate inertia of flexible blades, an ElastoDyn-like modal
+//! member option (see `docs/structure.md`).
 //!
 //! Gravity acts along -Z with magnitude `g`; the weight and its moment are computed at the
 //! displaced pose (no small-angle approximation).

@@ -983,23 +983,26 @@ impl RigidTurbine {
         }
     }
 
-    /// The equations with a flexible tower: the platform (free base) under its loads and the
-    /// tower's, the tower chain under the load of what it carries, the rotor on the carried base.
-    #[allow(clippy::too_many_arguments)]
-    fn residual_with_tower(
+    /// The tower's pass at a state: its residual into `r` (length of the tower's coordinates)
+    /// under the load of what it carries (the carried body's Newton-Euler residual with no
+    /// support is what the tower top supplies; minus that acts on the tower), with the platform
+    /// and carried-base states it used.
+    fn tower_pass(
         &self,
         tower: &crate::FlexibleTower,
         t: f64,
         s: &StateView,
         aero: &Loads,
-        platform_loads: &Loads,
-        generator_torque: f64,
         r: &mut [f64],
+    ) -> (
+        crate::flexible_tower::TowerPass,
+        BaseState,
+        BaseState,
+        RotorState,
     ) {
         let platform = self.platform_state(t, s.q, s.qd, s.qdd);
         let base = self.base_state(t, s.q, s.qd, s.qdd);
         let rotor = self.rotor_state(t, s.q, s.qd, s.qdd);
-        // what the tower top must supply to the carried body, about the carried base's origin
         let total = self.body_loads(&base, &rotor, aero, &Loads::default());
         let support = self
             .body
@@ -1019,8 +1022,26 @@ impl RigidTurbine {
             &s.qdd[o..o + n],
             &on_tower,
             &g,
-            &mut r[o..o + n],
+            r,
         );
+        (pass, platform, base, rotor)
+    }
+
+    /// The equations with a flexible tower: the platform (free base) under its loads and the
+    /// tower's, the tower chain under the load of what it carries, the rotor on the carried base.
+    #[allow(clippy::too_many_arguments)]
+    fn residual_with_tower(
+        &self,
+        tower: &crate::FlexibleTower,
+        t: f64,
+        s: &StateView,
+        aero: &Loads,
+        platform_loads: &Loads,
+        generator_torque: f64,
+        r: &mut [f64],
+    ) {
+        let (o, n) = self.tower_slice();
+        let (pass, platform, base, rotor) = self.tower_pass(tower, t, s, aero, &mut r[o..o + n]);
         if self.base_free() {
             let body = self.platform_body.as_ref().expect("built with the tower");
             let loads = Loads {
@@ -1043,33 +1064,9 @@ impl RigidTurbine {
         let Some(tower) = &self.settings.tower else {
             return;
         };
-        let platform = self.platform_state(t, s.q, s.qd, s.qdd);
-        let base = self.base_state(t, s.q, s.qd, s.qdd);
-        let rotor = self.rotor_state(t, s.q, s.qd, s.qdd);
-        let total = self.body_loads(&base, &rotor, &self.aero(inputs), &Loads::default());
-        let support = self
-            .body
-            .unbalanced_loads(&base.q, &base.qd, &base.qdd, &total);
-        let (top, _, _) = base.point(&self.geometry.tower_top);
-        let on_tower = Loads {
-            force: -support.force,
-            moment: -support.moment,
-        }
-        .shifted(&base.origin(), &top);
-        let (o, n) = self.tower_slice();
-        let g = Vector3::new(0.0, 0.0, -self.settings.gravity);
-        let mut scratch = vec![0.0; n];
-        let pm = platform.motion();
-        let pass = tower.pass(
-            &pm,
-            &s.q[o..o + n],
-            &s.qd[o..o + n],
-            &s.qdd[o..o + n],
-            &on_tower,
-            &g,
-            &mut scratch,
-        );
-        tower.write_channels(&pm, &pass, v);
+        let mut scratch = vec![0.0; self.tower_slice().1];
+        let (pass, platform, _, _) = self.tower_pass(tower, t, s, &self.aero(inputs), &mut scratch);
+        tower.write_channels(&platform.motion(), &pass, v);
     }
 
     /// The loads the support must apply at the platform reference point (earth components, about

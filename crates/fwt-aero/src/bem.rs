@@ -129,54 +129,184 @@ pub fn residual(
     polar: &Polar,
     opt: &BemOptions,
 ) -> (f64, f64, f64, f64, f64) {
-    let speed = vx.hypot(vy);
-    let (s, c) = phi.sin_cos();
-    let pt = polar.at(phi - theta);
-    let cn = pt.cl * c + if opt.axial_drag { pt.cd * s } else { 0.0 };
-    let ct = pt.cl * s - if opt.tangential_drag { pt.cd * c } else { 0.0 };
-    let f = loss_factor(phi, sec, opt).max(1e-12);
-    let sigma = sec.n_blades * sec.chord / (2.0 * PI * sec.r);
-    let ct_ind = if opt.tangential_induction { ct } else { 0.0 };
-    if vx.abs() < ZERO_SPEED {
-        let u = phi.signum() * sigma * cn * vy / (4.0 * f * s * c);
-        let r = s * s + phi.signum() * cn * sigma / (4.0 * f);
-        return (r, u, 0.0, 0.0, 0.0);
-    }
-    if vy.abs() < ZERO_SPEED {
-        let v = sigma * ct_ind * vx.abs() / (4.0 * f * s * s);
-        let r = vx.signum() * 4.0 * f * s * c - ct * sigma;
-        return (r, 0.0, v, 0.0, 0.0);
-    }
-    let mut k = sigma * cn / (4.0 * f * s * s);
-    if phi < 0.0 {
-        k = -k;
-    }
-    if (k + 1.0).abs() < 1e-6 {
-        return (1.0, 0.0, 0.0, 0.0, 0.0);
-    }
-    let a = if k <= 2.0 / 3.0 {
-        k / (1.0 + k)
-    } else {
-        let g1 = 2.0 * f * k - (10.0 / 9.0 - f);
-        let g2 = (2.0 * f * k - f * (4.0 / 3.0 - f)).max(0.0);
-        let g3 = 2.0 * f * k - (25.0 / 9.0 - 2.0 * f);
-        if g3.abs() < 1e-6 {
-            1.0 - 1.0 / (2.0 * g2.sqrt())
-        } else {
-            (g1 - g2.sqrt()) / g3
+    ResidualContext::new(vx, vy, theta, sec, polar, opt).eval(phi)
+}
+
+/// `(R_n, u, v, a, a')` of [`residual`].
+type ResidualValue = (f64, f64, f64, f64, f64);
+
+/// The residual of one section at fixed inflow: what does not depend on `phi` (inflow speed,
+/// solidity, the loss-factor exponents' numerators) is computed once per solve. The arithmetic
+/// is that of the formulas in the module documentation, operation for operation, so the result
+/// is the same to the last bit whichever way it is called.
+struct ResidualContext<'a> {
+    vx: f64,
+    vy: f64,
+    theta: f64,
+    speed: f64,
+    sigma: f64,
+    /// `B/2 (R_tip - r)` and `r` (tip loss on), `B/2 (r - R_hub)` and `R_hub` (hub loss on).
+    tip: Option<(f64, f64)>,
+    hub: Option<(f64, f64)>,
+    polar: &'a Polar,
+    opt: &'a BemOptions,
+}
+
+impl<'a> ResidualContext<'a> {
+    fn new(
+        vx: f64,
+        vy: f64,
+        theta: f64,
+        sec: &SectionSpec,
+        polar: &'a Polar,
+        opt: &'a BemOptions,
+    ) -> Self {
+        ResidualContext {
+            vx,
+            vy,
+            theta,
+            // sqrt of the sum of squares, not `hypot` (several times slower; the speeds here
+            // can neither overflow nor underflow): the same value to within an ulp.
+            speed: (vx * vx + vy * vy).sqrt(),
+            sigma: sec.n_blades * sec.chord / (2.0 * PI * sec.r),
+            tip: opt
+                .tip_loss
+                .then(|| (sec.n_blades / 2.0 * (sec.tip_radius - sec.r), sec.r)),
+            hub: (opt.hub_loss && sec.hub_radius > 0.0).then(|| {
+                (
+                    sec.n_blades / 2.0 * (sec.r - sec.hub_radius),
+                    sec.hub_radius,
+                )
+            }),
+            polar,
+            opt,
         }
-    };
-    let mut kp = sigma * ct_ind / (4.0 * f * s * c);
-    if vx < 0.0 {
-        kp = -kp;
     }
-    if (kp - 1.0).abs() < 1e-6 {
-        return (1.0, a * vx, 0.0, a, 0.0);
+
+    /// [`loss_factor`] with `s = |sin phi|` given.
+    #[inline]
+    fn loss_factor(&self, sin_phi: f64) -> f64 {
+        let s = sin_phi.abs().max(1e-12);
+        let mut f = 1.0;
+        if let Some((num, r)) = self.tip {
+            let x = num / (r * s);
+            f *= 2.0 / PI * (-x.max(0.0)).exp().min(1.0).acos();
+        }
+        if let Some((num, r_hub)) = self.hub {
+            let x = num / (r_hub * s);
+            f *= 2.0 / PI * (-x.max(0.0)).exp().min(1.0).acos();
+        }
+        f
     }
-    let ap = kp / (1.0 - kp);
-    let (u, v) = (a * vx, ap * vy);
-    let r = s / (vx - u) - c / (vy + v);
-    (r * speed, u, v, a, ap)
+
+    fn eval(&self, phi: f64) -> ResidualValue {
+        let (vx, vy, opt) = (self.vx, self.vy, self.opt);
+        let speed = self.speed;
+        let (s, c) = phi.sin_cos();
+        let (cl, cd) = self.polar.lift_drag(phi - self.theta);
+        let cn = cl * c + if opt.axial_drag { cd * s } else { 0.0 };
+        let ct = cl * s - if opt.tangential_drag { cd * c } else { 0.0 };
+        let f = self.loss_factor(s).max(1e-12);
+        let sigma = self.sigma;
+        let ct_ind = if opt.tangential_induction { ct } else { 0.0 };
+        if vx.abs() < ZERO_SPEED {
+            let u = phi.signum() * sigma * cn * vy / (4.0 * f * s * c);
+            let r = s * s + phi.signum() * cn * sigma / (4.0 * f);
+            return (r, u, 0.0, 0.0, 0.0);
+        }
+        if vy.abs() < ZERO_SPEED {
+            let v = sigma * ct_ind * vx.abs() / (4.0 * f * s * s);
+            let r = vx.signum() * 4.0 * f * s * c - ct * sigma;
+            return (r, 0.0, v, 0.0, 0.0);
+        }
+        let mut k = sigma * cn / (4.0 * f * s * s);
+        if phi < 0.0 {
+            k = -k;
+        }
+        if (k + 1.0).abs() < 1e-6 {
+            return (1.0, 0.0, 0.0, 0.0, 0.0);
+        }
+        let a = if k <= 2.0 / 3.0 {
+            k / (1.0 + k)
+        } else {
+            let g1 = 2.0 * f * k - (10.0 / 9.0 - f);
+            let g2 = (2.0 * f * k - f * (4.0 / 3.0 - f)).max(0.0);
+            let g3 = 2.0 * f * k - (25.0 / 9.0 - 2.0 * f);
+            if g3.abs() < 1e-6 {
+                1.0 - 1.0 / (2.0 * g2.sqrt())
+            } else {
+                (g1 - g2.sqrt()) / g3
+            }
+        };
+        let mut kp = sigma * ct_ind / (4.0 * f * s * c);
+        if vx < 0.0 {
+            kp = -kp;
+        }
+        if (kp - 1.0).abs() < 1e-6 {
+            return (1.0, a * vx, 0.0, a, 0.0);
+        }
+        let ap = kp / (1.0 - kp);
+        let (u, v) = (a * vx, ap * vy);
+        let r = s / (vx - u) - c / (vy + v);
+        (r * speed, u, v, a, ap)
+    }
+}
+
+/// The residual of one solve with its last evaluations remembered: the root a search ends on
+/// is always a point it evaluated, so the induction there is looked up instead of recomputed.
+struct Memo<'a> {
+    ctx: ResidualContext<'a>,
+    recent: [(u64, ResidualValue); MEMO_SLOTS],
+    filled: usize,
+    next: usize,
+}
+
+const MEMO_SLOTS: usize = 8;
+
+impl<'a> Memo<'a> {
+    fn new(ctx: ResidualContext<'a>) -> Self {
+        Memo {
+            ctx,
+            recent: [(0, (0.0, 0.0, 0.0, 0.0, 0.0)); MEMO_SLOTS],
+            filled: 0,
+            next: 0,
+        }
+    }
+
+    /// The normalised residual at `phi`.
+    fn eval(&mut self, phi: f64) -> f64 {
+        let value = self.ctx.eval(phi);
+        self.recent[self.next] = (phi.to_bits(), value);
+        self.next = (self.next + 1) % MEMO_SLOTS;
+        self.filled = (self.filled + 1).min(MEMO_SLOTS);
+        value.0
+    }
+
+    /// Slope of the residual at `phi` from the remembered evaluation nearest to it (within
+    /// `1e-3` rad), `None` without one.
+    fn slope_at(&self, phi: f64) -> Option<f64> {
+        let bits = phi.to_bits();
+        let (_, at) = self.recent[..self.filled]
+            .iter()
+            .find(|(b, _)| *b == bits)?;
+        let (p, v) = self.recent[..self.filled]
+            .iter()
+            .map(|(b, v)| (f64::from_bits(*b), v))
+            .filter(|(p, _)| *p != phi && (p - phi).abs() < 1e-3)
+            .min_by(|a, b| (a.0 - phi).abs().total_cmp(&(b.0 - phi).abs()))?;
+        let s = (at.0 - v.0) / (phi - p);
+        (s.is_finite() && s != 0.0).then_some(s)
+    }
+
+    /// Everything at `phi`: remembered when `phi` was one of the last evaluations (the
+    /// residual is a pure function of `phi`, so this is the value a new evaluation would give).
+    fn full(&self, phi: f64) -> ResidualValue {
+        let bits = phi.to_bits();
+        self.recent[..self.filled]
+            .iter()
+            .find(|(b, _)| *b == bits)
+            .map_or_else(|| self.ctx.eval(phi), |(_, v)| *v)
+    }
 }
 
 /// Solves the quasi-steady induction of one section. `guess` is the previous inflow angle: when
@@ -191,27 +321,68 @@ pub fn solve(
     opt: &BemOptions,
     guess: Option<f64>,
 ) -> QuasiSteady {
+    solve_tracked(vx, vy, theta, sec, polar, opt, guess, None).0
+}
+
+/// [`solve`] from the previous inflow angle `guess` and the slope `dR_n/dphi` of the residual
+/// at it (`slope`, as returned by the previous solve): the first trial angle is the Newton step
+/// `guess - R_n(guess) / slope` instead of a fixed offset, and secant steps follow, ended when
+/// the residual is below `1e-14` or the step below Brent's tolerance (`2 eps |phi| + 1e-13`),
+/// the accuracy of the bracketed solve. Returns the slope at the solution (a secant through the
+/// solution and the trial angle nearest to it) for the next solve. Without a slope, or when the
+/// steps leave the neighbourhood of the guess, it is [`solve`]; the root is the same one within
+/// that tolerance (the result differs from [`solve`]'s by round-off, about 1e-13 rad).
+#[allow(clippy::too_many_arguments)]
+pub fn solve_tracked(
+    vx: f64,
+    vy: f64,
+    theta: f64,
+    sec: &SectionSpec,
+    polar: &Polar,
+    opt: &BemOptions,
+    guess: Option<f64>,
+    slope: Option<f64>,
+) -> (QuasiSteady, Option<f64>) {
     if vx.abs() < ZERO_SPEED && vy.abs() < ZERO_SPEED {
-        return QuasiSteady {
-            converged: true,
-            ..Default::default()
-        };
+        return (
+            QuasiSteady {
+                converged: true,
+                ..Default::default()
+            },
+            None,
+        );
     }
     if carries_no_circulation(sec, opt) {
         let phi = vx.atan2(vy);
-        return QuasiSteady {
-            phi,
-            u: vx,
-            v: -vy,
-            a: 1.0,
-            ap: -1.0,
-            converged: true,
-            skipped: false,
-        };
+        return (
+            QuasiSteady {
+                phi,
+                u: vx,
+                v: -vy,
+                a: 1.0,
+                ap: -1.0,
+                converged: true,
+                skipped: false,
+            },
+            None,
+        );
     }
-    let eval = |phi: f64| residual(phi, vx, vy, theta, sec, polar, opt).0;
-    let finish = |phi: f64, skipped: bool| {
-        let (_, u, v, a, ap) = residual(phi, vx, vy, theta, sec, polar, opt);
+    let mut memo = Memo::new(ResidualContext::new(vx, vy, theta, sec, polar, opt));
+    let q = solve_memo(&mut memo, vx, vy, opt, guess, slope);
+    let slope = q.converged.then(|| memo.slope_at(q.phi)).flatten();
+    (q, slope)
+}
+
+fn solve_memo(
+    memo: &mut Memo,
+    vx: f64,
+    vy: f64,
+    opt: &BemOptions,
+    guess: Option<f64>,
+    slope: Option<f64>,
+) -> QuasiSteady {
+    let finish = |memo: &Memo, phi: f64, skipped: bool| {
+        let (_, u, v, a, ap) = memo.full(phi);
         QuasiSteady {
             phi,
             u,
@@ -224,9 +395,9 @@ pub fn solve(
     };
     if let Some(g) = guess.filter(|g| g.is_finite() && g.abs() > EPS_PHI && g.abs() < PI - EPS_PHI)
     {
-        let r = eval(g);
+        let r = memo.eval(g);
         if r.abs() < opt.skip_tolerance {
-            return finish(g, true);
+            return finish(memo, g, true);
         }
         // secant iterations from the previous angle, within its half-plane (phi = 0 and +-pi are
         // singular); a sign change met on the way is handed to Brent's method
@@ -235,18 +406,45 @@ pub fn solve(
         } else {
             (-PI + EPS_PHI, -EPS_PHI)
         };
+        // With the slope of the last solve: Newton's first step, then secant steps, while they
+        // stay near the guess (the root moves little from one time step to the next).
+        if let Some(s0) = slope.filter(|s| s.is_finite() && *s != 0.0) {
+            let (mut pa, mut ra) = (g, r);
+            let mut pb = g - r / s0;
+            for _ in 0..8 {
+                if !(pb > lo_lim && pb < hi_lim) || (pb - g).abs() > 1e-2 {
+                    break;
+                }
+                let rb = memo.eval(pb);
+                if !rb.is_finite() {
+                    break;
+                }
+                if rb.abs() < 1e-14 {
+                    return finish(memo, pb, false);
+                }
+                if rb == ra {
+                    break;
+                }
+                let step = rb * (pb - pa) / (rb - ra);
+                if step.abs() <= 2.0 * f64::EPSILON * pb.abs() + 1e-13 && rb.abs() < 1e-8 {
+                    return finish(memo, pb, false);
+                }
+                (pa, ra) = (pb, rb);
+                pb -= step;
+            }
+        }
         let (mut p0, mut r0) = (g, r);
         let mut p1 = (g + 1e-4).min(hi_lim);
         if p1 == g {
             p1 = g - 1e-4;
         }
-        let mut r1 = eval(p1);
+        let mut r1 = memo.eval(p1);
         for _ in 0..10 {
             if !r1.is_finite() {
                 break;
             }
             if r1.abs() < 1e-11 {
-                return finish(p1, false);
+                return finish(memo, p1, false);
             }
             if r0 * r1 < 0.0 {
                 let (a, b, fa, fb) = if p0 < p1 {
@@ -254,8 +452,8 @@ pub fn solve(
                 } else {
                     (p1, p0, r1, r0)
                 };
-                if let Some(phi) = brent(&eval, a, b, fa, fb) {
-                    return finish(phi, false);
+                if let Some(phi) = brent(&mut |p| memo.eval(p), a, b, fa, fb) {
+                    return finish(memo, phi, false);
                 }
                 break;
             }
@@ -268,7 +466,7 @@ pub fn solve(
             }
             (p0, r0) = (p1, r1);
             p1 = p2;
-            r1 = eval(p1);
+            r1 = memo.eval(p1);
         }
     }
     let q1 = (EPS_PHI, FRAC_PI_2);
@@ -299,27 +497,26 @@ pub fn solve(
     for (lo, hi) in order {
         // scan from the end nearest phi = 0 where the usual solutions lie
         let backward = hi < 0.0;
-        let pts: Vec<f64> = (0..=SCAN_POINTS)
-            .map(|i| {
-                let t = i as f64 / SCAN_POINTS as f64;
-                if backward {
-                    hi + (lo - hi) * t
-                } else {
-                    lo + (hi - lo) * t
-                }
-            })
-            .collect();
-        let mut prev = (pts[0], eval(pts[0]));
-        for &p in &pts[1..] {
-            let fp = eval(p);
+        let point = |i: usize| {
+            let t = i as f64 / SCAN_POINTS as f64;
+            if backward {
+                hi + (lo - hi) * t
+            } else {
+                lo + (hi - lo) * t
+            }
+        };
+        let mut prev = (point(0), memo.eval(point(0)));
+        for i in 1..=SCAN_POINTS {
+            let p = point(i);
+            let fp = memo.eval(p);
             if prev.1.is_finite() && fp.is_finite() && prev.1 * fp <= 0.0 {
                 let (a, b, fa, fb) = if prev.0 < p {
                     (prev.0, p, prev.1, fp)
                 } else {
                     (p, prev.0, fp, prev.1)
                 };
-                if let Some(phi) = brent(&eval, a, b, fa, fb) {
-                    return finish(phi, false);
+                if let Some(phi) = brent(&mut |p| memo.eval(p), a, b, fa, fb) {
+                    return finish(memo, phi, false);
                 }
             }
             prev = (p, fp);
@@ -335,7 +532,13 @@ pub fn solve(
 
 /// Brent's root finder on a sign-changing bracket; rejects a sign change across a pole (the
 /// residual must be small at the converged point).
-fn brent(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64, mut fa: f64, mut fb: f64) -> Option<f64> {
+fn brent(
+    f: &mut impl FnMut(f64) -> f64,
+    mut a: f64,
+    mut b: f64,
+    mut fa: f64,
+    mut fb: f64,
+) -> Option<f64> {
     if fa == 0.0 {
         return Some(a);
     }

@@ -160,6 +160,7 @@ impl Polar {
 
     /// Index of the first row with `alpha > a`, for `alpha[0] < a < alpha[n-1]` (the same as
     /// `partition_point(|x| x <= a)`).
+    #[inline]
     fn first_above(&self, a: f64) -> usize {
         let n = self.alpha.len();
         let b = (((a - self.alpha[0]) / self.bucket_width) as usize).min(self.buckets.len() - 1);
@@ -244,18 +245,7 @@ impl Polar {
     /// constant beyond the ends of a table that does not cover the full circle.
     pub fn at(&self, alpha: f64) -> PolarPoint {
         let a = wrap_angle(alpha);
-        let n = self.alpha.len();
-        let (k, w) = if a <= self.alpha[0] {
-            (0, 0.0)
-        } else if a >= self.alpha[n - 1] {
-            (n - 2, 1.0)
-        } else {
-            // A NaN angle falls through both comparisons: clamped so that it indexes the table
-            // and gives NaN coefficients (propagated, as every other NaN state) instead of a panic.
-            let j = self.first_above(a).clamp(1, n - 1);
-            let k = j - 1;
-            (k, (a - self.alpha[k]) / (self.alpha[k + 1] - self.alpha[k]))
-        };
+        let (k, w) = self.bracket(a);
         let lerp = |v: &[f64]| v[k] + w * (v[k + 1] - v[k]);
         let (cl_att, ua_weight) = match self.stall {
             Some(p) => {
@@ -277,6 +267,32 @@ impl Polar {
             cl_fs: lerp(&self.cl_fs),
             cl_att,
             ua_weight,
+        }
+    }
+
+    /// Lift and drag coefficients at `alpha`: the `cl` and `cd` of [`Polar::at`], bit for bit,
+    /// without the other columns (the quasi-steady BEM solve needs only these).
+    #[inline]
+    pub fn lift_drag(&self, alpha: f64) -> (f64, f64) {
+        let (k, w) = self.bracket(wrap_angle(alpha));
+        let lerp = |v: &[f64]| v[k] + w * (v[k + 1] - v[k]);
+        (lerp(&self.cl), lerp(&self.cd))
+    }
+
+    /// Interval `k` and weight `w` of the linear interpolation at the wrapped angle `a`.
+    #[inline]
+    fn bracket(&self, a: f64) -> (usize, f64) {
+        let n = self.alpha.len();
+        if a <= self.alpha[0] {
+            (0, 0.0)
+        } else if a >= self.alpha[n - 1] {
+            (n - 2, 1.0)
+        } else {
+            // A NaN angle falls through both comparisons: clamped so that it indexes the table
+            // and gives NaN coefficients (propagated, as every other NaN state) instead of a panic.
+            let j = self.first_above(a).clamp(1, n - 1);
+            let k = j - 1;
+            (k, (a - self.alpha[k]) / (self.alpha[k + 1] - self.alpha[k]))
         }
     }
 

@@ -164,7 +164,14 @@ pub struct RotorModel {
     sections: Vec<SectionSpec>,
     /// Committed quasi-steady inflow angles, one per node (the starting point of the next solve).
     prev_phi: Vec<Option<f64>>,
+    /// Slopes of the quasi-steady residuals at those angles (see [`bem::solve_tracked`]).
+    prev_slope: Vec<Option<f64>>,
+    /// The slopes of the update before (for a linear extrapolation of the slope in time).
+    prev_slope2: Vec<Option<f64>>,
+    slope_scratch: Vec<Option<f64>>,
     held: Option<HeldInduction>,
+    /// Section results of the last quasi-steady update (reused between steps).
+    scratch: Vec<SectionResult>,
 }
 
 impl RotorModel {
@@ -192,7 +199,11 @@ impl RotorModel {
             opt,
             sections,
             prev_phi: vec![None; n],
+            prev_slope: vec![None; n],
+            prev_slope2: vec![None; n],
+            slope_scratch: vec![None; n],
             held: None,
+            scratch: Vec::new(),
         })
     }
 
@@ -219,18 +230,28 @@ impl RotorModel {
         wind: &[Vector3<f64>],
         x: &[f64],
     ) -> Result<(), AeroError> {
+        self.check_sizes(kin, wind, x.len())
+    }
+
+    /// Size checks; `n_x` is the length of the state vector given (`n_states()` when none is).
+    fn check_sizes(
+        &self,
+        kin: &RotorKinematics,
+        wind: &[Vector3<f64>],
+        n_x: usize,
+    ) -> Result<(), AeroError> {
         let n = self.n_nodes();
         if kin.sections.len() != n
             || wind.len() != n
             || kin.pitch.len() != self.def.n_blades
-            || x.len() != self.n_states()
+            || n_x != self.n_states()
         {
             return Err(AeroError::Invalid(format!(
                 "rotor evaluation sizes: {} sections, {} winds, {} pitches, {} states; expected {n}, {n}, {}, {}",
                 kin.sections.len(),
                 wind.len(),
                 kin.pitch.len(),
-                x.len(),
+                n_x,
                 self.def.n_blades,
                 self.n_states()
             )));
@@ -245,10 +266,23 @@ impl RotorModel {
         kin: &RotorKinematics,
         wind: &[Vector3<f64>],
     ) -> (Vec<SectionResult>, f64, f64, Vector3<f64>) {
+        let mut out = Vec::new();
+        let (disk_speed, skew, in_plane_dir) = self.relative_flow_into(kin, wind, &mut out);
+        (out, disk_speed, skew, in_plane_dir)
+    }
+
+    /// [`Self::relative_flow`] into `out` (resized; every section reset to its default first).
+    fn relative_flow_into(
+        &self,
+        kin: &RotorKinematics,
+        wind: &[Vector3<f64>],
+        out: &mut Vec<SectionResult>,
+    ) -> (f64, f64, Vector3<f64>) {
         let ns = self.stations();
         let n = self.n_nodes();
         let xh = kin.shaft_axis;
-        let mut out = vec![SectionResult::default(); n];
+        out.clear();
+        out.resize(n, SectionResult::default());
         let mut v_disk = Vector3::zeros();
         for i in 0..n {
             let s = &kin.sections[i];
@@ -267,11 +301,22 @@ impl RotorModel {
         } else {
             Vector3::zeros()
         };
-        (out, disk_speed, skew, in_plane_dir)
+        (disk_speed, skew, in_plane_dir)
     }
 
     /// Quasi-steady induction of every section; returns the area-weighted mean axial induction.
     fn solve_induction(&self, out: &mut [SectionResult]) -> f64 {
+        let mut slopes = vec![None; out.len()];
+        self.solve_induction_tracked(out, &mut slopes)
+    }
+
+    /// [`Self::solve_induction`], each section started from its committed inflow angle and
+    /// residual slope; the slopes at the new solutions go to `slopes`.
+    fn solve_induction_tracked(
+        &self,
+        out: &mut [SectionResult],
+        slopes: &mut [Option<f64>],
+    ) -> f64 {
         let ns = self.stations();
         let mut sum_ar = 0.0;
         let mut sum_r = 0.0;
@@ -279,7 +324,7 @@ impl RotorModel {
             let k = i % ns;
             let sec = &self.sections[k];
             let polar = &self.def.airfoils[self.def.blade.stations[k].airfoil];
-            let q = bem::solve(
+            let (q, slope) = bem::solve_tracked(
                 o.vx,
                 o.vy,
                 o.theta,
@@ -287,7 +332,13 @@ impl RotorModel {
                 polar,
                 &self.opt.bem,
                 self.prev_phi[i],
+                match (self.prev_slope[i], self.prev_slope2[i]) {
+                    // the slope of the last solve, extrapolated linearly from the one before
+                    (Some(s1), Some(s2)) if s1 * s2 > 0.0 => Some(2.0 * s1 - s2),
+                    (s1, _) => s1,
+                },
             );
+            slopes[i] = slope;
             o.phi_qs = q.phi;
             o.u_qs = q.u;
             o.v_qs = q.v;
@@ -345,18 +396,44 @@ impl RotorModel {
         kin: &RotorKinematics,
         wind: &[Vector3<f64>],
     ) -> Result<(), AeroError> {
-        self.check(kin, wind, &vec![0.0; self.n_states()])?;
-        let (secs, _, _, mean_a) = self.quasi_steady(kin, wind);
+        self.check_sizes(kin, wind, self.n_states())?;
+        let mut secs = std::mem::take(&mut self.scratch);
+        let mut slopes = std::mem::take(&mut self.slope_scratch);
+        slopes.clear();
+        slopes.resize(secs.len().max(self.n_nodes()), None);
+        self.relative_flow_into(kin, wind, &mut secs);
+        let mean_a = self.solve_induction_tracked(&mut secs, &mut slopes);
         for (p, s) in self.prev_phi.iter_mut().zip(&secs) {
             *p = s.converged.then_some(s.phi_qs);
         }
-        self.held = Some(HeldInduction {
-            u_qs: secs.iter().map(|s| s.u_qs).collect(),
-            v_qs: secs.iter().map(|s| s.v_qs).collect(),
-            phi_qs: secs.iter().map(|s| s.phi_qs).collect(),
-            converged: secs.iter().map(|s| s.converged).collect(),
-            mean_a,
+        for (((p, p2), s), slope) in self
+            .prev_slope
+            .iter_mut()
+            .zip(self.prev_slope2.iter_mut())
+            .zip(&secs)
+            .zip(&slopes)
+        {
+            *p2 = *p;
+            *p = if s.converged { *slope } else { None };
+        }
+        self.slope_scratch = slopes;
+        let held = self.held.get_or_insert_with(|| HeldInduction {
+            u_qs: Vec::new(),
+            v_qs: Vec::new(),
+            phi_qs: Vec::new(),
+            converged: Vec::new(),
+            mean_a: 0.0,
         });
+        held.u_qs.clear();
+        held.u_qs.extend(secs.iter().map(|s| s.u_qs));
+        held.v_qs.clear();
+        held.v_qs.extend(secs.iter().map(|s| s.v_qs));
+        held.phi_qs.clear();
+        held.phi_qs.extend(secs.iter().map(|s| s.phi_qs));
+        held.converged.clear();
+        held.converged.extend(secs.iter().map(|s| s.converged));
+        held.mean_a = mean_a;
+        self.scratch = secs;
         Ok(())
     }
 
@@ -367,10 +444,25 @@ impl RotorModel {
         wind: &[Vector3<f64>],
         x: &[f64],
     ) -> Result<RotorResult, AeroError> {
+        let mut result = RotorResult::default();
+        self.evaluate_into(kin, wind, x, &mut result)?;
+        Ok(result)
+    }
+
+    /// [`Self::evaluate`] into an existing result, reusing its buffers (the values are the
+    /// same as those of a fresh evaluation; on error `out` is left in an unspecified state).
+    pub fn evaluate_into(
+        &self,
+        kin: &RotorKinematics,
+        wind: &[Vector3<f64>],
+        x: &[f64],
+        out: &mut RotorResult,
+    ) -> Result<(), AeroError> {
         self.check(kin, wind, x)?;
         let ns = self.stations();
         let n = self.n_nodes();
-        let (mut secs, disk_speed, skew, in_plane_dir) = self.relative_flow(kin, wind);
+        let secs = &mut out.sections;
+        let (disk_speed, skew, in_plane_dir) = self.relative_flow_into(kin, wind, secs);
         let mean_a = match &self.held {
             Some(h) if self.opt.hold_quasi_steady && self.opt.dynamic_inflow => {
                 for (i, o) in secs.iter_mut().enumerate() {
@@ -379,12 +471,14 @@ impl RotorModel {
                 }
                 h.mean_a
             }
-            _ => self.solve_induction(&mut secs),
+            _ => self.solve_induction(secs),
         };
         let tip = self.def.tip_radius();
         let rho = self.opt.air_density;
         let tau1 = 1.1 / (1.0 - 1.3 * mean_a.clamp(0.0, 0.5)) * tip / disk_speed.abs().max(1.0);
-        let mut xdot = vec![0.0; self.n_states()];
+        let xdot = &mut out.xdot;
+        xdot.clear();
+        xdot.resize(self.n_states(), 0.0);
         for i in 0..n {
             let k = i % ns;
             let sec = &self.sections[k];
@@ -415,7 +509,9 @@ impl RotorModel {
             o.u *= self.skew_factor(kin, i, a_qs, disk_speed, skew, &in_plane_dir);
             let vxe = o.vx - o.u;
             let vye = o.vy + o.v;
-            o.vrel = vxe.hypot(vye);
+            // (`hypot` is several times slower and guards against an overflow that velocities
+            // cannot reach; the same value to within an ulp)
+            o.vrel = (vxe * vxe + vye * vye).sqrt();
             o.phi = if o.vrel > 1e-12 {
                 vxe.atan2(vye)
             } else {
@@ -459,8 +555,12 @@ impl RotorModel {
         }
         // Exact integration of linearly varying loads per unit length over each element, lumped
         // to its end nodes (consistent lumping: totals and first moments are exact).
-        let mut nodal_force = vec![Vector3::zeros(); n];
-        let mut nodal_moment = vec![Vector3::zeros(); n];
+        let nodal_force = &mut out.nodal_force;
+        let nodal_moment = &mut out.nodal_moment;
+        nodal_force.clear();
+        nodal_force.resize(n, Vector3::zeros());
+        nodal_moment.clear();
+        nodal_moment.resize(n, Vector3::zeros());
         for b in 0..self.def.n_blades {
             for k in 0..ns - 1 {
                 let (i, j) = (b * ns + k, b * ns + k + 1);
@@ -496,23 +596,18 @@ impl RotorModel {
         } else {
             (0.0, 0.0, 0.0)
         };
-        Ok(RotorResult {
-            sections: secs,
-            nodal_force,
-            nodal_moment,
-            hub_force,
-            hub_moment,
-            thrust,
-            torque,
-            power,
-            disk_speed,
-            skew,
-            mean_induction: mean_a,
-            cp,
-            ct,
-            tsr,
-            xdot,
-        })
+        out.hub_force = hub_force;
+        out.hub_moment = hub_moment;
+        out.thrust = thrust;
+        out.torque = torque;
+        out.power = power;
+        out.disk_speed = disk_speed;
+        out.skew = skew;
+        out.mean_induction = mean_a;
+        out.cp = cp;
+        out.ct = ct;
+        out.tsr = tsr;
+        Ok(())
     }
 
     /// States in equilibrium with the given inputs: induction equal to the quasi-steady value and
@@ -543,11 +638,15 @@ impl RotorModel {
         for (p, s) in self.prev_phi.iter_mut().zip(&result.sections) {
             *p = s.converged.then_some(s.phi_qs);
         }
+        self.prev_slope.iter_mut().for_each(|p| *p = None);
+        self.prev_slope2.iter_mut().for_each(|p| *p = None);
     }
 
     /// Forgets the committed inflow angles and the held induction.
     pub fn reset_history(&mut self) {
         self.prev_phi.iter_mut().for_each(|p| *p = None);
+        self.prev_slope.iter_mut().for_each(|p| *p = None);
+        self.prev_slope2.iter_mut().for_each(|p| *p = None);
         self.held = None;
     }
 }

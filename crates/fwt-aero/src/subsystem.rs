@@ -30,8 +30,19 @@ pub struct AeroSubsystem {
     channels: Vec<ChannelSpec>,
     output_stations: Vec<usize>,
     initial_x: Option<Vec<f64>>,
+    /// `(t, x)` of the evaluation held in `cache` (valid when `cached`; its inputs are
+    /// `kin_key`: reloading the kinematics invalidates the cache).
     cache_key: Vec<f64>,
-    cache: Option<RotorResult>,
+    cache: RotorResult,
+    cached: bool,
+    /// Kinematics and wind of the last evaluation (buffers reused between evaluations).
+    kin: RotorKinematics,
+    wind_buf: Vec<Vector3<f64>>,
+    /// Inputs and time that `kin` and `wind_buf` were computed from (valid when `kin_loaded`;
+    /// the time counts only for a wind field that changes with time).
+    kin_key: Vec<f64>,
+    kin_time: f64,
+    kin_loaded: bool,
     /// Number of rotor evaluations so far (cache misses), for diagnostics.
     pub evaluations: usize,
 }
@@ -144,37 +155,59 @@ impl AeroSubsystem {
             output_stations,
             initial_x: None,
             cache_key: Vec::new(),
-            cache: None,
+            cache: RotorResult::default(),
+            cached: false,
+            kin: RotorKinematics {
+                hub_position: Vector3::zeros(),
+                shaft_axis: Vector3::x(),
+                rotor_speed: 0.0,
+                sections: Vec::new(),
+                pitch: Vec::new(),
+            },
+            wind_buf: Vec::new(),
+            kin_key: Vec::new(),
+            kin_time: 0.0,
+            kin_loaded: false,
             evaluations: 0,
         })
     }
 
     /// Kinematics from the flat inputs.
     pub fn kinematics(&self, inputs: &PortValues) -> RotorKinematics {
+        let mut kin = RotorKinematics {
+            hub_position: Vector3::zeros(),
+            shaft_axis: Vector3::x(),
+            rotor_speed: 0.0,
+            sections: Vec::new(),
+            pitch: Vec::new(),
+        };
+        self.kinematics_into(inputs, &mut kin);
+        kin
+    }
+
+    /// [`Self::kinematics`] into an existing value, reusing its buffers.
+    fn kinematics_into(&self, inputs: &PortValues, kin: &mut RotorKinematics) {
         let hub = RigidMotion::read(inputs.port(0));
         let shaft_axis = hub.orientation * Vector3::x();
         let sm = inputs.port(1);
-        let sections = (0..self.model.n_nodes())
-            .map(|i| {
-                let m = RigidMotion::read(&sm[i * MOTION_LEN..(i + 1) * MOTION_LEN]);
-                let r = m.orientation.to_rotation_matrix();
-                let r = r.matrix();
-                SectionKinematics {
-                    position: m.position,
-                    x: r.column(0).into(),
-                    y: r.column(1).into(),
-                    z: r.column(2).into(),
-                    velocity: m.velocity,
-                }
-            })
-            .collect();
-        RotorKinematics {
-            hub_position: hub.position,
-            shaft_axis,
-            rotor_speed: hub.angular_velocity.dot(&shaft_axis),
-            sections,
-            pitch: inputs.port(2).to_vec(),
-        }
+        kin.sections.clear();
+        kin.sections.extend((0..self.model.n_nodes()).map(|i| {
+            let m = RigidMotion::read(&sm[i * MOTION_LEN..(i + 1) * MOTION_LEN]);
+            let r = m.orientation.to_rotation_matrix();
+            let r = r.matrix();
+            SectionKinematics {
+                position: m.position,
+                x: r.column(0).into(),
+                y: r.column(1).into(),
+                z: r.column(2).into(),
+                velocity: m.velocity,
+            }
+        }));
+        kin.hub_position = hub.position;
+        kin.shaft_axis = shaft_axis;
+        kin.rotor_speed = hub.angular_velocity.dot(&shaft_axis);
+        kin.pitch.clear();
+        kin.pitch.extend_from_slice(inputs.port(2));
     }
 
     fn wind_at(&self, t: f64, kin: &RotorKinematics) -> Vec<Vector3<f64>> {
@@ -182,6 +215,43 @@ impl AeroSubsystem {
             .iter()
             .map(|s| self.wind.velocity(t, &s.position))
             .collect()
+    }
+
+    /// The kinematics of `inputs` and the wind at the sections at `t`, into the reused buffers.
+    fn load_kinematics(&mut self, t: f64, inputs: &PortValues) {
+        let flat = inputs.flat();
+        let steady = !matches!(self.wind, WindField::Box(_));
+        if self.kin_loaded
+            && (steady || self.kin_time.to_bits() == t.to_bits())
+            && same_bits(&self.kin_key, flat)
+        {
+            return;
+        }
+        self.kin_loaded = false;
+        // The cached evaluation was made with the kinematics replaced now.
+        self.cached = false;
+        let mut kin = std::mem::replace(
+            &mut self.kin,
+            RotorKinematics {
+                hub_position: Vector3::zeros(),
+                shaft_axis: Vector3::x(),
+                rotor_speed: 0.0,
+                sections: Vec::new(),
+                pitch: Vec::new(),
+            },
+        );
+        self.kinematics_into(inputs, &mut kin);
+        self.wind_buf.clear();
+        self.wind_buf.extend(
+            kin.sections
+                .iter()
+                .map(|s| self.wind.velocity(t, &s.position)),
+        );
+        self.kin = kin;
+        self.kin_key.clear();
+        self.kin_key.extend_from_slice(flat);
+        self.kin_time = t;
+        self.kin_loaded = true;
     }
 
     /// Sets the initial states to equilibrium with these inputs at time `t` (call before the
@@ -199,7 +269,8 @@ impl AeroSubsystem {
         self.model
             .update_quasi_steady(&kin, &wind)
             .map_err(|e| SubsystemError::Failed(e.to_string()))?;
-        self.cache = None;
+        self.cached = false;
+        self.kin_loaded = false;
         self.initial_x = Some(x);
         Ok(())
     }
@@ -212,19 +283,25 @@ impl AeroSubsystem {
         inputs: &PortValues,
     ) -> Result<&RotorResult, SubsystemError> {
         let flat = inputs.flat();
-        let same = self.cache.is_some()
-            && self.cache_key.len() == 1 + x.len() + flat.len()
-            && self.cache_key[0] == t
-            && self.cache_key[1..1 + x.len()] == *x
-            && self.cache_key[1 + x.len()..] == *flat;
+        // Compared bit for bit (a cheaper test than `==` on floats, and never a false hit: equal
+        // bits are equal values; a NaN never reaches the cache, its evaluation fails).
+        let same = self.cached
+            && self.cache_key.len() == 1 + x.len()
+            && self.cache_key[0].to_bits() == t.to_bits()
+            && same_bits(&self.cache_key[1..], x)
+            && same_bits(&self.kin_key, flat);
         if !same {
-            check_inputs(inputs)?;
-            let kin = self.kinematics(inputs);
-            let wind = self.wind_at(t, &kin);
-            let r = self
-                .model
-                .evaluate(&kin, &wind, x)
+            // (a fold without early exit: vectorised, and the inputs are finite in all but
+            // failing runs)
+            if !flat.iter().fold(true, |ok, v| ok & v.is_finite()) {
+                check_inputs(inputs)?;
+            }
+            self.cached = false;
+            self.load_kinematics(t, inputs);
+            self.model
+                .evaluate_into(&self.kin, &self.wind_buf, x, &mut self.cache)
                 .map_err(|e| SubsystemError::Failed(e.to_string()))?;
+            let r = &self.cache;
             if !(r.thrust.is_finite()
                 && r.torque.is_finite()
                 && r.xdot.iter().all(|v| v.is_finite()))
@@ -236,11 +313,10 @@ impl AeroSubsystem {
             self.cache_key.clear();
             self.cache_key.push(t);
             self.cache_key.extend_from_slice(x);
-            self.cache_key.extend_from_slice(flat);
-            self.cache = Some(r);
+            self.cached = true;
             self.evaluations += 1;
         }
-        Ok(self.cache.as_ref().expect("cache filled above"))
+        Ok(&self.cache)
     }
 
     /// Undisturbed wind at the hub position (m/s, earth components).
@@ -253,6 +329,17 @@ impl AeroSubsystem {
     pub fn output_stations(&self) -> &[usize] {
         &self.output_stations
     }
+}
+
+/// `a` and `b` hold the same bits (equal lengths assumed by the caller).
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len()
+        && a.chunks(8).zip(b.chunks(8)).all(|(x, y)| {
+            x.iter()
+                .zip(y)
+                .fold(0u64, |acc, (p, q)| acc | (p.to_bits() ^ q.to_bits()))
+                == 0
+        })
 }
 
 fn check_inputs(inputs: &PortValues) -> Result<(), SubsystemError> {
@@ -337,25 +424,25 @@ impl Subsystem for AeroSubsystem {
     }
     fn end_step(&mut self, state: &StateView, inputs: PortValues) -> Result<(), SubsystemError> {
         check_inputs(&inputs)?;
-        let kin = self.kinematics(&inputs);
-        let wind = self.wind_at(state.t, &kin);
+        // the held induction changes: evaluations at the same (t, x, u) differ from now on
+        self.cached = false;
+        self.load_kinematics(state.t, &inputs);
         self.model
-            .update_quasi_steady(&kin, &wind)
+            .update_quasi_steady(&self.kin, &self.wind_buf)
             .map_err(|e| SubsystemError::Failed(e.to_string()))?;
-        // the held induction changed: evaluations at the same (t, x, u) differ now
-        self.cache = None;
         Ok(())
     }
     fn channels(&self) -> &[ChannelSpec] {
         &self.channels
     }
     fn write_channels(&mut self, state: &StateView, inputs: PortValues, values: &mut [f64]) {
-        let stations = self.output_stations.clone();
         let hub_wind = self.hub_wind(state.t, &inputs);
-        let Ok(r) = self.evaluate(state.t, state.x, &inputs) else {
+        if self.evaluate(state.t, state.x, &inputs).is_err() {
             values.iter_mut().for_each(|v| *v = f64::NAN);
             return;
-        };
+        }
+        let r = &self.cache;
+        let stations = &self.output_stations;
         let mut v = vec![
             r.thrust,
             r.torque,
@@ -369,7 +456,7 @@ impl Subsystem for AeroSubsystem {
             hub_wind.y,
             hub_wind.z,
         ];
-        for &k in &stations {
+        for &k in stations {
             let s = &r.sections[k - 1];
             v.extend_from_slice(&[
                 s.axial_induction,

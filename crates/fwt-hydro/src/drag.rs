@@ -107,6 +107,8 @@ pub struct DragModel {
     /// Fluid velocity at the nodes and plates at the cached time.
     fluid: Vec<Vector3<f64>>,
     fluid_time: Option<f64>,
+    /// Serial number of the phasors `fluid` was computed from (see [`PhasorCache::entry`]).
+    fluid_serial: Option<u64>,
 }
 
 impl DragModel {
@@ -218,6 +220,7 @@ impl DragModel {
             velocities: Vec::new(),
             fluid: vec![Vector3::zeros(); n_points],
             fluid_time: None,
+            fluid_serial: None,
         })
     }
 
@@ -226,9 +229,15 @@ impl DragModel {
             return;
         }
         if let Some((cache, kin)) = &mut self.kinematics {
-            kin.velocities(cache.at(t), &mut self.scratch, &mut self.velocities);
-            for (f, v) in self.fluid.iter_mut().zip(&self.velocities) {
-                *f = Vector3::from(*v);
+            // A time within the phasor cache's tolerance of the last one (the output time and
+            // the step's time differ in the last bits) maps to the same phasors: the same velocities.
+            let (serial, p) = cache.entry(t);
+            if self.fluid_serial != Some(serial) {
+                kin.velocities(p, &mut self.scratch, &mut self.velocities);
+                for (f, v) in self.fluid.iter_mut().zip(&self.velocities) {
+                    *f = Vector3::from(*v);
+                }
+                self.fluid_serial = Some(serial);
             }
         }
         self.fluid_time = Some(t);

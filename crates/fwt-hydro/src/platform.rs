@@ -106,6 +106,9 @@ pub struct PlatformHydro {
     /// Last `(t, F_e(t), eta(t))`: the excitation is a sum over many components and the
     /// coordinator evaluates the outputs several times at the same time.
     excitation_cache: Option<(f64, Vector6<f64>, f64)>,
+    /// Serial number of the phasors the cached values were computed from, when they depend on
+    /// the time through those phasors only (see [`PhasorCache::entry`]).
+    excitation_serial: Option<u64>,
     phasors: PhasorCache,
     inputs: Vec<PortSpec>,
     outputs: Vec<PortSpec>,
@@ -181,6 +184,7 @@ impl PlatformHydro {
             elevation: None,
             excitation_ss: None,
             excitation_cache: None,
+            excitation_serial: None,
             phasors: PhasorCache::default(),
             inputs: vec![PortSpec::motion("platform_motion", 1).at("platform reference point").describe("platform motion")],
             outputs: vec![
@@ -201,6 +205,7 @@ impl PlatformHydro {
         self.phasors = PhasorCache::new(excitation.omega.clone());
         self.excitation = Some(excitation);
         self.excitation_cache = None;
+        self.excitation_serial = None;
         self.channels = channel_list(self.additional.is_some(), true, self.elevation.is_some());
         self
     }
@@ -213,6 +218,7 @@ impl PlatformHydro {
         }
         self.elevation = Some(waves);
         self.excitation_cache = None;
+        self.excitation_serial = None;
         self.channels = channel_list(self.additional.is_some(), self.has_excitation(), true);
         self
     }
@@ -228,7 +234,20 @@ impl PlatformHydro {
             return (f, eta);
         }
         // The cache runs on the excitation's frequencies, else on the elevation's.
-        let p = self.phasors.at(t);
+        let (serial, p) = self.phasors.entry(t);
+        let from_phasors_only = match (&self.elevation, &self.excitation) {
+            (Some(w), Some(e)) => e.omega == w.omega,
+            _ => true,
+        };
+        // A time within the phasor cache's tolerance of the cached one (the output time and the
+        // step's time differ in the last bits) has the same phasors, hence the same values.
+        if from_phasors_only
+            && self.excitation_serial == Some(serial)
+            && let Some((_, f, eta)) = self.excitation_cache
+        {
+            self.excitation_cache = Some((t, f, eta));
+            return (f, eta);
+        }
         let f = match &self.excitation {
             Some(e) => e.force_from_phasors(p),
             None => Vector6::zeros(),
@@ -241,6 +260,7 @@ impl PlatformHydro {
             None => 0.0,
         };
         self.excitation_cache = Some((t, f, eta));
+        self.excitation_serial = from_phasors_only.then_some(serial);
         (f, eta)
     }
 
@@ -278,6 +298,7 @@ impl PlatformHydro {
         }
         self.excitation = None;
         self.excitation_cache = None;
+        self.excitation_serial = None;
         self.excitation_ss = Some(Box::new(ExcitationSs {
             cache: PhasorCache::new(waves.omega.clone()),
             model,

@@ -207,11 +207,14 @@ pub fn phasors(omega: &[f64], t: f64, out: &mut Vec<Complex<f64>>) {
 #[derive(Clone, Debug, Default)]
 pub struct PhasorCache {
     omega: Vec<f64>,
-    /// `(t, exp(i w t))`, newest last.
-    entries: Vec<(f64, Vec<Complex<f64>>)>,
+    /// `(t, serial, exp(i w t))`, newest last.
+    entries: Vec<(f64, u64, Vec<Complex<f64>>)>,
     /// `(h, exp(i w h))`.
     step: Option<(f64, Vec<Complex<f64>>)>,
     since_exact: u32,
+    /// Serial number of the next entry: an entry never changes, so equal serials mean equal
+    /// phasors, bit for bit.
+    next_serial: u64,
     /// Evaluations with `sin`/`cos` (for tests).
     exact_evaluations: usize,
 }
@@ -226,38 +229,54 @@ impl PhasorCache {
 
     /// `exp(i w_k t)` for every frequency.
     pub fn at(&mut self, t: f64) -> &[Complex<f64>] {
+        self.entry(t).1
+    }
+
+    /// [`Self::at`] with the serial number of the cached entry returned: results computed from
+    /// the phasors of one serial number are the same whichever of the (nearly equal) times that
+    /// map to it they were asked for, so they may be cached under it.
+    pub fn entry(&mut self, t: f64) -> (u64, &[Complex<f64>]) {
         // The same instant reached through different sums (n h or accumulated steps) differs in
         // the last bits: within 1e-13 |t| it is the same time (phase error below 1e-12 rad).
         let same = |te: f64| (te - t).abs() <= 1e-13 * t.abs().max(1.0);
-        if let Some(k) = self.entries.iter().position(|(te, _)| same(*te)) {
-            return &self.entries[k].1;
+        if let Some(k) = self.entries.iter().position(|(te, _, _)| same(*te)) {
+            let (_, serial, p) = &self.entries[k];
+            return (*serial, p);
         }
-        let next = match (self.entries.last(), &self.step) {
-            (Some((tl, el)), Some((h, r)))
+        // The buffer of the entry that is dropped is reused for the new one.
+        let mut next = if self.entries.len() == 2 {
+            std::mem::take(&mut self.entries[0].2)
+        } else {
+            Vec::new()
+        };
+        match (self.entries.last(), &self.step) {
+            (Some((tl, _, el)), Some((h, r)))
                 if self.since_exact < 256 && ((t - tl) - h).abs() <= 1e-9 * h.abs() =>
             {
                 self.since_exact += 1;
-                el.iter().zip(r).map(|(a, b)| a * b).collect()
+                next.clear();
+                next.extend(el.iter().zip(r).map(|(a, b)| a * b));
             }
             (last, _) => {
                 self.exact_evaluations += 1;
-                if let Some((tl, _)) = last {
+                if let Some((tl, _, _)) = last {
                     let h = t - tl;
                     let mut r = Vec::new();
                     phasors(&self.omega, h, &mut r);
                     self.step = Some((h, r));
                 }
                 self.since_exact = 0;
-                let mut e = Vec::new();
-                phasors(&self.omega, t, &mut e);
-                e
+                phasors(&self.omega, t, &mut next);
             }
-        };
+        }
         if self.entries.len() == 2 {
             self.entries.remove(0);
         }
-        self.entries.push((t, next));
-        &self.entries[self.entries.len() - 1].1
+        let serial = self.next_serial;
+        self.next_serial += 1;
+        self.entries.push((t, serial, next));
+        let (_, serial, p) = &self.entries[self.entries.len() - 1];
+        (*serial, p)
     }
 }
 
@@ -462,12 +481,19 @@ impl PointKinematics {
         out.resize(self.points.len(), [0.0; 3]);
         for (g, group) in self.groups.iter().enumerate() {
             let (re, im) = scratch;
-            re.clear();
-            im.clear();
-            for (a, b) in group.coefficient.iter().zip(phasors) {
+            let n = group.coefficient.len().min(phasors.len());
+            re.resize(n, 0.0);
+            im.resize(n, 0.0);
+            for (((a, b), r), i) in group
+                .coefficient
+                .iter()
+                .zip(phasors)
+                .zip(re.iter_mut())
+                .zip(im.iter_mut())
+            {
                 let c = a * b;
-                re.push(c.re);
-                im.push(c.im);
+                *r = c.re;
+                *i = c.im;
             }
             for (n, p) in self.points.iter().enumerate() {
                 if let Some((pg, j)) = *p
@@ -494,13 +520,20 @@ pub struct ExcitationTrain {
 impl ExcitationTrain {
     /// The excitation loads from the phasors `exp(i w_k t)` of [`phasors`] (same frequencies).
     pub fn force_from_phasors(&self, phasors: &[Complex<f64>]) -> Vector6<f64> {
-        let mut f = Vector6::zeros();
+        // Six running sums in registers (the same additions in the same order as summing into
+        // the vector: the result is the same to the last bit, without a store and reload of the
+        // sums per component).
+        let mut f = [0.0f64; 6];
         for (c, e) in self.force.iter().zip(phasors) {
-            for d in 0..6 {
-                f[d] += c[d].re * e.re - c[d].im * e.im;
-            }
+            let (re, im) = (e.re, e.im);
+            f[0] += c[0].re * re - c[0].im * im;
+            f[1] += c[1].re * re - c[1].im * im;
+            f[2] += c[2].re * re - c[2].im * im;
+            f[3] += c[3].re * re - c[3].im * im;
+            f[4] += c[4].re * re - c[4].im * im;
+            f[5] += c[5].re * re - c[5].im * im;
         }
-        f
+        Vector6::from(f)
     }
 
     /// The excitation loads at time `t` about the WAMIT origin, earth components.

@@ -242,6 +242,9 @@ struct Node {
     y_offsets: Vec<usize>,
     /// (source start in y_all, destination start in u_all, length)
     copies: Vec<(usize, usize, usize)>,
+    /// The copies whose source is evaluated at or after this node in the evaluation order: the
+    /// only inputs that change between its outputs and its dynamics within one evaluation.
+    late_copies: Vec<(usize, usize, usize)>,
     channels: Range<usize>,
     period_ticks: Option<u64>,
 }
@@ -610,25 +613,39 @@ impl Coordinator {
         }
         // Source output offsets need the source's y_offsets, known only now.
         let y_offsets_all: Vec<Vec<usize>> = nodes.iter().map(|n| n.6.clone()).collect();
+        let mut position = vec![0; n];
+        for (k, &i) in order.iter().enumerate() {
+            position[i] = k;
+        }
         let nodes: Vec<Node> = nodes
             .into_iter()
+            .enumerate()
             .map(
-                |(sub, q, x, u, y, u_offsets, y_offsets, copies, channels, period_ticks)| Node {
-                    copies: copies
-                        .into_iter()
-                        .map(|(_, si, sp, ystart, dst, len)| {
-                            (ystart + y_offsets_all[si][sp], dst, len)
-                        })
-                        .collect(),
-                    sub,
-                    q,
-                    x,
-                    u,
-                    y,
-                    u_offsets,
-                    y_offsets,
-                    channels,
-                    period_ticks,
+                |(i, (sub, q, x, u, y, u_offsets, y_offsets, copies, channels, period_ticks))| {
+                    Node {
+                        late_copies: copies
+                            .iter()
+                            .filter(|c| position[c.1] >= position[i])
+                            .map(|&(_, si, sp, ystart, dst, len)| {
+                                (ystart + y_offsets_all[si][sp], dst, len)
+                            })
+                            .collect(),
+                        copies: copies
+                            .into_iter()
+                            .map(|(_, si, sp, ystart, dst, len)| {
+                                (ystart + y_offsets_all[si][sp], dst, len)
+                            })
+                            .collect(),
+                        sub,
+                        q,
+                        x,
+                        u,
+                        y,
+                        u_offsets,
+                        y_offsets,
+                        channels,
+                        period_ticks,
+                    }
                 },
             )
             .collect();
@@ -802,7 +819,9 @@ impl Coordinator {
         }
         for i in 0..self.nodes.len() {
             let node = &mut self.nodes[i];
-            for &(s, d, l) in &node.copies {
+            // Inputs from nodes evaluated before this one were copied above and have not
+            // changed since; the others are brought up to date.
+            for &(s, d, l) in &node.late_copies {
                 self.u_all[d..d + l].copy_from_slice(&self.y_all[s..s + l]);
             }
             if node.q.is_empty() && node.x.is_empty() {
@@ -865,17 +884,24 @@ impl Coordinator {
             self.qd_new[k] = self.qd[k] + h * ((1.0 - gamma) * self.acc_like[k] + gamma * a);
         }
         let nq = self.n_q;
-        let scheme = self.settings.first_order;
-        for k in 0..self.n_x {
-            let xn1 = self.z[nq + k];
-            self.xdot_target[k] = match (scheme, self.first_step) {
-                (FirstOrderScheme::Bdf2, false) => {
-                    (3.0 * xn1 - 4.0 * self.x[k] + self.x_prev[k]) / (2.0 * h)
+        let (z, x, target) = (&self.z[nq..], &self.x, &mut self.xdot_target);
+        match (self.settings.first_order, self.first_step) {
+            (FirstOrderScheme::Bdf2, false) => {
+                for (k, t) in target.iter_mut().enumerate() {
+                    *t = (3.0 * z[k] - 4.0 * x[k] + self.x_prev[k]) / (2.0 * h);
                 }
-                // Backward Euler starts BDF2: L-stable, and its one O(h^2) local error keeps the global order two.
-                (FirstOrderScheme::Bdf2, true) => (xn1 - self.x[k]) / h,
-                (FirstOrderScheme::Trapezoidal, _) => 2.0 * (xn1 - self.x[k]) / h - self.xdot[k],
-            };
+            }
+            // Backward Euler starts BDF2: L-stable, and its one O(h^2) local error keeps the global order two.
+            (FirstOrderScheme::Bdf2, true) => {
+                for (k, t) in target.iter_mut().enumerate() {
+                    *t = (z[k] - x[k]) / h;
+                }
+            }
+            (FirstOrderScheme::Trapezoidal, _) => {
+                for (k, t) in target.iter_mut().enumerate() {
+                    *t = 2.0 * (z[k] - x[k]) / h - self.xdot[k];
+                }
+            }
         }
     }
 
@@ -911,28 +937,55 @@ impl Coordinator {
         t: f64,
         differences: Differences,
     ) -> Result<fwt_core::Jacobians, StepError> {
+        Ok(self.node_partials(i, t, differences, None)?.jac)
+    }
+
+    /// [`Self::node_jacobians`], and for the Newton matrix (`along` given) cheaper when that is
+    /// possible: a finite-difference node whose inputs depend on fewer unknowns than it has
+    /// inputs gets, instead of its full `d/du` blocks (one evaluation per input), only the
+    /// products of those blocks with the input sensitivities `along` that the chain rule needs
+    /// (one evaluation along each used column: a rotor's 1 105 section-motion inputs depend on
+    /// the turbine's few coordinates only).
+    fn node_partials(
+        &mut self,
+        i: usize,
+        t: f64,
+        differences: Differences,
+        along: Option<&InputSensitivity>,
+    ) -> Result<NodeLinearization, StepError> {
         let nq = self.n_q;
         let node = &mut self.nodes[i];
         let (n_q, n_x, n_u, n_y) = (node.q.len(), node.x.len(), node.u.len(), node.y.len());
-        let mut jac = fwt_core::Jacobians::zeros(n_q, n_x, n_u, n_y);
-        let q = self.q_new[node.q.clone()].to_vec();
-        let qd = self.qd_new[node.q.clone()].to_vec();
-        let qdd = self.z[node.q.clone()].to_vec();
-        let x = self.z[nq + node.x.start..nq + node.x.end].to_vec();
-        let u = self.u_all[node.u.clone()].to_vec();
+        let mut point = FdPoint {
+            q: self.q_new[node.q.clone()].to_vec(),
+            qd: self.qd_new[node.q.clone()].to_vec(),
+            qdd: self.z[node.q.clone()].to_vec(),
+            x: self.z[nq + node.x.start..nq + node.x.end].to_vec(),
+            u: self.u_all[node.u.clone()].to_vec(),
+            y0: vec![0.0; n_y],
+            r0: vec![0.0; n_q],
+            g0: vec![0.0; n_x],
+            input_nominal: Vec::new(),
+        };
         {
+            let mut jac = fwt_core::Jacobians::zeros(n_q, n_x, n_u, n_y);
             let state = StateView {
                 t,
-                q: &q,
-                qd: &qd,
-                qdd: &qdd,
-                x: &x,
+                q: &point.q,
+                qd: &point.qd,
+                qdd: &point.qdd,
+                x: &point.x,
             };
             match node
                 .sub
-                .jacobians(&state, PortValues::new(&u, &node.u_offsets), &mut jac)
+                .jacobians(&state, PortValues::new(&point.u, &node.u_offsets), &mut jac)
             {
-                Ok(true) => return Ok(jac),
+                Ok(true) => {
+                    return Ok(NodeLinearization {
+                        jac,
+                        inputs: InputPartials::Full,
+                    });
+                }
                 Ok(false) => {}
                 Err(e) => {
                     return Err(StepError::Subsystem {
@@ -943,42 +996,23 @@ impl Coordinator {
                 }
             }
         }
-        let eval = |node: &mut Node,
-                    q: &[f64],
-                    qd: &[f64],
-                    qdd: &[f64],
-                    x: &[f64],
-                    u: &[f64],
-                    y: &mut [f64],
-                    r: &mut [f64],
-                    g: &mut [f64]| {
-            let state = StateView { t, q, qd, qdd, x };
-            node.sub.outputs(
-                &state,
-                PortValues::new(u, &node.u_offsets),
-                PortValuesMut::new(y, &node.y_offsets),
-            )?;
-            if n_q + n_x > 0 {
-                node.sub.dynamics(
-                    &state,
-                    PortValues::new(u, &node.u_offsets),
-                    DynamicsOut {
-                        residual: r,
-                        xdot: g,
-                    },
-                )?;
-            }
-            Ok::<(), SubsystemError>(())
-        };
-        let (mut y0, mut r0, mut g0) = (vec![0.0; n_y], vec![0.0; n_q], vec![0.0; n_x]);
+        let directional =
+            along.filter(|du| differences == Differences::Forward && du.columns.len() < n_u);
+        let n_u_full = if directional.is_some() { 0 } else { n_u };
+        let mut jac = fwt_core::Jacobians::zeros(n_q, n_x, n_u_full, n_y);
         let (mut y1, mut r1, mut g1) = (vec![0.0; n_y], vec![0.0; n_q], vec![0.0; n_x]);
         let (mut y2, mut r2, mut g2) = (vec![0.0; n_y], vec![0.0; n_q], vec![0.0; n_x]);
-        let fail = |node: &Node, e| StepError::Subsystem {
-            t,
-            subsystem: node.sub.name().to_string(),
-            cause: e,
-        };
-        eval(node, &q, &qd, &qdd, &x, &u, &mut y0, &mut r0, &mut g0).map_err(|e| fail(node, e))?;
+        {
+            let args = FdArgs {
+                q: &point.q,
+                qd: &point.qd,
+                qdd: &point.qdd,
+                x: &point.x,
+                u: &point.u,
+            };
+            fd_eval(node, t, &args, &mut point.y0, &mut point.r0, &mut point.g0)
+                .map_err(|e| fd_fail(node, t, e))?;
+        }
         let coord_nominal: Vec<f64> = node
             .sub
             .coordinates()
@@ -996,48 +1030,52 @@ impl Coordinator {
             input_nominal[node.u_offsets[p]..node.u_offsets[p + 1]]
                 .fill(spec.nominal.abs().max(1e-12));
         }
-        // which: 0 q, 1 qd, 2 qdd, 3 x, 4 u
-        for which in 0..5 {
+        point.input_nominal = input_nominal;
+        // which: 0 q, 1 qd, 2 qdd, 3 x, 4 u (the last only for the full blocks); each entry is
+        // perturbed in a copy of the point and restored to the same value afterwards.
+        let mut trial = point.clone_inputs();
+        for which in 0..if directional.is_some() { 4 } else { 5 } {
             let count = [n_q, n_q, n_q, n_x, n_u][which];
             for k in 0..count {
-                let (mut qp, mut qdp, mut qddp, mut xp, mut up) =
-                    (q.clone(), qd.clone(), qdd.clone(), x.clone(), u.clone());
-                let target = match which {
-                    0 => &mut qp[k],
-                    1 => &mut qdp[k],
-                    2 => &mut qddp[k],
-                    3 => &mut xp[k],
-                    _ => &mut up[k],
+                let base = match which {
+                    0 => point.q[k],
+                    1 => point.qd[k],
+                    2 => point.qdd[k],
+                    3 => point.x[k],
+                    _ => point.u[k],
                 };
                 let nominal = match which {
                     0..=2 => coord_nominal[k],
                     3 => state_nominal[k],
-                    _ => input_nominal[k],
+                    _ => point.input_nominal[k],
                 };
-                let base = *target;
                 let d = differences.relative_step() * nominal.max(base.abs());
-                *target = base + d;
-                eval(node, &qp, &qdp, &qddp, &xp, &up, &mut y1, &mut r1, &mut g1)
-                    .map_err(|e| fail(node, e))?;
+                let set = |trial: &mut FdTrial, v: f64| *trial.entry(which, k) = v;
+                set(&mut trial, base + d);
+                let high = fd_eval(node, t, &trial.as_view(), &mut y1, &mut r1, &mut g1);
                 // Forward: (f(p + d) - f(p)) / d; central: (f(p + d) - f(p - d)) / 2d.
-                let (span, lows) = match differences {
-                    Differences::Forward => (d, (&y0, &r0, &g0)),
-                    Differences::Central => {
-                        let target = match which {
-                            0 => &mut qp[k],
-                            1 => &mut qdp[k],
-                            2 => &mut qddp[k],
-                            3 => &mut xp[k],
-                            _ => &mut up[k],
-                        };
-                        *target = base - d;
-                        eval(node, &qp, &qdp, &qddp, &xp, &up, &mut y2, &mut r2, &mut g2)
-                            .map_err(|e| fail(node, e))?;
+                let (span, low) = match (high, differences) {
+                    (Err(e), _) => {
+                        set(&mut trial, base);
+                        return Err(fd_fail(node, t, e));
+                    }
+                    (Ok(()), Differences::Forward) => (d, None),
+                    (Ok(()), Differences::Central) => {
+                        set(&mut trial, base - d);
+                        let low = fd_eval(node, t, &trial.as_view(), &mut y2, &mut r2, &mut g2);
+                        if let Err(e) = low {
+                            set(&mut trial, base);
+                            return Err(fd_fail(node, t, e));
+                        }
                         // The representable span, not 2d: exact steps keep linear models exact.
-                        ((base + d) - (base - d), (&y2, &r2, &g2))
+                        ((base + d) - (base - d), Some(()))
                     }
                 };
-                let (lo_y, lo_r, lo_g) = lows;
+                set(&mut trial, base);
+                let (lo_y, lo_r, lo_g) = match low {
+                    None => (&point.y0, &point.r0, &point.g0),
+                    Some(()) => (&y2, &r2, &g2),
+                };
                 let (ry, rr, rg) = match which {
                     0 => (&mut jac.y_q, &mut jac.r_q, Some(&mut jac.g_q)),
                     1 => (&mut jac.y_qd, &mut jac.r_qd, Some(&mut jac.g_qd)),
@@ -1058,9 +1096,16 @@ impl Coordinator {
                 }
             }
         }
+        let inputs = match directional {
+            Some(du) => InputPartials::Directional(Box::new(Directional {
+                products: directional_products(node, t, &point, du, true)?,
+                point,
+            })),
+            None => InputPartials::Full,
+        };
         // Leave the node's outputs as they were at the trial point.
-        eval(node, &q, &qd, &qdd, &x, &u, &mut y0, &mut r0, &mut g0).map_err(|e| fail(node, e))?;
-        Ok(jac)
+        reset_node(node, t, &self.u_all, &self.q_new, &self.qd_new, &self.z, nq)?;
+        Ok(NodeLinearization { jac, inputs })
     }
 
     /// Newton matrix of the scaled residual with respect to the scaled unknowns (only the first
@@ -1088,9 +1133,6 @@ impl Coordinator {
         let n = n_active;
         let nq = self.n_q;
         let (cq, cqd, cx) = self.unknown_sensitivities(initial);
-        let blocks: Vec<fwt_core::Jacobians> = (0..self.nodes.len())
-            .map(|i| self.node_jacobians(i, t, Differences::Forward))
-            .collect::<Result<_, _>>()?;
         let ny = self.y_all.len();
         let mut dy = Mat::<f64>::zeros(ny, n);
         let column = |g: usize| (g < n).then_some(g);
@@ -1114,31 +1156,48 @@ impl Coordinator {
             InputSensitivity { du, columns }
         };
         let chain = ChainRule { n, nq, cq, cqd };
-        for &i in &self.order {
+        let mut blocks: Vec<Option<NodeLinearization>> =
+            (0..self.nodes.len()).map(|_| None).collect();
+        for &i in &self.order.clone() {
+            let du = gather(&self.nodes[i], &dy);
+            let lin = self.node_partials(i, t, Differences::Forward, Some(&du))?;
             let node = &self.nodes[i];
-            let jb = &blocks[i];
-            let du = gather(node, &dy);
+            let jb = &lin.jac;
             let partials = RowPartials {
                 q: &jb.y_q,
                 qd: &jb.y_qd,
                 qdd: Some(&jb.y_qdd),
                 x: &jb.y_x,
-                u: &jb.y_u,
+                u: lin.input_rows(Rows::Outputs, &jb.y_u),
             };
             for a in 0..node.y.len() {
                 chain.accumulate(&mut dy, node.y.start + a, 1.0, a, &partials, node, &du);
             }
+            blocks[i] = Some(lin);
         }
         let mut jac = Mat::<f64>::zeros(n, n);
-        for (i, node) in self.nodes.iter().enumerate() {
-            let jb = &blocks[i];
-            let du = gather(node, &dy);
+        for (i, block) in blocks.iter_mut().enumerate() {
+            let du = gather(&self.nodes[i], &dy);
+            let mut lin = block.take().expect("every node is linearized above");
+            // A node whose inputs also come from nodes evaluated after it (no feedthrough from
+            // them to its outputs) sees more of the unknowns in its residual than in its outputs:
+            // its products along the input sensitivities are recomputed with all of them.
+            let node = &mut self.nodes[i];
+            if let InputPartials::Directional(d) = &mut lin.inputs
+                && node.q.len() + node.x.len() > 0
+                && (d.products.du != du.du || d.products.columns != du.columns)
+            {
+                d.products = directional_products(node, t, &d.point, &du, false)?;
+                reset_node(node, t, &self.u_all, &self.q_new, &self.qd_new, &self.z, nq)?;
+            }
+            let node = &self.nodes[i];
+            let jb = &lin.jac;
             let residual = RowPartials {
                 q: &jb.r_q,
                 qd: &jb.r_qd,
                 qdd: Some(&jb.r_qdd),
                 x: &jb.r_x,
-                u: &jb.r_u,
+                u: lin.input_rows(Rows::Residuals, &jb.r_u),
             };
             for a in 0..node.q.len() {
                 if let Some(row) = column(node.q.start + a) {
@@ -1151,7 +1210,7 @@ impl Coordinator {
                 qd: &jb.g_qd,
                 qdd: None,
                 x: &jb.g_x,
-                u: &jb.g_u,
+                u: lin.input_rows(Rows::Rates, &jb.g_u),
             };
             for a in 0..node.x.len() {
                 if let Some(row) = column(nq + node.x.start + a) {
@@ -1252,8 +1311,11 @@ impl Coordinator {
                     out[(a, 3 * nq + node.x.start + k)] += p.x[(a, k)];
                 }
             }
-            if !node.u.is_empty() && rows > 0 {
-                out += p.u * du;
+            if let InputRows::Full(m) = p.u
+                && !node.u.is_empty()
+                && rows > 0
+            {
+                out += m * du;
             }
             out
         };
@@ -1279,7 +1341,7 @@ impl Coordinator {
                 qd: &jb.y_qd,
                 qdd: Some(&jb.y_qdd),
                 x: &jb.y_x,
-                u: &jb.y_u,
+                u: InputRows::Full(&jb.y_u),
             };
             let rows = total(node, &partials, &du, node.y.len());
             for a in 0..node.y.len() {
@@ -1301,7 +1363,7 @@ impl Coordinator {
                 qd: &jb.r_qd,
                 qdd: Some(&jb.r_qdd),
                 x: &jb.r_x,
-                u: &jb.r_u,
+                u: InputRows::Full(&jb.r_u),
             };
             let rows = total(node, &residual, &du, node.q.len());
             for a in 0..node.q.len() {
@@ -1314,7 +1376,7 @@ impl Coordinator {
                 qd: &jb.g_qd,
                 qdd: None,
                 x: &jb.g_x,
-                u: &jb.g_u,
+                u: InputRows::Full(&jb.g_u),
             };
             let rows = total(node, &rates, &du, node.x.len());
             for a in 0..node.x.len() {
@@ -1445,8 +1507,8 @@ impl Coordinator {
                 self.rhs[(i, 0)] = -self.r[i];
             }
             let lu = self.lu.as_ref().expect("factored above");
-            let rhs = self.rhs.as_ref().subrows(0, n_active);
-            let dz = lu.solve(rhs);
+            lu.solve_in_place(self.rhs.as_mut().subrows_mut(0, n_active));
+            let dz = &self.rhs;
             let mut dz_norm = 0.0f64;
             for j in 0..n_active {
                 let d = dz[(j, 0)];
@@ -1729,17 +1791,15 @@ impl SparseLu {
         })
     }
 
-    fn solve(&self, rhs: faer::MatRef<'_, f64>) -> Mat<f64> {
+    fn solve_in_place(&self, x: faer::MatMut<'_, f64>) {
         use faer::sparse::linalg::lu::LuRef;
-        let mut x = rhs.to_owned();
         let mut scratch = self.scratch.borrow_mut();
         LuRef::new_unchecked(&self.symbolic, &self.numeric).solve_in_place_with_conj(
             faer::Conj::No,
-            x.as_mut(),
+            x,
             faer::Par::Seq,
             faer::dyn_stack::MemStack::new(&mut scratch),
         );
-        x
     }
 }
 
@@ -1768,10 +1828,11 @@ impl Factored {
         }
     }
 
-    fn solve(&self, rhs: faer::MatRef<'_, f64>) -> Mat<f64> {
+    /// Overwrites `rhs` with the solution (no allocation: once per Newton iteration).
+    fn solve_in_place(&self, rhs: faer::MatMut<'_, f64>) {
         match self {
-            Factored::Dense(lu) => lu.solve(rhs),
-            Factored::Sparse(lu) => lu.solve(rhs),
+            Factored::Dense(lu) => lu.solve_in_place(rhs),
+            Factored::Sparse(lu) => lu.solve_in_place(rhs),
         }
     }
 }
@@ -1782,7 +1843,250 @@ struct RowPartials<'a> {
     qd: &'a Mat<f64>,
     qdd: Option<&'a Mat<f64>>,
     x: &'a Mat<f64>,
-    u: &'a Mat<f64>,
+    u: InputRows<'a>,
+}
+
+/// The input part of [`RowPartials`]: `d/du` (rows x inputs), or its products with the input
+/// sensitivities (rows x unknowns).
+#[derive(Clone, Copy)]
+enum InputRows<'a> {
+    Full(&'a Mat<f64>),
+    Products(&'a Mat<f64>),
+}
+
+/// Which rows of a node.
+#[derive(Clone, Copy)]
+enum Rows {
+    Outputs,
+    Residuals,
+    Rates,
+}
+
+/// A node's partial derivatives for the chain rule.
+struct NodeLinearization {
+    /// With the input blocks empty when the inputs are [`InputPartials::Directional`].
+    jac: fwt_core::Jacobians,
+    inputs: InputPartials,
+}
+
+enum InputPartials {
+    /// `y_u`, `r_u`, `g_u` of `jac`.
+    Full,
+    /// Finite differences along the columns of the input sensitivities.
+    Directional(Box<Directional>),
+}
+
+/// The products of a node's input partials with its input sensitivities, and the point they
+/// were differentiated at (kept to redo them with more columns).
+struct Directional {
+    products: DirectionalProducts,
+    point: FdPoint,
+}
+
+/// `d(y, r, g)/du du` for the columns `columns` of `du` (other columns zero).
+struct DirectionalProducts {
+    y: Mat<f64>,
+    r: Mat<f64>,
+    g: Mat<f64>,
+    du: Mat<f64>,
+    columns: Vec<usize>,
+}
+
+impl NodeLinearization {
+    fn input_rows<'a>(&'a self, rows: Rows, full: &'a Mat<f64>) -> InputRows<'a> {
+        match &self.inputs {
+            InputPartials::Full => InputRows::Full(full),
+            InputPartials::Directional(d) => InputRows::Products(match rows {
+                Rows::Outputs => &d.products.y,
+                Rows::Residuals => &d.products.r,
+                Rows::Rates => &d.products.g,
+            }),
+        }
+    }
+}
+
+/// The point a node is differentiated at, with its outputs, residuals and rates there.
+struct FdPoint {
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+    x: Vec<f64>,
+    u: Vec<f64>,
+    y0: Vec<f64>,
+    r0: Vec<f64>,
+    g0: Vec<f64>,
+    /// Nominal size of each input (the finite-difference step is `1e-7` of it or of the value).
+    input_nominal: Vec<f64>,
+}
+
+/// Arguments of one evaluation of a node.
+struct FdArgs<'a> {
+    q: &'a [f64],
+    qd: &'a [f64],
+    qdd: &'a [f64],
+    x: &'a [f64],
+    u: &'a [f64],
+}
+
+/// A mutable copy of a point's arguments, perturbed one entry or one direction at a time.
+struct FdTrial {
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+    x: Vec<f64>,
+    u: Vec<f64>,
+}
+
+impl FdTrial {
+    /// Entry `k` of block `which` (0 `q`, 1 `q'`, 2 `q''`, 3 `x`, 4 `u`).
+    fn entry(&mut self, which: usize, k: usize) -> &mut f64 {
+        match which {
+            0 => &mut self.q[k],
+            1 => &mut self.qd[k],
+            2 => &mut self.qdd[k],
+            3 => &mut self.x[k],
+            _ => &mut self.u[k],
+        }
+    }
+    fn as_view(&self) -> FdArgs<'_> {
+        FdArgs {
+            q: &self.q,
+            qd: &self.qd,
+            qdd: &self.qdd,
+            x: &self.x,
+            u: &self.u,
+        }
+    }
+}
+
+impl FdPoint {
+    fn clone_inputs(&self) -> FdTrial {
+        FdTrial {
+            q: self.q.clone(),
+            qd: self.qd.clone(),
+            qdd: self.qdd.clone(),
+            x: self.x.clone(),
+            u: self.u.clone(),
+        }
+    }
+}
+
+/// Outputs, then (for a node with coordinates or states) residuals and rates of `node` alone.
+fn fd_eval(
+    node: &mut Node,
+    t: f64,
+    a: &FdArgs,
+    y: &mut [f64],
+    r: &mut [f64],
+    g: &mut [f64],
+) -> Result<(), SubsystemError> {
+    let state = StateView {
+        t,
+        q: a.q,
+        qd: a.qd,
+        qdd: a.qdd,
+        x: a.x,
+    };
+    node.sub.outputs(
+        &state,
+        PortValues::new(a.u, &node.u_offsets),
+        PortValuesMut::new(y, &node.y_offsets),
+    )?;
+    if node.q.len() + node.x.len() > 0 {
+        node.sub.dynamics(
+            &state,
+            PortValues::new(a.u, &node.u_offsets),
+            DynamicsOut {
+                residual: r,
+                xdot: g,
+            },
+        )?;
+    }
+    Ok(())
+}
+
+fn fd_fail(node: &Node, t: f64, e: SubsystemError) -> StepError {
+    StepError::Subsystem {
+        t,
+        subsystem: node.sub.name().to_string(),
+        cause: e,
+    }
+}
+
+/// Forward differences of a node's outputs (when `outputs`), residuals and rates along each
+/// used column of `du`: the step `eps` makes the largest component of `eps du` relative to its
+/// input's finite-difference step (`1e-7` of the nominal size or of the value) equal to one.
+fn directional_products(
+    node: &mut Node,
+    t: f64,
+    point: &FdPoint,
+    du: &InputSensitivity,
+    outputs: bool,
+) -> Result<DirectionalProducts, StepError> {
+    let (n_q, n_x, n_y) = (node.q.len(), node.x.len(), node.y.len());
+    let n = du.du.ncols();
+    let mut products = DirectionalProducts {
+        y: Mat::zeros(if outputs { n_y } else { 0 }, n),
+        r: Mat::zeros(n_q, n),
+        g: Mat::zeros(n_x, n),
+        du: du.du.clone(),
+        columns: du.columns.clone(),
+    };
+    let (mut y1, mut r1, mut g1) = (vec![0.0; n_y], vec![0.0; n_q], vec![0.0; n_x]);
+    let mut trial = point.clone_inputs();
+    for &c in &du.columns {
+        let mut ratio = 0.0f64;
+        for b in 0..point.u.len() {
+            let v = du.du[(b, c)];
+            if v != 0.0 {
+                let step = 1e-7 * point.input_nominal[b].max(point.u[b].abs());
+                ratio = ratio.max(v.abs() / step);
+            }
+        }
+        if !(ratio > 0.0 && ratio.is_finite()) {
+            continue;
+        }
+        let eps = 1.0 / ratio;
+        for b in 0..point.u.len() {
+            trial.u[b] = point.u[b] + eps * du.du[(b, c)];
+        }
+        fd_eval(node, t, &trial.as_view(), &mut y1, &mut r1, &mut g1)
+            .map_err(|e| fd_fail(node, t, e))?;
+        let difference = |m: &mut Mat<f64>, high: &[f64], low: &[f64]| {
+            for (a, (h, l)) in high.iter().zip(low).enumerate() {
+                m[(a, c)] = (h - l) / eps;
+            }
+        };
+        if outputs {
+            difference(&mut products.y, &y1, &point.y0);
+        }
+        difference(&mut products.r, &r1, &point.r0);
+        difference(&mut products.g, &g1, &point.g0);
+    }
+    Ok(products)
+}
+
+/// Evaluates a finite-difference node once more at its trial point, so that whatever it keeps
+/// from its last evaluation is what the coordinator's own evaluation left there.
+fn reset_node(
+    node: &mut Node,
+    t: f64,
+    u_all: &[f64],
+    q_new: &[f64],
+    qd_new: &[f64],
+    z: &[f64],
+    nq: usize,
+) -> Result<(), StepError> {
+    let (n_q, n_x, n_y) = (node.q.len(), node.x.len(), node.y.len());
+    let (mut y, mut r, mut g) = (vec![0.0; n_y], vec![0.0; n_q], vec![0.0; n_x]);
+    let args = FdArgs {
+        q: &q_new[node.q.clone()],
+        qd: &qd_new[node.q.clone()],
+        qdd: &z[node.q.clone()],
+        x: &z[nq + node.x.start..nq + node.x.end],
+        u: &u_all[node.u.clone()],
+    };
+    fd_eval(node, t, &args, &mut y, &mut r, &mut g).map_err(|e| fd_fail(node, t, e))
 }
 
 /// The chain rule from a subsystem's partial derivatives to derivatives with respect to the
@@ -1820,11 +2124,20 @@ impl ChainRule {
                 target[(row, c)] += sign * p.x[(a, k)];
             }
         }
-        for b in 0..node.u.len() {
-            let w = sign * p.u[(a, b)];
-            if w != 0.0 {
+        match p.u {
+            InputRows::Full(m) => {
+                for b in 0..node.u.len() {
+                    let w = sign * m[(a, b)];
+                    if w != 0.0 {
+                        for &c in &du.columns {
+                            target[(row, c)] += w * du.du[(b, c)];
+                        }
+                    }
+                }
+            }
+            InputRows::Products(m) => {
                 for &c in &du.columns {
-                    target[(row, c)] += w * du.du[(b, c)];
+                    target[(row, c)] += sign * m[(a, c)];
                 }
             }
         }

@@ -35,7 +35,7 @@ use fwt_core::{
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
 use crate::StructError;
-use crate::flexible_chain::{FlexibleChain, ResidualCache};
+use crate::flexible_chain::{ChainPoint, FlexibleChain, ResidualCache};
 
 /// Where the blade sits on the hub.
 #[derive(Clone, Debug, PartialEq)]
@@ -81,19 +81,10 @@ fn root_in_hub(m: &BladeMounting) -> (Matrix3<f64>, Vector3<f64>) {
 /// The root frame's motion from the hub's.
 pub fn root_motion(hub: &RigidMotion, mounting: &BladeMounting) -> RigidMotion {
     let (r_rel, d_hub) = root_in_hub(mounting);
-    let rh = hub.orientation.to_rotation_matrix().into_inner();
-    let d = rh * d_hub;
-    let (w, a) = (hub.angular_velocity, hub.angular_acceleration);
-    RigidMotion {
-        position: hub.position + d,
-        orientation: UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
-            rh * r_rel,
-        )),
-        velocity: hub.velocity + w.cross(&d),
-        angular_velocity: w,
-        acceleration: hub.acceleration + a.cross(&d) + w.cross(&w.cross(&d)),
-        angular_acceleration: a,
-    }
+    let mut root = crate::flexible_tower::attached(hub, &d_hub);
+    root.orientation = hub.orientation
+        * UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r_rel));
+    root
 }
 
 /// Wiener-Milenkovic parameters `4 tan(phi/4) n` of a rotation matrix.
@@ -285,8 +276,8 @@ impl Subsystem for FlexibleBlade {
         inputs: PortValues,
         out: DynamicsOut,
     ) -> Result<(), SubsystemError> {
-        let e = self.evaluate(s.q, s.qd, s.qdd, inputs.port(0))?;
-        out.residual.copy_from_slice(&e.residual);
+        self.evaluate(s.q, s.qd, s.qdd, inputs.port(0))?;
+        out.residual.copy_from_slice(&self.cache.residual);
         Ok(())
     }
 
@@ -300,14 +291,15 @@ impl Subsystem for FlexibleBlade {
 }
 
 impl FlexibleBlade {
-    /// The chain's residual and root reaction at this state (cached), the hub moving as `hub`.
+    /// Brings `self.cache` (the chain's residual, root reaction and kinematics) to this state,
+    /// the hub moving as `hub`.
     fn evaluate(
         &mut self,
         q: &[f64],
         qd: &[f64],
         qdd: &[f64],
         hub: &[f64],
-    ) -> Result<&ResidualCache, SubsystemError> {
+    ) -> Result<(), SubsystemError> {
         let root = self.root(hub)?;
         let g = self.gravity();
         let name = &self.name;
@@ -315,6 +307,7 @@ impl FlexibleBlade {
         key.push(self.mounting.pitch);
         self.cache
             .evaluate(&self.chain, q, qd, qdd, &key, &root, &g, &[])
+            .map(|_| ())
             .ok_or_else(|| SubsystemError::NonFinite {
                 what: format!("{name} residual"),
             })
@@ -339,7 +332,8 @@ impl FlexibleBlade {
         qdd: &[f64],
         hub: &[f64],
     ) -> Result<Loads, SubsystemError> {
-        let reaction = self.evaluate(q, qd, qdd, hub)?.reaction;
+        self.evaluate(q, qd, qdd, hub)?;
+        let reaction = self.cache.reaction;
         let hub_m = RigidMotion::read(hub);
         let root = root_motion(&hub_m, &self.mounting);
         let at_root = Loads {
@@ -365,16 +359,17 @@ impl FlexibleBlade {
             return;
         };
         let rr = root.orientation.to_rotation_matrix().into_inner();
-        let kin = self.chain.kinematics(&root, q, qd, qdd);
-        let tip = kin.frames.last().expect("a chain has a tip");
-        let tip_r = kin.rotations.last().expect("a chain has a tip");
-        let undeflected = root.position + rr * Vector3::new(0.0, 0.0, self.length);
-        let td = rr.transpose() * (tip.position - undeflected);
-        let rd = wiener_milenkovic(&(rr.transpose() * tip_r));
-        let Ok(reaction) = self.evaluate(q, qd, qdd, hub).map(|e| e.reaction) else {
+        let length = self.length;
+        if self.evaluate(q, qd, qdd, hub).is_err() {
             v.fill(f64::NAN);
             return;
-        };
+        }
+        let (kin, reaction) = (&self.cache.kinematics, self.cache.reaction);
+        let tip = kin.frames.last().expect("a chain has a tip");
+        let tip_r = kin.rotations.last().expect("a chain has a tip");
+        let undeflected = root.position + rr * Vector3::new(0.0, 0.0, length);
+        let td = rr.transpose() * (tip.position - undeflected);
+        let rd = wiener_milenkovic(&(rr.transpose() * tip_r));
         // the chain returns what the support must supply; the blade loads the hub with minus that
         let f = rr.transpose() * (applied.force - reaction.force);
         let m = rr.transpose() * (applied.moment - reaction.moment);
@@ -413,7 +408,7 @@ impl FlexibleBlade {
 pub struct FlexibleRotor {
     name: String,
     blades: Vec<FlexibleBlade>,
-    sections: Vec<crate::flexible_chain::ChainPoint>,
+    sections: Vec<ChainPoint>,
     coordinates: Vec<VariableSpec>,
     inputs: Vec<PortSpec>,
     outputs: Vec<PortSpec>,
@@ -481,27 +476,27 @@ impl FlexibleRotor {
         }
         Ok(())
     }
+}
 
-    /// Section loads of blade `k` with the points they act at.
-    fn section_loads<'a>(
-        &'a self,
-        inputs: &PortValues,
-        k: usize,
-    ) -> Vec<(&'a crate::flexible_chain::ChainPoint, Loads)> {
-        if self.sections.is_empty() {
-            return Vec::new();
-        }
-        let ns = self.sections.len();
-        let flat = inputs.port(2);
-        self.sections
-            .iter()
-            .enumerate()
-            .map(|(j, p)| {
-                let i = (k * ns + j) * fwt_core::rigid::LOADS_LEN;
-                (p, Loads::read(&flat[i..i + fwt_core::rigid::LOADS_LEN]))
-            })
-            .collect()
+/// Section loads of blade `k` (from the `section_loads` input) with the points they act at.
+fn section_loads<'a>(
+    sections: &'a [ChainPoint],
+    inputs: &PortValues,
+    k: usize,
+) -> Vec<(&'a ChainPoint, Loads)> {
+    if sections.is_empty() {
+        return Vec::new();
     }
+    let ns = sections.len();
+    let flat = inputs.port(2);
+    sections
+        .iter()
+        .enumerate()
+        .map(|(j, p)| {
+            let i = (k * ns + j) * fwt_core::rigid::LOADS_LEN;
+            (p, Loads::read(&flat[i..i + fwt_core::rigid::LOADS_LEN]))
+        })
+        .collect()
 }
 
 impl Subsystem for FlexibleRotor {
@@ -546,15 +541,14 @@ impl Subsystem for FlexibleRotor {
             total.force += l.force;
             total.moment += l.moment;
             if ns > 0 {
-                let b = &self.blades[k];
-                let root = b.root(hub)?;
-                let kin = b.chain.kinematics(&root, q, qd, qdd);
-                let unpitch = Rotation3::from_axis_angle(&Vector3::z_axis(), b.mounting.pitch)
-                    .into_inner()
+                let b = &mut self.blades[k];
+                let pitch = b.mounting.pitch;
+                b.evaluate(q, qd, qdd, hub)?;
+                let unpitch = Rotation3::from_axis_angle(&Vector3::z_axis(), pitch).into_inner()
                     * section_axes();
                 let out = outputs.port(1);
                 for (j, p) in self.sections.iter().enumerate() {
-                    let (mut m, rot) = b.chain.point_motion(&kin, p, q, qd, qdd);
+                    let (mut m, rot) = b.chain.point_motion(&b.cache.kinematics, p, q, qd, qdd);
                     m.orientation = UnitQuaternion::from_rotation_matrix(
                         &Rotation3::from_matrix_unchecked(rot * unpitch),
                     );
@@ -579,14 +573,13 @@ impl Subsystem for FlexibleRotor {
         for k in 0..self.blades.len() {
             let r = k * n..(k + 1) * n;
             let (q, qd, qdd) = (&s.q[r.clone()], &s.qd[r.clone()], &s.qdd[r.clone()]);
-            let residual = self.blades[k].evaluate(q, qd, qdd, hub)?.residual.clone();
-            out.residual[r.clone()].copy_from_slice(&residual);
-            if !self.sections.is_empty() {
-                let loads = self.section_loads(&inputs, k);
-                let b = &self.blades[k];
-                let kin = b.chain.kinematics(&b.root(hub)?, q, qd, qdd);
+            let loads = section_loads(&self.sections, &inputs, k);
+            let b = &mut self.blades[k];
+            b.evaluate(q, qd, qdd, hub)?;
+            out.residual[r.clone()].copy_from_slice(&b.cache.residual);
+            if !loads.is_empty() {
                 b.chain
-                    .add_point_loads(&kin, q, &loads, &mut out.residual[r]);
+                    .add_point_loads(&b.cache.kinematics, q, &loads, &mut out.residual[r]);
             }
         }
         Ok(())
@@ -608,23 +601,15 @@ impl Subsystem for FlexibleRotor {
             let r = k * n..(k + 1) * n;
             let (q, qd, qdd) = (&s.q[r.clone()], &s.qd[r.clone()], &s.qdd[r]);
             let mut applied = Loads::default();
-            if !self.sections.is_empty() {
-                let loads = self.section_loads(&inputs, k);
-                let b = &self.blades[k];
-                if let Ok(root) = b.root(hub) {
-                    let kin = b.chain.kinematics(&root, q, qd, qdd);
-                    let mut scratch = vec![0.0; n];
-                    applied = b.chain.add_point_loads(&kin, q, &loads, &mut scratch);
-                }
+            let loads = section_loads(&self.sections, &inputs, k);
+            let b = &mut self.blades[k];
+            if !loads.is_empty() && b.evaluate(q, qd, qdd, hub).is_ok() {
+                let mut scratch = vec![0.0; n];
+                applied = b
+                    .chain
+                    .add_point_loads(&b.cache.kinematics, q, &loads, &mut scratch);
             }
-            self.blades[k].channel_values(
-                q,
-                qd,
-                qdd,
-                hub,
-                &applied,
-                &mut v[k * per..(k + 1) * per],
-            );
+            b.channel_values(q, qd, qdd, hub, &applied, &mut v[k * per..(k + 1) * per]);
         }
     }
 }

@@ -117,7 +117,7 @@ pub struct ChainLink {
 }
 
 /// Motion of every link frame, and of the tip frame, for given coordinates and rates.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct ChainKinematics {
     /// Frame of each link (root first), then the tip frame of the last link.
     pub frames: Vec<RigidMotion>,
@@ -272,6 +272,21 @@ impl FlexibleChain {
         out: &mut [f64],
     ) -> Loads {
         let kin = self.kinematics(root, q, qd, qdd);
+        self.residual_with_kinematics(&kin, q, qd, qdd, gravity, loads, out)
+    }
+
+    /// [`FlexibleChain::residual`] with the kinematics of the same state already computed.
+    #[allow(clippy::too_many_arguments)]
+    pub fn residual_with_kinematics(
+        &self,
+        kin: &ChainKinematics,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+        gravity: &Vector3<f64>,
+        loads: &[NodeLoad],
+        out: &mut [f64],
+    ) -> Loads {
         let mut beyond = Loads {
             force: Vector3::zeros(),
             moment: Vector3::zeros(),
@@ -664,6 +679,8 @@ pub(crate) struct ResidualCache {
     key: Vec<f64>,
     pub residual: Vec<f64>,
     pub reaction: Loads,
+    /// The chain's kinematics at that state (for outputs at the same state).
+    pub kinematics: ChainKinematics,
     valid: bool,
 }
 
@@ -691,7 +708,16 @@ impl ResidualCache {
             && self.key[3 * n..] == *inputs;
         if !same {
             self.residual.resize(chain.n_coordinates(), 0.0);
-            self.reaction = chain.residual(root, q, qd, qdd, gravity, loads, &mut self.residual);
+            self.kinematics = chain.kinematics(root, q, qd, qdd);
+            self.reaction = chain.residual_with_kinematics(
+                &self.kinematics,
+                q,
+                qd,
+                qdd,
+                gravity,
+                loads,
+                &mut self.residual,
+            );
             self.key.clear();
             for part in [q, qd, qdd, inputs] {
                 self.key.extend_from_slice(part);

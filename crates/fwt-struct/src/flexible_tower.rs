@@ -25,7 +25,7 @@ use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 
 use crate::StructError;
 use crate::flexible_blade::chain_coordinates;
-use crate::flexible_chain::{FlexibleChain, NodeLoad};
+use crate::flexible_chain::{ChainKinematics, FlexibleChain, NodeLoad};
 
 /// The flexible tower model of a turbine.
 #[derive(Clone, Debug, PartialEq)]
@@ -45,6 +45,14 @@ pub(crate) struct TowerPass {
     pub top_load: Loads,
     pub root: RigidMotion,
     pub top: RigidMotion,
+}
+
+/// The tower's frames at a state (see [`FlexibleTower::kinematics`]).
+pub(crate) struct TowerKinematics {
+    pub carried_base: RigidMotion,
+    pub root: RigidMotion,
+    pub top: RigidMotion,
+    pub chain: ChainKinematics,
 }
 
 /// A frame rigidly attached to `f` at `offset` (in `f`'s axes).
@@ -109,33 +117,39 @@ impl FlexibleTower {
         channels
     }
 
-    /// The carried base's motion (see the module documentation) for the platform motion and the
-    /// tower coordinates.
-    pub(crate) fn carried_base(
+    /// The tower's kinematics for the platform motion and the tower coordinates: the carried
+    /// base (see the module documentation), the base and top frames and the chain's frames.
+    pub(crate) fn kinematics(
         &self,
         platform: &RigidMotion,
         q: &[f64],
         qd: &[f64],
         qdd: &[f64],
-    ) -> (RigidMotion, RigidMotion, RigidMotion) {
+    ) -> TowerKinematics {
         let root = attached(platform, &Vector3::new(0.0, 0.0, self.base_height));
-        let kin = self.chain.kinematics(&root, q, qd, qdd);
+        let chain = self.chain.kinematics(&root, q, qd, qdd);
         let top = RigidMotion {
             orientation: UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
-                *kin.rotations.last().expect("a chain has a tip"),
+                *chain.rotations.last().expect("a chain has a tip"),
             )),
-            ..*kin.frames.last().expect("a chain has a tip")
+            ..*chain.frames.last().expect("a chain has a tip")
         };
-        let carried = attached(&top, &Vector3::new(0.0, 0.0, -self.top_height()));
-        (carried, root, top)
+        let carried_base = attached(&top, &Vector3::new(0.0, 0.0, -self.top_height()));
+        TowerKinematics {
+            carried_base,
+            root,
+            top,
+            chain,
+        }
     }
 
-    /// The tower's residual into `r` with `top_load` (what the turbine above applies at the tower
-    /// top, earth frame, about the top point) and gravity `g`.
+    /// The tower's residual into `r` at the state of `kin`, with `top_load` (what the turbine
+    /// above applies at the tower top, earth frame, about the top point) and gravity `g`.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn pass(
         &self,
         platform: &RigidMotion,
+        kin: TowerKinematics,
         q: &[f64],
         qd: &[f64],
         qdd: &[f64],
@@ -143,24 +157,25 @@ impl FlexibleTower {
         gravity: &Vector3<f64>,
         r: &mut [f64],
     ) -> TowerPass {
-        let (_, root, top) = self.carried_base(platform, q, qd, qdd);
         let last = self.chain.links.len() - 1;
         let load = NodeLoad {
             link: last,
             node: self.chain.links[last].node_rest.len() - 1,
             loads: *top_load,
         };
-        let reaction = self.chain.residual(&root, q, qd, qdd, gravity, &[load], r);
+        let reaction =
+            self.chain
+                .residual_with_kinematics(&kin.chain, q, qd, qdd, gravity, &[load], r);
         let on_platform = Loads {
             force: -reaction.force,
             moment: -reaction.moment,
         }
-        .shifted(&root.position, &platform.position);
+        .shifted(&kin.root.position, &platform.position);
         TowerPass {
             on_platform,
             top_load: *top_load,
-            root,
-            top,
+            root: kin.root,
+            top: kin.top,
         }
     }
 

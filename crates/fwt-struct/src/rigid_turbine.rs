@@ -740,13 +740,13 @@ impl RigidTurbine {
             None => platform,
             Some(tower) => {
                 let (o, n) = self.tower_slice();
-                let (carried, _, _) = tower.carried_base(
+                let kin = tower.kinematics(
                     &platform.motion(),
                     &q[o..o + n],
                     &qd[o..o + n],
                     &qdd[o..o + n],
                 );
-                BaseState::from_motion(&carried)
+                BaseState::from_motion(&kin.carried_base)
             }
         }
     }
@@ -1001,7 +1001,10 @@ impl RigidTurbine {
         RotorState,
     ) {
         let platform = self.platform_state(t, s.q, s.qd, s.qdd);
-        let base = self.base_state(t, s.q, s.qd, s.qdd);
+        let (o, n) = self.tower_slice();
+        let pm = platform.motion();
+        let kin = tower.kinematics(&pm, &s.q[o..o + n], &s.qd[o..o + n], &s.qdd[o..o + n]);
+        let base = BaseState::from_motion(&kin.carried_base);
         let rotor = self.rotor_state(t, s.q, s.qd, s.qdd);
         let total = self.body_loads(&base, &rotor, aero, &Loads::default());
         let support = self
@@ -1013,10 +1016,10 @@ impl RigidTurbine {
             moment: -support.moment,
         }
         .shifted(&base.origin(), &top);
-        let (o, n) = self.tower_slice();
         let g = Vector3::new(0.0, 0.0, -self.settings.gravity);
         let pass = tower.pass(
-            &platform.motion(),
+            &pm,
+            kin,
             &s.q[o..o + n],
             &s.qd[o..o + n],
             &s.qdd[o..o + n],

@@ -192,7 +192,7 @@ fn free_flexible_turbine_drift(dt: f64, t_end: f64) -> (f64, f64, f64) {
         generator_torque: GeneratorTorqueSource::Constant(0.0),
         aero_loads: false,
         platform_loads: vec![],
-        rotor_loads: (1..=3).map(|k| format!("blade{k}_loads")).collect(),
+        rotor_loads: (1..=3).map(|k| (format!("blade{k}_loads"), 1)).collect(),
         tower: None,
         initial_pose: [1.0, -2.0, 0.5, 0.05, -0.08, 0.1],
         initial_rates: [0.1, -0.05, 0.05, 0.02, 0.03, -0.02],

@@ -56,5 +56,6 @@ pub mod testdata;
 
 pub use port::{PortKind, PortSpec, PortValues, PortValuesMut, SI_LAYOUT, port_offsets};
 pub use subsystem::{
-    ChannelSpec, DynamicsOut, Jacobians, StateView, Subsystem, SubsystemError, VariableSpec,
+    ChannelSpec, DifferenceGroups, DynamicsOut, Jacobians, StateView, Subsystem, SubsystemError,
+    VariableSpec,
 };

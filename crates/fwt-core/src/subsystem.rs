@@ -110,6 +110,27 @@ pub struct Jacobians {
     pub y_u: faer::Mat<f64>,
 }
 
+/// Independent groups of a subsystem's entries (e.g. the blades of a rotor, the sections of a
+/// blade-element model), so that finite differences can perturb one entry of every group in a
+/// single evaluation (Curtis, Powell and Reid's column colouring).
+///
+/// The promise: a residual row (the equation of coordinate `k`, in `coordinates[k]`'s group), a
+/// state rate (in its state's group) or an output entry of group `g` depends only on the
+/// coordinates, states and inputs of group `g` and on the shared ones (`None`). A shared row may
+/// depend on anything; the coordinator colours a subsystem only when none of its shared rows is
+/// needed (shared outputs that are not connected are fine).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DifferenceGroups {
+    /// Group of each coordinate (and of its residual row).
+    pub coordinates: Vec<Option<u32>>,
+    /// Group of each first-order state (and of its rate).
+    pub states: Vec<Option<u32>>,
+    /// Group of each input entry (all ports, in order).
+    pub inputs: Vec<Option<u32>>,
+    /// Group of each output entry (all ports, in order).
+    pub outputs: Vec<Option<u32>>,
+}
+
 impl Jacobians {
     /// All blocks zero, sized for the given counts.
     pub fn zeros(n_q: usize, n_x: usize, n_u: usize, n_y: usize) -> Self {
@@ -228,6 +249,13 @@ pub trait Subsystem: Send {
         _jac: &mut Jacobians,
     ) -> Result<bool, SubsystemError> {
         Ok(false)
+    }
+
+    /// Which of this subsystem's entries interact, for finite differences by groups (column
+    /// colouring); `None` (the default) when everything may depend on everything. Called once
+    /// when the system is assembled.
+    fn difference_groups(&self) -> Option<DifferenceGroups> {
+        None
     }
 
     /// Called once when the step to `state.t` has converged, with the converged inputs: commit

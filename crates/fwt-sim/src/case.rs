@@ -295,6 +295,9 @@ pub struct SimulationSection {
     pub output_dt: Option<Quantity>,
     /// Result formats among "out" (OpenFAST text), "csv", "mcap"; default all three.
     pub outputs: Option<Vec<String>>,
+    /// Structural fidelity preset (see [`apply_fidelity`]): "rigid", "flexible_tower",
+    /// "flexible"; absent or "case": the `[tower]`, `[blades]` and `[rotor]` sections as given.
+    pub fidelity: Option<String>,
 }
 
 /// `[integrator]`
@@ -839,6 +842,56 @@ fn key_at(text: &str, at: usize) -> String {
     }
 }
 
+/// The structural fidelity presets of `simulation.fidelity` (thesis Table 2.4), applied to the
+/// case table after the `--set` overrides, so one case file runs at every preset:
+///
+/// | preset           | tower                  | blades                | drivetrain          |
+/// |------------------|------------------------|-----------------------|---------------------|
+/// | `rigid`          | rigid                  | rigid                 | rigid (7 DoF in all)|
+/// | `flexible_tower` | `[tower]` chain        | rigid                 | as `[rotor]` says   |
+/// | `flexible`       | `[tower]` chain        | `[blades]` chains     | as `[rotor]` says   |
+/// | `case` / absent  | as the sections say    | as the sections say   | as `[rotor]` says   |
+///
+/// The flexible members keep their section's discretisation keys (substructures, modes,
+/// damping, member files), so a preset that makes a member flexible needs its section.
+pub fn apply_fidelity(table: &mut toml::Table) -> Result<(), String> {
+    let preset = match table.get("simulation").and_then(|s| s.get("fidelity")) {
+        None => return Ok(()),
+        Some(toml::Value::String(p)) => p.clone(),
+        Some(other) => return Err(format!("expected a string, got `{other}`")),
+    };
+    let (tower, blades, rigid_drivetrain) = match preset.as_str() {
+        "case" => return Ok(()),
+        "rigid" => ("rigid", "rigid", true),
+        "flexible_tower" => ("flexible", "rigid", false),
+        "flexible" => ("flexible", "flexible", false),
+        other => {
+            return Err(format!(
+                "unknown preset `{other}`: expected rigid, flexible_tower, flexible or case"
+            ));
+        }
+    };
+    for (section, model) in [("tower", tower), ("blades", blades)] {
+        match table.get_mut(section) {
+            Some(toml::Value::Table(t)) => {
+                t.insert("model".into(), toml::Value::String(model.into()));
+            }
+            Some(_) => return Err(format!("[{section}] must be a table")),
+            None if model == "flexible" => {
+                return Err(format!(
+                    "preset `{preset}` needs a [{section}] section with the member's files"
+                ));
+            }
+            None => {}
+        }
+    }
+    if rigid_drivetrain && let Some(toml::Value::Table(rotor)) = table.get_mut("rotor") {
+        rotor.remove("drivetrain_stiffness");
+        rotor.remove("drivetrain_damping");
+    }
+    Ok(())
+}
+
 impl Case {
     /// Reads a case file, applies the overrides and checks every value.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Case, CaseError> {
@@ -846,6 +899,7 @@ impl Case {
         for o in overrides {
             apply_override(&mut table, o).map_err(|m| err(path, "--set", m))?;
         }
+        apply_fidelity(&mut table).map_err(|m| err(path, "simulation.fidelity", m))?;
         let file: CaseFile = typed(path, table)?;
         let stem = path
             .file_stem()

@@ -31,8 +31,13 @@
 //! the chain rule through the port connections, from each subsystem's partial derivatives
 //! (`dr/dq''` is its mass contribution, `dr/dq'` damping, `dr/dq` stiffness, `dy/du` its
 //! feedthrough): analytic where [`Subsystem::jacobians`] provides them, finite differences of that
-//! subsystem alone otherwise. It is factored once and reused across steps while the iteration
-//! converges, and refreshed when an iteration contracts poorly. After at least one update a
+//! subsystem alone otherwise: along each coordinate's Newton direction `(dq/dq'', dq'/dq'', 1)`
+//! for a subsystem without states (one evaluation per coordinate instead of three), and by
+//! column colouring for a subsystem that declares independent groups
+//! ([`Subsystem::difference_groups`]). It is factored once and reused across steps while the
+//! iteration converges, and refreshed when an iteration contracts poorly. The predictor
+//! extrapolates the accelerations linearly and the states by the Adams-Bashforth formula of
+//! order two (constant acceleration and explicit Euler after a start or a restart). After at least one update a
 //! step has converged when the scaled residual is below the tolerance, or the last scaled
 //! update `|dz|` is, or the error estimate `theta / (1 - theta) |dz|` is, with `theta` the
 //! residual contraction of that update (`theta < 1/2`; Hairer and Wanner's stopping rule for
@@ -64,6 +69,9 @@ use fwt_core::{
     ChannelSpec, DynamicsOut, PortSpec, PortValues, PortValuesMut, StateView, Subsystem,
     SubsystemError,
 };
+
+/// Newton iterations with a stale (reused) Newton matrix before it is refreshed within a step.
+const STALE_ITERATIONS: usize = 6;
 
 /// Which scheme integrates first-order states.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
@@ -247,6 +255,10 @@ struct Node {
     late_copies: Vec<(usize, usize, usize)>,
     channels: Range<usize>,
     period_ticks: Option<u64>,
+    /// Groups for coloured finite differences, when the subsystem declares them.
+    colouring: Option<Colouring>,
+    /// Which output entries feed some input (the others never enter a Newton matrix).
+    outputs_used: Vec<bool>,
 }
 
 /// Generalized-alpha coefficients.
@@ -391,6 +403,11 @@ pub struct Coordinator {
     lu_accelerations: Option<Factored>,
     rhs: Mat<f64>,
     first_step: bool,
+    /// Accelerations and state rates of the step before the last, for the predictor; valid when
+    /// `predictor_history` (a step of the same size since the last restart).
+    qdd_prev: Vec<f64>,
+    xdot_prev: Vec<f64>,
+    predictor_history: bool,
     initialized: bool,
     names: Vec<String>,
     channels: Vec<Channel>,
@@ -645,10 +662,31 @@ impl Coordinator {
                         y_offsets,
                         channels,
                         period_ticks,
+                        colouring: None,
+                        outputs_used: Vec::new(),
                     }
                 },
             )
             .collect();
+        // Output entries that feed some input: the rows finite differences must resolve.
+        let mut output_used = vec![false; ny];
+        for node in &nodes {
+            for &(src, _, len) in &node.copies {
+                output_used[src..src + len].fill(true);
+            }
+        }
+        let mut nodes = nodes;
+        for node in &mut nodes {
+            node.outputs_used = output_used[node.y.clone()].to_vec();
+            node.colouring = Colouring::of(
+                node.sub.difference_groups(),
+                node.q.len(),
+                node.x.len(),
+                node.u.len(),
+                &output_used[node.y.clone()],
+            )
+            .map_err(|e| AssemblyError::Settings(format!("subsystem `{}`: {e}", node.sub.name())))?;
+        }
         for node in &nodes {
             for v in node.sub.states() {
                 names.push(format!("{}.{}", node.sub.name(), v.name));
@@ -726,6 +764,9 @@ impl Coordinator {
             lu_accelerations: None,
             rhs: Mat::zeros(nz, 1),
             first_step: true,
+            qdd_prev: vec![0.0; nq],
+            xdot_prev: vec![0.0; nx],
+            predictor_history: false,
             initialized: false,
             names: ordered_names,
             channels,
@@ -937,7 +978,7 @@ impl Coordinator {
         t: f64,
         differences: Differences,
     ) -> Result<fwt_core::Jacobians, StepError> {
-        Ok(self.node_partials(i, t, differences, None)?.jac)
+        Ok(self.node_partials(i, t, differences, None, None)?.jac)
     }
 
     /// [`Self::node_jacobians`], and for the Newton matrix (`along` given) cheaper when that is
@@ -945,13 +986,18 @@ impl Coordinator {
     /// inputs gets, instead of its full `d/du` blocks (one evaluation per input), only the
     /// products of those blocks with the input sensitivities `along` that the chain rule needs
     /// (one evaluation along each used column: a rotor's 1 105 section-motion inputs depend on
-    /// the turbine's few coordinates only).
+    /// the turbine's few coordinates only). With `newton = (dq/dq'', dq'/dq'')` given, a node
+    /// without first-order states is differentiated along each coordinate's Newton direction
+    /// `(dq, dq', dq'') = (cq, cqd, 1) d` in one evaluation instead of three, and the total
+    /// derivative is returned in the `q''` blocks (the `q` and `q'` blocks zero): the chain rule
+    /// `r_q cq + r_qd cqd + r_qdd` then gives the same Newton column.
     fn node_partials(
         &mut self,
         i: usize,
         t: f64,
         differences: Differences,
         along: Option<&InputSensitivity>,
+        newton: Option<(f64, f64)>,
     ) -> Result<NodeLinearization, StepError> {
         let nq = self.n_q;
         let node = &mut self.nodes[i];
@@ -996,8 +1042,11 @@ impl Coordinator {
                 }
             }
         }
-        let directional =
-            along.filter(|du| differences == Differences::Forward && du.columns.len() < n_u);
+        let colouring = node.colouring.clone();
+        let input_colours = colours(colouring.as_ref().map(|c| &c.inputs[..]), n_u);
+        let directional = along.filter(|du| {
+            differences == Differences::Forward && du.columns.len() < input_colours.len()
+        });
         let n_u_full = if directional.is_some() { 0 } else { n_u };
         let mut jac = fwt_core::Jacobians::zeros(n_q, n_x, n_u_full, n_y);
         let (mut y1, mut r1, mut g1) = (vec![0.0; n_y], vec![0.0; n_q], vec![0.0; n_x]);
@@ -1034,66 +1083,130 @@ impl Coordinator {
         // which: 0 q, 1 qd, 2 qdd, 3 x, 4 u (the last only for the full blocks); each entry is
         // perturbed in a copy of the point and restored to the same value afterwards.
         let mut trial = point.clone_inputs();
-        for which in 0..if directional.is_some() { 4 } else { 5 } {
-            let count = [n_q, n_q, n_q, n_x, n_u][which];
-            for k in 0..count {
-                let base = match which {
-                    0 => point.q[k],
-                    1 => point.qd[k],
-                    2 => point.qdd[k],
-                    3 => point.x[k],
-                    _ => point.u[k],
-                };
-                let nominal = match which {
-                    0..=2 => coord_nominal[k],
-                    3 => state_nominal[k],
-                    _ => point.input_nominal[k],
-                };
-                let d = differences.relative_step() * nominal.max(base.abs());
-                let set = |trial: &mut FdTrial, v: f64| *trial.entry(which, k) = v;
-                set(&mut trial, base + d);
-                let high = fd_eval(node, t, &trial.as_view(), &mut y1, &mut r1, &mut g1);
-                // Forward: (f(p + d) - f(p)) / d; central: (f(p + d) - f(p - d)) / 2d.
-                let (span, low) = match (high, differences) {
-                    (Err(e), _) => {
-                        set(&mut trial, base);
-                        return Err(fd_fail(node, t, e));
-                    }
-                    (Ok(()), Differences::Forward) => (d, None),
-                    (Ok(()), Differences::Central) => {
-                        set(&mut trial, base - d);
-                        let low = fd_eval(node, t, &trial.as_view(), &mut y2, &mut r2, &mut g2);
-                        if let Err(e) = low {
-                            set(&mut trial, base);
-                            return Err(fd_fail(node, t, e));
+        let newton = newton.filter(|_| differences == Differences::Forward && n_x == 0);
+        // Blocks: 0 q, 1 q', 2 q'', 3 x, 4 u, 5 the coordinates along their Newton direction.
+        let mut blocks: Vec<usize> = if newton.is_some() { vec![5, 3] } else { vec![0, 1, 2, 3] };
+        if directional.is_none() {
+            blocks.push(4);
+        }
+        let (cq, cqd) = newton.unwrap_or((0.0, 0.0));
+        let rel = differences.relative_step();
+        let n_groups = colouring.as_ref().map_or(0, |c| c.n_groups);
+        let mut member_of_group: Vec<Option<usize>> = vec![None; n_groups];
+        // (entry, step, span) of the members of one colour.
+        let mut members: Vec<(usize, f64, f64)> = Vec::new();
+        for &block in &blocks {
+            let (count, groups) = match block {
+                3 => (n_x, colouring.as_ref().map(|c| &c.states[..])),
+                4 => (n_u, colouring.as_ref().map(|c| &c.inputs[..])),
+                _ => (n_q, colouring.as_ref().map(|c| &c.coordinates[..])),
+            };
+            let block_colours = if block == 4 {
+                input_colours.clone()
+            } else {
+                colours(groups, count)
+            };
+            for colour in &block_colours {
+                members.clear();
+                for &k in colour {
+                    let d = match block {
+                        5 => {
+                            // The largest step that moves none of q, q', q'' by more than `rel`
+                            // of its size.
+                            let nominal = coord_nominal[k];
+                            let mut d = rel * nominal.max(point.qdd[k].abs());
+                            if cqd > 0.0 {
+                                d = d.min(rel * nominal.max(point.qd[k].abs()) / cqd);
+                            }
+                            if cq > 0.0 {
+                                d = d.min(rel * nominal.max(point.q[k].abs()) / cq);
+                            }
+                            d
                         }
-                        // The representable span, not 2d: exact steps keep linear models exact.
-                        ((base + d) - (base - d), Some(()))
+                        0 => rel * coord_nominal[k].max(point.q[k].abs()),
+                        1 => rel * coord_nominal[k].max(point.qd[k].abs()),
+                        2 => rel * coord_nominal[k].max(point.qdd[k].abs()),
+                        3 => rel * state_nominal[k].max(point.x[k].abs()),
+                        _ => rel * point.input_nominal[k].max(point.u[k].abs()),
+                    };
+                    members.push((k, d, 0.0));
+                }
+                // Forward: (f(p + d) - f(p)) / d; central: (f(p + d) - f(p - d)) / 2d, over the
+                // representable span (exact steps keep linear models exact).
+                for m in members.iter_mut() {
+                    m.2 = trial.perturb(&point, block, m.0, m.1, cq, cqd);
+                }
+                let high = fd_eval(node, t, &trial.as_view(), &mut y1, &mut r1, &mut g1);
+                let low = match (&high, differences) {
+                    (Err(_), _) | (Ok(()), Differences::Forward) => None,
+                    (Ok(()), Differences::Central) => {
+                        for m in members.iter_mut() {
+                            m.2 -= trial.perturb(&point, block, m.0, -m.1, cq, cqd);
+                        }
+                        Some(fd_eval(node, t, &trial.as_view(), &mut y2, &mut r2, &mut g2))
                     }
                 };
-                set(&mut trial, base);
-                let (lo_y, lo_r, lo_g) = match low {
-                    None => (&point.y0, &point.r0, &point.g0),
-                    Some(()) => (&y2, &r2, &g2),
+                for m in &members {
+                    trial.perturb(&point, block, m.0, 0.0, cq, cqd);
+                }
+                high.map_err(|e| fd_fail(node, t, e))?;
+                if let Some(low) = low {
+                    low.map_err(|e| fd_fail(node, t, e))?;
+                }
+                let (lo_y, lo_r, lo_g) = match differences {
+                    Differences::Forward => (&point.y0, &point.r0, &point.g0),
+                    Differences::Central => (&y2, &r2, &g2),
                 };
-                let (ry, rr, rg) = match which {
+                let (ry, rr, rg) = match block {
                     0 => (&mut jac.y_q, &mut jac.r_q, Some(&mut jac.g_q)),
                     1 => (&mut jac.y_qd, &mut jac.r_qd, Some(&mut jac.g_qd)),
-                    2 => (&mut jac.y_qdd, &mut jac.r_qdd, None),
+                    2 | 5 => (&mut jac.y_qdd, &mut jac.r_qdd, None),
                     3 => (&mut jac.y_x, &mut jac.r_x, Some(&mut jac.g_x)),
                     _ => (&mut jac.y_u, &mut jac.r_u, Some(&mut jac.g_u)),
                 };
+                if let [(k, _, span)] = members[..] {
+                    for a in 0..n_y {
+                        ry[(a, k)] = (y1[a] - lo_y[a]) / span;
+                    }
+                    for a in 0..n_q {
+                        rr[(a, k)] = (r1[a] - lo_r[a]) / span;
+                    }
+                    if let Some(rg) = rg {
+                        for a in 0..n_x {
+                            rg[(a, k)] = (g1[a] - lo_g[a]) / span;
+                        }
+                    }
+                    continue;
+                }
+                // Several groups at once: a row of group g changed only through its member.
+                let c = colouring.as_ref().expect("colours of several entries need groups");
+                for (j, m) in members.iter().enumerate() {
+                    let g = groups.and_then(|g| g[m.0]).expect("coloured entries are grouped");
+                    member_of_group[g] = Some(j);
+                }
+                let column = |row_group: Option<usize>| {
+                    row_group
+                        .and_then(|g| member_of_group[g])
+                        .map(|j| (members[j].0, members[j].2))
+                };
                 for a in 0..n_y {
-                    ry[(a, k)] = (y1[a] - lo_y[a]) / span;
+                    if let Some((k, span)) = column(c.outputs[a]) {
+                        ry[(a, k)] = (y1[a] - lo_y[a]) / span;
+                    }
                 }
                 for a in 0..n_q {
-                    rr[(a, k)] = (r1[a] - lo_r[a]) / span;
+                    if let Some((k, span)) = column(c.coordinates[a]) {
+                        rr[(a, k)] = (r1[a] - lo_r[a]) / span;
+                    }
                 }
                 if let Some(rg) = rg {
                     for a in 0..n_x {
-                        rg[(a, k)] = (g1[a] - lo_g[a]) / span;
+                        if let Some((k, span)) = column(c.states[a]) {
+                            rg[(a, k)] = (g1[a] - lo_g[a]) / span;
+                        }
                     }
                 }
+                member_of_group.fill(None);
             }
         }
         let inputs = match directional {
@@ -1138,6 +1251,7 @@ impl Coordinator {
         let column = |g: usize| (g < n).then_some(g);
         let gather = |node: &Node, dy: &Mat<f64>| {
             let mut du = Mat::<f64>::zeros(node.u.len(), n);
+            let mut rows: Vec<Vec<(usize, f64)>> = vec![Vec::new(); node.u.len()];
             let mut used = vec![false; n];
             for &(s, d, l) in &node.copies {
                 for c in 0..n {
@@ -1145,6 +1259,7 @@ impl Coordinator {
                         let v = dy[(s + r, c)];
                         if v != 0.0 {
                             du[(d - node.u.start + r, c)] = v;
+                            rows[d - node.u.start + r].push((c, v));
                             used[c] = true;
                         }
                     }
@@ -1153,25 +1268,38 @@ impl Coordinator {
             // Inputs usually depend on a few unknowns (the section motions of a rotor on the
             // turbine's coordinates only): the chain rule visits only those columns.
             let columns = (0..n).filter(|&c| used[c]).collect();
-            InputSensitivity { du, columns }
+            InputSensitivity { du, rows, columns }
         };
-        let chain = ChainRule { n, nq, cq, cqd };
+        let mut chain = ChainRule {
+            n,
+            nq,
+            cq,
+            cqd,
+            row: vec![0.0; n],
+        };
         let mut blocks: Vec<Option<NodeLinearization>> =
             (0..self.nodes.len()).map(|_| None).collect();
         for &i in &self.order.clone() {
             let du = gather(&self.nodes[i], &dy);
-            let lin = self.node_partials(i, t, Differences::Forward, Some(&du))?;
+            let lin = self.node_partials(i, t, Differences::Forward, Some(&du), Some((cq, cqd)))?;
             let node = &self.nodes[i];
             let jb = &lin.jac;
+            let y_products = dense_products(lin.input_rows(Rows::Outputs, &jb.y_u), &du);
             let partials = RowPartials {
                 q: &jb.y_q,
                 qd: &jb.y_qd,
                 qdd: Some(&jb.y_qdd),
                 x: &jb.y_x,
-                u: lin.input_rows(Rows::Outputs, &jb.y_u),
+                u: y_products.as_ref().map_or_else(
+                    || lin.input_rows(Rows::Outputs, &jb.y_u),
+                    InputRows::Products,
+                ),
             };
+            // Only the outputs that feed an input enter the chain rule.
             for a in 0..node.y.len() {
-                chain.accumulate(&mut dy, node.y.start + a, 1.0, a, &partials, node, &du);
+                if node.outputs_used[a] {
+                    chain.accumulate(&mut dy, node.y.start + a, 1.0, a, &partials, node, &du);
+                }
             }
             blocks[i] = Some(lin);
         }
@@ -1192,12 +1320,16 @@ impl Coordinator {
             }
             let node = &self.nodes[i];
             let jb = &lin.jac;
+            let r_products = dense_products(lin.input_rows(Rows::Residuals, &jb.r_u), &du);
             let residual = RowPartials {
                 q: &jb.r_q,
                 qd: &jb.r_qd,
                 qdd: Some(&jb.r_qdd),
                 x: &jb.r_x,
-                u: lin.input_rows(Rows::Residuals, &jb.r_u),
+                u: r_products.as_ref().map_or_else(
+                    || lin.input_rows(Rows::Residuals, &jb.r_u),
+                    InputRows::Products,
+                ),
             };
             for a in 0..node.q.len() {
                 if let Some(row) = column(node.q.start + a) {
@@ -1205,12 +1337,16 @@ impl Coordinator {
                 }
             }
             // State equations x'(x) - g = 0: the scheme's dx'/dx on the diagonal, minus dg.
+            let g_products = dense_products(lin.input_rows(Rows::Rates, &jb.g_u), &du);
             let rates = RowPartials {
                 q: &jb.g_q,
                 qd: &jb.g_qd,
                 qdd: None,
                 x: &jb.g_x,
-                u: lin.input_rows(Rows::Rates, &jb.g_u),
+                u: g_products.as_ref().map_or_else(
+                    || lin.input_rows(Rows::Rates, &jb.g_u),
+                    InputRows::Products,
+                ),
             };
             for a in 0..node.x.len() {
                 if let Some(row) = column(nq + node.x.start + a) {
@@ -1495,9 +1631,19 @@ impl Coordinator {
                     value: v,
                 });
             }
-            // A stale Jacobian that contracts poorly is refreshed once per step.
+            // A stale Jacobian that contracts poorly is refreshed once per step. An iteration
+            // with the stale matrix costs one residual evaluation, a refresh hundreds: a stale
+            // matrix is kept while it contracts by half or better per iteration, up to
+            // `STALE_ITERATIONS`. The first update is judged only by whether the residual fell:
+            // it starts from the predictor, whose error in strongly nonlinear states (dynamic
+            // stall) a stale and a fresh matrix resolve alike, and contracts fully after it.
+            let contraction = r_norm / last_norm;
             if self.lu.is_none()
-                || (!fresh && iterations > 0 && (r_norm > 0.25 * last_norm || iterations >= 3))
+                || (!fresh
+                    && iterations > 0
+                    && (contraction > 1.0
+                        || (iterations >= 2 && contraction > 0.5)
+                        || iterations >= STALE_ITERATIONS))
             {
                 self.refresh_jacobian(t, n_active, initial)?;
                 fresh = true;
@@ -1575,6 +1721,7 @@ impl Coordinator {
     /// zero-order hold is itself first order in the step and a restart would double the cost.
     fn restart_after_jump(&mut self, t: f64) -> Result<(), StepError> {
         let nq = self.n_q;
+        self.predictor_history = false;
         self.z[nq..].clone_from_slice(&self.x);
         self.z[..nq].clone_from_slice(&self.qdd);
         if nq > 0 {
@@ -1657,6 +1804,7 @@ impl Coordinator {
         if (h - self.h).abs() > 1e-15 * h {
             self.h = h;
             self.lu = None;
+            self.predictor_history = false;
         }
         let t = self.time() + h;
         let nq = self.n_q;
@@ -1665,14 +1813,29 @@ impl Coordinator {
                 return Err(self.sub_err(i, t, e));
             }
         }
-        // Predictor: constant acceleration, explicit Euler for states.
-        self.z[..nq].clone_from_slice(&self.qdd);
-        for k in 0..self.n_x {
-            self.z[nq + k] = self.x[k] + h * self.xdot[k];
+        // Predictor: accelerations extrapolated linearly and states by the second-order
+        // Adams-Bashforth formula from the last two steps (constant acceleration and explicit
+        // Euler after a start or restart). A closer start saves Newton iterations, and with a
+        // stale Newton matrix the error left after each iteration is proportional to it.
+        if self.predictor_history {
+            for k in 0..nq {
+                self.z[k] = 2.0 * self.qdd[k] - self.qdd_prev[k];
+            }
+            for k in 0..self.n_x {
+                self.z[nq + k] = self.x[k] + h * (1.5 * self.xdot[k] - 0.5 * self.xdot_prev[k]);
+            }
+        } else {
+            self.z[..nq].clone_from_slice(&self.qdd);
+            for k in 0..self.n_x {
+                self.z[nq + k] = self.x[k] + h * self.xdot[k];
+            }
         }
         let n = self.z.len();
         self.newton(t, n, false)?;
         // Commit.
+        std::mem::swap(&mut self.qdd_prev, &mut self.qdd);
+        std::mem::swap(&mut self.xdot_prev, &mut self.xdot);
+        self.predictor_history = true;
         self.qdd.copy_from_slice(&self.z[..nq]);
         self.acc_like.clone_from(&self.a_new);
         self.q.clone_from(&self.q_new);
@@ -1948,6 +2111,28 @@ impl FdTrial {
             _ => &mut self.u[k],
         }
     }
+    /// Sets entry `k` of block `block` (0 `q`, 1 `q'`, 2 `q''`, 3 `x`, 4 `u`; 5 coordinate `k`
+    /// along its Newton direction `(cq, cqd, 1) d`) to its value at `point` plus `d`; returns the
+    /// representable change of the entry (of `q''` for block 5). `d = 0` restores it.
+    fn perturb(&mut self, point: &FdPoint, block: usize, k: usize, d: f64, cq: f64, cqd: f64) -> f64 {
+        if block == 5 {
+            self.q[k] = point.q[k] + cq * d;
+            self.qd[k] = point.qd[k] + cqd * d;
+            self.qdd[k] = point.qdd[k] + d;
+            return self.qdd[k] - point.qdd[k];
+        }
+        let base = match block {
+            0 => point.q[k],
+            1 => point.qd[k],
+            2 => point.qdd[k],
+            3 => point.x[k],
+            _ => point.u[k],
+        };
+        let entry = self.entry(block, k);
+        *entry = base + d;
+        *entry - base
+    }
+
     fn as_view(&self) -> FdArgs<'_> {
         FdArgs {
             q: &self.q,
@@ -1969,6 +2154,97 @@ impl FdPoint {
             u: self.u.clone(),
         }
     }
+}
+
+/// A subsystem's [`fwt_core::DifferenceGroups`] with dense group numbers, kept only when no row
+/// the coordinator needs is shared (see [`Colouring::of`]).
+#[derive(Clone, Debug)]
+struct Colouring {
+    n_groups: usize,
+    coordinates: Vec<Option<usize>>,
+    states: Vec<Option<usize>>,
+    inputs: Vec<Option<usize>>,
+    outputs: Vec<Option<usize>>,
+}
+
+impl Colouring {
+    /// The colouring of a subsystem whose declared groups have the right sizes and leave no
+    /// needed row shared: every coordinate and state grouped, and every output entry that feeds
+    /// an input (`output_used`). `Err` names a size mismatch (a subsystem bug).
+    fn of(
+        groups: Option<fwt_core::DifferenceGroups>,
+        n_q: usize,
+        n_x: usize,
+        n_u: usize,
+        output_used: &[bool],
+    ) -> Result<Option<Colouring>, String> {
+        let Some(g) = groups else { return Ok(None) };
+        let sizes = [
+            (g.coordinates.len(), n_q, "coordinates"),
+            (g.states.len(), n_x, "states"),
+            (g.inputs.len(), n_u, "input entries"),
+            (g.outputs.len(), output_used.len(), "output entries"),
+        ];
+        for (got, want, what) in sizes {
+            if got != want {
+                return Err(format!("difference groups for {got} {what}, expected {want}"));
+            }
+        }
+        let needed_shared = g.coordinates.iter().any(Option::is_none)
+            || g.states.iter().any(Option::is_none)
+            || g.outputs.iter().zip(output_used).any(|(o, &used)| used && o.is_none());
+        if needed_shared {
+            return Ok(None);
+        }
+        let mut dense: HashMap<u32, usize> = HashMap::new();
+        let mut map = |v: &[Option<u32>]| -> Vec<Option<usize>> {
+            v.iter()
+                .map(|o| {
+                    o.map(|id| {
+                        let next = dense.len();
+                        *dense.entry(id).or_insert(next)
+                    })
+                })
+                .collect()
+        };
+        let coordinates = map(&g.coordinates);
+        let states = map(&g.states);
+        let inputs = map(&g.inputs);
+        let outputs = map(&g.outputs);
+        Ok(Some(Colouring {
+            n_groups: dense.len(),
+            coordinates,
+            states,
+            inputs,
+            outputs,
+        }))
+    }
+}
+
+/// Entries perturbed together by finite differences: every shared (or ungrouped) entry alone,
+/// and the `i`-th entry of every group together.
+fn colours(groups: Option<&[Option<usize>]>, count: usize) -> Vec<Vec<usize>> {
+    let Some(groups) = groups else {
+        return (0..count).map(|k| vec![k]).collect();
+    };
+    let mut result: Vec<Vec<usize>> = Vec::new();
+    let mut rank: HashMap<usize, usize> = HashMap::new();
+    let mut grouped: Vec<Vec<usize>> = Vec::new();
+    for (k, g) in groups.iter().enumerate().take(count) {
+        match g {
+            None => result.push(vec![k]),
+            Some(g) => {
+                let r = rank.entry(*g).or_insert(0);
+                if grouped.len() <= *r {
+                    grouped.push(Vec::new());
+                }
+                grouped[*r].push(k);
+                *r += 1;
+            }
+        }
+    }
+    result.extend(grouped);
+    result
 }
 
 /// Outputs, then (for a node with coordinates or states) residuals and rates of `node` alone.
@@ -2096,6 +2372,8 @@ struct ChainRule {
     nq: usize,
     cq: f64,
     cqd: f64,
+    /// One row of the target, accumulated before it is added (the targets are column-major).
+    row: Vec<f64>,
 }
 
 impl ChainRule {
@@ -2103,7 +2381,7 @@ impl ChainRule {
     /// the derivatives of the subsystem's inputs with respect to the unknowns.
     #[allow(clippy::too_many_arguments)]
     fn accumulate(
-        &self,
+        &mut self,
         target: &mut Mat<f64>,
         row: usize,
         sign: f64,
@@ -2112,41 +2390,73 @@ impl ChainRule {
         node: &Node,
         du: &InputSensitivity,
     ) {
-        let active = |g: usize| (g < self.n).then_some(g);
+        let n = self.n;
+        let acc = &mut self.row;
         for k in 0..node.q.len() {
-            if let Some(c) = active(node.q.start + k) {
+            let c = node.q.start + k;
+            if c < n {
                 let qdd = p.qdd.map_or(0.0, |m| m[(a, k)]);
-                target[(row, c)] += sign * (p.q[(a, k)] * self.cq + p.qd[(a, k)] * self.cqd + qdd);
+                acc[c] += sign * (p.q[(a, k)] * self.cq + p.qd[(a, k)] * self.cqd + qdd);
             }
         }
         for k in 0..node.x.len() {
-            if let Some(c) = active(self.nq + node.x.start + k) {
-                target[(row, c)] += sign * p.x[(a, k)];
+            let c = self.nq + node.x.start + k;
+            if c < n {
+                acc[c] += sign * p.x[(a, k)];
             }
         }
         match p.u {
             InputRows::Full(m) => {
-                for b in 0..node.u.len() {
+                for (b, nonzeros) in du.rows.iter().enumerate() {
                     let w = sign * m[(a, b)];
                     if w != 0.0 {
-                        for &c in &du.columns {
-                            target[(row, c)] += w * du.du[(b, c)];
+                        for &(c, v) in nonzeros {
+                            acc[c] += w * v;
                         }
                     }
                 }
             }
             InputRows::Products(m) => {
                 for &c in &du.columns {
-                    target[(row, c)] += sign * m[(a, c)];
+                    acc[c] += sign * m[(a, c)];
                 }
             }
         }
+        for (c, v) in acc.iter_mut().enumerate() {
+            if *v != 0.0 {
+                target[(row, c)] += *v;
+                *v = 0.0;
+            }
+        }
     }
+}
+
+/// The products `m du` of a node's full input partials with its input sensitivities as one
+/// matrix product, when that is cheaper than visiting the nonzeros row by row (dense input
+/// sensitivities: a rotor's section loads depend on nearly every unknown through the rotor-
+/// averaged inflow). `None`: keep the row-by-row sums.
+fn dense_products(rows: InputRows, du: &InputSensitivity) -> Option<Mat<f64>> {
+    let InputRows::Full(m) = rows else {
+        return None;
+    };
+    if m.nrows() == 0 || m.ncols() == 0 {
+        return None;
+    }
+    let mut sparse_cost = 0usize;
+    for (b, nonzeros) in du.rows.iter().enumerate() {
+        let used = (0..m.nrows()).filter(|&a| m[(a, b)] != 0.0).count();
+        sparse_cost += used * nonzeros.len();
+    }
+    // A matrix product runs about ten times the scattered sums' rate per multiply-add.
+    let dense_cost = m.nrows() * m.ncols() * du.du.ncols() / 10;
+    (dense_cost < sparse_cost).then(|| m * &du.du)
 }
 
 /// Derivatives of a subsystem's inputs with respect to the unknowns, and the unknowns they
 /// depend on at all.
 struct InputSensitivity {
     du: Mat<f64>,
+    /// The nonzeros `(unknown, value)` of each row of `du`.
+    rows: Vec<Vec<(usize, f64)>>,
     columns: Vec<usize>,
 }

@@ -311,7 +311,7 @@ pub fn add_turbine(
         platform_loads: platform_loads.iter().map(|(n, _)| n.clone()).collect(),
         tower,
         rotor_loads: if flexible_blades {
-            vec!["blade_loads".into()]
+            vec![("blade_loads".into(), 3)]
         } else {
             vec![]
         },

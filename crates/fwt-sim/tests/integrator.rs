@@ -539,3 +539,172 @@ fn chain_rule_newton_matrix_equals_global_finite_differences() {
     );
     assert!(diff < 1e-5 * scale, "difference {diff} of {scale}");
 }
+
+/// Two nonlinear oscillators in one subsystem that interact only through a shared input: with
+/// `grouped` they declare it ([`fwt_core::DifferenceGroups`]), so the coordinator perturbs both
+/// at once (column colouring).
+struct OscillatorPair {
+    grouped: bool,
+    /// Couples the two oscillators directly (then declaring groups is a lie the test catches).
+    coupled: bool,
+    coordinates: Vec<fwt_core::VariableSpec>,
+    inputs: Vec<fwt_core::PortSpec>,
+    outputs: Vec<fwt_core::PortSpec>,
+}
+
+impl OscillatorPair {
+    fn new(grouped: bool, coupled: bool) -> Self {
+        use fwt_core::{PortKind, PortSpec, VariableSpec};
+        OscillatorPair {
+            grouped,
+            coupled,
+            coordinates: (0..2)
+                .map(|k| VariableSpec::new(format!("q{k}"), "m", 1.0, 1.0))
+                .collect(),
+            inputs: vec![
+                PortSpec::new("own", PortKind::Vector(2), "m"),
+                PortSpec::new("shared", PortKind::Vector(2), "N"),
+            ],
+            outputs: vec![PortSpec::new("y", PortKind::Vector(2), "N")],
+        }
+    }
+}
+
+impl fwt_core::Subsystem for OscillatorPair {
+    fn name(&self) -> &str {
+        "pair"
+    }
+    fn input_ports(&self) -> &[fwt_core::PortSpec] {
+        &self.inputs
+    }
+    fn output_ports(&self) -> &[fwt_core::PortSpec] {
+        &self.outputs
+    }
+    fn coordinates(&self) -> &[fwt_core::VariableSpec] {
+        &self.coordinates
+    }
+    fn initial_conditions(&self, q: &mut [f64], qd: &mut [f64], _x: &mut [f64]) {
+        q.copy_from_slice(&[0.3, -0.2]);
+        qd.copy_from_slice(&[0.1, 0.4]);
+    }
+    fn feedthrough(&self, _output: usize, _input: usize) -> bool {
+        false
+    }
+    fn outputs(
+        &mut self,
+        s: &fwt_core::StateView,
+        _inputs: fwt_core::PortValues,
+        mut out: fwt_core::PortValuesMut,
+    ) -> Result<(), fwt_core::SubsystemError> {
+        let y = out.port(0);
+        for k in 0..2 {
+            y[k] = s.q[k] + 0.1 * s.qd[k] + 0.05 * s.q[k].powi(2);
+        }
+        Ok(())
+    }
+    fn dynamics(
+        &mut self,
+        s: &fwt_core::StateView,
+        inputs: fwt_core::PortValues,
+        out: fwt_core::DynamicsOut,
+    ) -> Result<(), fwt_core::SubsystemError> {
+        let (own, shared) = (inputs.port(0), inputs.port(1));
+        for k in 0..2 {
+            let (q, qd, qdd) = (s.q[k], s.qd[k], s.qdd[k]);
+            let mass = 1.0 + 0.5 * k as f64 + 0.2 * q * q;
+            out.residual[k] = mass * qdd + 0.3 * qd * qd.abs() + (2.0 + k as f64) * q + q.powi(3)
+                - own[k] * (1.0 + 0.1 * q)
+                - 0.5 * shared[0]
+                - 0.2 * shared[1] * q;
+            if self.coupled {
+                out.residual[k] += 0.7 * s.qdd[1 - k];
+            }
+        }
+        Ok(())
+    }
+    fn difference_groups(&self) -> Option<fwt_core::DifferenceGroups> {
+        self.grouped.then(|| fwt_core::DifferenceGroups {
+            coordinates: vec![Some(10), Some(20)],
+            states: vec![],
+            inputs: vec![Some(10), Some(20), None, None],
+            outputs: vec![Some(10), Some(20)],
+        })
+    }
+}
+
+/// The pair, a linear oscillator driven by it and feeding its `own` inputs, and a filter with
+/// feedthrough feeding its shared inputs; `steps` steps taken.
+fn coloured_assembly(grouped: bool, coupled: bool, steps: usize) -> Coordinator {
+    let osc = LinearSecondOrder::new(
+        "osc",
+        m(2, 2, &[2.0, 0.1, 0.1, 1.0]),
+        m(2, 2, &[0.3, 0.0, 0.0, 0.1]),
+        m(2, 2, &[5.0, -1.0, -1.0, 3.0]),
+        vec![0.4, -0.2],
+        vec![0.1, 0.3],
+        true,
+    );
+    let filt = LinearFirstOrder::new(
+        "filter",
+        m(2, 2, &[-2.0, 0.5, 0.0, -4.0]),
+        m(2, 2, &[1.0, 0.0, 0.3, 2.0]),
+        m(2, 2, &[-1.0, 0.2, 0.0, -0.7]),
+        m(2, 2, &[-0.5, 0.0, 0.1, -0.2]),
+        vec![0.2, -0.1],
+        "N",
+        "N",
+    );
+    let mut b = AssemblyBuilder::new();
+    b.add(Box::new(osc))
+        .add(Box::new(filt))
+        .add(Box::new(OscillatorPair::new(grouped, coupled)));
+    b.connect("osc.position", "pair.own")
+        .connect("pair.y", "osc.force")
+        .connect("pair.y", "filter.u")
+        .connect("filter.y", "pair.shared");
+    let mut c = b
+        .build(settings(0.01, 0.8, FirstOrderScheme::Bdf2), 0.0)
+        .unwrap();
+    for _ in 0..steps {
+        c.step().unwrap();
+    }
+    c
+}
+
+#[test]
+fn coloured_finite_differences_give_the_same_newton_matrix() {
+    // Reference: the whole residual differentiated unknown by unknown. The coloured node is
+    // perturbed two coordinates (and two inputs) per evaluation, along the Newton direction.
+    let mut coloured = coloured_assembly(true, false, 3);
+    let (chain, fd) = coloured.newton_matrix_check().unwrap();
+    let scale = fd.norm_max();
+    let diff = (&chain - &fd).norm_max();
+    let mut plain = coloured_assembly(false, false, 3);
+    let (plain_chain, _) = plain.newton_matrix_check().unwrap();
+    let to_plain = (&chain - &plain_chain).norm_max();
+    println!(
+        "coloured Newton matrix vs global finite differences {:.2e}, vs uncoloured {:.2e} (of {scale:.2e})",
+        diff, to_plain
+    );
+    // Measured 2.8e-7 of the scale (forward differences, step 1e-7 relative) and exactly 0: a
+    // row of one group is computed from the same numbers whether the other group moved or not.
+    assert!(diff < 1e-6 * scale, "difference {diff} of {scale}");
+    assert!(to_plain < 1e-12 * scale, "coloured vs uncoloured {to_plain} of {scale}");
+    // The colouring is really used: a subsystem that declares groups but couples them (through
+    // the mass matrix) gets a Newton matrix without the coupling, so wrong that already the
+    // initial accelerations do not converge with it.
+    let mut lying = coloured_assembly(true, true, 0);
+    match lying.newton_matrix_check() {
+        Err(e) => println!("declared groups that are coupled: {e}"),
+        Ok((lie_chain, lie_fd)) => {
+            let missed = (&lie_chain - &lie_fd).norm_max();
+            assert!(missed > 0.1 * scale, "coupling resolved ({missed}): colouring not used");
+        }
+    }
+    // The steps taken agree too (the Newton matrix only changes the iterates, not the solution).
+    let (qc, _, _) = coloured.coordinates();
+    let (qp, _, _) = plain.coordinates();
+    for (a, b) in qc.iter().zip(qp) {
+        assert!((a - b).abs() < 1e-9, "{a} vs {b}");
+    }
+}

@@ -399,7 +399,7 @@ impl FlexibleBlade {
 /// Ports: in `hub_motion`, `blade_pitch` (Vector(B), rad; the root frames turn with it, its rate
 /// taken as zero: a held or slowly varying pitch), and with sections `section_loads`
 /// (Loads(B n): lumped loads at the sections, earth frame, blade by blade); out `root_loads`
-/// (Loads(1): the blades' load on the hub about the apex, *without* the section loads, so that
+/// (Loads(B): each blade's load on the hub about the apex, *without* the section loads, so that
 /// it does not depend on them: the aerodynamic hub loads, which the aerodynamics computes at
 /// the deformed sections, carry that part) and with sections `section_motion` (Motion(B n):
 /// position, orientation x towards the trailing edge, y upwind, z along the deformed span,
@@ -443,7 +443,7 @@ impl FlexibleRotor {
             PortSpec::motion("hub_motion", 1).at("hub frame"),
             PortSpec::new("blade_pitch", PortKind::Vector(b), "rad").nominal(0.1),
         ];
-        let mut outputs = vec![PortSpec::loads("root_loads", 1).at("rotor apex")];
+        let mut outputs = vec![PortSpec::loads("root_loads", b).at("rotor apex")];
         if ns > 0 {
             inputs.push(PortSpec::loads("section_loads", b * ns).at("blade sections"));
             outputs.push(PortSpec::motion("section_motion", b * ns).at("blade sections"));
@@ -532,14 +532,13 @@ impl Subsystem for FlexibleRotor {
         self.set_pitch(&inputs)?;
         let n = self.n_blade();
         let hub = inputs.port(0);
-        let mut total = Loads::default();
         let ns = self.sections.len();
         for k in 0..self.blades.len() {
             let r = k * n..(k + 1) * n;
             let (q, qd, qdd) = (&s.q[r.clone()], &s.qd[r.clone()], &s.qdd[r]);
             let l = self.blades[k].root_load(q, qd, qdd, hub)?;
-            total.force += l.force;
-            total.moment += l.moment;
+            let i = k * fwt_core::rigid::LOADS_LEN;
+            l.write(&mut outputs.port(0)[i..i + fwt_core::rigid::LOADS_LEN]);
             if ns > 0 {
                 let b = &mut self.blades[k];
                 let pitch = b.mounting.pitch;
@@ -557,8 +556,27 @@ impl Subsystem for FlexibleRotor {
                 }
             }
         }
-        total.write(outputs.port(0));
         Ok(())
+    }
+
+    /// The blades are independent given the hub motion: blade `k`'s coordinates, pitch, section
+    /// loads, root loads and section motions form group `k`; the hub motion is shared.
+    fn difference_groups(&self) -> Option<fwt_core::DifferenceGroups> {
+        let b = self.blades.len();
+        let (n, ns) = (self.n_blade(), self.sections.len());
+        let per_blade = |k: usize, len: usize| std::iter::repeat_n(Some(k as u32), len);
+        let mut inputs = vec![None; MOTION_LEN];
+        inputs.extend((0..b).map(|k| Some(k as u32)));
+        inputs.extend((0..b).flat_map(|k| per_blade(k, ns * fwt_core::rigid::LOADS_LEN)));
+        let mut outputs: Vec<Option<u32>> =
+            (0..b).flat_map(|k| per_blade(k, fwt_core::rigid::LOADS_LEN)).collect();
+        outputs.extend((0..b).flat_map(|k| per_blade(k, ns * MOTION_LEN)));
+        Some(fwt_core::DifferenceGroups {
+            coordinates: (0..b).flat_map(|k| per_blade(k, n)).collect(),
+            states: Vec::new(),
+            inputs,
+            outputs,
+        })
     }
 
     fn dynamics(

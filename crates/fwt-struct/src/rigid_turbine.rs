@@ -249,10 +249,11 @@ pub struct RigidTurbineSettings {
     pub aero_loads: bool,
     /// Names of `Loads(1)` inputs acting on the platform about its reference point (free base only).
     pub platform_loads: Vec<String>,
-    /// Names of `Loads(1)` inputs acting on the rotor about the apex (earth frame), added to the
-    /// aerodynamic loads: the root loads of flexible blades ([`crate::FlexibleBlade`]), whose mass
+    /// Names and sizes `(name, n)` of `Loads(n)` inputs acting on the rotor about the apex
+    /// (earth frame), all `n` added to the aerodynamic loads: the root loads of flexible blades
+    /// ([`crate::FlexibleBlade`]: `n = 1`; [`crate::FlexibleRotor`]: one per blade), whose mass
     /// is then carried by their chains (give the structure's blades zero mass).
-    pub rotor_loads: Vec<String>,
+    pub rotor_loads: Vec<(String, usize)>,
     /// A flexible tower between the platform and the nacelle ([`crate::FlexibleTower`]): its
     /// coordinates follow the platform's, the structure's tower mass is then carried by the
     /// chain (the structure file's tower line mass is not used) and everything above the tower
@@ -617,10 +618,10 @@ impl RigidTurbine {
                     .describe("demanded blade pitch (ideal actuator)"),
             );
         }
-        for n in &settings.rotor_loads {
+        for (n, count) in &settings.rotor_loads {
             index.rotor.push(inputs.len());
             inputs.push(
-                PortSpec::loads(n.clone(), 1)
+                PortSpec::loads(n.clone(), *count)
                     .at("rotor apex")
                     .nominal(weight * 0.1)
                     .describe("loads on the rotor about the apex (a flexible blade's root)"),
@@ -858,9 +859,11 @@ impl RigidTurbine {
             .map(|i| Loads::read(inputs.port(i)))
             .unwrap_or_default();
         for &i in &self.index.rotor {
-            let b = Loads::read(inputs.port(i));
-            l.force += b.force;
-            l.moment += b.moment;
+            for b in inputs.port(i).chunks_exact(fwt_core::rigid::LOADS_LEN) {
+                let b = Loads::read(b);
+                l.force += b.force;
+                l.moment += b.moment;
+            }
         }
         l
     }

@@ -32,6 +32,8 @@ enum Command {
     Mooring(cmd::mooring::Args),
     /// Linearises a case (at t = 0 or --time T) and writes its modes (CSV) and mode shapes (PNG).
     Modes(cmd::modes::Args),
+    /// Campbell diagram: modes in multi-blade coordinates over steady wind speeds (CSV, PNG).
+    Campbell(cmd::campbell::Args),
 }
 
 fn main() {
@@ -45,6 +47,7 @@ fn main() {
         Command::ControlReplay(a) => cmd::control_replay::run(a),
         Command::Mooring(a) => cmd::mooring::run(a),
         Command::Modes(a) => cmd::modes::run(a),
+        Command::Campbell(a) => cmd::campbell::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -590,6 +590,7 @@ impl fwt_core::Subsystem for OscillatorPair {
     fn feedthrough(&self, _output: usize, _input: usize) -> bool {
         false
     }
+    #[allow(clippy::needless_range_loop)] // k indexes state and output together
     fn outputs(
         &mut self,
         s: &fwt_core::StateView,
@@ -602,6 +603,7 @@ impl fwt_core::Subsystem for OscillatorPair {
         }
         Ok(())
     }
+    #[allow(clippy::needless_range_loop)] // k indexes state, inputs and residual together
     fn dynamics(
         &mut self,
         s: &fwt_core::StateView,

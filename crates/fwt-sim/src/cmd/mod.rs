@@ -1,6 +1,7 @@
 //! One module per `fwt-sim` subcommand.
 pub mod aero;
 pub mod bvp2d;
+pub mod campbell;
 pub mod control_replay;
 pub mod ident;
 pub mod modes;

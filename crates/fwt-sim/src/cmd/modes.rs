@@ -22,6 +22,11 @@ pub struct Args {
     /// Override a case value, e.g. `--set initial.pitch=0` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub overrides: Vec<String>,
+    /// Multi-blade coordinates (MBC3): linearise at this many azimuths over one revolution
+    /// after `--time` and average in the non-rotating frame (a turning three-bladed rotor);
+    /// 0: one linearisation at `--time`.
+    #[arg(long, default_value_t = 0)]
+    pub mbc: usize,
     /// Mode-shape PNGs for at most this many modes (those dominated by coordinates, oscillatory
     /// first, by frequency); 0 writes none.
     #[arg(long, default_value_t = 24)]
@@ -30,8 +35,22 @@ pub struct Args {
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let case = Case::load(&args.case, &args.overrides)?;
-    let model = linearize_case(&case, args.time)
-        .with_context(|| format!("linearising {}", args.case.display()))?;
+    let model = if args.mbc > 0 {
+        let mbc = fwt_sim::mbc::linearize_case_mbc(&case, args.time, args.mbc)
+            .with_context(|| format!("linearising {} (MBC3)", args.case.display()))?;
+        println!(
+            "MBC3: {} azimuth samples at {:.4} rpm, {} coordinate and {} state triplets; azimuth spread of the transformed state matrix {:.3e} (of its largest entry)",
+            mbc.azimuths.len(),
+            mbc.rotor_speed * 60.0 / std::f64::consts::TAU,
+            mbc.coordinate_triplets.len(),
+            mbc.state_triplets.len(),
+            mbc.spread
+        );
+        mbc.model
+    } else {
+        linearize_case(&case, args.time)
+            .with_context(|| format!("linearising {}", args.case.display()))?
+    };
     let modes = model.modes()?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
@@ -104,7 +123,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn register_font() {
+pub(crate) fn register_font() {
     static FONT: &[u8] = include_bytes!("../../../fwt-ident/assets/DejaVuSans.ttf");
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {

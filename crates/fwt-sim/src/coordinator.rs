@@ -71,7 +71,12 @@ use fwt_core::{
 };
 
 /// Newton iterations with a stale (reused) Newton matrix before it is refreshed within a step.
-const STALE_ITERATIONS: usize = 6;
+const STALE_ITERATIONS: usize = 10;
+
+/// A stale Newton matrix is refreshed from the second iteration on when the residual contracts by
+/// less than this factor per iteration (40 s of full_14mps_steady: 0.5 / 6 iterations 254
+/// refreshes and 7968 iterations, 0.8 / 10: 198 and 9368, about 15 % less work).
+const STALE_CONTRACTION: f64 = 0.8;
 
 /// Which scheme integrates first-order states.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
@@ -161,13 +166,15 @@ pub enum AssemblyError {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum StepError {
     #[error(
-        "t = {t:.4} s: Newton did not converge in {iterations} iterations; worst scaled residual {value:.3e} in `{worst}`"
+        "t = {t:.4} s: Newton did not converge in {iterations} iterations; worst scaled residual {value:.3e} in `{worst}`; largest scaled residual by iteration ('*' after a Newton matrix refresh): {history}"
     )]
     NotConverged {
         t: f64,
         iterations: usize,
         worst: String,
         value: f64,
+        /// The largest scaled residual of every iteration.
+        history: String,
     },
     #[error("t = {t:.4} s: subsystem `{subsystem}` failed: {cause}")]
     Subsystem {
@@ -1588,6 +1595,7 @@ impl Coordinator {
         let mut last_norm = f64::INFINITY;
         let mut last_increment = f64::INFINITY;
         let mut iterations = 0;
+        let mut history: Vec<(f64, bool)> = Vec::new();
         if self.lu.as_ref().is_some_and(|lu| lu.dim() != n_active) {
             self.lu = None;
         }
@@ -1605,6 +1613,7 @@ impl Coordinator {
             // A small update is accepted only when the residual fell with it: an update that is
             // small because the Newton matrix is wrong (stale, or a wrong analytic Jacobian) while
             // the residual grows is not convergence.
+            history.push((r_norm, fresh));
             if iterations > 0 {
                 let theta = r_norm / last_norm;
                 if r_norm <= tol
@@ -1624,17 +1633,23 @@ impl Coordinator {
                         .fold((0, 0.0f64), |(bk, bv), (k, v)| {
                             if v.abs() > bv { (k, v.abs()) } else { (bk, bv) }
                         });
+                let history = history
+                    .iter()
+                    .map(|(r, refreshed)| format!("{r:.2e}{}", if *refreshed { "*" } else { "" }))
+                    .collect::<Vec<_>>()
+                    .join(" ");
                 return Err(StepError::NotConverged {
                     t,
                     iterations,
                     worst: self.names[k].clone(),
                     value: v,
+                    history,
                 });
             }
             // A stale Jacobian that contracts poorly is refreshed once per step. An iteration
             // with the stale matrix costs one residual evaluation, a refresh hundreds: a stale
-            // matrix is kept while it contracts by half or better per iteration, up to
-            // `STALE_ITERATIONS`. The first update is judged only by whether the residual fell:
+            // matrix is kept while it contracts by `STALE_CONTRACTION` or better per iteration,
+            // up to `STALE_ITERATIONS`. The first update is judged only by whether the residual fell:
             // it starts from the predictor, whose error in strongly nonlinear states (dynamic
             // stall) a stale and a fresh matrix resolve alike, and contracts fully after it.
             let contraction = r_norm / last_norm;
@@ -1642,7 +1657,7 @@ impl Coordinator {
                 || (!fresh
                     && iterations > 0
                     && (contraction > 1.0
-                        || (iterations >= 2 && contraction > 0.5)
+                        || (iterations >= 2 && contraction > STALE_CONTRACTION)
                         || iterations >= STALE_ITERATIONS))
             {
                 self.refresh_jacobian(t, n_active, initial)?;

@@ -311,7 +311,9 @@ impl<'a> Memo<'a> {
 
 /// Solves the quasi-steady induction of one section. `guess` is the previous inflow angle: when
 /// it still satisfies the residual within `opt.skip_tolerance` it is reused, otherwise a small
-/// bracket around it is tried before the full quadrant scan.
+/// bracket around it is tried before the full quadrant scan; a root found from the guess is kept
+/// only when the scan would pick it (first region, first sign change), so the result never
+/// depends on the history of the solves (`tests/bem_root_choice.rs`).
 pub fn solve(
     vx: f64,
     vy: f64,
@@ -373,6 +375,37 @@ pub fn solve_tracked(
     (q, slope)
 }
 
+/// The scan points of region `(lo, hi)` (from the end nearest phi = 0, as the scan of
+/// [`solve_memo`] visits them).
+fn scan_point(lo: f64, hi: f64, i: usize) -> f64 {
+    let t = i as f64 / SCAN_POINTS as f64;
+    if hi < 0.0 {
+        hi + (lo - hi) * t
+    } else {
+        lo + (hi - lo) * t
+    }
+}
+
+/// Whether the scan of region `(lo, hi)` meets its first sign change in the interval that
+/// holds `phi` (so that the scan would find the root `phi`, not an earlier one).
+fn scan_would_pick(memo: &mut Memo, (lo, hi): (f64, f64), phi: f64) -> bool {
+    if !(phi >= lo.min(hi) && phi <= lo.max(hi)) {
+        return false;
+    }
+    let mut prev = (scan_point(lo, hi, 0), memo.eval(scan_point(lo, hi, 0)));
+    for i in 1..=SCAN_POINTS {
+        let p = scan_point(lo, hi, i);
+        let fp = memo.eval(p);
+        let inside = phi >= prev.0.min(p) && phi <= prev.0.max(p);
+        let change = prev.1.is_finite() && fp.is_finite() && prev.1 * fp <= 0.0;
+        if change || inside {
+            return change && inside;
+        }
+        prev = (p, fp);
+    }
+    false
+}
+
 fn solve_memo(
     memo: &mut Memo,
     vx: f64,
@@ -393,82 +426,6 @@ fn solve_memo(
             skipped,
         }
     };
-    if let Some(g) = guess.filter(|g| g.is_finite() && g.abs() > EPS_PHI && g.abs() < PI - EPS_PHI)
-    {
-        let r = memo.eval(g);
-        if r.abs() < opt.skip_tolerance {
-            return finish(memo, g, true);
-        }
-        // secant iterations from the previous angle, within its half-plane (phi = 0 and +-pi are
-        // singular); a sign change met on the way is handed to Brent's method
-        let (lo_lim, hi_lim) = if g > 0.0 {
-            (EPS_PHI, PI - EPS_PHI)
-        } else {
-            (-PI + EPS_PHI, -EPS_PHI)
-        };
-        // With the slope of the last solve: Newton's first step, then secant steps, while they
-        // stay near the guess (the root moves little from one time step to the next).
-        if let Some(s0) = slope.filter(|s| s.is_finite() && *s != 0.0) {
-            let (mut pa, mut ra) = (g, r);
-            let mut pb = g - r / s0;
-            for _ in 0..8 {
-                if !(pb > lo_lim && pb < hi_lim) || (pb - g).abs() > 1e-2 {
-                    break;
-                }
-                let rb = memo.eval(pb);
-                if !rb.is_finite() {
-                    break;
-                }
-                if rb.abs() < 1e-14 {
-                    return finish(memo, pb, false);
-                }
-                if rb == ra {
-                    break;
-                }
-                let step = rb * (pb - pa) / (rb - ra);
-                if step.abs() <= 2.0 * f64::EPSILON * pb.abs() + 1e-13 && rb.abs() < 1e-8 {
-                    return finish(memo, pb, false);
-                }
-                (pa, ra) = (pb, rb);
-                pb -= step;
-            }
-        }
-        let (mut p0, mut r0) = (g, r);
-        let mut p1 = (g + 1e-4).min(hi_lim);
-        if p1 == g {
-            p1 = g - 1e-4;
-        }
-        let mut r1 = memo.eval(p1);
-        for _ in 0..10 {
-            if !r1.is_finite() {
-                break;
-            }
-            if r1.abs() < 1e-11 {
-                return finish(memo, p1, false);
-            }
-            if r0 * r1 < 0.0 {
-                let (a, b, fa, fb) = if p0 < p1 {
-                    (p0, p1, r0, r1)
-                } else {
-                    (p1, p0, r1, r0)
-                };
-                if let Some(phi) = brent(&mut |p| memo.eval(p), a, b, fa, fb) {
-                    return finish(memo, phi, false);
-                }
-                break;
-            }
-            if r1 == r0 {
-                break;
-            }
-            let p2 = p1 - r1 * (p1 - p0) / (r1 - r0);
-            if !(p2 > lo_lim && p2 < hi_lim) || (p2 - g).abs() > 0.2 {
-                break;
-            }
-            (p0, r0) = (p1, r1);
-            p1 = p2;
-            r1 = memo.eval(p1);
-        }
-    }
     let q1 = (EPS_PHI, FRAC_PI_2);
     let q2 = (-FRAC_PI_2, -EPS_PHI);
     let q3 = (FRAC_PI_2, PI - EPS_PHI);
@@ -494,17 +451,99 @@ fn solve_memo(
     } else {
         [q4, q3, q2, q1]
     };
+    // The angle tracked from the previous solution is kept only when the scan below would pick
+    // it: in the first region of `order`, inside the first scan interval whose ends change
+    // sign. Near the tip at high tip-speed ratio the residual can have a pair of extra roots
+    // between two scan points; tracking could follow a transient onto one of them and stay
+    // there (a flexible blade's start-up did: axial induction 0.98 instead of 0.42 at 59 m,
+    // Cp 0.37 instead of 0.49), while the scan's choice does not depend on the history.
+    let tracked: Option<(f64, bool)> = 'guess: {
+        if let Some(g) = guess.filter(|g| g.is_finite() && g.abs() > EPS_PHI && g.abs() < PI - EPS_PHI)
+        {
+            let r = memo.eval(g);
+            if r.abs() < opt.skip_tolerance {
+                break 'guess Some((g, true));
+            }
+            // secant iterations from the previous angle, within its half-plane (phi = 0 and +-pi are
+            // singular); a sign change met on the way is handed to Brent's method
+            let (lo_lim, hi_lim) = if g > 0.0 {
+                (EPS_PHI, PI - EPS_PHI)
+            } else {
+                (-PI + EPS_PHI, -EPS_PHI)
+            };
+            // With the slope of the last solve: Newton's first step, then secant steps, while they
+            // stay near the guess (the root moves little from one time step to the next).
+            if let Some(s0) = slope.filter(|s| s.is_finite() && *s != 0.0) {
+                let (mut pa, mut ra) = (g, r);
+                let mut pb = g - r / s0;
+                for _ in 0..8 {
+                    if !(pb > lo_lim && pb < hi_lim) || (pb - g).abs() > 1e-2 {
+                        break;
+                    }
+                    let rb = memo.eval(pb);
+                    if !rb.is_finite() {
+                        break;
+                    }
+                    if rb.abs() < 1e-14 {
+                        break 'guess Some((pb, false));
+                    }
+                    if rb == ra {
+                        break;
+                    }
+                    let step = rb * (pb - pa) / (rb - ra);
+                    if step.abs() <= 2.0 * f64::EPSILON * pb.abs() + 1e-13 && rb.abs() < 1e-8 {
+                        break 'guess Some((pb, false));
+                    }
+                    (pa, ra) = (pb, rb);
+                    pb -= step;
+                }
+            }
+            let (mut p0, mut r0) = (g, r);
+            let mut p1 = (g + 1e-4).min(hi_lim);
+            if p1 == g {
+                p1 = g - 1e-4;
+            }
+            let mut r1 = memo.eval(p1);
+            for _ in 0..10 {
+                if !r1.is_finite() {
+                    break;
+                }
+                if r1.abs() < 1e-11 {
+                    break 'guess Some((p1, false));
+                }
+                if r0 * r1 < 0.0 {
+                    let (a, b, fa, fb) = if p0 < p1 {
+                        (p0, p1, r0, r1)
+                    } else {
+                        (p1, p0, r1, r0)
+                    };
+                    if let Some(phi) = brent(&mut |p| memo.eval(p), a, b, fa, fb) {
+                        break 'guess Some((phi, false));
+                    }
+                    break;
+                }
+                if r1 == r0 {
+                    break;
+                }
+                let p2 = p1 - r1 * (p1 - p0) / (r1 - r0);
+                if !(p2 > lo_lim && p2 < hi_lim) || (p2 - g).abs() > 0.2 {
+                    break;
+                }
+                (p0, r0) = (p1, r1);
+                p1 = p2;
+                r1 = memo.eval(p1);
+            }
+        }
+        None
+    };
+    if let Some((phi, skipped)) = tracked
+        && scan_would_pick(memo, order[0], phi)
+    {
+        return finish(memo, phi, skipped);
+    }
     for (lo, hi) in order {
         // scan from the end nearest phi = 0 where the usual solutions lie
-        let backward = hi < 0.0;
-        let point = |i: usize| {
-            let t = i as f64 / SCAN_POINTS as f64;
-            if backward {
-                hi + (lo - hi) * t
-            } else {
-                lo + (hi - lo) * t
-            }
-        };
+        let point = |i: usize| scan_point(lo, hi, i);
         let mut prev = (point(0), memo.eval(point(0)));
         for i in 1..=SCAN_POINTS {
             let p = point(i);

@@ -266,6 +266,8 @@ struct Node {
     colouring: Option<Colouring>,
     /// Which output entries feed some input (the others never enter a Newton matrix).
     outputs_used: Vec<bool>,
+    /// Per input port: whether some output depends on it directly ([`Subsystem::feedthrough`]).
+    input_feeds_outputs: Vec<bool>,
 }
 
 /// Generalized-alpha coefficients.
@@ -671,6 +673,7 @@ impl Coordinator {
                         period_ticks,
                         colouring: None,
                         outputs_used: Vec::new(),
+                        input_feeds_outputs: Vec::new(),
                     }
                 },
             )
@@ -685,6 +688,10 @@ impl Coordinator {
         let mut nodes = nodes;
         for node in &mut nodes {
             node.outputs_used = output_used[node.y.clone()].to_vec();
+            let n_out = node.sub.output_ports().len();
+            node.input_feeds_outputs = (0..node.sub.input_ports().len())
+                .map(|p| (0..n_out).any(|o| node.sub.feedthrough(o, p)))
+                .collect();
             node.colouring = Colouring::of(
                 node.sub.difference_groups(),
                 node.q.len(),
@@ -1143,14 +1150,29 @@ impl Coordinator {
                 for m in members.iter_mut() {
                     m.2 = trial.perturb(&point, block, m.0, m.1, cq, cqd);
                 }
-                let high = fd_eval(node, t, &trial.as_view(), &mut y1, &mut r1, &mut g1);
+                // Inputs of ports without feedthrough leave every output as it was: only the
+                // residuals and rates are evaluated (the section loads on a flexible rotor).
+                let outputs_move = block != 4
+                    || members.iter().any(|m| {
+                        let port = node.u_offsets.partition_point(|&o| o <= m.0) - 1;
+                        node.input_feeds_outputs[port]
+                    });
+                let mut evaluate = |args: &FdArgs, y: &mut [f64], r: &mut [f64], g: &mut [f64]| {
+                    if outputs_move {
+                        fd_eval(node, t, args, y, r, g)
+                    } else {
+                        y.copy_from_slice(&point.y0);
+                        fd_eval_dynamics(node, t, args, r, g)
+                    }
+                };
+                let high = evaluate(&trial.as_view(), &mut y1, &mut r1, &mut g1);
                 let low = match (&high, differences) {
                     (Err(_), _) | (Ok(()), Differences::Forward) => None,
                     (Ok(()), Differences::Central) => {
                         for m in members.iter_mut() {
                             m.2 -= trial.perturb(&point, block, m.0, -m.1, cq, cqd);
                         }
-                        Some(fd_eval(node, t, &trial.as_view(), &mut y2, &mut r2, &mut g2))
+                        Some(evaluate(&trial.as_view(), &mut y2, &mut r2, &mut g2))
                     }
                 };
                 for m in &members {
@@ -2260,6 +2282,35 @@ fn colours(groups: Option<&[Option<usize>]>, count: usize) -> Vec<Vec<usize>> {
     }
     result.extend(grouped);
     result
+}
+
+/// Residuals and rates of `node` alone (for a node with coordinates or states), its outputs
+/// not evaluated.
+fn fd_eval_dynamics(
+    node: &mut Node,
+    t: f64,
+    a: &FdArgs,
+    r: &mut [f64],
+    g: &mut [f64],
+) -> Result<(), SubsystemError> {
+    if node.q.len() + node.x.len() > 0 {
+        let state = StateView {
+            t,
+            q: a.q,
+            qd: a.qd,
+            qdd: a.qdd,
+            x: a.x,
+        };
+        node.sub.dynamics(
+            &state,
+            PortValues::new(a.u, &node.u_offsets),
+            DynamicsOut {
+                residual: r,
+                xdot: g,
+            },
+        )?;
+    }
+    Ok(())
 }
 
 /// Outputs, then (for a node with coordinates or states) residuals and rates of `node` alone.

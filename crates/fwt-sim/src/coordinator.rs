@@ -78,6 +78,13 @@ const STALE_ITERATIONS: usize = 10;
 /// refreshes and 7968 iterations, 0.8 / 10: 198 and 9368, about 15 % less work).
 const STALE_CONTRACTION: f64 = 0.8;
 
+/// From the first iteration on, a stale matrix is refreshed when the residual grows by more
+/// than this factor. A first iteration starts from the predictor, whose error in strongly
+/// nonlinear states (dynamic stall) makes the residual of some rows grow once while the matrix
+/// is still good: refreshing on any growth cost the flexible-tower turbine 300 refreshes in 20 s
+/// instead of 3, for 11 % fewer iterations.
+const STALE_GROWTH: f64 = 10.0;
+
 /// Which scheme integrates first-order states.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -381,6 +388,13 @@ pub struct Coordinator {
     sub_offset: f64,
     /// Newton iterations and substeps of the last nominal step (diagnostic channels).
     last_iterations: usize,
+    /// Cost bookkeeping of the refresh policy: the duration of the last refresh, the mean
+    /// duration of one Newton iteration (s), the iterations of the first step after the last
+    /// refresh, and the cost of the iterations beyond that baseline since then.
+    refresh_seconds: f64,
+    iteration_seconds: f64,
+    baseline_iterations: Option<usize>,
+    excess_seconds: f64,
     last_substeps: usize,
     /// (start time, substeps) of every nominal step that was retried.
     retries: Vec<(f64, usize)>,
@@ -752,6 +766,10 @@ impl Coordinator {
             h: settings.dt,
             sub_offset: 0.0,
             last_iterations: 0,
+            refresh_seconds: 0.0,
+            iteration_seconds: 0.0,
+            baseline_iterations: None,
+            excess_seconds: 0.0,
             last_substeps: 1,
             retries: Vec::new(),
             q: vec![0.0; nq],
@@ -1262,7 +1280,11 @@ impl Coordinator {
         let started = std::time::Instant::now();
         let result = self.assemble_and_factor(t, n_active, initial);
         self.stats.jacobians += 1;
-        self.stats.jacobian_nanos += started.elapsed().as_nanos() as u64;
+        let elapsed = started.elapsed();
+        self.stats.jacobian_nanos += elapsed.as_nanos() as u64;
+        self.refresh_seconds = elapsed.as_secs_f64();
+        self.baseline_iterations = None;
+        self.excess_seconds = 0.0;
         result
     }
 
@@ -1618,6 +1640,8 @@ impl Coordinator {
         let mut last_increment = f64::INFINITY;
         let mut iterations = 0;
         let mut history: Vec<(f64, bool)> = Vec::new();
+        let started = std::time::Instant::now();
+        let mut refreshed_at: Option<usize> = None;
         if self.lu.as_ref().is_some_and(|lu| lu.dim() != n_active) {
             self.lu = None;
         }
@@ -1644,6 +1668,7 @@ impl Coordinator {
                             || (theta < 0.5 && theta / (1.0 - theta) * last_increment <= tol)))
                 {
                     self.last_iterations = iterations;
+                    self.account_iterations(started, iterations, refreshed_at, initial);
                     return Ok(iterations);
                 }
             }
@@ -1678,12 +1703,13 @@ impl Coordinator {
             if self.lu.is_none()
                 || (!fresh
                     && iterations > 0
-                    && (contraction > 1.0
+                    && (contraction > STALE_GROWTH
                         || (iterations >= 2 && contraction > STALE_CONTRACTION)
                         || iterations >= STALE_ITERATIONS))
             {
                 self.refresh_jacobian(t, n_active, initial)?;
                 fresh = true;
+                refreshed_at = Some(iterations);
             }
             last_norm = r_norm;
             for i in 0..n_active {
@@ -1704,6 +1730,44 @@ impl Coordinator {
             last_increment = dz_norm;
             iterations += 1;
             self.stats.newton_iterations += 1;
+        }
+    }
+
+    /// The refresh policy's cost bookkeeping after a converged Newton iteration: a matrix that
+    /// needs more iterations than just after its refresh is refreshed at the next step once the
+    /// cost of those extra iterations exceeds the cost of a refresh (a rigid turbine whose first
+    /// matrix is mediocre for the whole run: 4.0 -> 2.7 iterations per step for one more
+    /// refresh; a rotating flexible rotor refreshes on contraction long before).
+    fn account_iterations(
+        &mut self,
+        started: std::time::Instant,
+        iterations: usize,
+        refreshed_at: Option<usize>,
+        initial: bool,
+    ) {
+        let mut seconds = started.elapsed().as_secs_f64();
+        if refreshed_at.is_some() {
+            seconds -= self.refresh_seconds;
+        }
+        let per_iteration = seconds.max(0.0) / (iterations + 1) as f64;
+        self.iteration_seconds = if self.iteration_seconds > 0.0 {
+            0.9 * self.iteration_seconds + 0.1 * per_iteration
+        } else {
+            per_iteration
+        };
+        if initial {
+            return;
+        }
+        let since_refresh = iterations - refreshed_at.unwrap_or(0);
+        match self.baseline_iterations {
+            None => self.baseline_iterations = Some(since_refresh),
+            Some(b) => {
+                self.excess_seconds +=
+                    iterations.saturating_sub(b) as f64 * self.iteration_seconds;
+                if self.excess_seconds > self.refresh_seconds {
+                    self.lu = None;
+                }
+            }
         }
     }
 
@@ -2526,3 +2590,4 @@ struct InputSensitivity {
     rows: Vec<Vec<(usize, f64)>>,
     columns: Vec<usize>,
 }
+

@@ -39,6 +39,10 @@ pub struct Args {
     /// Output folder.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
+    /// Only plot: read these `<stem>_campbell.csv` files (e.g. of sweeps over different speed
+    /// ranges) and write `DIR/<stem>_campbell.png` from all their points.
+    #[arg(long, value_delimiter = ',')]
+    pub plot_only: Vec<PathBuf>,
 }
 
 /// One point of the diagram.
@@ -68,6 +72,19 @@ fn family(label: &str) -> &'static str {
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    if !args.plot_only.is_empty() {
+        let mut points = Vec::new();
+        for f in &args.plot_only {
+            points.extend(read_csv(f)?);
+        }
+        let stem = Case::load(&args.case, &[])?.stem;
+        std::fs::create_dir_all(&args.out)
+            .with_context(|| format!("creating {}", args.out.display()))?;
+        let png = args.out.join(format!("{stem}_campbell.png"));
+        plot(&png, &points, args.max_freq)?;
+        println!("wrote {}", png.display());
+        return Ok(());
+    }
     if args.speeds.is_empty() || args.speeds.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
         anyhow::bail!("--speeds: positive wind speeds needed, got {:?}", args.speeds);
     }
@@ -79,6 +96,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut points = Vec::new();
     let mut stem = String::from("case");
     let mut err = std::io::stderr().lock();
+    let mut csv_path: Option<PathBuf> = None;
     for &v in &args.speeds {
         let mut overrides = args.overrides.clone();
         overrides.push(format!("wind.speed={v}"));
@@ -113,11 +131,23 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 damping: m.damping_ratio,
             });
         }
+        // Rewritten after every speed, so an interrupted sweep keeps what it has.
+        let csv = args.out.join(format!("{stem}_campbell.csv"));
+        write_csv(&csv, &points)?;
+        csv_path = Some(csv);
     }
-    let csv = args.out.join(format!("{stem}_campbell.csv"));
-    let mut text =
-        String::from("wind_speed_mps,rotor_speed_rpm,mode_label,family,natural_freq_Hz,damping_ratio\n");
-    for p in &points {
+    let csv = csv_path.expect("at least one speed");
+    let png = args.out.join(format!("{stem}_campbell.png"));
+    plot(&png, &points, args.max_freq)?;
+    println!("wrote {}\nwrote {}", csv.display(), png.display());
+    Ok(())
+}
+
+fn write_csv(csv: &std::path::Path, points: &[Point]) -> anyhow::Result<()> {
+    let mut text = String::from(
+        "wind_speed_mps,rotor_speed_rpm,mode_label,family,natural_freq_Hz,damping_ratio\n",
+    );
+    for p in points {
         text.push_str(&format!(
             "{},{:.6},{},{},{:.6},{:.6}\n",
             p.speed,
@@ -128,11 +158,29 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             p.damping
         ));
     }
-    std::fs::write(&csv, text).with_context(|| format!("writing {}", csv.display()))?;
-    let png = args.out.join(format!("{stem}_campbell.png"));
-    plot(&png, &points, args.max_freq)?;
-    println!("wrote {}\nwrote {}", csv.display(), png.display());
-    Ok(())
+    std::fs::write(csv, text).with_context(|| format!("writing {}", csv.display()))
+}
+
+/// Reads the points of a `<stem>_campbell.csv` (for `--plot-only`).
+fn read_csv(csv: &std::path::Path) -> anyhow::Result<Vec<Point>> {
+    let text = std::fs::read_to_string(csv).with_context(|| format!("reading {}", csv.display()))?;
+    let mut points = Vec::new();
+    for (i, line) in text.lines().enumerate().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let bad = || anyhow::anyhow!("{}:{}: expected 6 comma-separated fields", csv.display(), i + 1);
+        if f.len() != 6 {
+            return Err(bad());
+        }
+        let num = |s: &str| s.parse::<f64>().map_err(|_| bad());
+        points.push(Point {
+            speed: num(f[0])?,
+            rotor_rpm: num(f[1])?,
+            label: f[2].to_string(),
+            freq_hz: num(f[4])?,
+            damping: num(f[5])?,
+        });
+    }
+    Ok(points)
 }
 
 fn plot(path: &std::path::Path, points: &[Point], max_freq: f64) -> anyhow::Result<()> {

@@ -234,8 +234,14 @@ pub fn tower_model(
     if !(scale.is_finite() && scale > 0.0) {
         bail!("tower.torsional_stiffness_scale: must be positive, got {scale}");
     }
+    let bending = s.bending_stiffness_scale;
+    if !(bending.is_finite() && bending > 0.0) {
+        bail!("tower.bending_stiffness_scale: must be positive, got {bending}");
+    }
     for st in &mut stations {
         st.section.torsional_stiffness *= scale;
+        st.section.bending_stiffness_x *= bending;
+        st.section.bending_stiffness_y *= bending;
     }
     if s.damping.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
         bail!(

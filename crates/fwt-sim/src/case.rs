@@ -181,7 +181,8 @@ fn default_true() -> bool {
 /// inertias from the NREL 5-MW steel), `elements_per_interval`, `substructures` (default 11,
 /// the thesis' tower), `modes` / `modes_count` as for `[blades]`, `damping` (stiffness-
 /// proportional coefficients [axial, bending x, bending y, torsion] in s, default 0),
-/// `torsional_stiffness_scale` (factor on GJ, default 1).
+/// `torsional_stiffness_scale` (factor on GJ, default 1), `bending_stiffness_scale` (factor on
+/// both EI, default 1).
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TowerSection {
@@ -200,6 +201,10 @@ pub struct TowerSection {
     /// a like-for-like comparison with it makes the tower effectively rigid in torsion (1000).
     #[serde(default = "default_one_f")]
     pub torsional_stiffness_scale: f64,
+    /// Factor on the bending rigidities EI (ElastoDyn's AdjFASt / AdjSSSt); default 1. Large
+    /// values approach the rigid tower (a consistency check of the flexible one).
+    #[serde(default = "default_one_f")]
+    pub bending_stiffness_scale: f64,
 }
 
 fn default_one_f() -> f64 {

@@ -2398,17 +2398,7 @@ fn fd_eval(
         PortValues::new(a.u, &node.u_offsets),
         PortValuesMut::new(y, &node.y_offsets),
     )?;
-    if node.q.len() + node.x.len() > 0 {
-        node.sub.dynamics(
-            &state,
-            PortValues::new(a.u, &node.u_offsets),
-            DynamicsOut {
-                residual: r,
-                xdot: g,
-            },
-        )?;
-    }
-    Ok(())
+    fd_eval_dynamics(node, t, a, r, g)
 }
 
 fn fd_fail(node: &Node, t: f64, e: SubsystemError) -> StepError {

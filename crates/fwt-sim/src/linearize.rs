@@ -162,6 +162,12 @@ pub fn linearize(co: &mut Coordinator) -> Result<LinearModel, LinearizeError> {
 /// Builds the case, integrates it to `time` (s; rounded to the nearest step; 0: the initial
 /// conditions) and linearises it there.
 pub fn linearize_case(case: &Case, time: f64) -> Result<LinearModel, LinearizeError> {
+    let mut co = integrate_case_to(case, time)?;
+    linearize(&mut co)
+}
+
+/// Builds the case, initialises it and integrates it to `time` (s; rounded to the nearest step).
+pub fn integrate_case_to(case: &Case, time: f64) -> Result<Coordinator, LinearizeError> {
     if !(time.is_finite() && time >= 0.0) {
         return Err(LinearizeError::BadTime {
             time,
@@ -174,7 +180,7 @@ pub fn linearize_case(case: &Case, time: f64) -> Result<LinearModel, LinearizeEr
     for _ in 0..steps {
         co.step()?;
     }
-    linearize(&mut co)
+    Ok(co)
 }
 
 impl LinearModel {

@@ -244,17 +244,7 @@ pub fn linearize_case_mbc(
             reason: format!("{samples} azimuth samples: at least 3 needed for MBC3"),
         });
     }
-    if !(time.is_finite() && time >= 0.0) {
-        return Err(LinearizeError::BadTime {
-            time,
-            reason: "must be finite and not negative".into(),
-        });
-    }
-    let mut co = crate::runner::build(case).map_err(|e| LinearizeError::Build(format!("{e:#}")))?;
-    co.initialize()?;
-    for _ in 0..(time / case.dt).round() as u64 {
-        co.step()?;
-    }
+    let mut co = crate::linearize::integrate_case_to(case, time)?;
     let mut models = Vec::with_capacity(samples);
     let mut azimuths = Vec::with_capacity(samples);
     let mut speeds = Vec::with_capacity(samples);

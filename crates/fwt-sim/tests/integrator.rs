@@ -497,10 +497,9 @@ fn assembly_refuses_an_algebraic_loop() {
     );
 }
 
-#[test]
-fn chain_rule_newton_matrix_equals_global_finite_differences() {
-    // Oscillator and filter coupled both ways, the filter with feedthrough (D != 0), so the
-    // chain rule runs through an output that depends on an input.
+/// A damped two-DoF oscillator (`position` out, `force` in) and a two-state filter with
+/// feedthrough (`u` in with unit `filter_input_unit`, `y` out in N).
+fn oscillator_and_filter(filter_input_unit: &str) -> (LinearSecondOrder, LinearFirstOrder) {
     let osc = LinearSecondOrder::new(
         "osc",
         m(2, 2, &[2.0, 0.1, 0.1, 1.0]),
@@ -517,9 +516,17 @@ fn chain_rule_newton_matrix_equals_global_finite_differences() {
         m(2, 2, &[-1.0, 0.2, 0.0, -0.7]),
         m(2, 2, &[-0.5, 0.0, 0.1, -0.2]),
         vec![0.2, -0.1],
-        "m",
+        filter_input_unit,
         "N",
     );
+    (osc, filt)
+}
+
+#[test]
+fn chain_rule_newton_matrix_equals_global_finite_differences() {
+    // Oscillator and filter coupled both ways, the filter with feedthrough (D != 0), so the
+    // chain rule runs through an output that depends on an input.
+    let (osc, filt) = oscillator_and_filter("m");
     let mut b = AssemblyBuilder::new();
     b.add(Box::new(osc)).add(Box::new(filt));
     b.connect("osc.position", "filter.u")
@@ -637,25 +644,7 @@ impl fwt_core::Subsystem for OscillatorPair {
 /// The pair, a linear oscillator driven by it and feeding its `own` inputs, and a filter with
 /// feedthrough feeding its shared inputs; `steps` steps taken.
 fn coloured_assembly(grouped: bool, coupled: bool, steps: usize) -> Coordinator {
-    let osc = LinearSecondOrder::new(
-        "osc",
-        m(2, 2, &[2.0, 0.1, 0.1, 1.0]),
-        m(2, 2, &[0.3, 0.0, 0.0, 0.1]),
-        m(2, 2, &[5.0, -1.0, -1.0, 3.0]),
-        vec![0.4, -0.2],
-        vec![0.1, 0.3],
-        true,
-    );
-    let filt = LinearFirstOrder::new(
-        "filter",
-        m(2, 2, &[-2.0, 0.5, 0.0, -4.0]),
-        m(2, 2, &[1.0, 0.0, 0.3, 2.0]),
-        m(2, 2, &[-1.0, 0.2, 0.0, -0.7]),
-        m(2, 2, &[-0.5, 0.0, 0.1, -0.2]),
-        vec![0.2, -0.1],
-        "N",
-        "N",
-    );
+    let (osc, filt) = oscillator_and_filter("N");
     let mut b = AssemblyBuilder::new();
     b.add(Box::new(osc))
         .add(Box::new(filt))

@@ -386,24 +386,26 @@ fn scan_point(lo: f64, hi: f64, i: usize) -> f64 {
     }
 }
 
-/// Whether the scan of region `(lo, hi)` meets its first sign change in the interval that
-/// holds `phi` (so that the scan would find the root `phi`, not an earlier one).
+/// Whether the scan of region `(lo, hi)` would pick the root `phi`: `phi` lies in the region,
+/// the ends of its scan interval change sign, and the residual has the same sign at the region's
+/// start as at that interval's start (no sign change the scan would meet first, up to pairs of
+/// roots between scan points, which the scan cannot see either). Three evaluations, not one per
+/// scan point below `phi`: this runs at every tracked solve.
 fn scan_would_pick(memo: &mut Memo, (lo, hi): (f64, f64), phi: f64) -> bool {
     if !(phi >= lo.min(hi) && phi <= lo.max(hi)) {
         return false;
     }
-    let mut prev = (scan_point(lo, hi, 0), memo.eval(scan_point(lo, hi, 0)));
-    for i in 1..=SCAN_POINTS {
-        let p = scan_point(lo, hi, i);
-        let fp = memo.eval(p);
-        let inside = phi >= prev.0.min(p) && phi <= prev.0.max(p);
-        let change = prev.1.is_finite() && fp.is_finite() && prev.1 * fp <= 0.0;
-        if change || inside {
-            return change && inside;
-        }
-        prev = (p, fp);
-    }
-    false
+    // The scan interval holding phi, counted from the region's start.
+    let span = (hi - lo).abs();
+    let from_start = if hi < 0.0 { hi - phi } else { phi - lo };
+    let k = ((from_start / span * SCAN_POINTS as f64).floor() as usize).min(SCAN_POINTS - 1);
+    let (start, a, b) = (
+        memo.eval(scan_point(lo, hi, 0)),
+        memo.eval(scan_point(lo, hi, k)),
+        memo.eval(scan_point(lo, hi, k + 1)),
+    );
+    let finite = start.is_finite() && a.is_finite() && b.is_finite();
+    finite && a * b <= 0.0 && (k == 0 || start * a > 0.0)
 }
 
 fn solve_memo(

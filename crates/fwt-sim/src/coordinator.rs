@@ -85,6 +85,13 @@ const STALE_CONTRACTION: f64 = 0.8;
 /// instead of 3, for 11 % fewer iterations.
 const STALE_GROWTH: f64 = 10.0;
 
+/// A stale matrix is refreshed at the start of a step once the iterations it needed beyond
+/// those of the first step after its refresh have cost this many refreshes: a fresh matrix
+/// removes that excess only for a while (turbulent inflow moves the operating point), so it has
+/// to be clearly repaid (rigid turbine in 14 m/s turbulence: factor 1 gave 78 refreshes costing
+/// 1.4 s for 0.6 s of iterations saved).
+const REFRESH_PAYBACK: f64 = 4.0;
+
 /// Which scheme integrates first-order states.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -1764,7 +1771,7 @@ impl Coordinator {
             Some(b) => {
                 self.excess_seconds +=
                     iterations.saturating_sub(b) as f64 * self.iteration_seconds;
-                if self.excess_seconds > self.refresh_seconds {
+                if self.excess_seconds > REFRESH_PAYBACK * self.refresh_seconds {
                     self.lu = None;
                 }
             }

@@ -846,6 +846,17 @@ impl Case {
         for o in overrides {
             apply_override(&mut table, o).map_err(|m| err(path, "--set", m))?;
         }
+        Case::from_table(path, table)
+    }
+
+    /// Reads a case file's TOML table without checking it (for tools that edit it before
+    /// [`Case::from_table`], e.g. `fwt-sim sweep`).
+    pub fn read_table(path: &Path) -> Result<toml::Table, CaseError> {
+        read_toml(path)
+    }
+
+    /// Checks a case table as if read from `path` (relative paths and messages refer to it).
+    pub fn from_table(path: &Path, table: toml::Table) -> Result<Case, CaseError> {
         let file: CaseFile = typed(path, table)?;
         let stem = path
             .file_stem()

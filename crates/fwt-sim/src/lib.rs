@@ -34,7 +34,8 @@
 //! assert!((c.coordinates().0[0] - (2.0 * c.time()).cos()).abs() < 1e-3);
 //! ```
 //!
-//! Case files: `docs/case-format.md`; conventions: `docs/conventions.md`.
+//! Case files: `docs/case-format.md`; conventions: `docs/conventions.md`; sweeps, statistics
+//! and damage-equivalent loads: [`sweep`], [`output::stats`], `docs/sweeps.md`.
 // `!(x > 0.0)` is how the input checks reject NaN along with non-positive values.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
@@ -46,6 +47,7 @@ pub mod output;
 pub mod quantity;
 pub mod runner;
 pub mod sea;
+pub mod sweep;
 pub mod testkit;
 pub mod turbine;
 

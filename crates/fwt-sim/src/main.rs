@@ -32,6 +32,12 @@ enum Command {
     Mooring(cmd::mooring::Args),
     /// Linearises a case (at t = 0 or --time T) and writes its modes (CSV) and mode shapes (PNG).
     Modes(cmd::modes::Args),
+    /// Runs a design-load-case sweep locally on all cores or as a Slurm job array (docs/sweeps.md).
+    Sweep(cmd::sweep::Args),
+    /// Per-channel statistics and damage-equivalent loads of result files (`<stem>.stats.csv`).
+    Stats(cmd::stats::Args),
+    /// PNG time series and power spectral densities of channels, optionally over a reference.
+    Plot(cmd::plot::Args),
 }
 
 fn main() {
@@ -45,6 +51,9 @@ fn main() {
         Command::ControlReplay(a) => cmd::control_replay::run(a),
         Command::Mooring(a) => cmd::mooring::run(a),
         Command::Modes(a) => cmd::modes::run(a),
+        Command::Sweep(a) => cmd::sweep::run(a),
+        Command::Stats(a) => cmd::stats::run(a),
+        Command::Plot(a) => cmd::plot::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -299,15 +299,30 @@ impl OutputSink for MemorySink {
     }
 }
 
-/// Runs a checked case, writing `out_dir/<stem>.<format>`. Results up to a failure are kept.
-pub fn run(case: &Case, out_dir: &Path, progress: bool) -> Result<RunSummary> {
-    let header = OutHeader::new(if case.file.description.is_empty() {
+/// The `.out` header of a case: its description (or `fwt-sim case <stem>`).
+pub fn case_header(case: &Case) -> OutHeader {
+    OutHeader::new(if case.file.description.is_empty() {
         format!("fwt-sim case {}", case.stem)
     } else {
         case.file.description.clone()
-    });
+    })
+}
+
+/// Runs a checked case, writing `out_dir/<stem>.<format>`. Results up to a failure are kept.
+pub fn run(case: &Case, out_dir: &Path, progress: bool) -> Result<RunSummary> {
+    run_with_header(case, out_dir, progress, &case_header(case))
+}
+
+/// As [`run`], with the `.out` header given (a fixed generator line makes the files
+/// byte-reproducible; `fwt-sim sweep` does this).
+pub fn run_with_header(
+    case: &Case,
+    out_dir: &Path,
+    progress: bool,
+    header: &OutHeader,
+) -> Result<RunSummary> {
     let formats: Vec<&str> = case.outputs.iter().map(String::as_str).collect();
-    let mut sinks = open_sinks(out_dir, &case.stem, &formats, &header)?;
+    let mut sinks = open_sinks(out_dir, &case.stem, &formats, header)?;
     let mut summary = run_with_sink_at(case, &mut sinks, progress, &out_dir.join(&case.stem))
         .with_context(|| format!("results up to the failure are in {}", out_dir.display()))?;
     summary.files = formats

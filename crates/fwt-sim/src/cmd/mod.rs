@@ -5,4 +5,7 @@ pub mod control_replay;
 pub mod ident;
 pub mod modes;
 pub mod mooring;
+pub mod plot;
 pub mod run;
+pub mod stats;
+pub mod sweep;

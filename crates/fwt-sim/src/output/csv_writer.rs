@@ -46,7 +46,7 @@ pub(crate) fn push_lossless(out: &mut String, value: f64) {
 }
 
 /// RFC 4180 quoting, needed only for header fields: numbers never contain `,` `"` or newlines.
-fn push_csv_field(out: &mut String, field: &str) {
+pub(crate) fn push_csv_field(out: &mut String, field: &str) {
     if field.contains([',', '"', '\n', '\r']) {
         out.push('"');
         out.push_str(&field.replace('"', "\"\""));

@@ -20,7 +20,9 @@
 //! [`read_openfast_out`] reads OpenFAST text outputs (plain or `.gz`) into an [`OutFile`], and
 //! [`metrics`] holds linear resampling, the normalised RMS error
 //! `NRMSE = RMS(sim - ref) / (max(ref) - min(ref))`, peak detection, damped periods and the
-//! logarithmic decrement `δ = ln(h_k / h_{k+1})` with damping ratio `ζ = δ / sqrt(4π² + δ²)`.
+//! logarithmic decrement `δ = ln(h_k / h_{k+1})` with damping ratio `ζ = δ / sqrt(4π² + δ²)`;
+//! [`rainflow`] counts cycles (ASTM E1049) for damage-equivalent loads, [`stats`] makes the
+//! per-channel table of `fwt-sim stats` and [`spectrum`] the Welch PSD of `fwt-sim plot`.
 //!
 //! Values are written as given: the caller converts from SI/radians to the OpenFAST unit it
 //! declares in [`ChannelInfo::unit`] (e.g. `PtfmPitch` in `deg`).
@@ -49,10 +51,14 @@ mod mcap_writer;
 pub mod metrics;
 mod multi;
 mod openfast_out;
+pub mod rainflow;
 mod reader;
+pub mod spectrum;
+pub mod stats;
 mod text_file;
 
 pub use csv_writer::CsvWriter;
+pub(crate) use csv_writer::push_csv_field as csv_writer_field;
 pub use error::OutputError;
 pub use mcap_writer::McapWriter;
 pub use multi::{KNOWN_FORMATS, MultiSink, open_sinks};

@@ -172,7 +172,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             exe,
         },
     )?;
-    {
+    if report.ran == 0 {
+        let _ = writeln!(
+            std::io::stdout(),
+            "nothing to run: {} runs finished earlier with the same case hash (--force redoes them)",
+            report.skipped
+        );
+    } else {
         let mut o = std::io::stdout().lock();
         let _ = writeln!(
             o,

@@ -356,7 +356,7 @@ impl SweepSpec {
             Some(_) => return Err(bad(path, "stats", "expected a table")),
         };
         let spec = SweepSpec {
-            path: path.to_path_buf(),
+            path: std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf()),
             description,
             case,
             unset,

@@ -1,9 +1,12 @@
 //! Project tasks: `cargo xtask validate` (compare `fwt-sim run` outputs with the OpenFAST
 //! references, with tolerances, tables and overlay plots) and `cargo xtask bench` (wall time of
-//! `fwt-sim run` against OpenFAST's CPU time). See `docs/validation.md`.
+//! `fwt-sim run` against OpenFAST's CPU time). See `docs/validation.md`. `cargo xtask
+//! slurm-test`: a sweep on a real single-node Slurm cluster against the local sweep, bit for
+//! bit (docs/sweeps.md).
 
 mod cases;
 mod plot;
+mod slurm_test;
 mod validate;
 
 use std::path::{Path, PathBuf};
@@ -33,6 +36,9 @@ enum Task {
     Bench(BenchArgs),
     /// List the validation cases and their checks.
     List,
+    /// Run a sweep locally and as a job array on a single-node Slurm cluster started here
+    /// (needs root), and compare the results bit for bit.
+    SlurmTest(slurm_test::SlurmTestArgs),
 }
 
 #[derive(Args)]
@@ -66,12 +72,12 @@ struct BenchArgs {
     runs: usize,
 }
 
-fn workspace_root() -> PathBuf {
+pub(crate) fn workspace_root() -> PathBuf {
     let manifest = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     manifest.parent().map(Path::to_owned).unwrap_or(manifest)
 }
 
-fn target_dir() -> PathBuf {
+pub(crate) fn target_dir() -> PathBuf {
     std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|| workspace_root().join("target"))
@@ -437,6 +443,7 @@ fn main() -> ExitCode {
             list();
             Ok(true)
         }
+        Task::SlurmTest(args) => slurm_test::slurm_test(args),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

@@ -1,4 +1,6 @@
 //! The `fwt-sim` command-line tool.
+// NaN-aware checks such as `!(x > 0.0)` are intended, as in the library.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 mod cmd;
 
 use clap::{Parser, Subcommand};

@@ -48,8 +48,7 @@ fn check_cli(case: &Path) -> String {
 
 fn expect_error(case: &Path, file: &str, key: &str, words: &str) {
     let e = Case::load(case, &[])
-        .err()
-        .expect("the case must be refused")
+        .expect_err("the case must be refused")
         .to_string();
     println!("{e}");
     assert!(e.contains(file), "error does not name the file {file}: {e}");

@@ -26,7 +26,8 @@ pub struct Args {
     /// Only samples at or after this time (s), e.g. to leave out a start-up transient.
     #[arg(long)]
     pub from: Option<f64>,
-    /// Welch segment length (samples); default: the record / 8, at least 64.
+    /// Welch segment length (samples); default: a quarter of the record, at least 512 samples
+    /// (at most the record).
     #[arg(long)]
     pub segment: Option<usize>,
 }
@@ -57,18 +58,26 @@ fn series(file: &OutFile, channel: &str, from: f64, segment: Option<usize>) -> a
         bail!("{}: fewer than two samples after t = {from} s", file.path.display());
     }
     let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
-    let seg = segment.unwrap_or((y.len() / 8).max(64));
+    let seg = segment.unwrap_or((y.len() / 4).max(512).min(y.len()));
     let psd = if y.iter().all(|v| v.is_finite()) {
         welch_psd(&y, dt, seg)
     } else {
         None
     };
+    // the file name with its folder: runs of a sweep all have the same file name
+    let label = file
+        .path
+        .iter()
+        .rev()
+        .take(2)
+        .collect::<Vec<_>>()
+        .into_iter()
+        .rev()
+        .map(|c| c.to_string_lossy().into_owned())
+        .collect::<Vec<_>>()
+        .join("/");
     Ok(Series {
-        label: file
-            .path
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default(),
+        label,
         time: t,
         values: y,
         psd,
@@ -164,13 +173,15 @@ fn plot(path: &Path, channel: &str, unit: &str, all: &[Series]) -> anyhow::Resul
             .y_label_area_size(80)
             .build_cartesian_2d((f0..f1).log_scale(), (dmin..dmax * 2.0).log_scale())?;
         p.configure_mesh()
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .x_label_formatter(&|v| format!("{v}"))
             .x_desc("frequency (Hz)")
             .y_desc(format!("({unit})^2/Hz"))
             .label_style(("sans-serif", 13))
             .draw()?;
         for ((s, _), (pts, col)) in psds.iter().zip(points.iter().zip(colours)) {
             p.draw_series(LineSeries::new(
-                pts.iter().map(|&(f, d)| (f, d.max(dmin))),
+                pts.iter().copied().filter(|&(_, d)| d >= dmin),
                 col.stroke_width(if std::ptr::eq(*s, &all[0]) { 2 } else { 1 }),
             ))?;
         }

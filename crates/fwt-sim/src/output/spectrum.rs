@@ -54,7 +54,7 @@ pub fn welch_psd(y: &[f64], dt: f64, segment: usize) -> Option<Psd> {
         .iter()
         .enumerate()
         .map(|(k, s)| {
-            let one_sided = if k == 0 || (n % 2 == 0 && k == last) {
+            let one_sided = if k == 0 || (n.is_multiple_of(2) && k == last) {
                 1.0
             } else {
                 2.0

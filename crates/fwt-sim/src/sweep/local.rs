@@ -142,7 +142,6 @@ pub fn run_local(dir: &Path, plan: &Plan, opts: &LocalOptions) -> Result<LocalRe
                     .lines()
                     .next()
                     .unwrap_or("")
-                    .to_string()
             ),
         };
         match &bar {

@@ -92,7 +92,7 @@ fn string_list(path: &Path, key: &str, v: Option<&toml::Value>) -> Result<Vec<St
 
 /// The values of a range table `{ range = [from, to, step?] }` or `{ linspace = [a, b, n] }`.
 fn range_values(path: &Path, key: &str, t: &toml::Table) -> Result<Vec<toml::Value>, SweepError> {
-    let k = format!("{key}");
+    let k = key.to_string();
     let nums = |a: &toml::Value| -> Result<Vec<toml::Value>, SweepError> {
         match a {
             toml::Value::Array(a) => Ok(a.clone()),

@@ -1,0 +1,99 @@
+//! `fwt-sim stats` and `fwt-sim plot` on a short free-decay run of ours (no `../shared`): the
+//! table's columns and values, the PNGs, and clear errors for bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn fwt(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_fwt-sim")).args(args).output().unwrap()
+}
+
+fn text(o: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+fn free_decay(dir: &Path) -> PathBuf {
+    let case = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../cases/nrel5mw_itibarge/free_decay_pitch4.toml");
+    let o = fwt(&[
+        "run",
+        case.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+        "--set",
+        "simulation.duration=40.0",
+        "--set",
+        "simulation.outputs=[\"out\"]",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    dir.join("free_decay_pitch4.out")
+}
+
+#[test]
+fn stats_and_plot_of_a_run() {
+    let dir = std::env::temp_dir().join(format!("fwt-stats-plot-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = free_decay(&dir);
+    let o = fwt(&[
+        "stats",
+        out.to_str().unwrap(),
+        "--wohler",
+        "PtfmPitch=5",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let table = std::fs::read_to_string(dir.join("free_decay_pitch4.stats.csv")).unwrap();
+    let mut lines = table.lines();
+    assert_eq!(lines.next(), Some("channel,unit,mean,std,min,max,del,m"));
+    let pitch: Vec<&str> = table
+        .lines()
+        .find(|l| l.starts_with("PtfmPitch,"))
+        .unwrap()
+        .split(',')
+        .collect();
+    assert_eq!(pitch[1], "deg");
+    assert_eq!(pitch[7], "5.0");
+    let v: Vec<f64> = pitch[2..7].iter().map(|s| s.parse().unwrap()).collect();
+    // a decay from 4 deg: the maximum is the start, the minimum the first trough, the DEL
+    // (ranges up to about 7 deg over 40 s at 1 Hz, m = 5) positive and below the largest range
+    assert_eq!(v[3], 4.0);
+    assert!(v[2] < -1.0 && v[1] > 0.5 && v[4] > 0.0 && v[4] < v[3] - v[2]);
+    assert_eq!(table.lines().count() - 1, {
+        let header = std::fs::read_to_string(&out).unwrap();
+        header.lines().find(|l| l.starts_with("Time")).unwrap().split('\t').count() - 1
+    });
+
+    let plots = dir.join("plots");
+    let o = fwt(&[
+        "plot",
+        out.to_str().unwrap(),
+        "PtfmPitch",
+        "PtfmSurge",
+        "--reference",
+        out.to_str().unwrap(),
+        "--out",
+        plots.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    for name in ["free_decay_pitch4_PtfmPitch.png", "free_decay_pitch4_PtfmSurge.png"] {
+        let png = std::fs::read(plots.join(name)).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{name}");
+        assert!(png.len() > 10_000, "{name}: {} bytes", png.len());
+    }
+
+    // bad input: file, channel, Wöhler specification
+    let o = fwt(&["plot", out.to_str().unwrap(), "NoSuchChannel", "--out", plots.to_str().unwrap()]);
+    assert!(!o.status.success() && text(&o).contains("no channel `NoSuchChannel`"), "{}", text(&o));
+    let o = fwt(&["stats", out.to_str().unwrap(), "--wohler", "PtfmPitch", "--out", dir.to_str().unwrap()]);
+    assert!(!o.status.success() && text(&o).contains("expected CHANNEL=m"), "{}", text(&o));
+    let o = fwt(&["stats", out.to_str().unwrap(), "--wohler", "Nope*=3", "--out", dir.to_str().unwrap()]);
+    assert!(!o.status.success() && text(&o).contains("no channel matching `Nope*`"), "{}", text(&o));
+    let bad = dir.join("bad.out");
+    std::fs::write(&bad, "\nTime\tA\n(s)\t(-)\n0.0\t1.0\n0.05\tx\n").unwrap();
+    let o = fwt(&["stats", bad.to_str().unwrap(), "--out", dir.to_str().unwrap()]);
+    assert!(!o.status.success() && text(&o).contains("bad.out:5:"), "{}", text(&o));
+    assert!(!text(&o).contains("panicked"));
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -176,6 +176,16 @@ fn a_sweep_records_failures_resumes_and_reproduces_bit_for_bit() {
         "simulation.duration=5.0",
     ]);
     assert!(text5.contains("ran 7 runs") && text5.contains("0 skipped"), "{text5}");
+
+    // other Wöhler exponents: the runs are kept, their statistics recomputed
+    let changed = std::fs::read_to_string(&s).unwrap().replace("PtfmPitch=4", "PtfmPitch=6");
+    std::fs::write(&s, changed).unwrap();
+    let (_, text6) = sweep(&[s.to_str().unwrap(), "--out", b.to_str().unwrap()]);
+    assert!(text6.contains("ran 1 runs") && text6.contains("6 skipped"), "{text6}");
+    let table = std::fs::read_to_string(b.join("stats.csv")).unwrap();
+    let rows: Vec<&str> = table.lines().filter(|l| l.contains(",PtfmPitch,")).collect();
+    assert_eq!(rows.len(), 6);
+    assert!(rows.iter().all(|l| l.ends_with(",6.0")), "{rows:?}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -53,8 +53,9 @@ impl LocalReport {
     }
 }
 
-/// Writes the plan, records the invalid runs as failed, and returns the indices of the runs
-/// to execute and the number skipped.
+/// Writes the plan, records the invalid runs as failed, recomputes the statistics of finished
+/// runs whose Wöhler exponents changed, and returns the indices of the runs to execute and the
+/// number skipped.
 pub fn prepare(dir: &Path, plan: &Plan, force: bool) -> Result<(Vec<usize>, usize), SweepError> {
     plan.write(dir)?;
     let mut todo = Vec::new();
@@ -73,6 +74,17 @@ pub fn prepare(dir: &Path, plan: &Plan, force: bool) -> Result<(Vec<usize>, usiz
         }
         if !force && RunState::of(r, status.as_ref()) == RunState::Ok {
             skipped += 1;
+            // the simulation is unchanged, the statistics' Wöhler exponents may not be
+            if let Some(mut s) = status.filter(|s| s.wohler != plan.wohler) {
+                match super::task::write_run_stats(plan, &Plan::run_dir(dir, r)) {
+                    Ok(()) => s.wohler = plan.wohler.clone(),
+                    Err(e) => {
+                        s.status = "failed".into();
+                        s.error = Some(format!("statistics with the new Wöhler exponents: {e}"));
+                    }
+                }
+                write_status(dir, r, &s)?;
+            }
         } else {
             todo.push(r.index);
         }

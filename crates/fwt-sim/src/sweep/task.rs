@@ -31,6 +31,9 @@ pub struct RunStatus {
     pub summary: Option<String>,
     /// Host name of the task (Slurm: the node).
     pub host: Option<String>,
+    /// The Wöhler exponents (`CHANNEL=m`) its statistics were computed with.
+    #[serde(default)]
+    pub wohler: Vec<String>,
 }
 
 pub fn status_path(dir: &Path, run: &PlannedRun) -> PathBuf {
@@ -67,6 +70,7 @@ pub fn new_status(run: &PlannedRun, status: &str, error: Option<String>) -> RunS
         error,
         summary: None,
         host: host_name(),
+        wohler: Vec::new(),
     }
 }
 
@@ -105,6 +109,7 @@ pub fn run_task(dir: &Path, index: usize) -> Result<bool, SweepError> {
     }
     let outcome = execute(&plan, &run, &run_dir);
     let mut status = new_status(&run, "ok", None);
+    status.wohler = plan.wohler.clone();
     status.wall_time_s = Some(start.elapsed().as_secs_f64());
     let ok = match outcome {
         Ok(summary) => {
@@ -138,7 +143,13 @@ fn execute(plan: &Plan, run: &PlannedRun, run_dir: &Path) -> Result<String, Stri
     header.generator_line = Some(generator_line(run));
     let summary = crate::runner::run_with_header(&case, run_dir, false, &header)
         .map_err(|e| format!("{e:#}"))?;
-    let out = read_openfast_out(run_dir.join(format!("{}.out", case.stem)))
+    write_run_stats(plan, run_dir)?;
+    Ok(summary.line())
+}
+
+/// Writes `<stem>.stats.csv` of a run's `.out` with the plan's Wöhler exponents.
+pub fn write_run_stats(plan: &Plan, run_dir: &Path) -> Result<(), String> {
+    let out = read_openfast_out(run_dir.join(format!("{}.out", plan.stem)))
         .map_err(|e| e.to_string())?;
     let wohler: Vec<WohlerOverride> = plan
         .wohler
@@ -146,5 +157,5 @@ fn execute(plan: &Plan, run: &PlannedRun, run_dir: &Path) -> Result<String, Stri
         .map(|s| WohlerOverride::parse(s).map_err(|e| e.to_string()))
         .collect::<Result<_, _>>()?;
     write_stats_file(&out, &wohler, run_dir).map_err(|e| e.to_string())?;
-    Ok(summary.line())
+    Ok(())
 }

@@ -175,8 +175,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if report.ran == 0 {
         let _ = writeln!(
             std::io::stdout(),
-            "nothing to run: {} runs finished earlier with the same case hash (--force redoes them)",
-            report.skipped
+            "nothing to run: {} runs finished earlier with the same case hash (--force redoes them), {} invalid",
+            report.skipped,
+            plan.runs.iter().filter(|r| r.invalid.is_some()).count()
         );
     } else {
         let mut o = std::io::stdout().lock();

@@ -217,12 +217,12 @@ pub fn write_stats_file(
         .to_string();
     std::fs::create_dir_all(dir).map_err(|e| StatsFileError::Io {
         path: dir.to_path_buf(),
-        source: e,
+        error: e,
     })?;
     let path = dir.join(format!("{stem}.stats.csv"));
     std::fs::write(&path, stats_csv(&rows, &[], true)).map_err(|e| StatsFileError::Io {
         path: path.clone(),
-        source: e,
+        error: e,
     })?;
     Ok(path)
 }
@@ -232,11 +232,10 @@ pub fn write_stats_file(
 pub enum StatsFileError {
     #[error(transparent)]
     Stats(#[from] StatsError),
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {error}", path.display())]
     Io {
         path: std::path::PathBuf,
-        #[source]
-        source: std::io::Error,
+        error: std::io::Error,
     },
 }
 

@@ -33,12 +33,9 @@ pub use spec::SweepSpec;
 /// Errors of the sweep machinery; each names the file (and line or key) concerned.
 #[derive(Debug, thiserror::Error)]
 pub enum SweepError {
-    #[error("{}: {source}", path.display())]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    /// (The I/O error is part of the message, not a `source`, so that it is printed once.)
+    #[error("{}: {error}", path.display())]
+    Io { path: PathBuf, error: std::io::Error },
     #[error("{}:{line}: {message}", file.display())]
     Syntax {
         file: PathBuf,
@@ -64,9 +61,9 @@ pub enum SweepError {
 }
 
 pub(crate) fn io_err(path: &std::path::Path) -> impl FnOnce(std::io::Error) -> SweepError + '_ {
-    move |source| SweepError::Io {
+    move |error| SweepError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     }
 }
 

@@ -227,7 +227,7 @@ impl SweepSpec {
     pub fn load(path: &Path) -> Result<SweepSpec, SweepError> {
         let text = std::fs::read_to_string(path).map_err(|e| SweepError::Io {
             path: path.to_path_buf(),
-            source: e,
+            error: e,
         })?;
         let table: toml::Table = toml::from_str(&text).map_err(|e| {
             let line = e
@@ -268,6 +268,19 @@ impl SweepSpec {
             )
         })?;
         let unset = string_list(path, "unset", table.get("unset"))?;
+        if !unset.is_empty() {
+            let mut base = crate::case::Case::read_table(&case)
+                .map_err(|e| bad(path, "case", e.to_string()))?;
+            for k in &unset {
+                if !super::plan::remove_key(&mut base, k) {
+                    return Err(bad(
+                        path,
+                        "unset",
+                        format!("no key `{k}` in {}", case.display()),
+                    ));
+                }
+            }
+        }
         let set = string_list(path, "set", table.get("set"))?;
         for s in &set {
             if !s.contains('=') {
@@ -514,6 +527,8 @@ c = { range = [10, 2, -2] }
             ("case = \"base.toml\"\n[[axes]]\na = { range = [1, 3, -1] }\n", "step"),
             ("case = \"base.toml\"\n[stats]\nwohler = [\"X=0\"]\n", "stats.wohler"),
             ("case = \"base.toml\"\n[[axes\n", "s.toml:2:"),
+            ("case = \"base.toml\"\nunset = [\"waves.components\"]\n", "unset: no key `waves.components`"),
+            ("case = \"base.toml\"\nset = [\"a=1\"]\n[[axes]]\na = [1, 2]\n", "already set"),
         ];
         for (i, (text, needle)) in cases.iter().enumerate() {
             let p = write(&format!("bad{i}"), text);

@@ -259,3 +259,19 @@ fn the_slurm_script_has_one_array_task_per_run_to_do() {
     assert!(!ok && text.contains("no plan.json"), "{text}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn the_shipped_sweeps_expand_to_their_runs() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/sweeps");
+    let demo = SweepSpec::load(&dir.join("dlc_demo.toml")).unwrap();
+    assert_eq!(demo.run_count(), 24);
+    let runs = demo.expand(&[]);
+    // the last axis (sea state) fastest, the first (wind speed) slowest
+    assert!(runs[1].overrides.contains(&"waves.hs=4.0".to_string()));
+    assert!(runs[23].overrides.contains(&"wind.speed=18.0".to_string()));
+    assert!(runs[23].overrides.contains(&"wind.seed=3".to_string()));
+    assert!(runs[23].overrides.contains(&"waves.seed=103".to_string()));
+    let broken = SweepSpec::load(&dir.join("dlc_demo_broken.toml")).unwrap();
+    assert_eq!(broken.run_count(), 26);
+    assert_eq!(broken.expand(&[])[..24], runs[..]);
+}

@@ -5,6 +5,8 @@
 //! the residue counted by the repeated-residue method instead of as ASTM half cycles, the ranges
 //! binned into 100 bins): its deviation is printed, not asserted.
 //!
+//! `welch_psd_matches_scipy` checks the PSD of `fwt-sim plot` against `scipy.signal.welch`.
+//!
 //! Needs Python with `python3 -m pip install pcrunch==2.1.5 rainflow==3.3.0` (test-only);
 //! without them the test says SKIPPED (`FWT_REQUIRE_PYTHON_REFERENCE=1` makes that a failure).
 //! The files: two OpenFAST outputs of `../shared/reference` and one floating-turbine run of
@@ -203,6 +205,60 @@ fn statistics_and_dels_match_pcrunch_and_rainflow() {
     }
     for w in &worst {
         assert!(w.value < 1e-3, "{}: {:.3e} at {}", w.what, w.value, w.at);
+    }
+    std::fs::remove_dir_all(&scratch).ok();
+}
+
+/// The PSD of `fwt-sim plot` against `scipy.signal.welch` with its defaults, on a sampled
+/// signal of three sines and deterministic noise (needs scipy, as pCrunch does).
+#[test]
+fn welch_psd_matches_scipy() {
+    if !python_ready() {
+        return;
+    }
+    let dt = 0.05;
+    let mut state = 12345u64;
+    let y: Vec<f64> = (0..3001)
+        .map(|i| {
+            let t = i as f64 * dt;
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let noise = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            2.0 * (0.6 * t).sin() + 0.5 * (7.1 * t + 0.3).cos() + 0.1 * (20.0 * t).sin() + noise + 3.0
+        })
+        .collect();
+    let scratch = std::env::temp_dir().join(format!("fwt-psd-ref-{}", std::process::id()));
+    std::fs::create_dir_all(&scratch).unwrap();
+    let signal = scratch.join("signal.txt");
+    let text: String = y.iter().map(|v| format!("{v:?}\n")).collect();
+    std::fs::write(&signal, text).unwrap();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/py/psd_reference.py");
+    for segment in [256usize, 750] {
+        let o = Command::new("python3")
+            .arg(&script)
+            .arg(&signal)
+            .arg(dt.to_string())
+            .arg(segment.to_string())
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let reference: Vec<(f64, f64)> = String::from_utf8(o.stdout)
+            .unwrap()
+            .lines()
+            .map(|l| {
+                let (a, b) = l.split_once(',').unwrap();
+                (a.parse().unwrap(), b.parse().unwrap())
+            })
+            .collect();
+        let ours = fwt_sim::output::spectrum::welch_psd(&y, dt, segment).unwrap();
+        assert_eq!(ours.frequency.len(), reference.len());
+        let peak = reference.iter().fold(0.0f64, |a, r| a.max(r.1));
+        let mut worst = 0.0f64;
+        for (k, (f, p)) in reference.iter().enumerate() {
+            assert!((ours.frequency[k] - f).abs() < 1e-12 * f.max(1.0));
+            worst = worst.max((ours.density[k] - p).abs() / peak);
+        }
+        eprintln!("Welch PSD, {segment}-sample segments: largest difference from scipy {worst:.2e} of the peak");
+        assert!(worst < 1e-10);
     }
     std::fs::remove_dir_all(&scratch).ok();
 }

@@ -131,6 +131,12 @@ fn a_sweep_records_failures_resumes_and_reproduces_bit_for_bit() {
             "initial.surge=1.0"
         ]
     );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(json["runs"][1]["axes"]["initial.pitch"], serde_json::json!(2.0));
+    assert_eq!(json["runs"][6]["axes"]["initial.pitch"], serde_json::json!("4 furlongs"));
+    assert_eq!(json["runs"][7]["axes"]["initial.pitch"], serde_json::Value::Null);
+    assert_eq!(json["runs"][6]["status"], serde_json::json!("failed"));
     let manifest = std::fs::read_to_string(a.join("manifest.csv")).unwrap();
     assert!(manifest.starts_with(
         "run,status,wall_time_s,initial.pitch,initial.heave,initial.surge,overrides,hash,host,error\n"

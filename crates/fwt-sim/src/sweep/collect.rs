@@ -55,12 +55,38 @@ pub struct ManifestRow {
     pub run: String,
     pub status: RunState,
     pub wall_time_s: Option<f64>,
-    /// The axis keys' values (TOML text).
+    /// The axis keys' values (TOML text); in JSON an object of the values.
+    #[serde(serialize_with = "axes_as_object")]
     pub axes: Vec<(String, String)>,
     pub overrides: Vec<String>,
     pub hash: String,
     pub host: Option<String>,
     pub error: Option<String>,
+}
+
+/// `[("wind.speed", "8.0"), ("wind.type", "\"kaimal\"")]` as `{"wind.speed": 8.0,
+/// "wind.type": "kaimal"}`: the TOML values as JSON values (null where an extra run does not
+/// set the key).
+fn axes_as_object<S: serde::Serializer>(
+    axes: &[(String, String)],
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeMap;
+    let mut map = s.serialize_map(Some(axes.len()))?;
+    for (k, text) in axes {
+        if text.is_empty() {
+            // an extra run that does not set this key
+            map.serialize_entry(k, &serde_json::Value::Null)?;
+            continue;
+        }
+        let value = toml::from_str::<toml::Table>(&format!("v = {text}"))
+            .ok()
+            .and_then(|mut t| t.remove("v"))
+            .and_then(|v| serde_json::to_value(v).ok())
+            .unwrap_or_else(|| serde_json::Value::String(text.clone()));
+        map.serialize_entry(k, &value)?;
+    }
+    map.end()
 }
 
 /// The manifest of a sweep folder.

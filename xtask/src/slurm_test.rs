@@ -32,9 +32,7 @@ pub struct SlurmTestArgs {
 }
 
 fn run(cmd: &mut Command) -> Result<String> {
-    let out = cmd
-        .output()
-        .with_context(|| format!("starting {cmd:?}"))?;
+    let out = cmd.output().with_context(|| format!("starting {cmd:?}"))?;
     let text = String::from_utf8_lossy(&out.stdout).into_owned();
     if !out.status.success() {
         bail!(
@@ -58,7 +56,10 @@ fn results(dir: &Path) -> Result<Vec<(String, Vec<u8>)>> {
         let mut names: Vec<PathBuf> = std::fs::read_dir(&r)?
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| {
-                let n = p.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+                let n = p
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default();
                 n.ends_with(".out") || n.ends_with(".stats.csv") || n.ends_with(".csv")
             })
             .collect();
@@ -115,13 +116,20 @@ pub fn slurm_test(args: &SlurmTestArgs) -> Result<bool> {
         .arg("start")
         .env("FWT_SLURM_DIR", &cluster_dir))?;
     let t_cluster = t.elapsed().as_secs_f64();
-    println!("cluster up in {t_cluster:.1} s (SLURM_CONF={})", conf.display());
+    println!(
+        "cluster up in {t_cluster:.1} s (SLURM_CONF={})",
+        conf.display()
+    );
 
     let outcome = (|| -> Result<bool> {
         // 2. the local sweep
         let t = Instant::now();
         let mut cmd = Command::new(&fwt);
-        cmd.arg("sweep").arg(&sweep).arg("--out").arg(&local).arg("--quiet");
+        cmd.arg("sweep")
+            .arg(&sweep)
+            .arg("--out")
+            .arg(&local)
+            .arg("--quiet");
         if let Some(j) = args.jobs {
             cmd.arg("-j").arg(j.to_string());
         }
@@ -151,7 +159,10 @@ pub fn slurm_test(args: &SlurmTestArgs) -> Result<bool> {
                 break;
             }
             if t.elapsed() > Duration::from_secs(args.timeout) {
-                bail!("job {job} still queued or running after {} s:\n{q}", args.timeout);
+                bail!(
+                    "job {job} still queued or running after {} s:\n{q}",
+                    args.timeout
+                );
             }
             std::thread::sleep(Duration::from_millis(500));
         }
@@ -177,7 +188,11 @@ pub fn slurm_test(args: &SlurmTestArgs) -> Result<bool> {
             .map(|(x, _)| &x.0)
             .collect();
         if !differing.is_empty() {
-            println!("FAIL: {} files differ, e.g. {}", differing.len(), differing[0]);
+            println!(
+                "FAIL: {} files differ, e.g. {}",
+                differing.len(),
+                differing[0]
+            );
             return Ok(false);
         }
         let bytes: usize = a.iter().map(|(_, v)| v.len()).sum();

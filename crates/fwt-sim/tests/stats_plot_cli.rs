@@ -5,11 +5,18 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn fwt(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_fwt-sim")).args(args).output().unwrap()
+    Command::new(env!("CARGO_BIN_EXE_fwt-sim"))
+        .args(args)
+        .output()
+        .unwrap()
 }
 
 fn text(o: &Output) -> String {
-    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
 }
 
 fn free_decay(dir: &Path) -> PathBuf {
@@ -62,7 +69,13 @@ fn stats_and_plot_of_a_run() {
     assert!(v[2] < -1.0 && v[1] > 0.5 && v[4] > 0.0 && v[4] < v[3] - v[2]);
     assert_eq!(table.lines().count() - 1, {
         let header = std::fs::read_to_string(&out).unwrap();
-        header.lines().find(|l| l.starts_with("Time")).unwrap().split('\t').count() - 1
+        header
+            .lines()
+            .find(|l| l.starts_with("Time"))
+            .unwrap()
+            .split('\t')
+            .count()
+            - 1
     });
 
     let plots = dir.join("plots");
@@ -77,23 +90,67 @@ fn stats_and_plot_of_a_run() {
         plots.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", text(&o));
-    for name in ["free_decay_pitch4_PtfmPitch.png", "free_decay_pitch4_PtfmSurge.png"] {
+    for name in [
+        "free_decay_pitch4_PtfmPitch.png",
+        "free_decay_pitch4_PtfmSurge.png",
+    ] {
         let png = std::fs::read(plots.join(name)).unwrap();
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{name}");
         assert!(png.len() > 10_000, "{name}: {} bytes", png.len());
     }
 
     // bad input: file, channel, Wöhler specification
-    let o = fwt(&["plot", out.to_str().unwrap(), "NoSuchChannel", "--out", plots.to_str().unwrap()]);
-    assert!(!o.status.success() && text(&o).contains("no channel `NoSuchChannel`"), "{}", text(&o));
-    let o = fwt(&["stats", out.to_str().unwrap(), "--wohler", "PtfmPitch", "--out", dir.to_str().unwrap()]);
-    assert!(!o.status.success() && text(&o).contains("expected CHANNEL=m"), "{}", text(&o));
-    let o = fwt(&["stats", out.to_str().unwrap(), "--wohler", "Nope*=3", "--out", dir.to_str().unwrap()]);
-    assert!(!o.status.success() && text(&o).contains("no channel matching `Nope*`"), "{}", text(&o));
+    let o = fwt(&[
+        "plot",
+        out.to_str().unwrap(),
+        "NoSuchChannel",
+        "--out",
+        plots.to_str().unwrap(),
+    ]);
+    assert!(
+        !o.status.success() && text(&o).contains("no channel `NoSuchChannel`"),
+        "{}",
+        text(&o)
+    );
+    let o = fwt(&[
+        "stats",
+        out.to_str().unwrap(),
+        "--wohler",
+        "PtfmPitch",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        !o.status.success() && text(&o).contains("expected CHANNEL=m"),
+        "{}",
+        text(&o)
+    );
+    let o = fwt(&[
+        "stats",
+        out.to_str().unwrap(),
+        "--wohler",
+        "Nope*=3",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        !o.status.success() && text(&o).contains("no channel matching `Nope*`"),
+        "{}",
+        text(&o)
+    );
     let bad = dir.join("bad.out");
     std::fs::write(&bad, "\nTime\tA\n(s)\t(-)\n0.0\t1.0\n0.05\tx\n").unwrap();
-    let o = fwt(&["stats", bad.to_str().unwrap(), "--out", dir.to_str().unwrap()]);
-    assert!(!o.status.success() && text(&o).contains("bad.out:5:"), "{}", text(&o));
+    let o = fwt(&[
+        "stats",
+        bad.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        !o.status.success() && text(&o).contains("bad.out:5:"),
+        "{}",
+        text(&o)
+    );
     assert!(!text(&o).contains("panicked"));
     std::fs::remove_dir_all(&dir).ok();
 }

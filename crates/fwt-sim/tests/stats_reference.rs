@@ -149,7 +149,11 @@ fn our_run(scratch: &Path) -> Option<PathBuf> {
         "wind.seed=2",
     ];
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_fwt-sim"));
-    cmd.arg("run").arg(&case).arg("--out").arg(scratch).arg("--quiet");
+    cmd.arg("run")
+        .arg(&case)
+        .arg("--out")
+        .arg(scratch)
+        .arg("--quiet");
     for s in sets {
         cmd.arg("--set").arg(s);
     }
@@ -187,7 +191,10 @@ fn statistics_and_dels_match_pcrunch_and_rainflow() {
         compare(f, &scratch, &mut worst, &mut pcrunch);
     }
     for w in &worst {
-        eprintln!("largest relative difference, {}: {:.3e} at {}", w.what, w.value, w.at);
+        eprintln!(
+            "largest relative difference, {}: {:.3e} at {}",
+            w.what, w.value, w.at
+        );
     }
     // pCrunch's binned DEL, for information: its median deviation and the main load channels
     let mut devs: Vec<f64> = pcrunch.iter().map(|(_, d)| d.abs()).collect();
@@ -198,7 +205,16 @@ fn statistics_and_dels_match_pcrunch_and_rainflow() {
         100.0 * devs[devs.len() / 2]
     );
     for (name, d) in &pcrunch {
-        let main = ["RootMxc1 ", "RootMyc1 ", "TwrBsMxt ", "TwrBsMyt ", "YawBrMyp ", "PtfmPitch ", "T[1] ", "RotThrust "];
+        let main = [
+            "RootMxc1 ",
+            "RootMyc1 ",
+            "TwrBsMxt ",
+            "TwrBsMyt ",
+            "YawBrMyp ",
+            "PtfmPitch ",
+            "T[1] ",
+            "RotThrust ",
+        ];
         if main.iter().any(|c| name.contains(&format!(" {c}"))) {
             eprintln!("  pCrunch DEL - ours: {:+.2} % at {name}", 100.0 * d);
         }
@@ -221,9 +237,15 @@ fn welch_psd_matches_scipy() {
     let y: Vec<f64> = (0..3001)
         .map(|i| {
             let t = i as f64 * dt;
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             let noise = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
-            2.0 * (0.6 * t).sin() + 0.5 * (7.1 * t + 0.3).cos() + 0.1 * (20.0 * t).sin() + noise + 3.0
+            2.0 * (0.6 * t).sin()
+                + 0.5 * (7.1 * t + 0.3).cos()
+                + 0.1 * (20.0 * t).sin()
+                + noise
+                + 3.0
         })
         .collect();
     let scratch = std::env::temp_dir().join(format!("fwt-psd-ref-{}", std::process::id()));
@@ -257,7 +279,9 @@ fn welch_psd_matches_scipy() {
             assert!((ours.frequency[k] - f).abs() < 1e-12 * f.max(1.0));
             worst = worst.max((ours.density[k] - p).abs() / peak);
         }
-        eprintln!("Welch PSD, {segment}-sample segments: largest difference from scipy {worst:.2e} of the peak");
+        eprintln!(
+            "Welch PSD, {segment}-sample segments: largest difference from scipy {worst:.2e} of the peak"
+        );
         assert!(worst < 1e-10);
     }
     std::fs::remove_dir_all(&scratch).ok();

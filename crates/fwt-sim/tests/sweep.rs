@@ -97,7 +97,10 @@ fn result_files(dir: &Path) -> Vec<(String, Vec<u8>)> {
             ));
         }
     }
-    files.push(("stats.csv".into(), std::fs::read(dir.join("stats.csv")).unwrap()));
+    files.push((
+        "stats.csv".into(),
+        std::fs::read(dir.join("stats.csv")).unwrap(),
+    ));
     files
 }
 
@@ -109,14 +112,20 @@ fn a_sweep_records_failures_resumes_and_reproduces_bit_for_bit() {
     let b = dir.join("b");
     let (ok, text) = sweep(&[s.to_str().unwrap(), "--out", a.to_str().unwrap(), "-j", "1"]);
     assert!(!ok, "two runs fail, so the sweep reports failure: {text}");
-    assert!(text.contains("8 runs: 6 ok, 2 failed, 0 incomplete, 0 pending"), "{text}");
+    assert!(
+        text.contains("8 runs: 6 ok, 2 failed, 0 incomplete, 0 pending"),
+        "{text}"
+    );
 
     let m = collect(&a).unwrap();
     let states: Vec<RunState> = m.runs.iter().map(|r| r.status).collect();
     assert_eq!(&states[..6], &[RunState::Ok; 6]);
     assert_eq!(&states[6..], &[RunState::Failed, RunState::Failed]);
     let e6 = m.runs[6].error.as_deref().unwrap();
-    assert!(e6.contains("initial.pitch") && e6.contains("furlongs"), "{e6}");
+    assert!(
+        e6.contains("initial.pitch") && e6.contains("furlongs"),
+        "{e6}"
+    );
     let e7 = m.runs[7].error.as_deref().unwrap();
     assert!(e7.contains("Newton did not converge"), "{e7}");
     // the run that failed at run time kept its results up to the failure
@@ -133,9 +142,18 @@ fn a_sweep_records_failures_resumes_and_reproduces_bit_for_bit() {
     );
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(a.join("manifest.json")).unwrap()).unwrap();
-    assert_eq!(json["runs"][1]["axes"]["initial.pitch"], serde_json::json!(2.0));
-    assert_eq!(json["runs"][6]["axes"]["initial.pitch"], serde_json::json!("4 furlongs"));
-    assert_eq!(json["runs"][7]["axes"]["initial.pitch"], serde_json::Value::Null);
+    assert_eq!(
+        json["runs"][1]["axes"]["initial.pitch"],
+        serde_json::json!(2.0)
+    );
+    assert_eq!(
+        json["runs"][6]["axes"]["initial.pitch"],
+        serde_json::json!("4 furlongs")
+    );
+    assert_eq!(
+        json["runs"][7]["axes"]["initial.pitch"],
+        serde_json::Value::Null
+    );
     assert_eq!(json["runs"][6]["status"], serde_json::json!("failed"));
     let manifest = std::fs::read_to_string(a.join("manifest.csv")).unwrap();
     assert!(manifest.starts_with(
@@ -148,12 +166,21 @@ fn a_sweep_records_failures_resumes_and_reproduces_bit_for_bit() {
         header,
         "run,initial.pitch,initial.heave,initial.surge,channel,unit,mean,std,min,max,del,m"
     );
-    let pitch_rows: Vec<&str> = table.lines().filter(|l| l.contains(",PtfmPitch,")).collect();
+    let pitch_rows: Vec<&str> = table
+        .lines()
+        .filter(|l| l.contains(",PtfmPitch,"))
+        .collect();
     assert_eq!(pitch_rows.len(), 6, "one row per finished run");
-    assert!(pitch_rows.iter().all(|l| l.ends_with(",4.0")), "the sweep's Wöhler exponent");
+    assert!(
+        pitch_rows.iter().all(|l| l.ends_with(",4.0")),
+        "the sweep's Wöhler exponent"
+    );
     // a larger initial pitch gives a larger maximum pitch
     let max_of = |l: &str| l.split(',').nth(9).unwrap().parse::<f64>().unwrap();
-    assert!(max_of(pitch_rows[0]) < max_of(pitch_rows[2]) && max_of(pitch_rows[2]) < max_of(pitch_rows[4]));
+    assert!(
+        max_of(pitch_rows[0]) < max_of(pitch_rows[2])
+            && max_of(pitch_rows[2]) < max_of(pitch_rows[4])
+    );
 
     // 2 workers: the same bytes
     let (_, text2) = sweep(&[s.to_str().unwrap(), "--out", b.to_str().unwrap(), "-j", "2"]);
@@ -165,7 +192,10 @@ fn a_sweep_records_failures_resumes_and_reproduces_bit_for_bit() {
     let out0 = a.join("runs/r0000/free_decay_pitch4.out");
     let before = mtime(&out0);
     let (_, text3) = sweep(&[s.to_str().unwrap(), "--out", a.to_str().unwrap(), "-j", "2"]);
-    assert!(text3.contains("ran 1 runs") && text3.contains("6 skipped"), "{text3}");
+    assert!(
+        text3.contains("ran 1 runs") && text3.contains("6 skipped"),
+        "{text3}"
+    );
     assert_eq!(mtime(&out0), before);
 
     // the same runs redone: the same bytes again
@@ -181,15 +211,26 @@ fn a_sweep_records_failures_resumes_and_reproduces_bit_for_bit() {
         "--set",
         "simulation.duration=5.0",
     ]);
-    assert!(text5.contains("ran 7 runs") && text5.contains("0 skipped"), "{text5}");
+    assert!(
+        text5.contains("ran 7 runs") && text5.contains("0 skipped"),
+        "{text5}"
+    );
 
     // other Wöhler exponents: the runs are kept, their statistics recomputed
-    let changed = std::fs::read_to_string(&s).unwrap().replace("PtfmPitch=4", "PtfmPitch=6");
+    let changed = std::fs::read_to_string(&s)
+        .unwrap()
+        .replace("PtfmPitch=4", "PtfmPitch=6");
     std::fs::write(&s, changed).unwrap();
     let (_, text6) = sweep(&[s.to_str().unwrap(), "--out", b.to_str().unwrap()]);
-    assert!(text6.contains("ran 1 runs") && text6.contains("6 skipped"), "{text6}");
+    assert!(
+        text6.contains("ran 1 runs") && text6.contains("6 skipped"),
+        "{text6}"
+    );
     let table = std::fs::read_to_string(b.join("stats.csv")).unwrap();
-    let rows: Vec<&str> = table.lines().filter(|l| l.contains(",PtfmPitch,")).collect();
+    let rows: Vec<&str> = table
+        .lines()
+        .filter(|l| l.contains(",PtfmPitch,"))
+        .collect();
     assert_eq!(rows.len(), 6);
     assert!(rows.iter().all(|l| l.ends_with(",6.0")), "{rows:?}");
     std::fs::remove_dir_all(&dir).ok();
@@ -240,7 +281,10 @@ fn the_slurm_script_has_one_array_task_per_run_to_do() {
         "4",
     ]);
     assert!(ok, "{text}");
-    assert!(text.contains("8 runs: 7 to do, 0 finished earlier, 1 invalid"), "{text}");
+    assert!(
+        text.contains("8 runs: 7 to do, 0 finished earlier, 1 invalid"),
+        "{text}"
+    );
     let script = std::fs::read_to_string(out.join("sweep.sbatch")).unwrap();
     assert!(script.contains("#SBATCH --array=0-5,7%4\n"), "{script}");
     assert!(script.contains("#SBATCH --time=00:05:00\n"));
@@ -257,9 +301,11 @@ fn the_slurm_script_has_one_array_task_per_run_to_do() {
     assert_eq!(m.count(RunState::Ok), 1);
     assert_eq!(m.runs[3].status, RunState::Ok);
     assert_eq!(m.count(RunState::Pending), 6);
-    assert!(std::fs::read_to_string(out.join("runs/r0003/run.log"))
-        .unwrap()
-        .contains("simulated 10.00 s"));
+    assert!(
+        std::fs::read_to_string(out.join("runs/r0003/run.log"))
+            .unwrap()
+            .contains("simulated 10.00 s")
+    );
     // bad input is refused with the file and what was expected
     let (ok, text) = sweep(&["--collect", dir.join("nowhere").to_str().unwrap()]);
     assert!(!ok && text.contains("no plan.json"), "{text}");

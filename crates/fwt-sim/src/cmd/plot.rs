@@ -39,7 +39,12 @@ struct Series {
     psd: Option<Psd>,
 }
 
-fn series(file: &OutFile, channel: &str, from: f64, segment: Option<usize>) -> anyhow::Result<Series> {
+fn series(
+    file: &OutFile,
+    channel: &str,
+    from: f64,
+    segment: Option<usize>,
+) -> anyhow::Result<Series> {
     let values = file.channel(channel).with_context(|| {
         format!(
             "{}: no channel `{channel}` (it has {})",
@@ -49,13 +54,19 @@ fn series(file: &OutFile, channel: &str, from: f64, segment: Option<usize>) -> a
     })?;
     let time = file.time();
     if time.len() != values.len() || time.len() < 2 {
-        bail!("{}: needs a Time channel and at least two rows", file.path.display());
+        bail!(
+            "{}: needs a Time channel and at least two rows",
+            file.path.display()
+        );
     }
     let keep: Vec<usize> = (0..time.len()).filter(|&i| time[i] >= from).collect();
     let t: Vec<f64> = keep.iter().map(|&i| time[i]).collect();
     let y: Vec<f64> = keep.iter().map(|&i| values[i]).collect();
     if t.len() < 2 {
-        bail!("{}: fewer than two samples after t = {from} s", file.path.display());
+        bail!(
+            "{}: fewer than two samples after t = {from} s",
+            file.path.display()
+        );
     }
     let dt = (t[t.len() - 1] - t[0]) / (t.len() - 1) as f64;
     let seg = segment.unwrap_or((y.len() / 4).max(512).min(y.len()));
@@ -96,18 +107,30 @@ fn register_font() {
 /// A file-name-safe version of a channel name (`T[1]` -> `T_1_`).
 fn safe(name: &str) -> String {
     name.chars()
-        .map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
         .collect()
 }
 
 fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (lo, hi) = values
         .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
     if !lo.is_finite() {
         return (-1.0, 1.0);
     }
-    let pad = if hi > lo { 0.05 * (hi - lo) } else { lo.abs().max(1.0) * 0.05 };
+    let pad = if hi > lo {
+        0.05 * (hi - lo)
+    } else {
+        lo.abs().max(1.0) * 0.05
+    };
     (lo - pad, hi + pad)
 }
 
@@ -145,7 +168,10 @@ fn plot(path: &Path, channel: &str, unit: &str, all: &[Series]) -> anyhow::Resul
         .label_font(("sans-serif", 13))
         .draw()?;
     // PSD, log-log, without the zero frequency
-    let psds: Vec<(&Series, &Psd)> = all.iter().filter_map(|s| s.psd.as_ref().map(|p| (s, p))).collect();
+    let psds: Vec<(&Series, &Psd)> = all
+        .iter()
+        .filter_map(|s| s.psd.as_ref().map(|p| (s, p)))
+        .collect();
     let pos = |p: &Psd| -> Vec<(f64, f64)> {
         p.frequency
             .iter()
@@ -159,15 +185,24 @@ fn plot(path: &Path, channel: &str, unit: &str, all: &[Series]) -> anyhow::Resul
     let all_pts = points.iter().flatten();
     let (f0, f1) = all_pts
         .clone()
-        .fold((f64::INFINITY, 0.0f64), |(a, b), (f, _)| (a.min(*f), b.max(*f)));
+        .fold((f64::INFINITY, 0.0f64), |(a, b), (f, _)| {
+            (a.min(*f), b.max(*f))
+        });
     let dmax = all_pts.clone().fold(0.0f64, |a, (_, d)| a.max(*d));
     if points.iter().all(Vec::is_empty) || !(f1 > f0) || !(dmax > 0.0) {
         let style = ("sans-serif", 16).into_font();
-        bottom.draw_text("no spectrum (constant or non-finite signal)", &style.into(), (40, 150))?;
+        bottom.draw_text(
+            "no spectrum (constant or non-finite signal)",
+            &style.into(),
+            (40, 150),
+        )?;
     } else {
         let dmin = dmax * 1e-8;
         let mut p = ChartBuilder::on(&bottom)
-            .caption(format!("PSD of {channel} (Welch, Hann)"), ("sans-serif", 16))
+            .caption(
+                format!("PSD of {channel} (Welch, Hann)"),
+                ("sans-serif", 16),
+            )
             .margin(10)
             .x_label_area_size(34)
             .y_label_area_size(80)
@@ -195,7 +230,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let file = read_openfast_out(&args.file)?;
     let reference = args.reference.as_ref().map(read_openfast_out).transpose()?;
     let from = args.from.unwrap_or(f64::NEG_INFINITY);
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
     let stem = args
         .file
         .file_name()

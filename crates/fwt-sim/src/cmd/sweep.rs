@@ -72,7 +72,13 @@ fn print_counts(dir: &Path, m: &fwt_sim::sweep::Manifest) {
     let mut out = std::io::stdout().lock();
     let _ = writeln!(out, "{}", m.counts_line());
     for r in m.runs.iter().filter(|r| r.status == RunState::Failed) {
-        let e = r.error.as_deref().unwrap_or("").lines().next().unwrap_or("");
+        let e = r
+            .error
+            .as_deref()
+            .unwrap_or("")
+            .lines()
+            .next()
+            .unwrap_or("");
         let _ = writeln!(out, "  {} failed: {e}", r.run);
     }
     let _ = writeln!(
@@ -141,7 +147,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             todo.len()
         );
         if todo.is_empty() {
-            let _ = writeln!(o, "nothing to submit; fwt-sim sweep --collect {}", dir.display());
+            let _ = writeln!(
+                o,
+                "nothing to submit; fwt-sim sweep --collect {}",
+                dir.display()
+            );
             return Ok(());
         }
         let script = write_script(&dir, &plan, &todo, &opts)?;

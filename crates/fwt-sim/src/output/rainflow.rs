@@ -144,7 +144,9 @@ pub fn default_wohler_exponent(channel: &str) -> f64 {
     let c = channel;
     let blade_root = c.starts_with("RootM")
         || (c.starts_with('B')
-            && c[1..].trim_start_matches(|ch: char| ch.is_ascii_digit()).starts_with("RootM"));
+            && c[1..]
+                .trim_start_matches(|ch: char| ch.is_ascii_digit())
+                .starts_with("RootM"));
     if blade_root {
         return 10.0;
     }
@@ -208,7 +210,11 @@ mod tests {
             .collect();
         let cycles = rainflow_cycles(&y);
         assert_eq!(cycles.len(), 2 * k);
-        assert!(cycles.iter().all(|c| c.count == 0.5 && (c.range - 6.0).abs() < 1e-12));
+        assert!(
+            cycles
+                .iter()
+                .all(|c| c.count == 0.5 && (c.range - 6.0).abs() < 1e-12)
+        );
         for m in [3.0, 4.0, 10.0] {
             let del = damage_equivalent_load(&y, k as f64, m, 1.0).unwrap();
             assert!((del - 6.0).abs() < 1e-12, "m = {m}: {del}");

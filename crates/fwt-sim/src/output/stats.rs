@@ -43,7 +43,9 @@ pub enum StatsError {
     NoRecord { file: String },
     #[error("{file}: the record has zero length (Time from {start} s to {end} s)")]
     ZeroLength { file: String, start: f64, end: f64 },
-    #[error("--wohler {spec}: expected CHANNEL=m with m a positive number (CHANNEL may end in `*`)")]
+    #[error(
+        "--wohler {spec}: expected CHANNEL=m with m a positive number (CHANNEL may end in `*`)"
+    )]
     BadWohler { spec: String },
     #[error("--wohler {spec}: {file} has no channel matching `{pattern}`")]
     UnknownChannel {

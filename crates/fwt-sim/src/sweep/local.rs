@@ -64,7 +64,9 @@ pub fn prepare(dir: &Path, plan: &Plan, force: bool) -> Result<(Vec<usize>, usiz
         let status = read_status(dir, r)?;
         if let Some(e) = &r.invalid {
             let s = new_status(r, "failed", Some(e.clone()));
-            if status.as_ref().map(|x| (&x.status, &x.hash, &x.error)) != Some((&s.status, &s.hash, &s.error)) {
+            if status.as_ref().map(|x| (&x.status, &x.hash, &x.error))
+                != Some((&s.status, &s.hash, &s.error))
+            {
                 write_status(dir, r, &s)?;
                 let log = Plan::run_dir(dir, r).join("run.log");
                 let text = format!("sweep run {}: invalid case, not run\nerror: {e}\n", r.id);
@@ -192,8 +194,8 @@ fn run_child(exe: &Path, dir: &Path, plan: &Plan, index: usize) -> Result<(), St
     let run = &plan.runs[index];
     let run_dir = Plan::run_dir(dir, run);
     let log_path = run_dir.join("run.log");
-    let log = std::fs::File::create(&log_path)
-        .map_err(|e| format!("{}: {e}", log_path.display()))?;
+    let log =
+        std::fs::File::create(&log_path).map_err(|e| format!("{}: {e}", log_path.display()))?;
     let log2 = log
         .try_clone()
         .map_err(|e| format!("{}: {e}", log_path.display()))?;
@@ -226,7 +228,9 @@ fn run_child(exe: &Path, dir: &Path, plan: &Plan, index: usize) -> Result<(), St
     let mut s = new_status(
         run,
         "failed",
-        Some(format!("the task process ended without a result ({status}); see run.log")),
+        Some(format!(
+            "the task process ended without a result ({status}); see run.log"
+        )),
     );
     s.wall_time_s = recorded.and_then(|r| r.wall_time_s);
     write_status(dir, run, &s).map_err(|e| e.to_string())?;

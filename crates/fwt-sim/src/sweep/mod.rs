@@ -35,7 +35,10 @@ pub use spec::SweepSpec;
 pub enum SweepError {
     /// (The I/O error is part of the message, not a `source`, so that it is printed once.)
     #[error("{}: {error}", path.display())]
-    Io { path: PathBuf, error: std::io::Error },
+    Io {
+        path: PathBuf,
+        error: std::io::Error,
+    },
     #[error("{}:{line}: {message}", file.display())]
     Syntax {
         file: PathBuf,

@@ -78,7 +78,10 @@ pub fn resolved_table(
     let mut table = Case::read_table(case).map_err(|e| e.to_string())?;
     for k in unset {
         if !remove_key(&mut table, k) {
-            return Err(format!("{}: unset: no key `{k}` in the case", case.display()));
+            return Err(format!(
+                "{}: unset: no key `{k}` in the case",
+                case.display()
+            ));
         }
     }
     for o in overrides {

@@ -89,18 +89,36 @@ pub fn script(
         plan.runs.len(),
         plan.sweep_file.display()
     ));
-    s.push_str(&format!("#SBATCH --job-name=fwt-{}\n", sbatch_value("job-name", &name)?));
+    s.push_str(&format!(
+        "#SBATCH --job-name=fwt-{}\n",
+        sbatch_value("job-name", &name)?
+    ));
     s.push_str(&format!("#SBATCH --array={array}\n"));
     s.push_str("#SBATCH --ntasks=1\n");
-    s.push_str(&format!("#SBATCH --cpus-per-task={}\n", opts.cpus_per_task.max(1)));
-    s.push_str(&format!("#SBATCH --mem={}\n", sbatch_value("mem", &opts.mem)?));
-    s.push_str(&format!("#SBATCH --time={}\n", sbatch_value("time", &opts.time)?));
+    s.push_str(&format!(
+        "#SBATCH --cpus-per-task={}\n",
+        opts.cpus_per_task.max(1)
+    ));
+    s.push_str(&format!(
+        "#SBATCH --mem={}\n",
+        sbatch_value("mem", &opts.mem)?
+    ));
+    s.push_str(&format!(
+        "#SBATCH --time={}\n",
+        sbatch_value("time", &opts.time)?
+    ));
     s.push_str(&format!("#SBATCH --output={dir_s}/slurm/%A_%a.txt\n"));
     if let Some(p) = &opts.partition {
-        s.push_str(&format!("#SBATCH --partition={}\n", sbatch_value("partition", p)?));
+        s.push_str(&format!(
+            "#SBATCH --partition={}\n",
+            sbatch_value("partition", p)?
+        ));
     }
     if let Some(a) = &opts.account {
-        s.push_str(&format!("#SBATCH --account={}\n", sbatch_value("account", a)?));
+        s.push_str(&format!(
+            "#SBATCH --account={}\n",
+            sbatch_value("account", a)?
+        ));
     }
     for e in &opts.extra {
         s.push_str(&format!("#SBATCH {}\n", sbatch_value("sbatch-option", e)?));

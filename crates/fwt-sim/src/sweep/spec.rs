@@ -117,19 +117,29 @@ fn range_values(path: &Path, key: &str, t: &toml::Table) -> Result<Vec<toml::Val
             let to = a[1].as_integer().unwrap_or(0);
             let step = a.get(2).and_then(toml::Value::as_integer).unwrap_or(1);
             if step == 0 || (to - from).signum() * step.signum() < 0 {
-                return Err(bad(path, &k, "range: the step must go from `from` towards `to`"));
+                return Err(bad(
+                    path,
+                    &k,
+                    "range: the step must go from `from` towards `to`",
+                ));
             }
             let n = (to - from) / step + 1;
             if n > 100_000 {
                 return Err(bad(path, &k, format!("range has {n} values")));
             }
-            return Ok((0..n).map(|i| toml::Value::Integer(from + i * step)).collect());
+            return Ok((0..n)
+                .map(|i| toml::Value::Integer(from + i * step))
+                .collect());
         }
         let from = num(&a[0])?;
         let to = num(&a[1])?;
         let step = a.get(2).map(num).transpose()?.unwrap_or(1.0);
         if step == 0.0 || (to - from) * step < 0.0 {
-            return Err(bad(path, &k, "range: the step must go from `from` towards `to`"));
+            return Err(bad(
+                path,
+                &k,
+                "range: the step must go from `from` towards `to`",
+            ));
         }
         // the last value is included when within 1e-9 steps of `to`
         let n = ((to - from) / step + 1e-9).floor() as i64 + 1;
@@ -157,10 +167,18 @@ fn range_values(path: &Path, key: &str, t: &toml::Table) -> Result<Vec<toml::Val
                     })
                     .collect())
             }
-            _ => Err(bad(path, &k, "linspace = [from, to, count] with count >= 1")),
+            _ => Err(bad(
+                path,
+                &k,
+                "linspace = [from, to, count] with count >= 1",
+            )),
         }
     } else {
-        Err(bad(path, &k, "unknown range form (expected `range` or `linspace`)"))
+        Err(bad(
+            path,
+            &k,
+            "unknown range form (expected `range` or `linspace`)",
+        ))
     }
 }
 
@@ -170,7 +188,10 @@ fn text_position(text: &str, key: &str) -> usize {
     let quoted = text.find(&format!("\"{key}\""));
     let bare = text.match_indices(key).find_map(|(i, _)| {
         let before = text[..i].chars().next_back();
-        let after = text[i + key.len()..].trim_start_matches([' ', '\t']).chars().next();
+        let after = text[i + key.len()..]
+            .trim_start_matches([' ', '\t'])
+            .chars()
+            .next();
         (before.is_none_or(|c| c.is_whitespace() || c == '{' || c == ',') && after == Some('='))
             .then_some(i)
     });
@@ -239,7 +260,15 @@ impl SweepSpec {
                 message: e.message().to_string(),
             }
         })?;
-        let known = ["description", "case", "unset", "set", "axes", "runs", "stats"];
+        let known = [
+            "description",
+            "case",
+            "unset",
+            "set",
+            "axes",
+            "runs",
+            "stats",
+        ];
         for k in table.keys() {
             if !known.contains(&k.as_str()) {
                 return Err(bad(
@@ -252,7 +281,13 @@ impl SweepSpec {
         let description = match table.get("description") {
             None => String::new(),
             Some(toml::Value::String(s)) => s.clone(),
-            Some(v) => return Err(bad(path, "description", format!("expected a string, got {v}"))),
+            Some(v) => {
+                return Err(bad(
+                    path,
+                    "description",
+                    format!("expected a string, got {v}"),
+                ));
+            }
         };
         let case_rel = table
             .get("case")
@@ -260,13 +295,8 @@ impl SweepSpec {
             .ok_or_else(|| bad(path, "case", "required: the base case file (a string)"))?;
         let dir = path.parent().unwrap_or(Path::new("."));
         let case = dir.join(case_rel);
-        let case = std::fs::canonicalize(&case).map_err(|e| {
-            bad(
-                path,
-                "case",
-                format!("{}: {e}", case.display()),
-            )
-        })?;
+        let case = std::fs::canonicalize(&case)
+            .map_err(|e| bad(path, "case", format!("{}: {e}", case.display())))?;
         let unset = string_list(path, "unset", table.get("unset"))?;
         if !unset.is_empty() {
             let mut base = crate::case::Case::read_table(&case)
@@ -284,7 +314,11 @@ impl SweepSpec {
         let set = string_list(path, "set", table.get("set"))?;
         for s in &set {
             if !s.contains('=') {
-                return Err(bad(path, "set", format!("`{s}` is not of the form dotted.key=value")));
+                return Err(bad(
+                    path,
+                    "set",
+                    format!("`{s}` is not of the form dotted.key=value"),
+                ));
             }
         }
         let mut axes = Vec::new();
@@ -301,7 +335,9 @@ impl SweepSpec {
                     // TOML tables come back sorted: keep the order written in the file
                     flat.sort_by_key(|(k, _)| text_position(&text, k));
                     for (k, _) in &flat {
-                        if set.iter().any(|o| o.split_once('=').is_some_and(|(a, _)| a.trim() == k))
+                        if set
+                            .iter()
+                            .any(|o| o.split_once('=').is_some_and(|(a, _)| a.trim() == k))
                             || axes.iter().any(|a: &Axis| a.keys.contains(k))
                         {
                             return Err(bad(
@@ -357,7 +393,11 @@ impl SweepSpec {
             None => Vec::new(),
             Some(toml::Value::Table(t)) => {
                 if let Some(k) = t.keys().find(|k| k.as_str() != "wohler") {
-                    return Err(bad(path, &format!("stats.{k}"), "unknown key (known: wohler)"));
+                    return Err(bad(
+                        path,
+                        &format!("stats.{k}"),
+                        "unknown key (known: wohler)",
+                    ));
                 }
                 let w = string_list(path, "stats.wohler", t.get("wohler"))?;
                 for s in &w {
@@ -454,7 +494,8 @@ mod tests {
     use super::*;
 
     fn write(name: &str, text: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("fwt-sweep-spec-{}-{name}", std::process::id()));
+        let dir =
+            std::env::temp_dir().join(format!("fwt-sweep-spec-{}-{name}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         std::fs::write(dir.join("base.toml"), "x = 1\n").unwrap();
         let p = dir.join("s.toml");
@@ -492,9 +533,18 @@ set = ["wind.speed=\"fast\""]
             ]
         );
         assert_eq!(runs[2].overrides[3], "wind.seed=3");
-        assert_eq!(runs[3].overrides[1..], ["wind.speed=14.0", "wind.sigma_u=2.0", "wind.seed=1"]);
-        assert_eq!(runs[6].overrides, vec!["simulation.duration=60", "wind.speed=\"fast\""]);
-        assert_eq!(runs[6].axis_values[0], ("wind.speed".into(), "\"fast\"".into()));
+        assert_eq!(
+            runs[3].overrides[1..],
+            ["wind.speed=14.0", "wind.sigma_u=2.0", "wind.seed=1"]
+        );
+        assert_eq!(
+            runs[6].overrides,
+            vec!["simulation.duration=60", "wind.speed=\"fast\""]
+        );
+        assert_eq!(
+            runs[6].axis_values[0],
+            ("wind.speed".into(), "\"fast\"".into())
+        );
     }
 
     #[test]
@@ -521,14 +571,32 @@ c = { range = [10, 2, -2] }
     fn bad_files_name_the_key() {
         let cases = [
             ("case = \"missing.toml\"\n", "case"),
-            ("case = \"base.toml\"\n[[axes]]\na = [1, 2]\nb = [1]\n", "equal lengths"),
-            ("case = \"base.toml\"\n[[axes]]\na = 3\n", "belongs in `set`"),
+            (
+                "case = \"base.toml\"\n[[axes]]\na = [1, 2]\nb = [1]\n",
+                "equal lengths",
+            ),
+            (
+                "case = \"base.toml\"\n[[axes]]\na = 3\n",
+                "belongs in `set`",
+            ),
             ("case = \"base.toml\"\nbogus = 1\n", "unknown key"),
-            ("case = \"base.toml\"\n[[axes]]\na = { range = [1, 3, -1] }\n", "step"),
-            ("case = \"base.toml\"\n[stats]\nwohler = [\"X=0\"]\n", "stats.wohler"),
+            (
+                "case = \"base.toml\"\n[[axes]]\na = { range = [1, 3, -1] }\n",
+                "step",
+            ),
+            (
+                "case = \"base.toml\"\n[stats]\nwohler = [\"X=0\"]\n",
+                "stats.wohler",
+            ),
             ("case = \"base.toml\"\n[[axes\n", "s.toml:2:"),
-            ("case = \"base.toml\"\nunset = [\"waves.components\"]\n", "unset: no key `waves.components`"),
-            ("case = \"base.toml\"\nset = [\"a=1\"]\n[[axes]]\na = [1, 2]\n", "already set"),
+            (
+                "case = \"base.toml\"\nunset = [\"waves.components\"]\n",
+                "unset: no key `waves.components`",
+            ),
+            (
+                "case = \"base.toml\"\nset = [\"a=1\"]\n[[axes]]\na = [1, 2]\n",
+                "already set",
+            ),
         ];
         for (i, (text, needle)) in cases.iter().enumerate() {
             let p = write(&format!("bad{i}"), text);

@@ -13,8 +13,8 @@ use serde::{Deserialize, Serialize};
 
 use super::plan::{Plan, PlannedRun, resolved_case};
 use super::{SweepError, io_err, read_json, write_json};
-use crate::output::stats::{WohlerOverride, write_stats_file};
 use crate::output::read_openfast_out;
+use crate::output::stats::{WohlerOverride, write_stats_file};
 
 /// What `status.json` says.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -149,8 +149,8 @@ fn execute(plan: &Plan, run: &PlannedRun, run_dir: &Path) -> Result<String, Stri
 
 /// Writes `<stem>.stats.csv` of a run's `.out` with the plan's Wöhler exponents.
 pub fn write_run_stats(plan: &Plan, run_dir: &Path) -> Result<(), String> {
-    let out = read_openfast_out(run_dir.join(format!("{}.out", plan.stem)))
-        .map_err(|e| e.to_string())?;
+    let out =
+        read_openfast_out(run_dir.join(format!("{}.out", plan.stem))).map_err(|e| e.to_string())?;
     let wohler: Vec<WohlerOverride> = plan
         .wohler
         .iter()

@@ -301,6 +301,22 @@ fn the_slurm_script_has_one_array_task_per_run_to_do() {
     assert_eq!(m.count(RunState::Ok), 1);
     assert_eq!(m.runs[3].status, RunState::Ok);
     assert_eq!(m.count(RunState::Pending), 6);
+    // a run being redone (its task removed the statistics, its status not yet rewritten) is
+    // left out of the table and shown incomplete, not an error
+    let stats3 = out.join("runs/r0003/free_decay_pitch4.stats.csv");
+    let kept = std::fs::read(&stats3).unwrap();
+    std::fs::remove_file(&stats3).unwrap();
+    let m = collect(&out).unwrap();
+    assert_eq!(m.runs[3].status, RunState::Incomplete);
+    assert_eq!(
+        std::fs::read_to_string(out.join("stats.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        1
+    );
+    std::fs::write(&stats3, kept).unwrap();
+    assert_eq!(collect(&out).unwrap().runs[3].status, RunState::Ok);
     assert!(
         std::fs::read_to_string(out.join("runs/r0003/run.log"))
             .unwrap()

@@ -195,7 +195,11 @@ pub fn manifest_csv(m: &Manifest) -> String {
 /// The sweep's statistics table: every finished run's `<stem>.stats.csv` rows behind its run
 /// id and axis values (`run,<axis keys>,channel,unit,mean,std,min,max,del,m`), in run order.
 /// The rows are copied as text, so the table is as reproducible as the runs' files.
-pub fn stats_table(dir: &Path, plan: &Plan, m: &Manifest) -> Result<String, SweepError> {
+///
+/// A run whose status still says `ok` while its statistics file is gone is being redone (its
+/// task removes the file when it starts, `--force`): it is left out and marked `incomplete` in
+/// `m`, so that a manifest written while tasks run is never ahead of the table.
+pub fn stats_table(dir: &Path, plan: &Plan, m: &mut Manifest) -> Result<String, SweepError> {
     let mut header: Vec<String> = vec!["run".into()];
     header.extend(plan.axis_keys.iter().cloned());
     let mut s = csv_line(&header);
@@ -203,12 +207,19 @@ pub fn stats_table(dir: &Path, plan: &Plan, m: &Manifest) -> Result<String, Swee
     s.push(',');
     s.push_str(&STATS_COLUMNS.join(","));
     s.push('\n');
-    for (r, row) in plan.runs.iter().zip(&m.runs) {
+    for (r, row) in plan.runs.iter().zip(m.runs.iter_mut()) {
         if row.status != RunState::Ok {
             continue;
         }
         let path = Plan::run_dir(dir, r).join(format!("{}.stats.csv", plan.stem));
-        let text = std::fs::read_to_string(&path).map_err(super::io_err(&path))?;
+        let text = match std::fs::read_to_string(&path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                row.status = RunState::Incomplete;
+                continue;
+            }
+            Err(e) => return Err(super::io_err(&path)(e)),
+        };
         let mut prefix = vec![r.id.clone()];
         prefix.extend(row.axes.iter().map(|(_, v)| v.clone()));
         let mut p = csv_line(&prefix);
@@ -232,12 +243,10 @@ pub fn collect(dir: &Path) -> Result<Manifest, SweepError> {
 
 /// As [`collect`] with the plan at hand.
 pub fn write_manifest(dir: &Path, plan: &Plan) -> Result<Manifest, SweepError> {
-    let m = manifest(dir, plan)?;
+    let mut m = manifest(dir, plan)?;
+    let table = stats_table(dir, plan, &mut m)?;
     write_atomic(&dir.join("manifest.csv"), manifest_csv(&m).as_bytes())?;
     write_json(&dir.join("manifest.json"), &m)?;
-    write_atomic(
-        &dir.join("stats.csv"),
-        stats_table(dir, plan, &m)?.as_bytes(),
-    )?;
+    write_atomic(&dir.join("stats.csv"), table.as_bytes())?;
     Ok(m)
 }

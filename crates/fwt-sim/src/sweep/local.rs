@@ -169,7 +169,10 @@ pub fn run_local(dir: &Path, plan: &Plan, opts: &LocalOptions) -> Result<LocalRe
             None if opts.progress => eprintln!("[{done:>4}/{total}] {} {what}", run.id),
             None => {}
         }
-        write_manifest(dir, plan)?;
+        // a manifest that cannot be written now is written at the end; the runs go on
+        if let Err(e) = write_manifest(dir, plan) {
+            eprintln!("warning: {e}");
+        }
     }
     if let Some(b) = bar {
         b.finish_and_clear();

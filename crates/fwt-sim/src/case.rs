@@ -904,6 +904,18 @@ impl Case {
         for o in overrides {
             apply_override(&mut table, o).map_err(|m| err(path, "--set", m))?;
         }
+        Case::from_table(path, table)
+    }
+
+    /// Reads a case file's TOML table without checking it (for tools that edit it before
+    /// [`Case::from_table`], e.g. `fwt-sim sweep`).
+    pub fn read_table(path: &Path) -> Result<toml::Table, CaseError> {
+        read_toml(path)
+    }
+
+    /// Checks a case table as if read from `path` (relative paths and messages refer to it),
+    /// after applying its fidelity preset ([`apply_fidelity`]).
+    pub fn from_table(path: &Path, mut table: toml::Table) -> Result<Case, CaseError> {
         apply_fidelity(&mut table).map_err(|m| err(path, "simulation.fidelity", m))?;
         let file: CaseFile = typed(path, table)?;
         let stem = path

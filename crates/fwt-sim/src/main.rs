@@ -1,4 +1,6 @@
 //! The `fwt-sim` command-line tool.
+// NaN-aware checks such as `!(x > 0.0)` are intended, as in the library.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 mod cmd;
 
 use clap::{Parser, Subcommand};
@@ -34,6 +36,12 @@ enum Command {
     Modes(cmd::modes::Args),
     /// Campbell diagram: modes in multi-blade coordinates over steady wind speeds (CSV, PNG).
     Campbell(cmd::campbell::Args),
+    /// Runs a design-load-case sweep locally on all cores or as a Slurm job array (docs/sweeps.md).
+    Sweep(cmd::sweep::Args),
+    /// Per-channel statistics and damage-equivalent loads of result files (`<stem>.stats.csv`).
+    Stats(cmd::stats::Args),
+    /// PNG time series and power spectral densities of channels, optionally over a reference.
+    Plot(cmd::plot::Args),
 }
 
 fn main() {
@@ -48,6 +56,9 @@ fn main() {
         Command::Mooring(a) => cmd::mooring::run(a),
         Command::Modes(a) => cmd::modes::run(a),
         Command::Campbell(a) => cmd::campbell::run(a),
+        Command::Sweep(a) => cmd::sweep::run(a),
+        Command::Stats(a) => cmd::stats::run(a),
+        Command::Plot(a) => cmd::plot::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -79,6 +79,7 @@
 
 pub mod analysis;
 pub mod balance;
+pub mod barge;
 pub mod body;
 pub mod case;
 pub mod coherence;
@@ -87,5 +88,6 @@ pub mod grid;
 pub mod local;
 pub mod models;
 pub mod physical;
+pub mod platform;
 
 pub use error::{LpvError, Result};

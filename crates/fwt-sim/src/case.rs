@@ -435,6 +435,18 @@ pub struct HydroSection {
     /// `[[hydro.drag_members]]`; default none.
     #[serde(default)]
     pub drag_members: Vec<DragMemberSection>,
+    /// Geometrically nonlinear hydrodynamics added to the linear model as a pose-dependent
+    /// correction (`fwt_lpv::platform`, thesis 4.4): "partly_nonlinear", "nonlinear_conv",
+    /// "lpv_balanced", "lpv_raw_jordan" or "lpv_raw"; default none (the linear model).
+    pub nonlinear: Option<String>,
+    /// Pose-grid model file (`fwt_lpv::barge::BargeModels`) of `nonlinear`; default
+    /// `hydro/barge_lpv.json` next to the case.
+    pub nonlinear_models: Option<PathBuf>,
+    /// Add the velocity-squared force of the pose-dependent added mass; default false.
+    #[serde(default)]
+    pub nonlinear_velocity_terms: bool,
+    /// Beyond the pose grid: "clamp" (default) or "error".
+    pub nonlinear_out_of_grid: Option<String>,
 }
 
 /// `[[hydro.drag_members]]`: a straight cylinder loaded by quadratic drag of the relative
@@ -981,6 +993,34 @@ impl Case {
             positive(path, "hydro.wamit_ulen", h.wamit_ulen)?;
             for v in h.centre_of_buoyancy_xy {
                 finite(path, "hydro.centre_of_buoyancy_xy", v)?;
+            }
+            if let Some(v) = &h.nonlinear {
+                if v == "lpv_physical" {
+                    return Err(err(
+                        path,
+                        "hydro.nonlinear",
+                        "`lpv_physical` (gray box, physical basis) is not available for the platform: its 3x3 models are not built (docs/hydro.md, \"Geometrically nonlinear hydrodynamics\")",
+                    ));
+                }
+                if !fwt_lpv::platform::PlatformVariant::NAMES.contains(&v.as_str()) {
+                    return Err(err(
+                        path,
+                        "hydro.nonlinear",
+                        format!(
+                            "unknown model `{v}`: expected one of {}",
+                            fwt_lpv::platform::PlatformVariant::NAMES.join(", ")
+                        ),
+                    ));
+                }
+            }
+            if let Some(v) = &h.nonlinear_out_of_grid {
+                if v != "clamp" && v != "error" {
+                    return Err(err(
+                        path,
+                        "hydro.nonlinear_out_of_grid",
+                        format!("`{v}`: expected clamp or error"),
+                    ));
+                }
             }
             if !["convolution", "state-space", "none"].contains(&h.radiation.as_str()) {
                 return Err(err(

@@ -42,6 +42,7 @@ pub mod blades;
 pub mod case;
 pub mod coordinator;
 pub mod linearize;
+pub mod nonlinear_hydro;
 pub mod output;
 pub mod quantity;
 pub mod runner;

@@ -193,6 +193,9 @@ pub fn build_with_output(case: &Case, output_root: &Path) -> Result<Coordinator>
         b.add(Box::new(hydro));
         b.connect(&motion, "hydro.platform_motion");
         platform_loads.push(("hydro_loads".into(), "hydro.hydro_loads".into()));
+        if let Some(load) = crate::nonlinear_hydro::add(case, h, &mut b, &motion)? {
+            platform_loads.push(load);
+        }
         if let Some(drag) = crate::sea::drag_subsystem(case, sea.as_ref())? {
             b.add(Box::new(drag));
             b.connect(&motion, "drag.platform_motion");

@@ -32,6 +32,7 @@ fn small_settings(spec: &BargeSpec) -> PoseGridSettings {
         ogilvie_min_omega: 1.0,
         order: 6,
         pitch_scaling: 0.1,
+        track_iterations: 20,
     }
 }
 
@@ -73,22 +74,28 @@ fn cache_is_keyed_by_content_and_returns_the_same_grid() {
     assert_eq!(k, g.key);
 }
 
-/// Wall-sided body rotated by θ about the waterline centre after a heave ξ3: draft
-/// d' = d − ξ3, V = W d', z_B0 = −d'/2, I = W³/12 (per metre), and exactly
-/// Fz = ρ g V, My = −ρ g sin θ (I + V z_B0 + ½ I tan²θ) while no corner crosses the waterline.
+/// Wall-sided body: with positive pitch lowering +x, earth z = ξ3 − x' sin θ + z' cos θ, so
+/// the waterline in body coordinates is z' = z_c + x' tan θ, z_c = −ξ3 / cos θ. The submerged
+/// part of the rectangle (half-width a, bottom z' = −d) has, exactly while no corner crosses the
+/// waterline, area A = W (d + z_c) and centroid x̄' = I tan θ / A,
+/// z̄' = (z_c − d)/2 + I tan²θ / (2A), I = W³/12; so Fz = ρ g A and
+/// My = −ρ g A (x̄' cos θ + z̄' sin θ).
 #[test]
 fn hydrostatics_equal_the_wall_sided_formula() {
     let (g, _, _) = small();
     let sp = &g.spec;
     let rg = sp.rho * sp.g;
+    let i = sp.width.powi(3) / 12.0;
     for p in &g.samples {
-        let d = sp.draft - p.xi3;
-        let (v, zb, i) = (sp.width * d, -0.5 * d, sp.width.powi(3) / 12.0);
-        let fz = rg * v;
-        let my = -rg * p.xi5.sin() * (i + v * zb + 0.5 * i * p.xi5.tan().powi(2));
-        assert!((p.buoyancy[1] - fz).abs() <= 1e-9 * fz, "{p:?}");
-        // target: exact; measured ~1e-12 of rho g I
-        assert!((p.buoyancy[2] - my).abs() <= 1e-9 * rg * i, "xi3 {} xi5 {}: {} vs {my}", p.xi3, p.xi5, p.buoyancy[2]);
+        let (sn, cs, t) = (p.xi5.sin(), p.xi5.cos(), p.xi5.tan());
+        let zc = -p.xi3 / cs;
+        let area = sp.width * (sp.draft + zc);
+        let (xb, zb) = (i * t / area, 0.5 * (zc - sp.draft) + i * t * t / (2.0 * area));
+        let fz = rg * area;
+        let my = -rg * area * (xb * cs + zb * sn);
+        // target: exact (the BEM hydrostatics integrate the polygon); measured ~1e-15 relative
+        assert!((p.buoyancy[1] - fz).abs() <= 1e-9 * fz, "xi3 {} xi5 {}: Fz {} vs {fz}", p.xi3, p.xi5, p.buoyancy[1]);
+        assert!((p.buoyancy[2] - my).abs() <= 1e-9 * rg * i, "xi3 {} xi5 {}: My {} vs {my}", p.xi3, p.xi5, p.buoyancy[2]);
         assert!(p.buoyancy[0].abs() <= 1e-9 * fz);
     }
 }

@@ -1,0 +1,136 @@
+//! `[hydro] nonlinear = ...` (fwt_lpv::platform through fwt_sim::nonlinear_hydro) in the
+//! coupled runner, with the shipped model file `cases/nrel5mw_itibarge/hydro/barge_lpv.json`:
+//! exact equality with the linear model at the equilibrium pose, convergence to it at small
+//! motion, refusals. About 10 s in all.
+
+use std::path::{Path, PathBuf};
+
+use fwt_sim::case::Case;
+use fwt_sim::runner::{MemorySink, run_with_sink};
+
+fn cases_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../cases/nrel5mw_itibarge")
+}
+
+/// A case in a scratch folder with absolute paths: the barge without mooring, `extra` appended.
+fn scratch(test: &str, extra: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("fwt-nl-hydro-{}-{test}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let c = cases_dir();
+    let text = format!(
+        r#"description = "nonlinear hydro test"
+[simulation]
+duration = 30.0
+dt = 0.0125
+output_dt = 0.05
+outputs = ["out"]
+[environment]
+gravity = 9.80665
+water_density = 1025.0
+water_depth = 150.0
+[structure]
+file = {structure:?}
+[hydro]
+potential_file = {barge:?}
+displaced_volume = 6000.0
+radiation = "convolution"
+kernel_t_max = 60.0
+nonlinear_models = {models:?}
+{extra}
+"#,
+        structure = c.join("structure.toml"),
+        barge = c.join("hydro/Barge"),
+        models = c.join("hydro/barge_lpv.json"),
+    );
+    let path = dir.join("case.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn run(path: &Path, overrides: &[&str]) -> MemorySink {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    let case = Case::load(path, &o).unwrap();
+    let mut sink = MemorySink::default();
+    run_with_sink(&case, &mut sink, false).unwrap();
+    sink
+}
+
+/// Held at the undisplaced (equilibrium) pose in waves: the correction adds exactly nothing,
+/// so every platform channel equals the linear run's bit for bit.
+#[test]
+fn held_at_the_equilibrium_pose_the_run_equals_the_linear_model_exactly() {
+    let path = scratch(
+        "held",
+        "[base_motion]\nmode = \"fixed\"\n[waves]\nhs = 5.0\ntp = 10.0\nseed = 3\n",
+    );
+    let linear = run(&path, &["simulation.duration=10"]);
+    for v in ["lpv_balanced", "nonlinear_conv", "lpv_raw_jordan", "partly_nonlinear"] {
+        let nl = run(&path, &["simulation.duration=10", &format!("hydro.nonlinear={v}")]);
+        let fz = nl.channel("NlHydFzi").unwrap();
+        let my = nl.channel("NlHydMyi").unwrap();
+        assert!(fz.iter().chain(&my).all(|x| *x == 0.0), "{v}: correction not zero");
+        for ch in ["HydroFxi", "HydroFzi", "HydroMyi", "B1WvsFzi"] {
+            assert_eq!(linear.channel(ch).unwrap(), nl.channel(ch).unwrap(), "{v}: {ch}");
+        }
+    }
+}
+
+fn rms_diff(a: &[f64], b: &[f64]) -> f64 {
+    (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len() as f64).sqrt()
+}
+
+/// Free pitch decay in still water (no mooring): the nonlinear models approach the linear one
+/// as the amplitude falls. The first pitch nonlinearity of the symmetric barge is cubic (the
+/// wall-sided tan²θ term and the even dependence of λ∞ and Kr on ξ5), so the relative
+/// difference falls with the square of the amplitude: 16x from 2 deg to 0.5 deg. Measured
+/// (30 s): nonlinear_conv 11.2x, lpv_tracked 13.0x; lpv_balanced does not converge (0.45x):
+/// its balanced basis turns quickly near ξ5 = 0, where heave decouples (docs/hydro.md), and
+/// the test records that.
+#[test]
+fn free_decay_difference_to_linear_falls_with_the_square_of_the_amplitude() {
+    let path = scratch("decay", "");
+    let ratio = |variant: &str| -> f64 {
+        let mut rel = Vec::new();
+        for p in [0.5, 2.0] {
+            let pitch = format!("initial.pitch={p}");
+            let lin = run(&path, &[&pitch]);
+            let nl = run(&path, &[&pitch, &format!("hydro.nonlinear={variant}")]);
+            let (a, b) = (lin.channel("PtfmPitch").unwrap(), nl.channel("PtfmPitch").unwrap());
+            rel.push(rms_diff(&a, &b) / p);
+        }
+        rel[1] / rel[0]
+    };
+    let conv = ratio("nonlinear_conv");
+    let tracked = ratio("lpv_tracked");
+    let balanced = ratio("lpv_balanced");
+    eprintln!("difference ratio 2 deg / 0.5 deg: conv {conv:.2}, tracked {tracked:.2}, balanced {balanced:.2}");
+    // target 16 (cubic); a first-order error would give 4, no convergence 1.
+    assert!(conv > 8.0 && conv < 24.0, "nonlinear_conv: {conv}");
+    assert!(tracked > 6.0 && tracked < 24.0, "lpv_tracked: {tracked}");
+    assert!(balanced < 4.0, "lpv_balanced now converges ({balanced}): update docs/hydro.md");
+}
+
+#[test]
+fn unknown_unavailable_and_mismatched_models_are_refused() {
+    let path = scratch("refuse", "");
+    let msg = |o: &[&str]| -> String {
+        let o: Vec<String> = o.iter().map(|s| s.to_string()).collect();
+        match Case::load(&path, &o) {
+            Err(e) => e.to_string(),
+            Ok(case) => match fwt_sim::runner::build(&case) {
+                Err(e) => format!("{e:#}"),
+                Ok(_) => "accepted".into(),
+            },
+        }
+    };
+    let m = msg(&["hydro.nonlinear=lpv_fancy"]);
+    assert!(m.contains("hydro.nonlinear") && m.contains("lpv_balanced"), "{m}");
+    let m = msg(&["hydro.nonlinear=lpv_physical"]);
+    assert!(m.contains("lpv_physical") && m.contains("not available"), "{m}");
+    let m = msg(&["hydro.nonlinear=lpv_balanced", "environment.water_density=1000"]);
+    assert!(m.contains("environment.water_density") && m.contains("1025"), "{m}");
+    let m = msg(&["hydro.nonlinear=lpv_balanced", "hydro.nonlinear_out_of_grid=wrap"]);
+    assert!(m.contains("hydro.nonlinear_out_of_grid"), "{m}");
+    let m = msg(&["hydro.nonlinear=lpv_balanced", "hydro.nonlinear_models=/nonexistent.json"]);
+    assert!(m.contains("nonexistent.json"), "{m}");
+}

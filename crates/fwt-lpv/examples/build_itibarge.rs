@@ -26,7 +26,12 @@ fn main() {
     let settings = PoseGridSettings::thesis_restricted(&spec, dxi3, dxi5);
     let poses = settings.xi3.len() * settings.xi5.len();
     if std::env::var_os("FWT_CACHE_PATH_ONLY").is_some() {
-        println!("{}", fwt_lpv::barge::cache_path(&cache, &spec, &settings).unwrap().display());
+        println!(
+            "{}",
+            fwt_lpv::barge::cache_path(&cache, &spec, &settings)
+                .unwrap()
+                .display()
+        );
         return;
     }
     let t = std::time::Instant::now();
@@ -37,7 +42,11 @@ fn main() {
         settings.xi3.len(),
         settings.xi5.len(),
         settings.omegas.len(),
-        if cached { "read from the cache" } else { "computed" },
+        if cached {
+            "read from the cache"
+        } else {
+            "computed"
+        },
         grid.build_seconds,
         grid.key
     );
@@ -49,7 +58,11 @@ fn main() {
     let fits: Vec<f64> = models.nodes.iter().map(|n| n.fit_error).collect();
     let mut sorted = fits.clone();
     sorted.sort_by(f64::total_cmp);
-    let unstable = models.nodes.iter().filter(|n| n.max_pole_real >= 0.0).count();
+    let unstable = models
+        .nodes
+        .iter()
+        .filter(|n| n.max_pole_real >= 0.0)
+        .count();
     let worst = models
         .nodes
         .iter()
@@ -102,7 +115,10 @@ fn main() {
             let (i3, i5) = (k % nx3, k / nx3);
             for (a, b) in [
                 (i3 > 0 && i3 + 1 < nx3, (k.wrapping_sub(1), k + 1)),
-                (i5 > 0 && i5 + 1 < models.xi5.len(), (k.wrapping_sub(nx3), k + nx3)),
+                (
+                    i5 > 0 && i5 + 1 < models.xi5.len(),
+                    (k.wrapping_sub(nx3), k + nx3),
+                ),
             ]
             .iter()
             .filter(|p| p.0)

@@ -98,7 +98,10 @@ impl PoseGridSettings {
     pub fn thesis_restricted(spec: &BargeSpec, dxi3: f64, dxi5_deg: f64) -> Self {
         let axis = |lo: f64, hi: f64, d: f64| -> Vec<f64> {
             let n = ((hi - lo) / d + 1e-9).floor() as i64;
-            (0..=n).map(|k| lo + d * k as f64).map(|v| (v * 1e9).round() / 1e9).collect()
+            (0..=n)
+                .map(|k| lo + d * k as f64)
+                .map(|v| (v * 1e9).round() / 1e9)
+                .collect()
         };
         Self {
             xi3: axis(-2.0, 0.6, dxi3),
@@ -170,7 +173,7 @@ pub fn content_key(spec: &BargeSpec, settings: &PoseGridSettings) -> Result<Stri
         &settings.omegas,
         &settings.bem,
     ))
-        .map_err(|e| LpvError::InvalidInput(format!("settings not serialisable: {e}")))?;
+    .map_err(|e| LpvError::InvalidInput(format!("settings not serialisable: {e}")))?;
     Ok(fnv1a64(text.as_bytes()))
 }
 
@@ -244,7 +247,11 @@ pub fn compute_pose_grid(spec: &BargeSpec, settings: &PoseGridSettings) -> Resul
 }
 
 /// Where the cache file of these settings lives in `cache_dir`.
-pub fn cache_path(cache_dir: &Path, spec: &BargeSpec, settings: &PoseGridSettings) -> Result<PathBuf> {
+pub fn cache_path(
+    cache_dir: &Path,
+    spec: &BargeSpec,
+    settings: &PoseGridSettings,
+) -> Result<PathBuf> {
     Ok(cache_dir.join(format!("pose_grid_{}.json", content_key(spec, settings)?)))
 }
 
@@ -280,7 +287,8 @@ pub fn pose_grid_cached(
         }
         // Same hash, different content: never use it.
         return Err(file_err(
-            "cache file of this content hash holds other settings (hash collision or edited file)".into(),
+            "cache file of this content hash holds other settings (hash collision or edited file)"
+                .into(),
         ));
     }
     let g = compute_pose_grid(spec, settings)?;
@@ -341,7 +349,11 @@ impl Mimo {
 }
 
 /// The 3x3 radiation response `Kr(iω) = μ + iω(λ − λ∞)` of one pose.
-pub fn radiation_response(sample: &PoseSample, omegas: &[f64], lambda_inf: &[[f64; 3]; 3]) -> Vec<[[C64; 3]; 3]> {
+pub fn radiation_response(
+    sample: &PoseSample,
+    omegas: &[f64],
+    lambda_inf: &[[f64; 3]; 3],
+) -> Vec<[[C64; 3]; 3]> {
     omegas
         .iter()
         .enumerate()
@@ -427,10 +439,17 @@ fn track_family(
     let i5 = s.xi5.iter().position(|v| *v > 1e-12).unwrap_or(0);
     let start = grid.nearest(&[0.0, s.xi5[i5]]);
     let weights = vec![1.0; s.omegas.len()];
-    let ident = |e: fwt_ident::IdentError| LpvError::Numerical(format!("continuation refinement: {e}"));
+    let ident =
+        |e: fwt_ident::IdentError| LpvError::Numerical(format!("continuation refinement: {e}"));
     let (rj, modes) = fwt_ident::modal::real_jordan(&scaled[start]).map_err(ident)?;
-    let first = fwt_ident::refine::refine_joint(&rj, &modes, &data[start], &weights, 10 * s.track_iterations)
-        .map_err(ident)?;
+    let first = fwt_ident::refine::refine_joint(
+        &rj,
+        &modes,
+        &data[start],
+        &weights,
+        10 * s.track_iterations,
+    )
+    .map_err(ident)?;
     let mut out: Vec<Option<(StateSpace, Vec<fwt_ident::modal::Mode>)>> = vec![None; grid.len()];
     out[start] = Some((first.model, first.modes));
     let mut queue = std::collections::VecDeque::from([start]);
@@ -440,13 +459,17 @@ fn track_family(
                 continue;
             }
             let (m, md) = out[i].clone().expect("queued nodes are fitted");
-            let r = fwt_ident::refine::refine_joint(&m, &md, &data[j], &weights, s.track_iterations)
-                .map_err(ident)?;
+            let r =
+                fwt_ident::refine::refine_joint(&m, &md, &data[j], &weights, s.track_iterations)
+                    .map_err(ident)?;
             out[j] = Some((r.model, r.modes));
             queue.push_back(j);
         }
     }
-    Ok(out.into_iter().map(|o| o.expect("grid is connected").0).collect())
+    Ok(out
+        .into_iter()
+        .map(|o| o.expect("grid is connected").0)
+        .collect())
 }
 
 /// Everything the simulation needs at one grid node (per unit length).
@@ -534,9 +557,8 @@ impl BargeModels {
                     })?;
                     let scaled_model = id.model;
                     let raw = unscale(&scaled_model, s.pitch_scaling)?;
-                    let (rj, _) = fwt_ident::modal::real_jordan(&raw).map_err(|e| {
-                        LpvError::Numerical(format!("real Jordan form: {e}"))
-                    })?;
+                    let (rj, _) = fwt_ident::modal::real_jordan(&raw)
+                        .map_err(|e| LpvError::Numerical(format!("real Jordan form: {e}")))?;
                     let eig = crate::coherence::modes(&raw.a)?.0;
                     let max_pole_real = eig.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
                     let node = NodeModel {
@@ -615,7 +637,10 @@ impl BargeModels {
             xi5: s.xi5.clone(),
             omegas: s.omegas.clone(),
             nodes,
-            corrected_nodes: report.iter().filter(|r| !r.rounding.permutation.is_identity()).count(),
+            corrected_nodes: report
+                .iter()
+                .filter(|r| !r.rounding.permutation.is_identity())
+                .count(),
             ambiguous_nodes: report.iter().filter(|r| r.rounding.ambiguous).count(),
             min_mac: mac.iter().copied().fold(f64::INFINITY, f64::min),
             model_seconds: start.elapsed().as_secs_f64(),
@@ -636,7 +661,10 @@ impl BargeModels {
         for i in 0..3 {
             for j in 0..3 {
                 let dm: Vec<f64> = n.damping.iter().map(|m| m[i][j]).collect();
-                for (k, v) in impulse_response(&self.omegas, &dm, dt, count).into_iter().enumerate() {
+                for (k, v) in impulse_response(&self.omegas, &dm, dt, count)
+                    .into_iter()
+                    .enumerate()
+                {
                     out[k][3 * i + j] = v;
                 }
             }
@@ -655,7 +683,8 @@ impl BargeModels {
             message,
         };
         let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
-        let m: Self = serde_json::from_str(&text).map_err(|e| err(format!("not a barge model file: {e}")))?;
+        let m: Self =
+            serde_json::from_str(&text).map_err(|e| err(format!("not a barge model file: {e}")))?;
         check_axis("xi3", &m.xi3).map_err(|e| err(e.to_string()))?;
         check_axis("xi5", &m.xi5).map_err(|e| err(e.to_string()))?;
         if m.nodes.len() != m.xi3.len() * m.xi5.len() {
@@ -668,9 +697,16 @@ impl BargeModels {
         }
         let n = m.nodes[0].balanced.states;
         for (k, node) in m.nodes.iter().enumerate() {
-            for (name, mm) in [("raw", &node.raw), ("raw_jordan", &node.raw_jordan), ("balanced", &node.balanced), ("tracked", &node.tracked)] {
+            for (name, mm) in [
+                ("raw", &node.raw),
+                ("raw_jordan", &node.raw_jordan),
+                ("balanced", &node.balanced),
+                ("tracked", &node.tracked),
+            ] {
                 if mm.states != n || mm.inputs != 3 || mm.outputs != 3 || mm.to_model().is_err() {
-                    return Err(err(format!("node {k}: {name} model is not {n} states, 3 inputs, 3 outputs")));
+                    return Err(err(format!(
+                        "node {k}: {name} model is not {n} states, 3 inputs, 3 outputs"
+                    )));
                 }
             }
             if node.damping.len() != m.omegas.len() {

@@ -35,11 +35,26 @@
 //! - [`analysis`]: periods and log decrements of free oscillations, the up/down frequency
 //!   sweep driver for pseudo frequency responses.
 //! - [`case`]: the `[body2d]` section of `fwt-sim run` case files (`cases/van_daalen/`).
+//! - [`barge`]: the floating platform section over a (heave ξ3, pitch ξ5) grid (thesis
+//!   4.4.1.1-4.4.1.2): BEM per pose cached on disk under a content hash of geometry and BEM
+//!   settings, buoyancy `Fb(ξ3, ξ5)`, λ∞ (Ogilvie), the 3x3 surge/heave/pitch
+//!   `Kr(iω) = μ + iω(λ − λ∞)` (Eq. 2.4) identified by N4SID on `S Kr S`, `S = diag(1, 1, 0.1)`
+//!   (Eq. 4.1-4.11), a tracked family refined by continuation over the grid (one pole structure
+//!   everywhere), balanced realisations (Eq. 4.15-4.19) with the basis correction (Eq. 4.20-4.21);
+//!   [`barge::BargeModels`] is the model file of `cases/nrel5mw_itibarge/hydro/barge_lpv.json`.
+//! - [`platform`]: the pose-dependent correction around a linear 3D platform model by strip
+//!   scaling with the body length L (thesis 4.4.1.4, Fig. 4.42):
+//!   `ΔF = L[Fb(ξ) − Fb(0) + K0 ξ] − L[λ∞(ξ) − λ∞(0)] ξ̈ − L[Fr(ξ) − Fr,0]`, with Fr by the LPV
+//!   state space (Eq. 4.44) or the convolution with interpolated kernels (Eq. 4.43), and the
+//!   optional velocity-squared force of a pose-dependent added mass (Lagrangian of
+//!   `½ ξ̇ᵀ M(ξ) ξ̇`); a `fwt_core::Subsystem` used by `[hydro] nonlinear` of `fwt-sim run`.
 //!
 //! ## Assumptions and limits
 //! Linear potential flow about each grid pose (thesis Level 2 of Fig. 4.1), interpolated
-//! linearly between poses; the section rolls about its fixed centre of gravity (1 DoF, as the
-//! van Daalen benchmark). λ∞ comes from Ogilvie's relation because `fwt-bvp2d` solves finite
+//! linearly between poses; the van Daalen section rolls about its fixed centre of gravity (1 DoF,
+//! as the benchmark); the platform correction is 2D strip theory scaled by the body length,
+//! applied as the pose-dependent change around the 3D linear model (not as a replacement), with
+//! the wave excitation at the undisplaced pose. λ∞ comes from Ogilvie's relation because `fwt-bvp2d` solves finite
 //! frequencies only. The correction assumes neighbouring models close enough that the
 //! pseudo-similarity is near a signed permutation; the report flags where it is not. The gray
 //! box fits each pose only approximately (the sensor potentials carry wave delays a model of

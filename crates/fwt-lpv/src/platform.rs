@@ -168,13 +168,21 @@ impl PoseCorrection {
             })
             .collect();
         let ss: Vec<Vec<f64>> = match opts.variant {
-            PlatformVariant::LpvBalanced => models.nodes.iter().map(|n| n.balanced.flat()).collect(),
-            PlatformVariant::LpvRawJordan => models.nodes.iter().map(|n| n.raw_jordan.flat()).collect(),
+            PlatformVariant::LpvBalanced => {
+                models.nodes.iter().map(|n| n.balanced.flat()).collect()
+            }
+            PlatformVariant::LpvRawJordan => {
+                models.nodes.iter().map(|n| n.raw_jordan.flat()).collect()
+            }
             PlatformVariant::LpvRaw => models.nodes.iter().map(|n| n.raw.flat()).collect(),
             PlatformVariant::LpvTracked => models.nodes.iter().map(|n| n.tracked.flat()).collect(),
             _ => Vec::new(),
         };
-        let n = if opts.variant.is_lpv() { r.balanced.states } else { 0 };
+        let n = if opts.variant.is_lpv() {
+            r.balanced.states
+        } else {
+            0
+        };
         if opts.variant == PlatformVariant::NonlinearConv
             && (!(opts.dt > 0.0) || !(opts.kernel_duration > opts.dt))
         {
@@ -228,10 +236,15 @@ impl PoseCorrection {
             channels.push(ChannelSpec::new(format!("{part}Myi"), "N-m"));
         }
         channels.push(ChannelSpec::new("NlOutOfGrid", "-"));
-        let nominal = models.spec.rho * models.spec.g * models.spec.width * models.spec.draft
+        let nominal = models.spec.rho
+            * models.spec.g
+            * models.spec.width
+            * models.spec.draft
             * models.spec.strip_length;
         let spacing = |a: &[f64]| {
-            a.windows(2).map(|p| p[1] - p[0]).fold(f64::INFINITY, f64::min)
+            a.windows(2)
+                .map(|p| p[1] - p[0])
+                .fold(f64::INFINITY, f64::min)
         };
         let grid_spacing = [spacing(&models.xi3), spacing(&models.xi5)];
         let nodes = models.nodes.len();
@@ -317,7 +330,8 @@ impl PoseCorrection {
         let dt = self.opts.dt;
         let mut out = [0.0; 3];
         for i in 0..3 {
-            out[i] = dt * (h[i] + 0.5 * (k0[3 * i] * v[0] + k0[3 * i + 1] * v[1] + k0[3 * i + 2] * v[2]));
+            out[i] = dt
+                * (h[i] + 0.5 * (k0[3 * i] * v[0] + k0[3 * i + 1] * v[1] + k0[3 * i + 2] * v[2]));
         }
         out
     }
@@ -339,7 +353,11 @@ impl PoseCorrection {
     ) -> Result<Terms> {
         let angles = motion.euler_xyz();
         let (xi3, xi5) = (motion.position.z, angles.y);
-        let v = [motion.velocity.x, motion.velocity.z, motion.angular_velocity.y];
+        let v = [
+            motion.velocity.x,
+            motion.velocity.z,
+            motion.angular_velocity.y,
+        ];
         let a = [
             motion.acceleration.x,
             motion.acceleration.z,
@@ -360,9 +378,11 @@ impl PoseCorrection {
             let mut dm = [[0.0; 9]; 3]; // ∂ΔM/∂ξ1 (zero), ∂/∂ξ3, ∂/∂ξ5
             for (k, (d3, d5, h)) in [(h3, 0.0, h3), (0.0, h5, h5)].into_iter().enumerate() {
                 let (mut p, mut m) = ([0.0; 12], [0.0; 12]);
-                self.interp.weights_into(&[xi3 + d3, xi5 + d5], &mut self.weights)?;
+                self.interp
+                    .weights_into(&[xi3 + d3, xi5 + d5], &mut self.weights)?;
                 Interpolator::blend_weighted(&self.weights, &self.statics, &mut p);
-                self.interp.weights_into(&[xi3 - d3, xi5 - d5], &mut self.weights)?;
+                self.interp
+                    .weights_into(&[xi3 - d3, xi5 - d5], &mut self.weights)?;
                 Interpolator::blend_weighted(&self.weights, &self.statics, &mut m);
                 for e in 0..9 {
                     dm[k + 1][e] = l * (p[3 + e] - m[3 + e]) / (2.0 * h);
@@ -370,7 +390,9 @@ impl PoseCorrection {
             }
             // Restore the weights of the pose itself (used by the radiation below).
             self.interp.weights_into(&[xi3, xi5], &mut self.weights)?;
-            let mdot: Vec<f64> = (0..9).map(|e| (0..3).map(|k| dm[k][e] * v[k]).sum()).collect();
+            let mdot: Vec<f64> = (0..9)
+                .map(|e| (0..3).map(|k| dm[k][e] * v[k]).sum())
+                .collect();
             for i in 0..3 {
                 let a1: f64 = (0..3).map(|j| mdot[3 * i + j] * v[j]).sum();
                 let a2: f64 = (0..3)
@@ -400,11 +422,17 @@ impl PoseCorrection {
                 let n = self.n;
                 Interpolator::blend_weighted(&self.weights, &self.ss, &mut self.buf_ss);
                 let r = &self.ss[self.reference];
-                let (ab, bb, cb) = (&self.buf_ss[..n * n], &self.buf_ss[n * n..n * n + 3 * n], &self.buf_ss[n * n + 3 * n..]);
+                let (ab, bb, cb) = (
+                    &self.buf_ss[..n * n],
+                    &self.buf_ss[n * n..n * n + 3 * n],
+                    &self.buf_ss[n * n + 3 * n..],
+                );
                 let (a0, b0, c0) = (&r[..n * n], &r[n * n..n * n + 3 * n], &r[n * n + 3 * n..]);
                 let (xl, x0) = x.split_at(n);
                 for i in 0..3 {
-                    let f: f64 = (0..n).map(|k| cb[i * n + k] * xl[k] - c0[i * n + k] * x0[k]).sum();
+                    let f: f64 = (0..n)
+                        .map(|k| cb[i * n + k] * xl[k] - c0[i * n + k] * x0[k])
+                        .sum();
                     t.radiation[i] = -l * f;
                 }
                 if let Some(xd) = xdot {
@@ -505,7 +533,11 @@ impl Subsystem for PoseCorrection {
         }
         Ok(())
     }
-    fn end_step(&mut self, _s: &StateView, u: PortValues) -> std::result::Result<(), SubsystemError> {
+    fn end_step(
+        &mut self,
+        _s: &StateView,
+        u: PortValues,
+    ) -> std::result::Result<(), SubsystemError> {
         if self.count > 0 {
             let m = RigidMotion::read(&u.port(0)[..MOTION_LEN]);
             if self.history.is_empty() {
@@ -528,7 +560,10 @@ impl Subsystem for PoseCorrection {
             return;
         };
         let f = self.total(&t);
-        for (k, part) in [f, t.buoyancy, t.added_mass, t.radiation, t.velocity].iter().enumerate() {
+        for (k, part) in [f, t.buoyancy, t.added_mass, t.radiation, t.velocity]
+            .iter()
+            .enumerate()
+        {
             v[3 * k..3 * k + 3].copy_from_slice(part);
         }
         v[15] = if self.out_of_grid { 1.0 } else { 0.0 };

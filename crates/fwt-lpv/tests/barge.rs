@@ -6,7 +6,9 @@
 use fwt_bvp2d::bem::BemSettings;
 use fwt_core::rigid::{MOTION_LEN, RigidMotion};
 use fwt_core::{PortValues, PortValuesMut, StateView, Subsystem};
-use fwt_lpv::barge::{BargeModels, BargeSpec, PoseGrid, PoseGridSettings, content_key, pose_grid_cached};
+use fwt_lpv::barge::{
+    BargeModels, BargeSpec, PoseGrid, PoseGridSettings, content_key, pose_grid_cached,
+};
 use fwt_lpv::grid::OutOfGrid;
 use fwt_lpv::platform::{PlatformOptions, PlatformVariant, PoseCorrection};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -65,7 +67,10 @@ fn cache_is_keyed_by_content_and_returns_the_same_grid() {
     // Identification settings do not enter the key (they act after the cache).
     let mut s3 = s.clone();
     s3.order += 2;
-    assert_eq!(content_key(&spec, &s).unwrap(), content_key(&spec, &s3).unwrap());
+    assert_eq!(
+        content_key(&spec, &s).unwrap(),
+        content_key(&spec, &s3).unwrap()
+    );
     let mut spec2 = spec.clone();
     spec2.draft = 4.01;
     let k = content_key(&spec, &s).unwrap();
@@ -90,12 +95,27 @@ fn hydrostatics_equal_the_wall_sided_formula() {
         let (sn, cs, t) = (p.xi5.sin(), p.xi5.cos(), p.xi5.tan());
         let zc = -p.xi3 / cs;
         let area = sp.width * (sp.draft + zc);
-        let (xb, zb) = (i * t / area, 0.5 * (zc - sp.draft) + i * t * t / (2.0 * area));
+        let (xb, zb) = (
+            i * t / area,
+            0.5 * (zc - sp.draft) + i * t * t / (2.0 * area),
+        );
         let fz = rg * area;
         let my = -rg * area * (xb * cs + zb * sn);
         // target: exact (the BEM hydrostatics integrate the polygon); measured ~1e-15 relative
-        assert!((p.buoyancy[1] - fz).abs() <= 1e-9 * fz, "xi3 {} xi5 {}: Fz {} vs {fz}", p.xi3, p.xi5, p.buoyancy[1]);
-        assert!((p.buoyancy[2] - my).abs() <= 1e-9 * rg * i, "xi3 {} xi5 {}: My {} vs {my}", p.xi3, p.xi5, p.buoyancy[2]);
+        assert!(
+            (p.buoyancy[1] - fz).abs() <= 1e-9 * fz,
+            "xi3 {} xi5 {}: Fz {} vs {fz}",
+            p.xi3,
+            p.xi5,
+            p.buoyancy[1]
+        );
+        assert!(
+            (p.buoyancy[2] - my).abs() <= 1e-9 * rg * i,
+            "xi3 {} xi5 {}: My {} vs {my}",
+            p.xi3,
+            p.xi5,
+            p.buoyancy[2]
+        );
         assert!(p.buoyancy[0].abs() <= 1e-9 * fz);
     }
 }
@@ -123,7 +143,10 @@ fn models_are_stable_fit_and_mirror_symmetric_in_pitch() {
             }
         }
         // The identified models of the mirrored poses are the mirrored system, within their fits.
-        let (ma, mb) = (a.balanced.to_model().unwrap(), b.balanced.to_model().unwrap());
+        let (ma, mb) = (
+            a.balanced.to_model().unwrap(),
+            b.balanced.to_model().unwrap(),
+        );
         let mut worst: f64 = 0.0;
         for &w in &m.omegas {
             let (ha, hb) = (ma.freq_response(w), mb.freq_response(w));
@@ -138,7 +161,11 @@ fn models_are_stable_fit_and_mirror_symmetric_in_pitch() {
             }
             worst = worst.max((num / den).sqrt());
         }
-        assert!(worst < 2.0 * (a.fit_error + b.fit_error) + 0.02, "xi3 {}: mirrored FRF differs by {worst}", a.xi3);
+        assert!(
+            worst < 2.0 * (a.fit_error + b.fit_error) + 0.02,
+            "xi3 {}: mirrored FRF differs by {worst}",
+            a.xi3
+        );
     }
 }
 
@@ -160,8 +187,19 @@ fn loads(sub: &mut PoseCorrection, u: &[f64], x: &[f64]) -> [f64; 6] {
     let off = [0, MOTION_LEN];
     let yoff = [0, 6];
     let mut y = [0.0; 6];
-    let s = StateView { t: 0.0, q: &[], qd: &[], qdd: &[], x };
-    sub.outputs(&s, PortValues::new(u, &off), PortValuesMut::new(&mut y, &yoff)).unwrap();
+    let s = StateView {
+        t: 0.0,
+        q: &[],
+        qd: &[],
+        qdd: &[],
+        x,
+    };
+    sub.outputs(
+        &s,
+        PortValues::new(u, &off),
+        PortValuesMut::new(&mut y, &yoff),
+    )
+    .unwrap();
     y
 }
 
@@ -190,7 +228,11 @@ fn correction_is_exactly_zero_at_the_equilibrium_pose() {
         let off = [0, MOTION_LEN];
         for k in 0..200 {
             let t = 0.05 * k as f64;
-            let v = [0.3 * (0.7 * t).sin(), 0.5 * (1.1 * t).cos(), 0.02 * (0.55 * t).sin()];
+            let v = [
+                0.3 * (0.7 * t).sin(),
+                0.5 * (1.1 * t).cos(),
+                0.02 * (0.55 * t).sin(),
+            ];
             let u = motion(0.0, 0.0, v, [0.1, -0.2, 0.01]);
             sub.begin_step(t, 0.05).unwrap();
             let y = loads(&mut sub, &u, &x);
@@ -198,16 +240,35 @@ fn correction_is_exactly_zero_at_the_equilibrium_pose() {
             // Explicit Euler on the states (any consistent integration keeps the two copies equal).
             if n > 0 {
                 let mut xd = vec![0.0; n];
-                let s = StateView { t, q: &[], qd: &[], qdd: &[], x: &x };
+                let s = StateView {
+                    t,
+                    q: &[],
+                    qd: &[],
+                    qdd: &[],
+                    x: &x,
+                };
                 let mut r: [f64; 0] = [];
-                sub.dynamics(&s, PortValues::new(&u, &off), fwt_core::DynamicsOut { residual: &mut r, xdot: &mut xd })
-                    .unwrap();
+                sub.dynamics(
+                    &s,
+                    PortValues::new(&u, &off),
+                    fwt_core::DynamicsOut {
+                        residual: &mut r,
+                        xdot: &mut xd,
+                    },
+                )
+                .unwrap();
                 for i in 0..n {
                     x[i] += 0.05 * xd[i];
                 }
                 assert!(x[..n / 2] == x[n / 2..]);
             }
-            let s = StateView { t, q: &[], qd: &[], qdd: &[], x: &x };
+            let s = StateView {
+                t,
+                q: &[],
+                qd: &[],
+                qdd: &[],
+                x: &x,
+            };
             sub.end_step(&s, PortValues::new(&u, &off)).unwrap();
         }
     }
@@ -218,18 +279,33 @@ fn correction_is_exactly_zero_at_the_equilibrium_pose() {
 #[test]
 fn static_correction_is_second_order_in_the_pose() {
     let (_, m, _) = small();
-    let mut sub = PoseCorrection::new("nl", m.clone(), opts(PlatformVariant::PartlyNonlinear)).unwrap();
+    let mut sub =
+        PoseCorrection::new("nl", m.clone(), opts(PlatformVariant::PartlyNonlinear)).unwrap();
     // Pure pitch at a node: buoyancy moment correction, exact wall-sided value times L.
     let sp = &m.spec;
     let rg = sp.rho * sp.g;
     let th = 4f64.to_radians();
-    let (v, zb, i) = (sp.width * sp.draft, -0.5 * sp.draft, sp.width.powi(3) / 12.0);
-    let exact = -rg * (th.sin() * (i + v * zb + 0.5 * i * th.tan().powi(2)) - (i + v * zb) * th) * sp.strip_length;
+    let (v, zb, i) = (
+        sp.width * sp.draft,
+        -0.5 * sp.draft,
+        sp.width.powi(3) / 12.0,
+    );
+    let exact = -rg
+        * (th.sin() * (i + v * zb + 0.5 * i * th.tan().powi(2)) - (i + v * zb) * th)
+        * sp.strip_length;
     let y = loads(&mut sub, &motion(0.0, th, [0.0; 3], [0.0; 3]), &[]);
     // target: exact at a node (the linear term cancels to round-off of K0 θ ~ 1e8 N m)
-    assert!((y[4] - exact).abs() <= 1e-6 * exact.abs() + 1.0, "{} vs {exact}", y[4]);
+    assert!(
+        (y[4] - exact).abs() <= 1e-6 * exact.abs() + 1.0,
+        "{} vs {exact}",
+        y[4]
+    );
     assert!(exact < 0.0, "the tan^2 term stiffens pitch");
     // Pure heave of a wall-sided body: buoyancy is linear, its correction zero.
     let y = loads(&mut sub, &motion(0.5, 0.0, [0.0; 3], [0.0; 3]), &[]);
-    assert!(y[2].abs() <= 1e-6 * rg * v * sp.strip_length, "heave: {}", y[2]);
+    assert!(
+        y[2].abs() <= 1e-6 * rg * v * sp.strip_length,
+        "heave: {}",
+        y[2]
+    );
 }

@@ -1013,14 +1013,16 @@ impl Case {
                     ));
                 }
             }
-            if let Some(v) = &h.nonlinear_out_of_grid {
-                if v != "clamp" && v != "error" {
-                    return Err(err(
-                        path,
-                        "hydro.nonlinear_out_of_grid",
-                        format!("`{v}`: expected clamp or error"),
-                    ));
-                }
+            if let Some(v) = h
+                .nonlinear_out_of_grid
+                .as_ref()
+                .filter(|v| *v != "clamp" && *v != "error")
+            {
+                return Err(err(
+                    path,
+                    "hydro.nonlinear_out_of_grid",
+                    format!("`{v}`: expected clamp or error"),
+                ));
             }
             if !["convolution", "state-space", "none"].contains(&h.radiation.as_str()) {
                 return Err(err(

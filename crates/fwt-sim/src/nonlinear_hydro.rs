@@ -37,12 +37,20 @@ pub fn add(
             .as_deref()
             .unwrap_or(std::path::Path::new("hydro/barge_lpv.json")),
     );
-    let models = BargeModels::load(&path).with_context(|| format!("hydro.nonlinear_models"))?;
+    let models = BargeModels::load(&path).context("hydro.nonlinear_models")?;
     let env = &case.file.environment;
     for (what, case_v, model_v) in [
-        ("environment.water_density", env.water_density, models.spec.rho),
+        (
+            "environment.water_density",
+            env.water_density,
+            models.spec.rho,
+        ),
         ("environment.gravity", env.gravity, models.spec.g),
-        ("environment.water_depth", env.water_depth, models.spec.depth),
+        (
+            "environment.water_depth",
+            env.water_depth,
+            models.spec.depth,
+        ),
     ] {
         if (case_v - model_v).abs() > 1e-9 * model_v.abs() {
             bail!(

@@ -64,13 +64,28 @@ fn held_at_the_equilibrium_pose_the_run_equals_the_linear_model_exactly() {
         "[base_motion]\nmode = \"fixed\"\n[waves]\nhs = 5.0\ntp = 10.0\nseed = 3\n",
     );
     let linear = run(&path, &["simulation.duration=10"]);
-    for v in ["lpv_balanced", "nonlinear_conv", "lpv_raw_jordan", "partly_nonlinear"] {
-        let nl = run(&path, &["simulation.duration=10", &format!("hydro.nonlinear={v}")]);
+    for v in [
+        "lpv_balanced",
+        "nonlinear_conv",
+        "lpv_raw_jordan",
+        "partly_nonlinear",
+    ] {
+        let nl = run(
+            &path,
+            &["simulation.duration=10", &format!("hydro.nonlinear={v}")],
+        );
         let fz = nl.channel("NlHydFzi").unwrap();
         let my = nl.channel("NlHydMyi").unwrap();
-        assert!(fz.iter().chain(&my).all(|x| *x == 0.0), "{v}: correction not zero");
+        assert!(
+            fz.iter().chain(&my).all(|x| *x == 0.0),
+            "{v}: correction not zero"
+        );
         for ch in ["HydroFxi", "HydroFzi", "HydroMyi", "B1WvsFzi"] {
-            assert_eq!(linear.channel(ch).unwrap(), nl.channel(ch).unwrap(), "{v}: {ch}");
+            assert_eq!(
+                linear.channel(ch).unwrap(),
+                nl.channel(ch).unwrap(),
+                "{v}: {ch}"
+            );
         }
     }
 }
@@ -95,7 +110,10 @@ fn free_decay_difference_to_linear_falls_with_the_square_of_the_amplitude() {
             let pitch = format!("initial.pitch={p}");
             let lin = run(&path, &[&pitch]);
             let nl = run(&path, &[&pitch, &format!("hydro.nonlinear={variant}")]);
-            let (a, b) = (lin.channel("PtfmPitch").unwrap(), nl.channel("PtfmPitch").unwrap());
+            let (a, b) = (
+                lin.channel("PtfmPitch").unwrap(),
+                nl.channel("PtfmPitch").unwrap(),
+            );
             rel.push(rms_diff(&a, &b) / p);
         }
         rel[1] / rel[0]
@@ -103,11 +121,16 @@ fn free_decay_difference_to_linear_falls_with_the_square_of_the_amplitude() {
     let conv = ratio("nonlinear_conv");
     let tracked = ratio("lpv_tracked");
     let balanced = ratio("lpv_balanced");
-    eprintln!("difference ratio 2 deg / 0.5 deg: conv {conv:.2}, tracked {tracked:.2}, balanced {balanced:.2}");
+    eprintln!(
+        "difference ratio 2 deg / 0.5 deg: conv {conv:.2}, tracked {tracked:.2}, balanced {balanced:.2}"
+    );
     // target 16 (cubic); a first-order error would give 4, no convergence 1.
     assert!(conv > 8.0 && conv < 24.0, "nonlinear_conv: {conv}");
     assert!(tracked > 6.0 && tracked < 24.0, "lpv_tracked: {tracked}");
-    assert!(balanced < 4.0, "lpv_balanced now converges ({balanced}): update docs/hydro.md");
+    assert!(
+        balanced < 4.0,
+        "lpv_balanced now converges ({balanced}): update docs/hydro.md"
+    );
 }
 
 #[test]
@@ -124,13 +147,31 @@ fn unknown_unavailable_and_mismatched_models_are_refused() {
         }
     };
     let m = msg(&["hydro.nonlinear=lpv_fancy"]);
-    assert!(m.contains("hydro.nonlinear") && m.contains("lpv_balanced"), "{m}");
+    assert!(
+        m.contains("hydro.nonlinear") && m.contains("lpv_balanced"),
+        "{m}"
+    );
     let m = msg(&["hydro.nonlinear=lpv_physical"]);
-    assert!(m.contains("lpv_physical") && m.contains("not available"), "{m}");
-    let m = msg(&["hydro.nonlinear=lpv_balanced", "environment.water_density=1000"]);
-    assert!(m.contains("environment.water_density") && m.contains("1025"), "{m}");
-    let m = msg(&["hydro.nonlinear=lpv_balanced", "hydro.nonlinear_out_of_grid=wrap"]);
+    assert!(
+        m.contains("lpv_physical") && m.contains("not available"),
+        "{m}"
+    );
+    let m = msg(&[
+        "hydro.nonlinear=lpv_balanced",
+        "environment.water_density=1000",
+    ]);
+    assert!(
+        m.contains("environment.water_density") && m.contains("1025"),
+        "{m}"
+    );
+    let m = msg(&[
+        "hydro.nonlinear=lpv_balanced",
+        "hydro.nonlinear_out_of_grid=wrap",
+    ]);
     assert!(m.contains("hydro.nonlinear_out_of_grid"), "{m}");
-    let m = msg(&["hydro.nonlinear=lpv_balanced", "hydro.nonlinear_models=/nonexistent.json"]);
+    let m = msg(&[
+        "hydro.nonlinear=lpv_balanced",
+        "hydro.nonlinear_models=/nonexistent.json",
+    ]);
     assert!(m.contains("nonexistent.json"), "{m}");
 }

@@ -3,14 +3,18 @@
 //! radiation models by N4SID, balanced realisations and the basis correction; writes the model
 //! file and prints the statistics quoted in docs/lpv.md.
 //!
-//! Usage: build_itibarge [dxi3_m] [dxi5_deg] [out.json] [cache_dir]
+//! Usage: build_itibarge [dxi3_m] [dxi5_deg] [out.json] [cache_dir] [--wide]
+//! `--wide` adds Fb and λ∞ on the whole thesis grid (ξ3 −2..2 m every 0.1 m, ξ5 −10..10 deg
+//! every 0.5 deg, 1681 poses; its BEM is cached like the model grid's).
 //! defaults: 0.1 m, 0.5 deg (the thesis grid, restricted to xi3 -2..0.6 m, xi5 -8..8 deg),
 //! cases/nrel5mw_itibarge/hydro/barge_lpv.json, target/fwt-cache.
 use fwt_lpv::barge::{BargeModels, BargeSpec, PoseGridSettings, pose_grid_cached};
 use std::path::PathBuf;
 
 fn main() {
-    let args: Vec<String> = std::env::args().collect();
+    let mut args: Vec<String> = std::env::args().collect();
+    let wide = args.iter().any(|a| a == "--wide");
+    args.retain(|a| a != "--wide");
     let dxi3: f64 = args.get(1).map_or(0.1, |a| a.parse().expect("dxi3 (m)"));
     let dxi5: f64 = args.get(2).map_or(0.5, |a| a.parse().expect("dxi5 (deg)"));
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
@@ -54,7 +58,7 @@ fn main() {
         "cargo run --release -p fwt-lpv --example build_itibarge -- {dxi3} {dxi5}; pose grid key {} (BEM {:.1} s uncached)",
         grid.key, grid.build_seconds
     );
-    let models = BargeModels::build(&grid, &provenance).expect("models");
+    let mut models = BargeModels::build(&grid, &provenance).expect("models");
     let fits: Vec<f64> = models.nodes.iter().map(|n| n.fit_error).collect();
     let mut sorted = fits.clone();
     sorted.sort_by(f64::total_cmp);
@@ -155,6 +159,39 @@ fn main() {
             errs.iter().filter(|e| **e > 0.1).count(),
             errs.len()
         );
+    }
+    if wide {
+        let full = PoseGridSettings::thesis_full(&spec);
+        let t = std::time::Instant::now();
+        let (g, cached) = pose_grid_cached(&spec, &full, &cache).expect("full pose grid");
+        println!(
+            "full thesis grid {} x {} = {} poses x {} frequencies: {} in {:.2} s (uncached build took {:.1} s), key {}",
+            full.xi3.len(),
+            full.xi5.len(),
+            g.samples.len(),
+            full.omegas.len(),
+            if cached { "read from the cache" } else { "computed" },
+            t.elapsed().as_secs_f64(),
+            g.build_seconds,
+            g.key
+        );
+        let t = std::time::Instant::now();
+        let (_, again) = pose_grid_cached(&spec, &full, &cache).expect("full pose grid");
+        println!("  read again: cached = {again}, {:.3} s", t.elapsed().as_secs_f64());
+        let w = fwt_lpv::barge::WideStatics::from_grid(&g).expect("wide statics");
+        // The equilibrium pose is in both grids (same BEM settings): same values.
+        let z = w.xi3.iter().position(|v| v.abs() < 1e-12).unwrap()
+            + w.xi3.len() * w.xi5.iter().position(|v| v.abs() < 1e-12).unwrap();
+        let r = &models.nodes[models.reference()];
+        let scale = r.lambda_inf[2][2].abs();
+        for i in 0..3 {
+            assert!((w.values[z][i] - r.buoyancy[i]).abs() <= 1e-9 * r.buoyancy[1].abs());
+            for j in 0..3 {
+                assert!((w.values[z][3 + 3 * i + j] - r.lambda_inf[i][j]).abs() <= 1e-9 * scale);
+            }
+        }
+        models.statics_wide = Some(w);
+        models.provenance += &format!("; statics on the full thesis grid, key {} (BEM {:.1} s uncached)", g.key, g.build_seconds);
     }
     models.save(&out).expect("write");
     println!("wrote {}", out.display());

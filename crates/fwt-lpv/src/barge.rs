@@ -92,6 +92,18 @@ fn default_track_iterations() -> usize {
 }
 
 impl PoseGridSettings {
+    /// The whole thesis grid (4.4.1.1): ξ3 = −2..2 m every 0.1 m, ξ5 = −10..10 deg every
+    /// 0.5 deg (41 x 41 = 1681 poses), same BEM and frequencies as [`Self::thesis_restricted`].
+    pub fn thesis_full(spec: &BargeSpec) -> Self {
+        let mut s = Self::thesis_restricted(spec, 0.1, 0.5);
+        s.xi3 = (0..=40).map(|k| ((-2.0 + 0.1 * k as f64) * 1e9).round() / 1e9).collect();
+        s.xi5 = (0..=40)
+            .map(|k| ((-10.0 + 0.5 * k as f64) * 1e9).round() / 1e9)
+            .map(f64::to_radians)
+            .collect();
+        s
+    }
+
     /// The thesis grid restricted to where the models are used (4.4.1.2): ξ3 = −2..0.6 m every
     /// `dxi3`, ξ5 = −8..8 deg every `dxi5_deg`; BEM on the 1 % mesh
     /// (`BemSettings::barge_one_percent`), 60 frequencies 0.05..3 rad/s, 8 states.
@@ -521,6 +533,54 @@ pub struct BargeModels {
     pub min_mac: f64,
     /// Wall time of identification, balancing and correction (s).
     pub model_seconds: f64,
+    /// Buoyancy and λ∞ on a wider (and possibly finer) grid than the radiation models: they
+    /// are basis-free, so usable where the state-space models are not (thesis 4.4.1.2 keeps
+    /// the radiation models inside ξ3 −2..0.65 m, ξ5 −8..8 deg).
+    #[serde(default)]
+    pub statics_wide: Option<WideStatics>,
+}
+
+/// Buoyancy and λ∞ per node of a (ξ3, ξ5) grid, flat order ξ3 fastest (per metre).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WideStatics {
+    pub xi3: Vec<f64>,
+    pub xi5: Vec<f64>,
+    /// Pose-grid content hash they come from.
+    pub grid_key: String,
+    /// Fb (3) then λ∞ row-major (9) per node.
+    pub values: Vec<[f64; 12]>,
+}
+
+impl WideStatics {
+    /// From a pose grid (λ∞ by Ogilvie per entry, rayon over poses). The grid must contain
+    /// the equilibrium pose; its values there equal those of the model grid's equilibrium
+    /// node when both come from the same BEM settings.
+    pub fn from_grid(pg: &PoseGrid) -> Result<Self> {
+        use rayon::prelude::*;
+        check_axis("xi3", &pg.settings.xi3)?;
+        check_axis("xi5", &pg.settings.xi5)?;
+        let values = pg
+            .samples
+            .par_iter()
+            .map(|p| {
+                let l = lambda_inf(p, &pg.settings);
+                let mut v = [0.0; 12];
+                v[..3].copy_from_slice(&p.buoyancy);
+                for i in 0..3 {
+                    for j in 0..3 {
+                        v[3 + 3 * i + j] = l[i][j];
+                    }
+                }
+                v
+            })
+            .collect();
+        Ok(Self {
+            xi3: pg.settings.xi3.clone(),
+            xi5: pg.settings.xi5.clone(),
+            grid_key: pg.key.clone(),
+            values,
+        })
+    }
 }
 
 impl BargeModels {
@@ -644,6 +704,7 @@ impl BargeModels {
             ambiguous_nodes: report.iter().filter(|r| r.rounding.ambiguous).count(),
             min_mac: mac.iter().copied().fold(f64::INFINITY, f64::min),
             model_seconds: start.elapsed().as_secs_f64(),
+            statics_wide: None,
         })
     }
 
@@ -694,6 +755,18 @@ impl BargeModels {
                 m.xi3.len(),
                 m.xi5.len()
             )));
+        }
+        if let Some(w) = &m.statics_wide {
+            check_axis("statics_wide.xi3", &w.xi3).map_err(|e| err(e.to_string()))?;
+            check_axis("statics_wide.xi5", &w.xi5).map_err(|e| err(e.to_string()))?;
+            if w.values.len() != w.xi3.len() * w.xi5.len() {
+                return Err(err(format!(
+                    "statics_wide: {} values for a {} x {} grid",
+                    w.values.len(),
+                    w.xi3.len(),
+                    w.xi5.len()
+                )));
+            }
         }
         let n = m.nodes[0].balanced.states;
         for (k, node) in m.nodes.iter().enumerate() {

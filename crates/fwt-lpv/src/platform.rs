@@ -110,6 +110,8 @@ pub struct PoseCorrection {
     length: f64,
     interp: Interpolator,
     weights: Vec<(usize, f64)>,
+    statics_interp: Interpolator,
+    statics_weights: Vec<(usize, f64)>,
     reference: usize,
     /// Per node: [Fb(3) − Fb0 + K0 (0, ξ3, ξ5)] (3) then λ∞ − λ∞0 (9), unscaled (per metre).
     statics: Vec<Vec<f64>>,
@@ -151,22 +153,45 @@ impl PoseCorrection {
         let grid = Grid::new(vec![models.xi3.clone(), models.xi5.clone()])?;
         let reference = models.reference();
         let r = &models.nodes[reference];
-        let statics: Vec<Vec<f64>> = models
-            .nodes
-            .iter()
-            .map(|nd| {
-                let mut v = vec![0.0; 12];
-                let xi = [0.0, nd.xi3, nd.xi5];
-                for i in 0..3 {
-                    let lin: f64 = (0..3).map(|j| r.stiffness[i][j] * xi[j]).sum();
-                    v[i] = nd.buoyancy[i] - r.buoyancy[i] + lin;
-                    for j in 0..3 {
-                        v[3 + 3 * i + j] = nd.lambda_inf[i][j] - r.lambda_inf[i][j];
-                    }
+        // Statics on the wide grid if the file has one (basis-free, so usable beyond the
+        // radiation models' range), else on the model grid.
+        let k0 = r.stiffness;
+        let correction = |xi3: f64, xi5: f64, fb: &[f64], l: &[f64], fb0: &[f64], l0: &[f64]| {
+            let mut v = vec![0.0; 12];
+            let xi = [0.0, xi3, xi5];
+            for i in 0..3 {
+                let lin: f64 = (0..3).map(|j| k0[i][j] * xi[j]).sum();
+                v[i] = fb[i] - fb0[i] + lin;
+                for j in 0..3 {
+                    v[3 + 3 * i + j] = l[3 * i + j] - l0[3 * i + j];
                 }
-                v
-            })
-            .collect();
+            }
+            v
+        };
+        let (statics_grid, statics): (Grid, Vec<Vec<f64>>) = match &models.statics_wide {
+            Some(w) => {
+                let g = Grid::new(vec![w.xi3.clone(), w.xi5.clone()])?;
+                let z = g.nearest(&[0.0, 0.0]);
+                let (fb0, l0) = (&w.values[z][..3], &w.values[z][3..]);
+                let st = (0..g.len())
+                    .map(|k| {
+                        let n = g.node(k);
+                        correction(n[0], n[1], &w.values[k][..3], &w.values[k][3..], fb0, l0)
+                    })
+                    .collect();
+                (g, st)
+            }
+            None => {
+                let flat = |l: &[[f64; 3]; 3]| -> Vec<f64> { l.iter().flatten().copied().collect() };
+                let l0 = flat(&r.lambda_inf);
+                let st = models
+                    .nodes
+                    .iter()
+                    .map(|nd| correction(nd.xi3, nd.xi5, &nd.buoyancy, &flat(&nd.lambda_inf), &r.buoyancy, &l0))
+                    .collect();
+                (grid.clone(), st)
+            }
+        };
         let ss: Vec<Vec<f64>> = match opts.variant {
             PlatformVariant::LpvBalanced => {
                 models.nodes.iter().map(|n| n.balanced.flat()).collect()
@@ -246,13 +271,18 @@ impl PoseCorrection {
                 .map(|p| p[1] - p[0])
                 .fold(f64::INFINITY, f64::min)
         };
-        let grid_spacing = [spacing(&models.xi3), spacing(&models.xi5)];
+        let grid_spacing = [
+            spacing(&statics_grid.axes()[0]),
+            spacing(&statics_grid.axes()[1]),
+        ];
         let nodes = models.nodes.len();
         Ok(Self {
             name: name.to_string(),
             length: models.spec.strip_length,
             interp: Interpolator::new(grid, opts.policy),
             weights: Vec::with_capacity(4),
+            statics_interp: Interpolator::new(statics_grid, opts.policy),
+            statics_weights: Vec::with_capacity(4),
             reference,
             statics,
             buf_ss: vec![0.0; ss.first().map_or(0, |v| v.len())],
@@ -280,7 +310,7 @@ impl PoseCorrection {
         })
     }
 
-    /// Number of evaluations clamped at the grid boundary so far.
+    /// Number of evaluations clamped at the boundary of the radiation-model grid so far.
     pub fn clamped_count(&self) -> usize {
         self.interp.clamped_count()
     }
@@ -337,11 +367,11 @@ impl PoseCorrection {
     }
 
     /// Statics (per metre) at (ξ3, ξ5): correction of Fb (3) and Δλ∞ (9).
-    fn statics_at(&mut self, xi3: f64, xi5: f64, out: &mut [f64; 12]) -> Result<bool> {
-        let clamped_before = self.interp.clamped_count();
-        self.interp.weights_into(&[xi3, xi5], &mut self.weights)?;
-        Interpolator::blend_weighted(&self.weights, &self.statics, out);
-        Ok(self.interp.clamped_count() > clamped_before)
+    fn statics_at(&mut self, xi3: f64, xi5: f64, out: &mut [f64; 12]) -> Result<()> {
+        self.statics_interp
+            .weights_into(&[xi3, xi5], &mut self.statics_weights)?;
+        Interpolator::blend_weighted(&self.statics_weights, &self.statics, out);
+        Ok(())
     }
 
     /// Evaluates all terms; `xdot` (if given) receives the LPV state derivatives.
@@ -364,7 +394,11 @@ impl PoseCorrection {
             motion.angular_acceleration.y,
         ];
         let mut st = [0.0; 12];
-        self.out_of_grid = self.statics_at(xi3, xi5, &mut st)?;
+        self.statics_at(xi3, xi5, &mut st)?;
+        // Radiation-model weights (and whether the pose is beyond that grid).
+        let clamped_before = self.interp.clamped_count();
+        self.interp.weights_into(&[xi3, xi5], &mut self.weights)?;
+        self.out_of_grid = self.interp.clamped_count() > clamped_before;
         let l = self.length;
         let mut t = Terms::default();
         for i in 0..3 {
@@ -378,18 +412,12 @@ impl PoseCorrection {
             let mut dm = [[0.0; 9]; 3]; // ∂ΔM/∂ξ1 (zero), ∂/∂ξ3, ∂/∂ξ5
             for (k, (d3, d5, h)) in [(h3, 0.0, h3), (0.0, h5, h5)].into_iter().enumerate() {
                 let (mut p, mut m) = ([0.0; 12], [0.0; 12]);
-                self.interp
-                    .weights_into(&[xi3 + d3, xi5 + d5], &mut self.weights)?;
-                Interpolator::blend_weighted(&self.weights, &self.statics, &mut p);
-                self.interp
-                    .weights_into(&[xi3 - d3, xi5 - d5], &mut self.weights)?;
-                Interpolator::blend_weighted(&self.weights, &self.statics, &mut m);
+                self.statics_at(xi3 + d3, xi5 + d5, &mut p)?;
+                self.statics_at(xi3 - d3, xi5 - d5, &mut m)?;
                 for e in 0..9 {
                     dm[k + 1][e] = l * (p[3 + e] - m[3 + e]) / (2.0 * h);
                 }
             }
-            // Restore the weights of the pose itself (used by the radiation below).
-            self.interp.weights_into(&[xi3, xi5], &mut self.weights)?;
             let mdot: Vec<f64> = (0..9)
                 .map(|e| (0..3).map(|k| dm[k][e] * v[k]).sum())
                 .collect();

@@ -10,7 +10,9 @@
 //!        regular_wave_sweep --from-table docs/hydro_nl/sweep_table.md   (redraw only)
 use fwt_sim::case::Case;
 use fwt_sim::runner::{MemorySink, run_with_sink};
-use plotters::prelude::*;
+use plotters::prelude::RGBColor;
+
+mod common;
 use std::path::{Path, PathBuf};
 
 fn main() {
@@ -138,43 +140,28 @@ fn colour(variant: &str) -> RGBColor {
 fn draw(variants: &[String], table: &[Vec<(f64, f64, f64)>]) {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../docs/hydro_nl");
     std::fs::create_dir_all(&root).unwrap();
-    for (name, idx, ymax, tick) in [("pitch", 1usize, 20.0, 2.0), ("heave", 2, 2.5, 0.25)] {
+    for (name, idx, ymax, unit) in [("pitch", 1usize, 20.0, "deg"), ("heave", 2, 2.5, "m")] {
         let path = root.join(format!("sweep_{name}.png"));
-        let (w, h) = (900i32, 450i32);
-        let area = BitMapBackend::new(&path, (w as u32, h as u32)).into_drawing_area();
-        area.fill(&WHITE).unwrap();
-        let m = 20;
-        let (x0, x1) = (6.0, 22.0);
-        let px = |x: f64| m + ((x - x0) / (x1 - x0) * (w - 2 * m) as f64) as i32;
-        let py = |y: f64| h - m - (y / ymax * (h - 2 * m) as f64) as i32;
-        let grey = RGBColor(225, 225, 225);
-        let mut x = x0;
-        while x <= x1 + 1e-9 {
-            area.draw(&PathElement::new(vec![(px(x), m), (px(x), h - m)], grey))
-                .unwrap();
-            x += 1.0;
-        }
-        let mut y = 0.0;
-        while y <= ymax + 1e-9 {
-            area.draw(&PathElement::new(vec![(m, py(y)), (w - m, py(y))], grey))
-                .unwrap();
-            y += tick;
-        }
-        area.draw(&Rectangle::new([(m, m), (w - m, h - m)], BLACK))
-            .unwrap();
-        for (k, rows) in table.iter().enumerate() {
-            let pts: Vec<(i32, i32)> = rows
-                .iter()
-                .map(|r| (px(r.0), py(if idx == 1 { r.1 } else { r.2 }.min(ymax))))
-                .collect();
-            let c = colour(&variants[k]);
-            area.draw(&PathElement::new(pts.clone(), c.stroke_width(2)))
-                .unwrap();
-            for p in pts {
-                area.draw(&Circle::new(p, 4, c.filled())).unwrap();
-            }
-        }
-        area.present().unwrap();
+        let lines: Vec<common::Line> = table
+            .iter()
+            .enumerate()
+            .map(|(k, rows)| common::Line {
+                label: &variants[k],
+                points: rows.iter().map(|r| (r.0, if idx == 1 { r.1 } else { r.2 })).collect(),
+                colour: colour(&variants[k]),
+                markers: true,
+            })
+            .collect();
+        common::chart(
+            &path,
+            (1000, 550),
+            &format!("Regular waves H = 4 m: settled {name} amplitude"),
+            "Wave period (s)",
+            &format!("{name} amplitude ({unit})"),
+            (6.0, 22.0),
+            (0.0, ymax),
+            &lines,
+        );
         println!("wrote {}", path.display());
     }
 }

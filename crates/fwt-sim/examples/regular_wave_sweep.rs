@@ -32,7 +32,7 @@ fn main() {
             let cells: Vec<&str> = l.split('|').map(str::trim).filter(|c| !c.is_empty()).collect();
             let Some(Ok(t)) = cells.first().map(|c| c.parse::<f64>()) else { continue };
             for (k, c) in cells[1..].iter().enumerate() {
-                let mut it = c.split(|ch: char| ch == '/' || ch == '(').map(str::trim);
+                let mut it = c.split(['/', '(']).map(str::trim);
                 let p: f64 = it.next().unwrap().parse().unwrap();
                 let h: f64 = it.next().unwrap().parse().unwrap();
                 table[k].push((t, p, h));

@@ -170,14 +170,21 @@ fn main() {
             full.xi5.len(),
             g.samples.len(),
             full.omegas.len(),
-            if cached { "read from the cache" } else { "computed" },
+            if cached {
+                "read from the cache"
+            } else {
+                "computed"
+            },
             t.elapsed().as_secs_f64(),
             g.build_seconds,
             g.key
         );
         let t = std::time::Instant::now();
         let (_, again) = pose_grid_cached(&spec, &full, &cache).expect("full pose grid");
-        println!("  read again: cached = {again}, {:.3} s", t.elapsed().as_secs_f64());
+        println!(
+            "  read again: cached = {again}, {:.3} s",
+            t.elapsed().as_secs_f64()
+        );
         let w = fwt_lpv::barge::WideStatics::from_grid(&g).expect("wide statics");
         // The equilibrium pose is in both grids (same BEM settings): same values.
         let z = w.xi3.iter().position(|v| v.abs() < 1e-12).unwrap()
@@ -191,7 +198,10 @@ fn main() {
             }
         }
         models.statics_wide = Some(w);
-        models.provenance += &format!("; statics on the full thesis grid, key {} (BEM {:.1} s uncached)", g.key, g.build_seconds);
+        models.provenance += &format!(
+            "; statics on the full thesis grid, key {} (BEM {:.1} s uncached)",
+            g.key, g.build_seconds
+        );
     }
     models.save(&out).expect("write");
     println!("wrote {}", out.display());

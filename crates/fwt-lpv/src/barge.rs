@@ -96,7 +96,9 @@ impl PoseGridSettings {
     /// 0.5 deg (41 x 41 = 1681 poses), same BEM and frequencies as [`Self::thesis_restricted`].
     pub fn thesis_full(spec: &BargeSpec) -> Self {
         let mut s = Self::thesis_restricted(spec, 0.1, 0.5);
-        s.xi3 = (0..=40).map(|k| ((-2.0 + 0.1 * k as f64) * 1e9).round() / 1e9).collect();
+        s.xi3 = (0..=40)
+            .map(|k| ((-2.0 + 0.1 * k as f64) * 1e9).round() / 1e9)
+            .collect();
         s.xi5 = (0..=40)
             .map(|k| ((-10.0 + 0.5 * k as f64) * 1e9).round() / 1e9)
             .map(f64::to_radians)

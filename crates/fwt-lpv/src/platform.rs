@@ -182,12 +182,22 @@ impl PoseCorrection {
                 (g, st)
             }
             None => {
-                let flat = |l: &[[f64; 3]; 3]| -> Vec<f64> { l.iter().flatten().copied().collect() };
+                let flat =
+                    |l: &[[f64; 3]; 3]| -> Vec<f64> { l.iter().flatten().copied().collect() };
                 let l0 = flat(&r.lambda_inf);
                 let st = models
                     .nodes
                     .iter()
-                    .map(|nd| correction(nd.xi3, nd.xi5, &nd.buoyancy, &flat(&nd.lambda_inf), &r.buoyancy, &l0))
+                    .map(|nd| {
+                        correction(
+                            nd.xi3,
+                            nd.xi5,
+                            &nd.buoyancy,
+                            &flat(&nd.lambda_inf),
+                            &r.buoyancy,
+                            &l0,
+                        )
+                    })
                     .collect();
                 (grid.clone(), st)
             }

@@ -318,7 +318,10 @@ fn wide_statics_extend_the_buoyancy_beyond_the_radiation_grid() {
     let (_, m, _) = small();
     let spec = BargeSpec::iti_barge();
     let mut ws = small_settings(&spec);
-    ws.xi5 = [-8.0f64, -4.0, 0.0, 4.0, 8.0].iter().map(|d| d.to_radians()).collect();
+    ws.xi5 = [-8.0f64, -4.0, 0.0, 4.0, 8.0]
+        .iter()
+        .map(|d| d.to_radians())
+        .collect();
     let wide = fwt_lpv::barge::compute_pose_grid(&spec, &ws).unwrap();
     let mut m = m.clone();
     m.statics_wide = Some(fwt_lpv::barge::WideStatics::from_grid(&wide).unwrap());
@@ -326,16 +329,32 @@ fn wide_statics_extend_the_buoyancy_beyond_the_radiation_grid() {
     let sp = &m.spec;
     let rg = sp.rho * sp.g;
     let th = 8f64.to_radians();
-    let (v, zb, i) = (sp.width * sp.draft, -0.5 * sp.draft, sp.width.powi(3) / 12.0);
-    let exact = -rg * (th.sin() * (i + v * zb + 0.5 * i * th.tan().powi(2)) - (i + v * zb) * th) * sp.strip_length;
+    let (v, zb, i) = (
+        sp.width * sp.draft,
+        -0.5 * sp.draft,
+        sp.width.powi(3) / 12.0,
+    );
+    let exact = -rg
+        * (th.sin() * (i + v * zb + 0.5 * i * th.tan().powi(2)) - (i + v * zb) * th)
+        * sp.strip_length;
     let n = sub.states().len();
     let x = vec![0.0; n];
     let u = motion(0.0, th, [0.0; 3], [0.0; 3]);
     let y = loads(&mut sub, &u, &x);
     // target: exact at a node of the wide grid (without it: the 4-deg value, 8x smaller)
-    assert!((y[4] - exact).abs() <= 1e-6 * exact.abs() + 1.0, "{} vs {exact}", y[4]);
+    assert!(
+        (y[4] - exact).abs() <= 1e-6 * exact.abs() + 1.0,
+        "{} vs {exact}",
+        y[4]
+    );
     let mut ch = vec![0.0; sub.channels().len()];
-    let s = StateView { t: 0.0, q: &[], qd: &[], qdd: &[], x: &x };
+    let s = StateView {
+        t: 0.0,
+        q: &[],
+        qd: &[],
+        qdd: &[],
+        x: &x,
+    };
     sub.write_channels(&s, PortValues::new(&u, &[0, MOTION_LEN]), &mut ch);
     assert_eq!(ch[15], 1.0, "NlOutOfGrid");
     assert!(sub.clamped_count() > 0);

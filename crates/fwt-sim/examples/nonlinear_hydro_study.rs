@@ -84,7 +84,12 @@ fn main() {
             .enumerate()
             .map(|(k, f)| common::Line {
                 label: &variants[k],
-                points: f.time().iter().copied().zip(f.channel(ch).unwrap().iter().copied()).collect(),
+                points: f
+                    .time()
+                    .iter()
+                    .copied()
+                    .zip(f.channel(ch).unwrap().iter().copied())
+                    .collect(),
                 colour: colour(&variants[k]),
                 markers: false,
             })

@@ -29,8 +29,14 @@ fn main() {
             .collect();
         let mut table: Vec<Vec<(f64, f64, f64)>> = vec![Vec::new(); variants.len()];
         for l in lines {
-            let cells: Vec<&str> = l.split('|').map(str::trim).filter(|c| !c.is_empty()).collect();
-            let Some(Ok(t)) = cells.first().map(|c| c.parse::<f64>()) else { continue };
+            let cells: Vec<&str> = l
+                .split('|')
+                .map(str::trim)
+                .filter(|c| !c.is_empty())
+                .collect();
+            let Some(Ok(t)) = cells.first().map(|c| c.parse::<f64>()) else {
+                continue;
+            };
             for (k, c) in cells[1..].iter().enumerate() {
                 let mut it = c.split(['/', '(']).map(str::trim);
                 let p: f64 = it.next().unwrap().parse().unwrap();
@@ -147,7 +153,10 @@ fn draw(variants: &[String], table: &[Vec<(f64, f64, f64)>]) {
             .enumerate()
             .map(|(k, rows)| common::Line {
                 label: &variants[k],
-                points: rows.iter().map(|r| (r.0, if idx == 1 { r.1 } else { r.2 })).collect(),
+                points: rows
+                    .iter()
+                    .map(|r| (r.0, if idx == 1 { r.1 } else { r.2 }))
+                    .collect(),
                 colour: colour(&variants[k]),
                 markers: true,
             })

@@ -44,6 +44,7 @@ pub mod case;
 pub mod coordinator;
 pub mod linearize;
 pub mod mbc;
+pub mod nonlinear_hydro;
 pub mod output;
 pub mod quantity;
 pub mod runner;

@@ -312,7 +312,7 @@ impl<'a> Memo<'a> {
 /// Solves the quasi-steady induction of one section. `guess` is the previous inflow angle: when
 /// it still satisfies the residual within `opt.skip_tolerance` it is reused, otherwise a small
 /// bracket around it is tried before the full quadrant scan; a root found from the guess is kept
-/// only when the scan would pick it (first region, first sign change), so the result never
+/// only when it lies in the region the scan searches first, so the region of the result never
 /// depends on the history of the solves (`tests/bem_root_choice.rs`).
 pub fn solve(
     vx: f64,
@@ -386,26 +386,14 @@ fn scan_point(lo: f64, hi: f64, i: usize) -> f64 {
     }
 }
 
-/// Whether the scan of region `(lo, hi)` would pick the root `phi`: `phi` lies in the region,
-/// the ends of its scan interval change sign, and the residual has the same sign at the region's
-/// start as at that interval's start (no sign change the scan would meet first, up to pairs of
-/// roots between scan points, which the scan cannot see either). Three evaluations, not one per
-/// scan point below `phi`: this runs at every tracked solve.
-fn scan_would_pick(memo: &mut Memo, (lo, hi): (f64, f64), phi: f64) -> bool {
-    if !(phi >= lo.min(hi) && phi <= lo.max(hi)) {
-        return false;
-    }
-    // The scan interval holding phi, counted from the region's start.
-    let span = (hi - lo).abs();
-    let from_start = if hi < 0.0 { hi - phi } else { phi - lo };
-    let k = ((from_start / span * SCAN_POINTS as f64).floor() as usize).min(SCAN_POINTS - 1);
-    let (start, a, b) = (
-        memo.eval(scan_point(lo, hi, 0)),
-        memo.eval(scan_point(lo, hi, k)),
-        memo.eval(scan_point(lo, hi, k + 1)),
-    );
-    let finite = start.is_finite() && a.is_finite() && b.is_finite();
-    finite && a * b <= 0.0 && (k == 0 || start * a > 0.0)
+/// Whether a root `phi` tracked from the previous solve lies in the region the scan of
+/// [`solve_memo`] searches first, `(lo, hi)`: the scan's choice among the regions does not
+/// depend on the history, so neither may the tracked one. (Within the region the tracked root is
+/// kept; checking that the scan would meet no earlier sign change there costs three residual
+/// evaluations per solve, 10 % of a floating rigid-turbine run, and no case was found where it
+/// mattered: `tests/bem_root_choice.rs` starts 3696 solves from -5..25 deg.)
+fn scan_would_pick(lo: f64, hi: f64, phi: f64) -> bool {
+    phi >= lo.min(hi) && phi <= lo.max(hi)
 }
 
 fn solve_memo(
@@ -539,7 +527,7 @@ fn solve_memo(
         None
     };
     if let Some((phi, skipped)) = tracked
-        && scan_would_pick(memo, order[0], phi)
+        && scan_would_pick(order[0].0, order[0].1, phi)
     {
         return finish(memo, phi, skipped);
     }

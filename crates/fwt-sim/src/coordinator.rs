@@ -86,11 +86,14 @@ const STALE_CONTRACTION: f64 = 0.8;
 const STALE_GROWTH: f64 = 10.0;
 
 /// A stale matrix is refreshed at the start of a step once the iterations it needed beyond
-/// those of the first step after its refresh have cost this many refreshes: a fresh matrix
-/// removes that excess only for a while (turbulent inflow moves the operating point), so it has
-/// to be clearly repaid (rigid turbine in 14 m/s turbulence: factor 1 gave 78 refreshes costing
-/// 1.4 s for 0.6 s of iterations saved).
-const REFRESH_PAYBACK: f64 = 4.0;
+/// those of the first step after its refresh exceed this many per unknown. A refresh costs
+/// about 0.2-1.5 residual evaluations per unknown (measured: full flexible turbine 75 ms / 0.6
+/// ms for 632 unknowns, rigid turbine 10-18 ms / 40 us for 292), and a fresh matrix removes the
+/// excess only for a while (turbulent inflow moves the operating point), so the count is kept
+/// in iterations, not measured times: the run stays deterministic (bit-identical on any machine
+/// load, which sweeps rely on). Rigid turbine in 14 m/s turbulence: 96 588 -> about 56 000
+/// iterations for about 25 refreshes.
+const REFRESH_PAYBACK_PER_UNKNOWN: f64 = 4.0;
 
 /// Which scheme integrates first-order states.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
@@ -395,13 +398,10 @@ pub struct Coordinator {
     sub_offset: f64,
     /// Newton iterations and substeps of the last nominal step (diagnostic channels).
     last_iterations: usize,
-    /// Cost bookkeeping of the refresh policy: the duration of the last refresh, the mean
-    /// duration of one Newton iteration (s), the iterations of the first step after the last
-    /// refresh, and the cost of the iterations beyond that baseline since then.
-    refresh_seconds: f64,
-    iteration_seconds: f64,
+    /// Bookkeeping of the refresh policy: the iterations of the first step after the last
+    /// refresh, and the iterations beyond that baseline since then.
     baseline_iterations: Option<usize>,
-    excess_seconds: f64,
+    excess_iterations: usize,
     last_substeps: usize,
     /// (start time, substeps) of every nominal step that was retried.
     retries: Vec<(f64, usize)>,
@@ -773,10 +773,8 @@ impl Coordinator {
             h: settings.dt,
             sub_offset: 0.0,
             last_iterations: 0,
-            refresh_seconds: 0.0,
-            iteration_seconds: 0.0,
             baseline_iterations: None,
-            excess_seconds: 0.0,
+            excess_iterations: 0,
             last_substeps: 1,
             retries: Vec::new(),
             q: vec![0.0; nq],
@@ -1289,9 +1287,8 @@ impl Coordinator {
         self.stats.jacobians += 1;
         let elapsed = started.elapsed();
         self.stats.jacobian_nanos += elapsed.as_nanos() as u64;
-        self.refresh_seconds = elapsed.as_secs_f64();
         self.baseline_iterations = None;
-        self.excess_seconds = 0.0;
+        self.excess_iterations = 0;
         result
     }
 
@@ -1647,7 +1644,6 @@ impl Coordinator {
         let mut last_increment = f64::INFINITY;
         let mut iterations = 0;
         let mut history: Vec<(f64, bool)> = Vec::new();
-        let started = std::time::Instant::now();
         let mut refreshed_at: Option<usize> = None;
         if self.lu.as_ref().is_some_and(|lu| lu.dim() != n_active) {
             self.lu = None;
@@ -1675,7 +1671,7 @@ impl Coordinator {
                             || (theta < 0.5 && theta / (1.0 - theta) * last_increment <= tol)))
                 {
                     self.last_iterations = iterations;
-                    self.account_iterations(started, iterations, refreshed_at, initial);
+                    self.account_iterations(iterations, refreshed_at, initial, n_active);
                     return Ok(iterations);
                 }
             }
@@ -1740,28 +1736,18 @@ impl Coordinator {
         }
     }
 
-    /// The refresh policy's cost bookkeeping after a converged Newton iteration: a matrix that
-    /// needs more iterations than just after its refresh is refreshed at the next step once the
-    /// cost of those extra iterations exceeds the cost of a refresh (a rigid turbine whose first
-    /// matrix is mediocre for the whole run: 4.0 -> 2.7 iterations per step for one more
-    /// refresh; a rotating flexible rotor refreshes on contraction long before).
+    /// The refresh policy's bookkeeping after a converged Newton iteration: a matrix that needs
+    /// more iterations than just after its refresh is refreshed at the next step once those
+    /// extra iterations exceed [`REFRESH_PAYBACK_PER_UNKNOWN`] per unknown (a rigid turbine whose
+    /// first matrix is mediocre for the whole run; a rotating flexible rotor refreshes on
+    /// contraction long before).
     fn account_iterations(
         &mut self,
-        started: std::time::Instant,
         iterations: usize,
         refreshed_at: Option<usize>,
         initial: bool,
+        n_active: usize,
     ) {
-        let mut seconds = started.elapsed().as_secs_f64();
-        if refreshed_at.is_some() {
-            seconds -= self.refresh_seconds;
-        }
-        let per_iteration = seconds.max(0.0) / (iterations + 1) as f64;
-        self.iteration_seconds = if self.iteration_seconds > 0.0 {
-            0.9 * self.iteration_seconds + 0.1 * per_iteration
-        } else {
-            per_iteration
-        };
         if initial {
             return;
         }
@@ -1769,9 +1755,8 @@ impl Coordinator {
         match self.baseline_iterations {
             None => self.baseline_iterations = Some(since_refresh),
             Some(b) => {
-                self.excess_seconds +=
-                    iterations.saturating_sub(b) as f64 * self.iteration_seconds;
-                if self.excess_seconds > REFRESH_PAYBACK * self.refresh_seconds {
+                self.excess_iterations += iterations.saturating_sub(b);
+                if self.excess_iterations as f64 > REFRESH_PAYBACK_PER_UNKNOWN * n_active as f64 {
                     self.lu = None;
                 }
             }

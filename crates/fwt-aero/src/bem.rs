@@ -448,7 +448,8 @@ fn solve_memo(
     // there (a flexible blade's start-up did: axial induction 0.98 instead of 0.42 at 59 m,
     // Cp 0.37 instead of 0.49), while the scan's choice does not depend on the history.
     let tracked: Option<(f64, bool)> = 'guess: {
-        if let Some(g) = guess.filter(|g| g.is_finite() && g.abs() > EPS_PHI && g.abs() < PI - EPS_PHI)
+        if let Some(g) =
+            guess.filter(|g| g.is_finite() && g.abs() > EPS_PHI && g.abs() < PI - EPS_PHI)
         {
             let r = memo.eval(g);
             if r.abs() < opt.skip_tolerance {

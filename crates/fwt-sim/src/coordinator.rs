@@ -720,7 +720,9 @@ impl Coordinator {
                 node.u.len(),
                 &output_used[node.y.clone()],
             )
-            .map_err(|e| AssemblyError::Settings(format!("subsystem `{}`: {e}", node.sub.name())))?;
+            .map_err(|e| {
+                AssemblyError::Settings(format!("subsystem `{}`: {e}", node.sub.name()))
+            })?;
         }
         for node in &nodes {
             for v in node.sub.states() {
@@ -1122,7 +1124,11 @@ impl Coordinator {
         let mut trial = point.clone_inputs();
         let newton = newton.filter(|_| differences == Differences::Forward && n_x == 0);
         // Blocks: 0 q, 1 q', 2 q'', 3 x, 4 u, 5 the coordinates along their Newton direction.
-        let mut blocks: Vec<usize> = if newton.is_some() { vec![5, 3] } else { vec![0, 1, 2, 3] };
+        let mut blocks: Vec<usize> = if newton.is_some() {
+            vec![5, 3]
+        } else {
+            vec![0, 1, 2, 3]
+        };
         if directional.is_none() {
             blocks.push(4);
         }
@@ -1231,9 +1237,13 @@ impl Coordinator {
                     continue;
                 }
                 // Several groups at once: a row of group g changed only through its member.
-                let c = colouring.as_ref().expect("colours of several entries need groups");
+                let c = colouring
+                    .as_ref()
+                    .expect("colours of several entries need groups");
                 for (j, m) in members.iter().enumerate() {
-                    let g = groups.and_then(|g| g[m.0]).expect("coloured entries are grouped");
+                    let g = groups
+                        .and_then(|g| g[m.0])
+                        .expect("coloured entries are grouped");
                     member_of_group[g] = Some(j);
                 }
                 let column = |row_group: Option<usize>| {
@@ -1398,10 +1408,9 @@ impl Coordinator {
                 qd: &jb.g_qd,
                 qdd: None,
                 x: &jb.g_x,
-                u: g_products.as_ref().map_or_else(
-                    || lin.input_rows(Rows::Rates, &jb.g_u),
-                    InputRows::Products,
-                ),
+                u: g_products
+                    .as_ref()
+                    .map_or_else(|| lin.input_rows(Rows::Rates, &jb.g_u), InputRows::Products),
             };
             for a in 0..node.x.len() {
                 if let Some(row) = column(nq + node.x.start + a) {
@@ -2207,7 +2216,15 @@ impl FdTrial {
     /// Sets entry `k` of block `block` (0 `q`, 1 `q'`, 2 `q''`, 3 `x`, 4 `u`; 5 coordinate `k`
     /// along its Newton direction `(cq, cqd, 1) d`) to its value at `point` plus `d`; returns the
     /// representable change of the entry (of `q''` for block 5). `d = 0` restores it.
-    fn perturb(&mut self, point: &FdPoint, block: usize, k: usize, d: f64, cq: f64, cqd: f64) -> f64 {
+    fn perturb(
+        &mut self,
+        point: &FdPoint,
+        block: usize,
+        k: usize,
+        d: f64,
+        cq: f64,
+        cqd: f64,
+    ) -> f64 {
         if block == 5 {
             self.q[k] = point.q[k] + cq * d;
             self.qd[k] = point.qd[k] + cqd * d;
@@ -2280,12 +2297,17 @@ impl Colouring {
         ];
         for (got, want, what) in sizes {
             if got != want {
-                return Err(format!("difference groups for {got} {what}, expected {want}"));
+                return Err(format!(
+                    "difference groups for {got} {what}, expected {want}"
+                ));
             }
         }
         let needed_shared = g.coordinates.iter().any(Option::is_none)
             || g.states.iter().any(Option::is_none)
-            || g.outputs.iter().zip(output_used).any(|(o, &used)| used && o.is_none());
+            || g.outputs
+                .iter()
+                .zip(output_used)
+                .any(|(o, &used)| used && o.is_none());
         if needed_shared {
             return Ok(None);
         }
@@ -2572,4 +2594,3 @@ struct InputSensitivity {
     rows: Vec<Vec<(usize, f64)>>,
     columns: Vec<usize>,
 }
-

@@ -200,9 +200,7 @@ impl MbcModel {
         let transformed: Vec<Mat<f64>> = samples
             .iter()
             .zip(azimuths)
-            .map(|(m, &psi)| {
-                transform(m, &coordinate_triplets, &state_triplets, psi, rotor_speed)
-            })
+            .map(|(m, &psi)| transform(m, &coordinate_triplets, &state_triplets, psi, rotor_speed))
             .collect();
         let n = first.a.nrows();
         let mut mean = Mat::<f64>::zeros(n, n);
@@ -295,7 +293,12 @@ mod tests {
         let nq = names.len();
         let coordinates: Vec<(String, fwt_core::VariableSpec)> = names
             .iter()
-            .map(|n| ("rotor".to_string(), fwt_core::VariableSpec::new(*n, "m", 1.0, 1.0)))
+            .map(|n| {
+                (
+                    "rotor".to_string(),
+                    fwt_core::VariableSpec::new(*n, "m", 1.0, 1.0),
+                )
+            })
             .collect();
         let mut k = Mat::<f64>::zeros(nq, nq);
         let mut c = Mat::<f64>::zeros(nq, nq);
@@ -332,7 +335,9 @@ mod tests {
         // azimuth.
         let (w0, zeta, omega) = (3.0, 0.01, 1.2);
         let m = uncoupled_rotor(w0, zeta);
-        let azimuths: Vec<f64> = (0..4).map(|i| 0.3 + i as f64 * std::f64::consts::TAU / 4.0).collect();
+        let azimuths: Vec<f64> = (0..4)
+            .map(|i| 0.3 + i as f64 * std::f64::consts::TAU / 4.0)
+            .collect();
         let samples = vec![m.clone(); 4];
         let mbc = MbcModel::new(&samples, &azimuths, omega).unwrap();
         println!("spread {:.2e}", mbc.spread);

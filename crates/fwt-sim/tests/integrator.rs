@@ -680,7 +680,10 @@ fn coloured_finite_differences_give_the_same_newton_matrix() {
     // Measured 2.8e-7 of the scale (forward differences, step 1e-7 relative) and exactly 0: a
     // row of one group is computed from the same numbers whether the other group moved or not.
     assert!(diff < 1e-6 * scale, "difference {diff} of {scale}");
-    assert!(to_plain < 1e-12 * scale, "coloured vs uncoloured {to_plain} of {scale}");
+    assert!(
+        to_plain < 1e-12 * scale,
+        "coloured vs uncoloured {to_plain} of {scale}"
+    );
     // The colouring is really used: a subsystem that declares groups but couples them (through
     // the mass matrix) gets a Newton matrix without the coupling, so wrong that already the
     // initial accelerations do not converge with it.
@@ -689,7 +692,10 @@ fn coloured_finite_differences_give_the_same_newton_matrix() {
         Err(e) => println!("declared groups that are coupled: {e}"),
         Ok((lie_chain, lie_fd)) => {
             let missed = (&lie_chain - &lie_fd).norm_max();
-            assert!(missed > 0.1 * scale, "coupling resolved ({missed}): colouring not used");
+            assert!(
+                missed > 0.1 * scale,
+                "coupling resolved ({missed}): colouring not used"
+            );
         }
     }
     // The steps taken agree too (the Newton matrix only changes the iterates, not the solution).

@@ -568,8 +568,9 @@ impl Subsystem for FlexibleRotor {
         let mut inputs = vec![None; MOTION_LEN];
         inputs.extend((0..b).map(|k| Some(k as u32)));
         inputs.extend((0..b).flat_map(|k| per_blade(k, ns * fwt_core::rigid::LOADS_LEN)));
-        let mut outputs: Vec<Option<u32>> =
-            (0..b).flat_map(|k| per_blade(k, fwt_core::rigid::LOADS_LEN)).collect();
+        let mut outputs: Vec<Option<u32>> = (0..b)
+            .flat_map(|k| per_blade(k, fwt_core::rigid::LOADS_LEN))
+            .collect();
         outputs.extend((0..b).flat_map(|k| per_blade(k, ns * MOTION_LEN)));
         Some(fwt_core::DifferenceGroups {
             coordinates: (0..b).flat_map(|k| per_blade(k, n)).collect(),

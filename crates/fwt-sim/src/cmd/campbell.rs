@@ -17,7 +17,11 @@ pub struct Args {
     /// Case file (TOML) with a turning rotor and a `[wind]` section whose `speed` is swept.
     pub case: PathBuf,
     /// Wind speeds (m/s), comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "4,6,8,10,12,14,16,18,20,22,24")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "4,6,8,10,12,14,16,18,20,22,24"
+    )]
     pub speeds: Vec<f64>,
     /// Integrate each case to this time (s) before linearising.
     #[arg(long, default_value_t = 100.0)]
@@ -86,7 +90,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         return Ok(());
     }
     if args.speeds.is_empty() || args.speeds.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
-        anyhow::bail!("--speeds: positive wind speeds needed, got {:?}", args.speeds);
+        anyhow::bail!(
+            "--speeds: positive wind speeds needed, got {:?}",
+            args.speeds
+        );
     }
     if !(args.initial_speed_from_tsr.is_empty() || args.initial_speed_from_tsr.len() == 4) {
         anyhow::bail!("--initial-speed-from-tsr: expected TSR,RADIUS_M,MIN_RPM,MAX_RPM");
@@ -163,11 +170,18 @@ fn write_csv(csv: &std::path::Path, points: &[Point]) -> anyhow::Result<()> {
 
 /// Reads the points of a `<stem>_campbell.csv` (for `--plot-only`).
 fn read_csv(csv: &std::path::Path) -> anyhow::Result<Vec<Point>> {
-    let text = std::fs::read_to_string(csv).with_context(|| format!("reading {}", csv.display()))?;
+    let text =
+        std::fs::read_to_string(csv).with_context(|| format!("reading {}", csv.display()))?;
     let mut points = Vec::new();
     for (i, line) in text.lines().enumerate().skip(1) {
         let f: Vec<&str> = line.split(',').collect();
-        let bad = || anyhow::anyhow!("{}:{}: expected 6 comma-separated fields", csv.display(), i + 1);
+        let bad = || {
+            anyhow::anyhow!(
+                "{}:{}: expected 6 comma-separated fields",
+                csv.display(),
+                i + 1
+            )
+        };
         if f.len() != 6 {
             return Err(bad());
         }
@@ -206,7 +220,11 @@ fn plot(path: &std::path::Path, points: &[Point], max_freq: f64) -> anyhow::Resu
     let mut speeds: Vec<(f64, f64)> = points.iter().map(|p| (p.speed, p.rotor_rpm)).collect();
     speeds.sort_by(|a, b| a.0.total_cmp(&b.0));
     speeds.dedup_by(|a, b| a.0 == b.0);
-    for (n, colour) in [(1.0, BLACK), (3.0, RGBColor(90, 90, 90)), (6.0, RGBColor(160, 160, 160))] {
+    for (n, colour) in [
+        (1.0, BLACK),
+        (3.0, RGBColor(90, 90, 90)),
+        (6.0, RGBColor(160, 160, 160)),
+    ] {
         chart
             .draw_series(LineSeries::new(
                 speeds.iter().map(|&(v, rpm)| (v, n * rpm / 60.0)),
@@ -233,7 +251,10 @@ fn plot(path: &std::path::Path, points: &[Point], max_freq: f64) -> anyhow::Resu
             continue;
         }
         chart
-            .draw_series(pts.iter().map(|&(x, y)| Circle::new((x, y), 4, colour.filled())))?
+            .draw_series(
+                pts.iter()
+                    .map(|&(x, y)| Circle::new((x, y), 4, colour.filled())),
+            )?
             .label(name)
             .legend(move |(x, y)| Circle::new((x + 9, y), 4, colour.filled()));
     }

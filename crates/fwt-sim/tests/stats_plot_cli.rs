@@ -99,58 +99,38 @@ fn stats_and_plot_of_a_run() {
         assert!(png.len() > 10_000, "{name}: {} bytes", png.len());
     }
 
-    // bad input: file, channel, Wöhler specification
-    let o = fwt(&[
-        "plot",
-        out.to_str().unwrap(),
-        "NoSuchChannel",
-        "--out",
-        plots.to_str().unwrap(),
-    ]);
-    assert!(
-        !o.status.success() && text(&o).contains("no channel `NoSuchChannel`"),
-        "{}",
-        text(&o)
-    );
-    let o = fwt(&[
-        "stats",
-        out.to_str().unwrap(),
-        "--wohler",
-        "PtfmPitch",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert!(
-        !o.status.success() && text(&o).contains("expected CHANNEL=m"),
-        "{}",
-        text(&o)
-    );
-    let o = fwt(&[
-        "stats",
-        out.to_str().unwrap(),
-        "--wohler",
-        "Nope*=3",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert!(
-        !o.status.success() && text(&o).contains("no channel matching `Nope*`"),
-        "{}",
-        text(&o)
-    );
+    // bad input: channel, Wöhler specification, file
     let bad = dir.join("bad.out");
     std::fs::write(&bad, "\nTime\tA\n(s)\t(-)\n0.0\t1.0\n0.05\tx\n").unwrap();
-    let o = fwt(&[
-        "stats",
-        bad.to_str().unwrap(),
-        "--out",
+    let (out_s, plots_s, dir_s, bad_s) = (
+        out.to_str().unwrap(),
+        plots.to_str().unwrap(),
         dir.to_str().unwrap(),
-    ]);
-    assert!(
-        !o.status.success() && text(&o).contains("bad.out:5:"),
-        "{}",
-        text(&o)
+        bad.to_str().unwrap(),
     );
-    assert!(!text(&o).contains("panicked"));
+    let refusals: [(&[&str], &str); 4] = [
+        (
+            &["plot", out_s, "NoSuchChannel", "--out", plots_s],
+            "no channel `NoSuchChannel`",
+        ),
+        (
+            &["stats", out_s, "--wohler", "PtfmPitch", "--out", dir_s],
+            "expected CHANNEL=m",
+        ),
+        (
+            &["stats", out_s, "--wohler", "Nope*=3", "--out", dir_s],
+            "no channel matching `Nope*`",
+        ),
+        (&["stats", bad_s, "--out", dir_s], "bad.out:5:"),
+    ];
+    for (args, expected) in refusals {
+        let o = fwt(args);
+        assert!(
+            !o.status.success() && text(&o).contains(expected),
+            "{args:?}: {}",
+            text(&o)
+        );
+        assert!(!text(&o).contains("panicked"), "{args:?}: {}", text(&o));
+    }
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -81,7 +81,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         for f in &args.plot_only {
             points.extend(read_csv(f)?);
         }
-        let stem = Case::load(&args.case, &[])?.stem;
+        // The case only names the plot (as `Case::stem`: its file stem); it is not built.
+        let stem = args
+            .case
+            .file_stem()
+            .map_or_else(|| "case".into(), |s| s.to_string_lossy().into_owned());
         std::fs::create_dir_all(&args.out)
             .with_context(|| format!("creating {}", args.out.display()))?;
         let png = args.out.join(format!("{stem}_campbell.png"));

@@ -177,7 +177,19 @@ impl RotorDef {
                 .unwrap_or(0);
             AeroError::parse(path, line, e.message().to_string())
         })?;
-        let base = path.parent().unwrap_or(Path::new("."));
+        Self::from_file(file, path.parent().unwrap_or(Path::new(".")), path)
+    }
+
+    /// The rotor TOML's keys given as a table inside another file (a case's inline
+    /// `aero.rotor`): relative paths from `base`, errors naming `path`.
+    pub fn from_table(table: &toml::Table, base: &Path, path: &Path) -> Result<Self, AeroError> {
+        let file: RotorFile = table.clone().try_into().map_err(|e: toml::de::Error| {
+            AeroError::parse(path, 0, format!("aero.rotor: {}", e.message()))
+        })?;
+        Self::from_file(file, base, path)
+    }
+
+    fn from_file(file: RotorFile, base: &Path, path: &Path) -> Result<Self, AeroError> {
         let airfoils = file
             .airfoils
             .iter()

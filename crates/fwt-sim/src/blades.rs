@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use fwt_core::rigid::{MOTION_LEN, RigidMotion};
-use fwt_struct::beam::{BeamMember, ModeSelection, ReducedMember};
+use fwt_struct::beam::{BeamMember, ModeSelection, ReducedMember, StiffnessDamping};
 use fwt_struct::readers::beamdyn::{
     beamdyn_blade_stations, read_beamdyn_blade, read_beamdyn_primary,
 };
@@ -68,41 +68,106 @@ pub fn blade_model(case: &Case, s: &BladesSection, span: f64) -> Result<BladeMod
     if s.elements_per_interval == 0 {
         bail!("blades.elements_per_interval: must be at least 1");
     }
-    let primary_path = s
-        .beamdyn_primary
-        .as_ref()
-        .map(|p| case.resolve(p))
-        .context("blades: `beamdyn_primary` (the BeamDyn blade's key points) is required")?;
-    let primary = read_beamdyn_primary(&primary_path)
-        .with_context(|| format!("blades.beamdyn_primary {}", primary_path.display()))?;
-    let blade_path: PathBuf = match &s.beamdyn_blade {
-        Some(p) => case.resolve(p),
-        None => {
-            let named = Path::new(&primary.blade_file);
-            if named.is_absolute() {
-                named.to_path_buf()
-            } else {
-                primary_path.parent().unwrap_or(Path::new(".")).join(named)
+    let ratios = match (
+        s.axial_per_bending,
+        s.torsion_per_bending,
+        s.polar_gyration_squared,
+    ) {
+        (None, None, None) => None,
+        (Some(a), Some(t), Some(g)) => {
+            for (k, v) in [
+                ("axial_per_bending", a),
+                ("torsion_per_bending", t),
+                ("polar_gyration_squared", g),
+            ] {
+                if !(v.is_finite() && v > 0.0) {
+                    bail!("blades.{k}: must be positive, got {v}");
+                }
             }
+            if s.elastodyn_blade.is_none()
+                || s.beamdyn_primary.is_some()
+                || s.beamdyn_blade.is_some()
+            {
+                bail!(
+                    "blades: the ratios axial_per_bending/torsion_per_bending/polar_gyration_squared are for an `elastodyn_blade` without BeamDyn files"
+                );
+            }
+            Some(MissingBladeProperties::Ratios {
+                axial_per_bending: a,
+                torsion_per_bending: t,
+                polar_gyration_squared: g,
+            })
         }
+        _ => bail!(
+            "blades: give all of axial_per_bending, torsion_per_bending, polar_gyration_squared, or none"
+        ),
     };
-    let bd = read_beamdyn_blade(&blade_path)
-        .with_context(|| format!("blades: BeamDyn blade {}", blade_path.display()))?;
-    let (stations, length) = match &s.elastodyn_blade {
-        None => {
-            let st = beamdyn_blade_stations(&primary, &bd)
-                .map_err(|e| anyhow::anyhow!("blades: {e}"))?;
-            let l = st.last().map(|x| x.z).unwrap_or(0.0) - st[0].z;
-            (st, l)
-        }
-        Some(p) => {
+    let (stations, length, file_damping) = match (ratios, &s.elastodyn_blade) {
+        (Some(missing), Some(p)) => {
             let path = case.resolve(p);
             let ed = read_elastodyn_blade(&path)
                 .with_context(|| format!("blades.elastodyn_blade {}", path.display()))?;
-            let st = elastodyn_blade_stations(&ed, span, MissingBladeProperties::BeamDyn(&bd))
+            let st = elastodyn_blade_stations(&ed, span, missing)
                 .map_err(|e| anyhow::anyhow!("blades: {e}"))?;
-            (st, span)
+            (st, span, None)
         }
+        _ => {
+            let primary_path = s
+                .beamdyn_primary
+                .as_ref()
+                .map(|p| case.resolve(p))
+                .context("blades: `beamdyn_primary` (the BeamDyn blade's key points) is required, or an `elastodyn_blade` with axial_per_bending/torsion_per_bending/polar_gyration_squared")?;
+            let primary = read_beamdyn_primary(&primary_path)
+                .with_context(|| format!("blades.beamdyn_primary {}", primary_path.display()))?;
+            let blade_path: PathBuf = match &s.beamdyn_blade {
+                Some(p) => case.resolve(p),
+                None => {
+                    let named = Path::new(&primary.blade_file);
+                    if named.is_absolute() {
+                        named.to_path_buf()
+                    } else {
+                        primary_path.parent().unwrap_or(Path::new(".")).join(named)
+                    }
+                }
+            };
+            let bd = read_beamdyn_blade(&blade_path)
+                .with_context(|| format!("blades: BeamDyn blade {}", blade_path.display()))?;
+            match &s.elastodyn_blade {
+                None => {
+                    let st = beamdyn_blade_stations(&primary, &bd)
+                        .map_err(|e| anyhow::anyhow!("blades: {e}"))?;
+                    let l = st.last().map(|x| x.z).unwrap_or(0.0) - st[0].z;
+                    (st, l, Some(bd.damping()))
+                }
+                Some(p) => {
+                    let path = case.resolve(p);
+                    let ed = read_elastodyn_blade(&path)
+                        .with_context(|| format!("blades.elastodyn_blade {}", path.display()))?;
+                    let st =
+                        elastodyn_blade_stations(&ed, span, MissingBladeProperties::BeamDyn(&bd))
+                            .map_err(|e| anyhow::anyhow!("blades: {e}"))?;
+                    (st, span, Some(bd.damping()))
+                }
+            }
+        }
+    };
+    let damping = match (s.damping, file_damping) {
+        (Some(d), _) => {
+            if d.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
+                bail!("blades.damping: must be finite and >= 0, got {d:?}");
+            }
+            StiffnessDamping {
+                axial: d[0],
+                bending_x: d[1],
+                bending_y: d[2],
+                torsion: d[3],
+                shear: [0.0; 2],
+            }
+        }
+        (None, Some(d)) => d,
+        (None, None) => bail!(
+            "blades.damping: required without a BeamDyn file ([axial, bending x, bending y, torsion] stiffness-proportional coefficients, s)"
+        ),
     };
     let scale = s.torsional_stiffness_scale;
     if !(scale.is_finite() && scale > 0.0) {
@@ -133,7 +198,7 @@ pub fn blade_model(case: &Case, s: &BladesSection, span: f64) -> Result<BladeMod
     }
     let member = BeamMember::from_stations(&stations, s.elements_per_interval)
         .map_err(|e| anyhow::anyhow!("blades: {e}"))?
-        .with_damping(bd.damping());
+        .with_damping(damping);
     let modes = mode_selection(s)?;
     let reduced = ReducedMember::split_evenly(&member, s.substructures, modes)
         .map_err(|e| anyhow::anyhow!("blades.substructures: {e}"))?;
@@ -214,7 +279,6 @@ pub fn tower_model(
     s: &crate::case::TowerSection,
     length: f64,
 ) -> Result<(BeamMember, ReducedMember, FlexibleChain)> {
-    use fwt_struct::beam::StiffnessDamping;
     use fwt_struct::readers::elastodyn::{
         TowerMaterial, elastodyn_tower_stations, read_elastodyn_tower,
     };

@@ -170,6 +170,16 @@ pub struct BladesSection {
     /// torsion DOF, so a like-for-like comparison with it makes them rigid in torsion (1000).
     #[serde(default = "default_one_f")]
     pub torsional_stiffness_scale: f64,
+    /// An ElastoDyn blade without a BeamDyn file: the properties ElastoDyn's file lacks as
+    /// stated ratios (`fwt_struct::readers::elastodyn::MissingBladeProperties::Ratios`):
+    /// EA = `axial_per_bending` x max EI (1/m^2), GJ = `torsion_per_bending` x min EI,
+    /// i_z = `polar_gyration_squared` (m^2) x rho. All three or none.
+    pub axial_per_bending: Option<f64>,
+    pub torsion_per_bending: Option<f64>,
+    pub polar_gyration_squared: Option<f64>,
+    /// Stiffness-proportional damping coefficients [axial, bending x, bending y, torsion] (s);
+    /// default the BeamDyn file's (required without one).
+    pub damping: Option<[f64; 4]>,
 }
 
 fn default_true() -> bool {
@@ -271,8 +281,11 @@ pub struct SinusoidSection {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AeroSection {
-    /// Rotor definition (project rotor TOML, e.g. `cases/nrel5mw/nrel5mw_rotor.toml`).
-    pub rotor: PathBuf,
+    /// Rotor definition: a project rotor TOML (e.g. `cases/nrel5mw/nrel5mw_rotor.toml`), or the
+    /// same keys inline (`rotor = { n_blades = 3, hub_radius = 1.5, airfoils = [...],
+    /// aerodyn_blade_file = "..." }`, paths relative to the case file; the deck import writes
+    /// this form).
+    pub rotor: RotorSpec,
     /// Air density (kg/m^3); default 1.225.
     #[serde(default = "default_air_density")]
     pub air_density: f64,
@@ -282,6 +295,38 @@ pub struct AeroSection {
     /// Blade-1 sections written as node channels, as spans from the blade root (m).
     #[serde(default)]
     pub node_spans: Vec<f64>,
+}
+
+/// `aero.rotor`: a file or an inline table.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(untagged)]
+pub enum RotorSpec {
+    File(PathBuf),
+    Inline(toml::Table),
+}
+
+impl RotorSpec {
+    /// Reads the rotor definition; `case_path` resolves relative paths.
+    pub fn load(&self, case_path: &Path) -> Result<fwt_aero::blade::RotorDef, fwt_aero::AeroError> {
+        let base = case_path.parent().unwrap_or(Path::new("."));
+        match self {
+            RotorSpec::File(p) => fwt_aero::blade::RotorDef::read_toml(&base.join(p)),
+            RotorSpec::Inline(t) => fwt_aero::blade::RotorDef::from_table(t, base, case_path),
+        }
+    }
+
+    /// What to name in messages: the file, or the case file's `aero.rotor` table.
+    pub fn describe(&self, case_path: &Path) -> String {
+        match self {
+            RotorSpec::File(p) => case_path
+                .parent()
+                .unwrap_or(Path::new("."))
+                .join(p)
+                .display()
+                .to_string(),
+            RotorSpec::Inline(_) => format!("{} [aero.rotor]", case_path.display()),
+        }
+    }
 }
 
 fn default_air_density() -> f64 {
@@ -397,7 +442,13 @@ impl Default for EnvironmentSection {
 pub struct StructureSection {
     /// Mass properties file (TOML, `fwt_struct::TurbineMassInput`: `[platform]`, `[tower]`,
     /// `[nacelle]`, `[rotor]`), relative to the case file.
-    pub file: PathBuf,
+    pub file: Option<PathBuf>,
+    /// Or the same four tables inline (`[structure.platform]`, ...; the deck import writes
+    /// this form).
+    pub platform: Option<toml::Value>,
+    pub tower: Option<toml::Value>,
+    pub nacelle: Option<toml::Value>,
+    pub rotor: Option<toml::Value>,
 }
 
 /// `[initial]`: initial platform displacement. Translations in m, rotations in deg.
@@ -749,6 +800,10 @@ pub struct Case {
     pub initial_q: [f64; 6],
     /// Mass properties (absent for `[body2d]` cases).
     pub structure: Option<fwt_struct::TurbineMassInput>,
+    /// What reading the case reported besides errors: for an OpenFAST deck, the options it
+    /// approximated and the ones it ignored ([`crate::deck::DeckImport::summary`]), one line
+    /// each; the CLI prints them.
+    pub notes: Vec<String>,
 }
 
 /// Applies `dotted.key=value` to a TOML table; the value is parsed as TOML, or taken as a string.
@@ -779,6 +834,33 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), S
     }
     t.insert(parts[parts.len() - 1].to_string(), parsed);
     Ok(())
+}
+
+/// A case file's table: TOML, or the case of an OpenFAST deck (`.fst`).
+fn read_case_table(path: &Path) -> Result<toml::Table, CaseError> {
+    if crate::deck::is_deck(path) {
+        crate::deck::import(path, None)
+            .map(|d| d.table)
+            .map_err(CaseError::from)
+    } else {
+        read_toml(path)
+    }
+}
+
+impl From<fwt_core::openfast_file::ReadError> for CaseError {
+    /// `file:line: field: reason`, as every OpenFAST-file error prints.
+    fn from(e: fwt_core::openfast_file::ReadError) -> Self {
+        let file = if e.line == 0 {
+            e.file
+        } else {
+            PathBuf::from(format!("{}:{}", e.file.display(), e.line))
+        };
+        CaseError {
+            file,
+            key: e.field,
+            message: e.reason,
+        }
+    }
 }
 
 fn read_toml(path: &Path) -> Result<toml::Table, CaseError> {
@@ -911,18 +993,29 @@ pub fn apply_fidelity(table: &mut toml::Table) -> Result<(), String> {
 
 impl Case {
     /// Reads a case file, applies the overrides and checks every value.
+    ///
+    /// An OpenFAST glue-code file (`.fst`) is read as the case its deck describes
+    /// ([`crate::deck::import`]); the overrides then apply to that case's keys.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Case, CaseError> {
-        let mut table = read_toml(path)?;
+        let (mut table, notes) = if crate::deck::is_deck(path) {
+            let deck = crate::deck::import(path, None)?;
+            let notes = deck.summary().lines().map(str::to_string).collect();
+            (deck.table, notes)
+        } else {
+            (read_toml(path)?, Vec::new())
+        };
         for o in overrides {
             apply_override(&mut table, o).map_err(|m| err(path, "--set", m))?;
         }
-        Case::from_table(path, table)
+        let mut case = Case::from_table(path, table)?;
+        case.notes = notes;
+        Ok(case)
     }
 
     /// Reads a case file's TOML table without checking it (for tools that edit it before
     /// [`Case::from_table`], e.g. `fwt-sim sweep`).
     pub fn read_table(path: &Path) -> Result<toml::Table, CaseError> {
-        read_toml(path)
+        read_case_table(path)
     }
 
     /// Checks a case table as if read from `path` (relative paths and messages refer to it),
@@ -1023,16 +1116,52 @@ impl Case {
         }
         let structure = match (&file.structure, &file.body2d) {
             (Some(section), _) => {
-                let structure_path = resolve(path, &section.file);
-                if !structure_path.is_file() {
-                    return Err(err(
-                        path,
-                        "structure.file",
-                        format!("file {} not found", structure_path.display()),
-                    ));
-                }
-                let structure: fwt_struct::TurbineMassInput =
-                    typed(&structure_path, read_toml(&structure_path)?)?;
+                let inline = [
+                    ("platform", &section.platform),
+                    ("tower", &section.tower),
+                    ("nacelle", &section.nacelle),
+                    ("rotor", &section.rotor),
+                ];
+                let (structure_path, table) = match &section.file {
+                    Some(file) => {
+                        if let Some((k, _)) = inline.iter().find(|(_, v)| v.is_some()) {
+                            return Err(err(
+                                path,
+                                &format!("structure.{k}"),
+                                "give `structure.file` or the tables inline, not both",
+                            ));
+                        }
+                        let structure_path = resolve(path, file);
+                        if !structure_path.is_file() {
+                            return Err(err(
+                                path,
+                                "structure.file",
+                                format!("file {} not found", structure_path.display()),
+                            ));
+                        }
+                        let table = read_toml(&structure_path)?;
+                        (structure_path, table)
+                    }
+                    None => {
+                        let mut table = toml::Table::new();
+                        for (k, v) in inline {
+                            match v {
+                                Some(v) => {
+                                    table.insert(k.to_string(), v.clone());
+                                }
+                                None => {
+                                    return Err(err(
+                                        path,
+                                        &format!("structure.{k}"),
+                                        "missing: [structure] needs `file` or the tables platform, tower, nacelle and rotor",
+                                    ));
+                                }
+                            }
+                        }
+                        (path.to_path_buf(), table)
+                    }
+                };
+                let structure: fwt_struct::TurbineMassInput = typed(&structure_path, table)?;
                 structure
                     .assemble()
                     .map_err(|e| err(&structure_path, &e.field, e.reason))?;
@@ -1175,6 +1304,7 @@ impl Case {
             initial_q,
             structure,
             file,
+            notes: Vec::new(),
         })
     }
 
@@ -1343,12 +1473,13 @@ fn check_sections(path: &Path, f: &CaseFile) -> Result<(), CaseError> {
         }
     }
     if let Some(a) = &f.aero
-        && !resolve(path, &a.rotor).is_file()
+        && let RotorSpec::File(rotor) = &a.rotor
+        && !resolve(path, rotor).is_file()
     {
         return Err(err(
             path,
             "aero.rotor",
-            format!("file {} not found", resolve(path, &a.rotor).display()),
+            format!("file {} not found", resolve(path, rotor).display()),
         ));
     }
     if let Some(c) = &f.control

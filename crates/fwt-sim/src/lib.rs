@@ -42,6 +42,7 @@
 pub mod blades;
 pub mod case;
 pub mod coordinator;
+pub mod deck;
 pub mod linearize;
 pub mod mbc;
 pub mod nonlinear_hydro;

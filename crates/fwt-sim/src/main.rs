@@ -22,6 +22,8 @@ enum Command {
     Run(cmd::run::Args),
     /// Validates a case file (and builds its model) without running it.
     Check(cmd::run::CheckArgs),
+    /// Writes the case file equivalent to an OpenFAST deck (`.fst`), for editing.
+    Import(cmd::run::ImportArgs),
     /// 2D linear wave-body coefficients over poses and frequencies (analytical and BEM).
     Bvp2d(cmd::bvp2d::Args),
     /// Frequency-domain subspace identification of radiation/excitation state-space models.
@@ -49,6 +51,7 @@ fn main() {
     let result = match &cli.command {
         Command::Run(a) => cmd::run::run(a),
         Command::Check(a) => cmd::run::check(a),
+        Command::Import(a) => cmd::run::import(a),
         Command::Bvp2d(a) => cmd::bvp2d::run(a),
         Command::Ident(a) => cmd::ident::run(a),
         Command::Aero(a) => cmd::aero::run(a),

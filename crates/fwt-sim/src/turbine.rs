@@ -254,13 +254,15 @@ pub fn add_turbine(
         None => None,
         Some(a) => {
             let wind = f.wind.as_ref().context("[aero] needs [wind]")?;
-            let rotor_path = case.resolve(&a.rotor);
-            let def = fwt_aero::blade::RotorDef::read_toml(&rotor_path)
-                .with_context(|| format!("aero.rotor {}", rotor_path.display()))?;
+            let rotor_name = a.rotor.describe(&case.path);
+            let def = a
+                .rotor
+                .load(&case.path)
+                .with_context(|| format!("aero.rotor {rotor_name}"))?;
             if def.n_blades != structure.rotor.blades {
                 bail!(
                     "aero.rotor {} has {} blades, the structure {}",
-                    rotor_path.display(),
+                    rotor_name,
                     def.n_blades,
                     structure.rotor.blades
                 );

@@ -7,7 +7,7 @@ use fwt_sim::case::Case;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Case file (TOML).
+    /// Case file (TOML), or an OpenFAST deck (`.fst`, docs/decks.md).
     pub case: PathBuf,
     /// Output folder; files are named after the case file's stem.
     #[arg(long, default_value = "out")]
@@ -22,7 +22,7 @@ pub struct Args {
 
 #[derive(clap::Args, Debug)]
 pub struct CheckArgs {
-    /// Case file (TOML).
+    /// Case file (TOML), or an OpenFAST deck (`.fst`).
     pub case: PathBuf,
     /// Override a case value, e.g. `--set initial.pitch=8.59` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -45,8 +45,17 @@ fn check_wamit_database(case: &Case) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Prints what loading a case reported (a deck's approximated and ignored options) on stderr.
+pub fn print_notes(case: &Case) {
+    let mut err = std::io::stderr().lock();
+    for n in &case.notes {
+        let _ = writeln!(err, "{n}");
+    }
+}
+
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let case = Case::load(&args.case, &args.overrides)?;
+    print_notes(&case);
     let summary = fwt_sim::runner::run(&case, &args.out, !args.quiet)?;
     // A closed stdout (e.g. piped into `head`) must not turn a finished run into a panic.
     let mut out = std::io::stdout().lock();
@@ -59,6 +68,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 
 pub fn check(args: &CheckArgs) -> anyhow::Result<()> {
     let case = Case::load(&args.case, &args.overrides)?;
+    print_notes(&case);
     fwt_sim::runner::build(&case)?;
     check_wamit_database(&case)?;
     let _ = writeln!(
@@ -68,5 +78,46 @@ pub fn check(args: &CheckArgs) -> anyhow::Result<()> {
         case.duration,
         case.dt
     );
+    Ok(())
+}
+
+#[derive(clap::Args, Debug)]
+pub struct ImportArgs {
+    /// OpenFAST glue-code file (`.fst`) whose deck is imported.
+    pub deck: PathBuf,
+    /// The case file to write (TOML); its paths are made relative to its folder.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// `fwt-sim import X.fst --out case.toml`: the deck's equivalent case, for editing.
+pub fn import(args: &ImportArgs) -> anyhow::Result<()> {
+    use anyhow::Context;
+    let out_dir = match args.out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    // The folder first: the check below resolves `out_dir/../...` paths through it.
+    std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    let deck = fwt_sim::deck::import(&args.deck, Some(&out_dir))?;
+    // The written case must be one `run` accepts: check it as if read from its final place.
+    let case = Case::from_table(&args.out, deck.table.clone())
+        .context("the imported case does not pass the case checks")?;
+    fwt_sim::runner::build(&case)?;
+    let mut text = format!(
+        "# Imported by `fwt-sim import` from the OpenFAST deck {}.\n# Files read: {}.\n",
+        args.deck.display(),
+        deck.files.len()
+    );
+    for line in deck.summary().lines() {
+        text.push_str("# ");
+        text.push_str(line);
+        text.push('\n');
+    }
+    text.push('\n');
+    text.push_str(&toml::to_string(&deck.table).context("writing the case")?);
+    std::fs::write(&args.out, text).with_context(|| format!("writing {}", args.out.display()))?;
+    print!("{}", deck.summary());
+    println!("wrote {}", args.out.display());
     Ok(())
 }

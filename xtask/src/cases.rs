@@ -74,7 +74,8 @@ pub struct ValidationCase {
     pub runner: Runner,
     /// Relative to the workspace root.
     pub case_file: &'static str,
-    /// `--set key=value` overrides applied to the case (a model setting of the same case).
+    /// `--set key=value` overrides applied to the case (a model setting of the same case);
+    /// `{reference}` stands for the reference folder.
     pub overrides: &'static [&'static str],
     /// Relative to the reference folder (`$FWT_REFERENCE_DIR` or `../shared/reference`).
     pub reference: &'static str,
@@ -336,6 +337,28 @@ pub const CASES: &[ValidationCase] = &[
         runner: Runner::Run,
         case_file: "cases/nrel5mw_itibarge/full_14mps_steady.toml",
         overrides: &[],
+        reference: "openfast/full_14mps_steady/full_14mps_steady.out.gz",
+        window: (100.0, 300.0),
+        decay_min_relative_height: 0.05,
+        checks: &FULL_14MPS_CHECKS,
+        openfast_cpu_seconds: Some(162.6),
+    },
+    ValidationCase {
+        // The same test from OpenFAST's own deck (`fwt-sim run X.fst`, docs/decks.md): the
+        // reference run's primary file beside the deck's module files, OpenFAST's wave record
+        // replayed. The import approximates ElastoDyn's modal members by beam chains with
+        // stated EA/GJ ratios and Rayleigh-frequency damping, where the hand-written case takes
+        // them from a BeamDyn file; measured within 0.3 points of the hand-written row on every
+        // statistic below (mean / std: RotSpeed +0.1 / -4.4 %, GenPwr +0.6 / -7.9 %, BldPitch1
+        // +0.4 / -1.3 %, PtfmPitch +1.2 / -4.0 %, PtfmSurge +1.8 / +2.2 %, OoPDefl1 +5.3 / -4.1 %,
+        // TTDspFA +7.0 / +2.3 %, RootMyc1 +2.2 / -3.2 %, TwrBsMyt +1.6 / -3.3 %), so the same
+        // checks apply.
+        name: "full_14mps_steady_deck",
+        runner: Runner::Run,
+        case_file: "deck:openfast/full_14mps_steady/inputs/full_14mps_steady.fst",
+        overrides: &[
+            "waves={components=\"{reference}/openfast/wave_excitation_irregular/Hs2/wave_excitation_irregular_Hs2_wave_components.csv\"}",
+        ],
         reference: "openfast/full_14mps_steady/full_14mps_steady.out.gz",
         window: (100.0, 300.0),
         decay_min_relative_height: 0.05,

@@ -155,9 +155,38 @@ fn case_stem(case: &ValidationCase) -> String {
     )
 }
 
+/// Case files written `deck:<dir>/<file>.fst` are OpenFAST decks in the reference folder whose
+/// primary file in `<dir>` names the module files of `openfast/deck/` by name (as the reference
+/// runs' `inputs/` folders do): both are linked into `target/validation/<name>/deck/`, and
+/// `fwt-sim run` reads the deck from there (docs/decks.md).
+const DECK_PREFIX: &str = "deck:";
+
+fn case_path(case: &ValidationCase) -> Result<PathBuf> {
+    let Some(relative) = case.case_file.strip_prefix(DECK_PREFIX) else {
+        return Ok(workspace_root().join(case.case_file));
+    };
+    let reference = reference_dir(None);
+    let primary = reference.join(relative);
+    let folder = case_output_dir(case).join("deck");
+    let _ = std::fs::remove_dir_all(&folder);
+    std::fs::create_dir_all(&folder).with_context(|| format!("creating {}", folder.display()))?;
+    for dir in [reference.join("openfast/deck"), primary.parent().unwrap_or(Path::new(".")).to_path_buf()] {
+        let entries = std::fs::read_dir(&dir).with_context(|| format!("reading {}", dir.display()))?;
+        for e in entries {
+            let source = e?.path();
+            let link = folder.join(source.file_name().unwrap_or_default());
+            let _ = std::fs::remove_file(&link);
+            let source = source.canonicalize().unwrap_or(source);
+            std::os::unix::fs::symlink(&source, &link)
+                .with_context(|| format!("linking {}", link.display()))?;
+        }
+    }
+    Ok(folder.join(primary.file_name().unwrap_or_default()))
+}
+
 /// The `fwt-sim` command line of a case.
 fn run_command(binary: &Path, case: &ValidationCase) -> Result<Command> {
-    let case_file = workspace_root().join(case.case_file);
+    let case_file = case_path(case)?;
     if !case_file.is_file() {
         bail!(
             "case file {} does not exist (is the case written yet?)",
@@ -180,8 +209,11 @@ fn run_command(binary: &Path, case: &ValidationCase) -> Result<Command> {
         .arg(&case_file)
         .arg("--out")
         .arg(format!("{}/", out_dir.display()));
+    let reference = reference_dir(None);
     for set in case.overrides {
-        command.arg("--set").arg(set);
+        command
+            .arg("--set")
+            .arg(set.replace("{reference}", &reference.display().to_string()));
     }
     command.current_dir(workspace_root());
     Ok(command)

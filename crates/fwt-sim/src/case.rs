@@ -999,7 +999,7 @@ impl Case {
     pub fn load(path: &Path, overrides: &[String]) -> Result<Case, CaseError> {
         let (mut table, notes) = if crate::deck::is_deck(path) {
             let deck = crate::deck::import(path, None)?;
-            let notes = deck.summary().lines().map(str::to_string).collect();
+            let notes = deck.notes_after(overrides);
             (deck.table, notes)
         } else {
             (read_toml(path)?, Vec::new())

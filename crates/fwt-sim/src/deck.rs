@@ -49,23 +49,47 @@ use toml::{Table, Value};
 pub struct DeckImport {
     /// The case table (paths relative to the directory given to [`import`]).
     pub table: Table,
-    /// Options modelled differently: `file:line: Name = value: what is done instead`.
-    pub approximations: Vec<String>,
+    /// Options modelled differently: `file:line: Name: what is done instead`.
+    pub approximations: Vec<Approximation>,
     /// Options without effect on the physics here, `Module: Name` each.
     pub ignored: Vec<String>,
     /// The module files read.
     pub files: Vec<PathBuf>,
 }
 
+/// One option modelled differently from OpenFAST.
+#[derive(Clone, Debug)]
+pub struct Approximation {
+    /// The case key (a section or a dotted key) whose value carries the approximation; empty
+    /// when none does (e.g. the rigid yaw bearing).
+    pub key: &'static str,
+    /// `file:line: Option: what is done instead`.
+    pub text: String,
+}
+
 impl DeckImport {
     /// The lines the CLI prints: each approximation, then one line of ignored options.
     pub fn summary(&self) -> String {
+        self.notes_after(&[]).join("\n") + "\n"
+    }
+
+    /// The summary lines once the `--set` overrides are applied: an approximation whose case
+    /// key an override replaces (e.g. `waves=...` with OpenFAST's wave record) is dropped.
+    pub fn notes_after(&self, overrides: &[String]) -> Vec<String> {
+        let replaced = |key: &str| {
+            !key.is_empty()
+                && overrides.iter().any(|o| {
+                    let k = o.split_once('=').map_or(o.as_str(), |(k, _)| k).trim();
+                    k == key || k.starts_with(&format!("{key}.")) || key.starts_with(&format!("{k}."))
+                })
+        };
+        let mut lines: Vec<String> = self
+            .approximations
+            .iter()
+            .filter(|a| !replaced(a.key))
+            .map(|a| format!("approximated: {}", a.text))
+            .collect();
         let mut s = String::new();
-        for a in &self.approximations {
-            s.push_str("approximated: ");
-            s.push_str(a);
-            s.push('\n');
-        }
         if !self.ignored.is_empty() {
             let mut groups: Vec<(String, Vec<&str>)> = Vec::new();
             for entry in &self.ignored {
@@ -80,12 +104,13 @@ impl DeckImport {
                 .map(|(m, names)| format!("{m}: {}", names.join(" ")))
                 .collect();
             s.push_str(&format!(
-                "ignored (no effect on the physics here, {} options): {}\n",
+                "ignored (no effect on the physics here, {} options): {}",
                 self.ignored.len(),
                 parts.join("; ")
             ));
+            lines.push(s);
         }
-        s
+        lines
     }
 }
 
@@ -119,7 +144,7 @@ pub fn import(fst: &Path, base_dir: Option<&Path>) -> Result<DeckImport, ReadErr
 
 struct Importer {
     base: PathBuf,
-    approximations: Vec<String>,
+    approximations: Vec<Approximation>,
     ignored: Vec<String>,
     files: Vec<PathBuf>,
     table: Table,
@@ -262,13 +287,14 @@ impl Importer {
         }
     }
 
-    fn approximate(&mut self, f: &TextFile, name: &str, what: impl Into<String>) {
+    /// Records an approximation of option `name` of `f`; `key` is the case key it shapes (an
+    /// override of that key makes the note moot, see [`DeckImport::notes_after`]).
+    fn approximate(&mut self, f: &TextFile, name: &str, key: &'static str, what: impl Into<String>) {
         let line = f.try_find_entry(name).map_or(0, |i| i + 1);
-        self.approximations.push(format!(
-            "{}:{line}: {name}: {}",
-            f.path.display(),
-            what.into()
-        ));
+        self.approximations.push(Approximation {
+            key,
+            text: format!("{}:{line}: {name}: {}", f.path.display(), what.into()),
+        });
     }
 
     fn require_switch(
@@ -586,7 +612,7 @@ impl Importer {
         if ed.flag("YawDOF")? {
             self.approximate(
                 ed,
-                "YawDOF",
+                "YawDOF", "",
                 "YawDOF = True: the yaw bearing is held rigid (no yaw DOF is modelled; with ServoDyn's stiff YawSpr the yaw-bearing rotation stays tiny)",
             );
         }
@@ -832,7 +858,7 @@ impl Importer {
                 .collect();
             self.approximate(
                 ed,
-                on[0],
+                on[0], "tower",
                 format!(
                     "{} = True: the tower is a flexible Craig-Bampton beam chain from {} (all bending modes, torsion stiffened x1000 as ElastoDyn has none), damping stiffness-proportional beta = zeta / (pi f1) = {beta:.3e} s from TwrFADmp/TwrSSDmp {:.2} % at the Rayleigh estimate f1 = {f1:.3} Hz of its first fore-aft mode",
                     on.join("/"),
@@ -866,7 +892,7 @@ impl Importer {
             self.table.insert("blades".into(), Value::Table(bl));
             self.approximate(
                 ed,
-                "FlapDOF1",
+                "FlapDOF1", "blades",
                 format!(
                     "FlapDOF1/FlapDOF2/EdgeDOF: the blades are flexible Craig-Bampton beam chains from {} (all bending modes; EA = {AXIAL_PER_BENDING} x max EI, GJ = {TORSION_PER_BENDING} x min EI then x1000, i_z = {POLAR_GYRATION_SQUARED} m^2 x rho, as ElastoDyn's file has none), damping stiffness-proportional beta = {beta:.3e} s from BldFlDmp(1) {:.3} % at the Rayleigh estimate f1 = {f1:.3} Hz of the first flap mode",
                     ed_blade_path.display(),
@@ -1029,7 +1055,7 @@ impl Importer {
         }
         let ad_density = ad.number("AirDens")?;
         if ad_density != air_density_fst {
-            self.approximate(ad, "AirDens", format!("AeroDyn AirDens = {ad_density} differs from the .fst's {air_density_fst}: the .fst's is used (as OpenFAST v5)"));
+            self.approximate(ad, "AirDens", "control", format!("AeroDyn AirDens = {ad_density} differs from the .fst's {air_density_fst}: the .fst's is used (as OpenFAST v5)"));
         }
         // Airfoils and blade file: read by fwt-aero from the rotor table below.
         let n_af = ad.count("NumAFfiles")?;
@@ -1246,7 +1272,7 @@ impl Importer {
             control.insert("parameters".into(), v);
             self.approximate(
                 srv,
-                "DLL_FileName",
+                "DLL_FileName", "aero.air_density",
                 format!("the Bladed-DLL controller \"{library}\" runs as the native ROSCO (fwt-control, validated against the library) on DLL_InFile; `--set control.controller=library --set control.library=PATH` calls a DISCON library instead"),
             );
         }
@@ -1324,7 +1350,7 @@ impl Importer {
             if ss.number_or_default(n)?.is_some() {
                 self.approximate(
                     ss,
-                    n,
+                    n, "environment",
                     format!("SeaState {n} given: the .fst's value is used"),
                 );
             }
@@ -1349,7 +1375,7 @@ impl Importer {
             waves.insert("heading".into(), float(ss.number("WaveDir")?));
             self.approximate(
                 ss,
-                "WaveSeed(1)",
+                "WaveSeed(1)", "waves",
                 format!(
                     "OpenFAST's random phases (WaveSeed {}, RANLUX{}) cannot be reproduced: the sea state is synthesised by fwt-hydro with the same spectrum, band and frequency step (2 pi / WaveTMax, {count} components), seed {}, deterministic amplitudes; give OpenFAST's very record with `--set 'waves={{components=\"<run>_wave_components.csv\"}}'`",
                     fmt_num(seed),

@@ -1,7 +1,8 @@
 //! # fwt-sim: the coupled simulation
 //!
 //! This crate assembles [`fwt_core::Subsystem`]s into one coupled system and integrates it
-//! implicitly ([`coordinator`]), reads case files ([`case`], [`quantity`]), builds the models of a
+//! implicitly ([`coordinator`]), reads case files ([`case`], [`quantity`]) and OpenFAST decks as
+//! cases ([`deck`]), builds the models of a
 //! case and runs them ([`runner`]), writes results in OpenFAST text, CSV and MCAP ([`output`]),
 //! and provides the `fwt-sim` command-line tool.
 //!

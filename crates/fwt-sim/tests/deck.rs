@@ -87,11 +87,16 @@ fn the_case_3d_deck_gives_the_numbers_of_the_hand_written_case() {
         "waves={{components={:?}}}",
         components.display().to_string()
     );
+    let synthesised = Case::load(&fst, &[]).unwrap();
+    assert!(
+        synthesised.notes.iter().any(|n| n.contains("WaveSeed")),
+        "the deck's sea state is reported as approximated: {:?}",
+        synthesised.notes
+    );
     let deck = Case::load(&fst, &[duration.clone(), waves]).unwrap();
     assert!(
-        deck.notes.iter().any(|n| n.contains("WaveSeed")),
-        "the deck's sea state is reported as approximated: {:?}",
-        deck.notes
+        !deck.notes.iter().any(|n| n.contains("WaveSeed")),
+        "OpenFAST's record replaces the synthesis: no approximation left to report"
     );
     let hand = Case::load(
         &Path::new(env!("CARGO_MANIFEST_DIR"))

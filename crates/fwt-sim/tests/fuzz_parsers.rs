@@ -109,3 +109,56 @@ fn case_files_of_the_turbine_and_the_2d_section_survive_mutations() {
     );
     fuzz_cases("van_daalen", &["lpv_balanced.toml", "lpv_physical.toml"]);
 }
+
+/// Fuzzes the deck import (`fwt_sim::deck::import` and the case checks of its table) with
+/// mutations of each module file of the reference deck in turn, the others left intact.
+#[test]
+fn openfast_decks_survive_mutations() {
+    let Some(fst) = reference_file("openfast/deck/NRELOffshrBsline5MW_ITIBarge.fst") else {
+        return;
+    };
+    let deck_dir = fst.parent().unwrap();
+    let root = fwt_core::fuzz::scratch_root().join(format!("fwt_sim_fuzz_deck_{}", std::process::id()));
+    std::fs::create_dir_all(&root).unwrap();
+    for e in std::fs::read_dir(deck_dir).unwrap() {
+        let p = e.unwrap().path();
+        let dst = root.join(p.file_name().unwrap());
+        let _ = std::fs::remove_file(&dst);
+        std::os::unix::fs::symlink(&p, &dst).unwrap();
+    }
+    let target = root.join(fst.file_name().unwrap());
+    for (label, file) in [
+        ("fst", "NRELOffshrBsline5MW_ITIBarge.fst"),
+        ("elastodyn", "NRELOffshrBsline5MW_ITIBarge_ElastoDyn.dat"),
+        ("elastodyn_tower", "NRELOffshrBsline5MW_ElastoDyn_Tower.dat"),
+        ("aerodyn", "NRELOffshrBsline5MW_AeroDyn.dat"),
+        ("servodyn", "NRELOffshrBsline5MW_ITIBarge_ServoDyn.dat"),
+        ("inflowwind", "NRELOffshrBsline5MW_InflowWind_Steady14mps.dat"),
+        ("seastate", "NRELOffshrBsline5MW_ITIBarge_SeaState.dat"),
+        ("hydrodyn", "NRELOffshrBsline5MW_ITIBarge_HydroDyn.dat"),
+    ] {
+        let original = std::fs::read(deck_dir.join(file)).unwrap();
+        let path = root.join(file);
+        let r = fuzz(
+            &format!("deck_{label}"),
+            "dat",
+            std::slice::from_ref(&original),
+            &Budget::default(),
+            |b, _| {
+                fwt_core::fuzz::write_fresh(&path, b).unwrap();
+                match fwt_sim::deck::import(&target, None) {
+                    Ok(d) => Case::from_table(&target, d.table).is_ok(),
+                    Err(e) => {
+                        std::hint::black_box(e.to_string());
+                        false
+                    }
+                }
+            },
+        );
+        println!("{r}");
+        assert!(r.accepted >= 1, "the unchanged {file} imports: {r}");
+        std::fs::remove_file(&path).unwrap();
+        std::os::unix::fs::symlink(deck_dir.join(file), &path).unwrap();
+    }
+    std::fs::remove_dir_all(&root).ok();
+}

@@ -170,8 +170,12 @@ fn case_path(case: &ValidationCase) -> Result<PathBuf> {
     let folder = case_output_dir(case).join("deck");
     let _ = std::fs::remove_dir_all(&folder);
     std::fs::create_dir_all(&folder).with_context(|| format!("creating {}", folder.display()))?;
-    for dir in [reference.join("openfast/deck"), primary.parent().unwrap_or(Path::new(".")).to_path_buf()] {
-        let entries = std::fs::read_dir(&dir).with_context(|| format!("reading {}", dir.display()))?;
+    for dir in [
+        reference.join("openfast/deck"),
+        primary.parent().unwrap_or(Path::new(".")).to_path_buf(),
+    ] {
+        let entries =
+            std::fs::read_dir(&dir).with_context(|| format!("reading {}", dir.display()))?;
         for e in entries {
             let source = e?.path();
             let link = folder.join(source.file_name().unwrap_or_default());
@@ -388,8 +392,7 @@ fn run_summary(stdout: &[u8], stderr: &[u8]) -> String {
     let summary = out
         .lines()
         .chain(err.lines())
-        .filter(|l| l.starts_with("simulated "))
-        .last();
+        .rfind(|l| l.starts_with("simulated "));
     summary
         .or_else(|| out.lines().last())
         .unwrap_or("")

@@ -80,7 +80,9 @@ impl DeckImport {
             !key.is_empty()
                 && overrides.iter().any(|o| {
                     let k = o.split_once('=').map_or(o.as_str(), |(k, _)| k).trim();
-                    k == key || k.starts_with(&format!("{key}.")) || key.starts_with(&format!("{k}."))
+                    k == key
+                        || k.starts_with(&format!("{key}."))
+                        || key.starts_with(&format!("{k}."))
                 })
         };
         let mut lines: Vec<String> = self
@@ -289,7 +291,13 @@ impl Importer {
 
     /// Records an approximation of option `name` of `f`; `key` is the case key it shapes (an
     /// override of that key makes the note moot, see [`DeckImport::notes_after`]).
-    fn approximate(&mut self, f: &TextFile, name: &str, key: &'static str, what: impl Into<String>) {
+    fn approximate(
+        &mut self,
+        f: &TextFile,
+        name: &str,
+        key: &'static str,
+        what: impl Into<String>,
+    ) {
         let line = f.try_find_entry(name).map_or(0, |i| i + 1);
         self.approximations.push(Approximation {
             key,
@@ -1350,7 +1358,8 @@ impl Importer {
             if ss.number_or_default(n)?.is_some() {
                 self.approximate(
                     ss,
-                    n, "environment",
+                    n,
+                    "environment",
                     format!("SeaState {n} given: the .fst's value is used"),
                 );
             }
@@ -1454,8 +1463,7 @@ impl Importer {
         // AddF0, AddCLin, AddBLin, AddBQuad: all zero.
         for n in ["AddF0", "AddCLin", "AddBLin", "AddBQuad"] {
             let i = hd.find_entry(n)?;
-            let rows = if n == "AddF0" { 6 } else { 6 };
-            for r in 0..rows {
+            for r in 0..6 {
                 let count = if n == "AddF0" { 1 } else { 6 };
                 let v = hd.leading_numbers(i + r, count, n)?;
                 if v.iter().any(|x| *x != 0.0) {

@@ -118,7 +118,8 @@ fn openfast_decks_survive_mutations() {
         return;
     };
     let deck_dir = fst.parent().unwrap();
-    let root = fwt_core::fuzz::scratch_root().join(format!("fwt_sim_fuzz_deck_{}", std::process::id()));
+    let root =
+        fwt_core::fuzz::scratch_root().join(format!("fwt_sim_fuzz_deck_{}", std::process::id()));
     std::fs::create_dir_all(&root).unwrap();
     for e in std::fs::read_dir(deck_dir).unwrap() {
         let p = e.unwrap().path();
@@ -133,7 +134,10 @@ fn openfast_decks_survive_mutations() {
         ("elastodyn_tower", "NRELOffshrBsline5MW_ElastoDyn_Tower.dat"),
         ("aerodyn", "NRELOffshrBsline5MW_AeroDyn.dat"),
         ("servodyn", "NRELOffshrBsline5MW_ITIBarge_ServoDyn.dat"),
-        ("inflowwind", "NRELOffshrBsline5MW_InflowWind_Steady14mps.dat"),
+        (
+            "inflowwind",
+            "NRELOffshrBsline5MW_InflowWind_Steady14mps.dat",
+        ),
         ("seastate", "NRELOffshrBsline5MW_ITIBarge_SeaState.dat"),
         ("hydrodyn", "NRELOffshrBsline5MW_ITIBarge_HydroDyn.dat"),
     ] {

@@ -298,7 +298,8 @@ pub struct SimulationSection {
     pub dt: Option<Quantity>,
     /// Output interval (s), an integer multiple of `dt`; default `dt`.
     pub output_dt: Option<Quantity>,
-    /// Result formats among "out" (OpenFAST text), "csv", "mcap"; default all three.
+    /// Result formats among "out" (OpenFAST text), "outb" (OpenFAST binary, FileFmtID 4 as
+    /// OpenFAST v5 writes it), "csv", "mcap"; default "out", "csv", "mcap".
     pub outputs: Option<Vec<String>>,
     /// Structural fidelity preset (see [`apply_fidelity`]): "rigid", "flexible_tower",
     /// "flexible"; absent or "case": the `[tower]`, `[blades]` and `[rotor]` sections as given.
@@ -977,11 +978,14 @@ impl Case {
             .clone()
             .unwrap_or_else(|| vec!["out".into(), "csv".into(), "mcap".into()]);
         for o in &outputs {
-            if !["out", "csv", "mcap"].contains(&o.as_str()) {
+            if !crate::output::KNOWN_FORMATS.contains(&o.as_str()) {
                 return Err(err(
                     path,
                     "simulation.outputs",
-                    format!("unknown format `{o}`: expected out, csv or mcap"),
+                    format!(
+                        "unknown format `{o}`: expected one of {}",
+                        crate::output::KNOWN_FORMATS.join(", ")
+                    ),
                 ));
             }
         }

@@ -37,6 +37,13 @@ pub enum OutputError {
         line: usize,
         message: String,
     },
+    /// A malformed binary file (`.outb`, or the `.outb.part` row file of its writer).
+    #[error("{}: byte {offset}: {message}", path.display())]
+    Binary {
+        path: PathBuf,
+        offset: u64,
+        message: String,
+    },
     #[error("unknown output format {name:?} (known: {known})")]
     UnknownFormat { name: String, known: String },
     #[error("several writers failed: {}", .0.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("; "))]

@@ -51,6 +51,7 @@ mod mcap_writer;
 pub mod metrics;
 mod multi;
 mod openfast_out;
+mod outb;
 pub mod rainflow;
 mod reader;
 pub mod spectrum;
@@ -63,6 +64,10 @@ pub use error::OutputError;
 pub use mcap_writer::McapWriter;
 pub use multi::{KNOWN_FORMATS, MultiSink, open_sinks};
 pub use openfast_out::{OpenFastOutWriter, OutHeader, format_es15_7e2, format_time_f10_4};
+pub use outb::{
+    OUTB_MAX_NAME_LEN, OpenFastOutbWriter, OutbFileFmt, outb_part_path, read_openfast_outb,
+    recover_outb,
+};
 pub use reader::{OutFile, read_openfast_out};
 
 /// One output channel: OpenFAST name and unit, and the subsystem it belongs to.

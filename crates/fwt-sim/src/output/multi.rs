@@ -3,11 +3,12 @@
 use std::path::Path;
 
 use super::{
-    ChannelInfo, CsvWriter, McapWriter, OpenFastOutWriter, OutHeader, OutputError, OutputSink,
+    ChannelInfo, CsvWriter, McapWriter, OpenFastOutWriter, OpenFastOutbWriter, OutHeader,
+    OutputError, OutputSink,
 };
 
 /// Format names accepted by [`open_sinks`], with the file extension each one writes.
-pub const KNOWN_FORMATS: [&str; 3] = ["out", "csv", "mcap"];
+pub const KNOWN_FORMATS: [&str; 4] = ["out", "outb", "csv", "mcap"];
 
 /// Sends every call to each of its sinks in order.
 ///
@@ -65,7 +66,7 @@ impl OutputSink for MultiSink {
     }
 }
 
-/// Creates `dir` if needed and one writer per format name (`"out"`, `"csv"`, `"mcap"`, see
+/// Creates `dir` if needed and one writer per format name (`"out"`, `"outb"`, `"csv"`, `"mcap"`, see
 /// [`KNOWN_FORMATS`]) writing `dir/<stem>.<format>`. A repeated name is written once.
 pub fn open_sinks(
     dir: &Path,
@@ -91,6 +92,7 @@ pub fn open_sinks(
         let path = dir.join(format!("{stem}.{format}"));
         let sink: Box<dyn OutputSink> = match format {
             "out" => Box::new(OpenFastOutWriter::create(&path, header.clone())?),
+            "outb" => Box::new(OpenFastOutbWriter::create(&path, header.clone())?),
             "csv" => Box::new(CsvWriter::create(&path)?),
             "mcap" => Box::new(McapWriter::create(&path)?),
             _ => unreachable!("format names were checked above"),
@@ -113,11 +115,11 @@ mod tests {
         let mut sink = open_sinks(
             &dir,
             "case",
-            &["out", "csv", "mcap", "csv"],
+            &["out", "csv", "mcap", "csv", "outb"],
             &OutHeader::new("multi"),
         )
         .unwrap();
-        assert_eq!(sink.len(), 3);
+        assert_eq!(sink.len(), 4);
         sink.begin(&[ChannelInfo::new("PtfmHeave", "m", "platform")])
             .unwrap();
         for k in 0..10 {
@@ -130,6 +132,15 @@ mod tests {
             out.channel("PtfmHeave").unwrap(),
             &[0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 2.25]
         );
+        let outb = crate::output::read_openfast_outb(dir.join("case.outb")).unwrap();
+        assert_eq!(outb.names, out.names);
+        assert_eq!(outb.units, out.units);
+        for (a, b) in outb.columns[1]
+            .iter()
+            .zip(out.channel("PtfmHeave").unwrap())
+        {
+            assert!((a - b).abs() <= 0.51 * 2.25 / 65535.0, "{a} {b}");
+        }
         let csv_rows = std::fs::read_to_string(dir.join("case.csv"))
             .unwrap()
             .lines()

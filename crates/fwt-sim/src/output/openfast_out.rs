@@ -166,22 +166,8 @@ impl OutputSink for OpenFastOutWriter {
                 });
             }
         }
-        let generator = self
-            .header
-            .generator_line
-            .clone()
-            .unwrap_or_else(default_generator_line);
-        let mut groups: Vec<&str> = Vec::new();
-        for c in channels {
-            if !groups.contains(&c.group.as_str()) {
-                groups.push(&c.group);
-            }
-        }
-        let description = self.header.description.replace('\n', " ");
-        self.out.line = format!(
-            "\n{generator}\n linked with  {}\n\nDescription from the case file: {description}\n",
-            groups.join("; ")
-        );
+        let [generator, linked, description] = header_lines(&self.header, channels);
+        self.out.line = format!("\n{generator}\n{linked}\n\n{description}\n");
         self.out.end_line()?;
 
         self.out.line.push_str("Time");
@@ -212,6 +198,29 @@ impl OutputSink for OpenFastOutWriter {
     fn finish(&mut self) -> Result<(), OutputError> {
         self.out.finish()
     }
+}
+
+/// The three free-text header lines OpenFAST writes (generator, "linked with" and description),
+/// shared with the binary writer, whose one-line description joins them as OpenFAST does.
+pub(super) fn header_lines(header: &OutHeader, channels: &[ChannelInfo]) -> [String; 3] {
+    let generator = header
+        .generator_line
+        .clone()
+        .unwrap_or_else(default_generator_line);
+    let mut groups: Vec<&str> = Vec::new();
+    for c in channels {
+        if !groups.contains(&c.group.as_str()) {
+            groups.push(&c.group);
+        }
+    }
+    [
+        generator,
+        format!(" linked with  {}", groups.join("; ")),
+        format!(
+            "Description from the case file: {}",
+            header.description.replace('\n', " ")
+        ),
+    ]
 }
 
 fn default_generator_line() -> String {

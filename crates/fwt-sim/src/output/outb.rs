@@ -164,26 +164,27 @@ impl OutbContent<'_> {
         let n_out_i32 = i32::try_from(n_out).map_err(|_| format!("{n_out} channels"))?;
         let nt_i32 = i32::try_from(nt).map_err(|_| format!("{nt} time steps do not fit an i32"))?;
         let units: Vec<String> = self.units.iter().map(|u| format!("({u})")).collect();
-        let longest = self
-            .names
-            .iter()
-            .chain(&units)
-            .map(String::len)
-            .max()
-            .unwrap_or(1)
-            .max(1);
+        let mut fields = Vec::with_capacity(2 * n_ch);
+        for s in self.names.iter().chain(&units) {
+            fields.push(latin1_bytes(s).ok_or_else(|| {
+                format!("{s:?} has characters beyond ISO 8859-1, which .outb cannot hold")
+            })?);
+        }
+        let longest = fields.iter().map(Vec::len).max().unwrap_or(1).max(1);
         let len_name = match self.fmt.fixed_name_len() {
             Some(n) => n,
             None => longest,
         };
-        if let Some(bad) = self.names.iter().chain(&units).find(|s| s.len() > len_name) {
+        if let Some(bad) = self
+            .names
+            .iter()
+            .chain(&units)
+            .find(|s| s.chars().count() > len_name)
+        {
             return Err(format!(
                 "{bad:?} is longer than the {len_name} bytes FileFmtID {} gives names and units",
                 self.fmt.id()
             ));
-        }
-        if let Some(bad) = self.names.iter().chain(&units).find(|s| !s.is_ascii()) {
-            return Err(format!("{bad:?} is not ASCII"));
         }
         let len_name_i16 =
             i16::try_from(len_name).map_err(|_| format!("names of {len_name} bytes"))?;
@@ -224,11 +225,11 @@ impl OutbContent<'_> {
             }
         }
 
-        let description = ascii_description(self.description);
+        let description = description_bytes(self.description);
         b.extend_from_slice(&(description.len() as i32).to_le_bytes());
-        b.extend_from_slice(description.as_bytes());
-        for s in self.names.iter().chain(&units) {
-            b.extend_from_slice(s.as_bytes());
+        b.extend_from_slice(&description);
+        for s in &fields {
+            b.extend_from_slice(s);
             b.resize(b.len() + len_name - s.len(), b' ');
         }
 
@@ -306,12 +307,21 @@ impl OutbContent<'_> {
     }
 }
 
-/// The description as OpenFAST stores it: ASCII (other characters become `?`), at most
+/// The description as stored: one byte per character (ISO 8859-1, others become `?`), at most
 /// 1024 bytes.
-fn ascii_description(text: &str) -> String {
+fn description_bytes(text: &str) -> Vec<u8> {
     text.chars()
-        .map(|c| if c.is_ascii() { c } else { '?' })
+        .map(|c| u8::try_from(u32::from(c)).unwrap_or(b'?'))
         .take(MAX_DESC_LEN)
+        .collect()
+}
+
+/// A name or unit as stored: one byte per character, so `None` beyond ISO 8859-1. Fortran
+/// writes the bytes it has, and the readers (OpenFAST's, openfast-io, pCrunch) take one byte as
+/// one character, so OpenFAST files hold for example `kN·m` as the byte 0xB7.
+fn latin1_bytes(text: &str) -> Option<Vec<u8>> {
+    text.chars()
+        .map(|c| u8::try_from(u32::from(c)).ok())
         .collect()
 }
 
@@ -564,26 +574,29 @@ impl OutputSink for OpenFastOutbWriter {
         self.state.check_begin(&self.path)?;
         let width = self.fmt.fixed_name_len().unwrap_or(OUTB_MAX_NAME_LEN);
         for c in channels {
-            if c.name.is_empty() || c.name.contains(char::is_whitespace) || !c.name.is_ascii() {
+            let latin1 = |s: &str| latin1_bytes(s).is_some();
+            if c.name.is_empty() || c.name.contains(char::is_whitespace) || !latin1(&c.name) {
                 return Err(self.channel_error(format!(
-                    "channel name {:?} is empty, contains white space or is not ASCII",
+                    "channel name {:?} is empty, contains white space or characters beyond \
+                     ISO 8859-1",
                     c.name
                 )));
             }
-            if c.name.len() > width {
+            if c.name.chars().count() > width {
                 return Err(self.channel_error(format!(
                     "channel name {:?} is longer than the {width} bytes of FileFmtID {}",
                     c.name,
                     self.fmt.id()
                 )));
             }
-            if !c.unit.is_ascii() || c.unit.contains(['\t', '\n', '(', ')']) {
+            if !latin1(&c.unit) || c.unit.contains(['\t', '\n', '(', ')']) {
                 return Err(self.channel_error(format!(
-                    "unit {:?} of {} is not ASCII or contains a tab, newline or parenthesis",
+                    "unit {:?} of {} has characters beyond ISO 8859-1, a tab, newline or \
+                     parenthesis",
                     c.unit, c.name
                 )));
             }
-            if c.unit.len() + 2 > width {
+            if c.unit.chars().count() + 2 > width {
                 return Err(self.channel_error(format!(
                     "unit \"({})\" of {} is longer than the {width} bytes of FileFmtID {}",
                     c.unit,
@@ -599,7 +612,7 @@ impl OutputSink for OpenFastOutbWriter {
         let mut units = vec!["s".to_string()];
         names.extend(channels.iter().map(|c| c.name.clone()));
         units.extend(channels.iter().map(|c| c.unit.clone()));
-        let bytes = part_header(self.fmt, &ascii_description(&description), &names, &units);
+        let bytes = part_header(self.fmt, &description, &names, &units);
         let part_path = self.part_path.clone();
         let part = self.part_file()?;
         part.write_all(&bytes)
@@ -673,7 +686,9 @@ impl Drop for OpenFastOutbWriter {
 
 /// Reads an OpenFAST binary output (FileFmtID 1, 2, 3 or 4; OpenFAST's or ours) into the same
 /// [`OutFile`] as the text reader: `header` holds the one-line description, `names` and `units`
-/// start with `Time` and `s`, units lose their parentheses. Packed values are decoded in f64 as
+/// start with `Time` and `s`, units lose their parentheses (a unit stored without them, such as
+/// OpenFAST's `INVALID`, is kept whole, where openfast-io and pCrunch drop its first and last
+/// characters). Packed values are decoded in f64 as
 /// `(code - ColOff) / ColScl`; times of FileFmtID 2-4 are `TimeOut1 + k·TimeIncr`.
 ///
 /// A truncated, over-long or malformed file is an [`OutputError::Binary`] naming the byte
@@ -1279,8 +1294,27 @@ mod tests {
             ChannelInfo::new("A", "kg-m^2/s^2", "g"),
         );
         assert!(e.contains("unit \"(kg-m^2/s^2)\""), "{e}");
-        let e = refused(OutbFileFmt::ChanLenIn, ChannelInfo::new("Winkel", "°", "g"));
-        assert!(e.contains("not ASCII"), "{e}");
+        let e = refused(
+            OutbFileFmt::ChanLenIn,
+            ChannelInfo::new("Winkel", "°→", "g"),
+        );
+        assert!(e.contains("beyond ISO 8859-1"), "{e}");
+    }
+
+    #[test]
+    fn latin1_units_as_in_old_fast_files_round_trip_as_one_byte() {
+        let dir = scratch_dir("outb-latin1");
+        let path = dir.join("l.outb");
+        let rows = vec![vec![0.0, 1.0], vec![0.1, 2.0]];
+        write(
+            &path,
+            OutbFileFmt::WithoutTime,
+            &[ChannelInfo::new("GenTq", "kN·m", "g")],
+            &rows,
+        );
+        let bytes = std::fs::read(&path).unwrap();
+        assert!(bytes.windows(6).any(|w| w == b"(kN\xb7m)"));
+        assert_eq!(read_openfast_outb(&path).unwrap().units, ["s", "kN·m"]);
     }
 
     #[test]

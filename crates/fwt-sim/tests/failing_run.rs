@@ -4,7 +4,9 @@
 use fwt_core::{
     PortKind, PortSpec, PortValues, PortValuesMut, StateView, Subsystem, SubsystemError,
 };
-use fwt_sim::output::{OpenFastOutWriter, OutHeader, read_openfast_out};
+use fwt_sim::output::{
+    OpenFastOutWriter, OpenFastOutbWriter, OutHeader, read_openfast_out, read_openfast_outb,
+};
 use fwt_sim::runner::drive;
 use fwt_sim::testkit::LinearSecondOrder;
 use fwt_sim::{AssemblyBuilder, IntegratorSettings};
@@ -40,8 +42,8 @@ impl Subsystem for FailingForce {
     }
 }
 
-#[test]
-fn results_before_a_failure_are_kept_and_the_error_names_the_time() {
+/// An oscillator driven by a force that fails after t = 0.5 s, stepped at 0.01 s.
+fn failing_assembly() -> fwt_sim::Coordinator {
     let osc = LinearSecondOrder::new(
         "osc",
         DMatrix::from_element(1, 1, 1.0),
@@ -58,15 +60,19 @@ fn results_before_a_failure_are_kept_and_the_error_names_the_time() {
         outputs: vec![PortSpec::new("force", PortKind::Vector(1), "N")],
     }));
     b.connect("failing.force", "osc.force");
-    let mut co = b
-        .build(
-            IntegratorSettings {
-                dt: 0.01,
-                ..Default::default()
-            },
-            0.0,
-        )
-        .unwrap();
+    b.build(
+        IntegratorSettings {
+            dt: 0.01,
+            ..Default::default()
+        },
+        0.0,
+    )
+    .unwrap()
+}
+
+#[test]
+fn results_before_a_failure_are_kept_and_the_error_names_the_time() {
+    let mut co = failing_assembly();
     let dir = std::env::temp_dir().join(format!("fwt-failing-run-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("failing.out");
@@ -85,5 +91,23 @@ fn results_before_a_failure_are_kept_and_the_error_names_the_time() {
     let kept = read_openfast_out(&path).unwrap();
     assert_eq!(kept.channel("Time").unwrap().len(), 11);
     assert!((kept.channel("Time").unwrap()[10] - 0.5).abs() < 1e-9);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The binary output is built from its row file when the failing run finishes the sink, so it
+/// holds the same rows as the text output.
+#[test]
+fn the_outb_of_a_failing_run_holds_every_row_before_the_failure() {
+    let mut co = failing_assembly();
+    let dir = std::env::temp_dir().join(format!("fwt-failing-outb-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("failing.outb");
+    let mut sink = OpenFastOutbWriter::create(&path, OutHeader::new("failing run")).unwrap();
+    let err = drive(&mut co, &mut sink, 100, 5, false).unwrap_err();
+    assert!(format!("{err:#}").contains("table ended"), "{err:#}");
+    let kept = read_openfast_outb(&path).unwrap();
+    assert_eq!(kept.time().len(), 11);
+    assert!((kept.time()[10] - 0.5).abs() < 1e-12);
+    assert!(!sink.part_path().exists());
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -1,5 +1,5 @@
-//! Result files (OpenFAST `.out`, CSV, MCAP), the reader of OpenFAST text outputs, and the
-//! metrics used to compare a simulation with a reference.
+//! Result files (OpenFAST `.out` and `.outb`, CSV, MCAP), the readers of OpenFAST outputs, and
+//! the metrics used to compare a simulation with a reference.
 //!
 //! A simulation reports its outputs through an [`OutputSink`]: [`OutputSink::begin`] once with
 //! the list of channels ([`ChannelInfo`]: OpenFAST name, OpenFAST unit, subsystem group),
@@ -9,15 +9,19 @@
 //! | writer | file | crash-safe | notes |
 //! |---|---|---|---|
 //! | [`OpenFastOutWriter`] | `<stem>.out` | yes, flushed per row | OpenFAST text layout, `ES15.7E2` numbers |
+//! | [`OpenFastOutbWriter`] | `<stem>.outb` | yes: rows flushed per row to `<stem>.outb.part`, the `.outb` built in `finish()` (also of a failed run) or by [`recover_outb`] after a kill | OpenFAST binary, FileFmtID 4 (16-bit packed, as OpenFAST v5 writes it) by default |
 //! | [`CsvWriter`] | `<stem>.csv` | yes, flushed per row | header `Time [s],PtfmPitch [deg],...`, full precision |
 //! | [`McapWriter`] | `<stem>.mcap` | **no**: valid only after `finish()` | one JSON channel per group, for Foxglove |
 //!
-//! A run that fails at time `t` therefore keeps every row before `t` in the `.out` and `.csv`
-//! files; the MCAP file of such a run has no summary and footer and most readers refuse it.
+//! A run that fails at time `t` therefore keeps every row before `t` in the `.out`, `.outb` and
+//! `.csv` files; a killed run keeps them in the `.out`, `.csv` and `.outb.part` files; the MCAP
+//! file of such a run has no summary and footer and most readers refuse it.
 //! [`MultiSink`] fans rows out to several writers and [`open_sinks`] builds one from format
-//! names (`"out"`, `"csv"`, `"mcap"`). File layouts are described in `docs/output-formats.md`.
+//! names (`"out"`, `"outb"`, `"csv"`, `"mcap"`). File layouts are described in
+//! `docs/output-formats.md`.
 //!
-//! [`read_openfast_out`] reads OpenFAST text outputs (plain or `.gz`) into an [`OutFile`], and
+//! [`read_openfast_out`] reads OpenFAST text outputs (plain or `.gz`) and
+//! [`read_openfast_outb`] binary ones (FileFmtID 1-4) into the same [`OutFile`], and
 //! [`metrics`] holds linear resampling, the normalised RMS error
 //! `NRMSE = RMS(sim - ref) / (max(ref) - min(ref))`, peak detection, damped periods and the
 //! logarithmic decrement `δ = ln(h_k / h_{k+1})` with damping ratio `ζ = δ / sqrt(4π² + δ²)`;

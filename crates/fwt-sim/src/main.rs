@@ -42,6 +42,8 @@ enum Command {
     Stats(cmd::stats::Args),
     /// PNG time series and power spectral densities of channels, optionally over a reference.
     Plot(cmd::plot::Args),
+    /// Builds the `.outb` of a killed run from its `<stem>.outb.part` row file.
+    RecoverOutb(cmd::recover_outb::Args),
 }
 
 fn main() {
@@ -59,6 +61,7 @@ fn main() {
         Command::Sweep(a) => cmd::sweep::run(a),
         Command::Stats(a) => cmd::stats::run(a),
         Command::Plot(a) => cmd::plot::run(a),
+        Command::RecoverOutb(a) => cmd::recover_outb::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

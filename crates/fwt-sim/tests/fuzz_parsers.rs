@@ -1,5 +1,6 @@
 //! Mutation fuzzing of the OpenFAST `.out` reader (`fwt_sim::output::read_openfast_out`, on the
-//! reference free-decay output) and of case files (`Case::load` on mutated shipped cases, in a
+//! reference free-decay output), of the `.outb` reader (`read_openfast_outb`, on files of our
+//! writer in FileFmtID 4 and 3) and of case files (`Case::load` on mutated shipped cases, in a
 //! scratch copy of `cases/` so that relative paths resolve) (`fwt_core::fuzz`; budget per parser
 //! `FWT_FUZZ_SECONDS`, default 2 s; docs/validation.md). Asserts no panic, no hang and no single
 //! allocation above 256 MiB.
@@ -24,6 +25,46 @@ fn openfast_out_reader_survives_mutations() {
         read_openfast_out_and_use(p)
     });
     assert!(r.accepted >= 2, "the unchanged seeds parse: {r}");
+}
+
+#[test]
+fn openfast_outb_reader_survives_mutations() {
+    use fwt_sim::output::{ChannelInfo, OpenFastOutbWriter, OutHeader, OutbFileFmt, OutputSink};
+    let dir = fwt_core::fuzz::scratch_root().join(format!("fwt_fuzz_outb_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut seeds = Vec::new();
+    for fmt in [OutbFileFmt::ChanLenIn, OutbFileFmt::NoCompressWithoutTime] {
+        let path = dir.join(format!("seed{}.outb", fmt.id()));
+        let mut w = OpenFastOutbWriter::create(&path, OutHeader::new("fuzz seed"))
+            .unwrap()
+            .with_format(fmt);
+        w.begin(&[
+            ChannelInfo::new("PtfmPitch", "deg", "platform"),
+            ChannelInfo::new("PtfmHeave", "m", "platform"),
+        ])
+        .unwrap();
+        for k in 0..30 {
+            let t = 0.05 * k as f64;
+            w.row(t, &[4.0 * (0.55 * t).cos(), -0.127 * t]).unwrap();
+        }
+        w.finish().unwrap();
+        seeds.push(std::fs::read(&path).unwrap());
+    }
+    let r = fuzz(
+        "openfast_outb",
+        "outb",
+        &seeds,
+        &Budget::default(),
+        |_, p| match fwt_sim::output::read_openfast_outb(p) {
+            Ok(f) => {
+                std::hint::black_box((f.time().len(), f.n_rows(), f.channel("PtfmPitch")));
+                true
+            }
+            Err(_) => false,
+        },
+    );
+    assert!(r.accepted >= 2, "the unchanged seeds parse: {r}");
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 fn read_openfast_out_and_use(p: &Path) -> bool {

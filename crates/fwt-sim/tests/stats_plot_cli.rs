@@ -134,3 +134,47 @@ fn stats_and_plot_of_a_run() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A killed run's `.outb.part` row file becomes an `.outb` through `fwt-sim recover-outb`, and
+/// `fwt-sim stats` reads `.outb` files like `.out` ones (within the 16-bit packing).
+#[test]
+fn recover_outb_then_stats_of_the_binary_output() {
+    use fwt_sim::output::{ChannelInfo, OpenFastOutbWriter, OutHeader, OutputSink};
+    let dir = std::env::temp_dir().join(format!("fwt-recover-outb-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("killed.outb");
+    let mut w = OpenFastOutbWriter::create(&path, OutHeader::new("killed")).unwrap();
+    w.begin(&[ChannelInfo::new("PtfmPitch", "deg", "platform")])
+        .unwrap();
+    for k in 0..=400 {
+        let t = 0.05 * k as f64;
+        w.row(t, &[4.0 * (0.55 * t).cos()]).unwrap();
+    }
+    let part = w.part_path().to_owned();
+    std::mem::forget(w); // as a kill: no destructor, no finish()
+    let o = fwt(&["recover-outb", part.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("(401 rows)"), "{}", text(&o));
+    let o = fwt(&[
+        "stats",
+        path.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let table = std::fs::read_to_string(dir.join("killed.stats.csv")).unwrap();
+    let pitch: Vec<f64> = table
+        .lines()
+        .find(|l| l.starts_with("PtfmPitch,deg,"))
+        .unwrap()
+        .split(',')
+        .skip(2)
+        .map(|s| s.parse().unwrap())
+        .collect();
+    assert!((pitch[3] - 4.0).abs() < 8.0 / 65535.0, "max {}", pitch[3]);
+    assert!((pitch[2] + 4.0).abs() < 1e-3, "min {}", pitch[2]);
+    let o = fwt(&["recover-outb", path.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(text(&o).contains("<name>.outb.part"), "{}", text(&o));
+    std::fs::remove_dir_all(&dir).ok();
+}

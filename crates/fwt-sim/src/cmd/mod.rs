@@ -7,6 +7,7 @@ pub mod ident;
 pub mod modes;
 pub mod mooring;
 pub mod plot;
+pub mod recover_outb;
 pub mod run;
 pub mod stats;
 pub mod sweep;

@@ -8,11 +8,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use fwt_sim::output::spectrum::{Psd, welch_psd};
-use fwt_sim::output::{OutFile, read_openfast_out};
+use fwt_sim::output::{OutFile, read_openfast_output};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// OpenFAST text output (`.out`, `.out.gz`).
+    /// OpenFAST output (`.out`, `.out.gz`, `.outb`).
     pub file: PathBuf,
     /// Channels to plot (OpenFAST names).
     #[arg(required = true)]
@@ -227,8 +227,12 @@ fn plot(path: &Path, channel: &str, unit: &str, all: &[Series]) -> anyhow::Resul
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let file = read_openfast_out(&args.file)?;
-    let reference = args.reference.as_ref().map(read_openfast_out).transpose()?;
+    let file = read_openfast_output(&args.file)?;
+    let reference = args
+        .reference
+        .as_ref()
+        .map(read_openfast_output)
+        .transpose()?;
     let from = args.from.unwrap_or(f64::NEG_INFINITY);
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;

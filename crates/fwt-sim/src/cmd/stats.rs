@@ -1,15 +1,15 @@
-//! `fwt-sim stats RUN.out... [--wohler CHANNEL=m]... --out DIR`: per-channel statistics and
+//! `fwt-sim stats RUN.out|RUN.outb... [--wohler CHANNEL=m]... --out DIR`: per-channel statistics and
 //! damage-equivalent loads (`fwt_sim::output::stats`, `docs/sweeps.md`).
 
 use std::io::Write;
 use std::path::PathBuf;
 
-use fwt_sim::output::read_openfast_out;
+use fwt_sim::output::read_openfast_output;
 use fwt_sim::output::stats::{WohlerOverride, write_stats_file};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// OpenFAST text outputs (`.out`, `.out.gz`), ours or OpenFAST's.
+    /// OpenFAST outputs (`.out`, `.out.gz`, `.outb`), ours or OpenFAST's.
     #[arg(required = true)]
     pub files: Vec<PathBuf>,
     /// Wöhler exponent of a channel, `CHANNEL=m` (a trailing `*` matches a prefix; repeatable).
@@ -28,7 +28,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .map(|s| WohlerOverride::parse(s))
         .collect::<Result<_, _>>()?;
     for f in &args.files {
-        let out = read_openfast_out(f)?;
+        let out = read_openfast_output(f)?;
         let path = write_stats_file(&out, &wohler, &args.out)?;
         let _ = writeln!(std::io::stdout(), "wrote {}", path.display());
     }

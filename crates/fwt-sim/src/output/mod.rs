@@ -21,7 +21,8 @@
 //! `docs/output-formats.md`.
 //!
 //! [`read_openfast_out`] reads OpenFAST text outputs (plain or `.gz`) and
-//! [`read_openfast_outb`] binary ones (FileFmtID 1-4) into the same [`OutFile`], and
+//! [`read_openfast_outb`] binary ones (FileFmtID 1-4) into the same [`OutFile`]
+//! ([`read_openfast_output`] picks one by the file name), and
 //! [`metrics`] holds linear resampling, the normalised RMS error
 //! `NRMSE = RMS(sim - ref) / (max(ref) - min(ref))`, peak detection, damped periods and the
 //! logarithmic decrement `δ = ln(h_k / h_{k+1})` with damping ratio `ζ = δ / sqrt(4π² + δ²)`;
@@ -72,7 +73,7 @@ pub use outb::{
     OUTB_MAX_NAME_LEN, OpenFastOutbWriter, OutbFileFmt, outb_part_path, read_openfast_outb,
     recover_outb,
 };
-pub use reader::{OutFile, read_openfast_out};
+pub use reader::{OutFile, read_openfast_out, read_openfast_output};
 
 /// One output channel: OpenFAST name and unit, and the subsystem it belongs to.
 #[derive(Clone, Debug, PartialEq, Eq)]

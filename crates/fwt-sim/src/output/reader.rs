@@ -67,6 +67,21 @@ pub fn read_openfast_out(path: impl AsRef<Path>) -> Result<OutFile, OutputError>
     parse(BufReader::new(reader), path)
 }
 
+/// Reads an OpenFAST output of either kind: a name ending in `.outb` with
+/// [`read_openfast_outb`](super::read_openfast_outb), anything else (`.out`, `.out.gz`, ROSCO's
+/// `.dbg`) with [`read_openfast_out`]. The command-line tools read their inputs through this.
+pub fn read_openfast_output(path: impl AsRef<Path>) -> Result<OutFile, OutputError> {
+    let path = path.as_ref();
+    if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("outb"))
+    {
+        super::read_openfast_outb(path)
+    } else {
+        read_openfast_out(path)
+    }
+}
+
 fn parse_error(path: &Path, line: usize, message: impl Into<String>) -> OutputError {
     OutputError::Parse {
         path: path.to_owned(),

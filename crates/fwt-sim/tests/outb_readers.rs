@@ -108,11 +108,12 @@ fn outb_of_a_run_equals_its_out_and_csv_within_the_quantisation() {
     assert!(max_abs_diff(outb.time(), &csv[0]) < 1e-12);
 
     let (mut worst_steps, mut worst_range, mut worst_name) = (0.0f64, 0.0f64, String::new());
-    for j in 1..outb.names.len() {
-        let (step, bound) = packing_bound(&csv[j]);
-        let vs_csv = max_abs_diff(&outb.columns[j], &csv[j]);
+    assert_eq!(csv.len(), outb.names.len());
+    for (j, xs) in csv.iter().enumerate().skip(1) {
+        let (step, bound) = packing_bound(xs);
+        let vs_csv = max_abs_diff(&outb.columns[j], xs);
         let vs_out = max_abs_diff(&outb.columns[j], &out.columns[j]);
-        let scale = csv[j].iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let scale = xs.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         // The `.out` itself is rounded to 8 significant digits.
         let out_rounding = 5e-8 * scale;
         assert!(
@@ -126,8 +127,8 @@ fn outb_of_a_run_equals_its_out_and_csv_within_the_quantisation() {
             outb.names[j],
             bound + out_rounding
         );
-        let range = csv[j].iter().copied().fold(f64::NEG_INFINITY, f64::max)
-            - csv[j].iter().copied().fold(f64::INFINITY, f64::min);
+        let range = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            - xs.iter().copied().fold(f64::INFINITY, f64::min);
         if vs_csv / step > worst_steps {
             worst_steps = vs_csv / step;
             worst_name = outb.names[j].clone();
@@ -229,16 +230,17 @@ fn independent_readers_read_our_outb_as_our_out() {
         let decode = if py.reader == "pcrunch" { 2.0 } else { 0.0 };
         let mut worst_steps = 0.0f64;
         let mut worst_vs_out = 0.0f64;
-        for j in 0..out.names.len() {
-            let scale = csv[j].iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        assert_eq!(csv.len(), out.names.len());
+        for (j, xs) in csv.iter().enumerate() {
+            let scale = xs.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             let (step, bound) = if j == 0 {
                 (1.0, 1e-9 * scale)
             } else {
-                packing_bound(&csv[j])
+                packing_bound(xs)
             };
             let bound = bound + decode * f64::from(f32::EPSILON) * scale;
             let vs_out = max_abs_diff(&py.columns[j], &out.columns[j]);
-            let vs_csv = max_abs_diff(&py.columns[j], &csv[j]);
+            let vs_csv = max_abs_diff(&py.columns[j], xs);
             assert!(
                 vs_out <= bound + 5e-8 * scale && vs_csv <= bound,
                 "{} {}: |python - out| = {vs_out}, |python - csv| = {vs_csv}, bound {bound}",

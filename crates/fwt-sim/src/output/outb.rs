@@ -153,11 +153,29 @@ impl OutbContent<'_> {
         self.rows[row * self.names.len() + channel]
     }
 
-    /// The `.outb` bytes, or what prevents them (an uneven time grid, a name too long).
-    fn encode(&self) -> Result<Vec<u8>, String> {
+    /// The `.outb` bytes for `path`, or what prevents them (an uneven time grid, a name too
+    /// long).
+    fn encode(&self, path: &Path) -> Result<Vec<u8>, OutputError> {
+        self.encode_bytes().map_err(|e| match e {
+            EncodeError::Channels(message) => OutputError::Channels {
+                path: path.to_owned(),
+                message,
+            },
+            EncodeError::OffGrid(time) => OutputError::Time {
+                path: path.to_owned(),
+                time,
+                reason: "it is not on the even grid first time + k × step that .outb FileFmtID \
+                         2-4 store (FileFmtID 1 takes uneven times)",
+            },
+        })
+    }
+
+    fn encode_bytes(&self) -> Result<Vec<u8>, EncodeError> {
         let n_ch = self.names.len();
         if n_ch == 0 || self.units.len() != n_ch {
-            return Err("no Time channel, or names and units differ in number".into());
+            return Err(EncodeError::Channels(
+                "no Time channel, or names and units differ in number".into(),
+            ));
         }
         let n_out = n_ch - 1;
         let nt = self.n_rows();
@@ -181,10 +199,10 @@ impl OutbContent<'_> {
             .chain(&units)
             .find(|s| s.chars().count() > len_name)
         {
-            return Err(format!(
+            return Err(EncodeError::Channels(format!(
                 "{bad:?} is longer than the {len_name} bytes FileFmtID {} gives names and units",
                 self.fmt.id()
-            ));
+            )));
         }
         let len_name_i16 =
             i16::try_from(len_name).map_err(|_| format!("names of {len_name} bytes"))?;
@@ -282,7 +300,7 @@ impl OutbContent<'_> {
 
     /// FileFmtID 2-4: first time and step, the step fitted over the whole run (so that the
     /// rounding of one step does not accumulate), after checking that every time lies on it.
-    fn time_grid(&self) -> Result<(f64, f64), String> {
+    fn time_grid(&self) -> Result<(f64, f64), EncodeError> {
         let nt = self.n_rows();
         if nt == 0 {
             return Ok((0.0, 0.0));
@@ -296,14 +314,22 @@ impl OutbContent<'_> {
             let t = self.value(i, 0);
             let on_grid = t0 + dt * i as f64;
             if !((t - on_grid).abs() <= TIME_GRID_TOLERANCE * dt) {
-                return Err(format!(
-                    "output time {t} s of row {i} is not on the even grid {t0} s + k × {dt} s \
-                     that FileFmtID {} stores (use FileFmtID 1 for uneven times)",
-                    self.fmt.id()
-                ));
+                return Err(EncodeError::OffGrid(t));
             }
         }
         Ok((t0, dt))
+    }
+}
+
+enum EncodeError {
+    Channels(String),
+    /// The time of a row off the even grid of FileFmtID 2-4.
+    OffGrid(f64),
+}
+
+impl From<String> for EncodeError {
+    fn from(message: String) -> Self {
+        EncodeError::Channels(message)
     }
 }
 
@@ -416,10 +442,7 @@ fn finalize(part: &Path, out: &Path) -> Result<usize, OutputError> {
         rows: &content.rows,
     };
     let n_rows = outb.n_rows();
-    let encoded = outb.encode().map_err(|message| OutputError::Channels {
-        path: out.to_owned(),
-        message,
-    })?;
+    let encoded = outb.encode(out)?;
     let mut tmp_name = out.as_os_str().to_owned();
     tmp_name.push(".tmp");
     let tmp = PathBuf::from(tmp_name);
@@ -1255,6 +1278,29 @@ mod tests {
 
         let times = [0.0, 0.1, 0.25, 1.0];
         let rows: Vec<Vec<f64>> = times.iter().map(|&t| vec![t, t]).collect();
+        // A row file of uneven times relabelled FileFmtID 4: recovery refuses it by time.
+        let mut w = OpenFastOutbWriter::create(&path, header())
+            .unwrap()
+            .with_format(OutbFileFmt::WithTime);
+        w.begin(&[ChannelInfo::new("A", "m", "g")]).unwrap();
+        for r in &rows {
+            w.row(r[0], &r[1..]).unwrap();
+        }
+        let part = w.part_path().to_owned();
+        std::mem::forget(w);
+        let mut bytes = std::fs::read(&part).unwrap();
+        bytes[8..10].copy_from_slice(&4i16.to_le_bytes());
+        std::fs::write(&part, bytes).unwrap();
+        let err = recover_outb(&part).unwrap_err();
+        assert!(
+            matches!(err, OutputError::Time { time, .. } if time == 0.25),
+            "{err}"
+        );
+        assert!(
+            part.exists(),
+            "the row file stays when the .outb cannot be made"
+        );
+
         write(
             &path,
             OutbFileFmt::WithTime,

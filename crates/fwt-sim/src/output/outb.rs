@@ -1293,7 +1293,7 @@ mod tests {
         std::fs::write(&part, bytes).unwrap();
         let err = recover_outb(&part).unwrap_err();
         assert!(
-            matches!(err, OutputError::Time { time, .. } if time == 0.25),
+            matches!(err, OutputError::Time { time, .. } if time == 0.1),
             "{err}"
         );
         assert!(

@@ -423,7 +423,7 @@ fn openfast_written_outb_files_read_as_openfast_io_reads_them() {
             ours.n_rows(),
             ours.names.len()
         );
-        // FileFmtID 2 files come from FAST 8 / OpenFAST < 3.1, often single-precision builds
+        // FileFmtID 2 files come from FAST 8 / OpenFAST < 2.4, often single-precision builds
         // whose scale arithmetic differs; FileFmtID 4 files are from the double-precision
         // builds whose arithmetic the writer follows.
         assert!(

@@ -40,13 +40,13 @@ pub enum OutbFileFmt {
     /// values packed to i16; names and units 10 bytes. For uneven output times.
     WithTime,
     /// 2: time as first time and step, values packed to i16; names and units 10 bytes
-    /// (OpenFAST before v3.1).
+    /// (OpenFAST before v2.4).
     WithoutTime,
     /// 3: time as first time and step, values as f64 (lossless); names and units 10 bytes.
     /// What OpenFAST writes for `OutFileFmt` 4 and 5.
     NoCompressWithoutTime,
     /// 4: time as first time and step, values packed to i16; names and units as long as the
-    /// longest of them. What OpenFAST v3.1 and later, including v5, write for `OutFileFmt` 2
+    /// longest of them. What OpenFAST v2.4 and later, including v5, write for `OutFileFmt` 2
     /// and 3; the default of [`OpenFastOutbWriter`].
     ChanLenIn,
 }
@@ -529,7 +529,7 @@ impl OpenFastOutbWriter {
     }
 
     /// Writes another FileFmtID (before `begin`): 3 for lossless f64 values, 1 for uneven
-    /// times, 2 for readers older than OpenFAST v3.1. FileFmtID 1-3 hold names and units
+    /// times, 2 for readers older than OpenFAST v2.4. FileFmtID 1-3 hold names and units
     /// (with parentheses) of at most 10 bytes; `begin` refuses longer ones.
     pub fn with_format(mut self, fmt: OutbFileFmt) -> Self {
         self.fmt = fmt;

@@ -286,3 +286,18 @@ fn bad_decks_are_refused_with_the_file_line_and_option() {
         "{e}"
     );
 }
+
+#[test]
+fn out_file_fmt_chooses_the_result_formats() {
+    let fst_name = "NRELOffshrBsline5MW_ITIBarge.fst";
+    for (fmt, expected) in [("2", vec!["outb"]), ("3", vec!["out", "outb"])] {
+        let Some(dir) = deck_folder(&format!("outfmt{fmt}"), &[]) else { return };
+        edited(&dir, fst_name, "          1   OutFileFmt", &format!("          {fmt}   OutFileFmt"));
+        let case = Case::load(&dir.join(fst_name), &[]).unwrap();
+        assert_eq!(case.outputs, expected, "OutFileFmt = {fmt}");
+    }
+    let dir = deck_folder("outfmt4", &[]).unwrap();
+    edited(&dir, fst_name, "          1   OutFileFmt", "          4   OutFileFmt");
+    let e = load_error(&dir.join(fst_name));
+    assert!(e.contains("OutFileFmt: OutFileFmt = 4 is not supported"), "{e}");
+}

@@ -271,6 +271,57 @@ pub fn build_with_output(case: &Case, output_root: &Path) -> Result<Coordinator>
     Ok(b.build(settings, 0.0)?)
 }
 
+/// What `fwt-sim check` (and the Python `fwt.check`) reports for a case that passed.
+#[derive(Clone, Debug)]
+pub struct CheckSummary {
+    /// The case file as given.
+    pub path: PathBuf,
+    /// Simulated duration (s) and time step (s).
+    pub duration: f64,
+    pub dt: f64,
+    /// The output channels the built model writes (without `Time`), in file order.
+    pub channels: Vec<ChannelInfo>,
+}
+
+impl CheckSummary {
+    /// The line `fwt-sim check` prints: `<case>: ok (<duration> s at dt = <dt> s)`.
+    pub fn line(&self) -> String {
+        format!(
+            "{}: ok ({} s at dt = {} s)",
+            self.path.display(),
+            self.duration,
+            self.dt
+        )
+    }
+}
+
+/// Validates a loaded case without running it, as `fwt-sim check` does: builds its model
+/// ([`build`]) and reads all three files of `hydro.potential_file` (`.1`, `.3`, `.hst`), also
+/// those the case does not use (the `.3` without `[waves]`): a bad number in any of them is
+/// reported with the file and line, so a database that passes `check` is whole.
+pub fn check(case: &Case) -> Result<CheckSummary> {
+    let co = build(case)?;
+    if let Some(h) = &case.file.hydro {
+        let env = &case.file.environment;
+        let dims = Dimensions {
+            rho: env.water_density,
+            g: env.gravity,
+            ulen: h.wamit_ulen,
+        };
+        fwt_hydro::wamit::read_wamit_body(case.resolve(&h.potential_file), &dims)?;
+    }
+    Ok(CheckSummary {
+        path: case.path.clone(),
+        duration: case.duration,
+        dt: case.dt,
+        channels: co
+            .channels()
+            .iter()
+            .map(|c| ChannelInfo::new(&c.name, &c.unit, &c.group))
+            .collect(),
+    })
+}
+
 /// Channels kept in memory (for tests and library users).
 #[derive(Clone, Debug, Default)]
 pub struct MemorySink {
@@ -316,6 +367,41 @@ pub fn run(case: &Case, out_dir: &Path, progress: bool) -> Result<RunSummary> {
     run_with_header(case, out_dir, progress, &case_header(case))
 }
 
+/// As [`run`] (same files, same header), also sending every row to `extra`: one run gives the
+/// files and, e.g. with a [`MemorySink`], the results in memory (the Python `fwt.run(case,
+/// out=DIR)` does this).
+pub fn run_with_extra_sink(
+    case: &Case,
+    out_dir: &Path,
+    progress: bool,
+    extra: &mut dyn OutputSink,
+) -> Result<RunSummary> {
+    run_to_files(case, out_dir, progress, &case_header(case), Some(extra))
+}
+
+/// Sends each call to the file writers, then to a borrowed sink.
+struct Tee<'a> {
+    files: &'a mut dyn OutputSink,
+    extra: &'a mut dyn OutputSink,
+}
+
+impl OutputSink for Tee<'_> {
+    fn begin(&mut self, channels: &[ChannelInfo]) -> Result<(), crate::output::OutputError> {
+        self.files.begin(channels)?;
+        self.extra.begin(channels)
+    }
+    fn row(&mut self, time: f64, values: &[f64]) -> Result<(), crate::output::OutputError> {
+        self.files.row(time, values)?;
+        self.extra.row(time, values)
+    }
+    fn finish(&mut self) -> Result<(), crate::output::OutputError> {
+        // Both are finished, so the files are complete even if the extra sink fails.
+        let files = self.files.finish();
+        let extra = self.extra.finish();
+        files.and(extra)
+    }
+}
+
 /// As [`run`], with the `.out` header given (a fixed generator line makes the files
 /// byte-reproducible; `fwt-sim sweep` does this).
 pub fn run_with_header(
@@ -324,9 +410,30 @@ pub fn run_with_header(
     progress: bool,
     header: &OutHeader,
 ) -> Result<RunSummary> {
+    run_to_files(case, out_dir, progress, header, None)
+}
+
+fn run_to_files(
+    case: &Case,
+    out_dir: &Path,
+    progress: bool,
+    header: &OutHeader,
+    extra: Option<&mut dyn OutputSink>,
+) -> Result<RunSummary> {
     let formats: Vec<&str> = case.outputs.iter().map(String::as_str).collect();
     let mut sinks = open_sinks(out_dir, &case.stem, &formats, header)?;
-    let mut summary = run_with_sink_at(case, &mut sinks, progress, &out_dir.join(&case.stem))
+    let output_root = out_dir.join(&case.stem);
+    let outcome = match extra {
+        Some(extra) => {
+            let mut tee = Tee {
+                files: &mut sinks,
+                extra,
+            };
+            run_with_sink_at(case, &mut tee, progress, &output_root)
+        }
+        None => run_with_sink_at(case, &mut sinks, progress, &output_root),
+    };
+    let mut summary = outcome
         .with_context(|| format!("results up to the failure are in {}", out_dir.display()))?;
     summary.files = formats
         .iter()

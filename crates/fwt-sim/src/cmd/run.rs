@@ -29,22 +29,6 @@ pub struct CheckArgs {
     pub overrides: Vec<String>,
 }
 
-/// `check` reads all three files of `hydro.potential_file` (`.1`, `.3`, `.hst`), also those the
-/// case does not use (the `.3` without `[waves]`): a bad number in any of them is reported with
-/// the file and line, so a database that passes `check` is whole.
-fn check_wamit_database(case: &Case) -> anyhow::Result<()> {
-    if let Some(h) = &case.file.hydro {
-        let env = &case.file.environment;
-        let dims = fwt_hydro::wamit::Dimensions {
-            rho: env.water_density,
-            g: env.gravity,
-            ulen: h.wamit_ulen,
-        };
-        fwt_hydro::wamit::read_wamit_body(case.resolve(&h.potential_file), &dims)?;
-    }
-    Ok(())
-}
-
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let case = Case::load(&args.case, &args.overrides)?;
     let summary = fwt_sim::runner::run(&case, &args.out, !args.quiet)?;
@@ -59,14 +43,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 
 pub fn check(args: &CheckArgs) -> anyhow::Result<()> {
     let case = Case::load(&args.case, &args.overrides)?;
-    fwt_sim::runner::build(&case)?;
-    check_wamit_database(&case)?;
-    let _ = writeln!(
-        std::io::stdout(),
-        "{}: ok ({} s at dt = {} s)",
-        args.case.display(),
-        case.duration,
-        case.dt
-    );
+    let summary = fwt_sim::runner::check(&case)?;
+    let _ = writeln!(std::io::stdout(), "{}", summary.line());
     Ok(())
 }

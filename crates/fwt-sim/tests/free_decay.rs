@@ -148,3 +148,35 @@ fn structure_mass_matches_the_elastodyn_summary() {
     );
     assert!((apex.z - 90.0).abs() < 1e-3, "hub height {}", apex.z);
 }
+
+#[test]
+fn a_run_with_an_extra_sink_writes_the_files_and_keeps_the_rows_that_check_announces() {
+    // The library functions behind the Python `fwt.run(case, out=DIR)` and `fwt.check(case)`.
+    let case = Case::load(
+        &case_path("free_decay_pitch4.toml"),
+        &["simulation.duration=2".into()],
+    )
+    .unwrap();
+    let dir = std::env::temp_dir().join(format!("fwt-sim-extra-sink-{}", std::process::id()));
+    let mut memory = MemorySink::default();
+    let summary = fwt_sim::runner::run_with_extra_sink(&case, &dir, false, &mut memory).unwrap();
+    assert_eq!(summary.files.len(), 3, "{:?}", summary.files);
+    let out = read_openfast_out(dir.join("free_decay_pitch4.out")).unwrap();
+    assert_eq!(out.time().len(), memory.time.len());
+    let pitch = memory.channel("PtfmPitch").unwrap();
+    for (printed, kept) in out.channel("PtfmPitch").unwrap().iter().zip(&pitch) {
+        // ES15.7E2: 8 significant digits
+        assert!(
+            (printed - kept).abs() <= 5e-8 * kept.abs(),
+            "{printed} vs {kept}"
+        );
+    }
+    let check = fwt_sim::runner::check(&case).unwrap();
+    assert_eq!(check.channels, memory.channels);
+    assert!(
+        check.line().ends_with(": ok (2 s at dt = 0.0125 s)"),
+        "{}",
+        check.line()
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

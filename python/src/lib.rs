@@ -9,8 +9,10 @@
 //! Errors: every error becomes `fwt.FwtError` (a case-file problem `fwt.CaseError`, with the
 //! attributes `file` and `key`) whose message is the text the `fwt-sim` CLI prints after
 //! `error: ` (`{e:#}` of the error chain).
+// `!(x > 0.0)` rejects NaN along with non-positive values, as in the fwt crates.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use faer::Mat;
 use num_complex::Complex64;
@@ -132,7 +134,7 @@ fn overrides(set: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<String>> {
         .collect()
 }
 
-fn load(case: &PathBuf, set: Option<&Bound<'_, PyDict>>) -> PyResult<Case> {
+fn load(case: &Path, set: Option<&Bound<'_, PyDict>>) -> PyResult<Case> {
     let overrides = overrides(set)?;
     Case::load(case, &overrides).map_err(|e| py_err(e.into()))
 }

@@ -1063,7 +1063,7 @@ impl Importer {
         }
         let ad_density = ad.number("AirDens")?;
         if ad_density != air_density_fst {
-            self.approximate(ad, "AirDens", "control", format!("AeroDyn AirDens = {ad_density} differs from the .fst's {air_density_fst}: the .fst's is used (as OpenFAST v5)"));
+            self.approximate(ad, "AirDens", "aero.air_density", format!("AeroDyn AirDens = {ad_density} differs from the .fst's {air_density_fst}: the .fst's is used (as OpenFAST v5)"));
         }
         // Airfoils and blade file: read by fwt-aero from the rotor table below.
         let n_af = ad.count("NumAFfiles")?;
@@ -1274,15 +1274,30 @@ impl Importer {
             let params = self.named_file(srv, "DLL_InFile")?;
             self.files.push(params.clone());
             let library = srv.string("DLL_FileName")?;
+            let library_path = srv.path.parent().unwrap_or(Path::new(".")).join(&library);
             let v = self.path_value(&params);
+            let procedure = srv
+                .string("DLL_ProcName")
+                .unwrap_or_else(|_| "DISCON".into());
             let control = section(&mut self.table, "control");
-            control.insert("controller".into(), text("native"));
             control.insert("parameters".into(), v);
-            self.approximate(
-                srv,
-                "DLL_FileName", "aero.air_density",
-                format!("the Bladed-DLL controller \"{library}\" runs as the native ROSCO (fwt-control, validated against the library) on DLL_InFile; `--set control.controller=library --set control.library=PATH` calls a DISCON library instead"),
-            );
+            if library_path.is_file() {
+                // The deck's own controller library, called through the DISCON interface.
+                let lib = self.path_value(&library_path);
+                let control = section(&mut self.table, "control");
+                control.insert("controller".into(), text("library"));
+                control.insert("library".into(), lib);
+                control.insert("procedure".into(), text(procedure));
+                self.files.push(library_path);
+            } else {
+                section(&mut self.table, "control").insert("controller".into(), text("native"));
+                self.approximate(
+                    srv,
+                    "DLL_FileName",
+                    "control",
+                    format!("the Bladed-DLL controller \"{library}\" is not at {}: the native ROSCO (fwt-control, validated against the ROSCO library) runs on DLL_InFile; place the library there, or `--set control.controller=library --set control.library=PATH`", library_path.display()),
+                );
+            }
         }
         self.require_switch(srv, "HSSBrMode", &[0], "0 (no HSS brake)")?;
         self.require_switch(srv, "YCMode", &[0], "0 (no yaw control)")?;

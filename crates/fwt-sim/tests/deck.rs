@@ -291,13 +291,61 @@ fn bad_decks_are_refused_with_the_file_line_and_option() {
 fn out_file_fmt_chooses_the_result_formats() {
     let fst_name = "NRELOffshrBsline5MW_ITIBarge.fst";
     for (fmt, expected) in [("2", vec!["outb"]), ("3", vec!["out", "outb"])] {
-        let Some(dir) = deck_folder(&format!("outfmt{fmt}"), &[]) else { return };
-        edited(&dir, fst_name, "          1   OutFileFmt", &format!("          {fmt}   OutFileFmt"));
+        let Some(dir) = deck_folder(&format!("outfmt{fmt}"), &[]) else {
+            return;
+        };
+        edited(
+            &dir,
+            fst_name,
+            "          1   OutFileFmt",
+            &format!("          {fmt}   OutFileFmt"),
+        );
         let case = Case::load(&dir.join(fst_name), &[]).unwrap();
         assert_eq!(case.outputs, expected, "OutFileFmt = {fmt}");
     }
     let dir = deck_folder("outfmt4", &[]).unwrap();
-    edited(&dir, fst_name, "          1   OutFileFmt", "          4   OutFileFmt");
+    edited(
+        &dir,
+        fst_name,
+        "          1   OutFileFmt",
+        "          4   OutFileFmt",
+    );
     let e = load_error(&dir.join(fst_name));
-    assert!(e.contains("OutFileFmt: OutFileFmt = 4 is not supported"), "{e}");
+    assert!(
+        e.contains("OutFileFmt: OutFileFmt = 4 is not supported"),
+        "{e}"
+    );
+}
+
+/// With the deck's DISCON library in place, the deck runs it (ServoDyn DLL_FileName); without,
+/// the native ROSCO on DLL_InFile, reported as approximated.
+#[test]
+fn the_servodyn_library_is_called_when_present() {
+    let Some(lib) = fwt_core::testdata::or_skip(
+        fwt_control::find_rosco_library(),
+        "the ROSCO library (rosco wheel)",
+    ) else {
+        return;
+    };
+    let Some((dir, fst)) = flon_folder("library") else {
+        return;
+    };
+    let native = Case::load(&fst, &[]).unwrap();
+    let c = native.file.control.as_ref().unwrap();
+    assert_eq!(c.controller, fwt_control::ControllerKind::Native);
+    assert!(
+        native.notes.iter().any(|n| n.contains("DLL_FileName")),
+        "{:?}",
+        native.notes
+    );
+    std::os::unix::fs::symlink(&lib, dir.join("libdiscon.so")).unwrap();
+    let library = Case::load(&fst, &["simulation.duration=2".to_string()]).unwrap();
+    let c = library.file.control.as_ref().unwrap();
+    assert_eq!(c.controller, fwt_control::ControllerKind::Library);
+    assert_eq!(c.library.as_deref(), Some("libdiscon.so"));
+    assert!(!library.notes.iter().any(|n| n.contains("DLL_FileName")));
+    // It runs: ROSCO's library takes the deck's DISCON_FlOn.IN.
+    let out = std::env::temp_dir().join(format!("fwt-deck-{}-library-out", std::process::id()));
+    let summary = fwt_sim::runner::run(&library, &out, false).unwrap();
+    assert!(summary.simulated_time > 1.99);
 }

@@ -62,7 +62,7 @@ fn pitching_platform_matches_aerodyn() {
     ] {
         let a = &ours.column(name).unwrap()[from..];
         let b = &reference.column(name)[from..];
-        let e = common::nrmse_range(a, b);
+        let e = fwt_core::metrics::nrmse(a, b);
         let dphase =
             (common::phase_at(a, 0.0125, 0.1) - common::phase_at(b, 0.0125, 0.1)).to_degrees();
         let mean_a = a.iter().sum::<f64>() / a.len() as f64;

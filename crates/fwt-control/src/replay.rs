@@ -268,21 +268,16 @@ pub struct Comparison {
 /// NRMSE of `test` against `reference`, normalised by the reference's range.
 pub fn compare(reference: &[f64], test: &[f64]) -> Comparison {
     let n = reference.len().min(test.len());
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    let (mut ss, mut max_abs, mut at) = (0.0, 0.0, 0);
+    let (mut max_abs, mut at) = (0.0, 0);
     for k in 0..n {
-        lo = lo.min(reference[k]);
-        hi = hi.max(reference[k]);
-        let d = test[k] - reference[k];
-        ss += d * d;
-        if d.abs() > max_abs {
-            max_abs = d.abs();
+        let d = (test[k] - reference[k]).abs();
+        if d > max_abs {
+            max_abs = d;
             at = k;
         }
     }
-    let range = (hi - lo).max(f64::MIN_POSITIVE);
     Comparison {
-        nrmse: (ss / n.max(1) as f64).sqrt() / range,
+        nrmse: fwt_core::metrics::nrmse(test, reference),
         max_abs,
         at,
     }

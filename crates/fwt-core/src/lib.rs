@@ -48,6 +48,7 @@
 //! assert_eq!(s.output_ports()[0].kind.len(), 1);
 //! ```
 pub mod fuzz;
+pub mod metrics;
 pub mod openfast_file;
 pub mod port;
 pub mod rigid;

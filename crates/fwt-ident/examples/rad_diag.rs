@@ -304,7 +304,7 @@ fn main() {
             .map(|d| {
                 let a: Vec<f64> = r.iter().map(|y| y[d]).collect();
                 let b: Vec<f64> = q.iter().map(|y| y[d]).collect();
-                format!("{} {:.4}", names[d], fwt_ident::timedomain::nrmse(&a, &b))
+                format!("{} {:.4}", names[d], fwt_core::metrics::nrmse(&a, &b))
             })
             .collect::<Vec<_>>()
             .join(", ")

@@ -85,27 +85,6 @@ pub fn simulate(model: &StateSpace, dt: f64, inputs: &[Vec<f64>]) -> Result<Vec<
     Ok(ys)
 }
 
-/// Normalised RMS error sqrt(mean((a − b)²)) / (max(b) − min(b)) of a signal `a` against a
-/// reference `b` (the range normalisation of the project's validation reports).
-pub fn nrmse(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    if n == 0 {
-        return 0.0;
-    }
-    let mse = (0..n).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>() / n as f64;
-    let (lo, hi) = b[..n]
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
-            (lo.min(x), hi.max(x))
-        });
-    let range = hi - lo;
-    if range > 0.0 {
-        mse.sqrt() / range
-    } else {
-        mse.sqrt()
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,7 +4,7 @@
 //! docs/lpv/gray_box_from_20deg.png, docs/lpv/gray_box_kr_8deg.png.
 //!
 //! cargo run --release -p fwt-lpv --example van_daalen_physical_study
-use fwt_ident::timedomain::nrmse;
+use fwt_core::metrics::nrmse;
 use fwt_lpv::body::{RollModel, Variant, simulate};
 use fwt_lpv::grid::OutOfGrid;
 use fwt_lpv::models::GridModels;

@@ -12,9 +12,9 @@
 //! images; colours and axes in docs/lpv.md).
 //!
 //! cargo run --release -p fwt-lpv --example van_daalen_raw_bases -- [models=cases/van_daalen/models.json] [outdir=docs/lpv]
+use fwt_core::metrics::nrmse;
 use fwt_ident::StateSpace;
 use fwt_ident::modal::real_jordan;
-use fwt_ident::timedomain::nrmse;
 use fwt_lpv::body::{RollModel, Simulator, Variant};
 use fwt_lpv::coherence::{pseudo_similarity, round_to_signed_permutation};
 use fwt_lpv::grid::OutOfGrid;

@@ -5,7 +5,7 @@
 //! axes are described in docs/lpv.md).
 //!
 //! cargo run --release -p fwt-lpv --example van_daalen_study -- [models=cases/van_daalen/models.json] [outdir=docs/lpv]
-use fwt_ident::timedomain::nrmse;
+use fwt_core::metrics::nrmse;
 use fwt_lpv::analysis::free_decay;
 use fwt_lpv::body::{RollModel, Variant, simulate};
 use fwt_lpv::grid::OutOfGrid;

@@ -3,8 +3,8 @@
 //! `lpv_physical` free roll against the nonlinear convolution.
 
 use faer::Mat;
+use fwt_core::metrics::nrmse;
 use fwt_ident::C64;
-use fwt_ident::timedomain::nrmse;
 use fwt_lpv::body::{RollModel, Variant, simulate};
 use fwt_lpv::grid::OutOfGrid;
 use fwt_lpv::models::GridModels;

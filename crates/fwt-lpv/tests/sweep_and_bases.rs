@@ -3,7 +3,7 @@
 //! grid), its hardening bistability, the radiation moment of the simulator, and LPV on the
 //! real Jordan bases of the identification.
 
-use fwt_ident::timedomain::nrmse;
+use fwt_core::metrics::nrmse;
 use fwt_lpv::analysis::{SweepSettings, clustered_frequencies, frequency_sweep_settled};
 use fwt_lpv::body::{RollModel, Simulator, Variant};
 use fwt_lpv::grid::OutOfGrid;

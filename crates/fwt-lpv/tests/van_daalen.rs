@@ -1,8 +1,8 @@
 //! The van Daalen cylinder (thesis 4.3): local models from the 2D BEM on a coarse grid, the
 //! grid-model pipeline, the model variants and the `[body2d]` case hook.
 
+use fwt_core::metrics::nrmse;
 use fwt_core::{DynamicsOut, PortValues, PortValuesMut, StateView, Subsystem};
-use fwt_ident::timedomain::nrmse;
 use fwt_lpv::analysis::free_decay;
 use fwt_lpv::body::{RollModel, RollingBody, Variant, simulate};
 use fwt_lpv::grid::OutOfGrid;

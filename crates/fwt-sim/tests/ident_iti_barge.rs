@@ -9,7 +9,8 @@
 //!
 //! Runs on the database shipped in `cases/nrel5mw_itibarge/hydro` (never skipped).
 
-use fwt_ident::timedomain::{nrmse, simulate};
+use fwt_core::metrics::nrmse;
+use fwt_ident::timedomain::simulate;
 use fwt_ident::{C64, StateSpace};
 use std::path::{Path, PathBuf};
 use std::process::Command;

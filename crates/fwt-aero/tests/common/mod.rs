@@ -82,22 +82,6 @@ impl OutFile {
     }
 }
 
-/// Root-mean-square of the difference divided by the range of the reference.
-pub fn nrmse_range(ours: &[f64], reference: &[f64]) -> f64 {
-    let n = ours.len() as f64;
-    let rms = (ours
-        .iter()
-        .zip(reference)
-        .map(|(a, b)| (a - b).powi(2))
-        .sum::<f64>()
-        / n)
-        .sqrt();
-    let (lo, hi) = reference
-        .iter()
-        .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
-    rms / (hi - lo)
-}
-
 /// Phase (rad) of the component at `freq` (Hz) of a series sampled at `dt`.
 pub fn phase_at(series: &[f64], dt: f64, freq: f64) -> f64 {
     let (mut re, mut im) = (0.0, 0.0);

@@ -187,21 +187,16 @@ pub fn nrmse(
         });
     }
     let sim = resample_linear(sim_times, sim_values, &times)?;
-    let max = reference.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let min = reference.iter().copied().fold(f64::INFINITY, f64::min);
-    let range = max - min;
+    // A flat reference has no range to normalise by: an error here (the project-wide
+    // `fwt_core::metrics::nrmse` would fall back to the absolute RMS).
+    let range = fwt_core::metrics::range(&reference);
     if range.is_nan() || range <= 0.0 {
         return Err(MetricsError::FlatReference {
             start: window.start,
             end: window.end,
         });
     }
-    let sum_sq: f64 = sim
-        .iter()
-        .zip(&reference)
-        .map(|(s, r)| (s - r).powi(2))
-        .sum();
-    Ok((sum_sq / times.len() as f64).sqrt() / range)
+    Ok(fwt_core::metrics::nrmse(&sim, &reference))
 }
 
 /// A local extremum, at the vertex of the parabola through the sample `index` and its neighbours.

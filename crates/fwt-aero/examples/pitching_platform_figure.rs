@@ -4,28 +4,17 @@
 //!
 //! `cargo run --release -p fwt-aero --example pitching_platform_figure [REFERENCE_OUT_GZ] [PNG]`
 
-use std::io::Read;
 use std::path::PathBuf;
 
 use plotters::prelude::*;
 
+/// Names and rows of a reference output, read by the project's one `.out` reader.
 fn read_out(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let mut text = String::new();
-    flate2::read::GzDecoder::new(std::fs::File::open(path).expect("reference output"))
-        .read_to_string(&mut text)
-        .unwrap();
-    let lines: Vec<&str> = text.lines().collect();
-    let at = lines
-        .iter()
-        .position(|l| l.split_whitespace().next() == Some("Time"))
-        .unwrap();
-    let names = lines[at].split_whitespace().map(String::from).collect();
-    let rows = lines[at + 2..]
-        .iter()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| l.split_whitespace().map(|v| v.parse().unwrap()).collect())
+    let out = fwt_core::openfast_out::read_openfast_out(path).expect("reference output");
+    let rows = (0..out.n_rows())
+        .map(|i| out.columns.iter().map(|c| c[i]).collect())
         .collect();
-    (names, rows)
+    (out.names, rows)
 }
 
 fn register_font(root: &std::path::Path) -> bool {

@@ -49,7 +49,7 @@ fn pitching_platform_matches_aerodyn() {
     let t = ours.column("Time").unwrap();
     let from = t.iter().position(|&x| x >= 20.0 - 1e-9).unwrap();
     let n = t.len();
-    assert_eq!(reference.rows.len(), n);
+    assert_eq!(reference.0.n_rows(), n);
     // torque and thrust: NRMSE (RMS difference / reference range) <= 3 %; the node at 30.75 m:
     // axial induction, angle of attack, lift and the separation state within 5 %, all in phase
     for (name, limit) in [

@@ -6,40 +6,20 @@ mod common;
 use common::*;
 use fwt_control::replay::{compare, replay};
 use fwt_control::{ControllerInputs, Rosco};
-use std::io::Read;
 
-struct Out {
-    names: Vec<String>,
-    rows: Vec<Vec<f64>>,
-}
+/// A reference output, read by the project's one `.out` reader (`fwt_core::openfast_out`).
+struct Out(fwt_core::openfast_out::OutFile);
 
 fn read_out_gz(path: &std::path::Path) -> Out {
-    let mut text = String::new();
-    flate2::read::GzDecoder::new(std::fs::File::open(path).unwrap())
-        .read_to_string(&mut text)
-        .unwrap();
-    let lines: Vec<&str> = text.lines().collect();
-    let header = lines.iter().position(|l| l.starts_with("Time")).unwrap();
-    let names = lines[header]
-        .split('\t')
-        .map(|s| s.trim().to_string())
-        .collect();
-    let rows = lines[header + 2..]
-        .iter()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| l.split_whitespace().map(|v| v.parse().unwrap()).collect())
-        .collect();
-    Out { names, rows }
+    Out(fwt_core::openfast_out::read_openfast_out(path).unwrap())
 }
 
 impl Out {
     fn col(&self, name: &str) -> Vec<f64> {
-        let i = self
-            .names
-            .iter()
-            .position(|n| n == name)
-            .unwrap_or_else(|| panic!("no channel {name}"));
-        self.rows.iter().map(|r| r[i]).collect()
+        self.0
+            .channel(name)
+            .unwrap_or_else(|| panic!("no channel {name}"))
+            .to_vec()
     }
 }
 

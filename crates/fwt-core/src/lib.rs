@@ -50,6 +50,7 @@
 pub mod fuzz;
 pub mod metrics;
 pub mod openfast_file;
+pub mod openfast_out;
 pub mod port;
 pub mod rigid;
 pub mod simd;

@@ -5,8 +5,6 @@
 
 mod common;
 
-use std::io::Read;
-
 use common::*;
 use fwt_core::testdata::reference_file;
 use fwt_hydro::platform::{PlatformHydro, PlatformHydroParams, RadiationModel};
@@ -60,37 +58,26 @@ fn excitation_matches_hydrodyn_for_the_seastate_components() {
     .with_excitation(exc.clone());
     let at_rest = motion([0.0; 6], [0.0; 6], [0.0; 6]);
 
-    let mut text = String::new();
-    flate2::read::GzDecoder::new(std::fs::File::open(out).unwrap())
-        .read_to_string(&mut text)
-        .unwrap();
-    let mut lines = text.lines();
-    let names: Vec<&str> = lines
-        .by_ref()
-        .find(|l| l.starts_with("Time"))
-        .unwrap()
-        .split('\t')
-        .map(str::trim)
-        .collect();
-    lines.next();
-    let col = |n: &str| names.iter().position(|c| *c == n).unwrap();
-    let (c_eta, c_fx, c_fz, c_my) = (
-        col("Wave1Elev"),
-        col("B1WvsFxi"),
-        col("B1WvsFzi"),
-        col("B1WvsMyi"),
-    );
+    // The reference output through the project's one `.out` reader.
+    let reference = fwt_core::openfast_out::read_openfast_out(&out).unwrap();
+    let column = |n: &str| {
+        reference
+            .channel(n)
+            .unwrap_or_else(|| panic!("no channel {n}"))
+    };
+    let time = reference.time();
+    let columns = [
+        column("Wave1Elev"),
+        column("B1WvsFxi"),
+        column("B1WvsFzi"),
+        column("B1WvsMyi"),
+    ];
     let mut worst = [0.0f64; 4];
     let mut peak = [0.0f64; 4];
-    for (k, line) in lines.enumerate() {
+    for (k, &t) in time.iter().enumerate() {
         if k % 5 != 0 {
             continue; // every 0.25 s is plenty
         }
-        let v: Vec<f64> = line
-            .split_whitespace()
-            .map(|t| t.parse().unwrap())
-            .collect();
-        let t = v[0];
         let f = exc.force(t);
         let ours = [sea.elevation(t), f[0], f[2], f[4]];
         if k % 100 == 0 {
@@ -101,9 +88,9 @@ fn excitation_matches_hydrodyn_for_the_seastate_components() {
             let y = outputs(&mut hydro, t, &[], &at_rest);
             assert!(close(y[4], f[4]), "{} vs {}", y[4], f[4]);
         }
-        for (j, c) in [c_eta, c_fx, c_fz, c_my].iter().enumerate() {
-            worst[j] = worst[j].max((ours[j] - v[*c]).abs());
-            peak[j] = peak[j].max(v[*c].abs());
+        for (j, c) in columns.iter().enumerate() {
+            worst[j] = worst[j].max((ours[j] - c[k]).abs());
+            peak[j] = peak[j].max(c[k].abs());
         }
     }
     let rel: Vec<f64> = (0..4).map(|j| worst[j] / peak[j]).collect();

@@ -12,41 +12,19 @@ use fwt_core::{PortValues, Subsystem};
 use fwt_hydro::kernel::{KernelSettings, RadiationKernel};
 use fwt_hydro::platform::{PlatformHydro, PlatformHydroParams, RadiationModel};
 
-struct OutFile {
-    names: Vec<String>,
-    rows: Vec<Vec<f64>>,
-}
+/// A reference output, read by the project's one `.out` reader (`fwt_core::openfast_out`).
+struct OutFile(fwt_core::openfast_out::OutFile);
 
 fn read_out(path: &std::path::Path) -> OutFile {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let names: Vec<String> = lines
-        .by_ref()
-        .find(|l| l.starts_with("Time"))
-        .unwrap()
-        .split_whitespace()
-        .map(String::from)
-        .collect();
-    lines.next(); // units
-    let rows = lines
-        .filter_map(|l| {
-            l.split_whitespace()
-                .map(|t| t.parse::<f64>().ok())
-                .collect::<Option<Vec<f64>>>()
-        })
-        .filter(|r| r.len() == names.len())
-        .collect();
-    OutFile { names, rows }
+    OutFile(fwt_core::openfast_out::read_openfast_out(path).unwrap())
 }
 
 impl OutFile {
     fn col(&self, name: &str) -> Vec<f64> {
-        let k = self
-            .names
-            .iter()
-            .position(|n| n == name)
-            .unwrap_or_else(|| panic!("no column {name}"));
-        self.rows.iter().map(|r| r[k]).collect()
+        self.0
+            .channel(name)
+            .unwrap_or_else(|| panic!("no channel {name}"))
+            .to_vec()
     }
 }
 

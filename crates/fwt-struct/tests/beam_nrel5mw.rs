@@ -363,7 +363,6 @@ fn twist_sign_matches_the_beamdyn_rotating_blade() {
     // response to an edgewise load proportional to the mass must have the same sign (this
     // fixes twist = -StrcTwst); its size differs somewhat because the reference spins
     // (centrifugal stiffening, stronger in flap).
-    use std::io::Read;
     let (Some(p), Some(b), Some(out)) = (
         reference_file(BD_PRIMARY),
         reference_file(BD_BLADE),
@@ -371,21 +370,15 @@ fn twist_sign_matches_the_beamdyn_rotating_blade() {
     ) else {
         return;
     };
-    let mut text = String::new();
-    flate2::read::GzDecoder::new(std::fs::File::open(out).unwrap())
-        .read_to_string(&mut text)
-        .unwrap();
-    let lines: Vec<&str> = text.lines().collect();
-    let head = lines.iter().position(|l| l.starts_with("Time")).unwrap();
-    let names: Vec<&str> = lines[head].split_whitespace().collect();
-    let col = |n: &str| names.iter().position(|h| *h == n).unwrap();
-    let (it, ix, iy) = (col("Time"), col("B1TipTDxr"), col("B1TipTDyr"));
+    // The reference output through the project's one `.out` reader.
+    let bd = fwt_core::openfast_out::read_openfast_out(&out).unwrap();
+    let column = |n: &str| bd.channel(n).unwrap_or_else(|| panic!("no channel {n}"));
+    let (time, x, y) = (column("Time"), column("B1TipTDxr"), column("B1TipTDyr"));
     let (mut flap, mut edge) = (Vec::new(), Vec::new());
-    for l in &lines[head + 2..] {
-        let v: Vec<f64> = l.split_whitespace().map(|t| t.parse().unwrap()).collect();
-        if v.len() > iy && v[it] >= 20.0 {
-            flap.push(v[ix]);
-            edge.push(v[iy]);
+    for k in 0..time.len() {
+        if time[k] >= 20.0 {
+            flap.push(x[k]);
+            edge.push(y[k]);
         }
     }
     let reference = slope(&flap, &edge);

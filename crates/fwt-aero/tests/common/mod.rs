@@ -2,7 +2,6 @@
 //! AeroDyn output readers. Tests skip (with a message) when the shared reference data is absent.
 #![allow(dead_code)]
 
-use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use fwt_aero::blade::{BladeDef, RotorDef};
@@ -43,42 +42,18 @@ pub fn case_rotor() -> RotorDef {
     RotorDef::read_toml(&p).unwrap()
 }
 
-/// An OpenFAST text output: names, units, rows.
-pub struct OutFile {
-    pub names: Vec<String>,
-    pub rows: Vec<Vec<f64>>,
-}
+/// A reference output, read by the project's one `.out` reader (`fwt_core::openfast_out`).
+pub struct OutFile(pub fwt_core::openfast_out::OutFile);
 
 impl OutFile {
     pub fn read_gz(path: &Path) -> OutFile {
-        let mut text = String::new();
-        flate2::read::GzDecoder::new(std::fs::File::open(path).unwrap())
-            .read_to_string(&mut text)
-            .unwrap();
-        let lines: Vec<&str> = text.lines().collect();
-        let at = lines
-            .iter()
-            .position(|l| l.split_whitespace().next() == Some("Time"))
-            .expect("header line");
-        let names = lines[at].split_whitespace().map(String::from).collect();
-        let rows = lines[at + 2..]
-            .iter()
-            .filter(|l| !l.trim().is_empty())
-            .map(|l| {
-                l.split_whitespace()
-                    .map(|v| v.parse::<f64>().unwrap())
-                    .collect()
-            })
-            .collect();
-        OutFile { names, rows }
+        OutFile(fwt_core::openfast_out::read_openfast_out(path).unwrap())
     }
     pub fn column(&self, name: &str) -> Vec<f64> {
-        let j = self
-            .names
-            .iter()
-            .position(|n| n == name)
-            .unwrap_or_else(|| panic!("no column {name}"));
-        self.rows.iter().map(|r| r[j]).collect()
+        self.0
+            .channel(name)
+            .unwrap_or_else(|| panic!("no column {name}"))
+            .to_vec()
     }
 }
 

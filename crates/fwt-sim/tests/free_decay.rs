@@ -48,11 +48,17 @@ fn free_decay_matches_openfast_with_convolution_and_state_space_radiation() {
             "{label}: {per_step} Newton iterations per step"
         );
     }
-    for (label, sim) in [("convolution", &conv), ("state-space", &ss)] {
+    // Regression guards about three times the measured NRMSE (convolution / state space:
+    // pitch 0.016 / 0.043 %, heave 0.119 / 0.122 %, surge 3.01 / 2.94 %); the issue's targets
+    // are 3 %, 10 % and 10 % (docs/validation.md), far above.
+    for (label, sim, guards) in [
+        ("convolution", &conv, [0.0005, 0.004, 0.045]),
+        ("state-space", &ss, [0.0013, 0.004, 0.045]),
+    ] {
         for (ch, tol) in [
-            ("PtfmPitch", 0.03),
-            ("PtfmHeave", 0.10),
-            ("PtfmSurge", 0.10),
+            ("PtfmPitch", guards[0]),
+            ("PtfmHeave", guards[1]),
+            ("PtfmSurge", guards[2]),
         ] {
             let e = nrmse(
                 &sim.time,
@@ -79,7 +85,8 @@ fn free_decay_matches_openfast_with_convolution_and_state_space_radiation() {
             sim_decay.damping_ratio,
             ref_decay.damping_ratio
         );
-        assert!(period_error < 0.01, "{label}: period error {period_error}");
+        // Measured 0.006 % (convolution), 0.031 % (state space); target 1 %.
+        assert!(period_error < 0.001, "{label}: period error {period_error}");
     }
     let e = nrmse(
         &ss.time,
@@ -93,7 +100,8 @@ fn free_decay_matches_openfast_with_convolution_and_state_space_radiation() {
         "state-space vs convolution: PtfmPitch NRMSE = {:.3}%",
         100.0 * e
     );
-    assert!(e < 0.01, "state-space vs convolution PtfmPitch NRMSE {e}");
+    // Measured 0.032 %; the issue asked for 1 %.
+    assert!(e < 0.001, "state-space vs convolution PtfmPitch NRMSE {e}");
 }
 
 #[test]

@@ -64,15 +64,19 @@ pub fn read_openfast_out(path: impl AsRef<Path>) -> Result<OutFile, ReadError> {
         field: "file".into(),
         reason: format!("cannot read: {e}"),
     })?;
-    let is_gz = path
+    parse_out(BufReader::new(decompressed(file, &path)), path)
+}
+
+/// `file` as a reader, gunzipped on the fly when `path` ends in `.gz` (any case).
+pub fn decompressed(file: File, path: &Path) -> Box<dyn Read> {
+    if path
         .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("gz"));
-    let reader: Box<dyn Read> = if is_gz {
+        .is_some_and(|e| e.eq_ignore_ascii_case("gz"))
+    {
         Box::new(flate2::read::MultiGzDecoder::new(file))
     } else {
         Box::new(file)
-    };
-    parse_out(BufReader::new(reader), path)
+    }
 }
 
 fn parse_error(path: &Path, line: usize, message: impl Into<String>) -> ReadError {

@@ -42,6 +42,7 @@ use fwt_core::openfast_file::{ReadError, TextFile, leading_string};
 use fwt_struct::readers::elastodyn::{
     ElastoDynBlade, ElastoDynTower, read_elastodyn_blade, read_elastodyn_tower,
 };
+use fwt_struct::readers::interpolate;
 use toml::{Table, Value};
 
 /// The equivalent case of a deck, and what the import did with the options it did not map.
@@ -1795,19 +1796,6 @@ fn rayleigh_frequency(
     (omega2.is_finite() && omega2 > 0.0).then(|| omega2.sqrt() / (2.0 * PI))
 }
 
-fn interp(xs: &[f64], ys: &[f64], x: f64) -> f64 {
-    if x <= xs[0] {
-        return ys[0];
-    }
-    for k in 1..xs.len() {
-        if x <= xs[k] {
-            let t = (x - xs[k - 1]) / (xs[k] - xs[k - 1]);
-            return ys[k - 1] + t * (ys[k] - ys[k - 1]);
-        }
-    }
-    ys[ys.len() - 1]
-}
-
 fn tower_first_frequency(tower: &ElastoDynTower, height: f64, top_mass: f64) -> Option<f64> {
     let c = tower.fore_aft_mode_1?;
     let xs: Vec<f64> = tower.stations.iter().map(|s| s.height_fraction).collect();
@@ -1825,8 +1813,8 @@ fn tower_first_frequency(tower: &ElastoDynTower, height: f64, top_mass: f64) -> 
         &c,
         height,
         top_mass,
-        |x| interp(&xs, &ei, x),
-        |x| interp(&xs, &m, x),
+        |x| interpolate(&xs, &ei, x),
+        |x| interpolate(&xs, &m, x),
     )
 }
 
@@ -1847,8 +1835,8 @@ fn blade_first_flap_frequency(blade: &ElastoDynBlade, length: f64) -> Option<f64
         &c,
         length,
         0.0,
-        |x| interp(&xs, &ei, x),
-        |x| interp(&xs, &m, x),
+        |x| interpolate(&xs, &ei, x),
+        |x| interpolate(&xs, &m, x),
     )
 }
 

@@ -4,13 +4,13 @@
 //! text or the binary reader by the file name.
 
 use std::fs::File;
-use std::io::{BufReader, Read};
+use std::io::BufReader;
 use std::path::{Path, PathBuf};
 
 use super::OutputError;
 use fwt_core::openfast_file::ReadError;
 pub use fwt_core::openfast_out::OutFile;
-use fwt_core::openfast_out::parse_out;
+use fwt_core::openfast_out::{decompressed, parse_out};
 
 /// Reads an OpenFAST text output; a name ending in `.gz` is decompressed on the fly (the rules
 /// of `fwt_core::openfast_out`; an unreadable file is [`OutputError::Io`], a malformed one
@@ -18,15 +18,7 @@ use fwt_core::openfast_out::parse_out;
 pub fn read_openfast_out(path: impl AsRef<Path>) -> Result<OutFile, OutputError> {
     let path = path.as_ref().to_owned();
     let file = File::open(&path).map_err(OutputError::io(&path))?;
-    let is_gz = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("gz"));
-    let reader: Box<dyn Read> = if is_gz {
-        Box::new(flate2::read::MultiGzDecoder::new(file))
-    } else {
-        Box::new(file)
-    };
-    parse(BufReader::new(reader), path)
+    parse(BufReader::new(decompressed(file, &path)), path)
 }
 
 /// Reads an OpenFAST output of either kind: a name ending in `.outb` with

@@ -20,7 +20,7 @@ pub use fwt_core::openfast_file::ReadError;
 pub(crate) use fwt_core::openfast_file::TextFile;
 
 /// Linear interpolation of `values` tabulated at increasing `xs`, clamped at the ends.
-pub(crate) fn interpolate(xs: &[f64], values: &[f64], x: f64) -> f64 {
+pub fn interpolate(xs: &[f64], values: &[f64], x: f64) -> f64 {
     if x <= xs[0] {
         return values[0];
     }

@@ -349,3 +349,58 @@ fn the_servodyn_library_is_called_when_present() {
     let summary = fwt_sim::runner::run(&library, &out, false).unwrap();
     assert!(summary.simulated_time > 1.99);
 }
+
+/// InflowWind: a power law (WindType 1 with PLexp) and a TurbSim file (WindType 3) become the
+/// case's `power_law` and `bts` wind; the reference deck's full-field file is read and built.
+#[test]
+fn inflow_wind_types_map_to_the_case_wind() {
+    let fst_name = "NRELOffshrBsline5MW_ITIBarge.fst";
+    let ifw = "NRELOffshrBsline5MW_InflowWind_Steady14mps.dat";
+    let Some(bts) = reference_file("wind/turb_14mps.bts") else {
+        return;
+    };
+    let Some(dir) = deck_folder("powerlaw", &[]) else {
+        return;
+    };
+    edited(&dir, ifw, "        0.0   PLexp", "        0.2   PLexp");
+    let case = Case::load(&dir.join(fst_name), &[]).unwrap();
+    let w = case.file.wind.as_ref().unwrap();
+    assert_eq!(
+        (w.kind.as_str(), w.speed, w.ref_height, w.exponent),
+        ("power_law", 14.0, 90.0, 0.2)
+    );
+    let dir = deck_folder("bts", &[]).unwrap();
+    edited(
+        &dir,
+        ifw,
+        "          1   WindType",
+        "          3   WindType",
+    );
+    let text = std::fs::read_to_string(dir.join(ifw)).unwrap();
+    let line = text
+        .lines()
+        .find(|l| l.contains("FileName_BTS"))
+        .unwrap()
+        .to_string();
+    edited(
+        &dir,
+        ifw,
+        &line,
+        &format!("\"{}\"    FileName_BTS   - TurbSim file", bts.display()),
+    );
+    let case = Case::load(
+        &dir.join(fst_name),
+        &["simulation.duration=0.1".to_string()],
+    )
+    .unwrap();
+    let w = case.file.wind.as_ref().unwrap();
+    assert_eq!(w.kind, "bts");
+    assert_eq!(
+        case.resolve(w.file.as_ref().unwrap())
+            .canonicalize()
+            .unwrap(),
+        bts.canonicalize().unwrap()
+    );
+    // The TurbSim box is read and the turbine built on it.
+    fwt_sim::runner::build(&case).unwrap();
+}

@@ -1292,6 +1292,7 @@ impl Importer {
                 self.files.push(library_path);
             } else {
                 section(&mut self.table, "control").insert("controller".into(), text("native"));
+                self.ignore("ServoDyn", &["DLL_ProcName (no library)"]);
                 self.approximate(
                     srv,
                     "DLL_FileName",
@@ -1333,7 +1334,6 @@ impl Importer {
                 "TYawManS",
                 "YawManRat",
                 "NacYawF",
-                "DLL_ProcName",
                 "NacYaw_North",
                 "Ptch_SetPnt..Ptch_Max/Gain_OM/... (ROSCO reads DISCON.IN)",
                 "SumPrint",

@@ -3,13 +3,15 @@ use std::path::PathBuf;
 /// Errors of the result writers and of the OpenFAST output reader; each names the file.
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
-    #[error("{}: {source}", path.display())]
+    // The cause is the error's source, not part of its text: `{:#}` (the CLI) prints the
+    // chain once, `path: <io error>`.
+    #[error("{}", path.display())]
     Io {
         path: PathBuf,
         #[source]
         source: std::io::Error,
     },
-    #[error("{}: MCAP error: {source}", path.display())]
+    #[error("{}: MCAP error", path.display())]
     Mcap {
         path: PathBuf,
         #[source]

@@ -61,6 +61,9 @@ class Results(Mapping):
         self.units: dict[str, str] = dict(zip(names, ["s"] + list(raw["units"])))
         self.groups: dict[str, str] = dict(zip(names, ["time"] + list(raw["groups"])))
         self.summary: str = raw["summary"]
+        # What reading the case reported besides errors: for an OpenFAST deck the options it
+        # approximated and those it ignored, one line each (the CLI prints them on stderr).
+        self.notes: list[str] = list(raw["notes"])
         self.files: list[str] = list(raw["files"])
         self.simulated_time: float = raw["simulated_time"]
         self.wall_time: float = raw["wall_time"]

@@ -178,6 +178,7 @@ fn run<'py>(
     d.set_item("units", units)?;
     d.set_item("groups", groups)?;
     d.set_item("summary", summary.line())?;
+    d.set_item("notes", case.notes.clone())?;
     d.set_item(
         "files",
         summary

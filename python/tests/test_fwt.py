@@ -219,3 +219,21 @@ def test_ident_errors():
         fwt.ident(omega, np.ones((4, 1, 1), dtype=complex), order=2)
     with pytest.raises(fwt.FwtError, match="unstable"):
         fwt.ident(omega, np.ones(3, dtype=complex), order=2, unstable="flip")
+
+
+def test_a_deck_runs_and_reports_its_approximations_like_the_cli(fwt_sim):
+    """An OpenFAST deck's .fst is a case too (docs/decks.md); its notes are the CLI's stderr."""
+    import os
+
+    deck = REPO.parent / "shared" / "reference" / "openfast" / "deck" / "NRELOffshrBsline5MW_ITIBarge.fst"
+    if not deck.is_file():
+        if os.environ.get("FWT_REQUIRE_REFERENCE") == "1":
+            pytest.fail(f"{deck} not found")
+        pytest.skip(f"SKIPPED: {deck} not found")
+    r = fwt.run(deck, set={"simulation.duration": 0.2})
+    assert r["Time"][-1] == pytest.approx(0.2)
+    assert "OoPDefl1" in r.channels  # the deck's blades are flexible
+    assert any(n.startswith("approximated: ") and "YawDOF" in n for n in r.notes), r.notes
+    p = cli(fwt_sim, "check", str(deck))
+    assert p.returncode == 0, p.stderr
+    assert p.stderr.splitlines() == r.notes

@@ -736,28 +736,13 @@ impl Importer {
         let mut t = Table::new();
         t.insert("base_height".into(), float(tower_base));
         t.insert("top_height".into(), float(tower_height));
-        let mut dist = Table::new();
-        dist.insert("nodes".into(), int(ed.count("TwrNodes")? as i64));
-        dist.insert("density_scale".into(), float(tower.mass_factor));
-        dist.insert(
-            "station_fraction".into(),
-            floats(
-                &tower
-                    .stations
-                    .iter()
-                    .map(|s| s.height_fraction)
-                    .collect::<Vec<_>>(),
-            ),
-        );
-        dist.insert(
-            "mass_density".into(),
-            floats(
-                &tower
-                    .stations
-                    .iter()
-                    .map(|s| s.mass_density)
-                    .collect::<Vec<_>>(),
-            ),
+        let dist = distributed_mass(
+            ed.count("TwrNodes")?,
+            tower.mass_factor,
+            tower
+                .stations
+                .iter()
+                .map(|s| (s.height_fraction, s.mass_density)),
         );
         t.insert("distribution".into(), Value::Table(dist));
         st.insert("tower".into(), Value::Table(t));
@@ -781,28 +766,13 @@ impl Importer {
         r.insert("azimuth_deg".into(), float(0.0));
         r.insert("hub_mass".into(), float(ed.number("HubMass")?));
         r.insert("hub_inertia".into(), float(ed.number("HubIner")?));
-        let mut bd = Table::new();
-        bd.insert("nodes".into(), int(ed.count("BldNodes")? as i64));
-        bd.insert("density_scale".into(), float(blade.mass_factor));
-        bd.insert(
-            "station_fraction".into(),
-            floats(
-                &blade
-                    .stations
-                    .iter()
-                    .map(|s| s.span_fraction)
-                    .collect::<Vec<_>>(),
-            ),
-        );
-        bd.insert(
-            "mass_density".into(),
-            floats(
-                &blade
-                    .stations
-                    .iter()
-                    .map(|s| s.mass_density)
-                    .collect::<Vec<_>>(),
-            ),
+        let bd = distributed_mass(
+            ed.count("BldNodes")?,
+            blade.mass_factor,
+            blade
+                .stations
+                .iter()
+                .map(|s| (s.span_fraction, s.mass_density)),
         );
         r.insert("blade".into(), Value::Table(bd));
         st.insert("rotor".into(), Value::Table(r));
@@ -813,17 +783,11 @@ impl Importer {
         rotor.insert("gearbox_ratio".into(), float(ed.number("GBRatio")?));
         rotor.insert("generator_inertia".into(), float(ed.number("GenIner")?));
         rotor.insert("speed".into(), text(if gen_dof { "free" } else { "held" }));
-        rotor.insert(
-            "initial_speed".into(),
-            text(format!("{} rpm", fmt_num(rot_speed))),
-        );
+        rotor.insert("initial_speed".into(), text(format!("{rot_speed} rpm")));
         if azimuth != 0.0 {
-            rotor.insert(
-                "initial_azimuth".into(),
-                text(format!("{} deg", fmt_num(azimuth))),
-            );
+            rotor.insert("initial_azimuth".into(), text(format!("{azimuth} deg")));
         }
-        rotor.insert("pitch".into(), text(format!("{} deg", fmt_num(pitch))));
+        rotor.insert("pitch".into(), text(format!("{pitch} deg")));
         rotor.insert(
             "imu_offset".into(),
             floats(&[
@@ -1403,7 +1367,7 @@ impl Importer {
                 "WaveSeed(1)", "waves",
                 format!(
                     "OpenFAST's random phases (WaveSeed {}, RANLUX{}) cannot be reproduced: the sea state is synthesised by fwt-hydro with the same spectrum, band and frequency step (2 pi / WaveTMax, {count} components), seed {}, deterministic amplitudes; give OpenFAST's very record with `--set 'waves={{components=\"<run>_wave_components.csv\"}}'`",
-                    fmt_num(seed),
+                    seed,
                     if ss.flag("WaveNDAmp").unwrap_or(false) { ", normally distributed amplitudes" } else { "" },
                     seed.abs() as i64
                 ),
@@ -1731,9 +1695,16 @@ pub const AXIAL_PER_BENDING: f64 = 0.5;
 pub const TORSION_PER_BENDING: f64 = 0.3;
 pub const POLAR_GYRATION_SQUARED: f64 = 2.0;
 
-fn fmt_num(v: f64) -> String {
-    let s = format!("{v}");
-    s
+/// A `DistributedMass` table of the structure (`fwt_struct::turbine`): the file's stations
+/// (fraction, kg/m) as written, its adjustment factor and the node count of the integration.
+fn distributed_mass(nodes: usize, scale: f64, stations: impl Iterator<Item = (f64, f64)>) -> Table {
+    let (fraction, density): (Vec<f64>, Vec<f64>) = stations.unzip();
+    let mut t = Table::new();
+    t.insert("nodes".into(), int(nodes as i64));
+    t.insert("density_scale".into(), float(scale));
+    t.insert("station_fraction".into(), floats(&fraction));
+    t.insert("mass_density".into(), floats(&density));
+    t
 }
 
 /// Mass of one blade (kg): BMassDen x AdjBlMs integrated over `length` (trapezoid on the file's

@@ -310,8 +310,9 @@ fn the_free_flexible_turbine_in_vacuum_conserves_energy_and_angular_momentum() {
     }
 }
 
+// The 60 s energy figure at a fine step: 20 s in release (17 Dec 2026; 4 min when it was
+// first written), so it runs in CI with the rest.
 #[test]
-#[ignore = "4 minutes: the issue's 60 s energy figure at a fine step"]
 fn the_free_flexible_turbine_conserves_energy_to_1e_6_over_60_s() {
     let (de, dh, pitch) = free_flexible_turbine_drift(0.0025, 60.0);
     println!(

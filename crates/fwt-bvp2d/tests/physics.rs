@@ -509,11 +509,10 @@ fn analytical_method_covers_the_fwt_pose_grid_corners() {
 }
 
 /// Full-band version of the 2% comparison with both methods converged (analytical N = 800,
-/// BEM 0.0625 m elements graded at 1.025 from 0.00625 m corners; about 1-2 min on one core):
-/// `cargo test --release -p fwt-bvp2d -- --ignored`. Pointwise 2% for every quantity,
-/// including lambda11 (small at the top of the band) and lambda15 (zero crossing near 1.05 rad/s).
+/// BEM 0.0625 m elements graded at 1.025 from 0.00625 m corners): 31 s in release (17 Dec
+/// 2026), so it runs in CI with the rest. Pointwise 2% for every quantity, including lambda11
+/// (small at the top of the band) and lambda15 (zero crossing near 1.05 rad/s).
 #[test]
-#[ignore]
 fn upright_barge_full_band_bem_and_analytical_agree_within_two_percent() {
     let w = upright();
     let a = StepSolver::new(&w, &steps(vec![0, 1, 0], 800)).unwrap();

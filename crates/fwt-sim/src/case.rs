@@ -837,14 +837,17 @@ pub fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), S
     Ok(())
 }
 
-/// A case file's table: TOML, or the case of an OpenFAST deck (`.fst`).
-fn read_case_table(path: &Path) -> Result<toml::Table, CaseError> {
+/// A case file's table: TOML, or the case of an OpenFAST deck (`.fst`) with what its import
+/// reported.
+fn read_case_table(
+    path: &Path,
+) -> Result<(toml::Table, Option<crate::deck::DeckImport>), CaseError> {
     if crate::deck::is_deck(path) {
-        crate::deck::import(path, None)
-            .map(|d| d.table)
-            .map_err(CaseError::from)
+        let mut deck = crate::deck::import(path, None)?;
+        let table = std::mem::take(&mut deck.table);
+        Ok((table, Some(deck)))
     } else {
-        read_toml(path)
+        Ok((read_toml(path)?, None))
     }
 }
 
@@ -998,13 +1001,8 @@ impl Case {
     /// An OpenFAST glue-code file (`.fst`) is read as the case its deck describes
     /// ([`crate::deck::import`]); the overrides then apply to that case's keys.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Case, CaseError> {
-        let (mut table, notes) = if crate::deck::is_deck(path) {
-            let deck = crate::deck::import(path, None)?;
-            let notes = deck.notes_after(overrides);
-            (deck.table, notes)
-        } else {
-            (read_toml(path)?, Vec::new())
-        };
+        let (mut table, deck) = read_case_table(path)?;
+        let notes = deck.map_or_else(Vec::new, |d| d.notes_after(overrides));
         for o in overrides {
             apply_override(&mut table, o).map_err(|m| err(path, "--set", m))?;
         }
@@ -1016,7 +1014,7 @@ impl Case {
     /// Reads a case file's TOML table without checking it (for tools that edit it before
     /// [`Case::from_table`], e.g. `fwt-sim sweep`).
     pub fn read_table(path: &Path) -> Result<toml::Table, CaseError> {
-        read_case_table(path)
+        read_case_table(path).map(|(table, _)| table)
     }
 
     /// Checks a case table as if read from `path` (relative paths and messages refer to it),

@@ -155,7 +155,6 @@ struct Importer {
 
 /// What the turbine's configuration switches say, gathered while reading the glue code.
 struct Switches {
-    elastodyn: bool,
     inflow: bool,
     aero: bool,
     servo: bool,
@@ -413,7 +412,6 @@ impl Importer {
         }
         self.require_switch(&f, "CompElast", &[1], "1 (ElastoDyn; the flexible blades and tower are built from the ElastoDyn blade and tower files — BeamDyn blades (2) and SED (3) are not read from a deck)")?;
         let sw = Switches {
-            elastodyn: true,
             inflow: self.require_switch(
                 &f,
                 "CompInflow",
@@ -497,14 +495,14 @@ impl Importer {
 
         let ed_path = self.named_file(&f, "EDFile")?;
         let ed = self.read(&ed_path)?;
-        let blades = self.elastodyn(&ed, sw.servo, sw.hydro || sw.mooring)?;
+        let (blades, hub_radius) = self.elastodyn(&ed, sw.servo, sw.hydro || sw.mooring)?;
         if sw.aero {
             let p = self.named_file(&f, "InflowFile")?;
             let ifw = self.read(&p)?;
             self.inflow(&ifw)?;
             let p = self.named_file(&f, "AeroFile")?;
             let ad = self.read(&p)?;
-            self.aerodyn(&ad, blades, air_density)?;
+            self.aerodyn(&ad, blades, hub_radius, air_density)?;
         }
         if sw.servo {
             let p = self.named_file(&f, "ServoFile")?;
@@ -519,7 +517,7 @@ impl Importer {
             }
             let p = self.named_file(&f, "HydroFile")?;
             let hd = self.read(&p)?;
-            self.hydrodyn(&hd)?;
+            self.hydrodyn(&hd, dt)?;
         }
         if sw.mooring {
             let p = self.named_file(&f, "MooringFile")?;
@@ -527,7 +525,6 @@ impl Importer {
             let v = self.path_value(&p);
             section(&mut self.table, "mooring").insert("map_file".into(), v);
         }
-        let _ = sw.elastodyn;
         Ok(())
     }
 
@@ -540,7 +537,7 @@ impl Importer {
         ed: &TextFile,
         servo: bool,
         floating: bool,
-    ) -> Result<usize, ReadError> {
+    ) -> Result<(usize, f64), ReadError> {
         let blades = ed.count("NumBl")?;
         if blades != 3 {
             return Err(unsupported(
@@ -550,20 +547,15 @@ impl Importer {
                 "3 blades",
             ));
         }
-        // Degrees of freedom.
-        self.require_flag(
-            ed,
-            "PitchDOF",
-            false,
-            "False (the pitch is prescribed by the controller)",
-        )
-        .or_else(|e| {
-            if ed.try_find_entry("PitchDOF").is_none() {
-                Ok(())
-            } else {
-                Err(e)
-            }
-        })?;
+        // Degrees of freedom (PitchDOF is new in v5: absent means off).
+        if ed.try_find_entry("PitchDOF").is_some() {
+            self.require_flag(
+                ed,
+                "PitchDOF",
+                false,
+                "False (the pitch is prescribed by the controller)",
+            )?;
+        }
         let platform = [
             "PtfmSgDOF",
             "PtfmSwDOF",
@@ -899,7 +891,7 @@ impl Importer {
                 "OutList",
             ],
         );
-        Ok(blades)
+        Ok((blades, ed.number("HubRad")?))
     }
 
     // ---- InflowWind -----------------------------------------------------------------------
@@ -954,6 +946,7 @@ impl Importer {
         &mut self,
         ad: &TextFile,
         blades: usize,
+        hub_radius: f64,
         air_density_fst: f64,
     ) -> Result<(), ReadError> {
         // AeroDyn v5 names; older files (WakeMod, AFAeroMod) are refused by name below.
@@ -1058,13 +1051,6 @@ impl Importer {
             }
         }
         self.files.push(blade_file.clone());
-        let hub_radius = self
-            .table
-            .get("structure")
-            .and_then(|s| s.get("rotor"))
-            .and_then(|r| r.get("hub_radius"))
-            .and_then(Value::as_float)
-            .unwrap_or(0.0);
         let mut rotor = Table::new();
         rotor.insert("n_blades".into(), int(blades as i64));
         rotor.insert("hub_radius".into(), float(hub_radius));
@@ -1397,7 +1383,7 @@ impl Importer {
 
     // ---- HydroDyn -------------------------------------------------------------------------
 
-    fn hydrodyn(&mut self, hd: &TextFile) -> Result<(), ReadError> {
+    fn hydrodyn(&mut self, hd: &TextFile, dt: f64) -> Result<(), ReadError> {
         self.require_switch(hd, "PotMod", &[1], "1 (WAMIT potential flow)")?;
         let exctn = self.require_switch(
             hd,
@@ -1472,19 +1458,12 @@ impl Importer {
                 h.insert("kernel_t_max".into(), float(hd.number("RdtnTMax")?));
                 h.insert(
                     "kernel_dt".into(),
-                    float(hd.number_or_default("RdtnDT")?.unwrap_or_else(|| {
-                        self.table["simulation"]["dt"].as_float().unwrap_or(0.0125)
-                    })),
+                    float(hd.number_or_default("RdtnDT")?.unwrap_or(dt)),
                 );
             }
             _ => {
                 h.insert("radiation".into(), text("state-space"));
-                let ss = pot.with_extension("ss");
-                let ss = if pot.extension().is_some() {
-                    PathBuf::from(format!("{}.ss", pot.display()))
-                } else {
-                    ss
-                };
+                let ss = PathBuf::from(format!("{}.ss", pot.display()));
                 if !ss.is_file() {
                     return Err(hd.error(
                         hd.find_entry("RdtnMod")? + 1,
@@ -1584,9 +1563,7 @@ impl Importer {
         for k in 0..n_p {
             props.push(hd.leading_numbers(ip + 3 + k, 3, "cylindrical member properties")?);
         }
-        if hd.try_find_entry("NPropSetsRec").is_some() && hd.count("NPropSetsRec")? > 0 {
-            // Only used if a member refers to them (MSecGeom = 2), checked below.
-        }
+        // Rectangular property sets matter only to members with MSecGeom = 2, refused below.
         let simple = hd.find_line(0, "SIMPLE CYLINDRICAL-MEMBER", "SimplCd")?;
         let sc = hd.leading_numbers(simple + 3, 12, "SimplCd")?;
         let (simpl_cd, simpl_cdmg) = (sc[0], sc[1]);

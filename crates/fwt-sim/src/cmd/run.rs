@@ -80,7 +80,7 @@ pub fn import(args: &ImportArgs) -> anyhow::Result<()> {
     // The written case must be one `run` accepts: check it as if read from its final place.
     let case = Case::from_table(&args.out, deck.table.clone())
         .context("the imported case does not pass the case checks")?;
-    fwt_sim::runner::build(&case)?;
+    fwt_sim::runner::check(&case)?;
     let mut text = format!(
         "# Imported by `fwt-sim import` from the OpenFAST deck {}.\n# Files read: {}.\n",
         args.deck.display(),

@@ -1,8 +1,11 @@
-//! Runs the pitching-platform case and draws it against AeroDyn:
-//! `docs/aero_pitching_platform.png` (Cl-alpha hysteresis loop of the section at 30.75 m span,
-//! rotor torque, axial induction and separation state over time).
+//! Draws the pitching-platform case against AeroDyn: `docs/aero_pitching_platform.png` (Cl-alpha
+//! hysteresis loop of the section at 30.75 m span, rotor torque, axial induction and separation
+//! state over time). Our series is the coordinator's run of the case (`fwt-sim run
+//! cases/nrel5mw/pitching_platform_run.toml`, which `cargo xtask validate` writes to
+//! `target/validation/pitching_platform_run/`), not the stand-alone RK4 driver: time-domain
+//! results in docs/ come from the one coordinator.
 //!
-//! `cargo run --release -p fwt-aero --example pitching_platform_figure [REFERENCE_OUT_GZ] [PNG]`
+//! `cargo run --release -p fwt-aero --example pitching_platform_figure [OURS_OUT] [REFERENCE_OUT_GZ] [PNG]`
 
 use std::path::PathBuf;
 
@@ -35,6 +38,9 @@ fn register_font(root: &std::path::Path) -> bool {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let root_dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
     let mut args = std::env::args().skip(1);
+    let ours_path = args.next().map(PathBuf::from).unwrap_or_else(|| {
+        root_dir.join("target/validation/pitching_platform_run/pitching_platform_run.out")
+    });
     let reference = args.next().map(PathBuf::from).unwrap_or_else(|| {
         root_dir.join(
             "../shared/reference/openfast/aero_pitching_platform/aero_pitching_platform.out.gz",
@@ -44,16 +50,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .next()
         .map(PathBuf::from)
         .unwrap_or_else(|| root_dir.join("docs/aero_pitching_platform.png"));
-    let mut case =
-        fwt_aero::case::load(&root_dir.join("cases/nrel5mw/aero_pitching_platform.toml"))?;
-    let ours =
-        fwt_aero::driver::run(&mut case.subsystem, &case.driver).map_err(|e| e.to_string())?;
+    let ours = fwt_core::openfast_out::read_openfast_out(&ours_path).map_err(|e| {
+        format!("{e} (write it with `cargo xtask validate --case pitching_platform_run`)")
+    })?;
+    let ours_column = |n: &str| ours.channel(n).map(<[f64]>::to_vec);
     let (names, rows) = read_out(&reference);
     let col = |n: &str| -> Vec<f64> {
         let j = names.iter().position(|x| x == n).unwrap();
         rows.iter().map(|r| r[j]).collect()
     };
-    let t = ours.column("Time").unwrap();
+    let t = ours_column("Time").unwrap();
     let last_cycle = t.iter().position(|&x| x >= 50.0 - 1e-9).unwrap();
     let has_text = register_font(&root_dir);
     let area = BitMapBackend::new(&png, (1500, 520)).into_drawing_area();
@@ -69,8 +75,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // (a) Cl-alpha loop over the last cycle
     {
         let (a1, c1) = (
-            ours.column("B1N1Alpha").unwrap(),
-            ours.column("B1N1Cl").unwrap(),
+            ours_column("B1N1Alpha").unwrap(),
+            ours_column("B1N1Cl").unwrap(),
         );
         let (a2, c2) = (col("B1N1Alpha"), col("B1N1Cl"));
         let mut b = ChartBuilder::on(&panels[0]);
@@ -105,7 +111,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     .map(|(a, c)| (*a, *c)),
                 ours_style,
             ))?
-            .label("fwt-aero")
+            .label("fwt-sim (coordinator)")
             .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLUE));
         if has_text {
             chart
@@ -119,7 +125,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     // (b) torque
     {
-        let (q1, q2) = (ours.column("RtAeroMxh").unwrap(), col("RtAeroMxh"));
+        let (q1, q2) = (ours_column("RtAeroMxh").unwrap(), col("RtAeroMxh"));
         let mut b = ChartBuilder::on(&panels[1]);
         caption(&mut b, "rotor aerodynamic torque (MN m)");
         let mut chart = b
@@ -161,7 +167,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ))?;
         chart.draw_series(LineSeries::new(
             t.iter()
-                .zip(&ours.column("B1N1AxInd").unwrap())
+                .zip(&ours_column("B1N1AxInd").unwrap())
                 .map(|(a, b)| (*a, *b)),
             ours_style,
         ))?;
@@ -176,7 +182,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ))?;
         chart.draw_series(LineSeries::new(
             t.iter()
-                .zip(&ours.column("AB1N010UA_x4").unwrap())
+                .zip(&ours_column("AB1N010UA_x4").unwrap())
                 .map(|(a, b)| (*a, *b)),
             dashed_ours,
         ))?;

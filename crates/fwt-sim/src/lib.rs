@@ -1,19 +1,17 @@
 //! # fwt-sim: the coupled simulation
 //!
-//! This crate assembles [`fwt_core::Subsystem`]s into one coupled system and integrates it
-//! implicitly ([`coordinator`]), reads case files ([`case`], [`quantity`]) and OpenFAST decks as
-//! cases ([`deck`]), builds the models of a
-//! case and runs them ([`runner`]), writes results in OpenFAST text, CSV and MCAP ([`output`]),
+//! This crate builds coupled simulations from case files: it reads case files ([`case`],
+//! [`quantity`]) and OpenFAST decks as cases ([`deck`]), builds the models of a case and runs
+//! them ([`runner`]) in the one implicit coordinator of the `fwt-coordinator` crate (re-exported
+//! here as [`coordinator`], with [`linearize`], [`mbc`] and [`testkit`]), writes results in
+//! OpenFAST text and binary, CSV and MCAP ([`output`]), runs design-load-case sweeps ([`sweep`])
 //! and provides the `fwt-sim` command-line tool.
 //!
-//! ## The integrator (equations in [`coordinator`])
-//! All equations are balanced at `t_{n+1}`: second-order coordinates by generalized-alpha in the
-//! Arnold-Bruls form (second order for every `rho_inf`), first-order states by BDF2 (or the
-//! trapezoidal rule); the unknowns of a step are `q''_{n+1}` and `x_{n+1}`, solved by Newton with
-//! subsystem outputs evaluated inside the residual in feedthrough order, so hydrodynamic added mass
-//! enters the system mass matrix. The Newton matrix comes from the chain rule through the port
-//! connections (thesis 2.3.5 uses Simulink's ode15s on the same coupled system; OpenFAST v5's glue
-//! code solves its tightly coupled modules in the same spirit).
+//! ## The integrator
+//! Equations, assumptions and an example of an assembly without case files: the
+//! `fwt-coordinator` crate. All equations are balanced at `t_{n+1}`: generalized-alpha for the
+//! second-order coordinates, BDF2 for the first-order states, Newton with added mass inside the
+//! system mass matrix.
 //!
 //! ## Platform model of the ITI-barge free decay (thesis Eq. 2.1, 2.28-2.29)
 //! `M(q) q'' + (gyroscopic terms) = F_gravity(q) + F_b0 - C_hs xi - A_inf xi'' - F_r + F_moor`, with
@@ -22,17 +20,19 @@
 //! `F_moor = F0 - K_moor xi - C_moor xi'`.
 //!
 //! ## Example
+//! A shipped case, with a `--set` override as on the command line, built into the coordinator
+//! and stepped for 0.5 s (the platform released from 4 deg pitch has barely moved):
 //! ```
-//! use fwt_sim::testkit::LinearSecondOrder;
-//! use fwt_sim::{AssemblyBuilder, IntegratorSettings};
-//! use nalgebra::DMatrix;
-//! let osc = LinearSecondOrder::new("osc", DMatrix::from_element(1, 1, 1.0), DMatrix::zeros(1, 1),
-//!     DMatrix::from_element(1, 1, 4.0), vec![1.0], vec![0.0], false);
-//! let mut b = AssemblyBuilder::new();
-//! b.add(Box::new(osc));
-//! let mut c = b.build(IntegratorSettings { dt: 0.01, ..Default::default() }, 0.0).unwrap();
-//! for _ in 0..157 { c.step().unwrap(); }            // about half a period (pi / 2 s)
-//! assert!((c.coordinates().0[0] - (2.0 * c.time()).cos()).abs() < 1e-3);
+//! use std::path::Path;
+//! use fwt_sim::case::Case;
+//! let case = Case::load(Path::new("../../cases/nrel5mw_itibarge/free_decay_pitch4.toml"),
+//!     &["simulation.duration=1.0".to_string()]).unwrap();
+//! let mut co = fwt_sim::runner::build(&case).unwrap();
+//! co.initialize().unwrap();
+//! for _ in 0..40 { co.step().unwrap(); }
+//! assert!((co.time() - 40.0 * case.dt).abs() < 1e-9);
+//! let pitch = co.coordinates().0[4];
+//! assert!((pitch.to_degrees() - 4.0).abs() < 0.5, "pitch {} deg", pitch.to_degrees());
 //! ```
 //!
 //! Case files: `docs/case-format.md`; conventions: `docs/conventions.md`; sweeps, statistics
@@ -42,7 +42,6 @@
 
 pub mod blades;
 pub mod case;
-pub mod coordinator;
 pub mod deck;
 pub mod linearize;
 pub mod mbc;
@@ -52,10 +51,9 @@ pub mod quantity;
 pub mod runner;
 pub mod sea;
 pub mod sweep;
-pub mod testkit;
 pub mod turbine;
 
-pub use coordinator::{
+pub use fwt_coordinator::{
     AssemblyBuilder, AssemblyError, Coordinator, FirstOrderScheme, IntegratorSettings, StepError,
-    SystemJacobians,
+    SystemJacobians, coordinator, testkit,
 };

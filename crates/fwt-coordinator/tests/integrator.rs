@@ -2,8 +2,10 @@
 //! on canonical linear problems whose exact solutions come from the matrix exponential.
 //! Observed orders are printed (run with `--nocapture`) and asserted.
 
-use fwt_sim::testkit::{Constant, LinearFirstOrder, LinearSecondOrder};
-use fwt_sim::{AssemblyBuilder, AssemblyError, Coordinator, FirstOrderScheme, IntegratorSettings};
+use fwt_coordinator::testkit::{Constant, LinearFirstOrder, LinearSecondOrder};
+use fwt_coordinator::{
+    AssemblyBuilder, AssemblyError, Coordinator, FirstOrderScheme, IntegratorSettings,
+};
 use nalgebra::{DMatrix, DVector};
 
 fn m(rows: usize, cols: usize, v: &[f64]) -> DMatrix<f64> {

@@ -2,11 +2,11 @@
 //! with a known answer, acceptance of a Newton step only when the residual fell, retry of a failed
 //! step with shorter substeps.
 
+use fwt_coordinator::{AssemblyBuilder, FirstOrderScheme, IntegratorSettings, StepError};
 use fwt_core::{
     DynamicsOut, Jacobians, PortKind, PortSpec, PortValues, PortValuesMut, StateView, Subsystem,
     SubsystemError, VariableSpec,
 };
-use fwt_sim::{AssemblyBuilder, FirstOrderScheme, IntegratorSettings, StepError};
 
 /// A sampled proportional controller `u_k = -K y(t_k)`, held between samples.
 struct SampledGain {
@@ -48,10 +48,10 @@ impl Subsystem for SampledGain {
     }
 }
 
-fn sampled_loop(dt: f64, period: f64) -> fwt_sim::Coordinator {
+fn sampled_loop(dt: f64, period: f64) -> fwt_coordinator::Coordinator {
     let mut b = AssemblyBuilder::new();
     // x' = -a x + b u, y = x
-    b.add(Box::new(fwt_sim::testkit::LinearFirstOrder::new(
+    b.add(Box::new(fwt_coordinator::testkit::LinearFirstOrder::new(
         "plant",
         nalgebra::DMatrix::from_element(1, 1, -0.7),
         nalgebra::DMatrix::from_element(1, 1, 2.0),
@@ -172,7 +172,11 @@ impl Subsystem for Cubic {
     }
 }
 
-fn cubic(k: f64, jacobian_scale: f64, settings: IntegratorSettings) -> fwt_sim::Coordinator {
+fn cubic(
+    k: f64,
+    jacobian_scale: f64,
+    settings: IntegratorSettings,
+) -> fwt_coordinator::Coordinator {
     let mut b = AssemblyBuilder::new();
     b.add(Box::new(Cubic {
         k,

@@ -53,7 +53,7 @@ impl Default for AeroOptions {
 }
 
 /// Quasi-steady induction held over a step.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 struct HeldInduction {
     u_qs: Vec<f64>,
     v_qs: Vec<f64>,
@@ -386,6 +386,40 @@ impl RotorModel {
         let (mut out, disk_speed, skew, _) = self.relative_flow(kin, wind);
         let mean_a = self.solve_induction(&mut out);
         (out, disk_speed, skew, mean_a)
+    }
+
+    /// What the model carries from one converged step to the next (the committed inflow angles
+    /// and residual slopes that start the next solve, the held induction), as checkpoint bytes.
+    pub fn save_memory(&self) -> Result<Vec<u8>, fwt_core::SubsystemError> {
+        fwt_core::checkpoint::encode(&(
+            &self.prev_phi,
+            &self.prev_slope,
+            &self.prev_slope2,
+            &self.held,
+        ))
+    }
+
+    /// Restores what [`Self::save_memory`] wrote, on a model of the same rotor.
+    pub fn restore_memory(&mut self, bytes: &[u8]) -> Result<(), fwt_core::SubsystemError> {
+        type Memory = (
+            Vec<Option<f64>>,
+            Vec<Option<f64>>,
+            Vec<Option<f64>>,
+            Option<HeldInduction>,
+        );
+        let (phi, slope, slope2, held): Memory = fwt_core::checkpoint::decode(bytes, "rotor")?;
+        let n = self.prev_phi.len();
+        if phi.len() != n || slope.len() != n || slope2.len() != n {
+            return Err(fwt_core::SubsystemError::Failed(format!(
+                "the checkpoint holds {} rotor nodes, this rotor has {n}",
+                phi.len()
+            )));
+        }
+        self.prev_phi = phi;
+        self.prev_slope = slope;
+        self.prev_slope2 = slope2;
+        self.held = held;
+        Ok(())
     }
 
     /// Solves the quasi-steady induction at converged inputs: commits the inflow angles as the

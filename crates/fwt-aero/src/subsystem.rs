@@ -435,6 +435,17 @@ impl Subsystem for AeroSubsystem {
     fn channels(&self) -> &[ChannelSpec] {
         &self.channels
     }
+    /// The rotor's memory between steps; the kinematics and evaluation caches are keyed by their
+    /// inputs (a hit equals a recomputation), so they are not part of the state.
+    fn save_state(&self) -> Result<Vec<u8>, SubsystemError> {
+        self.model.save_memory()
+    }
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), SubsystemError> {
+        self.model.restore_memory(bytes)?;
+        self.cached = false;
+        self.kin_loaded = false;
+        Ok(())
+    }
     fn write_channels(&mut self, state: &StateView, inputs: PortValues, values: &mut [f64]) {
         let hub_wind = self.hub_wind(state.t, &inputs);
         if self.evaluate(state.t, state.x, &inputs).is_err() {

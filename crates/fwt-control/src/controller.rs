@@ -62,7 +62,7 @@ impl ControllerInputs {
 }
 
 /// Commands returned by the controller.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ControllerCommands {
     /// Demanded generator torque, N m [47].
     pub generator_torque: f64,
@@ -100,4 +100,21 @@ pub trait Controller: Send {
     }
     /// A short description (for logs and result headers).
     fn describe(&self) -> String;
+    /// The controller's memory between calls, as checkpoint bytes (`fwt_core::checkpoint`).
+    /// The default refuses, naming the controller: a controller whose memory is not known
+    /// cannot be resumed bit for bit.
+    fn save_state(&self) -> Result<Vec<u8>, fwt_core::SubsystemError> {
+        Err(fwt_core::checkpoint::unsupported(
+            &self.describe(),
+            "the controller does not implement `Controller::save_state`",
+        ))
+    }
+    /// Restores what [`Controller::save_state`] wrote, on a controller built from the same
+    /// parameters.
+    fn restore_state(&mut self, _bytes: &[u8]) -> Result<(), fwt_core::SubsystemError> {
+        Err(fwt_core::checkpoint::unsupported(
+            &self.describe(),
+            "the controller does not implement `Controller::restore_state`",
+        ))
+    }
 }

@@ -387,6 +387,14 @@ impl Controller for DisconLibrary {
         Vec::new()
     }
 
+    /// The library's memory is its own (Fortran module variables behind the DLL): it cannot be
+    /// read or written from here.
+    fn save_state(&self) -> Result<Vec<u8>, fwt_core::SubsystemError> {
+        Err(fwt_core::checkpoint::unsupported(
+            &self.describe(),
+            "a DISCON library keeps its memory inside the library; checkpoints need the native ROSCO (`control.controller = \"native\"`)",
+        ))
+    }
     fn describe(&self) -> String {
         format!(
             "external library {} ({})",

@@ -19,7 +19,7 @@
 use num_complex::Complex64;
 
 /// The continuous prototype a discrete filter was built from.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Prototype {
     /// `wc / (s + wc)`.
     LowPass1 { corner: f64 },
@@ -64,7 +64,7 @@ impl Prototype {
 /// evaluated with ROSCO's own expression and operation order, so that the native controller and
 /// the compiled library round alike (a rounding residual can flip ROSCO's discrete logic, e.g.
 /// the estimator's operating flag when the pitch returns to fine pitch).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SecondOrderSection {
     b: [f64; 3],
     a: [f64; 3],
@@ -230,7 +230,7 @@ impl SecondOrderSection {
 /// ROSCO's discrete PI controller with output and integrator saturation (`PIController`):
 /// `I_k = sat(I_{k-1} + T ki e_k)`, `u_k = sat(kp e_k + I_k)`. The anti-windup is the clamp of
 /// the integrator itself to the output limits.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PiController {
     /// Integral term.
     pub integral: f64,
@@ -260,7 +260,7 @@ impl PiController {
 }
 
 /// ROSCO's rate limiter (`ratelimit`).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RateLimiter {
     /// The last output.
     pub last: f64,

@@ -59,7 +59,7 @@ pub enum FloatingFeedbackSignal {
 }
 
 /// Torque-controller state, ROSCO's `VS_State` numbering.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum TorqueRegion {
     Error = 0,
     Region1_5 = 1,
@@ -69,7 +69,7 @@ pub enum TorqueRegion {
     Region3ConstantPower = 5,
 }
 
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 struct EkfState {
     om_r: f64,
     v_t: f64,
@@ -81,7 +81,7 @@ struct EkfState {
 }
 
 /// All the filters and integrators, one per use (ROSCO's instance counters made explicit).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 struct Blocks {
     gen_speed: SecondOrderSection,
     rot_speed: SecondOrderSection,
@@ -121,6 +121,13 @@ pub struct Rosco {
     dt: f64,
     floating_signal: FloatingFeedbackSignal,
     source: String,
+    /// Everything that changes from call to call (a checkpoint saves it whole).
+    s: RoscoState,
+}
+
+/// The controller's memory: filters, integrators, estimator and LocalVar values.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+struct RoscoState {
     b: Blocks,
     initialised: bool,
     // ROSCO LocalVar, same names where it helps reading against the Fortran
@@ -265,13 +272,8 @@ impl Rosco {
             blade_pitch_rate: Default::default(),
             actuator_pitch_rate: Default::default(),
         };
-        Ok(Rosco {
+        let s = RoscoState {
             vs_max_tq: p.VS_MaxTq,
-            source: file.path().display().to_string(),
-            p,
-            perf,
-            dt,
-            floating_signal: FloatingFeedbackSignal::FromParameterFile,
             b,
             initialised: false,
             bl_pitch: [0.0; 3],
@@ -315,6 +317,14 @@ impl Rosco {
             pc_ki: 0.0,
             vs_state: TorqueRegion::Region2,
             pc_state: 0,
+        };
+        Ok(Rosco {
+            source: file.path().display().to_string(),
+            p,
+            perf,
+            dt,
+            floating_signal: FloatingFeedbackSignal::FromParameterFile,
+            s,
         })
     }
 
@@ -331,37 +341,37 @@ impl Rosco {
 
     /// Torque-controller region of the last step.
     pub fn torque_region(&self) -> TorqueRegion {
-        self.vs_state
+        self.s.vs_state
     }
 
     /// Estimated wind speed (unfiltered), m/s.
     pub fn wind_speed_estimate(&self) -> f64 {
-        self.we_vw
+        self.s.we_vw
     }
 
     /// Floating-feedback pitch contribution of the last step, rad.
     pub fn floating_feedback_pitch(&self) -> f64 {
-        self.fl_pit_com
+        self.s.fl_pit_com
     }
 
     /// Set-point-smoother shift of the last step, rad/s (generator side).
     pub fn setpoint_shift(&self) -> f64 {
-        self.ss_del_omega_f
+        self.s.ss_del_omega_f
     }
 
     /// Torque and pitch speed references of the last step, rad/s (generator side).
     pub fn speed_references(&self) -> (f64, f64) {
-        (self.vs_ref_spd, self.pc_ref_spd)
+        (self.s.vs_ref_spd, self.s.pc_ref_spd)
     }
 
     /// Minimum pitch (peak shaving) of the last step, rad.
     pub fn minimum_pitch(&self) -> f64 {
-        self.pc_min_pit
+        self.s.pc_min_pit
     }
 
     /// The unsaturated PI pitch command of the last step, rad.
     pub fn pitch_pi_command(&self) -> f64 {
-        self.pc_pi_command
+        self.s.pc_pi_command
     }
 
     fn step_inner(&mut self, u: &ControllerInputs) -> Result<ControllerCommands, ControlError> {
@@ -390,16 +400,17 @@ impl Rosco {
         }
         let p = &self.p;
         let dt = self.dt;
-        let first = !self.initialised;
-        self.initialised = true;
+        let first = !self.s.initialised;
+        self.s.initialised = true;
 
         // ---- ReadAvrSWAP: the controller sees its own previous pitch command after the first call
-        self.bl_pitch = if first {
+        self.s.bl_pitch = if first {
             u.blade_pitch
         } else {
-            self.pit_com_act
+            self.s.pit_com_act
         };
-        self.bl_pitch_c_meas = (self.bl_pitch[0] + self.bl_pitch[1] + self.bl_pitch[2]) / 3.0;
+        self.s.bl_pitch_c_meas =
+            (self.s.bl_pitch[0] + self.s.bl_pitch[1] + self.s.bl_pitch[2]) / 3.0;
         let heading_deg = u.nacelle_heading * R2D;
         let mut fa_acc_nac = u.tower_top_fa_acceleration * (heading_deg * D2R).cos()
             + u.tower_top_ss_acceleration * (heading_deg * D2R).sin();
@@ -408,40 +419,42 @@ impl Rosco {
 
         // ---- SetParameters: initial values
         if first {
-            self.pit_com = self.bl_pitch;
-            self.we_vw = u.hub_wind_speed;
-            self.we_vw_i = self.we_vw - p.WE_Gamma * u.rotor_speed;
-            self.we_op = 1;
-            self.we_op_last = 1;
-            self.ss_del_omega_f = 0.0;
-            self.gen_tq = if u.generator_speed > 0.98 * p.PC_RefSpd {
+            self.s.pit_com = self.s.bl_pitch;
+            self.s.we_vw = u.hub_wind_speed;
+            self.s.we_vw_i = self.s.we_vw - p.WE_Gamma * u.rotor_speed;
+            self.s.we_op = 1;
+            self.s.we_op_last = 1;
+            self.s.ss_del_omega_f = 0.0;
+            self.s.gen_tq = if u.generator_speed > 0.98 * p.PC_RefSpd {
                 p.VS_RtTq
             } else {
                 p.VS_RtTq
                     .min(p.VS_Rgn2K * u.generator_speed * u.generator_speed)
             };
-            self.vs_last_gen_trq = self.gen_tq;
-            self.vs_max_tq = p.VS_MaxTq;
+            self.s.vs_last_gen_trq = self.s.gen_tq;
+            self.s.vs_max_tq = p.VS_MaxTq;
         }
         let vs_gen_pwr = if first {
-            self.gen_tq * u.generator_speed * p.VS_GenEff / 100.0
+            self.s.gen_tq * u.generator_speed * p.VS_GenEff / 100.0
         } else {
             vs_gen_pwr_meas
         };
 
         // ---- PreFilterMeasuredSignals
         let reset = first;
-        self.gen_speed_f =
-            self.b
+        self.s.gen_speed_f =
+            self.s
+                .b
                 .gen_speed
                 .step_or_reset(u.generator_speed, reset, u.generator_speed);
-        self.rot_speed_f = self
+        self.s.rot_speed_f = self
+            .s
             .b
             .rot_speed
             .step_or_reset(u.rotor_speed, reset, u.rotor_speed);
-        for n in &mut self.b.gen_speed_notches {
-            let x = self.gen_speed_f;
-            self.gen_speed_f = n.step_or_reset(x, reset, x);
+        for n in &mut self.s.b.gen_speed_notches {
+            let x = self.s.gen_speed_f;
+            self.s.gen_speed_f = n.step_or_reset(x, reset, x);
         }
         if first && u.time == 0.0 {
             nac_fa_racc = 0.0;
@@ -454,43 +467,49 @@ impl Rosco {
             FloatingFeedbackSignal::PlatformPitchRate => u.platform_pitch_rate,
         };
         let x = self
+            .s
             .b
             .nac_acc_lpf
             .step_or_reset(rate_signal, reset, rate_signal);
-        self.nac_fa_acc_f = self.b.nac_acc_hpf.step_or_reset(x, reset, x);
+        self.s.nac_fa_acc_f = self.s.b.nac_acc_hpf.step_or_reset(x, reset, x);
         let x = self
+            .s
             .b
             .fa_acc_lpf
             .step_or_reset(fa_acc_nac, reset, fa_acc_nac);
-        self.fa_acc_f = self.b.fa_acc_hpf.step_or_reset(x, reset, x);
+        self.s.fa_acc_f = self.s.b.fa_acc_hpf.step_or_reset(x, reset, x);
         for (na, fa) in self
+            .s
             .b
             .nac_acc_notches
             .iter_mut()
-            .zip(self.b.fa_acc_notches.iter_mut())
+            .zip(self.s.b.fa_acc_notches.iter_mut())
         {
-            let x = self.nac_fa_acc_f;
-            self.nac_fa_acc_f = na.step_or_reset(x, reset, x);
-            let x = self.fa_acc_f;
-            self.fa_acc_f = fa.step_or_reset(x, reset, x);
+            let x = self.s.nac_fa_acc_f;
+            self.s.nac_fa_acc_f = na.step_or_reset(x, reset, x);
+            let x = self.s.fa_acc_f;
+            self.s.fa_acc_f = fa.step_or_reset(x, reset, x);
         }
-        self.we_vw_f = self
+        self.s.we_vw_f = self
+            .s
             .b
             .wind_estimate
-            .step_or_reset(self.we_vw, reset, self.we_vw);
-        self.vs_last_gen_trq_f =
-            self.b
-                .torque_command
-                .step_or_reset(self.vs_last_gen_trq, reset, self.vs_last_gen_trq);
-        self.bl_pitch_c_meas_f =
-            self.b
-                .pitch_command
-                .step_or_reset(self.bl_pitch_c_meas, reset, self.bl_pitch_c_meas);
+            .step_or_reset(self.s.we_vw, reset, self.s.we_vw);
+        self.s.vs_last_gen_trq_f = self.s.b.torque_command.step_or_reset(
+            self.s.vs_last_gen_trq,
+            reset,
+            self.s.vs_last_gen_trq,
+        );
+        self.s.bl_pitch_c_meas_f = self.s.b.pitch_command.step_or_reset(
+            self.s.bl_pitch_c_meas,
+            reset,
+            self.s.bl_pitch_c_meas,
+        );
         let vane_deg = u.nacelle_vane * R2D;
         let (vc, vs) = ((vane_deg * D2R).cos(), (vane_deg * D2R).sin());
-        let cf = self.b.vane_cos.step_or_reset(vc, reset, vc);
-        let sf = self.b.vane_sin.step_or_reset(vs, reset, vs);
-        self.nac_vane_f_deg = wrap_180(sf.atan2(cf) * R2D);
+        let cf = self.s.b.vane_cos.step_or_reset(vc, reset, vc);
+        let sf = self.s.b.vane_sin.step_or_reset(vs, reset, vs);
+        self.s.nac_vane_f_deg = wrap_180(sf.atan2(cf) * R2D);
 
         // ---- WindSpeedEstimator
         self.wind_speed_estimator(u, first);
@@ -501,33 +520,34 @@ impl Rosco {
 
         // ---- ComputeVariablesSetpoints
         let pc_ref_spd_prc = p.PC_RefSpd;
-        let pc_ref_spd_ss = if self.ss_del_omega_f < 0.0 {
-            pc_ref_spd_prc - self.ss_del_omega_f
+        let pc_ref_spd_ss = if self.s.ss_del_omega_f < 0.0 {
+            pc_ref_spd_prc - self.s.ss_del_omega_f
         } else {
             pc_ref_spd_prc
         };
-        self.pc_ref_spd = pc_ref_spd_ss;
-        self.pc_spd_err = self.pc_ref_spd - self.gen_speed_f;
+        self.s.pc_ref_spd = pc_ref_spd_ss;
+        self.s.pc_spd_err = self.s.pc_ref_spd - self.s.gen_speed_f;
         let vs_ref_spd_tsr = match p.VS_ControlMode {
-            2 => (p.VS_TSRopt * self.we_vw / p.WE_BladeRadius) * p.WE_GearboxRatio,
+            2 => (p.VS_TSRopt * self.s.we_vw / p.WE_BladeRadius) * p.WE_GearboxRatio,
             3 => (vs_gen_pwr.max(0.0) / (p.VS_GenEff / 100.0) / p.VS_Rgn2K).powf(1.0 / 3.0),
-            4 => (self.gen_tq.max(0.0) / p.VS_Rgn2K).powf(0.5),
+            4 => (self.s.gen_tq.max(0.0) / p.VS_Rgn2K).powf(0.5),
             _ => p.VS_RefSpd,
         };
         let mut vs_ref = self
+            .s
             .b
             .vs_ref_speed
             .step_or_reset(vs_ref_spd_tsr, reset, vs_ref_spd_tsr);
         vs_ref = saturate(vs_ref, p.VS_MinOMSpd, p.VS_RefSpd);
-        if self.ss_del_omega_f > 0.0 {
-            vs_ref -= self.ss_del_omega_f;
+        if self.s.ss_del_omega_f > 0.0 {
+            vs_ref -= self.s.ss_del_omega_f;
         }
         vs_ref = vs_ref.max(p.VS_MinOMSpd);
-        self.vs_ref_spd = vs_ref;
-        self.vs_spd_err = vs_ref - self.gen_speed_f;
-        self.vs_spd_err_ar = vs_ref - self.gen_speed_f;
-        self.vs_spd_err_br = p.VS_MinOMSpd - self.gen_speed_f;
-        self.vs_rgn3_pitch = self.pc_min_pit + p.PC_Switch;
+        self.s.vs_ref_spd = vs_ref;
+        self.s.vs_spd_err = vs_ref - self.s.gen_speed_f;
+        self.s.vs_spd_err_ar = vs_ref - self.s.gen_speed_f;
+        self.s.vs_spd_err_br = p.VS_MinOMSpd - self.s.gen_speed_f;
+        self.s.vs_rgn3_pitch = self.s.pc_min_pit + p.PC_Switch;
 
         // ---- StateMachine
         let vs_min_om_tq = p.VS_Rgn2K * p.VS_MinOMSpd * p.VS_MinOMSpd;
@@ -538,22 +558,22 @@ impl Rosco {
             TorqueRegion::Region3ConstantTorque
         };
         if first {
-            if self.pit_com[0] >= self.vs_rgn3_pitch {
-                self.pc_state = 1;
-                self.vs_state = region3;
+            if self.s.pit_com[0] >= self.s.vs_rgn3_pitch {
+                self.s.pc_state = 1;
+                self.s.vs_state = region3;
             } else {
-                self.vs_state = TorqueRegion::Region2;
-                self.pc_state = 0;
+                self.s.vs_state = TorqueRegion::Region2;
+                self.s.pc_state = 0;
             }
         } else {
-            self.pc_state = i32::from(p.PC_ControlMode == 1);
-            self.vs_state = if self.bl_pitch_c_meas >= self.vs_rgn3_pitch {
+            self.s.pc_state = i32::from(p.PC_ControlMode == 1);
+            self.s.vs_state = if self.s.bl_pitch_c_meas >= self.s.vs_rgn3_pitch {
                 region3
-            } else if self.gen_ar_tq >= vs_max_om_tq * 1.01 {
+            } else if self.s.gen_ar_tq >= vs_max_om_tq * 1.01 {
                 TorqueRegion::Region2_5
-            } else if self.gen_speed_f < p.VS_RefSpd && self.gen_br_tq >= vs_min_om_tq {
+            } else if self.s.gen_speed_f < p.VS_RefSpd && self.s.gen_br_tq >= vs_min_om_tq {
                 TorqueRegion::Region2
-            } else if self.gen_br_tq < vs_min_om_tq {
+            } else if self.s.gen_br_tq < vs_min_om_tq {
                 TorqueRegion::Region1_5
             } else {
                 TorqueRegion::Error
@@ -562,41 +582,42 @@ impl Rosco {
 
         // ---- SetpointSmoother
         if p.SS_Mode == 1 {
-            let del_omega = (((self.bl_pitch_c_meas - self.pc_min_pit) / 0.524) * p.SS_VSGain
-                - (p.VS_RtPwr - self.vs_last_gen_pwr) / p.VS_RtPwr * p.SS_PCGain)
+            let del_omega = (((self.s.bl_pitch_c_meas - self.s.pc_min_pit) / 0.524) * p.SS_VSGain
+                - (p.VS_RtPwr - self.s.vs_last_gen_pwr) / p.VS_RtPwr * p.SS_PCGain)
                 * p.PC_RefSpd;
-            self.ss_del_omega_f = self
+            self.s.ss_del_omega_f = self
+                .s
                 .b
                 .setpoint_smoother
                 .step_or_reset(del_omega, reset, del_omega);
         } else {
-            self.ss_del_omega_f = 0.0;
+            self.s.ss_del_omega_f = 0.0;
         }
 
         // ---- VariableSpeedControl
-        let komega2 = p.VS_Rgn2K * self.gen_speed_f * self.gen_speed_f;
-        let const_pwr = (p.VS_RtPwr / (p.VS_GenEff / 100.0)) / self.gen_speed_f;
-        self.vs_max_tq = if p.VS_ConstPower == 1 {
+        let komega2 = p.VS_Rgn2K * self.s.gen_speed_f * self.s.gen_speed_f;
+        let const_pwr = (p.VS_RtPwr / (p.VS_GenEff / 100.0)) / self.s.gen_speed_f;
+        self.s.vs_max_tq = if p.VS_ConstPower == 1 {
             const_pwr.min(p.VS_MaxTq)
         } else {
             p.VS_RtTq
         };
         match p.VS_ControlMode {
             2..=4 => {
-                self.gen_tq = self.b.torque_pi.step(
-                    self.vs_spd_err,
+                self.s.gen_tq = self.s.b.torque_pi.step(
+                    self.s.vs_spd_err,
                     p.VS_KP[0],
                     p.VS_KI[0],
                     p.VS_MinTq,
-                    self.vs_max_tq,
+                    self.s.vs_max_tq,
                     dt,
-                    self.vs_last_gen_trq,
+                    self.s.vs_last_gen_trq,
                     reset,
                 );
             }
             1 => {
-                self.gen_ar_tq = self.b.above_rated_torque_pi.step(
-                    self.vs_spd_err_ar,
+                self.s.gen_ar_tq = self.s.b.above_rated_torque_pi.step(
+                    self.s.vs_spd_err_ar,
                     p.VS_KP[0],
                     p.VS_KI[0],
                     vs_max_om_tq,
@@ -605,8 +626,8 @@ impl Rosco {
                     vs_max_om_tq,
                     reset,
                 );
-                self.gen_br_tq = self.b.below_rated_torque_pi.step(
-                    self.vs_spd_err_br,
+                self.s.gen_br_tq = self.s.b.below_rated_torque_pi.step(
+                    self.s.vs_spd_err_br,
                     p.VS_KP[0],
                     p.VS_KI[0],
                     p.VS_MinTq,
@@ -615,61 +636,61 @@ impl Rosco {
                     vs_min_om_tq,
                     reset,
                 );
-                match self.vs_state {
-                    TorqueRegion::Region1_5 => self.gen_tq = self.gen_br_tq,
-                    TorqueRegion::Region2 => self.gen_tq = komega2,
-                    TorqueRegion::Region2_5 => self.gen_tq = self.gen_ar_tq,
-                    TorqueRegion::Region3ConstantTorque => self.gen_tq = p.VS_RtTq,
-                    TorqueRegion::Region3ConstantPower => self.gen_tq = const_pwr,
+                match self.s.vs_state {
+                    TorqueRegion::Region1_5 => self.s.gen_tq = self.s.gen_br_tq,
+                    TorqueRegion::Region2 => self.s.gen_tq = komega2,
+                    TorqueRegion::Region2_5 => self.s.gen_tq = self.s.gen_ar_tq,
+                    TorqueRegion::Region3ConstantTorque => self.s.gen_tq = p.VS_RtTq,
+                    TorqueRegion::Region3ConstantPower => self.s.gen_tq = const_pwr,
                     TorqueRegion::Error => {}
                 }
             }
-            _ => self.gen_tq = 0.0,
+            _ => self.s.gen_tq = 0.0,
         }
-        self.gen_tq = saturate(self.gen_tq, p.VS_MinTq, p.VS_MaxTq.min(self.vs_max_tq));
-        self.gen_tq = self.b.torque_rate.step(
-            self.gen_tq,
+        self.s.gen_tq = saturate(self.s.gen_tq, p.VS_MinTq, p.VS_MaxTq.min(self.s.vs_max_tq));
+        self.s.gen_tq = self.s.b.torque_rate.step(
+            self.s.gen_tq,
             -p.VS_MaxRat,
             p.VS_MaxRat,
             dt,
             reset,
-            self.gen_tq,
+            self.s.gen_tq,
         );
-        self.vs_last_gen_trq = self.gen_tq;
-        self.vs_last_gen_pwr = vs_gen_pwr;
-        let torque_command = self.vs_last_gen_trq.max(0.0);
+        self.s.vs_last_gen_trq = self.s.gen_tq;
+        self.s.vs_last_gen_pwr = vs_gen_pwr;
+        let torque_command = self.s.vs_last_gen_trq.max(0.0);
 
         // ---- PitchControl
         if p.PC_ControlMode > 0 {
-            self.pc_max_pit = if self.pc_state == 1 {
+            self.s.pc_max_pit = if self.s.pc_state == 1 {
                 p.PC_MaxPit
             } else {
                 p.PC_FinePit
             };
-            self.pc_kp = interp1d(&p.PC_GS_angles, &p.PC_GS_KP, self.bl_pitch_c_meas_f);
-            self.pc_ki = interp1d(&p.PC_GS_angles, &p.PC_GS_KI, self.bl_pitch_c_meas_f);
-            self.pc_pit_com_t = self.b.pitch_pi.step(
-                self.pc_spd_err,
-                self.pc_kp,
-                self.pc_ki,
-                self.pc_min_pit,
-                self.pc_max_pit,
+            self.s.pc_kp = interp1d(&p.PC_GS_angles, &p.PC_GS_KP, self.s.bl_pitch_c_meas_f);
+            self.s.pc_ki = interp1d(&p.PC_GS_angles, &p.PC_GS_KI, self.s.bl_pitch_c_meas_f);
+            self.s.pc_pit_com_t = self.s.b.pitch_pi.step(
+                self.s.pc_spd_err,
+                self.s.pc_kp,
+                self.s.pc_ki,
+                self.s.pc_min_pit,
+                self.s.pc_max_pit,
                 dt,
-                self.bl_pitch[0],
+                self.s.bl_pitch[0],
                 reset,
             );
-            self.pc_pi_command = self.pc_pit_com_t;
-            self.pc_min_pit = if p.PS_Mode > 0 {
-                interp1d(&p.PS_WindSpeeds, &p.PS_BldPitchMin, self.we_vw_f)
+            self.s.pc_pi_command = self.s.pc_pit_com_t;
+            self.s.pc_min_pit = if p.PS_Mode > 0 {
+                interp1d(&p.PS_WindSpeeds, &p.PS_BldPitchMin, self.s.we_vw_f)
                     .max(prc_min_pitch)
                     .max(p.PC_FinePit)
             } else {
                 p.PC_FinePit
             };
             if p.Fl_Mode > 0 {
-                let kp_float = interp1d(&p.Fl_U, &p.Fl_Kp, self.we_vw_f);
-                let fa_vel = self.b.fa_integrator.step(
-                    self.fa_acc_f,
+                let kp_float = interp1d(&p.Fl_U, &p.Fl_Kp, self.s.we_vw_f);
+                let fa_vel = self.s.b.fa_integrator.step(
+                    self.s.fa_acc_f,
                     0.0,
                     1.0,
                     -100.0,
@@ -679,8 +700,8 @@ impl Rosco {
                     reset,
                 );
                 let nac_vel = match self.floating_signal {
-                    FloatingFeedbackSignal::FromParameterFile => self.b.nac_integrator.step(
-                        self.nac_fa_acc_f,
+                    FloatingFeedbackSignal::FromParameterFile => self.s.b.nac_integrator.step(
+                        self.s.nac_fa_acc_f,
                         0.0,
                         1.0,
                         -100.0,
@@ -689,63 +710,63 @@ impl Rosco {
                         0.0,
                         reset,
                     ),
-                    FloatingFeedbackSignal::PlatformPitchRate => self.nac_fa_acc_f,
+                    FloatingFeedbackSignal::PlatformPitchRate => self.s.nac_fa_acc_f,
                 };
-                self.fl_pit_com = match (p.Fl_Mode, self.floating_signal) {
+                self.s.fl_pit_com = match (p.Fl_Mode, self.floating_signal) {
                     (_, FloatingFeedbackSignal::PlatformPitchRate) | (2, _) => -nac_vel * kp_float,
                     _ => -fa_vel * kp_float,
                 };
-                self.pc_pit_com_t += self.fl_pit_com;
+                self.s.pc_pit_com_t += self.s.fl_pit_com;
             }
-            self.pc_pit_com_t = saturate(self.pc_pit_com_t, self.pc_min_pit, p.PC_MaxPit);
-            self.pc_pit_com_t = self.b.collective_pitch_rate.step(
-                self.pc_pit_com_t,
+            self.s.pc_pit_com_t = saturate(self.s.pc_pit_com_t, self.s.pc_min_pit, p.PC_MaxPit);
+            self.s.pc_pit_com_t = self.s.b.collective_pitch_rate.step(
+                self.s.pc_pit_com_t,
                 p.PC_MinRat,
                 p.PC_MaxRat,
                 dt,
                 reset,
-                self.bl_pitch_c_meas,
+                self.s.bl_pitch_c_meas,
             );
             for k in 0..3 {
-                let mut c = saturate(self.pc_pit_com_t, self.pc_min_pit, p.PC_MaxPit);
-                c = self.b.blade_pitch_rate[k].step(
+                let mut c = saturate(self.s.pc_pit_com_t, self.s.pc_min_pit, p.PC_MaxPit);
+                c = self.s.b.blade_pitch_rate[k].step(
                     c,
                     p.PC_MinRat,
                     p.PC_MaxRat,
                     dt,
                     reset,
-                    self.bl_pitch[k],
+                    self.s.bl_pitch[k],
                 );
-                self.pit_com[k] = c;
+                self.s.pit_com[k] = c;
             }
             for k in 0..3 {
                 let mut a = match p.PA_Mode {
-                    1 | 2 => self.b.pitch_actuator[k].step_or_reset(
-                        self.pit_com[k],
+                    1 | 2 => self.s.b.pitch_actuator[k].step_or_reset(
+                        self.s.pit_com[k],
                         reset,
-                        self.pit_com[k],
+                        self.s.pit_com[k],
                     ),
-                    _ => self.pit_com[k],
+                    _ => self.s.pit_com[k],
                 };
                 a = saturate(a, p.PC_MinPit, p.PC_MaxPit);
-                a = self.b.actuator_pitch_rate[k].step(
+                a = self.s.b.actuator_pitch_rate[k].step(
                     a,
                     p.PC_MinRat,
                     p.PC_MaxRat,
                     dt,
                     reset,
-                    self.bl_pitch[k],
+                    self.s.bl_pitch[k],
                 );
-                self.pit_com_act[k] = a;
+                self.s.pit_com_act[k] = a;
             }
         } else {
             // No pitch control: hold fine pitch.
-            self.pit_com = [p.PC_FinePit; 3];
-            self.pit_com_act = self.pit_com;
+            self.s.pit_com = [p.PC_FinePit; 3];
+            self.s.pit_com_act = self.s.pit_com;
         }
         let cmd = ControllerCommands {
             generator_torque: torque_command,
-            blade_pitch: self.pit_com_act,
+            blade_pitch: self.s.pit_com_act,
         };
         if !cmd.generator_torque.is_finite() || cmd.blade_pitch.iter().any(|b| !b.is_finite()) {
             return Err(ControlError::InvalidInput {
@@ -761,44 +782,45 @@ impl Rosco {
         let p = &self.p;
         let eps = f64::EPSILON;
         let speed_floor = 0.25 * p.VS_MinOMSpd / p.WE_GearboxRatio;
-        let we_inp_speed = if self.rot_speed_f < speed_floor {
+        let we_inp_speed = if self.s.rot_speed_f < speed_floor {
             speed_floor + eps
         } else {
-            self.rot_speed_f
+            self.s.rot_speed_f
         };
         let max_op_pitch = self
             .perf
             .as_ref()
             .map_or(0.0, |perf| perf.pitch_deg[perf.pitch_deg.len() - 1] * D2R);
-        let we_inp_pitch = saturate(self.bl_pitch_c_meas, p.PC_MinPit, max_op_pitch);
-        let we_inp_torque = if self.vs_last_gen_trq_f < 0.0001 * p.VS_RtTq {
+        let we_inp_pitch = saturate(self.s.bl_pitch_c_meas, p.PC_MinPit, max_op_pitch);
+        let we_inp_torque = if self.s.vs_last_gen_trq_f < 0.0001 * p.VS_RtTq {
             0.0001 * p.VS_RtTq
         } else {
-            self.vs_last_gen_trq_f
+            self.s.vs_last_gen_trq_f
         };
-        self.we_op_last = self.we_op;
-        self.we_op = if (we_inp_pitch - self.bl_pitch_c_meas).abs() > 0.0
-            || (we_inp_torque - self.vs_last_gen_trq_f).abs() > 0.0
-            || (we_inp_speed - self.rot_speed_f).abs() > 0.0
+        self.s.we_op_last = self.s.we_op;
+        self.s.we_op = if (we_inp_pitch - self.s.bl_pitch_c_meas).abs() > 0.0
+            || (we_inp_torque - self.s.vs_last_gen_trq_f).abs() > 0.0
+            || (we_inp_speed - self.s.rot_speed_f).abs() > 0.0
         {
             0
         } else {
             1
         };
         let mut restart_wse = !first;
-        if p.WE_Mode > 0 && self.we_op != self.we_op_last {
+        if p.WE_Mode > 0 && self.s.we_op != self.s.we_op_last {
             restart_wse = false;
         }
         // restart_wse == false means "re-initialise" (ROSCO's RestartWSE = 0)
         let reinit = !restart_wse;
         let hub = self
+            .s
             .b
             .hub_wind
-            .step_or_reset(u.hub_wind_speed, reinit || first, self.we_vw);
-        self.hor_wind_v_f = (self.nac_vane_f_deg * D2R).cos() * hub;
+            .step_or_reset(u.hub_wind_speed, reinit || first, self.s.we_vw);
+        self.s.hor_wind_v_f = (self.s.nac_vane_f_deg * D2R).cos() * hub;
 
         let Some(perf) = self.perf.as_ref() else {
-            self.we_vw = self.hor_wind_v_f;
+            self.s.we_vw = self.s.hor_wind_v_f;
             return;
         };
         let aero_torque = |rot_speed: f64, pitch: f64, we_vw: f64| -> f64 {
@@ -807,27 +829,27 @@ impl Rosco {
             let cp = interp2d(&perf.pitch_deg, &perf.tsr, &perf.cp, pitch * R2D, lambda);
             (0.5 * (p.WE_RhoAir * area) * ((we_vw * we_vw * we_vw) / rot_speed) * cp).max(0.0)
         };
-        if p.WE_Mode == 1 && self.we_op > 0 {
-            let tau_r = aero_torque(self.rot_speed_f, self.bl_pitch_c_meas, self.we_vw);
+        if p.WE_Mode == 1 && self.s.we_op > 0 {
+            let tau_r = aero_torque(self.s.rot_speed_f, self.s.bl_pitch_c_meas, self.s.we_vw);
             let vw_i_dot =
-                p.WE_Gamma / p.WE_Jtot * (self.vs_last_gen_trq * p.WE_GearboxRatio - tau_r);
-            self.we_vw_i += vw_i_dot * self.dt;
-            self.we_vw = self.we_vw_i + p.WE_Gamma * self.rot_speed_f;
-        } else if p.WE_Mode == 2 && self.we_op > 0 {
+                p.WE_Gamma / p.WE_Jtot * (self.s.vs_last_gen_trq * p.WE_GearboxRatio - tau_r);
+            self.s.we_vw_i += vw_i_dot * self.dt;
+            self.s.we_vw = self.s.we_vw_i + p.WE_Gamma * self.s.rot_speed_f;
+        } else if p.WE_Mode == 2 && self.s.we_op > 0 {
             let l = 6.0 * p.WE_BladeRadius;
             let ti = 0.18;
             let r_m = 0.02;
-            let e = &mut self.ekf;
+            let e = &mut self.s.ekf;
             if reinit {
                 e.om_r = we_inp_speed;
                 e.v_t = 0.0;
-                e.v_m = self.hor_wind_v_f.max(3.0);
-                e.v_h = self.hor_wind_v_f.max(3.0);
-                self.we_vw = e.v_m + e.v_t;
+                e.v_m = self.s.hor_wind_v_f.max(3.0);
+                e.v_h = self.s.hor_wind_v_f.max(3.0);
+                self.s.we_vw = e.v_m + e.v_t;
                 e.xh = [e.om_r, e.v_t, e.v_m];
                 e.p = [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 1.0]];
                 e.k = [0.0; 3];
-                self.we_cp = 0.25;
+                self.s.we_cp = 0.25;
             } else {
                 let a_op = interp1d(&p.WE_FOPoles_v, &p.WE_FOPoles, e.v_h);
                 let lambda = we_inp_speed.max(eps) * p.WE_BladeRadius / e.v_h;
@@ -839,7 +861,7 @@ impl Rosco {
                     lambda,
                 )
                 .max(0.0);
-                self.we_cp = cp_op;
+                self.s.we_cp = cp_op;
                 let mut f = [[0.0; 3]; 3];
                 let dfdv =
                     1.0 / (2.0 * p.WE_Jtot) * p.WE_RhoAir * PI * p.WE_BladeRadius.powf(2.0) * 1.0
@@ -856,7 +878,7 @@ impl Rosco {
                 q[0][0] = 0.00001;
                 q[1][1] = (PI * e.v_m.powf(3.0) * (ti * ti)) / l;
                 q[2][2] = 4.0 / 600.0;
-                let tau_r = aero_torque(we_inp_speed, we_inp_pitch, self.we_vw);
+                let tau_r = aero_torque(we_inp_speed, we_inp_pitch, self.s.we_vw);
                 let a = PI * e.v_m / (2.0 * l);
                 let dxh = [
                     1.0 / p.WE_Jtot * (tau_r - p.WE_GearboxRatio * we_inp_torque),
@@ -908,17 +930,17 @@ impl Rosco {
                 e.v_t = e.xh[1];
                 e.v_m = e.xh[2];
                 e.v_h = e.v_t + e.v_m;
-                self.we_vw = e.v_m + e.v_t;
+                self.s.we_vw = e.v_m + e.v_t;
                 if e.v_h.is_nan() {
                     e.om_r = we_inp_speed;
                     e.v_t = 0.0;
                     e.v_m = u.hub_wind_speed;
                     e.v_h = u.hub_wind_speed;
-                    self.we_vw = e.v_m + e.v_t;
+                    self.s.we_vw = e.v_m + e.v_t;
                 }
             }
         } else {
-            self.we_vw = self.hor_wind_v_f;
+            self.s.we_vw = self.s.hor_wind_v_f;
         }
     }
 }
@@ -993,72 +1015,90 @@ impl Controller for Rosco {
         self.step_inner(inputs)
     }
 
+    fn save_state(&self) -> Result<Vec<u8>, fwt_core::SubsystemError> {
+        fwt_core::checkpoint::encode(&self.s)
+    }
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), fwt_core::SubsystemError> {
+        let s: RoscoState = fwt_core::checkpoint::decode(bytes, "ROSCO")?;
+        // Filters are saved with their coefficients: a checkpoint of another DISCON.IN would
+        // carry other filters, so the sizes of the per-use filter banks are checked.
+        if s.b.gen_speed_notches.len() != self.s.b.gen_speed_notches.len()
+            || s.b.nac_acc_notches.len() != self.s.b.nac_acc_notches.len()
+            || s.b.fa_acc_notches.len() != self.s.b.fa_acc_notches.len()
+        {
+            return Err(fwt_core::SubsystemError::Failed(
+                "the checkpointed ROSCO state has other notch filters than this DISCON.IN".into(),
+            ));
+        }
+        self.s = s;
+        Ok(())
+    }
     fn diagnostics(&self) -> Vec<Diagnostic> {
         vec![
             Diagnostic {
                 name: "GenSpeedF",
                 unit: "rad/s",
-                value: self.gen_speed_f,
+                value: self.s.gen_speed_f,
             },
             Diagnostic {
                 name: "RotSpeedF",
                 unit: "rad/s",
-                value: self.rot_speed_f,
+                value: self.s.rot_speed_f,
             },
             Diagnostic {
                 name: "WE_Vw",
                 unit: "m/s",
-                value: self.we_vw,
+                value: self.s.we_vw,
             },
             Diagnostic {
                 name: "WE_Vw_F",
                 unit: "m/s",
-                value: self.we_vw_f,
+                value: self.s.we_vw_f,
             },
             Diagnostic {
                 name: "VS_RefSpd",
                 unit: "rad/s",
-                value: self.vs_ref_spd,
+                value: self.s.vs_ref_spd,
             },
             Diagnostic {
                 name: "PC_RefSpd",
                 unit: "rad/s",
-                value: self.pc_ref_spd,
+                value: self.s.pc_ref_spd,
             },
             Diagnostic {
                 name: "SS_DelOmegaF",
                 unit: "rad/s",
-                value: self.ss_del_omega_f,
+                value: self.s.ss_del_omega_f,
             },
             Diagnostic {
                 name: "PC_PICommand",
                 unit: "rad",
-                value: self.pc_pi_command,
+                value: self.s.pc_pi_command,
             },
             Diagnostic {
                 name: "PC_MinPit",
                 unit: "rad",
-                value: self.pc_min_pit,
+                value: self.s.pc_min_pit,
             },
             Diagnostic {
                 name: "Fl_PitCom",
                 unit: "rad",
-                value: self.fl_pit_com,
+                value: self.s.fl_pit_com,
             },
             Diagnostic {
                 name: "NacIMU_FA_AccF",
                 unit: "rad/s^2",
-                value: self.nac_fa_acc_f,
+                value: self.s.nac_fa_acc_f,
             },
             Diagnostic {
                 name: "VS_State",
                 unit: "-",
-                value: self.vs_state as i32 as f64,
+                value: self.s.vs_state as i32 as f64,
             },
             Diagnostic {
                 name: "PC_State",
                 unit: "-",
-                value: self.pc_state as f64,
+                value: self.s.pc_state as f64,
             },
         ]
     }

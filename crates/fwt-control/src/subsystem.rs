@@ -202,6 +202,20 @@ impl Subsystem for ControllerSubsystem {
         &self.channels
     }
 
+    fn save_state(&self) -> Result<Vec<u8>, SubsystemError> {
+        let controller = self.controller.save_state()?;
+        fwt_core::checkpoint::encode(&(&self.held, &self.diagnostics, controller))
+    }
+
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), SubsystemError> {
+        let (held, diagnostics, controller): (ControllerCommands, Vec<f64>, Vec<u8>) =
+            fwt_core::checkpoint::decode(bytes, &self.name)?;
+        self.controller.restore_state(&controller)?;
+        self.held = held;
+        self.diagnostics = diagnostics;
+        Ok(())
+    }
+
     fn write_channels(&mut self, _state: &StateView, _inputs: PortValues, values: &mut [f64]) {
         values[0] = self.held.generator_torque / 1000.0;
         for k in 0..3 {

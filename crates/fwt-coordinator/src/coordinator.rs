@@ -65,6 +65,8 @@ use std::ops::Range;
 use faer::Mat;
 use faer::linalg::solvers::{PartialPivLu, Solve};
 use faer::sparse::{SparseColMat, Triplet};
+mod checkpoint;
+
 use fwt_core::{
     ChannelSpec, DynamicsOut, PortSpec, PortValues, PortValuesMut, StateView, Subsystem,
     SubsystemError,
@@ -209,10 +211,13 @@ pub enum StepError {
         last: Box<StepError>,
         halvings: usize,
     },
+    /// A checkpoint could not be written or does not fit this assembly.
+    #[error("checkpoint: {0}")]
+    Checkpoint(String),
 }
 
 /// Counters of solver work, for tests and benchmarks.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct SolverStats {
     pub steps: u64,
     pub residual_evaluations: u64,
@@ -427,7 +432,6 @@ pub struct Coordinator {
     z_scale: Vec<f64>,
     r_scale: Vec<f64>,
     r: Vec<f64>,
-    jac: Mat<f64>,
     lu: Option<Factored>,
     /// Factored matrix of the consistent-acceleration problem (restarts after held jumps).
     lu_accelerations: Option<Factored>,
@@ -798,7 +802,6 @@ impl Coordinator {
             z_scale,
             r_scale,
             r: vec![0.0; nz],
-            jac: Mat::zeros(nz, nz),
             lu: None,
             lu_accelerations: None,
             rhs: Mat::zeros(nz, 1),
@@ -823,6 +826,10 @@ impl Coordinator {
         Ok(c)
     }
 
+    /// Nominal steps taken since the start (also across a resume from a checkpoint).
+    pub fn steps_taken(&self) -> u64 {
+        self.tick
+    }
     /// Current time (s).
     pub fn time(&self) -> f64 {
         self.t0 + self.tick as f64 * self.settings.dt + self.sub_offset
@@ -1428,8 +1435,7 @@ impl Coordinator {
     }
 
     fn factor(&mut self, jac: Mat<f64>, t: f64) -> Result<(), StepError> {
-        self.lu = Some(Factored::new(&jac).ok_or(StepError::Singular { t })?);
-        self.jac = jac;
+        self.lu = Some(Factored::new(jac).ok_or(StepError::Singular { t })?);
         Ok(())
     }
 
@@ -1451,7 +1457,10 @@ impl Coordinator {
         self.kinematics_from_unknowns(false);
         self.evaluate(t)?;
         self.refresh_jacobian(t, n, false)?;
-        let chain = self.jac.clone();
+        let chain = match &self.lu {
+            Some(lu) => lu.matrix.clone(),
+            None => return Err(StepError::Singular { t }),
+        };
         let base = self.r.clone();
         let mut fd = Mat::<f64>::zeros(n, n);
         for j in 0..n {
@@ -1996,7 +2005,13 @@ impl Coordinator {
 /// fraction of the dense one. Sequential on purpose: rayon's dispatch costs more than such a
 /// solve (measured: 4.9 s per 300 s run with the default parallelism, 3.6 s sequential, 4.35 s
 /// dense).
-enum Factored {
+struct Factored {
+    kind: FactoredKind,
+    /// The matrix factored (kept for checkpoints, which refactor it on resume, and for checks).
+    matrix: Mat<f64>,
+}
+
+enum FactoredKind {
     Dense(PartialPivLu<f64>),
     Sparse(Box<SparseLu>),
 }
@@ -2070,34 +2085,40 @@ impl SparseLu {
 
 impl Factored {
     /// `None` when the matrix is singular (a zero or non-finite pivot).
-    fn new(jac: &Mat<f64>) -> Option<Self> {
+    fn new(jac: Mat<f64>) -> Option<Self> {
         let n = jac.nrows();
         // A structurally or numerically singular sparse factorisation fails; the dense LU decides.
         if n >= SPARSE_MIN_UNKNOWNS
-            && let Some(lu) = SparseLu::new(jac)
+            && let Some(lu) = SparseLu::new(&jac)
         {
-            return Some(Factored::Sparse(Box::new(lu)));
+            return Some(Factored {
+                kind: FactoredKind::Sparse(Box::new(lu)),
+                matrix: jac,
+            });
         }
         let lu = jac.partial_piv_lu();
         let ok = (0..n).all(|i| {
             let d = lu.U()[(i, i)];
             d.is_finite() && d.abs() > 1e-300
         });
-        ok.then_some(Factored::Dense(lu))
+        ok.then_some(Factored {
+            kind: FactoredKind::Dense(lu),
+            matrix: jac,
+        })
     }
 
     fn dim(&self) -> usize {
-        match self {
-            Factored::Dense(lu) => lu.U().nrows(),
-            Factored::Sparse(lu) => lu.n,
+        match &self.kind {
+            FactoredKind::Dense(lu) => lu.U().nrows(),
+            FactoredKind::Sparse(lu) => lu.n,
         }
     }
 
     /// Overwrites `rhs` with the solution (no allocation: once per Newton iteration).
     fn solve_in_place(&self, rhs: faer::MatMut<'_, f64>) {
-        match self {
-            Factored::Dense(lu) => lu.solve_in_place(rhs),
-            Factored::Sparse(lu) => lu.solve_in_place(rhs),
+        match &self.kind {
+            FactoredKind::Dense(lu) => lu.solve_in_place(rhs),
+            FactoredKind::Sparse(lu) => lu.solve_in_place(rhs),
         }
     }
 }

@@ -47,6 +47,7 @@
 //!     coords: vec![VariableSpec::new("x", "m", 1.0, 4.0)] };
 //! assert_eq!(s.output_ports()[0].kind.len(), 1);
 //! ```
+pub mod checkpoint;
 pub mod fuzz;
 pub mod metrics;
 pub mod openfast_file;

@@ -275,4 +275,28 @@ pub trait Subsystem: Send {
     }
     /// Writes the channel values (in the channels' units) at a converged state.
     fn write_channels(&mut self, _state: &StateView, _inputs: PortValues, _values: &mut [f64]) {}
+
+    /// The state this subsystem keeps between steps beyond its coordinates and first-order
+    /// states (which the coordinator saves): histories, committed solutions, discrete state, and
+    /// every cache whose content can change the bits of a later evaluation. Called after a
+    /// converged step (after `end_step` and the discrete updates). Encode with
+    /// [`crate::checkpoint::encode`]; a subsystem without such state returns an empty vector.
+    ///
+    /// The default refuses: a subsystem that has not said what its state is cannot be resumed
+    /// bit for bit, so a checkpoint of it is an error, never a silently different run.
+    fn save_state(&self) -> Result<Vec<u8>, SubsystemError> {
+        Err(crate::checkpoint::unsupported(
+            self.name(),
+            "it does not implement `Subsystem::save_state`",
+        ))
+    }
+
+    /// Restores what [`Subsystem::save_state`] wrote, on a subsystem built from the same model
+    /// (the coordinator restores coordinates and states itself).
+    fn restore_state(&mut self, _bytes: &[u8]) -> Result<(), SubsystemError> {
+        Err(crate::checkpoint::unsupported(
+            self.name(),
+            "it does not implement `Subsystem::restore_state`",
+        ))
+    }
 }

@@ -137,7 +137,7 @@ impl LineProperties {
 }
 
 /// Which form of the solution holds.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Regime {
     /// No seabed contact (`VF >= w L`, or contact omitted).
     Suspended,
@@ -153,7 +153,7 @@ pub enum Regime {
 }
 
 /// A converged line state.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LineSolution {
     /// Horizontal fairlead tension `HF` (N).
     pub horizontal: f64,

@@ -101,7 +101,7 @@ pub struct MooringLine {
 }
 
 /// The state of one line at a pose.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LineState {
     pub solution: LineSolution,
     /// Fairlead position, earth frame (m).
@@ -115,7 +115,7 @@ pub struct LineState {
 }
 
 /// All lines at one pose and the resulting loads.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SystemState {
     pub lines: Vec<LineState>,
     /// Force and moment about the reference point, earth components (N, N m).
@@ -580,6 +580,27 @@ impl Subsystem for CatenaryMooring {
             }
         }
         Ok(true)
+    }
+    /// The committed line solutions (the warm start of the next solve) and the solve cached at
+    /// the last pose: a cache hit returns that solve, a fresh one would start from the newer
+    /// committed solutions and could differ in the last bits, so both are saved.
+    fn save_state(&self) -> Result<Vec<u8>, SubsystemError> {
+        fwt_core::checkpoint::encode(&(&self.committed, &self.cache))
+    }
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), SubsystemError> {
+        type Saved = (Vec<Option<(f64, f64)>>, Option<([f64; 7], SystemState)>);
+        let (committed, cache): Saved = fwt_core::checkpoint::decode(bytes, &self.name)?;
+        if committed.len() != self.committed.len() {
+            return Err(SubsystemError::Failed(format!(
+                "{}: the checkpoint holds {} mooring lines, this system has {}",
+                self.name,
+                committed.len(),
+                self.committed.len()
+            )));
+        }
+        self.committed = committed;
+        self.cache = cache;
+        Ok(())
     }
     fn end_step(&mut self, _state: &StateView, inputs: PortValues) -> Result<(), SubsystemError> {
         let st = self.state_at(inputs.port(0))?;

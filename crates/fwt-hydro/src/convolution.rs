@@ -97,7 +97,42 @@ unsafe fn dot_avx2_fma(a: &[f64], b: &[f64]) -> f64 {
     dot_accumulate(a, b, true)
 }
 
+/// The memory of a [`Convolution`] (its velocity history and the integral over it).
+type ConvolutionMemory = ([Vec<f64>; 6], usize, usize, Option<f64>, Vector6<f64>, bool);
+
 impl Convolution {
+    /// The velocity history and its bookkeeping, as checkpoint bytes.
+    pub fn save_memory(&self) -> Result<Vec<u8>, fwt_core::SubsystemError> {
+        fwt_core::checkpoint::encode(&(
+            &self.history,
+            self.head,
+            self.count,
+            self.last_time,
+            &self.history_force,
+            self.prepared,
+        ))
+    }
+
+    /// Restores what [`Self::save_memory`] wrote, on a convolution of the same kernel and step.
+    pub fn restore_memory(&mut self, bytes: &[u8]) -> Result<(), fwt_core::SubsystemError> {
+        let (history, head, count, last_time, history_force, prepared): ConvolutionMemory =
+            fwt_core::checkpoint::decode(bytes, "radiation convolution")?;
+        if history.iter().any(|h| h.len() != 2 * self.capacity) || head >= self.capacity.max(1) {
+            return Err(fwt_core::SubsystemError::Failed(format!(
+                "the checkpointed convolution history has {} samples per DoF, this kernel needs {}",
+                history[0].len() / 2,
+                self.capacity
+            )));
+        }
+        self.history = history;
+        self.head = head;
+        self.count = count;
+        self.last_time = last_time;
+        self.history_force = history_force;
+        self.prepared = prepared;
+        Ok(())
+    }
+
     /// A convolution with an empty history, sampled at the kernel's own step until a different
     /// step is seen.
     pub fn new(kernel: RadiationKernel) -> Result<Self, HydroError> {

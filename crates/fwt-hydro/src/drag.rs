@@ -224,6 +224,39 @@ impl DragModel {
         })
     }
 
+    /// The wave phasors (advanced by recurrence) and the fluid velocities cached on them.
+    pub fn save_memory(&self) -> Result<Vec<u8>, fwt_core::SubsystemError> {
+        fwt_core::checkpoint::encode(&(
+            self.kinematics.as_ref().map(|(cache, _)| cache),
+            &self.fluid,
+            self.fluid_time,
+            self.fluid_serial,
+        ))
+    }
+
+    /// Restores what [`Self::save_memory`] wrote, on a model of the same members and sea.
+    pub fn restore_memory(&mut self, bytes: &[u8]) -> Result<(), fwt_core::SubsystemError> {
+        type Saved = (
+            Option<PhasorCache>,
+            Vec<Vector3<f64>>,
+            Option<f64>,
+            Option<u64>,
+        );
+        let (phasors, fluid, time, serial): Saved = fwt_core::checkpoint::decode(bytes, "drag")?;
+        if fluid.len() != self.fluid.len() || phasors.is_some() != self.kinematics.is_some() {
+            return Err(fwt_core::SubsystemError::Failed(
+                "the checkpointed drag state has other nodes or another sea than this model".into(),
+            ));
+        }
+        if let (Some((cache, _)), Some(p)) = (&mut self.kinematics, phasors) {
+            *cache = p;
+        }
+        self.fluid = fluid;
+        self.fluid_time = time;
+        self.fluid_serial = serial;
+        Ok(())
+    }
+
     fn update_fluid(&mut self, t: f64) {
         if self.fluid_time == Some(t) {
             return;
@@ -350,6 +383,13 @@ impl MorisonDrag {
 }
 
 impl Subsystem for MorisonDrag {
+    fn save_state(&self) -> Result<Vec<u8>, SubsystemError> {
+        self.model.save_memory()
+    }
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), SubsystemError> {
+        self.model.restore_memory(bytes)
+    }
+
     fn name(&self) -> &str {
         &self.name
     }

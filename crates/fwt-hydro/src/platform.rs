@@ -537,6 +537,57 @@ impl Subsystem for PlatformHydro {
     fn channels(&self) -> &[ChannelSpec] {
         &self.channels
     }
+    /// The convolution memory and the wave phasors (advanced by recurrence, so their last bits
+    /// depend on the times asked for before) with the excitation values cached on them.
+    fn save_state(&self) -> Result<Vec<u8>, SubsystemError> {
+        let convolution = match &self.radiation {
+            Radiation::Convolution(c) => Some(c.save_memory()?),
+            _ => None,
+        };
+        let excitation_phasors = self.excitation_ss.as_ref().map(|e| &e.cache);
+        fwt_core::checkpoint::encode(&(
+            convolution,
+            &self.phasors,
+            &self.excitation_cache,
+            &self.excitation_serial,
+            excitation_phasors,
+        ))
+    }
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), SubsystemError> {
+        type Saved = (
+            Option<Vec<u8>>,
+            PhasorCache,
+            Option<(f64, Vector6<f64>, f64)>,
+            Option<u64>,
+            Option<PhasorCache>,
+        );
+        let (convolution, phasors, cache, serial, excitation_phasors): Saved =
+            fwt_core::checkpoint::decode(bytes, &self.name)?;
+        match (&mut self.radiation, convolution) {
+            (Radiation::Convolution(c), Some(bytes)) => c.restore_memory(&bytes)?,
+            (Radiation::Convolution(_), None) | (_, Some(_)) => {
+                return Err(SubsystemError::Failed(format!(
+                    "{}: the checkpoint was taken with another radiation model",
+                    self.name
+                )));
+            }
+            _ => {}
+        }
+        match (&mut self.excitation_ss, excitation_phasors) {
+            (Some(e), Some(p)) => e.cache = p,
+            (None, None) => {}
+            _ => {
+                return Err(SubsystemError::Failed(format!(
+                    "{}: the checkpoint was taken with another excitation model",
+                    self.name
+                )));
+            }
+        }
+        self.phasors = phasors;
+        self.excitation_cache = cache;
+        self.excitation_serial = serial;
+        Ok(())
+    }
     fn write_channels(&mut self, state: &StateView, inputs: PortValues, values: &mut [f64]) {
         let mut p = self.load_parts(state.x, &PlatformDofs::from_motion(inputs.port(0)));
         let (_, eta) = self.waves_at(state.t);

@@ -203,8 +203,9 @@ pub fn phasors(omega: &[f64], t: f64, out: &mut Vec<Complex<f64>>) {
 /// every component (re-anchored on exact values every 256 steps; the recurrence adds about
 /// 1e-14 relative error per step). A step counts as `h` when it differs from it by less than
 /// `1e-9 h`, and two times within `1e-13 |t|` as the same (times accumulated by the integrator
-/// carry rounding of their magnitude); the last two times are kept.
-#[derive(Clone, Debug, Default)]
+/// carry rounding of their magnitude); the last two times are kept. The cached values depend on
+/// the times asked for before (the recurrence), so the cache is part of a checkpoint (serde).
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct PhasorCache {
     omega: Vec<f64>,
     /// `(t, serial, exp(i w t))`, newest last.

@@ -586,6 +586,22 @@ impl Subsystem for RollingBody {
         out.residual[0] = mass * s.qdd[0] - fb + fr;
         Ok(())
     }
+    /// The velocity history of the convolution (the interpolation caches are keyed by θ).
+    fn save_state(&self) -> std::result::Result<Vec<u8>, SubsystemError> {
+        fwt_core::checkpoint::encode(&self.history)
+    }
+    fn restore_state(&mut self, bytes: &[u8]) -> std::result::Result<(), SubsystemError> {
+        let history: VecDeque<f64> = fwt_core::checkpoint::decode(bytes, "body2d")?;
+        if history.len() > self.model.memory_len().max(1) {
+            return Err(SubsystemError::Failed(format!(
+                "body2d: the checkpointed history has {} samples, this model keeps {}",
+                history.len(),
+                self.model.memory_len()
+            )));
+        }
+        self.history = history;
+        Ok(())
+    }
     fn end_step(
         &mut self,
         s: &StateView,

@@ -571,6 +571,26 @@ impl Subsystem for PoseCorrection {
         }
         Ok(())
     }
+    /// The velocity history of the convolution; the per-step history sums are rebuilt from it
+    /// (they are cleared at the start of every step anyway).
+    fn save_state(&self) -> std::result::Result<Vec<u8>, SubsystemError> {
+        fwt_core::checkpoint::encode(&self.history)
+    }
+    fn restore_state(&mut self, bytes: &[u8]) -> std::result::Result<(), SubsystemError> {
+        let history: VecDeque<[f64; 3]> = fwt_core::checkpoint::decode(bytes, &self.name)?;
+        if history.len() > self.count.max(1) {
+            return Err(SubsystemError::Failed(format!(
+                "{}: the checkpointed history has {} samples, this model keeps {}",
+                self.name,
+                history.len(),
+                self.count
+            )));
+        }
+        self.history = history;
+        self.hist_sums.iter_mut().for_each(|s| *s = None);
+        self.touched.clear();
+        Ok(())
+    }
     fn end_step(
         &mut self,
         _s: &StateView,

@@ -420,6 +420,28 @@ fn run_to_files(
     header: &OutHeader,
     extra: Option<&mut dyn OutputSink>,
 ) -> Result<RunSummary> {
+    run_to_files_restart(case, out_dir, progress, header, extra, &Restart::default())
+}
+
+/// As [`run`], with checkpoints and/or a resume ([`Restart`]); `fwt-sim run --checkpoint-every
+/// T --resume FILE`.
+pub fn run_with_restart(
+    case: &Case,
+    out_dir: &Path,
+    progress: bool,
+    restart: &Restart,
+) -> Result<RunSummary> {
+    run_to_files_restart(case, out_dir, progress, &case_header(case), None, restart)
+}
+
+fn run_to_files_restart(
+    case: &Case,
+    out_dir: &Path,
+    progress: bool,
+    header: &OutHeader,
+    extra: Option<&mut dyn OutputSink>,
+    restart: &Restart,
+) -> Result<RunSummary> {
     let formats: Vec<&str> = case.outputs.iter().map(String::as_str).collect();
     let mut sinks = open_sinks(out_dir, &case.stem, &formats, header)?;
     let output_root = out_dir.join(&case.stem);
@@ -429,9 +451,9 @@ fn run_to_files(
                 files: &mut sinks,
                 extra,
             };
-            run_with_sink_at(case, &mut tee, progress, &output_root)
+            run_with_sink_at(case, &mut tee, progress, &output_root, restart)
         }
-        None => run_with_sink_at(case, &mut sinks, progress, &output_root),
+        None => run_with_sink_at(case, &mut sinks, progress, &output_root, restart),
     };
     let mut summary = outcome
         .with_context(|| format!("results up to the failure are in {}", out_dir.display()))?;
@@ -444,7 +466,13 @@ fn run_to_files(
 
 /// Runs a checked case into any sink; the sink is finished (flushed) also when the run fails.
 pub fn run_with_sink(case: &Case, sink: &mut dyn OutputSink, progress: bool) -> Result<RunSummary> {
-    run_with_sink_at(case, sink, progress, &std::env::temp_dir().join(&case.stem))
+    run_with_sink_at(
+        case,
+        sink,
+        progress,
+        &std::env::temp_dir().join(&case.stem),
+        &Restart::default(),
+    )
 }
 
 fn run_with_sink_at(
@@ -452,17 +480,61 @@ fn run_with_sink_at(
     sink: &mut dyn OutputSink,
     progress: bool,
     output_root: &Path,
+    restart: &Restart,
 ) -> Result<RunSummary> {
     let start = Instant::now();
     let mut co = build_with_output(case, output_root)?;
     let steps = (case.duration / case.dt).round() as u64;
-    drive(&mut co, sink, steps, case.output_every, progress)?;
+    drive_with_restart(
+        &mut co,
+        sink,
+        steps,
+        case.output_every,
+        progress,
+        &case.stem,
+        restart,
+    )?;
     Ok(RunSummary {
         simulated_time: co.time(),
         wall_time: start.elapsed().as_secs_f64(),
         stats: co.stats(),
         files: Vec::new(),
     })
+}
+
+/// Writes the coordinator's checkpoint to `path` (through a temporary file renamed into place,
+/// so a checkpoint file is always complete).
+pub fn write_checkpoint(co: &mut Coordinator, path: &Path) -> Result<()> {
+    let bytes = co.checkpoint()?;
+    let tmp = path.with_extension("chk.partial");
+    std::fs::write(&tmp, &bytes)
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .with_context(|| format!("cannot write the checkpoint {}", path.display()))
+}
+
+/// Checkpoints of a run and the resume from one (`fwt-sim run --checkpoint-every T`,
+/// `--resume FILE`; docs/checkpoints.md).
+#[derive(Clone, Debug, Default)]
+pub struct Restart {
+    /// Write the complete state every this many simulated seconds (a multiple of the step) to
+    /// `<dir>/<stem>_<t>.chk`.
+    pub checkpoint_every: Option<(f64, PathBuf)>,
+    /// Continue from this checkpoint instead of the initial conditions; the output holds the
+    /// rows after the checkpoint's time.
+    pub resume: Option<PathBuf>,
+}
+
+/// The name of the checkpoint of case `stem` at time `t` (s): `<stem>_<t>.chk`, `t` in seconds
+/// with up to 6 decimals and no trailing zeros (`full_14mps_turb_100.chk`, `x_12.5.chk`).
+pub fn checkpoint_name(stem: &str, t: f64) -> String {
+    let mut s = format!("{t:.6}");
+    while s.ends_with('0') {
+        s.pop();
+    }
+    if s.ends_with('.') {
+        s.pop();
+    }
+    format!("{stem}_{s}.chk")
 }
 
 /// Integrates `steps` steps, writing every `output_every`-th state (and the initial one) to
@@ -475,6 +547,52 @@ pub fn drive(
     output_every: u64,
     progress: bool,
 ) -> Result<()> {
+    drive_with_restart(
+        co,
+        sink,
+        steps,
+        output_every,
+        progress,
+        "run",
+        &Restart::default(),
+    )
+}
+
+/// [`drive`] with checkpoints written every `restart.checkpoint_every` (named after `stem`)
+/// and/or started from the checkpoint `restart.resume`. `steps` counts from the start of the
+/// run, so a resumed run stops where the uninterrupted one would.
+pub fn drive_with_restart(
+    co: &mut Coordinator,
+    sink: &mut dyn OutputSink,
+    steps: u64,
+    output_every: u64,
+    progress: bool,
+    stem: &str,
+    restart: &Restart,
+) -> Result<()> {
+    let dt = co.settings().dt;
+    let checkpoint_steps = match &restart.checkpoint_every {
+        None => None,
+        Some((every, dir)) => {
+            let k = every / dt;
+            if !(every.is_finite() && k.round() >= 1.0 && (k - k.round()).abs() < 1e-6 * k) {
+                anyhow::bail!(
+                    "--checkpoint-every {every} s: must be a positive multiple of the step dt = {dt} s"
+                );
+            }
+            std::fs::create_dir_all(dir).with_context(|| {
+                format!("cannot create the checkpoint folder {}", dir.display())
+            })?;
+            Some((k.round() as u64, dir.clone()))
+        }
+    };
+    let resume = match &restart.resume {
+        None => None,
+        Some(path) => Some(
+            std::fs::read(path)
+                .with_context(|| format!("cannot read the checkpoint {}", path.display()))?,
+        ),
+    };
     let channels: Vec<ChannelInfo> = co
         .channels()
         .iter()
@@ -493,14 +611,38 @@ pub fn drive(
         b
     });
     let outcome = (|| -> Result<()> {
-        co.initialize()?;
-        co.write_channels(&mut values);
-        sink.row(co.time(), &values)?;
-        for n in 1..=steps {
+        let first = match (&resume, &restart.resume) {
+            (Some(bytes), Some(path)) => {
+                co.restore(bytes)
+                    .with_context(|| format!("resuming from {}", path.display()))?;
+                co.steps_taken() + 1
+            }
+            _ => {
+                co.initialize()?;
+                co.write_channels(&mut values);
+                sink.row(co.time(), &values)?;
+                1
+            }
+        };
+        if checkpoint_steps.is_some() {
+            // Refuse at the start, not at the first checkpoint, when a subsystem cannot say
+            // what its state is (the DISCON library).
+            co.checkpoint()
+                .context("--checkpoint-every: this assembly cannot be checkpointed")?;
+        }
+        for n in first..=steps {
             co.step()?;
             if n % output_every.max(1) == 0 {
                 co.write_channels(&mut values);
                 sink.row(co.time(), &values)?;
+            }
+            if let Some((k, dir)) = &checkpoint_steps
+                && n % k == 0
+            {
+                // After the row: writing channels may advance caches (wave phasors), and the
+                // resumed run must continue from the state the uninterrupted one had here.
+                let path = dir.join(checkpoint_name(stem, co.time()));
+                write_checkpoint(co, &path)?;
             }
             if let Some(b) = &bar
                 && n % 64 == 0

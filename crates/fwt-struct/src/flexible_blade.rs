@@ -243,6 +243,15 @@ impl FlexibleBlade {
 }
 
 impl Subsystem for FlexibleBlade {
+    /// No state between steps: everything is a function of the coordinates, inputs and time
+    /// (caches are keyed by their inputs).
+    fn save_state(&self) -> Result<Vec<u8>, SubsystemError> {
+        Ok(Vec::new())
+    }
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), SubsystemError> {
+        fwt_core::checkpoint::expect_empty(bytes, self.name())
+    }
+
     fn name(&self) -> &str {
         &self.name
     }
@@ -500,6 +509,15 @@ fn section_loads<'a>(
 }
 
 impl Subsystem for FlexibleRotor {
+    /// No state between steps: everything is a function of the coordinates, inputs and time
+    /// (caches are keyed by their inputs).
+    fn save_state(&self) -> Result<Vec<u8>, SubsystemError> {
+        Ok(Vec::new())
+    }
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), SubsystemError> {
+        fwt_core::checkpoint::expect_empty(bytes, self.name())
+    }
+
     fn name(&self) -> &str {
         &self.name
     }

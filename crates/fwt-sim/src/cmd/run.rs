@@ -18,6 +18,14 @@ pub struct Args {
     /// No progress bar even on a terminal.
     #[arg(long)]
     pub quiet: bool,
+    /// Write the complete state every T simulated seconds (a multiple of the step) to
+    /// `OUT/checkpoints/<stem>_<t>.chk` (docs/checkpoints.md).
+    #[arg(long, value_name = "T")]
+    pub checkpoint_every: Option<f64>,
+    /// Continue from a checkpoint of the same case: the output holds the rows after its time,
+    /// equal bit for bit to the uninterrupted run's.
+    #[arg(long, value_name = "FILE")]
+    pub resume: Option<PathBuf>,
 }
 
 #[derive(clap::Args, Debug)]
@@ -40,7 +48,13 @@ pub fn print_notes(case: &Case) {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let case = Case::load(&args.case, &args.overrides)?;
     print_notes(&case);
-    let summary = fwt_sim::runner::run(&case, &args.out, !args.quiet)?;
+    let restart = fwt_sim::runner::Restart {
+        checkpoint_every: args
+            .checkpoint_every
+            .map(|t| (t, args.out.join("checkpoints"))),
+        resume: args.resume.clone(),
+    };
+    let summary = fwt_sim::runner::run_with_restart(&case, &args.out, !args.quiet, &restart)?;
     // A closed stdout (e.g. piped into `head`) must not turn a finished run into a panic.
     let mut out = std::io::stdout().lock();
     let _ = writeln!(out, "{}", summary.line());

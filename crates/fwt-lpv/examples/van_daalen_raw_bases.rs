@@ -14,11 +14,9 @@
 //! cargo run --release -p fwt-lpv --example van_daalen_raw_bases -- [models=cases/van_daalen/models.json] [outdir=docs/lpv]
 use fwt_core::metrics::nrmse;
 use fwt_ident::StateSpace;
-use fwt_ident::modal::real_jordan;
 use fwt_lpv::body::{RollModel, Simulator, Variant};
 use fwt_lpv::coherence::{pseudo_similarity, round_to_signed_permutation};
 use fwt_lpv::grid::OutOfGrid;
-use fwt_lpv::local::MatrixTriple;
 use fwt_lpv::models::GridModels;
 use plotters::prelude::*;
 
@@ -67,20 +65,21 @@ fn main() {
     std::fs::create_dir_all(&outdir).unwrap();
     let m = GridModels::load(std::path::Path::new(&path)).expect("models");
 
-    // The real Jordan form of every raw N4SID model.
+    // The real Jordan form of every raw N4SID model (the transform of Variant::LpvRawJordan).
     let raw: Vec<StateSpace> = m.locals.iter().map(|l| l.raw.to_model().unwrap()).collect();
-    let mut jordan = Vec::new();
-    let mut structure = Vec::new();
-    for r in &raw {
-        let (rj, modes) = real_jordan(r).expect("real Jordan form");
-        structure.push(
-            modes
-                .iter()
+    let (jordan, modes): (Vec<StateSpace>, Vec<_>) = m
+        .raw_real_jordan()
+        .expect("real Jordan form")
+        .into_iter()
+        .unzip();
+    let structure: Vec<String> = modes
+        .iter()
+        .map(|ms| {
+            ms.iter()
                 .map(|md| if md.size == 2 { 'c' } else { 'r' })
-                .collect::<String>(),
-        );
-        jordan.push(rj);
-    }
+                .collect()
+        })
+        .collect();
     let mut changes = Vec::new();
     for k in 1..structure.len() {
         if structure[k] != structure[k - 1] {
@@ -108,8 +107,7 @@ fn main() {
         if structure[k] != structure[k - 1] {
             continue;
         }
-        let (_, modes) = real_jordan(&raw[k]).unwrap();
-        for md in modes.iter().filter(|md| md.size == 2) {
+        for md in modes[k].iter().filter(|md| md.size == 2) {
             let o = md.offset;
             let a0 = jordan[k - 1].b[(o + 1, 0)].atan2(jordan[k - 1].b[(o, 0)]);
             let a1 = jordan[k].b[(o + 1, 0)].atan2(jordan[k].b[(o, 0)]);
@@ -151,11 +149,6 @@ fn main() {
         );
     }
 
-    // The same grid with the raw models replaced by their real Jordan forms.
-    let mut mj = m.clone();
-    for (l, rj) in mj.locals.iter_mut().zip(&jordan) {
-        l.raw = MatrixTriple::from_model(rj);
-    }
     for (theta0, duration, tag) in [(20.0f64, 60.0, "20deg"), (13.25, 60.0, "13.25deg")] {
         let th0 = theta0.to_radians();
         let (rt, rf, _) = run(&m, Variant::NonlinearConv, th0, duration);
@@ -169,7 +162,11 @@ fn main() {
         for (name, mm, v) in [
             ("lpv_balanced", &m, Variant::LpvBalanced),
             ("lpv_raw (N4SID as returned)", &m, Variant::LpvRaw),
-            ("lpv_raw_jordan (real Jordan form)", &mj, Variant::LpvRaw),
+            (
+                "lpv_raw_jordan (real Jordan form)",
+                &m,
+                Variant::LpvRawJordan,
+            ),
             (
                 "partly_nonlinear_conv (Fr linear)",
                 &m,

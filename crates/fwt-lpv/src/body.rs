@@ -15,6 +15,7 @@
 //! | `nonlinear_conv` | λ∞(θ), Fb(θ) | k(t; θ) interpolated (basis-free benchmark) |
 //! | `lpv_balanced` | λ∞(θ), Fb(θ) | `[A, B, C](θ)` on coherent balanced bases |
 //! | `lpv_raw` | λ∞(θ), Fb(θ) | `[A, B, C](θ)` on the raw identified bases |
+//! | `lpv_raw_jordan` | λ∞(θ), Fb(θ) | `[A, B, C](θ)` on the raw models in real Jordan form ([`GridModels::raw_real_jordan`]): incoherent, thesis 4.2.2.1 / Fig. 4.26 |
 //! | `lpv_balanced_uncorrected` | λ∞(θ), Fb(θ) | `[A, B, C](θ)` balanced, without basis correction |
 //! | `lpv_physical` | λ∞(θ), Fb(θ) | gray box: `[A_opt, B_opt, C_opt](θ)` of [`crate::physical`], one T for all poses |
 //!
@@ -24,6 +25,7 @@
 
 use crate::error::{LpvError, Result};
 use crate::grid::{Grid, Interpolator, OutOfGrid};
+use crate::local::MatrixTriple;
 use crate::models::GridModels;
 use fwt_core::{
     ChannelSpec, DynamicsOut, PortKind, PortSpec, PortValues, PortValuesMut, StateView, Subsystem,
@@ -42,6 +44,12 @@ pub enum Variant {
     NonlinearConv,
     LpvBalanced,
     LpvRaw,
+    /// The raw identified models in the real Jordan form of `fwt_ident::modal::real_jordan`
+    /// (the basis the identification's post-processing hands out), transformed when the model
+    /// is built ([`GridModels::raw_real_jordan`]): the incoherent bases of thesis 4.2.2.1,
+    /// Fig. 4.26 (a complex pair's 2x2 block turns by the arbitrary eigenvector phase from node
+    /// to node), kept to show the pitfall.
+    LpvRawJordan,
     /// Beyond Table 4.2: the balanced realisations without the basis correction.
     LpvBalancedUncorrected,
     /// The gray box (thesis 4.3.2.3): physical-basis models in their optimised form, built
@@ -51,13 +59,14 @@ pub enum Variant {
 }
 
 impl Variant {
-    pub const ALL: [Variant; 7] = [
+    pub const ALL: [Variant; 8] = [
         Variant::LinearConv,
         Variant::LinearSs,
         Variant::PartlyNonlinearConv,
         Variant::NonlinearConv,
         Variant::LpvBalanced,
         Variant::LpvRaw,
+        Variant::LpvRawJordan,
         Variant::LpvBalancedUncorrected,
     ];
     /// The case-file name.
@@ -69,6 +78,7 @@ impl Variant {
             Variant::NonlinearConv => "nonlinear_conv",
             Variant::LpvBalanced => "lpv_balanced",
             Variant::LpvRaw => "lpv_raw",
+            Variant::LpvRawJordan => "lpv_raw_jordan",
             Variant::LpvBalancedUncorrected => "lpv_balanced_uncorrected",
             Variant::LpvPhysical => "lpv_physical",
         }
@@ -88,6 +98,7 @@ impl Variant {
             Variant::LinearSs
                 | Variant::LpvBalanced
                 | Variant::LpvRaw
+                | Variant::LpvRawJordan
                 | Variant::LpvBalancedUncorrected
                 | Variant::LpvPhysical
         )
@@ -164,6 +175,11 @@ impl RollModel {
         let ss: Vec<Vec<f64>> = match variant {
             Variant::LpvBalanced => models.balanced.iter().map(|m| m.flat()).collect(),
             Variant::LpvRaw => models.locals.iter().map(|l| l.raw.flat()).collect(),
+            Variant::LpvRawJordan => models
+                .raw_real_jordan()?
+                .iter()
+                .map(|(m, _)| MatrixTriple::from_model(m).flat())
+                .collect(),
             Variant::LpvBalancedUncorrected => {
                 if models.balanced_uncorrected.len() != models.locals.len() {
                     return Err(LpvError::InvalidInput(

@@ -7,7 +7,7 @@
 //! pitch = 20.0                 # deg, reaches `assemble` as initial_q[4] in rad
 //!
 //! [body2d]
-//! variant = "lpv_balanced"     # linear_conv | linear_ss | partly_nonlinear_conv | nonlinear_conv | lpv_balanced | lpv_raw | lpv_balanced_uncorrected | lpv_physical
+//! variant = "lpv_balanced"     # linear_conv | linear_ss | partly_nonlinear_conv | nonlinear_conv | lpv_balanced | lpv_raw | lpv_raw_jordan | lpv_balanced_uncorrected | lpv_physical
 //! models = "models.json"       # grid models (fwt_lpv::models::GridModels), relative to the case file
 //! out_of_grid = "clamp"        # or "error"
 //! kernel_duration = 30.0       # s, convolution memory
@@ -17,6 +17,8 @@
 //! ```
 //!
 //! `lpv_physical` takes λ∞ and Fb from `models` and the radiation from `physical_models`.
+//! `lpv_raw_jordan` takes the raw models of `models` and turns each into real Jordan form when
+//! the case is built (the incoherent bases of thesis 4.2.2.1, Fig. 4.26).
 
 use std::path::Path;
 
@@ -74,6 +76,31 @@ pub fn assemble(
     env: &Environment,
     dt: f64,
 ) -> Result<Assembly, CaseError> {
+    if initial_q
+        .iter()
+        .enumerate()
+        .any(|(i, v)| i != 4 && *v != 0.0)
+    {
+        return Err(err(
+            "initial",
+            "the section only rolls about its fixed centre of gravity: only initial.pitch may be non-zero",
+        ));
+    }
+    let model = roll_model(table, case_dir, env, dt)?;
+    Ok(Assembly {
+        subsystems: vec![Box::new(RollingBody::new(model, initial_q[4]))],
+        connections: Vec::new(),
+    })
+}
+
+/// The equations of a `[body2d]` table, as [`assemble`] wraps them in the [`RollingBody`]:
+/// for driving the same model with the fixed-step [`crate::body::Simulator`] (tests, studies).
+pub fn roll_model(
+    table: &toml::Table,
+    case_dir: &Path,
+    env: &Environment,
+    dt: f64,
+) -> Result<RollModel, CaseError> {
     if let Some(k) = table.keys().find(|k| !KEYS.contains(&k.as_str())) {
         return Err(err(
             k,
@@ -155,23 +182,13 @@ pub fn assemble(
     if (models.spec.depth - env.water_depth).abs() > 1e-9 * env.water_depth {
         return Err(mismatch("water depth", env.water_depth, models.spec.depth));
     }
-    if initial_q
-        .iter()
-        .enumerate()
-        .any(|(i, v)| i != 4 && *v != 0.0)
-    {
-        return Err(err(
-            "initial",
-            "the section only rolls about its fixed centre of gravity: only initial.pitch may be non-zero",
-        ));
-    }
     let physical_keys = ["physical_models", "states"];
     if variant != Variant::LpvPhysical
         && let Some(k) = physical_keys.iter().find(|k| table.contains_key(**k))
     {
         return Err(err(k, "only used by variant = \"lpv_physical\""));
     }
-    let model = if variant == Variant::LpvPhysical {
+    if variant == Variant::LpvPhysical {
         let path = match table.get("physical_models") {
             Some(toml::Value::String(s)) => case_dir.join(s),
             Some(_) => return Err(err("physical_models", "expected a file name (string)")),
@@ -204,13 +221,9 @@ pub fn assemble(
             .family(states)
             .map_err(|e| err("states", e.to_string()))?;
         RollModel::physical(&models, family, policy, dt, kernel_duration)
-            .map_err(|e| err("physical_models", e.to_string()))?
+            .map_err(|e| err("physical_models", e.to_string()))
     } else {
         RollModel::new(&models, variant, policy, dt, kernel_duration)
-            .map_err(|e| err("models", e.to_string()))?
-    };
-    Ok(Assembly {
-        subsystems: vec![Box::new(RollingBody::new(model, initial_q[4]))],
-        connections: Vec::new(),
-    })
+            .map_err(|e| err("models", e.to_string()))
+    }
 }

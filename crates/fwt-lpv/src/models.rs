@@ -7,6 +7,8 @@ use crate::coherence::{correct_bases, mac_against_reference};
 use crate::error::{LpvError, Result};
 use crate::grid::Grid;
 use crate::local::{CylinderSpec, LocalModel, LocalSettings, MatrixTriple, build_local_models};
+use fwt_ident::StateSpace;
+use fwt_ident::modal::Mode;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -149,6 +151,36 @@ impl GridModels {
         }
         out.corrections.retain(|c| c.pitch >= lo && c.pitch <= hi);
         Ok(out)
+    }
+
+    /// The raw identified model of every node (`locals[i].raw`, N4SID as returned) in the real
+    /// Jordan form of `fwt_ident::modal::real_jordan`, with its modes: the basis the
+    /// identification's post-processing hands out. Each node is the same system as its raw
+    /// model, but the bases are not coherent from node to node (thesis 4.2.2.1, Fig. 4.26):
+    /// what [`crate::body::Variant::LpvRawJordan`] interpolates. A node whose model cannot be
+    /// read or transformed is an error naming its pitch.
+    pub fn raw_real_jordan(&self) -> Result<Vec<(StateSpace, Vec<Mode>)>> {
+        self.locals
+            .iter()
+            .map(|l| {
+                let deg = l.pitch.to_degrees();
+                let m = l.raw.to_model().map_err(|e| match e {
+                    LpvError::Dimension(s) => {
+                        LpvError::Dimension(format!("raw model at pitch {deg:.2} deg: {s}"))
+                    }
+                    LpvError::Ident { source, .. } => LpvError::Ident {
+                        pitch_deg: deg,
+                        source,
+                    },
+                    other => other,
+                })?;
+                fwt_ident::modal::real_jordan(&m).map_err(|e| {
+                    LpvError::Numerical(format!(
+                        "real Jordan form of the raw model at pitch {deg:.2} deg: {e}"
+                    ))
+                })
+            })
+            .collect()
     }
 
     /// Writes the models as JSON.

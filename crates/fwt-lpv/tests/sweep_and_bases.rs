@@ -7,7 +7,6 @@ use fwt_core::metrics::nrmse;
 use fwt_lpv::analysis::{SweepSettings, clustered_frequencies, frequency_sweep_settled};
 use fwt_lpv::body::{RollModel, Simulator, Variant};
 use fwt_lpv::grid::OutOfGrid;
-use fwt_lpv::local::MatrixTriple;
 use fwt_lpv::models::GridModels;
 use std::path::Path;
 use std::sync::OnceLock;
@@ -244,22 +243,18 @@ fn lpv_on_real_jordan_bases_is_visibly_wrong_and_on_corrected_balanced_bases_is_
     // blocks are rotated by the arbitrary phase of the eigenvectors: not coherent from pose to
     // pose (thesis "LPV-inconsistent"). Interpolating them corrupts Fr and hence θ.
     let m = shipped();
-    let mut mj = m.clone();
-    for l in mj.locals.iter_mut() {
-        let (rj, _) = fwt_ident::modal::real_jordan(&l.raw.to_model().unwrap()).unwrap();
-        l.raw = MatrixTriple::from_model(&rj);
-    }
+    let jordan = m.raw_real_jordan().unwrap();
     let theta0 = 20f64.to_radians();
     let (rt, rf) = run(m, Variant::NonlinearConv, theta0, 30.0);
     let (bt, bf) = run(m, Variant::LpvBalanced, theta0, 30.0);
-    let (jt, jf) = run(&mj, Variant::LpvRaw, theta0, 30.0);
+    let (jt, jf) = run(m, Variant::LpvRawJordan, theta0, 30.0);
     let (eb, ej) = (nrmse(&bt, &rt), nrmse(&jt, &rt));
     let (fb, fj) = (nrmse(&bf, &rf), nrmse(&jf, &rf));
     assert!(eb < 0.02 && fb < 0.05, "balanced: θ {eb}, Fr {fb}");
     assert!(ej > 0.1 && fj > 0.1, "real Jordan: θ {ej}, Fr {fj}");
     // At every single node the Jordan model is the same system as the raw one (same FRF).
-    for (l, lj) in m.locals.iter().zip(&mj.locals).step_by(13) {
-        let (a, b) = (l.raw.to_model().unwrap(), lj.raw.to_model().unwrap());
+    for (l, (b, _)) in m.locals.iter().zip(&jordan).step_by(13) {
+        let a = l.raw.to_model().unwrap();
         for w in [0.5, 2.0, 6.0] {
             let (x, y) = (a.freq_response(w)[(0, 0)], b.freq_response(w)[(0, 0)]);
             assert!((x - y).norm() < 1e-8 * x.norm(), "{}: {x} vs {y}", l.pitch);

@@ -381,3 +381,100 @@ fn inconsistent_model_files_are_refused() {
     let e = GridModels::load(&dir).unwrap_err().to_string();
     assert!(e.contains("not a grid-model file"), "{e}");
 }
+
+#[test]
+fn a_node_whose_real_jordan_form_fails_is_a_typed_error_naming_it() {
+    use fwt_lpv::error::LpvError;
+    // A read from a hand-edited file: non-finite entries.
+    let mut m = shipped().clone();
+    m.locals[5].raw.a[0][0] = f64::NAN;
+    let e = RollModel::new(&m, Variant::LpvRawJordan, OutOfGrid::Clamp, 0.01, 30.0).unwrap_err();
+    assert!(
+        matches!(e, LpvError::Ident { pitch_deg, .. } if pitch_deg == m.pitches[5].to_degrees()),
+        "{e:?}"
+    );
+    // Finite but overflowing: the eigenvector matrix is not invertible in floating point.
+    // (A nearly defective A, e.g. a Jordan block of a double pole, is not caught: fwt-ident
+    // returns a finite, badly conditioned transform.)
+    let mut m = shipped().clone();
+    m.locals[6].raw.a = vec![vec![f64::MAX; 4]; 4];
+    let at = format!("{:.2} deg", m.pitches[6].to_degrees());
+    let e = RollModel::new(&m, Variant::LpvRawJordan, OutOfGrid::Clamp, 0.01, 30.0).unwrap_err();
+    assert!(matches!(e, LpvError::Numerical(_)), "{e:?}");
+    let s = e.to_string();
+    assert!(s.contains(&at) && s.contains("real Jordan"), "{s}");
+    let mut m = shipped().clone();
+    m.locals[7].raw.c.pop();
+    let at = format!("{:.2} deg", m.pitches[7].to_degrees());
+    let e = RollModel::new(&m, Variant::LpvRawJordan, OutOfGrid::Clamp, 0.01, 30.0).unwrap_err();
+    assert!(matches!(e, LpvError::Dimension(_)), "{e:?}");
+    assert!(e.to_string().contains(&at), "{e}");
+}
+
+/// θ (rad) and Fr (N m/m) every step of the shipped case `cases/van_daalen/<stem>.toml`: the
+/// model built from its `[body2d]` table by `fwt_lpv::case::roll_model` (what `assemble` hands
+/// the coordinator as `RollingBody`), with the case's dt, duration and initial pitch, integrated
+/// by the fixed-step `Simulator` (fwt-lpv cannot reach the coordinator, which lives in fwt-sim).
+fn run_shipped_case(stem: &str) -> (Vec<f64>, Vec<f64>) {
+    use fwt_lpv::body::Simulator;
+    use fwt_lpv::case::{Environment, roll_model};
+    let dir = shipped_models_path().parent().unwrap().to_path_buf();
+    let t = table(&std::fs::read_to_string(dir.join(format!("{stem}.toml"))).unwrap());
+    let num = |sec: &str, key: &str| t[sec][key].as_float().unwrap();
+    let env = Environment {
+        gravity: num("environment", "gravity"),
+        water_density: num("environment", "water_density"),
+        water_depth: num("environment", "water_depth"),
+    };
+    let dt = num("simulation", "dt");
+    let model = roll_model(t["body2d"].as_table().unwrap(), &dir, &env, dt).unwrap();
+    let mut sim = Simulator::new(model, num("initial", "pitch").to_radians());
+    let (mut th, mut fr) = (vec![sim.theta], vec![sim.radiation_moment().unwrap()]);
+    for _ in 0..(num("simulation", "duration") / dt).round() as usize {
+        sim.step(&|_| 0.0).unwrap();
+        th.push(sim.theta);
+        fr.push(sim.radiation_moment().unwrap());
+    }
+    (th, fr)
+}
+
+#[test]
+fn shipped_real_jordan_case_is_visibly_wrong_and_the_balanced_case_is_not() {
+    // The shipped cases as they stand (20 deg, 60 s, dt 0.01 s), NRMSE against nonlinear_conv.
+    // Measured (docs/lpv.md, "Raw bases"): lpv_raw_jordan θ 0.2262, Fr 0.1477; lpv_raw θ 0.0115,
+    // Fr 0.0387; lpv_balanced θ 0.0108, Fr 0.0281. Guards: the Jordan error within [0.5x, 2x]
+    // of its measured value (visibly wrong, and not silently worse), the coherent ones below
+    // about 3x their measured values and far below the Jordan one.
+    let (rt, rf) = run_shipped_case("nonlinear_conv");
+    let e = |stem: &str| {
+        let (t, f) = run_shipped_case(stem);
+        assert_eq!(t.len(), rt.len(), "{stem}");
+        (nrmse(&t, &rt), nrmse(&f, &rf))
+    };
+    let (jt, jf) = e("lpv_raw_jordan");
+    let (bt, bf) = e("lpv_balanced");
+    let (rwt, rwf) = e("lpv_raw");
+    eprintln!(
+        "NRMSE θ, Fr: lpv_raw_jordan {jt:.4} {jf:.4}, lpv_raw {rwt:.4} {rwf:.4}, lpv_balanced {bt:.4} {bf:.4}"
+    );
+    assert!(
+        (0.113..0.452).contains(&jt),
+        "lpv_raw_jordan θ {jt} (0.2262)"
+    );
+    assert!(
+        (0.074..0.295).contains(&jf),
+        "lpv_raw_jordan Fr {jf} (0.1477)"
+    );
+    assert!(
+        bt < 0.03 && bf < 0.08,
+        "lpv_balanced θ {bt} (0.0108), Fr {bf} (0.0281)"
+    );
+    assert!(
+        rwt < 0.035 && rwf < 0.12,
+        "lpv_raw θ {rwt} (0.0115), Fr {rwf} (0.0387)"
+    );
+    // θ: balanced 0.048x of the Jordan error; Fr: 0.19x (Fr is also off near the grid end,
+    // where the balanced LPV and the frozen-kernel convolution differ, docs/lpv.md).
+    assert!(bt < 0.1 * jt, "θ: balanced {bt} vs real Jordan {jt}");
+    assert!(bf < 0.3 * jf, "Fr: balanced {bf} vs real Jordan {jf}");
+}

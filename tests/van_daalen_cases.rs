@@ -17,7 +17,9 @@ fn coherent_bases_follow_the_nonlinear_convolution_and_raw_jordan_bases_do_not()
     let reference = pitch("van_daalen/nonlinear_conv.toml");
     let balanced = nrmse(&pitch("van_daalen/lpv_balanced.toml"), &reference);
     let jordan = nrmse(&pitch("van_daalen/lpv_raw_jordan.toml"), &reference);
-    eprintln!("theta NRMSE vs nonlinear_conv: lpv_balanced {balanced:.4}, lpv_raw_jordan {jordan:.4}");
+    eprintln!(
+        "theta NRMSE vs nonlinear_conv: lpv_balanced {balanced:.4}, lpv_raw_jordan {jordan:.4}"
+    );
     // Measured 0.0121 (the Heun driver: 0.0108; docs/lpv.md).
     assert!(balanced < 0.036, "lpv_balanced {balanced}");
     // Measured 0.2272 (Heun 0.2262): visibly wrong, and stays so.

@@ -227,6 +227,9 @@ pub struct ModelSection {
     pub use_cm: bool,
     /// Quasi-steady induction solved once per step and held (see `AeroOptions`).
     pub hold_quasi_steady: bool,
+    /// Loads at nodes with loss factor zero: "unloaded" (default) or "aerodyn"
+    /// (`AeroOptions::end_nodes`).
+    pub end_nodes: crate::rotor::EndNodes,
 }
 
 impl Default for ModelSection {
@@ -242,6 +245,7 @@ impl Default for ModelSection {
             tangential_drag: false,
             use_cm: true,
             hold_quasi_steady: true,
+            end_nodes: crate::rotor::EndNodes::Unloaded,
         }
     }
 }
@@ -256,6 +260,7 @@ impl ModelSection {
             use_cm: self.use_cm,
             air_density,
             hold_quasi_steady: self.hold_quasi_steady,
+            end_nodes: self.end_nodes,
             ..Default::default()
         };
         opt.bem.tip_loss = self.tip_loss;

@@ -15,7 +15,10 @@
 //!    Prandtl tip and hub losses, Buhl's Glauert correction for `k > 2/3`, tangential
 //!    induction; the root is bracketed by a quadrant scan (guaranteed convergence when a root
 //!    exists) and refined by Brent's method. When the previous angle still satisfies the residual
-//!    within a tolerance the solve is skipped (thesis 2.2.3).
+//!    within a tolerance the solve is skipped (thesis 2.2.3). Where the loss factor is zero (the
+//!    tip node) the section carries no load by default; `AeroOptions::end_nodes = AeroDyn` gives
+//!    it AeroDyn's `a = 1`, `a' = 0` inflow and the loads at `alpha = -(twist + pitch)`, with
+//!    which the steady NREL 5-MW points equal AeroDyn's within 0.03 % (docs/aero.md).
 //! 2. **Skewed wake** (not in the thesis; AeroDyn's default): Pitt/Peters,
 //!    `u <- u [1 + 15 pi/32 (r/R) tan(chi/2) cos(psi)]`, `chi = (1 + 0.6 a) chi_0`, `chi_0` the
 //!    angle between the rotor-averaged relative wind and the shaft, `psi` the section azimuth from

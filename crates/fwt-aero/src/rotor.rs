@@ -36,6 +36,25 @@ pub struct AeroOptions {
     /// at every evaluation. The hold delays an input of filters with time constants of seconds
     /// by one step.
     pub hold_quasi_steady: bool,
+    /// Loads at the blade's end nodes where Prandtl's loss factor is zero (the tip, with the tip
+    /// loss on; the hub with the hub loss on).
+    pub end_nodes: EndNodes,
+}
+
+/// What a node with loss factor `F = 0` carries ([`AeroOptions::end_nodes`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EndNodes {
+    /// No loads: the bound circulation vanishes where `F = 0` (the lifting-line limit the loss
+    /// factor models). The default.
+    #[default]
+    Unloaded,
+    /// As AeroDyn: `F = 0` makes the axial induction 1 and the tangential induction 0, so the
+    /// node sees the tangential speed alone (`phi = 0`, `alpha = -(twist + pitch)`) and carries
+    /// the lift and drag there (the steady state of the dynamic-stall model when it is on). At 25 m/s and 23.5 deg pitch the NREL 5-MW tip
+    /// node then carries -4.9 kN/m thrust and -1.5 kN/m in-plane (docs/aero.md), which is the
+    /// whole difference between the two conventions' steady power (-4.9 %).
+    AeroDyn,
 }
 
 impl Default for AeroOptions {
@@ -48,6 +67,7 @@ impl Default for AeroOptions {
             use_cm: true,
             air_density: 1.225,
             hold_quasi_steady: true,
+            end_nodes: EndNodes::Unloaded,
         }
     }
 }
@@ -571,14 +591,41 @@ impl RotorModel {
             o.cd = pt.cd;
             o.cm = if self.opt.use_cm { pt.cm } else { 0.0 };
             if crate::bem::carries_no_circulation(sec, &self.opt.bem) {
-                // F = 0 (a blade tip with the tip loss on): no bound circulation, so no loads
-                // whatever the inflow; its lagged induction and stall states are meaningless and,
-                // on a vibrating flexible blade, their inflow swings through +-90 deg of angle of
-                // attack: hold them.
-                o.cl = 0.0;
-                o.cd = 0.0;
-                o.cm = 0.0;
+                // F = 0 (a blade tip with the tip loss on): its lagged induction and stall
+                // states are meaningless and, on a vibrating flexible blade, their inflow swings
+                // through +-90 deg of angle of attack: hold them.
                 xd.fill(0.0);
+                match self.opt.end_nodes {
+                    // No bound circulation, so no loads whatever the inflow.
+                    EndNodes::Unloaded => {
+                        o.cl = 0.0;
+                        o.cd = 0.0;
+                        o.cm = 0.0;
+                    }
+                    // a = 1, a' = 0: only the tangential speed remains; static polar.
+                    EndNodes::AeroDyn => {
+                        o.u = o.vx;
+                        o.v = 0.0;
+                        o.vrel = o.vy.abs();
+                        o.phi = 0.0f64.atan2(o.vy);
+                        o.alpha = crate::polar::wrap_angle(o.phi - o.theta);
+                        o.axial_induction = if o.vx.abs() > 1e-6 { 1.0 } else { 0.0 };
+                        o.tangential_induction = 0.0;
+                        let pt = polar.at(o.alpha);
+                        o.f_st = pt.f_st;
+                        // With dynamic stall, its steady state (f = f_st): the attached line
+                        // where f_st is clipped at 1, as AeroDyn's Oye model gives there; the
+                        // state itself is held (quasi-steady).
+                        o.cl = if self.opt.dynamic_stall {
+                            let blend = pt.f_st * pt.cl_att + (1.0 - pt.f_st) * pt.cl_fs;
+                            pt.ua_weight * blend + (1.0 - pt.ua_weight) * pt.cl
+                        } else {
+                            pt.cl
+                        };
+                        o.cd = pt.cd;
+                        o.cm = if self.opt.use_cm { pt.cm } else { 0.0 };
+                    }
+                }
             }
             let q = 0.5 * rho * o.vrel * o.vrel * sec.chord;
             let (sp, cp) = o.phi.sin_cos();

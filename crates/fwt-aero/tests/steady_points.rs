@@ -2,7 +2,7 @@
 mod common;
 
 use fwt_aero::driver::{DriverCase, RotorGeometry};
-use fwt_aero::rotor::{AeroOptions, RotorModel};
+use fwt_aero::rotor::{AeroOptions, EndNodes, RotorModel};
 use fwt_aero::subsystem::AeroSubsystem;
 use fwt_aero::wind::WindField;
 use fwt_core::port_offsets;
@@ -31,7 +31,22 @@ pub fn steady(
     rpm: f64,
     pitch_deg: f64,
 ) -> (f64, f64) {
-    let model = RotorModel::new(rotor.clone(), AeroOptions::default()).unwrap();
+    steady_with(rotor, wind, rpm, pitch_deg, EndNodes::Unloaded)
+}
+
+/// [`steady`] with the loads of the `F = 0` end nodes chosen.
+pub fn steady_with(
+    rotor: &fwt_aero::blade::RotorDef,
+    wind: f64,
+    rpm: f64,
+    pitch_deg: f64,
+    end_nodes: EndNodes,
+) -> (f64, f64) {
+    let opt = AeroOptions {
+        end_nodes,
+        ..Default::default()
+    };
+    let model = RotorModel::new(rotor.clone(), opt).unwrap();
     let mut sub =
         AeroSubsystem::new("aero", model, WindField::Uniform { speed: wind }, vec![10]).unwrap();
     let case = DriverCase {
@@ -62,6 +77,33 @@ pub fn steady(
     (r.power, r.thrust)
 }
 
+/// With AeroDyn's convention at the tip node (`F = 0` gives `a = 1`, `a' = 0` and the lift and
+/// drag at `alpha = -(twist + pitch)`), every steady point equals AeroDyn's: the 4.9 %
+/// power gap of the default convention at 25 m/s is the tip node's load, nothing else (node by
+/// node against an AeroDyn run with all nodal outputs: docs/aero.md).
+#[test]
+fn with_aerodyns_tip_node_every_steady_point_matches_aerodyn() {
+    let (Some(rotor), Some(rows)) = (common::deck_rotor(), summary()) else {
+        return;
+    };
+    let mut worst: f64 = 0.0;
+    for r in &rows {
+        let (p, t) = steady_with(&rotor, r[0], r[1], r[2], EndNodes::AeroDyn);
+        let (ep, et) = (p / r[3] - 1.0, t / r[4] - 1.0);
+        println!(
+            "V {:5.1}: P {:+.4}%  T {:+.4}% (AeroDyn's tip-node convention)",
+            r[0],
+            100.0 * ep,
+            100.0 * et
+        );
+        worst = worst.max(ep.abs()).max(et.abs());
+    }
+    println!("worst deviation {:.4}%", 100.0 * worst);
+    // measured 0.028 % (thrust at 25 m/s; power within 0.022 % everywhere); target: AeroDyn's
+    // numbers, so the guard is a few times the measured value
+    assert!(worst < 1e-3, "worst deviation {:.4}%", 100.0 * worst);
+}
+
 #[test]
 fn steady_power_and_thrust_match_aerodyn() {
     let (Some(rotor), Some(rows)) = (common::deck_rotor(), summary()) else {
@@ -85,6 +127,9 @@ fn steady_power_and_thrust_match_aerodyn() {
         );
         // Region 2 of the NREL 5-MW schedule (Jonkman et al. 2009, NREL/TP-500-38060): rotor speed
         // between 9.0 rpm (end of region 1.5) and rated, below rated wind: the 8, 9, 10 m/s points.
+        // The default tip node carries no load, AeroDyn's does: measured up to +4.87 % power
+        // and +3.80 % thrust at 25 m/s, all of it the tip node (the test above); a regression
+        // guard just above that.
         assert!(
             ep.abs() < 0.05 && et.abs() < 0.05,
             "V {}: power {:+.2}%, thrust {:+.2}% beyond 5%",

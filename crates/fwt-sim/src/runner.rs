@@ -588,10 +588,11 @@ pub fn drive_with_restart(
     };
     let resume = match &restart.resume {
         None => None,
-        Some(path) => Some(
+        Some(path) => Some((
             std::fs::read(path)
                 .with_context(|| format!("cannot read the checkpoint {}", path.display()))?,
-        ),
+            path,
+        )),
     };
     let channels: Vec<ChannelInfo> = co
         .channels()
@@ -611,13 +612,13 @@ pub fn drive_with_restart(
         b
     });
     let outcome = (|| -> Result<()> {
-        let first = match (&resume, &restart.resume) {
-            (Some(bytes), Some(path)) => {
+        let first = match &resume {
+            Some((bytes, path)) => {
                 co.restore(bytes)
                     .with_context(|| format!("resuming from {}", path.display()))?;
                 co.steps_taken() + 1
             }
-            _ => {
+            None => {
                 co.initialize()?;
                 co.write_channels(&mut values);
                 sink.row(co.time(), &values)?;

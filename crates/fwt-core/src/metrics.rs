@@ -1,5 +1,8 @@
-//! The one normalised RMS error of the project, usable by every crate's tests without
-//! depending on `fwt-sim` (whose `output::metrics` adds time windows and resampling on top).
+//! The one normalised RMS error of the project and the one free-decay analysis, usable by every
+//! crate's tests without depending on `fwt-sim`: [`nrmse`] on equal sampling here, and in
+//! [`series`] the windowed NRMSE of records on different time bases, peaks, the free-decay
+//! analysis (damped period, logarithmic decrement) and up-crossings (`fwt_sim::output::metrics`
+//! re-exports [`series`]).
 //!
 //! `NRMSE = RMS(a - b) / (max(b) - min(b))` over the first `min(len)` samples of a signal `a`
 //! against a reference `b` sampled at the same times (the range normalisation of the thesis'
@@ -11,6 +14,8 @@
 //! let signal = [0.1, 1.1, 2.1, 3.1];
 //! assert!((nrmse(&signal, &reference) - 0.1 / 3.0).abs() < 1e-15);
 //! ```
+
+pub mod series;
 
 /// `RMS(a - b) / (max(b) - min(b))` over the first `min(a.len(), b.len())` samples. A flat
 /// reference (zero range) gives the RMS difference itself, so that an identical flat signal

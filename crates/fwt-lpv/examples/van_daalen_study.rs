@@ -6,7 +6,7 @@
 //!
 //! cargo run --release -p fwt-lpv --example van_daalen_study -- [models=cases/van_daalen/models.json] [outdir=docs/lpv]
 use fwt_core::metrics::nrmse;
-use fwt_lpv::analysis::free_decay;
+use fwt_core::metrics::series::{Window, analyse_free_decay};
 use fwt_lpv::body::{RollModel, Variant, simulate};
 use fwt_lpv::grid::OutOfGrid;
 use fwt_lpv::models::GridModels;
@@ -122,11 +122,11 @@ fn main() {
     ] {
         for (j, a0) in [0.15, 0.25, 0.35].into_iter().enumerate() {
             let tr = simulate(model(&m, v), a0, 60.0, &|_| 0.0).unwrap();
-            let fd = free_decay(&tr.time, &tr.pitch, 8).unwrap();
+            let fd = analyse_free_decay(&tr.time, &tr.pitch, Window::new(0.0, 60.0), 0.05).unwrap();
             println!(
                 "| {} | {a0} | {:.4} | {:.4} |",
                 v.name(),
-                fd.period,
+                fd.damped_period,
                 fd.log_decrement
             );
             if v != Variant::LinearConv {

@@ -11,9 +11,9 @@
 //! frequency_sweep_zoom.png (no text in the images; colours and axes in docs/lpv.md).
 //!
 //! cargo run --release -p fwt-lpv --example van_daalen_sweep -- [models=cases/van_daalen/models.json] [outdir=docs/lpv]
+use fwt_core::metrics::series::find_peaks;
 use fwt_lpv::analysis::{
     SweepResponse, SweepSettings, clustered_frequencies, frequency_sweep_settled, largest_step,
-    positive_peaks,
 };
 use fwt_lpv::body::{RollModel, Variant, simulate};
 use fwt_lpv::grid::OutOfGrid;
@@ -54,9 +54,13 @@ fn backbone_frequency(m: &GridModels, v: Variant, amp: f64) -> f64 {
     let eq = static_offset(&mut mm);
     let tr = simulate(mm, eq + amp, 8.0, &|_| MEAN).unwrap();
     let y: Vec<f64> = tr.pitch.iter().map(|p| p - eq).collect();
-    let peaks = positive_peaks(&tr.time, &y);
+    let peaks: Vec<_> = find_peaks(&tr.time, &y)
+        .unwrap()
+        .into_iter()
+        .filter(|p| p.value > 0.0)
+        .collect();
     // The start (t = 0) is a maximum too but is not detected; peaks[0] ends the first cycle.
-    1.0 / (0.5 * peaks[1].0)
+    1.0 / (0.5 * peaks[1].time)
 }
 
 /// A copy of the models with λ∞ (index 0) or Fb and K55 (indices 1, 2) of the statics grid

@@ -1,5 +1,5 @@
-//! Measurements on simulated responses: periods and logarithmic decrements of free
-//! oscillations, and the frequency-sweep drivers for pseudo frequency responses (thesis
+//! Measurements on simulated responses (the free-decay analysis is the project's one,
+//! `fwt_core::metrics::series::analyse_free_decay`): the frequency-sweep drivers for pseudo frequency responses (thesis
 //! Fig. 4.27-4.28): [`frequency_sweep`] (fixed number of periods per frequency) and
 //! [`frequency_sweep_settled`] (settling time with a floor, phase-continuous excitation, drift
 //! of the amplitude, reach and clamping reported), with [`clustered_frequencies`] for a sweep
@@ -7,46 +7,6 @@
 
 use crate::body::{RollModel, Simulator};
 use crate::error::Result;
-
-/// Period and damping of a free oscillation.
-#[derive(Clone, Debug, PartialEq)]
-pub struct FreeDecay {
-    /// Mean time between successive positive peaks (s).
-    pub period: f64,
-    /// Mean logarithmic decrement ln(a_k / a_{k+1}) of successive positive peaks.
-    pub log_decrement: f64,
-    /// Number of peaks used.
-    pub peaks: usize,
-}
-
-/// Positive peaks (time, value) of a sampled signal, parabola-refined, skipping the start.
-pub fn positive_peaks(t: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
-    let mut out = Vec::new();
-    for k in 1..y.len().saturating_sub(1) {
-        if y[k] > 0.0 && y[k] >= y[k - 1] && y[k] > y[k + 1] {
-            let (a, b, c) = (y[k - 1], y[k], y[k + 1]);
-            let den = a - 2.0 * b + c;
-            let d = if den != 0.0 { 0.5 * (a - c) / den } else { 0.0 };
-            let dt = t[k + 1] - t[k];
-            out.push((t[k] + d * dt, b - 0.25 * (a - c) * d));
-        }
-    }
-    out
-}
-
-/// Period and log decrement over the first `max_peaks` positive peaks (t = 0 excluded).
-pub fn free_decay(t: &[f64], y: &[f64], max_peaks: usize) -> Option<FreeDecay> {
-    let peaks: Vec<(f64, f64)> = positive_peaks(t, y).into_iter().take(max_peaks).collect();
-    if peaks.len() < 2 {
-        return None;
-    }
-    let m = peaks.len() - 1;
-    Some(FreeDecay {
-        period: (peaks[m].0 - peaks[0].0) / m as f64,
-        log_decrement: (peaks[0].1 / peaks[m].1).ln() / m as f64,
-        peaks: peaks.len(),
-    })
-}
 
 /// One frequency of a sweep.
 #[derive(Clone, Debug, PartialEq)]

@@ -2,8 +2,8 @@
 //! grid-model pipeline, the model variants and the `[body2d]` case hook.
 
 use fwt_core::metrics::nrmse;
+use fwt_core::metrics::series::{Window, analyse_free_decay};
 use fwt_core::{DynamicsOut, PortValues, PortValuesMut, StateView, Subsystem};
-use fwt_lpv::analysis::free_decay;
 use fwt_lpv::body::{RollModel, RollingBody, Variant, simulate};
 use fwt_lpv::grid::OutOfGrid;
 use fwt_lpv::local::{CylinderSpec, LocalSettings, impulse_response, lambda_inf_ogilvie};
@@ -163,11 +163,15 @@ fn free_oscillation_period_falls_and_damping_grows_with_amplitude() {
                     &|_| 0.0,
                 )
                 .unwrap();
-                free_decay(&tr.time, &tr.pitch, 8).unwrap()
+                analyse_free_decay(&tr.time, &tr.pitch, Window::new(0.0, 30.0), 0.05).unwrap()
             })
             .collect();
         for w in decays.windows(2) {
-            assert!(w[1].period < w[0].period, "{}: {decays:?}", v.name());
+            assert!(
+                w[1].damped_period < w[0].damped_period,
+                "{}: {decays:?}",
+                v.name()
+            );
             assert!(
                 w[1].log_decrement > w[0].log_decrement,
                 "{}: {decays:?}",

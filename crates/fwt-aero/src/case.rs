@@ -317,6 +317,11 @@ pub fn nearest_stations(rotor: &RotorDef, spans: &[f64]) -> Vec<usize> {
 /// Reads and checks a case file.
 pub fn load(path: &Path) -> Result<LoadedCase, AeroError> {
     let text = std::fs::read_to_string(path).map_err(AeroError::io(path))?;
+    load_str(path, &text)
+}
+
+/// Checks the case `text` of the file `path` (files it names are relative to `path`).
+pub fn load_str(path: &Path, text: &str) -> Result<LoadedCase, AeroError> {
     let file: AeroCaseFile = toml::from_str(&text).map_err(|e| {
         let line = e
             .span()

@@ -13,10 +13,14 @@ pub struct Args {
     /// Output folder.
     #[arg(long, default_value = "out")]
     pub out: std::path::PathBuf,
+    /// Override a case value, e.g. `--set wind.speed=8` (repeatable; as for `fwt-sim run`).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let mut case = fwt_aero::case::load(&args.case)
+    let text = super::case_text(&args.case, &args.overrides)?;
+    let mut case = fwt_aero::case::load_str(&args.case, &text)
         .with_context(|| format!("loading case {}", args.case.display()))?;
     let series = fwt_aero::driver::run(&mut case.subsystem, &case.driver)
         .map_err(|e| anyhow::anyhow!("aero driver failed: {e}"))?;

@@ -21,6 +21,9 @@ pub struct Args {
     /// Output folder.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
+    /// Override a case value, e.g. `--set omega.count=120` (repeatable; as for `fwt-sim run`).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
 }
 
 /// A list of values or an inclusive range.
@@ -256,8 +259,7 @@ fn poses(spec: &PosesSpec) -> anyhow::Result<Vec<Pose>> {
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let file = args.case.display().to_string();
-    let text = std::fs::read_to_string(&args.case)
-        .with_context(|| format!("cannot read case file {file}"))?;
+    let text = super::case_text(&args.case, &args.overrides)?;
     let case: Case =
         toml::from_str(&text).with_context(|| format!("{file}: invalid bvp2d case"))?;
     let base = args.case.parent().unwrap_or(Path::new("."));

@@ -20,6 +20,9 @@ pub struct Args {
     /// Output folder.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
+    /// Override a case value, e.g. `--set controller=\"library\"` (repeatable; as for `fwt-sim run`).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
 }
 
 /// A control-replay case.
@@ -50,9 +53,8 @@ pub struct Case {
     pub single_precision: Option<bool>,
 }
 
-fn load_case(path: &Path) -> anyhow::Result<Case> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("reading case file {}", path.display()))?;
+fn load_case(path: &Path, overrides: &[String]) -> anyhow::Result<Case> {
+    let text = super::case_text(path, overrides)?;
     let case: Case =
         toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     if case.controller == ControllerKind::Native {
@@ -78,7 +80,7 @@ fn load_case(path: &Path) -> anyhow::Result<Case> {
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let case = load_case(&args.case)?;
+    let case = load_case(&args.case, &args.overrides)?;
     let base = args.case.parent().unwrap_or(Path::new("."));
     let sequence_path = base.join(&case.sequence);
     let mut samples = read_sequence(&sequence_path)?;
@@ -206,7 +208,7 @@ mod tests {
     #[test]
     fn shipped_cases_parse_and_unknown_keys_are_refused() {
         for name in ["control_replay_native.toml", "control_replay_library.toml"] {
-            let c = load_case(&cases().join(name)).unwrap();
+            let c = load_case(&cases().join(name), &[]).unwrap();
             assert_eq!(c.sequence, PathBuf::from("control_replay_sequence.csv"));
         }
         let dir =
@@ -218,14 +220,14 @@ mod tests {
             "controller = \"native\"\nparameters = \"x\"\nsequence = \"y\"\nspeed = 3\n",
         )
         .unwrap();
-        let e = load_case(&bad).unwrap_err().to_string();
+        let e = load_case(&bad, &[]).unwrap_err().to_string();
         assert!(e.contains("bad.toml") && e.contains("speed"), "{e}");
         std::fs::write(
             &bad,
             "controller = \"native\"\nparameters = \"x\"\nsequence = \"y\"\nlibrary = \"auto\"\n",
         )
         .unwrap();
-        let e = load_case(&bad).unwrap_err().to_string();
+        let e = load_case(&bad, &[]).unwrap_err().to_string();
         assert!(e.contains("library"), "{e}");
         std::fs::remove_dir_all(&dir).ok();
     }
@@ -236,7 +238,7 @@ mod tests {
         let parameters = case_file
             .parent()
             .unwrap()
-            .join(load_case(&case_file).unwrap().parameters);
+            .join(load_case(&case_file, &[]).unwrap().parameters);
         if !parameters.is_file()
             && !fwt_core::testdata::require_or_skip(&format!(
                 "the ROSCO parameter file {} (from ../shared) is absent",
@@ -250,6 +252,7 @@ mod tests {
         run(&Args {
             case: case_file,
             out: out.clone(),
+            overrides: Vec::new(),
         })
         .unwrap();
         let f = fwt_sim::output::read_openfast_out(out.join("control_replay_native.out")).unwrap();

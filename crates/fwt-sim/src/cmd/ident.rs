@@ -30,6 +30,9 @@ pub struct Args {
     /// Output folder.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
+    /// Override a case value, e.g. `--set n_states=12` (repeatable; as for `fwt-sim run`).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
 }
 
 /// Which force model to identify.
@@ -146,10 +149,9 @@ fn default_siso() -> usize {
 
 const DOF: [&str; 6] = ["Surge", "Sway", "Heave", "Roll", "Pitch", "Yaw"];
 
-/// Reads the case file; errors name the file.
-pub fn read_case(path: &Path) -> anyhow::Result<IdentCase> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("reading case file {}", path.display()))?;
+/// Reads the case file with `--set` overrides applied; errors name the file.
+pub fn read_case(path: &Path, overrides: &[String]) -> anyhow::Result<IdentCase> {
+    let text = super::case_text(path, overrides)?;
     toml::from_str(&text).with_context(|| format!("parsing case file {}", path.display()))
 }
 
@@ -307,7 +309,7 @@ fn entry_name(kind: Kind, i: usize, j: usize) -> String {
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let case = read_case(&args.case)?;
+    let case = read_case(&args.case, &args.overrides)?;
     let case_dir = args.case.parent().unwrap_or(Path::new(".")).to_path_buf();
     let stem = args
         .case

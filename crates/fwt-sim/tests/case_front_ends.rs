@@ -1,6 +1,7 @@
-//! `--set KEY=VALUE` works on every subcommand that reads a case file (`run`, `check`, `modes`,
-//! `campbell`, `sweep` had it; `bvp2d`, `aero`, `ident`, `control-replay` use the same rule),
-//! and a bad override or a misspelt key is an error naming it.
+//! The case-file front ends other than `run`: `--set KEY=VALUE` works on every subcommand that
+//! reads a case file (`run`, `check`, `modes`, `campbell`, `sweep` had it; `bvp2d`, `aero`,
+//! `ident`, `control-replay` use the same rule), a bad override or a misspelt key is an error
+//! naming it, and the shipped bvp2d case gives the accuracy its documentation claims.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -110,4 +111,49 @@ fn a_bad_override_or_unknown_key_is_named() {
         assert!(!o.status.success(), "{sub} --set {set} succeeded");
         assert!(err.contains(expected), "{sub} --set {set}: {err}");
     }
+}
+
+/// The shipped upright-barge case runs at the validated settings of docs/bvp2d.md, so a user who
+/// runs it gets the documented agreement of the two solvers (measured 0.71 % pointwise, lambda11
+/// at 2 rad/s; the docs claim every quantity within 2 %). About 26 s in release.
+#[test]
+fn shipped_upright_barge_case_meets_the_validated_accuracy() {
+    let out = out_dir("upright");
+    let o = fwt_sim()
+        .arg("bvp2d")
+        .arg(case("bvp2d/barge_upright.toml"))
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(out.join("barge_upright.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let value = |r: &Vec<&str>, name: &str| r[col(name)].parse::<f64>().unwrap();
+    let mut worst: f64 = 0.0;
+    for bem in rows.iter().filter(|r| r[0] == "bem") {
+        let omega = value(bem, "omega");
+        let an = rows
+            .iter()
+            .find(|r| r[0] == "analytical" && value(r, "omega") == omega)
+            .unwrap();
+        for k in ["A11", "A33", "A55", "A15", "B11", "B33", "B55", "B15"] {
+            let (a, b) = (value(an, k), value(bem, k));
+            worst = worst.max((a - b).abs() / a.abs());
+        }
+        for x in ["X1", "X3", "X5"] {
+            let mag =
+                |r: &Vec<&str>| value(r, &format!("Re{x}")).hypot(value(r, &format!("Im{x}")));
+            worst = worst.max((mag(an) - mag(bem)).abs() / mag(an));
+        }
+    }
+    // measured 0.71 % (docs/bvp2d.md); claimed within 2 %
+    assert!(
+        worst < 0.015,
+        "BEM vs analytical {:.2} % apart",
+        100.0 * worst
+    );
 }

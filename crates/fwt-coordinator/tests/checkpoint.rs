@@ -112,7 +112,14 @@ fn a_checkpoint_of_another_assembly_is_refused_with_the_difference() {
     let err = loop_assembly(0.01, "filter")
         .restore(&truncated)
         .unwrap_err();
-    assert!(err.to_string().contains("cannot be read"), "{err}");
+    assert!(err.to_string().contains("damaged"), "{err}");
+
+    // One flipped bit in a saved number would resume another run: the checksum refuses it.
+    let mut flipped = bytes.clone();
+    let last = flipped.len() - 20;
+    flipped[last] ^= 1;
+    let err = loop_assembly(0.01, "filter").restore(&flipped).unwrap_err();
+    assert!(err.to_string().contains("checksum"), "{err}");
 }
 
 /// A subsystem that keeps the defaults of `save_state`/`restore_state`.

@@ -207,3 +207,59 @@ fn openfast_decks_survive_mutations() {
     }
     std::fs::remove_dir_all(&root).ok();
 }
+
+/// Checkpoint files (`fwt-sim run --resume FILE`): mutations of a checkpoint of the floating
+/// turbine after 40 steps (every subsystem with state: aero induction memory, ROSCO, radiation
+/// convolution and wave phasors, catenary, drag), restored into the same assembly. Nearly every
+/// mutation is refused by the checksum; truncations and the random inputs exercise the header.
+#[test]
+fn checkpoints_survive_mutations() {
+    if reference_file("openfast/deck/DISCON.IN").is_none() {
+        return;
+    }
+    let case_path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../cases/nrel5mw_itibarge/controller_14mps_flon.toml");
+    let case = Case::load(&case_path, &[]).unwrap();
+    let mut co = fwt_sim::runner::build(&case).unwrap();
+    co.initialize().unwrap();
+    for _ in 0..40 {
+        co.step().unwrap();
+    }
+    let seed = co.checkpoint().unwrap();
+    let target = std::cell::RefCell::new(fwt_sim::runner::build(&case).unwrap());
+    let r = fuzz(
+        "checkpoint",
+        "chk",
+        std::slice::from_ref(&seed),
+        &Budget::default(),
+        |b, _| target.borrow_mut().restore(b).is_ok(),
+    );
+    println!("{r}");
+    assert!(r.accepted >= 1, "the unchanged checkpoint restores: {r}");
+
+    // Behind the checksum: the same mutations of the state, re-sealed with a matching checksum
+    // (FNV-1a 64, written out here as an independent check of the format), so that the decoders
+    // of the coordinator and of every subsystem see them.
+    let fnv1a = |bytes: &[u8]| {
+        bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+        })
+    };
+    assert_eq!(&seed[..8], b"FWTCHK01");
+    assert_eq!(seed[8..16], fnv1a(&seed[16..]).to_le_bytes());
+    let body = seed[16..].to_vec();
+    let r = fuzz(
+        "checkpoint_state",
+        "chk",
+        std::slice::from_ref(&body),
+        &Budget::default(),
+        |b, _| {
+            let mut sealed = b"FWTCHK01".to_vec();
+            sealed.extend(fnv1a(b).to_le_bytes());
+            sealed.extend_from_slice(b);
+            target.borrow_mut().restore(&sealed).is_ok()
+        },
+    );
+    println!("{r}");
+    assert!(r.accepted >= 1, "the unchanged state restores: {r}");
+}

@@ -17,8 +17,20 @@ use serde::{Deserialize, Serialize};
 
 use super::{Coordinator, Factored, SolverStats, StepError};
 
-/// The first bytes of every checkpoint file (format version 1).
+/// The first bytes of every checkpoint file (format version 1), followed by the FNV-1a 64-bit
+/// hash of the rest (little endian) and the state.
 const MAGIC: &[u8; 8] = b"FWTCHK01";
+
+/// FNV-1a, 64 bit: detects a checkpoint file that was truncated, damaged or edited, which would
+/// otherwise resume a silently different run (a flipped byte in an `f64` is another number).
+fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
 
 /// What the checkpoint was taken of.
 #[derive(Serialize, Deserialize, PartialEq, Debug)]
@@ -162,8 +174,10 @@ impl Coordinator {
             stats: self.stats,
             subsystems,
         };
+        let body = encode(&state).map_err(|e| StepError::Checkpoint(e.to_string()))?;
         let mut bytes = MAGIC.to_vec();
-        bytes.extend(encode(&state).map_err(|e| StepError::Checkpoint(e.to_string()))?);
+        bytes.extend(fnv1a(&body).to_le_bytes());
+        bytes.extend(body);
         Ok(bytes)
     }
 
@@ -172,9 +186,17 @@ impl Coordinator {
     /// [`Coordinator::step`] is the step after the checkpoint.
     pub fn restore(&mut self, bytes: &[u8]) -> Result<(), StepError> {
         let bad = |why: String| StepError::Checkpoint(why);
-        let body = bytes.strip_prefix(MAGIC.as_slice()).ok_or_else(|| {
+        let rest = bytes.strip_prefix(MAGIC.as_slice()).ok_or_else(|| {
             bad("not a checkpoint of this program (the file does not start with FWTCHK01)".into())
         })?;
+        let (hash, body) = rest
+            .split_first_chunk::<8>()
+            .ok_or_else(|| bad("the checkpoint is truncated (no checksum)".into()))?;
+        if u64::from_le_bytes(*hash) != fnv1a(body) {
+            return Err(bad(
+                "the checkpoint is damaged: its checksum does not match its contents (truncated, or changed since it was written)".into(),
+            ));
+        }
         let state: State = decode(body, "the coordinator").map_err(|e| bad(e.to_string()))?;
         let mine = self.fingerprint();
         let theirs = &state.fingerprint;
@@ -199,6 +221,13 @@ impl Coordinator {
                 "the checkpoint does not fit this assembly: {why}"
             )));
         }
+        if state.subsystems.len() != self.nodes.len() {
+            return Err(bad(format!(
+                "it holds the state of {} subsystems, this assembly has {}",
+                state.subsystems.len(),
+                self.nodes.len()
+            )));
+        }
         let sizes: Vec<usize> = self.vectors_mut().iter().map(|v| v.len()).collect();
         if state.vectors.len() != sizes.len()
             || state.vectors.iter().zip(&sizes).any(|(v, n)| v.len() != *n)
@@ -207,9 +236,18 @@ impl Coordinator {
                 "its state vectors have other sizes than this assembly's".into(),
             ));
         }
+        let n = self.z.len();
         let refactor = |m: &Option<Matrix>| -> Result<Option<Factored>, StepError> {
             match m {
                 None => Ok(None),
+                Some(m) if m.rows != n || m.cols != n || m.data.len() != n * n => {
+                    Err(bad(format!(
+                        "a saved Newton matrix is {} x {} with {} entries; this assembly has {n} unknowns",
+                        m.rows,
+                        m.cols,
+                        m.data.len()
+                    )))
+                }
                 Some(m) => Factored::new(m.to_mat())
                     .map(Some)
                     .ok_or_else(|| bad("a saved Newton matrix is singular".into())),

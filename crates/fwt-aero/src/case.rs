@@ -322,7 +322,7 @@ pub fn load(path: &Path) -> Result<LoadedCase, AeroError> {
 
 /// Checks the case `text` of the file `path` (files it names are relative to `path`).
 pub fn load_str(path: &Path, text: &str) -> Result<LoadedCase, AeroError> {
-    let file: AeroCaseFile = toml::from_str(&text).map_err(|e| {
+    let file: AeroCaseFile = toml::from_str(text).map_err(|e| {
         let line = e
             .span()
             .map(|s| text[..s.start].lines().count().max(1))

@@ -57,14 +57,7 @@ impl LinearSecondOrder {
 }
 
 impl Subsystem for LinearSecondOrder {
-    /// No state between steps: everything is a function of the coordinates, inputs and time
-    /// (caches are keyed by their inputs).
-    fn save_state(&self) -> Result<Vec<u8>, SubsystemError> {
-        Ok(Vec::new())
-    }
-    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), SubsystemError> {
-        fwt_core::checkpoint::expect_empty(bytes, self.name())
-    }
+    fwt_core::stateless_checkpoint!();
 
     fn name(&self) -> &str {
         &self.name
@@ -163,14 +156,7 @@ impl LinearFirstOrder {
 }
 
 impl Subsystem for LinearFirstOrder {
-    /// No state between steps: everything is a function of the coordinates, inputs and time
-    /// (caches are keyed by their inputs).
-    fn save_state(&self) -> Result<Vec<u8>, SubsystemError> {
-        Ok(Vec::new())
-    }
-    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), SubsystemError> {
-        fwt_core::checkpoint::expect_empty(bytes, self.name())
-    }
+    fwt_core::stateless_checkpoint!();
 
     fn name(&self) -> &str {
         &self.name
@@ -239,14 +225,7 @@ impl Constant {
 }
 
 impl Subsystem for Constant {
-    /// No state between steps: everything is a function of the coordinates, inputs and time
-    /// (caches are keyed by their inputs).
-    fn save_state(&self) -> Result<Vec<u8>, SubsystemError> {
-        Ok(Vec::new())
-    }
-    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), SubsystemError> {
-        fwt_core::checkpoint::expect_empty(bytes, self.name())
-    }
+    fwt_core::stateless_checkpoint!();
 
     fn name(&self) -> &str {
         &self.name

@@ -62,3 +62,36 @@ pub fn expect_empty(bytes: &[u8], name: &str) -> Result<(), SubsystemError> {
         )))
     }
 }
+
+/// Inside `impl Subsystem for X`: [`crate::Subsystem::save_state`] and `restore_state` of a
+/// subsystem that keeps no state between steps (everything is a function of its coordinates,
+/// states, inputs and time; caches keyed by their inputs). Saying so is a decision about the
+/// model, which is why it is not the trait's default.
+///
+/// ```
+/// use fwt_core::*;
+/// struct Gain { ports: Vec<PortSpec> }
+/// impl Subsystem for Gain {
+///     fn name(&self) -> &str { "gain" }
+///     fn input_ports(&self) -> &[PortSpec] { &self.ports }
+///     fn output_ports(&self) -> &[PortSpec] { &self.ports }
+///     fn outputs(&mut self, _s: &StateView, u: PortValues, mut y: PortValuesMut)
+///         -> Result<(), SubsystemError> { y.port(0)[0] = 2.0 * u.port(0)[0]; Ok(()) }
+///     fwt_core::stateless_checkpoint!();
+/// }
+/// let g = Gain { ports: vec![PortSpec::new("v", PortKind::Scalar, "-")] };
+/// assert!(g.save_state().unwrap().is_empty());
+/// ```
+#[macro_export]
+macro_rules! stateless_checkpoint {
+    () => {
+        /// No state between steps: everything is a function of the coordinates, inputs and
+        /// time (caches are keyed by their inputs).
+        fn save_state(&self) -> Result<Vec<u8>, $crate::SubsystemError> {
+            Ok(Vec::new())
+        }
+        fn restore_state(&mut self, bytes: &[u8]) -> Result<(), $crate::SubsystemError> {
+            $crate::checkpoint::expect_empty(bytes, $crate::Subsystem::name(self))
+        }
+    };
+}

@@ -128,14 +128,7 @@ impl LinearMooring {
 }
 
 impl Subsystem for LinearMooring {
-    /// No state between steps: everything is a function of the coordinates, inputs and time
-    /// (caches are keyed by their inputs).
-    fn save_state(&self) -> Result<Vec<u8>, SubsystemError> {
-        Ok(Vec::new())
-    }
-    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), SubsystemError> {
-        fwt_core::checkpoint::expect_empty(bytes, self.name())
-    }
+    fwt_core::stateless_checkpoint!();
 
     fn name(&self) -> &str {
         &self.name

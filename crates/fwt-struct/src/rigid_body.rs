@@ -205,14 +205,7 @@ fn deg(v: f64) -> f64 {
 }
 
 impl Subsystem for RigidBody6 {
-    /// No state between steps: everything is a function of the coordinates, inputs and time
-    /// (caches are keyed by their inputs).
-    fn save_state(&self) -> Result<Vec<u8>, SubsystemError> {
-        Ok(Vec::new())
-    }
-    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), SubsystemError> {
-        fwt_core::checkpoint::expect_empty(bytes, self.name())
-    }
+    fwt_core::stateless_checkpoint!();
 
     fn name(&self) -> &str {
         &self.name

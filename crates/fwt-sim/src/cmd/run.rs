@@ -58,6 +58,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     // A closed stdout (e.g. piped into `head`) must not turn a finished run into a panic.
     let mut out = std::io::stdout().lock();
     let _ = writeln!(out, "{}", summary.line());
+    if let Some(file) = &args.resume {
+        // The checkpoint carries the solver counters and the time: say which part this run did.
+        let _ = writeln!(
+            out,
+            "resumed from {}: the steps and counters above include the run up to the checkpoint; the wall time is this run's",
+            file.display()
+        );
+    }
     for f in &summary.files {
         let _ = writeln!(out, "wrote {}", f.display());
     }

@@ -62,6 +62,7 @@ const SPIN: f64 = 1.6; // rad/s, well above the NREL 5-MW's rated speed
 
 fn turbine(input: &TurbineMassInput) -> RigidTurbine {
     let settings = RigidTurbineSettings {
+        held_platform_dofs: [false; 6],
         gravity: 0.0,
         gearbox_ratio: 97.0,
         generator_inertia: 534.116,
@@ -181,6 +182,7 @@ fn free_flexible_turbine_drift(dt: f64, t_end: f64) -> (f64, f64, f64) {
     let (chain, length) = blade();
     let (n_gear, j_gen) = (97.0, 534.116);
     let settings = RigidTurbineSettings {
+        held_platform_dofs: [false; 6],
         gravity: 0.0,
         gearbox_ratio: n_gear,
         generator_inertia: j_gen,

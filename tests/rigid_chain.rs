@@ -29,6 +29,7 @@ fn invariants(
 /// seconds at step `dt`, and the largest platform pitch reached.
 fn drift(input: &TurbineMassInput, dt: f64, t_end: f64) -> (f64, f64, f64, f64) {
     let settings = RigidTurbineSettings {
+        held_platform_dofs: [false; 6],
         gravity: 0.0,
         gearbox_ratio: N,
         generator_inertia: J_G,

@@ -246,7 +246,8 @@ fn default_speed_mode() -> String {
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BaseMotionSection {
-    /// "free" (default), "fixed" (held at the `[initial]` pose) or "prescribed".
+    /// "free" (default), "fixed" (held at the `[initial]` pose), "planar" (surge, heave and
+    /// pitch free; sway, roll and yaw held at the `[initial]` pose: thesis 4.4) or "prescribed".
     #[serde(default = "default_base_mode")]
     pub mode: String,
     /// Prescribed: an OpenFAST `.out` (or `.out.gz`) file whose PtfmSurge..PtfmYaw channels (m,
@@ -1457,11 +1458,11 @@ fn check_sections(path: &Path, f: &CaseFile) -> Result<(), CaseError> {
         }
     }
     if let Some(b) = &f.base_motion {
-        if !["free", "fixed", "prescribed"].contains(&b.mode.as_str()) {
+        if !["free", "fixed", "planar", "prescribed"].contains(&b.mode.as_str()) {
             return Err(err(
                 path,
                 "base_motion.mode",
-                format!("`{}` is not one of free, fixed, prescribed", b.mode),
+                format!("`{}` is not one of free, fixed, planar, prescribed", b.mode),
             ));
         }
         if let Some(file) = &b.file

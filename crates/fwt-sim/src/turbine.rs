@@ -42,6 +42,15 @@ fn si(q: &Option<Quantity>, key: &str, dim: Dimension, unit: &str, default: f64)
     }
 }
 
+/// The platform DoFs a `[base_motion]` section holds: sway, roll and yaw for `mode = "planar"`
+/// (the planar joint of thesis 4.4), none otherwise.
+pub fn held_platform_dofs(section: Option<&BaseMotionSection>) -> [bool; 6] {
+    match section {
+        Some(b) if b.mode == "planar" => [false, true, false, true, false, true],
+        _ => [false; 6],
+    }
+}
+
 /// The platform motion a `[base_motion]` section describes (signals in m and rad).
 pub fn base_motion(case: &Case, section: Option<&BaseMotionSection>) -> Result<BaseMotion> {
     let Some(b) = section else {
@@ -51,17 +60,18 @@ pub fn base_motion(case: &Case, section: Option<&BaseMotionSection>) -> Result<B
     let names = ["surge", "sway", "heave", "roll", "pitch", "yaw"];
     let any_sinusoid = sinusoids.iter().any(|s| s.is_some());
     match b.mode.as_str() {
-        "free" | "fixed" => {
+        "free" | "fixed" | "planar" => {
             if any_sinusoid || b.file.is_some() {
                 bail!(
                     "base_motion: signals (file or sinusoids) need mode = \"prescribed\", not \"{}\"",
                     b.mode
                 );
             }
-            Ok(if b.mode == "free" {
-                BaseMotion::Free
-            } else {
+            Ok(if b.mode == "fixed" {
                 BaseMotion::Fixed
+            } else {
+                // "planar": free, with sway, roll and yaw held (`held_platform_dofs`)
+                BaseMotion::Free
             })
         }
         "prescribed" => {
@@ -112,7 +122,7 @@ pub fn base_motion(case: &Case, section: Option<&BaseMotionSection>) -> Result<B
             }
             Ok(BaseMotion::Prescribed(Box::new(signals)))
         }
-        other => bail!("base_motion.mode: `{other}` is not one of free, fixed, prescribed"),
+        other => bail!("base_motion.mode: `{other}` is not one of free, fixed, planar, prescribed"),
     }
 }
 
@@ -292,6 +302,7 @@ pub fn add_turbine(
     let section_radii_for_blades = section_radii.clone();
     let controlled = f.control.is_some();
     let settings = RigidTurbineSettings {
+        held_platform_dofs: held_platform_dofs(f.base_motion.as_ref()),
         gravity: f.environment.gravity,
         gearbox_ratio: rotor.gearbox_ratio,
         generator_inertia: rotor.generator_inertia,

@@ -269,6 +269,13 @@ pub struct RigidTurbineSettings {
     /// Drivetrain torsion (ElastoDyn DrTrDOF): a low-speed-shaft spring and damper between the
     /// rotor and the generator, which then get an azimuth each. Needs a free rotor.
     pub drivetrain_torsion: Option<DrivetrainTorsion>,
+    /// With a free base: the platform DoFs (surge, sway, heave, roll, pitch, yaw) held at the
+    /// initial pose with zero rate. `[false, true, false, true, false, true]` is the planar
+    /// joint of thesis 4.4 (surge, heave and pitch free). A held DoF's equation is replaced by
+    /// `M_kk q''_k = 0`: for the holonomic constraint `q_k = const` the free DoFs' equations are
+    /// exactly the rows of the unconstrained ones at `q_k' = q_k'' = 0`, and the loads in a held
+    /// direction are the joint's reaction.
+    pub held_platform_dofs: [bool; 6],
 }
 
 /// Torsional flexibility of the drivetrain, as seen on the low-speed shaft (ElastoDyn DTTorSpr,
@@ -413,6 +420,9 @@ pub struct RigidTurbine {
     rotor_mass: f64,
     /// Rotor inertia about the shaft `J_r` (hub and blades).
     rotor_inertia: f64,
+    /// Per platform DoF: the diagonal mass (kg, or kg m^2 about the reference point) of a held
+    /// DoF's replacement equation, `None` for a free one.
+    held: [Option<f64>; 6],
     inputs: Vec<PortSpec>,
     outputs: Vec<PortSpec>,
     coords: Vec<VariableSpec>,
@@ -681,7 +691,30 @@ impl RigidTurbine {
         if settings.tower.is_some() {
             channels.extend(crate::flexible_tower::FlexibleTower::channels());
         }
+        let held = if matches!(settings.base, BaseMotion::Free) {
+            // The diagonal of the whole turbine's mass matrix at the initial pose, from the
+            // residual's change with a unit acceleration (zero rates and loads).
+            let q = settings.initial_pose;
+            let mut r0 = [0.0; 6];
+            body.residual(&q, &[0.0; 6], &[0.0; 6], &Loads::default(), &mut r0);
+            std::array::from_fn(|k| {
+                settings.held_platform_dofs[k].then(|| {
+                    let (mut a, mut r1) = ([0.0; 6], [0.0; 6]);
+                    a[k] = 1.0;
+                    body.residual(&q, &[0.0; 6], &a, &Loads::default(), &mut r1);
+                    r1[k] - r0[k]
+                })
+            })
+        } else if settings.held_platform_dofs.iter().any(|&h| h) {
+            return Err(StructError::invalid(
+                "held_platform_dofs",
+                "platform DoFs can be held only with a free base",
+            ));
+        } else {
+            [None; 6]
+        };
         Ok(RigidTurbine {
+            held,
             name: name.into(),
             geometry,
             body,
@@ -1257,16 +1290,22 @@ impl Subsystem for RigidTurbine {
                 self.generator_torque(&inputs),
                 out.residual,
             );
-            return Ok(());
+        } else {
+            self.residual(
+                &base,
+                &rotor,
+                &self.aero(&inputs),
+                &platform,
+                self.generator_torque(&inputs),
+                out.residual,
+            );
         }
-        self.residual(
-            &base,
-            &rotor,
-            &self.aero(&inputs),
-            &platform,
-            self.generator_torque(&inputs),
-            out.residual,
-        );
+        // Held platform DoFs (the planar joint): the platform coordinates come first.
+        for (k, m) in self.held.iter().enumerate() {
+            if let Some(m) = m {
+                out.residual[k] = m * s.qdd[k];
+            }
+        }
         Ok(())
     }
     fn channels(&self) -> &[ChannelSpec] {
@@ -1337,6 +1376,7 @@ mod tests {
 
     fn settings(base: BaseMotion, rotor_speed: RotorSpeed) -> RigidTurbineSettings {
         RigidTurbineSettings {
+            held_platform_dofs: [false; 6],
             gravity: 9.80665,
             gearbox_ratio: 97.0,
             generator_inertia: 534.116,

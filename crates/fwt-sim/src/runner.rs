@@ -376,7 +376,14 @@ pub fn run_with_extra_sink(
     progress: bool,
     extra: &mut dyn OutputSink,
 ) -> Result<RunSummary> {
-    run_to_files(case, out_dir, progress, &case_header(case), Some(extra))
+    run_to_files(
+        case,
+        out_dir,
+        progress,
+        &case_header(case),
+        Some(extra),
+        &Restart::default(),
+    )
 }
 
 /// Sends each call to the file writers, then to a borrowed sink.
@@ -410,17 +417,7 @@ pub fn run_with_header(
     progress: bool,
     header: &OutHeader,
 ) -> Result<RunSummary> {
-    run_to_files(case, out_dir, progress, header, None)
-}
-
-fn run_to_files(
-    case: &Case,
-    out_dir: &Path,
-    progress: bool,
-    header: &OutHeader,
-    extra: Option<&mut dyn OutputSink>,
-) -> Result<RunSummary> {
-    run_to_files_restart(case, out_dir, progress, header, extra, &Restart::default())
+    run_to_files(case, out_dir, progress, header, None, &Restart::default())
 }
 
 /// As [`run`], with checkpoints and/or a resume ([`Restart`]); `fwt-sim run --checkpoint-every
@@ -431,10 +428,10 @@ pub fn run_with_restart(
     progress: bool,
     restart: &Restart,
 ) -> Result<RunSummary> {
-    run_to_files_restart(case, out_dir, progress, &case_header(case), None, restart)
+    run_to_files(case, out_dir, progress, &case_header(case), None, restart)
 }
 
-fn run_to_files_restart(
+fn run_to_files(
     case: &Case,
     out_dir: &Path,
     progress: bool,

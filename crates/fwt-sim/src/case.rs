@@ -262,6 +262,9 @@ pub struct BaseMotionSection {
     pub yaw: Option<SinusoidSection>,
 }
 
+/// The values of `base_motion.mode` (checked when the case is read; `crate::turbine` builds them).
+pub const BASE_MOTION_MODES: &[&str] = &["free", "fixed", "planar", "prescribed"];
+
 fn default_base_mode() -> String {
     "free".into()
 }
@@ -1458,11 +1461,15 @@ fn check_sections(path: &Path, f: &CaseFile) -> Result<(), CaseError> {
         }
     }
     if let Some(b) = &f.base_motion {
-        if !["free", "fixed", "planar", "prescribed"].contains(&b.mode.as_str()) {
+        if !BASE_MOTION_MODES.contains(&b.mode.as_str()) {
             return Err(err(
                 path,
                 "base_motion.mode",
-                format!("`{}` is not one of free, fixed, planar, prescribed", b.mode),
+                format!(
+                    "`{}` is not one of {}",
+                    b.mode,
+                    BASE_MOTION_MODES.join(", ")
+                ),
             ));
         }
         if let Some(file) = &b.file

@@ -122,7 +122,10 @@ pub fn base_motion(case: &Case, section: Option<&BaseMotionSection>) -> Result<B
             }
             Ok(BaseMotion::Prescribed(Box::new(signals)))
         }
-        other => bail!("base_motion.mode: `{other}` is not one of free, fixed, planar, prescribed"),
+        other => bail!(
+            "base_motion.mode: `{other}` is not one of {}",
+            crate::case::BASE_MOTION_MODES.join(", ")
+        ),
     }
 }
 

@@ -4,10 +4,22 @@
 //! naming it, and the shipped bvp2d case gives the accuracy its documentation claims.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Output};
 
-fn fwt_sim() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_fwt-sim"))
+/// `fwt-sim <sub> cases/<file> --out <out> --set <s>...`.
+fn fwt_sim(sub: &str, file: &str, out: &Path, sets: &[&str]) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_fwt-sim"));
+    c.arg(sub).arg(case(file)).arg("--out").arg(out);
+    for s in sets {
+        c.args(["--set", s]);
+    }
+    c.output().unwrap()
+}
+
+/// [`fwt_sim`], which must succeed.
+fn fwt_sim_ok(sub: &str, file: &str, out: &Path, sets: &[&str]) {
+    let o = fwt_sim(sub, file, out, sets);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
 fn case(relative: &str) -> PathBuf {
@@ -25,19 +37,14 @@ fn out_dir(name: &str) -> PathBuf {
 #[test]
 fn bvp2d_takes_overrides() {
     let out = out_dir("bvp2d");
-    let status = fwt_sim()
-        .arg("bvp2d")
-        .arg(case("bvp2d/barge_upright.toml"))
-        .arg("--out")
-        .arg(&out)
-        .args(["--set", "omega={start=0.5,stop=0.6,step=0.1}"])
-        .args(["--set", "methods=[\"analytical\"]"])
-        .output()
-        .unwrap();
-    assert!(
-        status.status.success(),
-        "{}",
-        String::from_utf8_lossy(&status.stderr)
+    fwt_sim_ok(
+        "bvp2d",
+        "bvp2d/barge_upright.toml",
+        &out,
+        &[
+            "omega={start=0.5,stop=0.6,step=0.1}",
+            "methods=[\"analytical\"]",
+        ],
     );
     let csv = std::fs::read_to_string(out.join("barge_upright.csv")).unwrap();
     // header + one row per frequency (0.5, 0.6 rad/s) of the one pose and method
@@ -48,18 +55,11 @@ fn bvp2d_takes_overrides() {
 #[test]
 fn aero_takes_overrides() {
     let out = out_dir("aero");
-    let status = fwt_sim()
-        .arg("aero")
-        .arg(case("nrel5mw/aero_pitching_platform.toml"))
-        .arg("--out")
-        .arg(&out)
-        .args(["--set", "time.t_max=1"])
-        .output()
-        .unwrap();
-    assert!(
-        status.status.success(),
-        "{}",
-        String::from_utf8_lossy(&status.stderr)
+    fwt_sim_ok(
+        "aero",
+        "nrel5mw/aero_pitching_platform.toml",
+        &out,
+        &["time.t_max=1"],
     );
     let f = fwt_sim::output::read_openfast_out(out.join("aero_pitching_platform.out")).unwrap();
     let t = f.channel("Time").unwrap();
@@ -99,14 +99,7 @@ fn a_bad_override_or_unknown_key_is_named() {
             "colour",
         ),
     ] {
-        let o = fwt_sim()
-            .arg(sub)
-            .arg(case(file))
-            .arg("--out")
-            .arg(out_dir("bad"))
-            .args(["--set", set])
-            .output()
-            .unwrap();
+        let o = fwt_sim(sub, file, &out_dir("bad"), &[set]);
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "{sub} --set {set} succeeded");
         assert!(err.contains(expected), "{sub} --set {set}: {err}");
@@ -119,14 +112,7 @@ fn a_bad_override_or_unknown_key_is_named() {
 #[test]
 fn shipped_upright_barge_case_meets_the_validated_accuracy() {
     let out = out_dir("upright");
-    let o = fwt_sim()
-        .arg("bvp2d")
-        .arg(case("bvp2d/barge_upright.toml"))
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    fwt_sim_ok("bvp2d", "bvp2d/barge_upright.toml", &out, &[]);
     let text = std::fs::read_to_string(out.join("barge_upright.csv")).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();

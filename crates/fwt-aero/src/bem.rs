@@ -475,7 +475,8 @@ fn solve_memo(
                     if !rb.is_finite() {
                         break;
                     }
-                    if rb.abs() < 1e-14 {
+                    // as precise as the skip above accepts the last angle
+                    if rb.abs() < opt.skip_tolerance {
                         break 'guess Some((pb, false));
                     }
                     if rb == ra {

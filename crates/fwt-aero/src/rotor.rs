@@ -184,6 +184,9 @@ pub struct RotorModel {
     sections: Vec<SectionSpec>,
     /// Committed quasi-steady inflow angles, one per node (the starting point of the next solve).
     prev_phi: Vec<Option<f64>>,
+    /// The two committed angles before `prev_phi` (older first is last): the guess of the next
+    /// solve is extrapolated from the three in time.
+    older_phi: Vec<[Option<f64>; 2]>,
     /// Slopes of the quasi-steady residuals at those angles (see [`bem::solve_tracked`]).
     prev_slope: Vec<Option<f64>>,
     /// The slopes of the update before (for a linear extrapolation of the slope in time).
@@ -219,6 +222,7 @@ impl RotorModel {
             opt,
             sections,
             prev_phi: vec![None; n],
+            older_phi: vec![[None; 2]; n],
             prev_slope: vec![None; n],
             prev_slope2: vec![None; n],
             slope_scratch: vec![None; n],
@@ -351,7 +355,7 @@ impl RotorModel {
                 sec,
                 polar,
                 &self.opt.bem,
-                self.prev_phi[i],
+                extrapolated_angle(self.prev_phi[i], self.older_phi[i]),
                 match (self.prev_slope[i], self.prev_slope2[i]) {
                     // the slope of the last solve, extrapolated linearly from the one before
                     (Some(s1), Some(s2)) if s1 * s2 > 0.0 => Some(2.0 * s1 - s2),
@@ -413,6 +417,7 @@ impl RotorModel {
     pub fn save_memory(&self) -> Result<Vec<u8>, fwt_core::SubsystemError> {
         fwt_core::checkpoint::encode(&(
             &self.prev_phi,
+            &self.older_phi,
             &self.prev_slope,
             &self.prev_slope2,
             &self.held,
@@ -423,19 +428,22 @@ impl RotorModel {
     pub fn restore_memory(&mut self, bytes: &[u8]) -> Result<(), fwt_core::SubsystemError> {
         type Memory = (
             Vec<Option<f64>>,
+            Vec<[Option<f64>; 2]>,
             Vec<Option<f64>>,
             Vec<Option<f64>>,
             Option<HeldInduction>,
         );
-        let (phi, slope, slope2, held): Memory = fwt_core::checkpoint::decode(bytes, "rotor")?;
+        let (phi, older, slope, slope2, held): Memory =
+            fwt_core::checkpoint::decode(bytes, "rotor")?;
         let n = self.prev_phi.len();
-        if phi.len() != n || slope.len() != n || slope2.len() != n {
+        if phi.len() != n || older.len() != n || slope.len() != n || slope2.len() != n {
             return Err(fwt_core::SubsystemError::Failed(format!(
                 "the checkpoint holds {} rotor nodes, this rotor has {n}",
                 phi.len()
             )));
         }
         self.prev_phi = phi;
+        self.older_phi = older;
         self.prev_slope = slope;
         self.prev_slope2 = slope2;
         self.held = held;
@@ -457,7 +465,8 @@ impl RotorModel {
         slopes.resize(secs.len().max(self.n_nodes()), None);
         self.relative_flow_into(kin, wind, &mut secs);
         let mean_a = self.solve_induction_tracked(&mut secs, &mut slopes);
-        for (p, s) in self.prev_phi.iter_mut().zip(&secs) {
+        for ((p, older), s) in self.prev_phi.iter_mut().zip(&mut self.older_phi).zip(&secs) {
+            *older = [*p, older[0]];
             *p = s.converged.then_some(s.phi_qs);
         }
         for (((p, p2), s), slope) in self
@@ -719,6 +728,7 @@ impl RotorModel {
         for (p, s) in self.prev_phi.iter_mut().zip(&result.sections) {
             *p = s.converged.then_some(s.phi_qs);
         }
+        self.older_phi.iter_mut().for_each(|p| *p = [None; 2]);
         self.prev_slope.iter_mut().for_each(|p| *p = None);
         self.prev_slope2.iter_mut().for_each(|p| *p = None);
     }
@@ -726,10 +736,33 @@ impl RotorModel {
     /// Forgets the committed inflow angles and the held induction.
     pub fn reset_history(&mut self) {
         self.prev_phi.iter_mut().for_each(|p| *p = None);
+        self.older_phi.iter_mut().for_each(|p| *p = [None; 2]);
         self.prev_slope.iter_mut().for_each(|p| *p = None);
         self.prev_slope2.iter_mut().for_each(|p| *p = None);
         self.held = None;
     }
+}
+
+/// The starting angle of a quasi-steady solve: the committed angles of the last three updates
+/// extrapolated quadratically in time (two: linearly; one: itself). Only a starting point: the
+/// solve accepts it only where the residual vanishes there (within `skip_tolerance`), and the
+/// inflow of a steadily turning rotor is smooth in time, so the extrapolation lands on the root
+/// to ~1e-9 rad in steady operation where the last angle alone is ~1e-5 rad off (3.3 residual
+/// evaluations per solve with the last angle in the 300 s start-up, see the crate docs).
+fn extrapolated_angle(last: Option<f64>, older: [Option<f64>; 2]) -> Option<f64> {
+    match (last, older) {
+        (Some(p1), [Some(p2), Some(p3)]) if same_half_plane(&[p1, p2, p3]) => {
+            Some(3.0 * (p1 - p2) + p3)
+        }
+        (Some(p1), [Some(p2), _]) if same_half_plane(&[p1, p2]) => Some(2.0 * p1 - p2),
+        (p1, _) => p1,
+    }
+}
+
+/// The angles lie on one side of phi = 0 (the BEM residual is singular there; an extrapolation
+/// across it is no guess).
+fn same_half_plane(angles: &[f64]) -> bool {
+    angles.iter().all(|p| *p > 0.0) || angles.iter().all(|p| *p < 0.0)
 }
 
 /// Trapezoidal span weight of station `k` (m).

@@ -37,7 +37,7 @@ use nalgebra::{Matrix3, Vector3, Vector6};
 
 use crate::error::HydroError;
 use crate::mooring::load_channels;
-use crate::waves::{PhasorCache, PointKinematics, WaveTrain};
+use crate::waves::{PhasorCache, PointKinematics, WaveRecord, WaveTrain};
 
 /// One straight cylindrical member (SI units).
 #[derive(Clone, Debug, PartialEq)]
@@ -109,6 +109,9 @@ pub struct DragModel {
     fluid_time: Option<f64>,
     /// Serial number of the phasors `fluid` was computed from (see [`PhasorCache::entry`]).
     fluid_serial: Option<u64>,
+    /// The fluid velocities precomputed on the time steps of a run (see
+    /// [`DragModel::with_wave_record`]), with each point's first signal (`u_h`, then `u_z`).
+    record: Option<(WaveRecord, Vec<Option<usize>>)>,
 }
 
 impl DragModel {
@@ -221,7 +224,31 @@ impl DragModel {
             fluid: vec![Vector3::zeros(); n_points],
             fluid_time: None,
             fluid_serial: None,
+            record: None,
         })
+    }
+
+    /// Precomputes the fluid velocities at the times `n dt` up to `t_end` (a [`WaveRecord`]),
+    /// equal to the sums over the wave components to rounding; other times still use the sums.
+    /// Without a sea, or when the sea's frequencies are not on a grid commensurate with `dt`,
+    /// nothing changes. Returns whether the record was built.
+    pub fn with_wave_record(&mut self, waves: &WaveTrain, dt: f64, t_end: f64) -> bool {
+        let Some((_, kin)) = &self.kinematics else {
+            return false;
+        };
+        let mut coefficients = Vec::new();
+        let mut first = Vec::with_capacity(kin.len());
+        for n in 0..kin.len() {
+            first.push(kin.velocity_transfer(n).map(|(uh, uz)| {
+                coefficients.push(uh);
+                coefficients.push(uz);
+                coefficients.len() - 2
+            }));
+        }
+        self.record = WaveRecord::build(&waves.omega, &coefficients, dt, t_end).map(|r| (r, first));
+        self.fluid_time = None;
+        self.fluid_serial = None;
+        self.record.is_some()
     }
 
     /// The wave phasors (advanced by recurrence) and the fluid velocities cached on them.
@@ -259,6 +286,20 @@ impl DragModel {
 
     fn update_fluid(&mut self, t: f64) {
         if self.fluid_time == Some(t) {
+            return;
+        }
+        if let (Some((record, first)), Some((_, kin))) = (&self.record, &self.kinematics)
+            && let Some(row) = record.at(t)
+        {
+            let [cb, sb] = kin.direction();
+            for (f, c) in self.fluid.iter_mut().zip(first) {
+                *f = match *c {
+                    Some(c) => Vector3::new(row[c] * cb, row[c] * sb, row[c + 1]),
+                    None => Vector3::zeros(),
+                };
+            }
+            self.fluid_serial = None;
+            self.fluid_time = Some(t);
             return;
         }
         if let Some((cache, kin)) = &mut self.kinematics {

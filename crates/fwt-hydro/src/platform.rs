@@ -27,7 +27,7 @@ use crate::kinematics::{ANG_VEL, PlatformDofs, VEL};
 use crate::linear::{add_input_jacobian, linear_load};
 use crate::mooring::{LinearMooringParams, load_channels, read_dofs};
 use crate::statespace::{RadiationStateSpace, SparseStateSpace};
-use crate::waves::{ExcitationTrain, PhasorCache, WaveTrain};
+use crate::waves::{ExcitationTrain, PhasorCache, WaveRecord, WaveTrain};
 
 /// How the radiation memory force `F_r` is computed.
 #[derive(Clone, Debug)]
@@ -110,6 +110,9 @@ pub struct PlatformHydro {
     /// the time through those phasors only (see [`PhasorCache::entry`]).
     excitation_serial: Option<u64>,
     phasors: PhasorCache,
+    /// `F_e` (6 signals, with the excitation) and `eta` (last, with the elevation) precomputed
+    /// on the time steps of a run (see [`PlatformHydro::with_wave_record`]).
+    record: Option<WaveRecord>,
     inputs: Vec<PortSpec>,
     outputs: Vec<PortSpec>,
     states: Vec<VariableSpec>,
@@ -186,6 +189,7 @@ impl PlatformHydro {
             excitation_cache: None,
             excitation_serial: None,
             phasors: PhasorCache::default(),
+            record: None,
             inputs: vec![PortSpec::motion("platform_motion", 1).at("platform reference point").describe("platform motion")],
             outputs: vec![
                 PortSpec::loads("hydro_loads", 1)
@@ -204,6 +208,7 @@ impl PlatformHydro {
     pub fn with_excitation(mut self, excitation: ExcitationTrain) -> Self {
         self.phasors = PhasorCache::new(excitation.omega.clone());
         self.excitation = Some(excitation);
+        self.record = None;
         self.excitation_cache = None;
         self.excitation_serial = None;
         self.channels = channel_list(self.additional.is_some(), true, self.elevation.is_some());
@@ -217,6 +222,7 @@ impl PlatformHydro {
             self.phasors = PhasorCache::new(waves.omega.clone());
         }
         self.elevation = Some(waves);
+        self.record = None;
         self.excitation_cache = None;
         self.excitation_serial = None;
         self.channels = channel_list(self.additional.is_some(), self.has_excitation(), true);
@@ -224,9 +230,54 @@ impl PlatformHydro {
     }
 
     /// `(F_e(t), eta(t))`, zero when not configured.
+    /// Precomputes the excitation and the elevation at the times `n dt` up to `t_end` (a
+    /// [`WaveRecord`], equal to the sums over the components to rounding); other times still
+    /// use the sums. Nothing changes when the sea's frequencies are not on a grid commensurate
+    /// with `dt`, or the elevation's frequencies differ from the excitation's. Call it after
+    /// [`Self::with_excitation`] and [`Self::with_wave_elevation`].
+    pub fn with_wave_record(mut self, dt: f64, t_end: f64) -> Self {
+        self.record = None;
+        let (omega, mut coefficients) = match (&self.excitation, &self.elevation) {
+            (Some(e), Some(w)) if e.omega != w.omega => return self,
+            (None, None) => return self,
+            (Some(e), _) => (
+                &e.omega,
+                (0..6)
+                    .map(|d| e.force.iter().map(|f| f[d]).collect())
+                    .collect::<Vec<Vec<_>>>(),
+            ),
+            (None, Some(w)) => (&w.omega, Vec::new()),
+        };
+        if let Some(w) = &self.elevation {
+            coefficients.push(w.amplitude.clone());
+        }
+        self.record = WaveRecord::build(omega, &coefficients, dt, t_end);
+        self.excitation_cache = None;
+        self.excitation_serial = None;
+        self
+    }
+
+    /// Whether the waves come from a precomputed record (see [`Self::with_wave_record`]).
+    pub fn has_wave_record(&self) -> bool {
+        self.record.is_some()
+    }
+
     fn waves_at(&mut self, t: f64) -> (Vector6<f64>, f64) {
         if self.excitation.is_none() && self.elevation.is_none() {
             return (Vector6::zeros(), 0.0);
+        }
+        if let Some(row) = self.record.as_ref().and_then(|r| r.at(t)) {
+            let f = if self.excitation.is_some() {
+                Vector6::from_column_slice(&row[..6])
+            } else {
+                Vector6::zeros()
+            };
+            let eta = if self.elevation.is_some() {
+                row[row.len() - 1]
+            } else {
+                0.0
+            };
+            return (f, eta);
         }
         if let Some((tc, f, eta)) = self.excitation_cache
             && tc == t
@@ -297,6 +348,7 @@ impl PlatformHydro {
             ));
         }
         self.excitation = None;
+        self.record = None;
         self.excitation_cache = None;
         self.excitation_serial = None;
         self.excitation_ss = Some(Box::new(ExcitationSs {

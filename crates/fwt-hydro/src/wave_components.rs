@@ -17,6 +17,12 @@
 //!   eta(t) = (2/N) Re sum_k (ReDFT_k + i ImDFT_k) exp(+i omega_k t)
 //! ```
 //!
+//! The printed frequencies carry six digits; with the `index` column they are rebuilt on
+//! SeaState's grid `omega_k = index_k 2 pi / WaveTMax` (the step recovered from the printed values,
+//! each rebuilt frequency within the print precision of its row; see `grid_of_printed`), so that
+//! the phases do not drift by the rounding of the print (5e-6 relative: 1.5e-3 rad after 300 s at
+//! 1 rad/s), and the sea can be synthesised by an inverse FFT (`crate::waves::WaveRecord`).
+//!
 //! with `N` the number of points of SeaState's FFT (`WaveTMax / WaveDT`), read from a comment
 //! of the form `N = <integer>` unless given by the caller. All rows must share one direction
 //! (long-crested sea; no spreading).
@@ -76,6 +82,7 @@ fn parse_wave_components(path: &Path, text: &str) -> Result<WaveComponents, Hydr
     let mut header: Option<Vec<String>> = None;
     let mut cols = [0usize; 4];
     let (mut index_col, mut k_col) = (None, None);
+    let mut omega_half_unit: Vec<f64> = Vec::new();
     let (mut index, mut wavenumber, mut omega, mut dft) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut direction: Option<(f64, usize)> = None;
@@ -133,6 +140,7 @@ fn parse_wave_components(path: &Path, text: &str) -> Result<WaveComponents, Hydr
             }
         };
         let w = field(cols[0])?;
+        omega_half_unit.push(fields.get(cols[0]).map_or(0.0, |f| half_unit(f)));
         if !(w > 0.0) {
             return Err(HydroError::Field {
                 path: path.to_path_buf(),
@@ -188,6 +196,13 @@ fn parse_wave_components(path: &Path, text: &str) -> Result<WaveComponents, Hydr
             "frequencies must increase strictly from row to row".into(),
         ));
     }
+    if index_col.is_some()
+        && let Some(dw) = grid_of_printed(&omega, &omega_half_unit, &index)
+    {
+        for (w, k) in omega.iter_mut().zip(&index) {
+            *w = *k as f64 * dw;
+        }
+    }
     Ok(WaveComponents {
         path: path.to_path_buf(),
         index: index_col.map(|_| index),
@@ -196,6 +211,61 @@ fn parse_wave_components(path: &Path, text: &str) -> Result<WaveComponents, Hydr
         direction: direction_deg.to_radians(),
         dft,
         fft_points,
+    })
+}
+
+/// Half a unit of the last printed digit of a number as written (`2.05949E-01`: 5e-7).
+fn half_unit(text: &str) -> f64 {
+    let t = text.trim();
+    let (mantissa, exponent) = match t.find(['e', 'E']) {
+        Some(i) => (&t[..i], t[i + 1..].parse::<i32>().unwrap_or(0)),
+        None => (t, 0),
+    };
+    let decimals = mantissa.find('.').map_or(0, |i| mantissa.len() - i - 1) as i32;
+    0.5 * 10f64.powi(exponent - decimals)
+}
+
+/// SeaState's frequency step `dw = 2 pi / WaveTMax` recovered from the printed frequencies
+/// `omega_k = index_k dw`: the steps every printed value allows (each within half a unit of its
+/// last digit, plus SeaState's single-precision rounding) form an interval; of it, the step of a whole number of seconds `WaveTMax` when
+/// there is one (SeaState's inputs are), else the interval's middle. `None` when no step fits
+/// every row, or the printed values are on a grid already (then they are used as they are).
+fn grid_of_printed(omega: &[f64], half_unit: &[f64], index: &[i64]) -> Option<f64> {
+    let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
+    for ((w, h), &k) in omega.iter().zip(half_unit).zip(index) {
+        if k < 1 {
+            return None;
+        }
+        // SeaState forms and prints its frequencies in single precision (ReKi): two roundings
+        // of 2^-24 relative before the print's own (18 of the 2174 rows of the 3b seas exceed
+        // the print's half unit alone, by up to 6 %)
+        let h = h + f64::from(f32::EPSILON) * w.abs();
+        lo = lo.max((w - h) / k as f64);
+        hi = hi.min((w + h) / k as f64);
+    }
+    if !(lo > 0.0 && lo <= hi && hi.is_finite()) {
+        return None;
+    }
+    // Printed values already on a grid (to rounding) are kept as they are.
+    let fitted = omega
+        .iter()
+        .zip(index)
+        .map(|(w, &k)| w * k as f64)
+        .sum::<f64>()
+        / index.iter().map(|&k| (k * k) as f64).sum::<f64>();
+    if omega
+        .iter()
+        .zip(index)
+        .all(|(w, &k)| (w - k as f64 * fitted).abs() <= 1e-12 * w)
+    {
+        return None;
+    }
+    let whole_seconds = (std::f64::consts::TAU / (0.5 * (lo + hi))).round();
+    let dw = std::f64::consts::TAU / whole_seconds;
+    Some(if dw >= lo && dw <= hi {
+        dw
+    } else {
+        0.5 * (lo + hi)
     })
 }
 
@@ -275,5 +345,35 @@ index,k_rad_per_m,omega_rad_s,direction_deg,ReDFT_m,ImDFT_m\n\
         let c = parse_wave_components(Path::new("sea.csv"), &no_n).unwrap();
         assert!(c.wave_train(None).is_err());
         assert!(c.wave_train(Some(400)).is_ok());
+    }
+
+    #[test]
+    fn printed_frequencies_are_rebuilt_on_seastate_grid_within_their_precision() {
+        // omega_k = k 2 pi / 3600 printed with six digits, as SeaState's summary does
+        let dw = std::f64::consts::TAU / 3600.0;
+        let mut text =
+            String::from("# N = 14400\nindex,omega_rad_s,direction_deg,ReDFT_m,ImDFT_m\n");
+        for k in [118_i64, 119, 600, 1234, 2295] {
+            text.push_str(&format!("{k},{:.5E},0.0,1.0,0.0\n", k as f64 * dw));
+        }
+        let c = parse_wave_components(Path::new("sea.csv"), &text).unwrap();
+        for (w, k) in c.omega.iter().zip(c.index.as_ref().unwrap()) {
+            assert_eq!(*w, *k as f64 * dw, "index {k}");
+        }
+        // a grid of another length (3600.3 s) is not forced onto whole seconds: the steps of
+        // 3600 s would not reproduce the printed values of the high indices
+        let dw2 = std::f64::consts::TAU / 3600.3;
+        let mut text =
+            String::from("# N = 14400\nindex,omega_rad_s,direction_deg,ReDFT_m,ImDFT_m\n");
+        for k in [118_i64, 2295] {
+            text.push_str(&format!("{k},{:.5E},0.0,1.0,0.0\n", k as f64 * dw2));
+        }
+        let c = parse_wave_components(Path::new("sea.csv"), &text).unwrap();
+        let rebuilt = c.omega[1] / 2295.0;
+        assert!((rebuilt / dw2 - 1.0).abs() < 3e-6, "{rebuilt} vs {dw2}");
+        assert!((rebuilt / dw - 1.0).abs() > 5e-5);
+        assert_eq!(half_unit("2.05949E-01"), 0.5e-6);
+        assert_eq!(half_unit("0.25"), 0.005);
+        assert_eq!(half_unit("12"), 0.5);
     }
 }

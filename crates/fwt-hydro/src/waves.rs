@@ -281,6 +281,138 @@ impl PhasorCache {
     }
 }
 
+/// The integer frequency grid of `omega`: `(dw, m)` with `omega_k = m_k dw` to 1e-10 relative
+/// for every component (ascending, positive frequencies), as SeaState's inverse FFT and
+/// [`WaveTrain::random_phase`] build a sea; `None` when the frequencies are not on one.
+pub fn frequency_grid(omega: &[f64]) -> Option<(f64, Vec<usize>)> {
+    if omega.is_empty() || omega.iter().any(|w| !(w.is_finite() && *w > 0.0)) {
+        return None;
+    }
+    let mut spacing = omega[0];
+    for p in omega.windows(2) {
+        let d = p[1] - p[0];
+        if !(d > 0.0) {
+            return None;
+        }
+        spacing = spacing.min(d);
+    }
+    let m: Vec<f64> = omega.iter().map(|w| (w / spacing).round()).collect();
+    // least squares over all components: the spacing of one pair carries its rounding
+    let dw =
+        m.iter().zip(omega).map(|(m, w)| m * w).sum::<f64>() / m.iter().map(|m| m * m).sum::<f64>();
+    let on_grid = m
+        .iter()
+        .zip(omega)
+        .all(|(m, w)| *m >= 1.0 && (w - m * dw).abs() <= 1e-10 * w);
+    on_grid.then(|| (dw, m.iter().map(|m| *m as usize).collect()))
+}
+
+/// Linear functionals of a wave train, `x_c(t) = Re sum_k c_{c,k} exp(i w_k t)` (the excitation
+/// loads, the elevation, the fluid velocity at a fixed point, ...), precomputed at the times
+/// `t_n = n dt` of a run by one inverse real FFT per signal, as SeaState precomputes its wave
+/// record (but sampled at the time step itself, so no interpolation in time).
+///
+/// When the frequencies are on an integer grid `w_k = m_k dw` and `M = 2 pi / (dw dt)` is an
+/// integer (to 1e-12), `exp(i w_k n dt) = exp(2 pi i m_k n / M)` exactly and the record is
+/// `x_c(t_n) = Re sum_m X_{c,m} exp(2 pi i m n / M)` with `X_{c,m_k} = c_{c,k}`: an `M`-point
+/// inverse DFT, equal to the direct sum to rounding, at `O(M log M)` per signal instead of
+/// `O(K)` per signal and time step (`K` components; 2177 for the 3b sea, `M` = 288 000 for
+/// 3600 s at 0.0125 s: the direct sums were a fifth of a floating turbine's run time).
+#[derive(Clone, Debug)]
+pub struct WaveRecord {
+    dt: f64,
+    channels: usize,
+    len: usize,
+    /// `samples[n * channels + c] = x_c(n dt)`.
+    samples: Vec<f64>,
+}
+
+/// Longest inverse FFT a record is built with (a 32 MB spectrum; beyond, the direct sums).
+const MAX_RECORD_FFT: usize = 1 << 22;
+
+impl WaveRecord {
+    /// The record of the signals with `coefficients[c][k]` (on the frequencies `omega`) at
+    /// `t = n dt`, `n = 0 ..= ceil(t_end / dt) + 1`; `None` when the frequencies are not on a
+    /// grid commensurate with `dt` (see the type's documentation), or above the Nyquist
+    /// frequency `pi / dt`, or the FFT would be longer than 2^22.
+    pub fn build(
+        omega: &[f64],
+        coefficients: &[Vec<Complex<f64>>],
+        dt: f64,
+        t_end: f64,
+    ) -> Option<WaveRecord> {
+        if !(dt > 0.0 && t_end >= 0.0 && t_end.is_finite())
+            || coefficients.iter().any(|c| c.len() != omega.len())
+        {
+            return None;
+        }
+        let (dw, m) = frequency_grid(omega)?;
+        let periods = std::f64::consts::TAU / (dw * dt);
+        let fft_len = periods.round();
+        if !((periods - fft_len).abs() <= 1e-12 * fft_len)
+            || fft_len > MAX_RECORD_FFT as f64
+            || fft_len < 2.0
+        {
+            return None;
+        }
+        let fft_len = fft_len as usize;
+        if m.iter().any(|&mk| 2 * mk >= fft_len) {
+            return None;
+        }
+        let len = ((t_end / dt).ceil() as usize + 2).min(fft_len);
+        let channels = coefficients.len();
+        let mut samples = vec![0.0; len * channels];
+        let mut planner = realfft::RealFftPlanner::<f64>::new();
+        let inverse = planner.plan_fft_inverse(fft_len);
+        let mut spectrum = inverse.make_input_vec();
+        let mut signal = inverse.make_output_vec();
+        let mut scratch = inverse.make_scratch_vec();
+        for (c, coefficient) in coefficients.iter().enumerate() {
+            spectrum
+                .iter_mut()
+                .for_each(|v| *v = Complex::new(0.0, 0.0));
+            // The real inverse transform sums the Hermitian spectrum: bin m and its mirror
+            // M - m give 2 Re(X_m exp(...)), hence X_m = c / 2.
+            for (&mk, ck) in m.iter().zip(coefficient) {
+                spectrum[mk] += ck * 0.5;
+            }
+            inverse
+                .process_with_scratch(&mut spectrum, &mut signal, &mut scratch)
+                .ok()?;
+            for (n, x) in signal[..len].iter().enumerate() {
+                samples[n * channels + c] = *x;
+            }
+        }
+        Some(WaveRecord {
+            dt,
+            channels,
+            len,
+            samples,
+        })
+    }
+
+    /// The signals at `t` when `t` is a sample time of the record (within `1e-9 dt`, the
+    /// tolerance within which the phasor recurrence counts a step as one step), else `None`.
+    pub fn at(&self, t: f64) -> Option<&[f64]> {
+        let n = (t / self.dt).round();
+        if !(n >= 0.0 && n < self.len as f64 && (t - n * self.dt).abs() <= 1e-9 * self.dt) {
+            return None;
+        }
+        let n = n as usize;
+        Some(&self.samples[n * self.channels..(n + 1) * self.channels])
+    }
+
+    /// Number of signals.
+    pub fn channels(&self) -> usize {
+        self.channels
+    }
+
+    /// Sample step (s).
+    pub fn step(&self) -> f64 {
+        self.dt
+    }
+}
+
 /// `Re sum_k c_k p_k`.
 fn real_dot(c: &[Complex<f64>], p: &[Complex<f64>]) -> f64 {
     c.iter()
@@ -441,6 +573,34 @@ impl PointKinematics {
     /// Is point `n` in the water (at or below the still-water level)?
     pub fn in_water(&self, n: usize) -> bool {
         self.points[n].is_some()
+    }
+
+    /// Unit vector `[cos b, sin b]` of the heading: the horizontal velocity is `u_h` times it.
+    pub fn direction(&self) -> [f64; 2] {
+        self.direction
+    }
+
+    /// The velocity at point `n` as the coefficients of two [`WaveRecord`] signals, `(u_h, u_z)`:
+    /// `u_h = Re sum_k (c_k ch_k) exp(i w_k t)`, `u_z = Re sum_k (i c_k sh_k) exp(i w_k t)` with
+    /// `c_k = A_k w_k exp(-i k_k s)` and the depth factors of [`Self::new`]; `None` above the
+    /// still-water level (zero velocity).
+    pub fn velocity_transfer(&self, n: usize) -> Option<(Vec<Complex<f64>>, Vec<Complex<f64>>)> {
+        let (g, j) = self.points[n]?;
+        let group = &self.groups[g];
+        let (ch, sh) = &group.depth[j];
+        let uh = group
+            .coefficient
+            .iter()
+            .zip(ch)
+            .map(|(c, f)| c * *f)
+            .collect();
+        let uz = group
+            .coefficient
+            .iter()
+            .zip(sh)
+            .map(|(c, f)| Complex::new(0.0, 1.0) * c * *f)
+            .collect();
+        Some((uh, uz))
     }
 
     /// Fluid velocity (m/s, earth frame) at point `n` from the phasors `exp(i w_k t)` of
@@ -653,6 +813,62 @@ mod tests {
         // Bounded by the "same instant" tolerance: w t 1e-13 = 1.2e-10 rad at w = 4.0, t = 300.
         assert!(worst < 2e-10, "{worst}");
         assert!(cache.exact_evaluations < 30, "{}", cache.exact_evaluations);
+    }
+
+    #[test]
+    fn wave_record_equals_the_direct_sums_on_the_step_grid() {
+        // a JONSWAP sea on w_k = k 2 pi / 3600 (Hs 2 m), two signals (the elevation and a
+        // phase-shifted, scaled copy), 0.0125 s steps over 300 s
+        let sea = Jonswap {
+            hs: 2.0,
+            tp: 10.0,
+            gamma: Some(3.3),
+        };
+        let dw = std::f64::consts::TAU / 3600.0;
+        let train = WaveTrain::random_phase(&sea, 0.1, 4.0, dw, 7).unwrap();
+        let shifted: Vec<Complex<f64>> = train
+            .amplitude
+            .iter()
+            .map(|a| a * Complex::new(0.3, -2.0))
+            .collect();
+        let (dt, t_end) = (0.0125, 300.0);
+        let rec = WaveRecord::build(
+            &train.omega,
+            &[train.amplitude.clone(), shifted.clone()],
+            dt,
+            t_end,
+        )
+        .unwrap();
+        assert_eq!(rec.channels(), 2);
+        let copy = WaveTrain {
+            omega: train.omega.clone(),
+            amplitude: shifted,
+        };
+        let mut worst: f64 = 0.0;
+        for n in (0..=24000).step_by(37).chain([24000, 24001]) {
+            // the time as the coordinator forms it, and one step later by addition
+            for t in [n as f64 * dt, (n as f64 - 1.0) * dt + dt] {
+                let row = rec.at(t).unwrap();
+                worst = worst
+                    .max((row[0] - train.elevation(t)).abs())
+                    .max((row[1] - copy.elevation(t)).abs());
+            }
+        }
+        // measured 8.1e-14 m (Hs 2 m): the direct sums' own rounding, whose phases `w t` carry
+        // an ulp of ~1e-13 rad at t = 300 s (the record's phases are exact integers mod M)
+        assert!(worst < 3e-13, "record vs direct sums: {worst:e} m");
+        // off the grid or beyond the record: no value (the caller sums directly)
+        assert!(rec.at(0.5 * dt).is_none());
+        assert!(rec.at(-dt).is_none());
+        assert!(rec.at(24002.0 * dt).is_none());
+        // frequencies off an integer grid, or a step the grid's period is not a multiple of
+        let mut bent = train.omega.clone();
+        bent[3] *= 1.0 + 1e-7;
+        assert!(WaveRecord::build(&bent, &[train.amplitude.clone()], dt, t_end).is_none());
+        assert!(
+            WaveRecord::build(&train.omega, &[train.amplitude.clone()], 0.011, t_end).is_none()
+        );
+        assert_eq!(frequency_grid(&[0.2, 0.3, 0.5]).unwrap().1, vec![2, 3, 5]);
     }
 
     #[test]

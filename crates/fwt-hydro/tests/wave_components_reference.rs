@@ -23,11 +23,9 @@ fn reference_components_and_their_wavenumbers() {
         let dw = 2.0 * std::f64::consts::PI / 3600.0;
         let index = c.index.as_ref().unwrap();
         for (w, k) in c.omega.iter().zip(index) {
-            // omega printed to 6 digits.
-            assert!(
-                (w / (*k as f64 * dw) - 1.0).abs() < 5e-6,
-                "{w} vs index {k}"
-            );
+            // omega printed to 6 digits, rebuilt on SeaState's grid from the index: exactly
+            // k 2 pi / WaveTMax with the README's WaveTMax = 3600 s
+            assert_eq!(*w, *k as f64 * dw, "{w} vs index {k}");
         }
         let k_file = c.wavenumber.as_ref().unwrap();
         // With the exact frequencies index * dw (the printed omega would add 1e-5 through k ~ w^2).

@@ -88,7 +88,8 @@ pub fn with_waves(
     })?;
     Ok(hydro
         .with_excitation(excitation)
-        .with_wave_elevation(sea.0.clone()))
+        .with_wave_elevation(sea.0.clone())
+        .with_wave_record(case.dt, case.duration))
 }
 
 /// The drag members of `[[hydro.drag_members]]` as a subsystem `drag` (in the case's sea, or in
@@ -113,7 +114,7 @@ pub fn drag_subsystem(case: &Case, sea: Option<&(WaveTrain, f64)>) -> Result<Opt
             elements: m.strip_count(),
         })
         .collect();
-    let model = DragModel::new(
+    let mut model = DragModel::new(
         env.water_density,
         &members,
         sea.map(|(waves, heading)| DragSea {
@@ -124,5 +125,8 @@ pub fn drag_subsystem(case: &Case, sea: Option<&(WaveTrain, f64)>) -> Result<Opt
         }),
     )
     .with_context(|| format!("{}: hydro.drag_members", case.path.display()))?;
+    if let Some((waves, _)) = sea {
+        model.with_wave_record(waves, case.dt, case.duration);
+    }
     Ok(Some(MorisonDrag::new("drag", model)))
 }

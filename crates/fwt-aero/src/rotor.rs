@@ -182,6 +182,10 @@ pub struct RotorModel {
     pub def: RotorDef,
     pub opt: AeroOptions,
     sections: Vec<SectionSpec>,
+    /// Per station `1 / (0.39 - 0.26 (r/R)^2)`: the Oye second time constant over the first.
+    inv_tau2_shape: Vec<f64>,
+    /// Per station `1 / (T_f0 c)` of the Oye stall time constant `T_f = T_f0 c / (2 V_rel)`.
+    inv_tf0_chord: Vec<f64>,
     /// Committed quasi-steady inflow angles, one per node (the starting point of the next solve).
     prev_phi: Vec<Option<f64>>,
     /// The two committed angles before `prev_phi` (older first is last): the guess of the next
@@ -204,7 +208,7 @@ impl RotorModel {
             return Err(AeroError::Invalid("air density must be positive".into()));
         }
         let tip = def.tip_radius();
-        let sections = def
+        let sections: Vec<SectionSpec> = def
             .blade
             .stations
             .iter()
@@ -217,10 +221,25 @@ impl RotorModel {
             })
             .collect();
         let n = def.n_blades * def.blade.stations.len();
+        let inv_tau2_shape = sections
+            .iter()
+            .map(|s| 1.0 / (0.39 - 0.26 * (s.r / tip).powi(2)))
+            .collect();
+        let inv_tf0_chord = def
+            .blade
+            .stations
+            .iter()
+            .map(|s| {
+                let t_f0 = def.airfoils[s.airfoil].stall.map_or(1.0, |p| p.t_f0);
+                1.0 / (t_f0 * s.chord)
+            })
+            .collect();
         Ok(RotorModel {
             def,
             opt,
             sections,
+            inv_tau2_shape,
+            inv_tf0_chord,
             prev_phi: vec![None; n],
             older_phi: vec![[None; 2]; n],
             prev_slope: vec![None; n],
@@ -539,6 +558,8 @@ impl RotorModel {
         let tip = self.def.tip_radius();
         let rho = self.opt.air_density;
         let tau1 = 1.1 / (1.0 - 1.3 * mean_a.clamp(0.0, 0.5)) * tip / disk_speed.abs().max(1.0);
+        // (reciprocals: the loop below multiplies; divisions were a tenth of its cost)
+        let inv_tau1 = 1.0 / tau1;
         let xdot = &mut out.xdot;
         xdot.clear();
         xdot.resize(self.n_states(), 0.0);
@@ -552,10 +573,11 @@ impl RotorModel {
             let o = &mut secs[i];
             // Oye dynamic inflow, per component: tau1 z' = (1 - k) W_qs - z, W_int = z + k W_qs,
             // tau2 W' = W_int - W (thesis Fig. 2.7 "Dynamic inflow model").
-            let tau2 = (0.39 - 0.26 * (sec.r / tip).powi(2)) * tau1;
+            // tau2 = (0.39 - 0.26 (r/R)^2) tau1
+            let inv_tau2 = self.inv_tau2_shape[k] * inv_tau1;
             for (j, wqs) in [(0, o.u_qs), (2, o.v_qs)] {
-                xd[j] = ((1.0 - OYE_COUPLING) * wqs - xs[j]) / tau1;
-                xd[j + 1] = (xs[j] + OYE_COUPLING * wqs - xs[j + 1]) / tau2;
+                xd[j] = ((1.0 - OYE_COUPLING) * wqs - xs[j]) * inv_tau1;
+                xd[j + 1] = (xs[j] + OYE_COUPLING * wqs - xs[j + 1]) * inv_tau2;
             }
             (o.u, o.v) = if self.opt.dynamic_inflow {
                 (xs[1], xs[3])
@@ -589,8 +611,8 @@ impl RotorModel {
             // Oye dynamic stall: f' = (f_st - f) / T_f, T_f = T_f0 c / (2 V_rel);
             // Cl = f Cl_att + (1 - f) Cl_fs, written as Cl_st + (f - f_st)(Cl_att - Cl_fs) so that
             // it is the static polar exactly whenever f = f_st.
-            let t_f = polar.stall.map_or(1.0, |p| p.t_f0) * sec.chord / (2.0 * o.vrel.max(1.0));
-            xd[4] = (pt.f_st - xs[4]) / t_f;
+            // 1 / T_f = 2 V_rel / (T_f0 c)
+            xd[4] = (pt.f_st - xs[4]) * (2.0 * o.vrel.max(1.0) * self.inv_tf0_chord[k]);
             o.cl = if self.opt.dynamic_stall {
                 let blend = xs[4] * pt.cl_att + (1.0 - xs[4]) * pt.cl_fs;
                 pt.ua_weight * blend + (1.0 - pt.ua_weight) * pt.cl

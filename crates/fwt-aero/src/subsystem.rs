@@ -43,6 +43,13 @@ pub struct AeroSubsystem {
     kin_key: Vec<f64>,
     kin_time: f64,
     kin_loaded: bool,
+    /// The evaluation the last step converged on, with its `(t, x, inputs)` (valid when
+    /// `converged_valid`): the loads the structure integrated over that step, which the channels
+    /// at that time report (after the step the held induction is updated, and a re-evaluation
+    /// at the same point would differ in the skewed-wake factor).
+    converged: RotorResult,
+    converged_key: Vec<f64>,
+    converged_valid: bool,
     /// Number of rotor evaluations so far (cache misses), for diagnostics.
     pub evaluations: usize,
 }
@@ -156,6 +163,9 @@ impl AeroSubsystem {
             initial_x: None,
             cache_key: Vec::new(),
             cache: RotorResult::default(),
+            converged: RotorResult::default(),
+            converged_key: Vec::new(),
+            converged_valid: false,
             cached: false,
             kin: RotorKinematics {
                 hub_position: Vector3::zeros(),
@@ -424,6 +434,19 @@ impl Subsystem for AeroSubsystem {
     }
     fn end_step(&mut self, state: &StateView, inputs: PortValues) -> Result<(), SubsystemError> {
         check_inputs(&inputs)?;
+        // Keep the evaluation of the converged point for the channels (see `converged`).
+        let flat = inputs.flat();
+        self.converged_valid = self.cached
+            && self.cache_key.len() == 1 + state.x.len()
+            && self.cache_key[0].to_bits() == state.t.to_bits()
+            && same_bits(&self.cache_key[1..], state.x)
+            && same_bits(&self.kin_key, flat);
+        if self.converged_valid {
+            std::mem::swap(&mut self.cache, &mut self.converged);
+            self.converged_key.clear();
+            self.converged_key.extend_from_slice(&self.cache_key);
+            self.converged_key.extend_from_slice(flat);
+        }
         // the held induction changes: evaluations at the same (t, x, u) differ from now on
         self.cached = false;
         self.load_kinematics(state.t, &inputs);
@@ -443,16 +466,28 @@ impl Subsystem for AeroSubsystem {
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), SubsystemError> {
         self.model.restore_memory(bytes)?;
         self.cached = false;
+        self.converged_valid = false;
         self.kin_loaded = false;
         Ok(())
     }
     fn write_channels(&mut self, state: &StateView, inputs: PortValues, values: &mut [f64]) {
         let hub_wind = self.hub_wind(state.t, &inputs);
-        if self.evaluate(state.t, state.x, &inputs).is_err() {
+        let flat = inputs.flat();
+        let n = 1 + state.x.len();
+        let converged = self.converged_valid
+            && self.converged_key.len() == n + flat.len()
+            && self.converged_key[0].to_bits() == state.t.to_bits()
+            && same_bits(&self.converged_key[1..n], state.x)
+            && same_bits(&self.converged_key[n..], flat);
+        if !converged && self.evaluate(state.t, state.x, &inputs).is_err() {
             values.iter_mut().for_each(|v| *v = f64::NAN);
             return;
         }
-        let r = &self.cache;
+        let r = if converged {
+            &self.converged
+        } else {
+            &self.cache
+        };
         let stations = &self.output_stations;
         let mut v = vec![
             r.thrust,

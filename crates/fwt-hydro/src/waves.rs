@@ -307,6 +307,9 @@ pub fn frequency_grid(omega: &[f64]) -> Option<(f64, Vec<usize>)> {
     on_grid.then(|| (dw, m.iter().map(|m| *m as usize).collect()))
 }
 
+/// The coefficients `c_k` of one signal `Re sum_k c_k exp(i w_k t)` on a train's frequencies.
+pub type Signal = Vec<Complex<f64>>;
+
 /// Linear functionals of a wave train, `x_c(t) = Re sum_k c_{c,k} exp(i w_k t)` (the excitation
 /// loads, the elevation, the fluid velocity at a fixed point, ...), precomputed at the times
 /// `t_n = n dt` of a run by one inverse real FFT per signal, as SeaState precomputes its wave
@@ -584,7 +587,7 @@ impl PointKinematics {
     /// `u_h = Re sum_k (c_k ch_k) exp(i w_k t)`, `u_z = Re sum_k (i c_k sh_k) exp(i w_k t)` with
     /// `c_k = A_k w_k exp(-i k_k s)` and the depth factors of [`Self::new`]; `None` above the
     /// still-water level (zero velocity).
-    pub fn velocity_transfer(&self, n: usize) -> Option<(Vec<Complex<f64>>, Vec<Complex<f64>>)> {
+    pub fn velocity_transfer(&self, n: usize) -> Option<(Signal, Signal)> {
         let (g, j) = self.points[n]?;
         let group = &self.groups[g];
         let (ch, sh) = &group.depth[j];

@@ -597,7 +597,12 @@ impl RotorModel {
             // (`hypot` is several times slower and guards against an overflow that velocities
             // cannot reach; the same value to within an ulp)
             o.vrel = (vxe * vxe + vye * vye).sqrt();
+            // sin and cos of the inflow angle phi = atan2(vxe, vye) are the velocity ratios
+            // (no sin_cos call: it was 5 % of a fixed-base run)
+            let mut sin_cos_phi = None;
             o.phi = if o.vrel > 1e-12 {
+                let inv = 1.0 / o.vrel;
+                sin_cos_phi = Some((vxe * inv, vye * inv));
                 vxe.atan2(vye)
             } else {
                 o.phi_qs
@@ -639,6 +644,7 @@ impl RotorModel {
                         o.v = 0.0;
                         o.vrel = o.vy.abs();
                         o.phi = 0.0f64.atan2(o.vy);
+                        sin_cos_phi = None;
                         o.alpha = crate::polar::wrap_angle(o.phi - o.theta);
                         o.axial_induction = if o.vx.abs() > 1e-6 { 1.0 } else { 0.0 };
                         o.tangential_induction = 0.0;
@@ -659,7 +665,7 @@ impl RotorModel {
                 }
             }
             let q = 0.5 * rho * o.vrel * o.vrel * sec.chord;
-            let (sp, cp) = o.phi.sin_cos();
+            let (sp, cp) = sin_cos_phi.unwrap_or_else(|| o.phi.sin_cos());
             o.fn_ = q * (o.cl * cp + o.cd * sp);
             o.ft = q * (o.cl * sp - o.cd * cp);
             o.force = -s.y * o.fn_ - s.x * o.ft;

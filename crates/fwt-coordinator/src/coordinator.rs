@@ -431,6 +431,8 @@ pub struct Coordinator {
     z: Vec<f64>,
     z_scale: Vec<f64>,
     r_scale: Vec<f64>,
+    /// `1 / r_scale` (the residual is scaled at every evaluation: multiplications).
+    r_scale_inv: Vec<f64>,
     r: Vec<f64>,
     lu: Option<Factored>,
     /// Factored matrix of the consistent-acceleration problem (restarts after held jumps).
@@ -800,6 +802,7 @@ impl Coordinator {
             g_x: vec![0.0; nx],
             z: vec![0.0; nz],
             z_scale,
+            r_scale_inv: r_scale.iter().map(|s| 1.0 / s).collect(),
             r_scale,
             r: vec![0.0; nz],
             lu: None,
@@ -931,10 +934,10 @@ impl Coordinator {
             }
         }
         for k in 0..nq {
-            self.r[k] = self.r_q[k] / self.r_scale[k];
+            self.r[k] = self.r_q[k] * self.r_scale_inv[k];
         }
         for k in 0..self.n_x {
-            self.r[nq + k] = (self.xdot_target[k] - self.g_x[k]) / self.r_scale[nq + k];
+            self.r[nq + k] = (self.xdot_target[k] - self.g_x[k]) * self.r_scale_inv[nq + k];
         }
         if let Some(k) = self.r.iter().position(|v| !v.is_finite()) {
             return Err(StepError::Subsystem {
@@ -962,9 +965,9 @@ impl Coordinator {
             self.qd_new.clone_from(&self.qd);
             return;
         }
+        let inv_1_am = 1.0 / (1.0 - am);
         for k in 0..self.n_q {
-            let a =
-                ((1.0 - af) * self.z[k] + af * self.qdd[k] - am * self.acc_like[k]) / (1.0 - am);
+            let a = ((1.0 - af) * self.z[k] + af * self.qdd[k] - am * self.acc_like[k]) * inv_1_am;
             self.a_new[k] = a;
             self.q_new[k] =
                 self.q[k] + h * self.qd[k] + h * h * ((0.5 - beta) * self.acc_like[k] + beta * a);
@@ -974,8 +977,9 @@ impl Coordinator {
         let (z, x, target) = (&self.z[nq..], &self.x, &mut self.xdot_target);
         match (self.settings.first_order, self.first_step) {
             (FirstOrderScheme::Bdf2, false) => {
+                let inv_2h = 1.0 / (2.0 * h);
                 for (k, t) in target.iter_mut().enumerate() {
-                    *t = (3.0 * z[k] - 4.0 * x[k] + self.x_prev[k]) / (2.0 * h);
+                    *t = (3.0 * z[k] - 4.0 * x[k] + self.x_prev[k]) * inv_2h;
                 }
             }
             // Backward Euler starts BDF2: L-stable, and its one O(h^2) local error keeps the global order two.

@@ -27,7 +27,8 @@
 //!   per heading), `.hst` (hydrostatics), dimensionalised to SI (`rho`, `g`, `ULEN`).
 //! - [`kernel`]: Eq. (2.3) by a DCT-I, discretised exactly as HydroDyn (checked against the kernel
 //!   HydroDyn prints: 3.6e-6 of the diagonal scale for the ITI barge).
-//! - [`convolution`]: Eq. (2.2), trapezoidal rule; the history part once per step.
+//! - [`convolution`]: Eq. (2.2), trapezoidal rule; the history part once per step (a partitioned
+//!   FFT convolution from 256 lags on).
 //! - [`statespace`]: the state-space model and its realisation from the kernel by ERA.
 //! - [`platform`]: the [`fwt_core::Subsystem`] `PlatformHydro` (`platform_motion` in,
 //!   `hydro_loads` out, channels `B1HdS*`, `B1Rdt*`, `B1Add*`, `Hydro*`).

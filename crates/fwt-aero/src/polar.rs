@@ -61,6 +61,10 @@ pub struct Polar {
     /// look-up is the most frequent operation of the BEM solve).
     buckets: Vec<u32>,
     bucket_width: f64,
+    /// `1 / bucket_width` and, per table interval, `1 / (alpha[k+1] - alpha[k])`: the look-up
+    /// multiplies (its two divisions were a third of its cost).
+    inv_bucket_width: f64,
+    inv_spacing: Vec<f64>,
 }
 
 /// Wraps an angle into [-pi, pi].
@@ -127,6 +131,8 @@ impl Polar {
             stall: None,
             buckets: Vec::new(),
             bucket_width: 1.0,
+            inv_bucket_width: 1.0,
+            inv_spacing: Vec::new(),
         };
         polar.build_buckets();
         let t_f0 = t_f0.unwrap_or(3.0);
@@ -150,6 +156,8 @@ impl Polar {
         let count = 4 * n;
         let (lo, hi) = (self.alpha[0], self.alpha[n - 1]);
         self.bucket_width = (hi - lo) / count as f64;
+        self.inv_bucket_width = 1.0 / self.bucket_width;
+        self.inv_spacing = self.alpha.windows(2).map(|w| 1.0 / (w[1] - w[0])).collect();
         self.buckets = (0..count)
             .map(|b| {
                 let start = lo + b as f64 * self.bucket_width;
@@ -163,7 +171,8 @@ impl Polar {
     #[inline]
     fn first_above(&self, a: f64) -> usize {
         let n = self.alpha.len();
-        let b = (((a - self.alpha[0]) / self.bucket_width) as usize).min(self.buckets.len() - 1);
+        // (the steps below correct an index that the rounding of the product moves)
+        let b = (((a - self.alpha[0]) * self.inv_bucket_width) as usize).min(self.buckets.len() - 1);
         let mut j = self.buckets[b] as usize;
         // The bucket's start is at or below `a` (rounding aside, which the backward step fixes).
         while j > 0 && self.alpha[j - 1] > a {
@@ -292,7 +301,7 @@ impl Polar {
             // and gives NaN coefficients (propagated, as every other NaN state) instead of a panic.
             let j = self.first_above(a).clamp(1, n - 1);
             let k = j - 1;
-            (k, (a - self.alpha[k]) / (self.alpha[k + 1] - self.alpha[k]))
+            (k, (a - self.alpha[k]) * self.inv_spacing[k])
         }
     }
 

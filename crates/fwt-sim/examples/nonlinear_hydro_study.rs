@@ -92,6 +92,7 @@ fn main() {
                     .collect(),
                 colour: colour(&variants[k]),
                 markers: false,
+                dashed: false,
             })
             .collect();
         let path = root.join(format!("hs5_{ch}.png"));

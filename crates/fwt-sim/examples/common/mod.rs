@@ -1,5 +1,6 @@
 //! A labelled line chart (PNG) for the nonlinear-hydrodynamics examples, with the DejaVu Sans
 //! font shipped in `xtask/assets/` (see its licence file there).
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use std::sync::Once;
 
@@ -11,6 +12,8 @@ pub struct Line<'a> {
     pub points: Vec<(f64, f64)>,
     pub colour: RGBColor,
     pub markers: bool,
+    /// Drawn dashed (e.g. a reference behind the solid curves).
+    pub dashed: bool,
 }
 
 /// Writes a `size` PNG with title, axis descriptions, grid and legend.
@@ -45,16 +48,33 @@ pub fn chart(
         .unwrap();
     for l in lines {
         let col = l.colour;
-        let pts: Vec<(f64, f64)> = l
+        let mut pts: Vec<(f64, f64)> = l
             .points
             .iter()
-            .filter(|(x, _)| *x >= xr.0 && *x <= xr.1)
+            .filter(|(x, y)| *x >= xr.0 && *x <= xr.1 && y.is_finite())
             .map(|&(x, y)| (x, y.clamp(yr.0, yr.1)))
             .collect();
-        c.draw_series(LineSeries::new(pts.clone(), col.stroke_width(2)))
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        if l.dashed {
+            c.draw_series(DashedLineSeries::new(
+                pts.clone(),
+                7,
+                5,
+                col.stroke_width(2),
+            ))
             .unwrap()
             .label(l.label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], col.stroke_width(2)));
+            .legend(move |(x, y)| {
+                DashedPathElement::new(vec![(x, y), (x + 24, y)], 5, 3, col.stroke_width(2))
+            });
+        } else {
+            c.draw_series(LineSeries::new(pts.clone(), col.stroke_width(2)))
+                .unwrap()
+                .label(l.label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], col.stroke_width(2))
+                });
+        }
         if l.markers {
             c.draw_series(pts.iter().map(|&p| Circle::new(p, 4, col.filled())))
                 .unwrap();

@@ -172,7 +172,8 @@ impl Polar {
     fn first_above(&self, a: f64) -> usize {
         let n = self.alpha.len();
         // (the steps below correct an index that the rounding of the product moves)
-        let b = (((a - self.alpha[0]) * self.inv_bucket_width) as usize).min(self.buckets.len() - 1);
+        let b =
+            (((a - self.alpha[0]) * self.inv_bucket_width) as usize).min(self.buckets.len() - 1);
         let mut j = self.buckets[b] as usize;
         // The bucket's start is at or below `a` (rounding aside, which the backward step fixes).
         while j > 0 && self.alpha[j - 1] > a {

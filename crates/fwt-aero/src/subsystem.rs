@@ -433,7 +433,10 @@ impl Subsystem for AeroSubsystem {
         Ok(())
     }
     fn end_step(&mut self, state: &StateView, inputs: PortValues) -> Result<(), SubsystemError> {
-        check_inputs(&inputs)?;
+        // (the port-by-port check only to name a non-finite port, as in `evaluate`)
+        if !inputs.flat().iter().fold(true, |ok, v| ok & v.is_finite()) {
+            check_inputs(&inputs)?;
+        }
         // Keep the evaluation of the converged point for the channels (see `converged`).
         let flat = inputs.flat();
         self.converged_valid = self.cached

@@ -40,17 +40,23 @@ pub fn format_es15_7e2(value: f64) -> String {
     s
 }
 
+/// `10^k` for `k = 0 ..= 22`, all exact in f64 (the same values `10f64.powi(k)` gives).
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
 /// `round(a / 10^e * 1e7)`, the eight significant digits of `a` for exponent `e`.
 fn scaled_mantissa(a: f64, e: i32) -> u64 {
     let shift = 7 - e;
     let m = if shift >= 0 {
         if shift <= 22 {
-            a * 10f64.powi(shift)
+            a * POW10[shift as usize]
         } else {
             a * 1e22 * 10f64.powi(shift - 22)
         }
     } else if -shift <= 22 {
-        a / 10f64.powi(-shift)
+        a / POW10[(-shift) as usize]
     } else {
         a / 1e22 / 10f64.powi(-shift - 22)
     };
@@ -81,14 +87,22 @@ fn push_es15_7e2(out: &mut String, value: f64) {
     let (digits, exponent) = if a == 0.0 {
         (0u64, 0i32)
     } else {
-        let mut e = a.log10().floor() as i32;
+        // The decimal exponent from the binary one (at most one below floor(log10 a); a
+        // `log10` per value was a third of the formatting), then the one exponent with
+        // 1e7 <= n < 1e8, which is what exact rounding gives.
+        let mut e = if a >= f64::MIN_POSITIVE {
+            let binary = ((a.to_bits() >> 52) & 0x7ff) as i32 - 1023;
+            (f64::from(binary) * std::f64::consts::LOG10_2).floor() as i32
+        } else {
+            a.log10().floor() as i32
+        };
         let mut n = scaled_mantissa(a, e);
-        if n < 10_000_000 {
-            e -= 1;
+        while n >= 100_000_000 {
+            e += 1;
             n = scaled_mantissa(a, e);
         }
-        if n >= 100_000_000 {
-            e += 1;
+        while n < 10_000_000 {
+            e -= 1;
             n = scaled_mantissa(a, e);
         }
         (n, e)
@@ -289,6 +303,49 @@ mod tests {
         assert_eq!(format_es15_7e2(-1.5e-120), "-1.5000000E-120");
         assert_eq!(format_es15_7e2(f64::NAN), "            NaN");
         assert_eq!(format_es15_7e2(f64::NEG_INFINITY), "      -Infinity");
+    }
+
+    #[test]
+    fn es15_7e2_agrees_with_exact_decimal_rounding_over_all_magnitudes() {
+        // Rust's `{:.7E}` rounds the exact binary value (round half to even); the integer
+        // formatter may differ only within ~1e-16 of a tie, which random values never hit.
+        let exact = |v: f64| {
+            let t = format!("{v:.7E}");
+            let (m, e) = t.split_once('E').unwrap();
+            let e: i32 = e.parse().unwrap();
+            let sign = if e < 0 { '-' } else { '+' };
+            let s = format!("{m}E{sign}{:02}", e.unsigned_abs());
+            format!("{s:>15}")
+        };
+        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for _ in 0..200_000 {
+            let mantissa = (next() >> 11) as f64 / (1u64 << 53) as f64 + 0.5;
+            let exponent = (next() % 600) as i32 - 300;
+            let sign = if next() % 2 == 0 { 1.0 } else { -1.0 };
+            let v = sign * mantissa * 10f64.powi(exponent);
+            assert_eq!(format_es15_7e2(v), exact(v), "{v:e}");
+        }
+        // powers of ten and their neighbours, where the exponent estimate is off by one, and
+        // values that round up to the next power (not ties: within ~1e-16 of a tie the scaled
+        // mantissa's few ulp of error may round the other way, as documented above)
+        for k in -300..300 {
+            let p = 10f64.powi(k);
+            for v in [
+                p,
+                p.next_up(),
+                p.next_down(),
+                9.999999951 * p,
+                9.999999949 * p,
+            ] {
+                assert_eq!(format_es15_7e2(v), exact(v), "{v:e}");
+            }
+        }
     }
 
     #[test]

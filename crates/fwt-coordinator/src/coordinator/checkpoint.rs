@@ -19,7 +19,10 @@ use super::{Coordinator, Factored, SolverStats, StepError};
 
 /// The first bytes of every checkpoint file (format version 1), followed by the FNV-1a 64-bit
 /// hash of the rest (little endian) and the state.
-const MAGIC: &[u8; 8] = b"FWTCHK01";
+/// The format's name and version. 02 (17 Dec 2026): the rotor's memory holds the two angles
+/// before the last per node, the radiation history is longer (the FFT convolution's blocks);
+/// a file of another version is refused by name, never decoded.
+const MAGIC: &[u8; 8] = b"FWTCHK02";
 
 /// FNV-1a, 64 bit: detects a checkpoint file that was truncated, damaged or edited, which would
 /// otherwise resume a silently different run (a flipped byte in an `f64` is another number).
@@ -187,7 +190,17 @@ impl Coordinator {
     pub fn restore(&mut self, bytes: &[u8]) -> Result<(), StepError> {
         let bad = |why: String| StepError::Checkpoint(why);
         let rest = bytes.strip_prefix(MAGIC.as_slice()).ok_or_else(|| {
-            bad("not a checkpoint of this program (the file does not start with FWTCHK01)".into())
+            match bytes.get(..8).filter(|head| head.starts_with(b"FWTCHK")) {
+                Some(head) => bad(format!(
+                    "the checkpoint is of format {} and this build reads {}: resume with the build that wrote it",
+                    String::from_utf8_lossy(head),
+                    String::from_utf8_lossy(MAGIC)
+                )),
+                None => bad(format!(
+                    "not a checkpoint of this program (the file does not start with {})",
+                    String::from_utf8_lossy(MAGIC)
+                )),
+            }
         })?;
         let (hash, body) = rest
             .split_first_chunk::<8>()

@@ -33,7 +33,10 @@
 //!    of the input is needed. `a_bar` is the area-weighted mean quasi-steady axial induction,
 //!    `U0` the rotor-averaged relative wind along the shaft (AeroDyn `DBEMT_Mod = 2`). By default
 //!    `W_qs` is solved once per step at the converged state and held over the next step
-//!    ([`rotor::AeroOptions::hold_quasi_steady`]), as AeroDyn's DBEMT does.
+//!    ([`rotor::AeroOptions::hold_quasi_steady`]), as AeroDyn's DBEMT does. Each solve starts
+//!    from the last three committed inflow angles extrapolated quadratically in time (a root in
+//!    about two residual evaluations in steady operation; the scan decides the root's region,
+//!    so the history never picks another root, see [`bem::solve_tracked`]).
 //! 4. **Oye one-state dynamic stall** (thesis Fig. 2.7, "Dynamic stall model"):
 //!    `df/dt = (f_st(alpha) - f) / T_f`, `T_f = T_f0 c / (2 V_rel)` (AeroDyn `UA_Mod = 6`),
 //!    `Cl_dyn = f Cl_att + (1 - f) Cl_fs` with `Cl_att = Cl_alpha (alpha - alpha0)` and the steady

@@ -188,8 +188,8 @@ pub struct RotorModel {
     inv_tf0_chord: Vec<f64>,
     /// Committed quasi-steady inflow angles, one per node (the starting point of the next solve).
     prev_phi: Vec<Option<f64>>,
-    /// The two committed angles before `prev_phi` (older first is last): the guess of the next
-    /// solve is extrapolated from the three in time.
+    /// The two committed angles before `prev_phi`, newer first: the guess of the next solve is
+    /// extrapolated from the three in time.
     older_phi: Vec<[Option<f64>; 2]>,
     /// Slopes of the quasi-steady residuals at those angles (see [`bem::solve_tracked`]).
     prev_slope: Vec<Option<f64>>,
@@ -775,8 +775,8 @@ impl RotorModel {
 /// extrapolated quadratically in time (two: linearly; one: itself). Only a starting point: the
 /// solve accepts it only where the residual vanishes there (within `skip_tolerance`), and the
 /// inflow of a steadily turning rotor is smooth in time, so the extrapolation lands on the root
-/// to ~1e-9 rad in steady operation where the last angle alone is ~1e-5 rad off (3.3 residual
-/// evaluations per solve with the last angle in the 300 s start-up, see the crate docs).
+/// closer than the last angle alone: in the 300 s start-up 2.02 residual evaluations per
+/// solve instead of 3.31 (docs/turbine.md, Cost).
 fn extrapolated_angle(last: Option<f64>, older: [Option<f64>; 2]) -> Option<f64> {
     match (last, older) {
         (Some(p1), [Some(p2), Some(p3)]) if same_half_plane(&[p1, p2, p3]) => {

@@ -48,7 +48,9 @@ pub struct AeroSubsystem {
     /// at that time report (after the step the held induction is updated, and a re-evaluation
     /// at the same point would differ in the skewed-wake factor).
     converged: RotorResult,
+    /// `(t, x)` and the inputs of `converged`, as `cache_key` and `kin_key` of `cache`.
     converged_key: Vec<f64>,
+    converged_inputs: Vec<f64>,
     converged_valid: bool,
     /// Number of rotor evaluations so far (cache misses), for diagnostics.
     pub evaluations: usize,
@@ -165,6 +167,7 @@ impl AeroSubsystem {
             cache: RotorResult::default(),
             converged: RotorResult::default(),
             converged_key: Vec::new(),
+            converged_inputs: Vec::new(),
             converged_valid: false,
             cached: false,
             kin: RotorKinematics {
@@ -292,20 +295,9 @@ impl AeroSubsystem {
         x: &[f64],
         inputs: &PortValues,
     ) -> Result<&RotorResult, SubsystemError> {
-        let flat = inputs.flat();
-        // Compared bit for bit (a cheaper test than `==` on floats, and never a false hit: equal
-        // bits are equal values; a NaN never reaches the cache, its evaluation fails).
-        let same = self.cached
-            && self.cache_key.len() == 1 + x.len()
-            && self.cache_key[0].to_bits() == t.to_bits()
-            && same_bits(&self.cache_key[1..], x)
-            && same_bits(&self.kin_key, flat);
+        let same = self.cached && same_point(&self.cache_key, &self.kin_key, t, x, inputs.flat());
         if !same {
-            // (a fold without early exit: vectorised, and the inputs are finite in all but
-            // failing runs)
-            if !flat.iter().fold(true, |ok, v| ok & v.is_finite()) {
-                check_inputs(inputs)?;
-            }
+            check_inputs(inputs)?;
             self.cached = false;
             self.load_kinematics(t, inputs);
             self.model
@@ -341,7 +333,17 @@ impl AeroSubsystem {
     }
 }
 
-/// `a` and `b` hold the same bits (equal lengths assumed by the caller).
+/// `key` (`[t, x...]`) and `key_inputs` hold the point `(t, x, inputs)`. Compared bit for bit
+/// (a cheaper test than `==` on floats, and never a false hit: equal bits are equal values; a
+/// NaN never reaches a cache, its evaluation fails).
+fn same_point(key: &[f64], key_inputs: &[f64], t: f64, x: &[f64], inputs: &[f64]) -> bool {
+    key.len() == 1 + x.len()
+        && key[0].to_bits() == t.to_bits()
+        && same_bits(&key[1..], x)
+        && same_bits(key_inputs, inputs)
+}
+
+/// `a` and `b` hold the same bits (and lengths).
 fn same_bits(a: &[f64], b: &[f64]) -> bool {
     a.len() == b.len()
         && a.chunks(8).zip(b.chunks(8)).all(|(x, y)| {
@@ -353,6 +355,11 @@ fn same_bits(a: &[f64], b: &[f64]) -> bool {
 }
 
 fn check_inputs(inputs: &PortValues) -> Result<(), SubsystemError> {
+    // All finite, the case of every step but a failing one, by a fold without early exit
+    // (vectorised); the ports are searched only to name the bad one.
+    if inputs.flat().iter().fold(true, |ok, v| ok & v.is_finite()) {
+        return Ok(());
+    }
     for (i, name) in ["hub_motion", "section_motion", "blade_pitch"]
         .iter()
         .enumerate()
@@ -433,22 +440,20 @@ impl Subsystem for AeroSubsystem {
         Ok(())
     }
     fn end_step(&mut self, state: &StateView, inputs: PortValues) -> Result<(), SubsystemError> {
-        // (the port-by-port check only to name a non-finite port, as in `evaluate`)
-        if !inputs.flat().iter().fold(true, |ok, v| ok & v.is_finite()) {
-            check_inputs(&inputs)?;
-        }
+        check_inputs(&inputs)?;
         // Keep the evaluation of the converged point for the channels (see `converged`).
-        let flat = inputs.flat();
         self.converged_valid = self.cached
-            && self.cache_key.len() == 1 + state.x.len()
-            && self.cache_key[0].to_bits() == state.t.to_bits()
-            && same_bits(&self.cache_key[1..], state.x)
-            && same_bits(&self.kin_key, flat);
+            && same_point(
+                &self.cache_key,
+                &self.kin_key,
+                state.t,
+                state.x,
+                inputs.flat(),
+            );
         if self.converged_valid {
             std::mem::swap(&mut self.cache, &mut self.converged);
-            self.converged_key.clear();
-            self.converged_key.extend_from_slice(&self.cache_key);
-            self.converged_key.extend_from_slice(flat);
+            self.converged_key.clone_from(&self.cache_key);
+            self.converged_inputs.clone_from(&self.kin_key);
         }
         // the held induction changes: evaluations at the same (t, x, u) differ from now on
         self.cached = false;
@@ -475,13 +480,14 @@ impl Subsystem for AeroSubsystem {
     }
     fn write_channels(&mut self, state: &StateView, inputs: PortValues, values: &mut [f64]) {
         let hub_wind = self.hub_wind(state.t, &inputs);
-        let flat = inputs.flat();
-        let n = 1 + state.x.len();
         let converged = self.converged_valid
-            && self.converged_key.len() == n + flat.len()
-            && self.converged_key[0].to_bits() == state.t.to_bits()
-            && same_bits(&self.converged_key[1..n], state.x)
-            && same_bits(&self.converged_key[n..], flat);
+            && same_point(
+                &self.converged_key,
+                &self.converged_inputs,
+                state.t,
+                state.x,
+                inputs.flat(),
+            );
         if !converged && self.evaluate(state.t, state.x, &inputs).is_err() {
             values.iter_mut().for_each(|v| *v = f64::NAN);
             return;

@@ -231,10 +231,10 @@ impl DragModel {
     /// Precomputes the fluid velocities at the times `n dt` up to `t_end` (a [`WaveRecord`]),
     /// equal to the sums over the wave components to rounding; other times still use the sums.
     /// Without a sea, or when the sea's frequencies are not on a grid commensurate with `dt`,
-    /// nothing changes. Returns whether the record was built.
-    pub fn with_wave_record(&mut self, waves: &WaveTrain, dt: f64, t_end: f64) -> bool {
-        let Some((_, kin)) = &self.kinematics else {
-            return false;
+    /// nothing changes.
+    pub fn with_wave_record(&mut self, dt: f64, t_end: f64) {
+        let Some((cache, kin)) = &self.kinematics else {
+            return;
         };
         let mut coefficients = Vec::new();
         let mut first = Vec::with_capacity(kin.len());
@@ -245,10 +245,10 @@ impl DragModel {
                 coefficients.len() - 2
             }));
         }
-        self.record = WaveRecord::build(&waves.omega, &coefficients, dt, t_end).map(|r| (r, first));
+        self.record =
+            WaveRecord::build(cache.frequencies(), &coefficients, dt, t_end).map(|r| (r, first));
         self.fluid_time = None;
         self.fluid_serial = None;
-        self.record.is_some()
     }
 
     /// The wave phasors (advanced by recurrence) and the fluid velocities cached on them.

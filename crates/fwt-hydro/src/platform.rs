@@ -229,7 +229,6 @@ impl PlatformHydro {
         self
     }
 
-    /// `(F_e(t), eta(t))`, zero when not configured.
     /// Precomputes the excitation and the elevation at the times `n dt` up to `t_end` (a
     /// [`WaveRecord`], equal to the sums over the components to rounding); other times still
     /// use the sums. Nothing changes when the sea's frequencies are not on a grid commensurate
@@ -257,11 +256,7 @@ impl PlatformHydro {
         self
     }
 
-    /// Whether the waves come from a precomputed record (see [`Self::with_wave_record`]).
-    pub fn has_wave_record(&self) -> bool {
-        self.record.is_some()
-    }
-
+    /// `(F_e(t), eta(t))`, zero when not configured.
     fn waves_at(&mut self, t: f64) -> (Vector6<f64>, f64) {
         if self.excitation.is_none() && self.elevation.is_none() {
             return (Vector6::zeros(), 0.0);

@@ -227,9 +227,10 @@ fn half_unit(text: &str) -> f64 {
 
 /// SeaState's frequency step `dw = 2 pi / WaveTMax` recovered from the printed frequencies
 /// `omega_k = index_k dw`: the steps every printed value allows (each within half a unit of its
-/// last digit, plus SeaState's single-precision rounding) form an interval; of it, the step of a whole number of seconds `WaveTMax` when
-/// there is one (SeaState's inputs are), else the interval's middle. `None` when no step fits
-/// every row, or the printed values are on a grid already (then they are used as they are).
+/// last digit, plus SeaState's single-precision rounding) form an interval; of it, the step of a
+/// whole number of seconds `WaveTMax` when there is one (SeaState's inputs are), else the
+/// interval's middle. `None` when no step fits every row, or the printed values are on a grid
+/// already (then they are used as they are).
 fn grid_of_printed(omega: &[f64], half_unit: &[f64], index: &[i64]) -> Option<f64> {
     let (mut lo, mut hi) = (0.0f64, f64::INFINITY);
     for ((w, h), &k) in omega.iter().zip(half_unit).zip(index) {
@@ -247,17 +248,8 @@ fn grid_of_printed(omega: &[f64], half_unit: &[f64], index: &[i64]) -> Option<f6
         return None;
     }
     // Printed values already on a grid (to rounding) are kept as they are.
-    let fitted = omega
-        .iter()
-        .zip(index)
-        .map(|(w, &k)| w * k as f64)
-        .sum::<f64>()
-        / index.iter().map(|&k| (k * k) as f64).sum::<f64>();
-    if omega
-        .iter()
-        .zip(index)
-        .all(|(w, &k)| (w - k as f64 * fitted).abs() <= 1e-12 * w)
-    {
+    let m: Vec<f64> = index.iter().map(|&k| k as f64).collect();
+    if crate::waves::grid_step(omega, &m, 1e-12).is_some() {
         return None;
     }
     let whole_seconds = (std::f64::consts::TAU / (0.5 * (lo + hi))).round();

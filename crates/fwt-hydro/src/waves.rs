@@ -228,6 +228,11 @@ impl PhasorCache {
         }
     }
 
+    /// The frequencies `w_k` (rad/s).
+    pub fn frequencies(&self) -> &[f64] {
+        &self.omega
+    }
+
     /// `exp(i w_k t)` for every frequency.
     pub fn at(&mut self, t: f64) -> &[Complex<f64>] {
         self.entry(t).1
@@ -297,14 +302,23 @@ pub fn frequency_grid(omega: &[f64]) -> Option<(f64, Vec<usize>)> {
         spacing = spacing.min(d);
     }
     let m: Vec<f64> = omega.iter().map(|w| (w / spacing).round()).collect();
-    // least squares over all components: the spacing of one pair carries its rounding
+    if m.iter().any(|m| *m < 1.0) {
+        return None;
+    }
+    let dw = grid_step(omega, &m, 1e-10)?;
+    Some((dw, m.iter().map(|m| *m as usize).collect()))
+}
+
+/// The step `dw` of `omega_k = m_k dw`, fitted by least squares over all components (the
+/// spacing of one pair carries its rounding), when every component is within `tolerance`
+/// relative of it; `None` otherwise.
+pub(crate) fn grid_step(omega: &[f64], m: &[f64], tolerance: f64) -> Option<f64> {
     let dw =
         m.iter().zip(omega).map(|(m, w)| m * w).sum::<f64>() / m.iter().map(|m| m * m).sum::<f64>();
-    let on_grid = m
-        .iter()
+    m.iter()
         .zip(omega)
-        .all(|(m, w)| *m >= 1.0 && (w - m * dw).abs() <= 1e-10 * w);
-    on_grid.then(|| (dw, m.iter().map(|m| *m as usize).collect()))
+        .all(|(m, w)| (w - m * dw).abs() <= tolerance * w)
+        .then_some(dw)
 }
 
 /// The coefficients `c_k` of one signal `Re sum_k c_k exp(i w_k t)` on a train's frequencies.
@@ -408,11 +422,6 @@ impl WaveRecord {
     /// Number of signals.
     pub fn channels(&self) -> usize {
         self.channels
-    }
-
-    /// Sample step (s).
-    pub fn step(&self) -> f64 {
-        self.dt
     }
 }
 
@@ -867,9 +876,17 @@ mod tests {
         // frequencies off an integer grid, or a step the grid's period is not a multiple of
         let mut bent = train.omega.clone();
         bent[3] *= 1.0 + 1e-7;
-        assert!(WaveRecord::build(&bent, &[train.amplitude.clone()], dt, t_end).is_none());
         assert!(
-            WaveRecord::build(&train.omega, &[train.amplitude.clone()], 0.011, t_end).is_none()
+            WaveRecord::build(&bent, std::slice::from_ref(&train.amplitude), dt, t_end).is_none()
+        );
+        assert!(
+            WaveRecord::build(
+                &train.omega,
+                std::slice::from_ref(&train.amplitude),
+                0.011,
+                t_end
+            )
+            .is_none()
         );
         assert_eq!(frequency_grid(&[0.2, 0.3, 0.5]).unwrap().1, vec![2, 3, 5]);
     }

@@ -853,13 +853,12 @@ mod thesis {
                   w = the last whole number of periods, at least 3 and at least 30 s.\n\n";
         }
         s += "Amplitudes: PtfmPitch (deg) / PtfmHeave (m) / PtfmSurge (m) (wall time of the run).\n\n";
-        s += "| k | T (s) | f (Hz) |";
-        for v in &variants {
-            s += &format!(" {v} pitch / heave / surge |");
-        }
-        s += "\n|---|---|---|";
-        s += &"---|".repeat(variants.len());
-        s += "\n";
+        s += &table_header(
+            &["k", "T (s)", "f (Hz)"],
+            variants
+                .iter()
+                .map(|v| format!("{v} pitch / heave / surge")),
+        );
         let kname = |k: i64| {
             if k < 0 {
                 "x".to_string()
@@ -890,13 +889,7 @@ mod thesis {
         s += "; `dt/2`: repeated at half the step after a Newton failure; `DS off`: repeated without the \
               dynamic stall after failures at both steps; `stopped`: a Newton failure while lengthening, \
               the result of the check before it.\n\n";
-        s += "| k | T (s) |";
-        for v in &variants {
-            s += &format!(" {v} |");
-        }
-        s += "\n|---|---|";
-        s += &"---|".repeat(variants.len());
-        s += "\n";
+        s += &table_header(&["k", "T (s)"], variants.iter().map(|v| v.to_string()));
         for ((_, (t, k)), row) in periods.iter().zip(&table) {
             s += &format!("| {} | {:.2} |", kname(*k), t);
             for c in row {
@@ -1141,6 +1134,16 @@ mod thesis {
         points: Vec<(f64, f64)>,
         colour: RGBColor,
         dashed: bool,
+    }
+
+    /// The header and rule lines of a Markdown table: the `leading` columns, then one per cell.
+    fn table_header(leading: &[&str], cells: impl Iterator<Item = String>) -> String {
+        let names: Vec<String> = leading.iter().map(|c| c.to_string()).chain(cells).collect();
+        format!(
+            "| {} |\n|{}\n",
+            names.join(" | "),
+            "---|".repeat(names.len())
+        )
     }
 
     /// The shared chart of the examples (`common::chart`), dashed series without markers.

@@ -28,7 +28,9 @@ enum Command {
     Bvp2d(cmd::bvp2d::Args),
     /// Frequency-domain subspace identification of radiation/excitation state-space models.
     Ident(cmd::ident::Args),
-    /// Stand-alone aerodynamics driver with prescribed rotor speed, pitch and base motion.
+    /// Stand-alone aerodynamics driver with prescribed rotor speed, pitch and base motion: its own
+    /// RK4, kept as the independent oracle of the coupled runs (`run` integrates the same cases,
+    /// e.g. cases/nrel5mw/pitching_platform_run.toml, in the coordinator).
     Aero(cmd::aero::Args),
     /// Replays a recorded measurement sequence through a controller.
     ControlReplay(cmd::control_replay::Args),

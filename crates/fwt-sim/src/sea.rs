@@ -125,8 +125,6 @@ pub fn drag_subsystem(case: &Case, sea: Option<&(WaveTrain, f64)>) -> Result<Opt
         }),
     )
     .with_context(|| format!("{}: hydro.drag_members", case.path.display()))?;
-    if let Some((waves, _)) = sea {
-        model.with_wave_record(waves, case.dt, case.duration);
-    }
+    model.with_wave_record(case.dt, case.duration);
     Ok(Some(MorisonDrag::new("drag", model)))
 }

@@ -17,11 +17,11 @@ use serde::{Deserialize, Serialize};
 
 use super::{Coordinator, Factored, SolverStats, StepError};
 
-/// The first bytes of every checkpoint file (format version 1), followed by the FNV-1a 64-bit
-/// hash of the rest (little endian) and the state.
-/// The format's name and version. 02 (17 Dec 2026): the rotor's memory holds the two angles
-/// before the last per node, the radiation history is longer (the FFT convolution's blocks);
-/// a file of another version is refused by name, never decoded.
+/// The first bytes of every checkpoint file, the format's name and version, followed by the
+/// FNV-1a 64-bit hash of the rest (little endian) and the state. Version 02 (17 Dec 2026): the
+/// rotor's memory holds the two angles before the last per node, the radiation history is
+/// longer (the FFT convolution's blocks); a file of another version is refused by name, never
+/// decoded.
 const MAGIC: &[u8; 8] = b"FWTCHK02";
 
 /// FNV-1a, 64 bit: detects a checkpoint file that was truncated, damaged or edited, which would

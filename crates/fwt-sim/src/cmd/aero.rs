@@ -2,6 +2,12 @@
 //! speed, pitch and base motion (the equivalent of AeroDyn's driver). Writes `DIR/<stem>.out`
 //! in OpenFAST text format. The case format is documented in `fwt_aero::case` and
 //! `cases/nrel5mw/aero_pitching_platform.toml`.
+//!
+//! It integrates with `fwt_aero::driver`'s own RK4, not the coordinator: that integrator is kept
+//! on purpose as the independent oracle of the coupled runs (the top-level test
+//! `pitching_platform_through_the_coordinator_matches_aerodyn` checks the coordinator's
+//! `fwt-sim run cases/nrel5mw/pitching_platform_run.toml` against it). Results in docs/ come from
+//! the coordinator.
 
 use anyhow::Context;
 use fwt_sim::output::{ChannelInfo, OpenFastOutWriter, OutHeader, OutputSink};

@@ -97,3 +97,33 @@ fn crate_graph_matches_the_architecture() {
     // The table above covers every crate the workspace builds.
     assert!(crates.len() >= DOMAIN.len() + 3, "crates found: {crates:?}");
 }
+
+/// faer is built without its rayon feature (docs/architecture.md, "Threads and bits"): with it,
+/// every dense decomposition and product takes its blocking from the global thread pool, and the
+/// coupled flexible turbine's results changed in the last bits with the number of cores (a 15 s
+/// window of `full_14mps_steady` from one checkpoint differed between a 2-thread and a
+/// sequential faer, and the sequential run was 15 % faster). Read from `Cargo.lock`, so a crate
+/// that switches the feature back on anywhere in the graph fails here.
+#[test]
+fn faer_is_sequential_everywhere() {
+    let lock = std::fs::read_to_string(workspace().join("Cargo.lock")).unwrap();
+    let table: toml::Table = lock.parse().unwrap();
+    let packages = table["package"].as_array().unwrap();
+    let faer: Vec<_> = packages
+        .iter()
+        .filter(|p| p["name"].as_str() == Some("faer"))
+        .collect();
+    assert!(!faer.is_empty(), "faer is not in Cargo.lock");
+    for p in faer {
+        let deps: Vec<&str> = p
+            .get("dependencies")
+            .and_then(|d| d.as_array())
+            .map(|d| d.iter().filter_map(|v| v.as_str()).collect())
+            .unwrap_or_default();
+        assert!(
+            !deps.iter().any(|d| d.starts_with("rayon")),
+            "faer {} is built with rayon: {deps:?}",
+            p["version"]
+        );
+    }
+}

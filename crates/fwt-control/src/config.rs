@@ -2,9 +2,12 @@
 //! built into a `Box<dyn Controller>` so that a coordinator handles both alike.
 
 use crate::ControlError;
-use crate::controller::Controller;
+use crate::continuous_pi::{ContinuousPi, ContinuousPiParameters};
+use crate::controller::{Controller, ControllerCommands};
 use crate::discon::{DisconConfig, DisconLibrary, find_rosco_library};
+use crate::params::RoscoParameters;
 use crate::rosco::{FloatingFeedbackSignal, Rosco};
+use crate::subsystem::ControllerSubsystem;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -16,6 +19,10 @@ pub enum ControllerKind {
     Native,
     /// A Bladed-style shared library called through `DISCON`.
     Library,
+    /// ROSCO's speed loops as continuous states ([`crate::ContinuousPi`]): the closed loop in a
+    /// linearisation.
+    #[serde(rename = "continuous_pi")]
+    ContinuousPi,
 }
 
 /// Where the native floating feedback takes its rotation rate from.
@@ -48,6 +55,10 @@ pub struct ControllerConfig {
     /// Native only: floating-feedback signal (`"parameter_file"` default, or
     /// `"platform_pitch_rate"`).
     pub floating_feedback_signal: Option<FloatingSignal>,
+    /// `continuous_pi` only: factor on the pitch gains (default 1).
+    pub gain_scale: Option<f64>,
+    /// `continuous_pi` only: `[scale, until]`, the gains scaled by `scale` for `t < until` s.
+    pub run_up_gain_scale: Option<[f64; 2]>,
 }
 
 impl ControllerConfig {
@@ -67,7 +78,21 @@ impl ControllerConfig {
                 self.controller
             ),
         };
+        for (key, used) in [
+            ("gain_scale", self.gain_scale.is_some()),
+            ("run_up_gain_scale", self.run_up_gain_scale.is_some()),
+        ] {
+            if used && self.controller != ControllerKind::ContinuousPi {
+                return Err(misplaced(key));
+            }
+        }
         match self.controller {
+            ControllerKind::ContinuousPi => Err(ControlError::InvalidInput {
+                signal: "controller".into(),
+                reason: "continuous_pi is a subsystem with states, not a sampled controller: \
+                         build it with ControllerConfig::build_subsystem"
+                    .into(),
+            }),
             ControllerKind::Native => {
                 if self.library.is_some() {
                     return Err(misplaced("library"));
@@ -115,9 +140,134 @@ impl ControllerConfig {
     }
 }
 
+impl ControllerConfig {
+    /// The controller as a coordinator subsystem named `name`: a sampled controller wrapped in
+    /// [`ControllerSubsystem`] (holding `initial` until its first sample), or the continuous
+    /// loops ([`ContinuousPi`]) started at the initial commands' pitch and
+    /// `initial_generator_speed` (rad/s). `generator_efficiency` (0-1) gives the sampled
+    /// controller its measured electrical power.
+    pub fn build_subsystem(
+        &self,
+        name: &str,
+        base: &Path,
+        dt: f64,
+        output_root: &Path,
+        initial: ControllerCommands,
+        initial_generator_speed: f64,
+        generator_efficiency: f64,
+    ) -> Result<Box<dyn fwt_core::Subsystem>, ControlError> {
+        if self.controller != ControllerKind::ContinuousPi {
+            let controller = self.build(base, dt, output_root)?;
+            return Ok(Box::new(ControllerSubsystem::new(
+                name,
+                controller,
+                initial,
+                generator_efficiency,
+            )));
+        }
+        for (key, used) in [
+            ("library", self.library.is_some()),
+            ("procedure", self.procedure.is_some()),
+            ("pitch_limits", self.pitch_limits.is_some()),
+            (
+                "floating_feedback_signal",
+                self.floating_feedback_signal.is_some(),
+            ),
+        ] {
+            if used {
+                return Err(ControlError::InvalidInput {
+                    signal: key.into(),
+                    reason: format!("`{key}` is not used with controller = \"continuous_pi\""),
+                });
+            }
+        }
+        let (parameters, _) = RoscoParameters::read(&base.join(&self.parameters))?;
+        let mut loops = ContinuousPiParameters::from_rosco(&parameters)?;
+        let bad = |key: &str, reason: String| ControlError::InvalidInput {
+            signal: key.into(),
+            reason,
+        };
+        if let Some(scale) = self.gain_scale {
+            if !(scale.is_finite() && scale >= 0.0) {
+                return Err(bad("gain_scale", format!("must be >= 0, got {scale}")));
+            }
+            loops.gain_scale = scale;
+        }
+        if let Some([scale, until]) = self.run_up_gain_scale {
+            if !(scale.is_finite() && scale >= 0.0 && until.is_finite()) {
+                return Err(bad(
+                    "run_up_gain_scale",
+                    format!("[scale >= 0, until (s)] expected, got [{scale}, {until}]"),
+                ));
+            }
+            loops.run_up = Some((scale, until));
+        }
+        Ok(Box::new(ContinuousPi::new(
+            name,
+            loops,
+            initial_generator_speed,
+            initial.blade_pitch[0],
+        )))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn continuous_pi_keys_belong_to_it_alone() {
+        let Some(discon) = fwt_core::testdata::reference_file("openfast/deck/DISCON.IN") else {
+            return;
+        };
+        let base = discon.parent().unwrap().to_path_buf();
+        let native: ControllerConfig = toml::from_str(
+            "controller = \"native\"\nparameters = \"DISCON.IN\"\ngain_scale = 0.5\n",
+        )
+        .unwrap();
+        let e = native
+            .build(&base, 0.0125, Path::new("/tmp/x"))
+            .err()
+            .unwrap();
+        assert!(e.to_string().contains("gain_scale"), "{e}");
+        let initial = ControllerCommands {
+            generator_torque: 0.0,
+            blade_pitch: [0.1; 3],
+        };
+        let c: ControllerConfig = toml::from_str(
+            "controller = \"continuous_pi\"\nparameters = \"DISCON.IN\"\nrun_up_gain_scale = [0.25, 100.0]\n",
+        )
+        .unwrap();
+        let s = c
+            .build_subsystem(
+                "control",
+                &base,
+                0.0125,
+                Path::new("/tmp/x"),
+                initial,
+                100.0,
+                0.944,
+            )
+            .unwrap();
+        assert_eq!(s.states().len(), 2);
+        let bad: ControllerConfig = toml::from_str(
+            "controller = \"continuous_pi\"\nparameters = \"DISCON.IN\"\ngain_scale = -1\n",
+        )
+        .unwrap();
+        let e = bad
+            .build_subsystem(
+                "control",
+                &base,
+                0.0125,
+                Path::new("/tmp/x"),
+                initial,
+                100.0,
+                0.944,
+            )
+            .err()
+            .unwrap();
+        assert!(e.to_string().contains("gain_scale"), "{e}");
+    }
 
     #[test]
     fn native_config_builds_and_misplaced_or_unknown_keys_are_refused() {

@@ -36,6 +36,10 @@
 //!   `avrSWAP` array by the Bladed record numbers, the input-file and output-root strings, the
 //!   `aviFAIL`/message returns; clear errors for a missing library, a missing symbol or a
 //!   controller that reports failure.
+//! - [`continuous_pi`]: ROSCO's speed loops (speed low-pass, gain-scheduled pitch PI, region-2
+//!   `K Omega^2` / region-3 constant-power torque) as continuous states, a subsystem with the
+//!   discrete controller's ports (`controller = "continuous_pi"`): the closed loop of a
+//!   linearisation (docs/linearisation.md, "The closed loop").
 //! - [`replay`]: open-loop replay of a recorded sequence (`fwt-sim control-replay`), NRMSE
 //!   comparison, and the NREL 5-MW region sweep; [`drivetrain`]: a 1-DoF drivetrain driven by
 //!   the tabulated steady aerodynamic torque `1/2 rho pi R^2 V^3 Cp(lambda, beta)/Omega`, the
@@ -63,6 +67,7 @@
 //! assert!(cmd.generator_torque > 40e3 && cmd.generator_torque < 47.5e3);
 //! ```
 pub mod config;
+pub mod continuous_pi;
 pub mod controller;
 pub mod discon;
 pub mod drivetrain;
@@ -75,6 +80,7 @@ pub mod rosco;
 pub mod subsystem;
 
 pub use config::{ControllerConfig, ControllerKind};
+pub use continuous_pi::{ContinuousPi, ContinuousPiParameters};
 pub use controller::{Controller, ControllerCommands, ControllerInputs, Diagnostic};
 pub use discon::{DisconConfig, DisconLibrary, find_rosco_library};
 pub use error::ControlError;

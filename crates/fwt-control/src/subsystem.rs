@@ -38,6 +38,48 @@ pub mod output {
     pub const BLADE_PITCH: usize = 1;
 }
 
+/// The input ports every controller subsystem offers (the turbine wires all of them).
+pub fn controller_input_ports() -> Vec<PortSpec> {
+    vec![
+        PortSpec::new("generator_speed", PortKind::Scalar, "rad/s")
+            .nominal(100.0)
+            .describe("generator (high-speed shaft) speed"),
+        PortSpec::new("rotor_speed", PortKind::Scalar, "rad/s")
+            .nominal(1.0)
+            .describe("rotor speed"),
+        PortSpec::new("blade_pitch", PortKind::Vector(3), "rad")
+            .nominal(0.1)
+            .describe("measured blade pitch angles"),
+        PortSpec::new("hub_wind_speed", PortKind::Scalar, "m/s")
+            .nominal(10.0)
+            .describe("hub-height horizontal wind speed"),
+        PortSpec::new("tower_top_fa_acceleration", PortKind::Scalar, "m/s^2")
+            .describe("tower-top fore-aft translational acceleration"),
+        PortSpec::new(
+            "nacelle_fa_angular_acceleration",
+            PortKind::Scalar,
+            "rad/s^2",
+        )
+        .nominal(0.01)
+        .describe("nacelle fore-aft (pitch) rotational acceleration"),
+        PortSpec::new("platform_pitch_rate", PortKind::Scalar, "rad/s")
+            .nominal(0.01)
+            .describe("platform pitch rate (used by FloatingFeedbackSignal::PlatformPitchRate)"),
+    ]
+}
+
+/// The output ports every controller subsystem drives.
+pub fn controller_output_ports() -> Vec<PortSpec> {
+    vec![
+        PortSpec::new("generator_torque", PortKind::Scalar, "N m")
+            .nominal(4e4)
+            .describe("demanded generator torque, high-speed shaft"),
+        PortSpec::new("blade_pitch_command", PortKind::Vector(3), "rad")
+            .nominal(0.1)
+            .describe("demanded blade pitch angles"),
+    ]
+}
+
 /// A controller plugged into the coordinator.
 pub struct ControllerSubsystem {
     name: String,
@@ -62,42 +104,8 @@ impl ControllerSubsystem {
         initial: ControllerCommands,
         generator_efficiency: f64,
     ) -> Self {
-        let inputs = vec![
-            PortSpec::new("generator_speed", PortKind::Scalar, "rad/s")
-                .nominal(100.0)
-                .describe("generator (high-speed shaft) speed"),
-            PortSpec::new("rotor_speed", PortKind::Scalar, "rad/s")
-                .nominal(1.0)
-                .describe("rotor speed"),
-            PortSpec::new("blade_pitch", PortKind::Vector(3), "rad")
-                .nominal(0.1)
-                .describe("measured blade pitch angles"),
-            PortSpec::new("hub_wind_speed", PortKind::Scalar, "m/s")
-                .nominal(10.0)
-                .describe("hub-height horizontal wind speed"),
-            PortSpec::new("tower_top_fa_acceleration", PortKind::Scalar, "m/s^2")
-                .describe("tower-top fore-aft translational acceleration"),
-            PortSpec::new(
-                "nacelle_fa_angular_acceleration",
-                PortKind::Scalar,
-                "rad/s^2",
-            )
-            .nominal(0.01)
-            .describe("nacelle fore-aft (pitch) rotational acceleration"),
-            PortSpec::new("platform_pitch_rate", PortKind::Scalar, "rad/s")
-                .nominal(0.01)
-                .describe(
-                    "platform pitch rate (used by FloatingFeedbackSignal::PlatformPitchRate)",
-                ),
-        ];
-        let outputs = vec![
-            PortSpec::new("generator_torque", PortKind::Scalar, "N m")
-                .nominal(4e4)
-                .describe("demanded generator torque, high-speed shaft"),
-            PortSpec::new("blade_pitch_command", PortKind::Vector(3), "rad")
-                .nominal(0.1)
-                .describe("demanded blade pitch angles"),
-        ];
+        let inputs = controller_input_ports();
+        let outputs = controller_output_ports();
         let mut channels = vec![
             ChannelSpec::new("GenTq", "kN-m"),
             ChannelSpec::new("BlPitchC1", "deg"),

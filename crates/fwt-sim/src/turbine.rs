@@ -377,23 +377,22 @@ pub fn add_turbine(
         b.connect("aero.hub_loads", &format!("{TURBINE}.aero_loads"));
     }
     if let Some(c) = &f.control {
-        let controller = c
-            .build(
-                case.path.parent().unwrap_or(Path::new(".")),
-                case.dt,
-                output_root,
-            )
-            .context("[control]")?;
         let initial = fwt_control::ControllerCommands {
             generator_torque: rotor.generator_torque,
             blade_pitch: [pitch; 3],
         };
-        b.add(Box::new(fwt_control::ControllerSubsystem::new(
-            "control",
-            controller,
-            initial,
-            rotor.generator_efficiency,
-        )));
+        let control = c
+            .build_subsystem(
+                "control",
+                case.path.parent().unwrap_or(Path::new(".")),
+                case.dt,
+                output_root,
+                initial,
+                speed * rotor.gearbox_ratio,
+                rotor.generator_efficiency,
+            )
+            .context("[control]")?;
+        b.add(control);
         for p in [
             "generator_speed",
             "rotor_speed",

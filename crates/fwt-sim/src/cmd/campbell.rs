@@ -89,7 +89,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         std::fs::create_dir_all(&args.out)
             .with_context(|| format!("creating {}", args.out.display()))?;
         let png = args.out.join(format!("{stem}_campbell.png"));
-        plot(&png, &points, args.max_freq)?;
+        plot(&png, &points, args.max_freq, &caption(args))?;
         println!("wrote {}", png.display());
         return Ok(());
     }
@@ -149,7 +149,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     let csv = csv_path.expect("at least one speed");
     let png = args.out.join(format!("{stem}_campbell.png"));
-    plot(&png, &points, args.max_freq)?;
+    plot(&png, &points, args.max_freq, &caption(args))?;
     println!("wrote {}\nwrote {}", csv.display(), png.display());
     Ok(())
 }
@@ -201,7 +201,28 @@ fn read_csv(csv: &std::path::Path) -> anyhow::Result<Vec<Point>> {
     Ok(points)
 }
 
-fn plot(path: &std::path::Path, points: &[Point], max_freq: f64) -> anyhow::Result<()> {
+/// The diagram's title: whether the controller is in the loop (`continuous_pi`, docs/linearisation.md
+/// "The closed loop") or frozen (a sampled controller); a case that does not load (a `--plot-only`
+/// of CSVs alone) says neither.
+fn caption(args: &Args) -> String {
+    let control = fwt_sim::case::Case::load(&args.case, &args.overrides)
+        .ok()
+        .map(|case| case.file.control.map(|c| c.controller));
+    let what = match control {
+        Some(Some(fwt_control::ControllerKind::ContinuousPi)) => ", closed loop",
+        Some(Some(_)) => ", controller frozen",
+        Some(None) => ", no controller",
+        None => "",
+    };
+    format!("Campbell diagram (MBC3{what})")
+}
+
+fn plot(
+    path: &std::path::Path,
+    points: &[Point],
+    max_freq: f64,
+    caption: &str,
+) -> anyhow::Result<()> {
     use plotters::prelude::*;
     crate::cmd::modes::register_font();
     let root = BitMapBackend::new(path, (1000, 700)).into_drawing_area();
@@ -209,7 +230,7 @@ fn plot(path: &std::path::Path, points: &[Point], max_freq: f64) -> anyhow::Resu
     let vmax = points.iter().fold(0.0f64, |m, p| m.max(p.speed)) + 1.0;
     let vmin = points.iter().fold(f64::INFINITY, |m, p| m.min(p.speed)) - 1.0;
     let mut chart = ChartBuilder::on(&root)
-        .caption("Campbell diagram (MBC3, open loop)", ("sans-serif", 22))
+        .caption(caption, ("sans-serif", 22))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(56)
@@ -248,7 +269,9 @@ fn plot(path: &std::path::Path, points: &[Point], max_freq: f64) -> anyhow::Resu
     for (name, colour) in families {
         let pts: Vec<(f64, f64)> = points
             .iter()
-            .filter(|p| family(&p.label) == name)
+            // A `--plot-only` with a lower `--max-freq` than the sweep's: the points above it
+            // are left out, not drawn on the frame's edge.
+            .filter(|p| family(&p.label) == name && p.freq_hz <= max_freq)
             .map(|p| (p.speed, p.freq_hz))
             .collect();
         if pts.is_empty() {

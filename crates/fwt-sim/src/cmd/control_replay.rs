@@ -107,6 +107,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         procedure: case.procedure.clone(),
         pitch_limits: case.pitch_limits,
         floating_feedback_signal: None,
+        gain_scale: None,
+        run_up_gain_scale: None,
     };
     // a library receives DT in single precision; give the native the same when asked
     let dt_used = if single_precision {

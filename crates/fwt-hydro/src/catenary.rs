@@ -204,6 +204,14 @@ pub struct CatenaryLine {
     props: LineProperties,
 }
 
+/// `asinh(v / h)` for `h > 0` given `hyp = sqrt(h^2 + v^2)`: `sign(v) ln_1p(a + a^2 / (1 + hyp/h))`
+/// with `a = |v| / h`, the identity `asinh(a) = ln(a + sqrt(1 + a^2))` in a form exact in relative
+/// precision for small `a` (no cancellation) and without a second square root.
+fn asinh_over(v: f64, h: f64, hyp: f64) -> f64 {
+    let a = v.abs() / h;
+    (a + a * a / (1.0 + hyp / h)).ln_1p().copysign(v)
+}
+
 impl CatenaryLine {
     pub fn new(props: LineProperties) -> Result<Self, CatenaryError> {
         props.validate()?;
@@ -224,13 +232,15 @@ impl CatenaryLine {
             p.seabed_friction,
         );
         let wl = w * l_u;
-        // hypot(HF, VF) = HF sqrt(1 + (VF/HF)^2) without the loss of precision for HF -> 0.
-        let hyp1 = hf.hypot(vf);
-        let as1 = (vf / hf).asinh();
+        // sqrt(HF^2 + VF^2) and asinh(VF/HF) from it (`asinh_over`): libm's hypot and the
+        // asinh built on it were a fifth of a floating run; line tensions (< 1e150 N) square
+        // without overflow.
+        let hyp1 = (hf * hf + vf * vf).sqrt();
+        let as1 = asinh_over(vf, hf, hyp1);
         if vf >= wl || !p.seabed_contact {
             let va = vf - wl;
-            let hyp2 = hf.hypot(va);
-            let as2 = (va / hf).asinh();
+            let hyp2 = (hf * hf + va * va).sqrt();
+            let as2 = asinh_over(va, hf, hyp2);
             let x = hf / w * (as1 - as2) + hf * l_u / ea;
             let z = (hyp1 - hyp2) / w + (vf * l_u - 0.5 * w * l_u * l_u) / ea;
             let dxdh = (as1 - as2 - vf / hyp1 + va / hyp2) / w + l_u / ea;
@@ -391,7 +401,7 @@ impl CatenaryLine {
         let (mut hf, mut vf) = start;
         let mut c = self.closure(hf, vf);
         let mut r = [c.x - l, c.z - h];
-        let mut norm = r[0].hypot(r[1]);
+        let mut norm = (r[0] * r[0] + r[1] * r[1]).sqrt();
         for it in 0..MAX_ITERATIONS {
             if norm <= tol {
                 return self.finish(hf, vf, &c, it, l, h);
@@ -417,7 +427,7 @@ impl CatenaryLine {
                 let (h1, v1) = (hf + alpha * dh, vf + alpha * dv);
                 let c1 = self.closure(h1, v1);
                 let r1 = [c1.x - l, c1.z - h];
-                let n1 = r1[0].hypot(r1[1]);
+                let n1 = (r1[0] * r1[0] + r1[1] * r1[1]).sqrt();
                 if n1.is_finite() && n1 <= (1.0 - 1e-4 * alpha) * norm {
                     (hf, vf, c, r, norm) = (h1, v1, c1, r1, n1);
                     accepted = true;
@@ -495,6 +505,27 @@ impl CatenaryLine {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn asinh_from_the_hypotenuse_is_libm_s() {
+        let mut worst = 0.0f64;
+        for &h in &[1e-6, 0.3, 1.0, 7.5e5, 3e7] {
+            for k in -400..=400 {
+                let v = h * (k as f64 / 40.0).powi(3) * if k % 7 == 0 { 1e-9 } else { 1.0 };
+                let hyp = (h * h + v * v).sqrt();
+                let exact = (v / h).asinh();
+                let got = asinh_over(v, h, hyp);
+                let rel = if exact == 0.0 {
+                    got.abs()
+                } else {
+                    ((got - exact) / exact).abs()
+                };
+                worst = worst.max(rel);
+            }
+        }
+        eprintln!("asinh_over: worst relative difference to libm {worst:.1e}");
+        assert!(worst < 2e-15, "{worst}");
+    }
 
     fn iti_line() -> CatenaryLine {
         CatenaryLine::new(LineProperties {

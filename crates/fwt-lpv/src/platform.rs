@@ -325,7 +325,8 @@ impl PoseCorrection {
         self.interp.clamped_count()
     }
 
-    /// The terms of the last evaluation.
+    /// The terms of the last evaluation (the velocity-squared force only where it was evaluated:
+    /// applied, or at the last channel output).
     pub fn last_terms(&self) -> Terms {
         self.last
     }
@@ -384,12 +385,16 @@ impl PoseCorrection {
         Ok(())
     }
 
-    /// Evaluates all terms; `xdot` (if given) receives the LPV state derivatives.
+    /// Evaluates all terms; `xdot` (if given) receives the LPV state derivatives. The
+    /// velocity-squared force is evaluated when it is applied (`velocity_terms`) or when
+    /// `report_velocity` asks for it (the channels): its derivative of the statics costs four
+    /// more grid look-ups, two thirds of an evaluation.
     fn evaluate(
         &mut self,
         motion: &RigidMotion,
         x: &[f64],
         xdot: Option<&mut [f64]>,
+        report_velocity: bool,
     ) -> Result<Terms> {
         let angles = motion.euler_xyz();
         let (xi3, xi5) = (motion.position.z, angles.y);
@@ -417,7 +422,7 @@ impl PoseCorrection {
         }
         // Velocity-squared force of the pose-dependent added mass (Lagrangian), by central
         // differences of the interpolated ΔM over half a grid step.
-        {
+        if self.opts.velocity_terms || report_velocity {
             let (h3, h5) = (0.5 * self.grid_spacing[0], 0.5 * self.grid_spacing[1]);
             let mut dm = [[0.0; 9]; 3]; // ∂ΔM/∂ξ1 (zero), ∂/∂ξ3, ∂/∂ξ5
             for (k, (d3, d5, h)) in [(h3, 0.0, h3), (0.0, h5, h5)].into_iter().enumerate() {
@@ -545,7 +550,7 @@ impl Subsystem for PoseCorrection {
         mut y: PortValuesMut,
     ) -> std::result::Result<(), SubsystemError> {
         let m = RigidMotion::read(&u.port(0)[..MOTION_LEN]);
-        let t = self.evaluate(&m, s.x, None).map_err(fail)?;
+        let t = self.evaluate(&m, s.x, None, false).map_err(fail)?;
         let f = self.total(&t);
         let out = y.port(0);
         out.fill(0.0);
@@ -567,7 +572,8 @@ impl Subsystem for PoseCorrection {
     ) -> std::result::Result<(), SubsystemError> {
         if self.n > 0 {
             let m = RigidMotion::read(&u.port(0)[..MOTION_LEN]);
-            self.evaluate(&m, s.x, Some(out.xdot)).map_err(fail)?;
+            self.evaluate(&m, s.x, Some(out.xdot), false)
+                .map_err(fail)?;
         }
         Ok(())
     }
@@ -613,7 +619,7 @@ impl Subsystem for PoseCorrection {
     }
     fn write_channels(&mut self, s: &StateView, u: PortValues, v: &mut [f64]) {
         let m = RigidMotion::read(&u.port(0)[..MOTION_LEN]);
-        let Ok(t) = self.evaluate(&m, s.x, None) else {
+        let Ok(t) = self.evaluate(&m, s.x, None, true) else {
             v.fill(f64::NAN);
             return;
         };

@@ -125,6 +125,13 @@ pub struct IntegratorSettings {
     /// `dt / 2^max_step_halvings`; 0 disables retries. Only when every subsystem allows shorter
     /// steps ([`Subsystem::allows_shorter_steps`]).
     pub max_step_halvings: usize,
+    /// A step whose update meets the tolerance by the predicted error `theta / (1 - theta) |dz|`
+    /// (`theta`: the step's contraction, or after its first update the one measured at the last
+    /// confirmed step) is accepted without the residual evaluation that would confirm it,
+    /// except every `verify_every`-th step, which confirms and re-measures `theta`. 1 confirms
+    /// every step. The accepted state differs from the confirmed one by less than the
+    /// tolerance; the subsystems commit the inputs of the step's last evaluation.
+    pub verify_every: usize,
 }
 
 impl Default for IntegratorSettings {
@@ -136,6 +143,7 @@ impl Default for IntegratorSettings {
             tolerance: 1e-6,
             max_iterations: 20,
             max_step_halvings: 4,
+            verify_every: 4,
         }
     }
 }
@@ -434,6 +442,8 @@ pub struct Coordinator {
     /// `1 / r_scale` (the residual is scaled at every evaluation: multiplications).
     r_scale_inv: Vec<f64>,
     r: Vec<f64>,
+    /// Residual contraction of the last Newton iteration of a step.
+    last_contraction: f64,
     lu: Option<Factored>,
     /// Factored matrix of the consistent-acceleration problem (restarts after held jumps).
     lu_accelerations: Option<Factored>,
@@ -805,6 +815,7 @@ impl Coordinator {
             r_scale_inv: r_scale.iter().map(|s| 1.0 / s).collect(),
             r_scale,
             r: vec![0.0; nz],
+            last_contraction: 1.0,
             lu: None,
             lu_accelerations: None,
             rhs: Mat::zeros(nz, 1),
@@ -1667,6 +1678,15 @@ impl Coordinator {
         let mut iterations = 0;
         let mut history: Vec<(f64, bool)> = Vec::new();
         let mut refreshed_at: Option<usize> = None;
+        // Accept a step on its predicted error without the residual evaluation that would
+        // confirm it, except at every `verify_every`-th nominal step (which re-measures the
+        // contraction the prediction uses), in substeps and in the consistent-acceleration
+        // problems.
+        let verify_every = self.settings.verify_every.max(1) as u64;
+        let skip_final = !initial
+            && verify_every > 1
+            && (self.tick + 1) % verify_every != 0
+            && (self.h - self.settings.dt).abs() <= 1e-15 * self.settings.dt;
         if self.lu.as_ref().is_some_and(|lu| lu.dim() != n_active) {
             self.lu = None;
         }
@@ -1687,6 +1707,9 @@ impl Coordinator {
             history.push((r_norm, fresh));
             if iterations > 0 {
                 let theta = r_norm / last_norm;
+                if !initial {
+                    self.last_contraction = theta;
+                }
                 if r_norm <= tol
                     || (theta < 1.0
                         && (last_increment <= tol
@@ -1736,6 +1759,8 @@ impl Coordinator {
                 fresh = true;
                 refreshed_at = Some(iterations);
             }
+            let previous_norm = last_norm;
+            let r_norm_now = r_norm;
             last_norm = r_norm;
             for i in 0..n_active {
                 self.rhs[(i, 0)] = -self.r[i];
@@ -1752,9 +1777,27 @@ impl Coordinator {
             if !dz_norm.is_finite() {
                 return Err(StepError::Singular { t });
             }
+            let previous_increment = last_increment;
             last_increment = dz_norm;
             iterations += 1;
             self.stats.newton_iterations += 1;
+            if skip_final {
+                // The error left after this update, theta / (1 - theta) |dz|, with theta the
+                // contraction of this step's increments, or after its first update the residual
+                // contraction measured at the last confirmed step.
+                let theta = if iterations >= 2 {
+                    dz_norm / previous_increment
+                } else {
+                    self.last_contraction
+                };
+                let residual_fell = iterations < 2 || r_norm_now < previous_norm;
+                if residual_fell && theta < 0.5 && theta / (1.0 - theta) * dz_norm <= tol {
+                    self.kinematics_from_unknowns(initial);
+                    self.last_iterations = iterations;
+                    self.account_iterations(iterations, refreshed_at, initial, n_active);
+                    return Ok(iterations);
+                }
+            }
         }
     }
 

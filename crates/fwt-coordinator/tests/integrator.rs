@@ -20,6 +20,7 @@ fn settings(dt: f64, rho: f64, scheme: FirstOrderScheme) -> IntegratorSettings {
         tolerance: 1e-10,
         max_iterations: 20,
         max_step_halvings: 0,
+        verify_every: 1,
     }
 }
 
@@ -403,6 +404,71 @@ fn linear_problems_converge_in_one_newton_iteration_per_step() {
     assert_eq!(s.steps, 100);
     assert!(s.newton_iterations <= 101 + 2, "{s:?}");
     assert!(s.jacobians <= 3, "{s:?}");
+}
+
+/// Steps accepted on the predicted error (`verify_every` > 1) stay within the tolerance of the
+/// confirmed ones and save the confirming residual evaluation: the oscillator-filter loop of
+/// `coupled_error` at a tolerance of 1e-8.
+#[test]
+fn unconfirmed_steps_stay_within_the_tolerance_and_save_evaluations() {
+    let run = |verify_every: usize| {
+        let osc = LinearSecondOrder::new(
+            "osc",
+            m(1, 1, &[1.0]),
+            m(1, 1, &[0.05]),
+            m(1, 1, &[4.0]),
+            vec![1.0],
+            vec![0.0],
+            true,
+        );
+        let filt = LinearFirstOrder::new(
+            "filter",
+            m(1, 1, &[-1.0 / 0.3]),
+            m(1, 1, &[1.0 / 0.3]),
+            m(1, 1, &[-1.5]),
+            m(1, 1, &[0.0]),
+            vec![0.0],
+            "m",
+            "N",
+        );
+        let mut b = AssemblyBuilder::new();
+        b.add(Box::new(osc));
+        b.add(Box::new(filt));
+        b.connect("osc.position", "filter.u");
+        b.connect("filter.y", "osc.force");
+        let s = IntegratorSettings {
+            tolerance: 1e-8,
+            verify_every,
+            ..settings(0.01, 0.9, FirstOrderScheme::Bdf2)
+        };
+        let mut c = b.build(s, 0.0).unwrap();
+        let mut trajectory = Vec::new();
+        for _ in 0..300 {
+            c.step().unwrap();
+            let (q, qd, _) = c.coordinates();
+            trajectory.push([q[0], qd[0], c.states()[0]]);
+        }
+        (trajectory, c.stats())
+    };
+    let (confirmed, s1) = run(1);
+    let (predicted, s4) = run(4);
+    let worst = confirmed
+        .iter()
+        .zip(&predicted)
+        .flat_map(|(a, b)| (0..3).map(move |k| (a[k] - b[k]).abs()))
+        .fold(0.0f64, f64::max);
+    eprintln!(
+        "verify_every 1: {} evaluations, 4: {}; largest state difference {worst:.1e}",
+        s1.residual_evaluations, s4.residual_evaluations
+    );
+    // Measured: 603 -> 379 evaluations and identical states (one update solves a linear step
+    // exactly, so confirming it changes nothing; on the nonlinear floating turbine the two differ
+    // by 3e-7 of a channel's range, docs/architecture.md). Guard: within the tolerance.
+    assert!(worst < 1e-8, "{worst}");
+    assert!(
+        (s4.residual_evaluations as f64) < 0.7 * s1.residual_evaluations as f64,
+        "{s1:?} {s4:?}"
+    );
 }
 
 fn two_oscillators() -> AssemblyBuilder {

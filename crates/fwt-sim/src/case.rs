@@ -375,9 +375,18 @@ pub struct IntegratorSection {
     /// 0 stops at the first failure. Default 4.
     #[serde(default = "default_halvings")]
     pub max_step_halvings: usize,
+    /// Every n-th step confirms its Newton convergence by a residual evaluation; the others
+    /// are accepted on the predicted error (`IntegratorSettings::verify_every`). 1: every step.
+    /// Default 4.
+    #[serde(default = "default_verify_every")]
+    pub verify_every: usize,
 }
 
 fn default_halvings() -> usize {
+    4
+}
+
+fn default_verify_every() -> usize {
     4
 }
 
@@ -402,6 +411,7 @@ impl Default for IntegratorSection {
             tolerance: 1e-6,
             max_iterations: 20,
             max_step_halvings: 4,
+            verify_every: 4,
         }
     }
 }
@@ -1093,6 +1103,13 @@ impl Case {
             ));
         }
         positive(path, "integrator.tolerance", ig.tolerance)?;
+        if ig.verify_every == 0 {
+            return Err(err(
+                path,
+                "integrator.verify_every",
+                "must be at least 1 (1: every step confirms its convergence)".to_string(),
+            ));
+        }
         let env = &file.environment;
         positive(path, "environment.gravity", env.gravity)?;
         positive(path, "environment.water_density", env.water_density)?;

@@ -22,7 +22,7 @@ use super::{Coordinator, Factored, SolverStats, StepError};
 /// rotor's memory holds the two angles before the last per node, the radiation history is
 /// longer (the FFT convolution's blocks); a file of another version is refused by name, never
 /// decoded.
-const MAGIC: &[u8; 8] = b"FWTCHK02";
+const MAGIC: &[u8; 8] = b"FWTCHK03";
 
 /// FNV-1a, 64 bit: detects a checkpoint file that was truncated, damaged or edited, which would
 /// otherwise resume a silently different run (a flipped byte in an `f64` is another number).
@@ -79,6 +79,7 @@ struct State {
     last_iterations: usize,
     baseline_iterations: Option<usize>,
     excess_iterations: usize,
+    last_contraction: f64,
     last_substeps: usize,
     retries: Vec<(f64, usize)>,
     vectors: Vec<Vec<f64>>,
@@ -164,6 +165,7 @@ impl Coordinator {
             last_iterations: self.last_iterations,
             baseline_iterations: self.baseline_iterations,
             excess_iterations: self.excess_iterations,
+            last_contraction: self.last_contraction,
             last_substeps: self.last_substeps,
             retries: self.retries.clone(),
             vectors,
@@ -284,6 +286,7 @@ impl Coordinator {
         self.last_iterations = state.last_iterations;
         self.baseline_iterations = state.baseline_iterations;
         self.excess_iterations = state.excess_iterations;
+        self.last_contraction = state.last_contraction;
         self.last_substeps = state.last_substeps;
         self.retries = state.retries;
         self.lu = lu;

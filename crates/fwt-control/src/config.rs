@@ -234,38 +234,27 @@ mod tests {
             generator_torque: 0.0,
             blade_pitch: [0.1; 3],
         };
-        let c: ControllerConfig = toml::from_str(
+        let build = |text: &str| {
+            let c: ControllerConfig = toml::from_str(text).unwrap();
+            c.build_subsystem(
+                "control",
+                &base,
+                0.0125,
+                Path::new("/tmp/x"),
+                initial,
+                100.0,
+                0.944,
+            )
+        };
+        let s = build(
             "controller = \"continuous_pi\"\nparameters = \"DISCON.IN\"\nrun_up_gain_scale = [0.25, 100.0]\n",
         )
         .unwrap();
-        let s = c
-            .build_subsystem(
-                "control",
-                &base,
-                0.0125,
-                Path::new("/tmp/x"),
-                initial,
-                100.0,
-                0.944,
-            )
-            .unwrap();
         assert_eq!(s.states().len(), 2);
-        let bad: ControllerConfig = toml::from_str(
-            "controller = \"continuous_pi\"\nparameters = \"DISCON.IN\"\ngain_scale = -1\n",
-        )
-        .unwrap();
-        let e = bad
-            .build_subsystem(
-                "control",
-                &base,
-                0.0125,
-                Path::new("/tmp/x"),
-                initial,
-                100.0,
-                0.944,
-            )
-            .err()
-            .unwrap();
+        let e =
+            build("controller = \"continuous_pi\"\nparameters = \"DISCON.IN\"\ngain_scale = -1\n")
+                .err()
+                .unwrap();
         assert!(e.to_string().contains("gain_scale"), "{e}");
     }
 

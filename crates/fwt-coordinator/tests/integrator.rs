@@ -369,12 +369,13 @@ fn undamped_scheme_conserves_energy_of_a_linear_system() {
     assert!(energy(&c) < 0.999 * e0);
 }
 
-#[test]
-fn linear_problems_converge_in_one_newton_iteration_per_step() {
+/// The oscillator `q'' + c q' + 4 q = -kc xf` driven back by the filter `xf' = (q - xf)/tau`
+/// through ports (a second-order coordinate and a first-order state coupled both ways).
+fn oscillator_filter_loop(damping: f64, tau: f64, kc: f64) -> AssemblyBuilder {
     let osc = LinearSecondOrder::new(
         "osc",
         m(1, 1, &[1.0]),
-        m(1, 1, &[0.1]),
+        m(1, 1, &[damping]),
         m(1, 1, &[4.0]),
         vec![1.0],
         vec![0.0],
@@ -382,9 +383,9 @@ fn linear_problems_converge_in_one_newton_iteration_per_step() {
     );
     let filt = LinearFirstOrder::new(
         "filter",
-        m(1, 1, &[-3.0]),
-        m(1, 1, &[3.0]),
-        m(1, 1, &[-1.0]),
+        m(1, 1, &[-1.0 / tau]),
+        m(1, 1, &[1.0 / tau]),
+        m(1, 1, &[-kc]),
         m(1, 1, &[0.0]),
         vec![0.0],
         "m",
@@ -395,7 +396,12 @@ fn linear_problems_converge_in_one_newton_iteration_per_step() {
     b.add(Box::new(filt));
     b.connect("osc.position", "filter.u");
     b.connect("filter.y", "osc.force");
-    let mut c = b
+    b
+}
+
+#[test]
+fn linear_problems_converge_in_one_newton_iteration_per_step() {
+    let mut c = oscillator_filter_loop(0.1, 1.0 / 3.0, 1.0)
         .build(settings(0.01, 0.9, FirstOrderScheme::Bdf2), 0.0)
         .unwrap();
     run_to(&mut c, 1.0);
@@ -412,30 +418,7 @@ fn linear_problems_converge_in_one_newton_iteration_per_step() {
 #[test]
 fn unconfirmed_steps_stay_within_the_tolerance_and_save_evaluations() {
     let run = |verify_every: usize| {
-        let osc = LinearSecondOrder::new(
-            "osc",
-            m(1, 1, &[1.0]),
-            m(1, 1, &[0.05]),
-            m(1, 1, &[4.0]),
-            vec![1.0],
-            vec![0.0],
-            true,
-        );
-        let filt = LinearFirstOrder::new(
-            "filter",
-            m(1, 1, &[-1.0 / 0.3]),
-            m(1, 1, &[1.0 / 0.3]),
-            m(1, 1, &[-1.5]),
-            m(1, 1, &[0.0]),
-            vec![0.0],
-            "m",
-            "N",
-        );
-        let mut b = AssemblyBuilder::new();
-        b.add(Box::new(osc));
-        b.add(Box::new(filt));
-        b.connect("osc.position", "filter.u");
-        b.connect("filter.y", "osc.force");
+        let b = oscillator_filter_loop(0.05, 0.3, 1.5);
         let s = IntegratorSettings {
             tolerance: 1e-8,
             verify_every,

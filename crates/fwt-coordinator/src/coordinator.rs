@@ -1981,6 +1981,30 @@ impl Coordinator {
         Ok(())
     }
 
+    /// The energy reports ([`Subsystem::energy`]) of the subsystems that give one, at the
+    /// current converged state with its converged inputs, as `(subsystem name, report)`.
+    pub fn energy(&mut self) -> Result<Vec<(String, fwt_core::EnergyReport)>, StepError> {
+        let t = self.time();
+        let mut reports = Vec::new();
+        for i in 0..self.nodes.len() {
+            let node = &mut self.nodes[i];
+            let state = StateView {
+                t,
+                q: &self.q[node.q.clone()],
+                qd: &self.qd[node.q.clone()],
+                qdd: &self.qdd[node.q.clone()],
+                x: &self.x[node.x.clone()],
+            };
+            let u = PortValues::new(&self.u_all[node.u.clone()], &node.u_offsets);
+            match node.sub.energy(&state, u) {
+                Ok(Some(r)) => reports.push((node.sub.name().to_string(), r)),
+                Ok(None) => {}
+                Err(e) => return Err(self.sub_err(i, t, e)),
+            }
+        }
+        Ok(reports)
+    }
+
     /// Writes every channel's value at the current converged state.
     pub fn write_channels(&mut self, values: &mut [f64]) {
         let t = self.time();

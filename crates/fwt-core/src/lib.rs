@@ -60,6 +60,6 @@ pub mod testdata;
 
 pub use port::{PortKind, PortSpec, PortValues, PortValuesMut, SI_LAYOUT, port_offsets};
 pub use subsystem::{
-    ChannelSpec, DifferenceGroups, DynamicsOut, Jacobians, StateView, Subsystem, SubsystemError,
-    VariableSpec,
+    ChannelSpec, DifferenceGroups, DynamicsOut, EnergyReport, Jacobians, PowerKind, PowerTerm,
+    PrescribedInput, StateView, Subsystem, SubsystemError, VariableSpec,
 };

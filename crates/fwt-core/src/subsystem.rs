@@ -168,6 +168,81 @@ pub enum SubsystemError {
     Failed(String),
 }
 
+/// What a power term is, for the energy audit ([`Subsystem::energy`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PowerKind {
+    /// The power of the loads at an input port on the motion of the points they act at
+    /// (`F . v + M . omega`), or of a torque on its shaft: energy entering (positive) or leaving
+    /// (negative) through the port. Both sides of a connection between two energy-reporting
+    /// subsystems report their share, so such interface terms cancel in the sum.
+    Port,
+    /// Internal dissipation (dampers, structural damping): never positive.
+    Dissipation,
+}
+
+/// One power term of [`EnergyReport`] (W, positive into the subsystem's stored energy).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PowerTerm {
+    /// The input port's name for [`PowerKind::Port`], or the dissipating element's.
+    pub name: String,
+    pub kind: PowerKind,
+    /// W.
+    pub watts: f64,
+}
+
+/// The energy a subsystem stores and the power flowing into it, computed from the subsystem's
+/// own energy expressions (not from its residual, which would make a balance tautological). With
+/// exact dynamics `d/dt sum(stored) = sum(power)`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct EnergyReport {
+    /// Named stored energies (J), e.g. kinetic, gravitational and elastic.
+    pub stored: Vec<(String, f64)>,
+    /// Power terms (W).
+    pub power: Vec<PowerTerm>,
+    /// Prescribed kinematic inputs that move mass without their rate entering the equations
+    /// (e.g. an ideal blade pitch whose rate is taken as zero): at fixed coordinates the stored
+    /// energy changes with them by `sensitivity` (J per unit of the input). The audit integrates
+    /// `sensitivity d(value)` step by step: the work the model's ideal actuator does.
+    pub prescribed: Vec<PrescribedInput>,
+}
+
+/// One prescribed kinematic input of [`EnergyReport::prescribed`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct PrescribedInput {
+    pub name: String,
+    /// Its value (in the input's unit).
+    pub value: f64,
+    /// `d(total stored energy) / d(value)` at fixed coordinates and rates (J per unit).
+    pub sensitivity: f64,
+}
+
+impl EnergyReport {
+    /// The sum of the stored energies (J).
+    pub fn total_stored(&self) -> f64 {
+        self.stored.iter().map(|(_, e)| e).sum()
+    }
+    /// The sum of the power terms (W).
+    pub fn total_power(&self) -> f64 {
+        self.power.iter().map(|p| p.watts).sum()
+    }
+    /// Adds a port power term.
+    pub fn port(&mut self, name: impl Into<String>, watts: f64) {
+        self.power.push(PowerTerm {
+            name: name.into(),
+            kind: PowerKind::Port,
+            watts,
+        });
+    }
+    /// Adds a dissipation term (`watts` <= 0).
+    pub fn dissipation(&mut self, name: impl Into<String>, watts: f64) {
+        self.power.push(PowerTerm {
+            name: name.into(),
+            kind: PowerKind::Dissipation,
+            watts,
+        });
+    }
+}
+
 /// A physical model seen through its ports.
 ///
 /// Equations (all evaluated at the same time `t`, see `fwt-sim` for the integrator):
@@ -275,6 +350,20 @@ pub trait Subsystem: Send {
     }
     /// Writes the channel values (in the channels' units) at a converged state.
     fn write_channels(&mut self, _state: &StateView, _inputs: PortValues, _values: &mut [f64]) {}
+
+    /// The energy audit: stored energy and the power at each input port and of each internal
+    /// dissipation, at a converged state with its converged inputs. `Ok(None)` (the default): the
+    /// subsystem stores no mechanical energy of the audit (aerodynamics, hydrodynamics, control
+    /// are sources and sinks seen at the structure's ports). An error says why a subsystem that
+    /// stores energy cannot account for it in this configuration (e.g. a prescribed motion whose
+    /// support power is not modelled).
+    fn energy(
+        &mut self,
+        _state: &StateView,
+        _inputs: PortValues,
+    ) -> Result<Option<EnergyReport>, SubsystemError> {
+        Ok(None)
+    }
 
     /// The state this subsystem keeps between steps beyond its coordinates and first-order
     /// states (which the coordinator saves): histories, committed solutions, discrete state, and

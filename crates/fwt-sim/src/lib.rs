@@ -43,6 +43,7 @@
 pub mod blades;
 pub mod case;
 pub mod deck;
+pub mod energy;
 pub mod linearize;
 pub mod mbc;
 pub mod nonlinear_hydro;

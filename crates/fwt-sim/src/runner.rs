@@ -439,6 +439,38 @@ fn run_to_files(
     extra: Option<&mut dyn OutputSink>,
     restart: &Restart,
 ) -> Result<RunSummary> {
+    run_to_files_audited(case, out_dir, progress, header, extra, restart, None)
+}
+
+/// As [`run_with_restart`], with the energy audit of the run ([`crate::energy`]; `fwt-sim run
+/// --energy`) filled in.
+pub fn run_with_energy_audit(
+    case: &Case,
+    out_dir: &Path,
+    progress: bool,
+    restart: &Restart,
+    audit: &mut crate::energy::EnergyAudit,
+) -> Result<RunSummary> {
+    run_to_files_audited(
+        case,
+        out_dir,
+        progress,
+        &case_header(case),
+        None,
+        restart,
+        Some(audit),
+    )
+}
+
+fn run_to_files_audited(
+    case: &Case,
+    out_dir: &Path,
+    progress: bool,
+    header: &OutHeader,
+    extra: Option<&mut dyn OutputSink>,
+    restart: &Restart,
+    audit: Option<&mut crate::energy::EnergyAudit>,
+) -> Result<RunSummary> {
     let formats: Vec<&str> = case.outputs.iter().map(String::as_str).collect();
     let mut sinks = open_sinks(out_dir, &case.stem, &formats, header)?;
     let output_root = out_dir.join(&case.stem);
@@ -448,9 +480,9 @@ fn run_to_files(
                 files: &mut sinks,
                 extra,
             };
-            run_with_sink_at(case, &mut tee, progress, &output_root, restart)
+            run_with_sink_at(case, &mut tee, progress, &output_root, restart, audit)
         }
-        None => run_with_sink_at(case, &mut sinks, progress, &output_root, restart),
+        None => run_with_sink_at(case, &mut sinks, progress, &output_root, restart, audit),
     };
     let mut summary = outcome
         .with_context(|| format!("results up to the failure are in {}", out_dir.display()))?;
@@ -469,6 +501,7 @@ pub fn run_with_sink(case: &Case, sink: &mut dyn OutputSink, progress: bool) -> 
         progress,
         &std::env::temp_dir().join(&case.stem),
         &Restart::default(),
+        None,
     )
 }
 
@@ -478,11 +511,12 @@ fn run_with_sink_at(
     progress: bool,
     output_root: &Path,
     restart: &Restart,
+    audit: Option<&mut crate::energy::EnergyAudit>,
 ) -> Result<RunSummary> {
     let start = Instant::now();
     let mut co = build_with_output(case, output_root)?;
     let steps = (case.duration / case.dt).round() as u64;
-    drive_with_restart(
+    drive_audited(
         &mut co,
         sink,
         steps,
@@ -490,6 +524,7 @@ fn run_with_sink_at(
         progress,
         &case.stem,
         restart,
+        audit,
     )?;
     Ok(RunSummary {
         simulated_time: co.time(),
@@ -567,6 +602,23 @@ pub fn drive_with_restart(
     stem: &str,
     restart: &Restart,
 ) -> Result<()> {
+    drive_audited(co, sink, steps, output_every, progress, stem, restart, None)
+}
+
+/// [`drive_with_restart`], feeding `audit` (when given) with the energy reports of the
+/// converged state after every step ([`crate::energy::EnergyAudit`]), a row kept at every
+/// output row. The audit starts at the initial (or resumed) state.
+#[allow(clippy::too_many_arguments)]
+pub fn drive_audited(
+    co: &mut Coordinator,
+    sink: &mut dyn OutputSink,
+    steps: u64,
+    output_every: u64,
+    progress: bool,
+    stem: &str,
+    restart: &Restart,
+    mut audit: Option<&mut crate::energy::EnergyAudit>,
+) -> Result<()> {
     let dt = co.settings().dt;
     let checkpoint_steps = match &restart.checkpoint_every {
         None => None,
@@ -622,6 +674,10 @@ pub fn drive_with_restart(
                 1
             }
         };
+        if let Some(a) = audit.as_deref_mut() {
+            a.record(co.time(), &co.energy()?)?;
+            a.keep_row();
+        }
         if checkpoint_steps.is_some() {
             // Refuse at the start, not at the first checkpoint, when a subsystem cannot say
             // what its state is (the DISCON library).
@@ -633,6 +689,12 @@ pub fn drive_with_restart(
             if n % output_every.max(1) == 0 {
                 co.write_channels(&mut values);
                 sink.row(co.time(), &values)?;
+            }
+            if let Some(a) = audit.as_deref_mut() {
+                a.record(co.time(), &co.energy()?)?;
+                if n % output_every.max(1) == 0 || n == steps {
+                    a.keep_row();
+                }
             }
             if let Some((k, dir)) = &checkpoint_steps
                 && n % k == 0

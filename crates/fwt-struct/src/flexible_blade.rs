@@ -29,8 +29,8 @@ use std::f64::consts::PI;
 
 use fwt_core::rigid::{Loads, MOTION_LEN, RigidMotion};
 use fwt_core::{
-    ChannelSpec, DynamicsOut, PortKind, PortSpec, PortValues, PortValuesMut, StateView, Subsystem,
-    SubsystemError, VariableSpec,
+    ChannelSpec, DynamicsOut, EnergyReport, PortKind, PortSpec, PortValues, PortValuesMut,
+    StateView, Subsystem, SubsystemError, VariableSpec,
 };
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
@@ -289,6 +289,41 @@ impl Subsystem for FlexibleBlade {
 
     fn write_channels(&mut self, s: &StateView, inputs: PortValues, v: &mut [f64]) {
         self.channel_values(s.q, s.qd, s.qdd, inputs.port(0), &Loads::default(), v);
+    }
+
+    /// The chain's kinetic, gravitational and strain energy, its structural damping, and the
+    /// power the hub puts in through the root, `-(root load) . (v_hub, omega_hub)` (the pitch
+    /// is held, so it does no work).
+    fn energy(
+        &mut self,
+        s: &StateView,
+        inputs: PortValues,
+    ) -> Result<Option<EnergyReport>, SubsystemError> {
+        let hub = inputs.port(0);
+        let root = self.root(hub)?;
+        let hub_m = RigidMotion::read(hub);
+        let load = self.root_load(s.q, s.qd, s.qdd, hub)?;
+        let strain = self.chain.strain_energy(s.q);
+        let mut report = EnergyReport {
+            stored: vec![
+                (
+                    "kinetic".into(),
+                    self.chain.kinetic_energy(&root, s.q, s.qd),
+                ),
+                (
+                    "gravity".into(),
+                    self.chain.potential_energy(&root, s.q, &self.gravity()) - strain,
+                ),
+                ("blade_strain".into(), strain),
+            ],
+            ..Default::default()
+        };
+        report.dissipation("blade_damping", self.chain.damping_power(s.q, s.qd));
+        report.port(
+            "hub_motion",
+            -(load.force.dot(&hub_m.velocity) + load.moment.dot(&hub_m.angular_velocity)),
+        );
+        Ok(Some(report))
     }
 }
 
@@ -606,6 +641,88 @@ impl Subsystem for FlexibleRotor {
             }
         }
         Ok(())
+    }
+
+    /// The blades' chains (kinetic, gravity, strain energy from [`FlexibleChain`]'s own
+    /// expressions), their structural damping `-q'^T D q'`, the section loads' power on the
+    /// deformed sections' motion (`F . v + M . omega`, the aerodynamic power), and the power
+    /// through the hub: `-(root load) . (v_hub, omega_hub)` for the root loads this subsystem
+    /// outputs (`hub_motion`) and for the section loads' resultant the hub carries besides
+    /// (`section_loads_at_hub`: the turbine receives that part as the aerodynamics' hub load, so
+    /// in the sum it cancels the turbine's `aero_loads` power).
+    fn energy(
+        &mut self,
+        s: &StateView,
+        inputs: PortValues,
+    ) -> Result<Option<EnergyReport>, SubsystemError> {
+        self.set_pitch(&inputs)?;
+        let n = self.n_blade();
+        let hub = inputs.port(0);
+        let hub_m = RigidMotion::read(hub);
+        let hub_power =
+            |l: &Loads| l.force.dot(&hub_m.velocity) + l.moment.dot(&hub_m.angular_velocity);
+        let (mut kinetic, mut gravity, mut strain) = (0.0, 0.0, 0.0);
+        let (mut damping, mut sections, mut root, mut at_hub) = (0.0, 0.0, 0.0, 0.0);
+        let mut prescribed = Vec::new();
+        for k in 0..self.blades.len() {
+            let r = k * n..(k + 1) * n;
+            let (q, qd, qdd) = (&s.q[r.clone()], &s.qd[r.clone()], &s.qdd[r]);
+            let loads = section_loads(&self.sections, &inputs, k);
+            let b = &mut self.blades[k];
+            let root_frame = b.root(hub)?;
+            let g = b.gravity();
+            let e_strain = b.chain.strain_energy(q);
+            kinetic += b.chain.kinetic_energy(&root_frame, q, qd);
+            gravity += b.chain.potential_energy(&root_frame, q, &g) - e_strain;
+            strain += e_strain;
+            damping += b.chain.damping_power(q, qd);
+            root -= hub_power(&b.root_load(q, qd, qdd, hub)?);
+            // The root frames turn with the pitch but its rate is taken as zero, so a pitch
+            // change moves the deformed blade without a force doing the work: the audit
+            // integrates this sensitivity against the pitch's change.
+            let pitch = b.mounting.pitch;
+            let delta = 1e-6;
+            let mut blade_energy = |p: f64| {
+                b.mounting.pitch = p;
+                let root = root_motion(&hub_m, &b.mounting);
+                b.chain.kinetic_energy(&root, q, qd) + b.chain.potential_energy(&root, q, &g)
+            };
+            let sensitivity =
+                (blade_energy(pitch + delta) - blade_energy(pitch - delta)) / (2.0 * delta);
+            b.mounting.pitch = pitch;
+            prescribed.push(fwt_core::PrescribedInput {
+                name: format!("blade_pitch{}", k + 1),
+                value: pitch,
+                sensitivity,
+            });
+            if !loads.is_empty() {
+                b.evaluate(q, qd, qdd, hub)?;
+                let kin = &b.cache.kinematics;
+                for (p, l) in &loads {
+                    let (m, _) = b.chain.point_motion(kin, p, q, qd, qdd);
+                    sections += l.force.dot(&m.velocity) + l.moment.dot(&m.angular_velocity);
+                }
+                let mut scratch = vec![0.0; n];
+                let applied = b.chain.add_point_loads(kin, q, &loads, &mut scratch);
+                at_hub -= hub_power(&applied.shifted(&kin.frames[0].position, &hub_m.position));
+            }
+        }
+        let mut report = EnergyReport {
+            stored: vec![
+                ("kinetic".into(), kinetic),
+                ("gravity".into(), gravity),
+                ("blade_strain".into(), strain),
+            ],
+            power: Vec::new(),
+            prescribed,
+        };
+        report.dissipation("blade_damping", damping);
+        report.port("hub_motion", root);
+        if !self.sections.is_empty() {
+            report.port("section_loads", sections);
+            report.port("section_loads_at_hub", at_hub);
+        }
+        Ok(Some(report))
     }
 
     fn channels(&self) -> &[ChannelSpec] {

@@ -457,6 +457,31 @@ impl FlexibleChain {
         t
     }
 
+    /// Elastic strain energy `sum_k 1/2 q_k^T K_k q_k` (J), the part of
+    /// [`Self::potential_energy`] without gravity.
+    pub fn strain_energy(&self, q: &[f64]) -> f64 {
+        let zero = vec![0.0; self.n];
+        self.links
+            .iter()
+            .map(|link| {
+                let (qk, _) = link.slices(q, &zero);
+                0.5 * qk.dot(&(&link.stiffness * &qk))
+            })
+            .sum()
+    }
+
+    /// Power dissipated by the structural damping, `-sum_k q_k'^T D_k q_k'` (W, <= 0).
+    pub fn damping_power(&self, q: &[f64], qd: &[f64]) -> f64 {
+        -self
+            .links
+            .iter()
+            .map(|link| {
+                let (_, qdk) = link.slices(q, qd);
+                qdk.dot(&(&link.damping * &qdk))
+            })
+            .sum::<f64>()
+    }
+
     /// Potential energy (J): elastic strain energy plus the gravity potential `-m g . x`.
     pub fn potential_energy(&self, root: &RigidMotion, q: &[f64], gravity: &Vector3<f64>) -> f64 {
         let zero = vec![0.0; self.n];

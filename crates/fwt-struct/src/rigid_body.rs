@@ -17,8 +17,8 @@
 
 use fwt_core::rigid::{self, Loads, RigidMotion};
 use fwt_core::{
-    ChannelSpec, DynamicsOut, PortSpec, PortValues, PortValuesMut, StateView, Subsystem,
-    SubsystemError, VariableSpec,
+    ChannelSpec, DynamicsOut, EnergyReport, PortSpec, PortValues, PortValuesMut, StateView,
+    Subsystem, SubsystemError, VariableSpec,
 };
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
@@ -152,6 +152,27 @@ impl RigidBody6 {
         }
     }
 
+    /// Kinetic energy `1/2 m v_G^2 + 1/2 omega^T I_G omega` (J) at a state.
+    pub fn kinetic_energy(&self, q: &[f64], qd: &[f64]) -> f64 {
+        let k = kinematics(&self.mass, q, qd, &[0.0; 6]);
+        let v_cm = Vector3::new(qd[0], qd[1], qd[2]) + k.omega.cross(&k.arm);
+        let inertia_cm = k.rotation * self.mass.inertia_about_cm * k.rotation.transpose();
+        0.5 * self.mass.mass * v_cm.norm_squared() + 0.5 * k.omega.dot(&(inertia_cm * k.omega))
+    }
+
+    /// Gravitational potential `m g z_G` (J, zero at the earth frame's origin) at a pose.
+    pub fn gravitational_energy(&self, q: &[f64]) -> f64 {
+        let k = kinematics(&self.mass, q, &[0.0; 6], &[0.0; 6]);
+        self.mass.mass * self.gravity * (q[2] + k.arm.z)
+    }
+
+    /// Power (W) of loads about the reference point (earth components) on the body's motion:
+    /// `F . v + M . omega`, with `omega = H(angles) angles'`.
+    pub fn load_power(&self, q: &[f64], qd: &[f64], loads: &Loads) -> f64 {
+        let k = kinematics(&self.mass, q, qd, &[0.0; 6]);
+        loads.force.dot(&Vector3::new(qd[0], qd[1], qd[2])) + loads.moment.dot(&k.omega)
+    }
+
     /// Residual of the equations of motion for given total external loads about the reference point.
     pub fn residual(&self, q: &[f64], qd: &[f64], qdd: &[f64], loads: &Loads, r: &mut [f64]) {
         let (unbalanced, h) = self.newton_euler(q, qd, qdd, loads);
@@ -257,6 +278,24 @@ impl Subsystem for RigidBody6 {
         self.residual(s.q, s.qd, s.qdd, &total, out.residual);
         Ok(())
     }
+    fn energy(
+        &mut self,
+        s: &StateView,
+        inputs: PortValues,
+    ) -> Result<Option<EnergyReport>, SubsystemError> {
+        let mut report = EnergyReport {
+            stored: vec![
+                ("kinetic".into(), self.kinetic_energy(s.q, s.qd)),
+                ("gravity".into(), self.gravitational_energy(s.q)),
+            ],
+            ..Default::default()
+        };
+        for (i, port) in self.inputs.iter().enumerate() {
+            let l = Loads::read(inputs.port(i));
+            report.port(port.name.clone(), self.load_power(s.q, s.qd, &l));
+        }
+        Ok(Some(report))
+    }
     fn channels(&self) -> &[ChannelSpec] {
         &self.channels
     }
@@ -286,12 +325,8 @@ mod tests {
         RigidBody6::new("body", mass, 9.81, &["loads"], [0.0; 6], [0.0; 6])
     }
 
-    /// Kinetic energy T = 1/2 m v_G^2 + 1/2 omega^T I_G omega.
     fn kinetic_energy(b: &RigidBody6, q: &[f64], qd: &[f64]) -> f64 {
-        let k = kinematics(&b.mass, q, qd, &[0.0; 6]);
-        let v_cm = Vector3::new(qd[0], qd[1], qd[2]) + k.omega.cross(&k.arm);
-        let i_cm = k.rotation * b.mass.inertia_about_cm * k.rotation.transpose();
-        0.5 * b.mass.mass * v_cm.norm_squared() + 0.5 * k.omega.dot(&(i_cm * k.omega))
+        b.kinetic_energy(q, qd)
     }
 
     #[test]

@@ -62,8 +62,8 @@ use std::f64::consts::PI;
 
 use fwt_core::rigid::{self, Loads, MOTION_LEN, RigidMotion};
 use fwt_core::{
-    ChannelSpec, DynamicsOut, PortKind, PortSpec, PortValues, PortValuesMut, StateView, Subsystem,
-    SubsystemError, VariableSpec,
+    ChannelSpec, DynamicsOut, EnergyReport, PortKind, PortSpec, PortValues, PortValuesMut,
+    StateView, Subsystem, SubsystemError, VariableSpec,
 };
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
@@ -1108,6 +1108,109 @@ impl RigidTurbine {
         tower.write_channels(&platform.motion(), &pass, v);
     }
 
+    /// The energy audit's report ([`Subsystem::energy`]): the stored energy from the chain's own
+    /// expressions and the power at every input port.
+    ///
+    /// Stored: the frozen body (whole turbine, or with a flexible tower what the tower top
+    /// carries, and the platform alone) `1/2 m v_G^2 + 1/2 omega^T I_G omega + m g z_G`; the
+    /// rotor's and generator's spin relative to the body `(J_r psi_r' + N J_g psi_g') (omega . e)
+    /// + 1/2 J_r psi_r'^2 + 1/2 N^2 J_g psi_g'^2`; the drivetrain spring `1/2 k (psi_r - psi_g)^2`;
+    /// the flexible tower's chain (kinetic, gravity, strain). Power: rotor loads at the apex
+    /// `F . v_apex + M . (omega + psi_r' e)`, platform loads `F . v_ref + M . omega`, the
+    /// generator `-N T_gen psi_g'`, the drivetrain damper `-c (psi_r' - psi_g')^2` and the
+    /// tower's structural damping `-q'^T D q'`.
+    fn energy_report(
+        &self,
+        s: &StateView,
+        inputs: &PortValues,
+    ) -> Result<EnergyReport, SubsystemError> {
+        if matches!(self.settings.base, BaseMotion::Prescribed(_)) {
+            return Err(SubsystemError::Failed(
+                "energy audit: a prescribed base motion does work through its support, which is not modelled; use a free or fixed base".into(),
+            ));
+        }
+        if matches!(self.settings.rotor_speed, RotorSpeed::Held { .. }) {
+            return Err(SubsystemError::Failed(
+                "energy audit: a held rotor speed is driven by an unmodelled motor; use a free rotor".into(),
+            ));
+        }
+        self.check_inputs(inputs)?;
+        let platform = self.platform_state(s.t, s.q, s.qd, s.qdd);
+        let base = self.base_state(s.t, s.q, s.qd, s.qdd);
+        let rotor = self.rotor_state(s.t, s.q, s.qd, s.qdd);
+        let mut report = EnergyReport::default();
+        let body_kinetic = self.body.kinetic_energy(&base.q, &base.qd);
+        let body_gravity = self.body.gravitational_energy(&base.q);
+        let e = self.shaft_axis(&base);
+        let (n, j_g, j_r) = (
+            self.settings.gearbox_ratio,
+            self.settings.generator_inertia,
+            self.rotor_inertia,
+        );
+        let spin = (j_r * rotor.speed + n * j_g * rotor.generator_speed) * base.omega.dot(&e)
+            + 0.5 * j_r * rotor.speed.powi(2)
+            + 0.5 * n * n * j_g * rotor.generator_speed.powi(2);
+        report.stored.push(("kinetic".into(), body_kinetic + spin));
+        report.stored.push(("gravity".into(), body_gravity));
+        if let Some(d) = self.settings.drivetrain_torsion {
+            let twist = rotor.azimuth - rotor.generator_azimuth;
+            let rate = rotor.speed - rotor.generator_speed;
+            report.stored.push((
+                "drivetrain_spring".into(),
+                0.5 * d.stiffness * twist * twist,
+            ));
+            report.dissipation("drivetrain_damper", -d.damping * rate * rate);
+        }
+        if let (Some(tower), Some(platform_body)) = (&self.settings.tower, &self.platform_body) {
+            let (o, len) = self.tower_slice();
+            let (q, qd) = (&s.q[o..o + len], &s.qd[o..o + len]);
+            let zero = vec![0.0; len];
+            let root = tower.kinematics(&platform.motion(), q, qd, &zero).root;
+            let g = Vector3::new(0.0, 0.0, -self.settings.gravity);
+            let strain = tower.chain.strain_energy(q);
+            report.stored[0].1 += platform_body.kinetic_energy(&platform.q, &platform.qd)
+                + tower.chain.kinetic_energy(&root, q, qd);
+            report.stored[1].1 += platform_body.gravitational_energy(&platform.q)
+                + tower.chain.potential_energy(&root, q, &g)
+                - strain;
+            report.stored.push(("tower_strain".into(), strain));
+            report.dissipation("tower_damping", tower.chain.damping_power(q, qd));
+        }
+        let hub = self.hub_motion(&base, &rotor);
+        let rotor_power =
+            |l: &Loads| l.force.dot(&hub.velocity) + l.moment.dot(&hub.angular_velocity);
+        if let Some(i) = self.index.aero {
+            report.port(
+                self.inputs[i].name.clone(),
+                rotor_power(&Loads::read(inputs.port(i))),
+            );
+        }
+        for &i in &self.index.rotor {
+            let p: f64 = inputs
+                .port(i)
+                .chunks_exact(rigid::LOADS_LEN)
+                .map(|b| rotor_power(&Loads::read(b)))
+                .sum();
+            report.port(self.inputs[i].name.clone(), p);
+        }
+        let omega = platform.omega;
+        let v_ref = v3(&platform.qd);
+        for &i in &self.index.platform {
+            let l = Loads::read(inputs.port(i));
+            report.port(
+                self.inputs[i].name.clone(),
+                l.force.dot(&v_ref) + l.moment.dot(&omega),
+            );
+        }
+        // The generator torque acts on the high-speed shaft, turning at N psi_g'.
+        let generator = -self.generator_torque(inputs) * n * rotor.generator_speed;
+        match self.index.generator_torque {
+            Some(i) => report.port(self.inputs[i].name.clone(), generator),
+            None => report.port("generator_torque", generator),
+        }
+        Ok(report)
+    }
+
     /// The loads the support must apply at the platform reference point (earth components, about
     /// the reference point's current position) to make a fixed or prescribed base move as it does,
     /// with the aerodynamic loads `aero` on the rotor; gravity included. For a free base this is
@@ -1307,6 +1410,13 @@ impl Subsystem for RigidTurbine {
             }
         }
         Ok(())
+    }
+    fn energy(
+        &mut self,
+        s: &StateView,
+        inputs: PortValues,
+    ) -> Result<Option<EnergyReport>, SubsystemError> {
+        self.energy_report(s, &inputs).map(Some)
     }
     fn channels(&self) -> &[ChannelSpec] {
         &self.channels

@@ -26,6 +26,11 @@ pub struct Args {
     /// equal bit for bit to the uninterrupted run's.
     #[arg(long, value_name = "FILE")]
     pub resume: Option<PathBuf>,
+    /// Energy audit (docs/turbine.md): the structure's stored energy against the integral of
+    /// the power at its ports, every step; writes `OUT/<stem>_energy.csv` at the output rate and
+    /// prints the closure.
+    #[arg(long)]
+    pub energy: bool,
 }
 
 #[derive(clap::Args, Debug)]
@@ -54,10 +59,22 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             .map(|t| (t, args.out.join("checkpoints"))),
         resume: args.resume.clone(),
     };
-    let summary = fwt_sim::runner::run_with_restart(&case, &args.out, !args.quiet, &restart)?;
+    let mut audit = args.energy.then(fwt_sim::energy::EnergyAudit::new);
+    let summary = match audit.as_mut() {
+        Some(a) => {
+            fwt_sim::runner::run_with_energy_audit(&case, &args.out, !args.quiet, &restart, a)?
+        }
+        None => fwt_sim::runner::run_with_restart(&case, &args.out, !args.quiet, &restart)?,
+    };
     // A closed stdout (e.g. piped into `head`) must not turn a finished run into a panic.
     let mut out = std::io::stdout().lock();
     let _ = writeln!(out, "{}", summary.line());
+    if let Some(a) = &audit {
+        let path = args.out.join(format!("{}_energy.csv", case.stem));
+        a.write_csv(&path)?;
+        let _ = writeln!(out, "{}", a.summary());
+        let _ = writeln!(out, "wrote {}", path.display());
+    }
     if let Some(file) = &args.resume {
         // The checkpoint carries the solver counters and the time: say which part this run did.
         let _ = writeln!(

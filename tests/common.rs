@@ -110,3 +110,50 @@ pub fn rigid_turbine_invariants(
     t += 0.5 * w_g.dot(&(i_g * w_g));
     (p, h, t)
 }
+
+/// A tapered 40 m blade with offsets, pre-twist and shear flexibility, undamped.
+pub fn tapered_test_blade() -> (fwt_struct::FlexibleChain, f64) {
+    let section = |s: f64, twist: f64| fwt_struct::beam::BeamSection {
+        mass_per_length: 500.0 * s,
+        inertia_x: 40.0 * s,
+        inertia_y: 8.0 * s,
+        inertia_polar: 50.0 * s,
+        axial_stiffness: 8.0e9 * s,
+        bending_stiffness_x: 1.5e10 * s * s,
+        bending_stiffness_y: 5.0e9 * s * s,
+        torsional_stiffness: 6.0e8 * s * s,
+        tension_centre: [0.02, 0.05 * s],
+        shear_centre: [-0.03, 0.02],
+        mass_centre: [0.05, 0.15 * s],
+        shear_stiffness: [1.0e9 * s, 1.5e9 * s],
+        principal_bending_angle: 0.03,
+        principal_inertia_angle: -0.02,
+        twist,
+        ..Default::default()
+    };
+    let stations = [
+        fwt_struct::beam::BeamStation {
+            z: 0.0,
+            section: section(1.0, -0.23),
+        },
+        fwt_struct::beam::BeamStation {
+            z: 20.0,
+            section: section(0.6, -0.08),
+        },
+        fwt_struct::beam::BeamStation {
+            z: 40.0,
+            section: section(0.25, 0.0),
+        },
+    ];
+    let member = fwt_struct::beam::BeamMember::from_stations(&stations, 8).unwrap();
+    let reduced = fwt_struct::beam::ReducedMember::split_evenly(
+        &member,
+        8,
+        fwt_struct::beam::ModeSelection::Count(1),
+    )
+    .unwrap();
+    (
+        fwt_struct::FlexibleChain::new(&member, &reduced).unwrap(),
+        40.0,
+    )
+}

@@ -169,3 +169,123 @@ fn a_prescribed_base_or_held_rotor_is_refused_with_the_reason() {
         "{text}"
     );
 }
+
+/// The free turbine in vacuum without gravity (as `tests/flexible_blade.rs`: platform tumbling,
+/// three flexible blades, `FlexibleBlade` each, undamped, released bent), with drivetrain
+/// torsion and its damper and a constant generator torque: no aerodynamics or water, so the
+/// only power terms are the generator, the damper and the interfaces between the blades and the
+/// hub, which must cancel. 5 s at step `dt`.
+fn free_flexible_turbine_audit(dt: f64) -> EnergyAudit {
+    use fwt_core::rigid::{MOTION_LEN, RigidMotion};
+    use fwt_sim::{AssemblyBuilder, IntegratorSettings};
+    use fwt_struct::rigid_turbine::{
+        BaseMotion, DrivetrainTorsion, GeneratorTorqueSource, PitchSource, RigidTurbineSettings,
+        RotorSpeed, output,
+    };
+    use fwt_struct::{BladeMounting, FlexibleBlade, RigidTurbine};
+    let mut input = fwt_integration_tests::turbine_structure();
+    input.rotor.blade.density_scale = 0.0; // the chains carry the blades
+    let (chain, length) = fwt_integration_tests::tapered_test_blade();
+    let settings = RigidTurbineSettings {
+        held_platform_dofs: [false; 6],
+        gravity: 0.0,
+        gearbox_ratio: 97.0,
+        generator_inertia: 534.116,
+        generator_efficiency: 1.0,
+        base: BaseMotion::Free,
+        rotor_speed: RotorSpeed::Free { initial: 1.267 },
+        initial_azimuth: 0.4,
+        pitch: PitchSource::Fixed([0.0; 3]),
+        generator_torque: GeneratorTorqueSource::Constant(2.0e4),
+        aero_loads: false,
+        platform_loads: vec![],
+        rotor_loads: (1..=3).map(|k| (format!("blade{k}_loads"), 1)).collect(),
+        tower: None,
+        initial_pose: [1.0, -2.0, 0.5, 0.05, -0.08, 0.1],
+        initial_rates: [0.1, -0.05, 0.05, 0.02, 0.03, -0.02],
+        section_radii: vec![],
+        imu_offset: [0.0; 3],
+        drivetrain_torsion: Some(DrivetrainTorsion {
+            stiffness: 8.676e8,
+            damping: 6.215e6,
+        }),
+    };
+    let probe = RigidTurbine::new("turbine", &input, settings.clone()).unwrap();
+    let (q0, qd0) = probe.initial_state();
+    let y = probe.outputs_at(0.0, &q0, &qd0, &vec![0.0; q0.len()], [0.0; 3]);
+    let off = fwt_core::port_offsets(fwt_core::Subsystem::output_ports(&probe));
+    let hub = RigidMotion::read(&y[off[output::HUB_MOTION]..off[output::HUB_MOTION] + MOTION_LEN]);
+    let mut b = AssemblyBuilder::new();
+    b.add(Box::new(probe));
+    for k in 0..3 {
+        let mounting = BladeMounting {
+            index: k,
+            blades: 3,
+            hub_radius: 1.5,
+            precone: -0.0436,
+            pitch: 0.05,
+            gravity: 0.0,
+        };
+        // released from the shape it would take under 4 g at rest
+        let bent = FlexibleBlade::new(
+            "probe",
+            chain.clone(),
+            BladeMounting {
+                gravity: 40.0,
+                ..mounting.clone()
+            },
+            length,
+        )
+        .unwrap();
+        let shape = bent.static_deflection(&hub).unwrap();
+        let name = format!("blade{}", k + 1);
+        let blade = FlexibleBlade::new(&name, chain.clone(), mounting, length)
+            .unwrap()
+            .with_initial_deflection(shape)
+            .unwrap();
+        b.add(Box::new(blade));
+        b.connect("turbine.hub_motion", &format!("{name}.hub_motion"));
+        b.connect(
+            &format!("{name}.root_loads"),
+            &format!("turbine.{name}_loads"),
+        );
+    }
+    let mut co = b
+        .build(
+            IntegratorSettings {
+                dt,
+                // the Newton tolerance sets a floor of its own below the scheme's error
+                // (docs/turbine.md, "The rigid chain in free flight")
+                tolerance: 1e-10,
+                ..Default::default()
+            },
+            0.0,
+        )
+        .unwrap();
+    co.initialize().unwrap();
+    let mut audit = EnergyAudit::new();
+    audit.record(co.time(), &co.energy().unwrap()).unwrap();
+    for _ in 0..(5.0 / dt).round() as usize {
+        co.step().unwrap();
+        audit.record(co.time(), &co.energy().unwrap()).unwrap();
+    }
+    println!("free flexible turbine, dt {dt}\n{}", audit.summary());
+    audit
+}
+
+#[test]
+fn the_free_flexible_turbine_with_generator_and_damper_closes() {
+    let coarse = free_flexible_turbine_audit(0.005);
+    let fine = free_flexible_turbine_audit(0.0025);
+    let gen_energy = coarse.integral(PowerGroup::Generator);
+    let interface = coarse.integral(PowerGroup::Interface);
+    // the closure is relative to the largest term here, the generator's 10 MJ
+    let (c, f) = (coarse.closure(), fine.closure());
+    println!("closure {c:.3e} / {f:.3e} (dt 0.005 / 0.0025 s), interface {interface:.3e} J");
+    assert!(gen_energy < -1e7 && coarse.integral(PowerGroup::Damping) < 0.0);
+    assert!(interface.abs() < 1e-9 * gen_energy.abs(), "{interface:e}");
+    // measured 2.9e-6 and 4.9e-7 (29 J and 4.9 J; 7.1e-6 at dt 0.01 s, of the other sign at
+    // 0.02 s: several error terms of both signs at coarse steps)
+    assert!(c.abs() < 1e-5, "closure {c:e}");
+    assert!(c / f > 3.0, "ratio {}", c / f);
+}

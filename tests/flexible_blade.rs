@@ -7,7 +7,6 @@ use fwt_integration_tests::{channel, have_reference, rigid_turbine_invariants, r
 use fwt_sim::output::metrics::{Window, window_statistics};
 use fwt_sim::output::read_openfast_out;
 use fwt_sim::{AssemblyBuilder, IntegratorSettings};
-use fwt_struct::beam::{BeamMember, BeamSection, BeamStation, ModeSelection, ReducedMember};
 use fwt_struct::flexible_blade::root_motion;
 use fwt_struct::rigid_turbine::{
     BaseMotion, GeneratorTorqueSource, PitchSource, RigidTurbineSettings, RotorSpeed, output,
@@ -15,43 +14,9 @@ use fwt_struct::rigid_turbine::{
 use fwt_struct::{BladeMounting, FlexibleBlade, FlexibleChain, RigidTurbine, TurbineMassInput};
 use nalgebra::Vector3;
 
-/// A tapered 40 m blade with offsets, pre-twist and shear flexibility, undamped.
+/// The tapered 40 m test blade (offsets, pre-twist, shear flexibility, undamped).
 fn blade() -> (FlexibleChain, f64) {
-    let section = |s: f64, twist: f64| BeamSection {
-        mass_per_length: 500.0 * s,
-        inertia_x: 40.0 * s,
-        inertia_y: 8.0 * s,
-        inertia_polar: 50.0 * s,
-        axial_stiffness: 8.0e9 * s,
-        bending_stiffness_x: 1.5e10 * s * s,
-        bending_stiffness_y: 5.0e9 * s * s,
-        torsional_stiffness: 6.0e8 * s * s,
-        tension_centre: [0.02, 0.05 * s],
-        shear_centre: [-0.03, 0.02],
-        mass_centre: [0.05, 0.15 * s],
-        shear_stiffness: [1.0e9 * s, 1.5e9 * s],
-        principal_bending_angle: 0.03,
-        principal_inertia_angle: -0.02,
-        twist,
-        ..Default::default()
-    };
-    let stations = [
-        BeamStation {
-            z: 0.0,
-            section: section(1.0, -0.23),
-        },
-        BeamStation {
-            z: 20.0,
-            section: section(0.6, -0.08),
-        },
-        BeamStation {
-            z: 40.0,
-            section: section(0.25, 0.0),
-        },
-    ];
-    let member = BeamMember::from_stations(&stations, 8).unwrap();
-    let reduced = ReducedMember::split_evenly(&member, 8, ModeSelection::Count(1)).unwrap();
-    (FlexibleChain::new(&member, &reduced).unwrap(), 40.0)
+    fwt_integration_tests::tapered_test_blade()
 }
 
 fn structure() -> TurbineMassInput {

@@ -85,6 +85,8 @@ impl PowerGroup {
             "aero_loads" | "section_loads" | "section_loads_at_hub" => PowerGroup::Aero,
             "generator_torque" => PowerGroup::Generator,
             "blade_loads" | "hub_motion" => PowerGroup::Interface,
+            // one `Loads(1)` input per `FlexibleBlade` (`blade1_loads`, ...)
+            n if n.starts_with("blade") && n.ends_with("_loads") => PowerGroup::Interface,
             n if n.contains("mooring") => PowerGroup::Mooring,
             n if n.contains("hydro") || n.contains("drag") => PowerGroup::Hydro,
             _ => PowerGroup::Other,
@@ -446,6 +448,7 @@ mod tests {
             (Port, "mooring_linear_loads", PowerGroup::Mooring),
             (Port, "generator_torque", PowerGroup::Generator),
             (Port, "blade_loads", PowerGroup::Interface),
+            (Port, "blade2_loads", PowerGroup::Interface),
             (Dissipation, "tower_damping", PowerGroup::Damping),
             (Port, "wind_on_the_nacelle", PowerGroup::Other),
         ] {

@@ -312,33 +312,28 @@ impl EnergyAudit {
         });
     }
 
-    /// Writes the kept rows: `Time` (s), `EnStored` (change of the stored energy, kJ), per group
-    /// `P<group>` (kW) and `E<group>` (its integral, kJ), and `EnResid` (kJ).
+    /// Writes the kept rows as the result `.csv` files are written (one header line of
+    /// `<name> [<unit>]`, shortest round-trip numbers): `Time` (s), `EnStored` (change of the
+    /// stored energy, kJ), per group `P<group>` (kW) and `E<group>` (its integral, kJ), and
+    /// `EnResid` (kJ).
     pub fn write_csv(&self, path: &Path) -> Result<()> {
-        let mut text = String::from("Time,EnStored");
+        let mut text = String::from("Time [s],EnStored [kJ]");
         for g in PowerGroup::ALL {
-            text.push_str(&format!(",P{}", g.name()));
+            text.push_str(&format!(",P{} [kW]", g.name()));
         }
         for g in PowerGroup::ALL {
-            text.push_str(&format!(",E{}", g.name()));
+            text.push_str(&format!(",E{} [kJ]", g.name()));
         }
-        text.push_str(",EnResid\n(s),(kJ)");
-        for _ in PowerGroup::ALL {
-            text.push_str(",(kW)");
-        }
-        for _ in PowerGroup::ALL {
-            text.push_str(",(kJ)");
-        }
-        text.push_str(",(kJ)\n");
+        text.push_str(",EnResid [kJ]\n");
         for r in &self.rows {
-            text.push_str(&format!("{},{:e}", r.time, r.stored_change / 1e3));
+            text.push_str(&format!("{},{}", r.time, r.stored_change / 1e3));
             for p in r.group_powers {
-                text.push_str(&format!(",{:e}", p / 1e3));
+                text.push_str(&format!(",{}", p / 1e3));
             }
             for e in r.group_integrals {
-                text.push_str(&format!(",{:e}", e / 1e3));
+                text.push_str(&format!(",{}", e / 1e3));
             }
-            text.push_str(&format!(",{:e}\n", r.residual() / 1e3));
+            text.push_str(&format!(",{}\n", r.residual() / 1e3));
         }
         std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
     }
@@ -413,6 +408,27 @@ mod tests {
                 .unwrap();
         }
         assert!((a.integral(PowerGroup::Aero) - 2.0).abs() < 1e-14);
+        a.keep_row();
+        let path = std::env::temp_dir().join(format!("fwt_energy_{}.csv", std::process::id()));
+        a.write_csv(&path).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let _ = std::fs::remove_file(&path);
+        let mut lines = text.lines();
+        assert!(
+            lines
+                .next()
+                .unwrap()
+                .starts_with("Time [s],EnStored [kJ],PAero [kW]")
+        );
+        // t = 2 s: stored change 3 J = 0.003 kJ, EAero 0.002 kJ, residual 0
+        let row: Vec<f64> = lines
+            .next()
+            .unwrap()
+            .split(',')
+            .map(|v| v.parse().unwrap())
+            .collect();
+        assert_eq!((row[0], row[1]), (2.0, 0.003));
+        assert!((row[1 + PowerGroup::ALL.len() + 1] - 0.002).abs() < 1e-15);
         assert!((a.integral(PowerGroup::Prescribed) - 1.0).abs() < 1e-14);
         // stored change 2 + 1 J: the balance closes
         assert!(a.residual().abs() < 1e-14, "{}", a.residual());

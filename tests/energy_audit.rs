@@ -8,8 +8,17 @@ use fwt_sim::case::Case;
 use fwt_sim::energy::{EnergyAudit, PowerGroup};
 use fwt_sim::runner::{MemorySink, Restart, build, drive_audited};
 
-/// Runs a shipped case with overrides and its energy audit.
+/// Runs a shipped case with overrides and its energy audit, every Newton step confirmed
+/// (`integrator.verify_every = 1`): then every subsystem commits the accepted state, and the audit
+/// checks the subsystems' energy and power expressions and the scheme alone. The default
+/// accepts unconfirmed steps, whose commits lag the accepted state by less than the tolerance:
+/// `unconfirmed_steps_cost_little_energy` measures what that adds.
 fn audit(relative: &str, overrides: &[&str]) -> EnergyAudit {
+    audit_with(relative, &[&["integrator.verify_every=1"], overrides].concat())
+}
+
+/// As [`audit`] with the case's own integrator settings.
+fn audit_with(relative: &str, overrides: &[&str]) -> EnergyAudit {
     let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
     let case = Case::load(&case_path(relative), &overrides)
         .unwrap_or_else(|e| panic!("case {relative}: {e}"));
@@ -138,6 +147,41 @@ fn flexible_floating_turbine_closes_once_the_ideal_pitch_work_is_counted() {
     assert!(ratio > 4.0, "ratio {ratio}");
 }
 
+/// The default integrator accepts steps on their predicted Newton error without the confirming
+/// evaluation (`integrator.verify_every = 4`, docs/architecture.md); the subsystems then commit
+/// the inputs of the step's last evaluation, which lag the accepted state by less than the
+/// tolerance. The audit sees that lag as unmatched work, most at the blades' roots, where the
+/// rotor's and the turbine's views of the same interface differ.
+#[test]
+fn unconfirmed_steps_cost_little_energy() {
+    if !have_shared() {
+        return;
+    }
+    let rigid = audit_with(
+        "nrel5mw_itibarge/controller_14mps_floff.toml",
+        &["simulation.duration=60"],
+    );
+    let flexible = audit_with(
+        "nrel5mw_itibarge/full_14mps_steady.toml",
+        &["simulation.duration=5"],
+    );
+    let aero = flexible.integral(PowerGroup::Aero);
+    let interface = flexible.integral(PowerGroup::Interface);
+    println!(
+        "unconfirmed steps: rigid FlOff 60 s closure {:.3e}; flexible 5 s closure {:.3e}, \
+         interface {:.3e} of aero",
+        rigid.closure(),
+        flexible.closure(),
+        interface / aero
+    );
+    // Measured 18 Dec 2026: rigid 6.0e-7 (confirmed: 7.2e-8), flexible start-up 1.45e-3
+    // (confirmed: 1.3e-4) with an interface mismatch of 1.6e-3 (confirmed: 0). The issue's
+    // target for the closure is 1e-2.
+    assert!(rigid.closure().abs() < 2e-6, "{:e}", rigid.closure());
+    assert!(flexible.closure().abs() < 5e-3, "{:e}", flexible.closure());
+    assert!((interface / aero).abs() < 5e-3, "{:e}", interface / aero);
+}
+
 #[test]
 fn a_prescribed_base_or_held_rotor_is_refused_with_the_reason() {
     // the support of a prescribed base and the motor of a held rotor do work the model does
@@ -257,6 +301,8 @@ fn free_flexible_turbine_audit(dt: f64) -> EnergyAudit {
                 // the Newton tolerance sets a floor of its own below the scheme's error
                 // (docs/turbine.md, "The rigid chain in free flight")
                 tolerance: 1e-10,
+                // every step confirmed, as in `audit`
+                verify_every: 1,
                 ..Default::default()
             },
             0.0,

@@ -157,3 +157,118 @@ pub fn tapered_test_blade() -> (fwt_struct::FlexibleChain, f64) {
         40.0,
     )
 }
+
+/// The free NREL 5-MW-like turbine in vacuum of the flexible-blade tests: platform free and
+/// tumbling (initial pose and rates off equilibrium), rotor free at 1.267 rad/s, no gravity,
+/// aerodynamics or water; three undamped `FlexibleBlade`s of [`tapered_test_blade`], each
+/// released from the shape it takes under 40 m/s^2 at its own azimuth, connected to the
+/// turbine's hub. The callers choose the generator torque and the drivetrain torsion.
+pub struct FreeFlexibleTurbine {
+    /// The turbine and the blades, wired; build it with the caller's integrator settings.
+    pub builder: fwt_sim::AssemblyBuilder,
+    /// A copy of the turbine, for its outputs at a state (the hub motion).
+    pub probe: fwt_struct::RigidTurbine,
+    pub input: TurbineMassInput,
+    pub chain: fwt_struct::FlexibleChain,
+    pub mountings: Vec<fwt_struct::BladeMounting>,
+}
+
+/// The hub motion of `turbine` at its coordinates `q`, `qd` (accelerations zero).
+pub fn hub_motion(
+    turbine: &fwt_struct::RigidTurbine,
+    q: &[f64],
+    qd: &[f64],
+) -> fwt_core::rigid::RigidMotion {
+    use fwt_struct::rigid_turbine::output;
+    let y = turbine.outputs_at(0.0, q, qd, &vec![0.0; q.len()], [0.0; 3]);
+    let off = fwt_core::port_offsets(fwt_core::Subsystem::output_ports(turbine));
+    let start = off[output::HUB_MOTION];
+    fwt_core::rigid::RigidMotion::read(&y[start..start + fwt_core::rigid::MOTION_LEN])
+}
+
+/// Builds [`FreeFlexibleTurbine`] with a constant `generator_torque` (N m) and the drivetrain
+/// torsion, if any.
+pub fn free_flexible_turbine_in_vacuum(
+    generator_torque: f64,
+    drivetrain_torsion: Option<fwt_struct::rigid_turbine::DrivetrainTorsion>,
+) -> FreeFlexibleTurbine {
+    use fwt_struct::rigid_turbine::{
+        BaseMotion, GeneratorTorqueSource, PitchSource, RigidTurbineSettings, RotorSpeed,
+    };
+    use fwt_struct::{BladeMounting, FlexibleBlade, RigidTurbine};
+    let mut input = turbine_structure();
+    input.rotor.blade.density_scale = 0.0; // the chains carry the blades
+    let (chain, length) = tapered_test_blade();
+    let settings = RigidTurbineSettings {
+        held_platform_dofs: [false; 6],
+        gravity: 0.0,
+        gearbox_ratio: 97.0,
+        generator_inertia: 534.116,
+        generator_efficiency: 1.0,
+        base: BaseMotion::Free,
+        rotor_speed: RotorSpeed::Free { initial: 1.267 },
+        initial_azimuth: 0.4,
+        pitch: PitchSource::Fixed([0.0; 3]),
+        generator_torque: GeneratorTorqueSource::Constant(generator_torque),
+        aero_loads: false,
+        platform_loads: vec![],
+        rotor_loads: (1..=3).map(|k| (format!("blade{k}_loads"), 1)).collect(),
+        tower: None,
+        initial_pose: [1.0, -2.0, 0.5, 0.05, -0.08, 0.1],
+        initial_rates: [0.1, -0.05, 0.05, 0.02, 0.03, -0.02],
+        section_radii: vec![],
+        imu_offset: [0.0; 3],
+        drivetrain_torsion,
+    };
+    let probe = RigidTurbine::new("turbine", &input, settings.clone()).unwrap();
+    let mut builder = fwt_sim::AssemblyBuilder::new();
+    builder.add(Box::new(
+        RigidTurbine::new("turbine", &input, settings).unwrap(),
+    ));
+    let mountings: Vec<BladeMounting> = (0..3)
+        .map(|k| BladeMounting {
+            index: k,
+            blades: 3,
+            hub_radius: 1.5,
+            precone: -0.0436,
+            pitch: 0.05,
+            gravity: 0.0,
+        })
+        .collect();
+    let mut turbine = FreeFlexibleTurbine {
+        builder,
+        probe,
+        input,
+        chain,
+        mountings,
+    };
+    let (q0, qd0) = turbine.probe.initial_state();
+    let hub = hub_motion(&turbine.probe, &q0, &qd0);
+    for (k, m) in turbine.mountings.iter().enumerate() {
+        let bent = FlexibleBlade::new(
+            "probe",
+            turbine.chain.clone(),
+            BladeMounting {
+                gravity: 40.0,
+                ..m.clone()
+            },
+            length,
+        )
+        .unwrap();
+        let shape = bent.static_deflection(&hub).unwrap();
+        let name = format!("blade{}", k + 1);
+        let blade = FlexibleBlade::new(&name, turbine.chain.clone(), m.clone(), length)
+            .unwrap()
+            .with_initial_deflection(shape)
+            .unwrap();
+        turbine.builder.add(Box::new(blade));
+        turbine
+            .builder
+            .connect("turbine.hub_motion", &format!("{name}.hub_motion"));
+        turbine.builder.connect(
+            &format!("{name}.root_loads"),
+            &format!("turbine.{name}_loads"),
+        );
+    }
+    turbine
+}

@@ -14,7 +14,10 @@ use fwt_sim::runner::{MemorySink, Restart, build, drive_audited};
 /// accepts unconfirmed steps, whose commits lag the accepted state by less than the tolerance:
 /// `unconfirmed_steps_cost_little_energy` measures what that adds.
 fn audit(relative: &str, overrides: &[&str]) -> EnergyAudit {
-    audit_with(relative, &[&["integrator.verify_every=1"], overrides].concat())
+    audit_with(
+        relative,
+        &[&["integrator.verify_every=1"], overrides].concat(),
+    )
 }
 
 /// As [`audit`] with the case's own integrator settings.
@@ -220,80 +223,16 @@ fn a_prescribed_base_or_held_rotor_is_refused_with_the_reason() {
 /// only power terms are the generator, the damper and the interfaces between the blades and the
 /// hub, which must cancel. 5 s at step `dt`.
 fn free_flexible_turbine_audit(dt: f64) -> EnergyAudit {
-    use fwt_core::rigid::{MOTION_LEN, RigidMotion};
-    use fwt_sim::{AssemblyBuilder, IntegratorSettings};
-    use fwt_struct::rigid_turbine::{
-        BaseMotion, DrivetrainTorsion, GeneratorTorqueSource, PitchSource, RigidTurbineSettings,
-        RotorSpeed, output,
-    };
-    use fwt_struct::{BladeMounting, FlexibleBlade, RigidTurbine};
-    let mut input = fwt_integration_tests::turbine_structure();
-    input.rotor.blade.density_scale = 0.0; // the chains carry the blades
-    let (chain, length) = fwt_integration_tests::tapered_test_blade();
-    let settings = RigidTurbineSettings {
-        held_platform_dofs: [false; 6],
-        gravity: 0.0,
-        gearbox_ratio: 97.0,
-        generator_inertia: 534.116,
-        generator_efficiency: 1.0,
-        base: BaseMotion::Free,
-        rotor_speed: RotorSpeed::Free { initial: 1.267 },
-        initial_azimuth: 0.4,
-        pitch: PitchSource::Fixed([0.0; 3]),
-        generator_torque: GeneratorTorqueSource::Constant(2.0e4),
-        aero_loads: false,
-        platform_loads: vec![],
-        rotor_loads: (1..=3).map(|k| (format!("blade{k}_loads"), 1)).collect(),
-        tower: None,
-        initial_pose: [1.0, -2.0, 0.5, 0.05, -0.08, 0.1],
-        initial_rates: [0.1, -0.05, 0.05, 0.02, 0.03, -0.02],
-        section_radii: vec![],
-        imu_offset: [0.0; 3],
-        drivetrain_torsion: Some(DrivetrainTorsion {
+    use fwt_sim::IntegratorSettings;
+    use fwt_struct::rigid_turbine::DrivetrainTorsion;
+    let b = fwt_integration_tests::free_flexible_turbine_in_vacuum(
+        2.0e4,
+        Some(DrivetrainTorsion {
             stiffness: 8.676e8,
             damping: 6.215e6,
         }),
-    };
-    let probe = RigidTurbine::new("turbine", &input, settings.clone()).unwrap();
-    let (q0, qd0) = probe.initial_state();
-    let y = probe.outputs_at(0.0, &q0, &qd0, &vec![0.0; q0.len()], [0.0; 3]);
-    let off = fwt_core::port_offsets(fwt_core::Subsystem::output_ports(&probe));
-    let hub = RigidMotion::read(&y[off[output::HUB_MOTION]..off[output::HUB_MOTION] + MOTION_LEN]);
-    let mut b = AssemblyBuilder::new();
-    b.add(Box::new(probe));
-    for k in 0..3 {
-        let mounting = BladeMounting {
-            index: k,
-            blades: 3,
-            hub_radius: 1.5,
-            precone: -0.0436,
-            pitch: 0.05,
-            gravity: 0.0,
-        };
-        // released from the shape it would take under 4 g at rest
-        let bent = FlexibleBlade::new(
-            "probe",
-            chain.clone(),
-            BladeMounting {
-                gravity: 40.0,
-                ..mounting.clone()
-            },
-            length,
-        )
-        .unwrap();
-        let shape = bent.static_deflection(&hub).unwrap();
-        let name = format!("blade{}", k + 1);
-        let blade = FlexibleBlade::new(&name, chain.clone(), mounting, length)
-            .unwrap()
-            .with_initial_deflection(shape)
-            .unwrap();
-        b.add(Box::new(blade));
-        b.connect("turbine.hub_motion", &format!("{name}.hub_motion"));
-        b.connect(
-            &format!("{name}.root_loads"),
-            &format!("turbine.{name}_loads"),
-        );
-    }
+    )
+    .builder;
     let mut co = b
         .build(
             IntegratorSettings {

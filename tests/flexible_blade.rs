@@ -3,7 +3,10 @@
 //! against BeamDyn.
 
 use fwt_core::rigid::{MOTION_LEN, RigidMotion};
-use fwt_integration_tests::{channel, have_reference, rigid_turbine_invariants, run_case};
+use fwt_integration_tests::{
+    FreeFlexibleTurbine, channel, free_flexible_turbine_in_vacuum, have_reference, hub_motion,
+    rigid_turbine_invariants, run_case,
+};
 use fwt_sim::output::metrics::{Window, window_statistics};
 use fwt_sim::output::read_openfast_out;
 use fwt_sim::{AssemblyBuilder, IntegratorSettings};
@@ -142,77 +145,15 @@ fn a_spinning_undamped_blade_conserves_its_jacobi_integral() {
 /// shape; no gravity, aerodynamics, hydrodynamics or generator torque. Returns the largest
 /// relative drift of (energy, angular momentum) over `t_end` at step `dt`.
 fn free_flexible_turbine_drift(dt: f64, t_end: f64) -> (f64, f64, f64) {
-    let mut input = structure();
-    input.rotor.blade.density_scale = 0.0; // the chains carry the blades
-    let (chain, length) = blade();
+    let FreeFlexibleTurbine {
+        builder: b,
+        probe,
+        input,
+        chain,
+        mountings,
+    } = free_flexible_turbine_in_vacuum(0.0, None);
     let (n_gear, j_gen) = (97.0, 534.116);
-    let settings = RigidTurbineSettings {
-        held_platform_dofs: [false; 6],
-        gravity: 0.0,
-        gearbox_ratio: n_gear,
-        generator_inertia: j_gen,
-        generator_efficiency: 1.0,
-        base: BaseMotion::Free,
-        rotor_speed: RotorSpeed::Free { initial: 1.267 },
-        initial_azimuth: 0.4,
-        pitch: PitchSource::Fixed([0.0; 3]),
-        generator_torque: GeneratorTorqueSource::Constant(0.0),
-        aero_loads: false,
-        platform_loads: vec![],
-        rotor_loads: (1..=3).map(|k| (format!("blade{k}_loads"), 1)).collect(),
-        tower: None,
-        initial_pose: [1.0, -2.0, 0.5, 0.05, -0.08, 0.1],
-        initial_rates: [0.1, -0.05, 0.05, 0.02, 0.03, -0.02],
-        section_radii: vec![],
-        imu_offset: [0.0; 3],
-        drivetrain_torsion: None,
-    };
-    let probe = RigidTurbine::new("turbine", &input, settings.clone()).unwrap();
-    let mut b = AssemblyBuilder::new();
-    b.add(Box::new(
-        RigidTurbine::new("turbine", &input, settings).unwrap(),
-    ));
-    let mountings: Vec<BladeMounting> = (0..3)
-        .map(|k| BladeMounting {
-            index: k,
-            blades: 3,
-            hub_radius: 1.5,
-            precone: -0.0436,
-            pitch: 0.05,
-            gravity: 0.0,
-        })
-        .collect();
-    let (q_t0, qd_t0) = probe.initial_state();
-    let hub_of = |q: &[f64], qd: &[f64]| {
-        let y = probe.outputs_at(0.0, q, qd, &[0.0; 7], [0.0; 3]);
-        let off = fwt_core::port_offsets(fwt_core::Subsystem::output_ports(&probe));
-        RigidMotion::read(&y[off[output::HUB_MOTION]..off[output::HUB_MOTION] + MOTION_LEN])
-    };
-    for (k, m) in mountings.iter().enumerate() {
-        // each blade bent differently: as under gravity of 40 m/s^2 at its own azimuth
-        let bent = FlexibleBlade::new(
-            "probe",
-            chain.clone(),
-            BladeMounting {
-                gravity: 40.0,
-                ..m.clone()
-            },
-            length,
-        )
-        .unwrap();
-        let q0 = bent.static_deflection(&hub_of(&q_t0, &qd_t0)).unwrap();
-        let name = format!("blade{}", k + 1);
-        let blade = FlexibleBlade::new(&name, chain.clone(), m.clone(), length)
-            .unwrap()
-            .with_initial_deflection(q0)
-            .unwrap();
-        b.add(Box::new(blade));
-        b.connect("turbine.hub_motion", &format!("{name}.hub_motion"));
-        b.connect(
-            &format!("{name}.root_loads"),
-            &format!("turbine.{name}_loads"),
-        );
-    }
+    let hub_of = |q: &[f64], qd: &[f64]| hub_motion(&probe, q, qd);
     let mut c = b
         .build(
             IntegratorSettings {

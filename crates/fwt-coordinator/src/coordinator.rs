@@ -300,6 +300,27 @@ struct Node {
     input_feeds_outputs: Vec<bool>,
 }
 
+impl Node {
+    /// This node's slice of the assembly's coordinates, rates, accelerations and states (`x`
+    /// holds only the first-order states, indexed by `self.x`) at time `t`.
+    fn state_view<'a>(
+        &self,
+        t: f64,
+        q: &'a [f64],
+        qd: &'a [f64],
+        qdd: &'a [f64],
+        x: &'a [f64],
+    ) -> StateView<'a> {
+        StateView {
+            t,
+            q: &q[self.q.clone()],
+            qd: &qd[self.q.clone()],
+            qdd: &qdd[self.q.clone()],
+            x: &x[self.x.clone()],
+        }
+    }
+}
+
 /// Generalized-alpha coefficients.
 #[derive(Clone, Copy, Debug)]
 struct Alpha {
@@ -905,13 +926,7 @@ impl Coordinator {
             for &(s, d, l) in &node.copies {
                 self.u_all[d..d + l].copy_from_slice(&self.y_all[s..s + l]);
             }
-            let state = StateView {
-                t,
-                q: &self.q_new[node.q.clone()],
-                qd: &self.qd_new[node.q.clone()],
-                qdd: &self.z[node.q.clone()],
-                x: &self.z[nq + node.x.start..nq + node.x.end],
-            };
+            let state = node.state_view(t, &self.q_new, &self.qd_new, &self.z, &self.z[nq..]);
             let u = PortValues::new(&self.u_all[node.u.clone()], &node.u_offsets);
             let y = PortValuesMut::new(&mut self.y_all[node.y.clone()], &node.y_offsets);
             if let Err(e) = node.sub.outputs(&state, u, y) {
@@ -928,13 +943,7 @@ impl Coordinator {
             if node.q.is_empty() && node.x.is_empty() {
                 continue;
             }
-            let state = StateView {
-                t,
-                q: &self.q_new[node.q.clone()],
-                qd: &self.qd_new[node.q.clone()],
-                qdd: &self.z[node.q.clone()],
-                x: &self.z[nq + node.x.start..nq + node.x.end],
-            };
+            let state = node.state_view(t, &self.q_new, &self.qd_new, &self.z, &self.z[nq..]);
             let u = PortValues::new(&self.u_all[node.u.clone()], &node.u_offsets);
             let out = DynamicsOut {
                 residual: &mut self.r_q[node.q.clone()],
@@ -2009,13 +2018,7 @@ impl Coordinator {
         self.sub_offset += h;
         for i in 0..self.nodes.len() {
             let node = &mut self.nodes[i];
-            let state = StateView {
-                t,
-                q: &self.q[node.q.clone()],
-                qd: &self.qd[node.q.clone()],
-                qdd: &self.qdd[node.q.clone()],
-                x: &self.x[node.x.clone()],
-            };
+            let state = node.state_view(t, &self.q, &self.qd, &self.qdd, &self.x);
             let u = PortValues::new(&self.u_all[node.u.clone()], &node.u_offsets);
             if let Err(e) = node.sub.end_step(&state, u) {
                 return Err(self.sub_err(i, t, e));
@@ -2031,13 +2034,7 @@ impl Coordinator {
         let mut reports = Vec::new();
         for i in 0..self.nodes.len() {
             let node = &mut self.nodes[i];
-            let state = StateView {
-                t,
-                q: &self.q[node.q.clone()],
-                qd: &self.qd[node.q.clone()],
-                qdd: &self.qdd[node.q.clone()],
-                x: &self.x[node.x.clone()],
-            };
+            let state = node.state_view(t, &self.q, &self.qd, &self.qdd, &self.x);
             let u = PortValues::new(&self.u_all[node.u.clone()], &node.u_offsets);
             match node.sub.energy(&state, u) {
                 Ok(Some(r)) => reports.push((node.sub.name().to_string(), r)),
@@ -2052,13 +2049,7 @@ impl Coordinator {
     pub fn write_channels(&mut self, values: &mut [f64]) {
         let t = self.time();
         for node in &mut self.nodes {
-            let state = StateView {
-                t,
-                q: &self.q[node.q.clone()],
-                qd: &self.qd[node.q.clone()],
-                qdd: &self.qdd[node.q.clone()],
-                x: &self.x[node.x.clone()],
-            };
+            let state = node.state_view(t, &self.q, &self.qd, &self.qdd, &self.x);
             let u = PortValues::new(&self.u_all[node.u.clone()], &node.u_offsets);
             node.sub
                 .write_channels(&state, u, &mut values[node.channels.clone()]);

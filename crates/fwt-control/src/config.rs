@@ -146,6 +146,7 @@ impl ControllerConfig {
     /// loops ([`ContinuousPi`]) started at the initial commands' pitch and
     /// `initial_generator_speed` (rad/s). `generator_efficiency` (0-1) gives the sampled
     /// controller its measured electrical power.
+    #[allow(clippy::too_many_arguments)]
     pub fn build_subsystem(
         &self,
         name: &str,

@@ -105,7 +105,7 @@ impl ContinuousPiParameters {
                 "the continuous PI has no notch filter on the generator speed".into(),
             ));
         }
-        if !(p.F_LPFCornerFreq > 0.0) {
+        if p.F_LPFCornerFreq.is_nan() || p.F_LPFCornerFreq <= 0.0 {
             return Err(refuse(
                 "F_LPFCornerFreq",
                 format!("must be positive, got {}", p.F_LPFCornerFreq),

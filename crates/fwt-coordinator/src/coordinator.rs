@@ -1694,7 +1694,7 @@ impl Coordinator {
         let verify_every = self.settings.verify_every.max(1) as u64;
         let skip_final = !initial
             && verify_every > 1
-            && (self.tick + 1) % verify_every != 0
+            && !(self.tick + 1).is_multiple_of(verify_every)
             && (self.h - self.settings.dt).abs() <= 1e-15 * self.settings.dt;
         if self.lu.as_ref().is_some_and(|lu| lu.dim() != n_active) {
             self.lu = None;

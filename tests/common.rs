@@ -219,6 +219,7 @@ pub fn free_flexible_turbine_in_vacuum(
         section_radii: vec![],
         imu_offset: [0.0; 3],
         drivetrain_torsion,
+        yaw_bearing: None,
     };
     let probe = RigidTurbine::new("turbine", &input, settings.clone()).unwrap();
     let mut builder = fwt_sim::AssemblyBuilder::new();

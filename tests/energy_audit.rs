@@ -178,11 +178,12 @@ fn unconfirmed_steps_cost_little_energy() {
         interface / aero
     );
     // Measured 18 Dec 2026: rigid 6.0e-7 (confirmed: 7.2e-8), flexible start-up 1.45e-3
-    // (confirmed: 1.3e-4) with an interface mismatch of 1.6e-3 (confirmed: 0). The issue's
-    // target for the closure is 1e-2.
+    // (confirmed: 1.3e-4) with an interface mismatch of 1.6e-3 (confirmed: 0); with the yaw
+    // bearing's DoF (a different iteration history) -2.9e-4 and 3.7e-4. The target for
+    // the closure is 1e-2.
     assert!(rigid.closure().abs() < 2e-6, "{:e}", rigid.closure());
-    assert!(flexible.closure().abs() < 5e-3, "{:e}", flexible.closure());
-    assert!((interface / aero).abs() < 5e-3, "{:e}", interface / aero);
+    assert!(flexible.closure().abs() < 3e-3, "{:e}", flexible.closure());
+    assert!((interface / aero).abs() < 3e-3, "{:e}", interface / aero);
 }
 
 #[test]

@@ -49,6 +49,7 @@ fn turbine(input: &TurbineMassInput) -> RigidTurbine {
         section_radii: vec![],
         imu_offset: [0.0; 3],
         drivetrain_torsion: None,
+        yaw_bearing: None,
     };
     RigidTurbine::new("turbine", input, settings).unwrap()
 }

@@ -49,6 +49,7 @@ fn drift(input: &TurbineMassInput, dt: f64, t_end: f64) -> (f64, f64, f64, f64) 
         section_radii: vec![],
         imu_offset: [0.0; 3],
         drivetrain_torsion: None,
+        yaw_bearing: None,
     };
     let turbine = RigidTurbine::new("turbine", input, settings).unwrap();
     let mut b = AssemblyBuilder::new();

@@ -371,9 +371,10 @@ pub const CASES: &[ValidationCase] = &[
 /// (blades and tower rigid in torsion, as ElastoDyn): mean / std RotSpeed +0.1 / -4.2 %, GenPwr
 /// +0.6 / -7.7 %, BldPitch1 +0.4 / -1.2 %, PtfmPitch +1.1 / -3.8 %, PtfmSurge +1.8 / +2.2 %,
 /// OoPDefl1 +5.3 / -4.0 %, TTDspFA +7.0 / +2.5 %, RootMyc1 +2.2 / -3.0 %, TwrBsMyt +1.5 / -3.1 %,
-/// T[1] -0.3 / +1.3 %. The deflection means are above ElastoDyn's because our finite-element
-/// blade and tower are softer than its assumed mode shapes (Rayleigh-Ritz upper bounds).
-const FULL_14MPS_CHECKS: [Check; 20] = [
+/// T[1] -0.3 / +1.3 %, NacYaw (the yaw bearing's DoF: thousandths of a degree) -14.3 / +5.8 %.
+/// The deflection means are above ElastoDyn's because our finite-element blade and tower are
+/// softer than its assumed mode shapes (Rayleigh-Ritz upper bounds).
+const FULL_14MPS_CHECKS: [Check; 22] = [
     check("RotSpeed", Metric::MeanRelativeError, Some(0.01)),
     check("RotSpeed", Metric::StdRelativeError, Some(0.12)),
     check("GenPwr", Metric::MeanRelativeError, Some(0.02)),
@@ -394,6 +395,8 @@ const FULL_14MPS_CHECKS: [Check; 20] = [
     check("TwrBsMyt", Metric::StdRelativeError, Some(0.08)),
     check("T[1]", Metric::MeanRelativeError, Some(0.01)),
     check("T[1]", Metric::StdRelativeError, Some(0.04)),
+    check("NacYaw", Metric::MeanRelativeError, Some(0.30)),
+    check("NacYaw", Metric::StdRelativeError, Some(0.15)),
 ];
 
 /// Rotating blade vs BeamDyn: issue target 5 % on the amplitudes and means of the tip

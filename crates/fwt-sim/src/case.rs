@@ -192,7 +192,10 @@ fn default_true() -> bool {
 /// the thesis' tower), `modes` / `modes_count` as for `[blades]`, `damping` (stiffness-
 /// proportional coefficients [axial, bending x, bending y, torsion] in s, default 0),
 /// `torsional_stiffness_scale` (factor on GJ, default 1), `bending_stiffness_scale` (factor on
-/// both EI, default 1).
+/// both EI, default 1); the yaw bearing as a DoF on the flexible tower's top: `yaw_stiffness`
+/// (N m/rad) and `yaw_damping` (N m s/rad), ServoDyn's YawSpr and YawDamp, `yaw_neutral`
+/// (YawNeut, deg by default, default 0) and `initial_yaw` (ElastoDyn NacYaw, deg by default,
+/// default 0); without `yaw_stiffness` the bearing is rigid.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TowerSection {
@@ -215,6 +218,13 @@ pub struct TowerSection {
     /// values approach the rigid tower (a consistency check of the flexible one).
     #[serde(default = "default_one_f")]
     pub bending_stiffness_scale: f64,
+    /// The yaw bearing (ElastoDyn YawDOF, ServoDyn YawSpr / YawDamp, YCMode 0): a spring and a
+    /// damper about the tower-top axis between the tower top and the nacelle. Needs the flexible
+    /// tower; absent: rigid bearing.
+    pub yaw_stiffness: Option<f64>,
+    pub yaw_damping: Option<f64>,
+    pub yaw_neutral: Option<Quantity>,
+    pub initial_yaw: Option<Quantity>,
 }
 
 fn default_one_f() -> f64 {
@@ -969,8 +979,15 @@ fn key_at(text: &str, at: usize) -> String {
 /// | `flexible`       | `[tower]` chain        | `[blades]` chains     | as `[rotor]` says   |
 /// | `case` / absent  | as the sections say    | as the sections say   | as `[rotor]` says   |
 ///
+/// The yaw bearing follows the tower: `rigid` drops the `[tower]` yaw keys, the flexible
+/// presets keep them.
+///
 /// The flexible members keep their section's discretisation keys (substructures, modes,
 /// damping, member files), so a preset that makes a member flexible needs its section.
+/// The `[tower]` keys of the yaw bearing.
+pub const YAW_BEARING_KEYS: &[&str] =
+    &["yaw_stiffness", "yaw_damping", "yaw_neutral", "initial_yaw"];
+
 pub fn apply_fidelity(table: &mut toml::Table) -> Result<(), String> {
     let preset = match table.get("simulation").and_then(|s| s.get("fidelity")) {
         None => return Ok(()),
@@ -1005,6 +1022,14 @@ pub fn apply_fidelity(table: &mut toml::Table) -> Result<(), String> {
     if rigid_drivetrain && let Some(toml::Value::Table(rotor)) = table.get_mut("rotor") {
         rotor.remove("drivetrain_stiffness");
         rotor.remove("drivetrain_damping");
+    }
+    // The rigid preset is the thesis' 7 DoF: a rigid yaw bearing too.
+    if tower == "rigid"
+        && let Some(toml::Value::Table(t)) = table.get_mut("tower")
+    {
+        for key in YAW_BEARING_KEYS {
+            t.remove(*key);
+        }
     }
     Ok(())
 }

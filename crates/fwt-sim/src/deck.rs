@@ -135,6 +135,7 @@ pub fn import(fst: &Path, base_dir: Option<&Path>) -> Result<DeckImport, ReadErr
         ignored: Vec::new(),
         files: vec![fst.to_path_buf()],
         table: Table::new(),
+        yaw_dof: false,
     };
     d.glue(fst)?;
     Ok(DeckImport {
@@ -151,6 +152,8 @@ struct Importer {
     ignored: Vec<String>,
     files: Vec<PathBuf>,
     table: Table,
+    /// ElastoDyn's YawDOF is modelled (flexible tower and ServoDyn): ServoDyn's spring is read.
+    yaw_dof: bool,
 }
 
 /// What the turbine's configuration switches say, gathered while reading the glue code.
@@ -610,11 +613,15 @@ impl Importer {
             ed.flag("TwSSDOF1")?,
             ed.flag("TwSSDOF2")?,
         ];
-        if ed.flag("YawDOF")? {
+        // The yaw DOF rides on the flexible tower's top, with ServoDyn's spring and damper
+        // (read there: `[tower] yaw_stiffness`, `yaw_damping`, `yaw_neutral`).
+        let yaw_dof = ed.flag("YawDOF")?;
+        self.yaw_dof = yaw_dof && servo && tower_dofs.iter().any(|b| *b);
+        if yaw_dof && !self.yaw_dof {
             self.approximate(
                 ed,
                 "YawDOF", "",
-                "YawDOF = True: the yaw bearing is held rigid (no yaw DOF is modelled; with ServoDyn's stiff YawSpr the yaw-bearing rotation stays tiny)",
+                "YawDOF = True: the yaw bearing is held rigid (its DOF needs a flexible tower, TwFADOF/TwSSDOF, and ServoDyn's yaw spring; with a stiff YawSpr the yaw-bearing rotation stays tiny)",
             );
         }
         // Initial conditions.
@@ -1253,6 +1260,23 @@ impl Importer {
         }
         self.require_switch(srv, "HSSBrMode", &[0], "0 (no HSS brake)")?;
         self.require_switch(srv, "YCMode", &[0], "0 (no yaw control)")?;
+        if self.yaw_dof {
+            let stiffness = srv.number("YawSpr")?;
+            if !(stiffness > 0.0) {
+                return Err(unsupported(
+                    srv,
+                    "YawSpr",
+                    &format!("YawSpr = {stiffness} with YawDOF = True (a free yaw bearing)"),
+                    "YawSpr > 0",
+                ));
+            }
+            let tw = section(&mut self.table, "tower");
+            tw.insert("yaw_stiffness".into(), float(stiffness));
+            tw.insert("yaw_damping".into(), float(srv.number("YawDamp")?));
+            tw.insert("yaw_neutral".into(), float(srv.number("YawNeut")?));
+        } else {
+            self.ignore("ServoDyn", &["YawNeut/YawSpr/YawDamp (no yaw DOF)"]);
+        }
         if srv.try_find_entry("AfCmode").is_some() {
             self.require_switch(srv, "AfCmode", &[0], "0")?;
         }
@@ -1280,7 +1304,6 @@ impl Importer {
                 "HSSBrDT",
                 "HSSBrTqF",
                 "TYCOn",
-                "YawNeut/YawSpr/YawDamp (no yaw DOF)",
                 "TYawManS",
                 "YawManRat",
                 "NacYawF",

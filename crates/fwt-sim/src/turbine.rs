@@ -262,6 +262,41 @@ pub fn add_turbine(
     } else {
         None
     };
+    let yaw_bearing = match f.tower.as_ref() {
+        Some(t) if t.yaw_stiffness.is_some() => {
+            if tower.is_none() {
+                bail!(
+                    "tower.yaw_stiffness: the yaw bearing is a DoF of the flexible tower's top; with tower.model = \"rigid\" leave the tower's yaw keys out (the bearing is then rigid)"
+                );
+            }
+            Some(fwt_struct::YawBearing {
+                stiffness: t.yaw_stiffness.unwrap_or_default(),
+                damping: t.yaw_damping.unwrap_or(0.0),
+                neutral: si(
+                    &t.yaw_neutral,
+                    "tower.yaw_neutral",
+                    Dimension::Angle,
+                    "deg",
+                    0.0,
+                )?,
+                initial: si(
+                    &t.initial_yaw,
+                    "tower.initial_yaw",
+                    Dimension::Angle,
+                    "deg",
+                    0.0,
+                )?,
+            })
+        }
+        Some(t)
+            if t.yaw_damping.is_some() || t.yaw_neutral.is_some() || t.initial_yaw.is_some() =>
+        {
+            bail!(
+                "tower.yaw_damping / yaw_neutral / initial_yaw: need tower.yaw_stiffness (the yaw bearing's spring)"
+            )
+        }
+        _ => None,
+    };
     // Aerodynamics first: its stations are the turbine's section radii.
     let aero = match &f.aero {
         None => None,
@@ -341,6 +376,7 @@ pub fn add_turbine(
                 damping: rotor.drivetrain_damping.unwrap_or(0.0),
             }
         }),
+        yaw_bearing,
     };
     let turbine = RigidTurbine::new(TURBINE, &structure, settings)
         .map_err(|e| anyhow::anyhow!("{}: rotor/structure: {e}", case.path.display()))?;

@@ -164,7 +164,10 @@ fn the_full_flexible_deck_runs() {
     assert_eq!(f.tower.as_ref().unwrap().model, "flexible");
     assert_eq!(f.blades.as_ref().unwrap().model, "flexible");
     assert!(f.rotor.as_ref().unwrap().drivetrain_stiffness.is_some());
-    for what in ["YawDOF", "TwFADOF1", "FlapDOF1", "DLL_FileName", "WaveSeed"] {
+    // YawDOF on the flexible tower's top with ServoDyn's YawSpr / YawDamp
+    assert_eq!(f.tower.as_ref().unwrap().yaw_stiffness, Some(9.02832e9));
+    assert_eq!(f.tower.as_ref().unwrap().yaw_damping, Some(1.916e7));
+    for what in ["TwFADOF1", "FlapDOF1", "DLL_FileName", "WaveSeed"] {
         assert!(
             case.notes.iter().any(|n| n.contains(what)),
             "{what} reported as approximated: {:?}",

@@ -17,7 +17,7 @@
 //! relative to the undeflected top, platform frame; `TTDspRoll`, `TTDspPtch`, `TTDspTwst` (deg):
 //! tower-top rotation relative to the platform (Euler x-y-z angles); `YawBrMxp`..`YawBrMzp`
 //! (kN-m): the moment the nacelle applies to the tower top, in the tower-top frame; `NacYaw`
-//! (deg): 0, the yaw bearing being rigid (no yaw DOF).
+//! (deg): the yaw bearing's angle (0 when the bearing is rigid, no yaw DOF).
 
 use fwt_core::rigid::{self, Loads, RigidMotion};
 use fwt_core::{ChannelSpec, VariableSpec};
@@ -112,7 +112,6 @@ impl FlexibleTower {
         for n in ["YawBrMxp", "YawBrMyp", "YawBrMzp"] {
             channels.push(ChannelSpec::new(n, "kN-m"));
         }
-        // no yaw DOF: the nacelle stays at the tower top's heading
         channels.push(ChannelSpec::new("NacYaw", "deg"));
         channels
     }
@@ -179,8 +178,14 @@ impl FlexibleTower {
         }
     }
 
-    /// Channel values (see the module documentation) into `v`.
-    pub(crate) fn write_channels(&self, platform: &RigidMotion, pass: &TowerPass, v: &mut [f64]) {
+    /// Channel values (see the module documentation) into `v`; `yaw` the bearing's angle (rad).
+    pub(crate) fn write_channels(
+        &self,
+        platform: &RigidMotion,
+        pass: &TowerPass,
+        yaw: f64,
+        v: &mut [f64],
+    ) {
         let rp = platform.orientation.to_rotation_matrix().into_inner();
         let undeflected = pass.root.position + rp * Vector3::new(0.0, 0.0, self.length);
         let d = rp.transpose() * (pass.top.position - undeflected);
@@ -199,6 +204,6 @@ impl FlexibleTower {
             v[9 + i] = turn[i].to_degrees();
             v[12 + i] = yaw_bearing[i] / 1000.0;
         }
-        v[15] = 0.0;
+        v[15] = yaw.to_degrees();
     }
 }

@@ -67,7 +67,7 @@ pub use mass::{LineMass, MassProperties};
 pub use rigid_body::RigidBody6;
 pub use rigid_turbine::{
     BaseMotion, DrivetrainTorsion, GeneratorTorqueSource, PitchSource, RigidTurbine,
-    RigidTurbineSettings, RotorSpeed, Signal,
+    RigidTurbineSettings, RotorSpeed, Signal, YawBearing,
 };
 pub use turbine::{TurbineMass, TurbineMassInput};
 

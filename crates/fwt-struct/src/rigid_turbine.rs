@@ -17,7 +17,11 @@
 //! (upwind), `z = s_k`; it turns with the rotor but does not pitch.
 //!
 //! Coordinates: `[PtfmSurge, PtfmSway, PtfmHeave, PtfmRoll, PtfmPitch, PtfmYaw]` when the base is
-//! free, then `Azimuth` when the rotor speed is free. A fixed base stays at its pose; a prescribed
+//! free, then a flexible tower's (`tower`), then `NacYaw` with a yaw bearing on it
+//! (`yaw_bearing`: the nacelle frame is the tower's carried base turned about its z axis, and
+//! the yaw equation is the support's axial moment against ServoDyn's spring and damper; see
+//! docs/structure.md "The yaw bearing"), then `Azimuth` (and `GenAzimuth` with drivetrain
+//! torsion) when the rotor speed is free. A fixed base stays at its pose; a prescribed
 //! base follows given signals `q(t)` with their analytic rates; a held rotor turns at a constant
 //! speed.
 //!
@@ -269,6 +273,11 @@ pub struct RigidTurbineSettings {
     /// Drivetrain torsion (ElastoDyn DrTrDOF): a low-speed-shaft spring and damper between the
     /// rotor and the generator, which then get an azimuth each. Needs a free rotor.
     pub drivetrain_torsion: Option<DrivetrainTorsion>,
+    /// The yaw bearing as a degree of freedom (ElastoDyn YawDOF with ServoDyn's yaw spring and
+    /// damper, YCMode 0): the nacelle turns about the tower-top z axis relative to the tower top.
+    /// Needs a flexible tower (with a rigid one the turbine is one frozen body). `None`: the
+    /// bearing is rigid.
+    pub yaw_bearing: Option<YawBearing>,
     /// With a free base: the platform DoFs (surge, sway, heave, roll, pitch, yaw) held at the
     /// initial pose with zero rate. `[false, true, false, true, false, true]` is the planar
     /// joint of thesis 4.4 (surge, heave and pitch free). A held DoF's equation is replaced by
@@ -286,6 +295,21 @@ pub struct DrivetrainTorsion {
     pub stiffness: f64,
     /// N m s/rad.
     pub damping: f64,
+}
+
+/// The nacelle-yaw spring and damper (ServoDyn YawSpr, YawDamp, YawNeut; ElastoDyn NacYaw):
+/// the bearing's moment on the nacelle about the tower-top z axis is
+/// `-stiffness (yaw - neutral) - damping yaw'`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct YawBearing {
+    /// N m/rad.
+    pub stiffness: f64,
+    /// N m s/rad.
+    pub damping: f64,
+    /// Yaw angle at which the spring is relaxed (rad).
+    pub neutral: f64,
+    /// Yaw angle at t = 0 (rad); the yaw rate starts at zero.
+    pub initial: f64,
 }
 
 /// Geometry of the chain in the body frame.
@@ -561,6 +585,38 @@ impl RigidTurbine {
             }
             coords.extend(tower.coordinates());
         }
+        if let Some(y) = settings.yaw_bearing {
+            if settings.tower.is_none() {
+                return Err(StructError::invalid(
+                    "yaw_bearing",
+                    "needs a flexible tower (with a rigid tower the turbine is one frozen body; the yaw bearing is then rigid)",
+                ));
+            }
+            if !(y.stiffness.is_finite()
+                && y.stiffness > 0.0
+                && y.damping.is_finite()
+                && y.damping >= 0.0
+                && y.neutral.is_finite()
+                && y.initial.is_finite())
+            {
+                return Err(StructError::invalid(
+                    "yaw_bearing",
+                    format!(
+                        "stiffness must be > 0, damping >= 0 and the angles finite, got {}, {}, {}, {}",
+                        y.stiffness, y.damping, y.neutral, y.initial
+                    ),
+                ));
+            }
+            // What turns on the bearing, about the tower axis; a moment scale of 1 % of it
+            // rad/s^2, as the azimuth's.
+            let yaw_inertia = total.inertia_about(&tower_top)[(2, 2)];
+            coords.push(VariableSpec::new(
+                "NacYaw",
+                "rad",
+                0.01,
+                0.01 * yaw_inertia.max(1.0),
+            ));
+        }
         let j_psi = rotor_inertia + settings.gearbox_ratio.powi(2) * settings.generator_inertia;
         if let RotorSpeed::Free { .. } = settings.rotor_speed {
             // A torque scale of 1 % of J_psi rad/s^2, as the platform's rotations.
@@ -766,8 +822,37 @@ impl RigidTurbine {
         }
     }
 
-    /// The frame everything above the tower top is computed in: the platform frame with a rigid
-    /// tower, the carried base of a flexible one ([`crate::flexible_tower`]).
+    /// Index of the yaw coordinate (after the tower's), with a yaw bearing.
+    fn yaw_index(&self) -> Option<usize> {
+        self.settings.yaw_bearing.map(|_| {
+            let (o, n) = self.tower_slice();
+            o + n
+        })
+    }
+
+    /// The nacelle's frame: the carried base `m` of a flexible tower turned by the yaw angle
+    /// about its own z axis (the tower-top axis, on which the carried base's origin lies):
+    /// `R Rz(yaw)`, `omega + yaw' z`, `alpha + yaw'' z + omega x yaw' z`; the origin's motion
+    /// is the carried base's. Without a yaw bearing `m` itself.
+    fn yawed(&self, m: &RigidMotion, q: &[f64], qd: &[f64], qdd: &[f64]) -> RigidMotion {
+        let Some(k) = self.yaw_index() else {
+            return *m;
+        };
+        let z = m.orientation * Vector3::z();
+        let rate = z * qd[k];
+        RigidMotion {
+            orientation: m.orientation * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), q[k]),
+            angular_velocity: m.angular_velocity + rate,
+            angular_acceleration: m.angular_acceleration
+                + z * qdd[k]
+                + m.angular_velocity.cross(&rate),
+            ..*m
+        }
+    }
+
+    /// The frame everything above the tower top (above the yaw bearing) is computed in: the
+    /// platform frame with a rigid tower, the carried base of a flexible one
+    /// ([`crate::flexible_tower`]) turned by the yaw angle when the bearing is a DoF.
     fn base_state(&self, t: f64, q: &[f64], qd: &[f64], qdd: &[f64]) -> BaseState {
         let platform = self.platform_state(t, q, qd, qdd);
         match &self.settings.tower {
@@ -780,7 +865,7 @@ impl RigidTurbine {
                     &qd[o..o + n],
                     &qdd[o..o + n],
                 );
-                BaseState::from_motion(&kin.carried_base)
+                BaseState::from_motion(&self.yawed(&kin.carried_base, q, qd, qdd))
             }
         }
     }
@@ -1022,7 +1107,8 @@ impl RigidTurbine {
     /// The tower's pass at a state: its residual into `r` (length of the tower's coordinates)
     /// under the load of what it carries (the carried body's Newton-Euler residual with no
     /// support is what the tower top supplies; minus that acts on the tower), with the platform
-    /// and carried-base states it used.
+    /// and carried-base (nacelle) states it used, and the support's moment about the tower-top
+    /// z axis (what the yaw bearing must supply).
     fn tower_pass(
         &self,
         tower: &crate::FlexibleTower,
@@ -1035,18 +1121,22 @@ impl RigidTurbine {
         BaseState,
         BaseState,
         RotorState,
+        f64,
     ) {
         let platform = self.platform_state(t, s.q, s.qd, s.qdd);
         let (o, n) = self.tower_slice();
         let pm = platform.motion();
         let kin = tower.kinematics(&pm, &s.q[o..o + n], &s.qd[o..o + n], &s.qdd[o..o + n]);
-        let base = BaseState::from_motion(&kin.carried_base);
+        let base = BaseState::from_motion(&self.yawed(&kin.carried_base, s.q, s.qd, s.qdd));
         let rotor = self.rotor_state(t, s.q, s.qd, s.qdd);
         let total = self.body_loads(&base, &rotor, aero, &Loads::default());
         let support = self
             .body
             .unbalanced_loads(&base.q, &base.qd, &base.qdd, &total);
         let (top, _, _) = base.point(&self.geometry.tower_top);
+        // About the base origin, which lies on the tower-top z axis: the same axial moment as
+        // about the tower top.
+        let yaw_moment = support.moment.dot(&(base.rotation * Vector3::z()));
         let on_tower = Loads {
             force: -support.force,
             moment: -support.moment,
@@ -1063,7 +1153,7 @@ impl RigidTurbine {
             &g,
             r,
         );
-        (pass, platform, base, rotor)
+        (pass, platform, base, rotor, yaw_moment)
     }
 
     /// The equations with a flexible tower: the platform (free base) under its loads and the
@@ -1080,7 +1170,12 @@ impl RigidTurbine {
         r: &mut [f64],
     ) {
         let (o, n) = self.tower_slice();
-        let (pass, platform, base, rotor) = self.tower_pass(tower, t, s, aero, &mut r[o..o + n]);
+        let (pass, platform, base, rotor, yaw_moment) =
+            self.tower_pass(tower, t, s, aero, &mut r[o..o + n]);
+        // The bearing supplies the axial moment -k (yaw - neutral) - c yaw'.
+        if let (Some(y), Some(k)) = (self.settings.yaw_bearing, self.yaw_index()) {
+            r[k] = yaw_moment + y.stiffness * (s.q[k] - y.neutral) + y.damping * s.qd[k];
+        }
         if self.base_free() {
             let body = self.platform_body.as_ref().expect("built with the tower");
             let loads = Loads {
@@ -1104,8 +1199,10 @@ impl RigidTurbine {
             return;
         };
         let mut scratch = vec![0.0; self.tower_slice().1];
-        let (pass, platform, _, _) = self.tower_pass(tower, t, s, &self.aero(inputs), &mut scratch);
-        tower.write_channels(&platform.motion(), &pass, v);
+        let (pass, platform, _, _, _) =
+            self.tower_pass(tower, t, s, &self.aero(inputs), &mut scratch);
+        let yaw = self.yaw_index().map_or(0.0, |k| s.q[k]);
+        tower.write_channels(&platform.motion(), &pass, yaw, v);
     }
 
     /// The energy audit's report ([`Subsystem::energy`]): the stored energy from the chain's own
@@ -1160,6 +1257,13 @@ impl RigidTurbine {
                 0.5 * d.stiffness * twist * twist,
             ));
             report.dissipation("drivetrain_damper", -d.damping * rate * rate);
+        }
+        if let (Some(y), Some(k)) = (self.settings.yaw_bearing, self.yaw_index()) {
+            let turn = s.q[k] - y.neutral;
+            report
+                .stored
+                .push(("yaw_spring".into(), 0.5 * y.stiffness * turn * turn));
+            report.dissipation("yaw_damper", -y.damping * s.qd[k] * s.qd[k]);
         }
         if let (Some(tower), Some(platform_body)) = (&self.settings.tower, &self.platform_body) {
             let (o, len) = self.tower_slice();
@@ -1339,8 +1443,14 @@ impl Subsystem for RigidTurbine {
             q[..6].copy_from_slice(&self.settings.initial_pose);
             qd[..6].copy_from_slice(&self.settings.initial_rates);
         }
+        if let (Some(y), Some(k)) = (self.settings.yaw_bearing, self.yaw_index()) {
+            q[k] = y.initial;
+            qd[k] = 0.0;
+        }
         if let RotorSpeed::Free { initial } = self.settings.rotor_speed {
-            let first = if self.base_free() { 6 } else { 0 } + self.tower_slice().1;
+            let first = if self.base_free() { 6 } else { 0 }
+                + self.tower_slice().1
+                + usize::from(self.yaw_index().is_some());
             // The generator (with torsion) starts untwisted at the rotor's angle and speed.
             for k in first..q.len() {
                 q[k] = self.settings.initial_azimuth;
@@ -1505,6 +1615,7 @@ mod tests {
             section_radii: vec![10.0, 40.0, 63.0],
             imu_offset: [-3.09528, 0.0, 2.23336],
             drivetrain_torsion: None,
+            yaw_bearing: None,
         }
     }
 

@@ -233,7 +233,7 @@ def test_a_deck_runs_and_reports_its_approximations_like_the_cli(fwt_sim):
     r = fwt.run(deck, set={"simulation.duration": 0.2})
     assert r["Time"][-1] == pytest.approx(0.2)
     assert "OoPDefl1" in r.channels  # the deck's blades are flexible
-    assert any(n.startswith("approximated: ") and "YawDOF" in n for n in r.notes), r.notes
+    assert any(n.startswith("approximated: ") and "TwFADOF1" in n for n in r.notes), r.notes
     p = cli(fwt_sim, "check", str(deck))
     assert p.returncode == 0, p.stderr
     assert p.stderr.splitlines() == r.notes

@@ -132,6 +132,13 @@ pub struct IntegratorSettings {
     /// every step. The accepted state differs from the confirmed one by less than the
     /// tolerance; the subsystems commit the inputs of the step's last evaluation.
     pub verify_every: usize,
+    /// A Newton matrix factored at rotor azimuth `psi_0` is used at azimuth `psi` as the
+    /// matrix of a rotor turned by `psi - psi_0` (multi-blade coordinates, see
+    /// [`Coordinator`]'s "stale matrix of a turning rotor"): the per-blade unknowns of the
+    /// right-hand side and of the update are rotated between the blades. Exact for an isotropic
+    /// rotor in axisymmetric surroundings; without blade triplets or an `Azimuth` coordinate it
+    /// does nothing.
+    pub rotate_stale_matrix: bool,
 }
 
 impl Default for IntegratorSettings {
@@ -144,6 +151,7 @@ impl Default for IntegratorSettings {
             max_iterations: 20,
             max_step_halvings: 4,
             verify_every: 4,
+            rotate_stale_matrix: true,
         }
     }
 }
@@ -468,6 +476,10 @@ pub struct Coordinator {
     lu: Option<Factored>,
     /// Factored matrix of the consistent-acceleration problem (restarts after held jumps).
     lu_accelerations: Option<Factored>,
+    /// The rotor's `Azimuth` coordinate and the unknowns (indices into `z`) that are the same
+    /// variable on blades 1, 2, 3 with equal scales ([`IntegratorSettings::rotate_stale_matrix`]).
+    rotor_azimuth: Option<usize>,
+    blade_triplets: Vec<[usize; 3]>,
     rhs: Mat<f64>,
     first_step: bool,
     /// Accelerations and state rates of the step before the last, for the predictor; valid when
@@ -839,6 +851,8 @@ impl Coordinator {
             last_contraction: 1.0,
             lu: None,
             lu_accelerations: None,
+            rotor_azimuth: None,
+            blade_triplets: Vec::new(),
             rhs: Mat::zeros(nz, 1),
             first_step: true,
             qdd_prev: vec![0.0; nq],
@@ -850,6 +864,7 @@ impl Coordinator {
             stats: SolverStats::default(),
             settings,
         };
+        c.find_blade_triplets();
         for node in &c.nodes {
             node.sub.initial_conditions(
                 &mut c.q[node.q.clone()],
@@ -1459,8 +1474,73 @@ impl Coordinator {
     }
 
     fn factor(&mut self, jac: Mat<f64>, t: f64) -> Result<(), StepError> {
-        self.lu = Some(Factored::new(jac).ok_or(StepError::Singular { t })?);
+        let mut lu = Factored::new(jac).ok_or(StepError::Singular { t })?;
+        lu.azimuth = self.rotor_azimuth.map_or(0.0, |k| self.q_new[k]);
+        self.lu = Some(lu);
         Ok(())
+    }
+
+    /// Finds the rotor's azimuth coordinate and the per-blade unknown triplets (see
+    /// [`IntegratorSettings::rotate_stale_matrix`]).
+    fn find_blade_triplets(&mut self) {
+        let mut coordinates = Vec::new();
+        let mut states = Vec::new();
+        for node in &self.nodes {
+            let name = node.sub.name().to_string();
+            coordinates.extend(
+                node.sub
+                    .coordinates()
+                    .iter()
+                    .map(|v| (name.clone(), v.clone())),
+            );
+            states.extend(node.sub.states().iter().map(|v| (name.clone(), v.clone())));
+        }
+        self.rotor_azimuth = coordinates.iter().position(|(_, v)| v.name == "Azimuth");
+        let nq = self.n_q;
+        let mut triplets = crate::mbc::blade_triplets(&coordinates);
+        triplets.extend(
+            crate::mbc::blade_triplets(&states)
+                .into_iter()
+                .map(|t| t.map(|i| nq + i)),
+        );
+        // Rotating the unknowns between blades keeps the scaled matrix's form only when the
+        // three copies are scaled alike.
+        let same = |a: &[f64], t: &[usize; 3]| a[t[0]] == a[t[1]] && a[t[0]] == a[t[2]];
+        triplets.retain(|t| same(&self.z_scale, t) && same(&self.r_scale, t));
+        self.blade_triplets = triplets;
+    }
+
+    /// The blade-mixing matrix ([`crate::mbc::blade_mixing`]) of the rotor turned since its
+    /// Newton matrix was factored, when the stale matrix is rotated.
+    fn stale_rotation(&self, lu: &Factored) -> Option<[[f64; 3]; 3]> {
+        let k = self.rotor_azimuth?;
+        if !self.settings.rotate_stale_matrix || self.blade_triplets.is_empty() {
+            return None;
+        }
+        let d = self.q_new[k] - lu.azimuth;
+        (d != 0.0).then(|| crate::mbc::blade_mixing(d))
+    }
+
+    /// The unknowns (indices into the Newton unknowns: coordinates, then states) that are the
+    /// same variable on blades 1, 2, 3, as [`IntegratorSettings::rotate_stale_matrix`] mixes
+    /// them.
+    pub fn blade_triplets(&self) -> &[[usize; 3]] {
+        &self.blade_triplets
+    }
+
+    /// `v <- S v` (or `S^T v`) on every blade triplet inside the first `n` unknowns.
+    fn mix_blades(&self, s: &[[f64; 3]; 3], transpose: bool, v: &mut Mat<f64>, n: usize) {
+        for t in &self.blade_triplets {
+            if t.iter().any(|&i| i >= n) {
+                continue;
+            }
+            let old = [v[(t[0], 0)], v[(t[1], 0)], v[(t[2], 0)]];
+            for b in 0..3 {
+                v[(t[b], 0)] = (0..3)
+                    .map(|c| if transpose { s[c][b] } else { s[b][c] } * old[c])
+                    .sum();
+            }
+        }
     }
 
     /// The scaled Newton matrix by finite differences of the whole residual (one evaluation per
@@ -1775,7 +1855,18 @@ impl Coordinator {
                 self.rhs[(i, 0)] = -self.r[i];
             }
             let lu = self.lu.as_ref().expect("factored above");
-            lu.solve_in_place(self.rhs.as_mut().subrows_mut(0, n_active));
+            // A turning rotor's stale matrix: J(psi) = S J(psi_0) S^T, so
+            // dz = S J(psi_0)^-1 S^T rhs.
+            let rotation = self.stale_rotation(lu);
+            let mut rhs = std::mem::replace(&mut self.rhs, Mat::zeros(0, 0));
+            if let Some(s) = &rotation {
+                self.mix_blades(s, true, &mut rhs, n_active);
+            }
+            lu.solve_in_place(rhs.as_mut().subrows_mut(0, n_active));
+            if let Some(s) = &rotation {
+                self.mix_blades(s, false, &mut rhs, n_active);
+            }
+            self.rhs = rhs;
             let dz = &self.rhs;
             let mut dz_norm = 0.0f64;
             for j in 0..n_active {
@@ -2071,6 +2162,8 @@ struct Factored {
     kind: FactoredKind,
     /// The matrix factored (kept for checkpoints, which refactor it on resume, and for checks).
     matrix: Mat<f64>,
+    /// The rotor azimuth (rad) it was assembled at (0 without a rotor).
+    azimuth: f64,
 }
 
 enum FactoredKind {
@@ -2156,6 +2249,7 @@ impl Factored {
             return Some(Factored {
                 kind: FactoredKind::Sparse(Box::new(lu)),
                 matrix: jac,
+                azimuth: 0.0,
             });
         }
         let lu = jac.partial_piv_lu();
@@ -2166,6 +2260,7 @@ impl Factored {
         ok.then_some(Factored {
             kind: FactoredKind::Dense(lu),
             matrix: jac,
+            azimuth: 0.0,
         })
     }
 

@@ -73,6 +73,25 @@ fn blade_key(name: &str) -> Option<(usize, String)> {
     None
 }
 
+/// The matrix `S(d) = T(psi + d) T(psi)^T` that carries a per-blade triplet of a rotor at azimuth
+/// `psi` to the same rotor turned by `d`, `T` the orthonormal multi-blade transformation (rows
+/// `[1/sqrt 3, sqrt(2/3) cos psi_b, sqrt(2/3) sin psi_b]`):
+///
+/// ```text
+///   S_bc(d) = 1/3 + 2/3 cos(d + 2 pi (b - c) / 3)      (independent of psi)
+/// ```
+///
+/// Orthogonal, `S(0) = I`, `S(2 pi / 3)` relabels the blades (blade `b` takes blade `b + 1`'s
+/// place), `S(a) S(b) = S(a + b)`. A linear model that is time-invariant in multi-blade
+/// coordinates has the per-blade matrix `J(psi + d) = S(d) J(psi) S(d)^T`: the coordinator uses
+/// it to carry a stale Newton matrix along with the rotor.
+pub fn blade_mixing(d: f64) -> [[f64; 3]; 3] {
+    let third = 2.0 * std::f64::consts::PI / 3.0;
+    std::array::from_fn(|b| {
+        std::array::from_fn(|c| 1.0 / 3.0 + 2.0 / 3.0 * (d + third * (b as f64 - c as f64)).cos())
+    })
+}
+
 /// Triplets `[i_1, i_2, i_3]` of variables that are the same variable of blades 1, 2, 3 (same
 /// subsystem, same name up to the blade number).
 pub fn blade_triplets(vars: &[(String, fwt_core::VariableSpec)]) -> Vec<[usize; 3]> {
@@ -358,6 +377,49 @@ mod tests {
         for (f, e) in freqs.iter().zip(&expected) {
             assert!((f - e).abs() < 1e-9, "{f} vs {e}");
         }
+    }
+
+    #[test]
+    fn blade_mixing_is_the_multi_blade_rotation() {
+        let mul = |a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]| -> [[f64; 3]; 3] {
+            std::array::from_fn(|i| {
+                std::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum())
+            })
+        };
+        let close = |a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]| {
+            (0..3).all(|i| (0..3).all(|j| (a[i][j] - b[i][j]).abs() < 1e-14))
+        };
+        let identity: [[f64; 3]; 3] =
+            std::array::from_fn(|i| std::array::from_fn(|j| f64::from(u8::from(i == j))));
+        assert!(close(&blade_mixing(0.0), &identity));
+        // a third of a turn: blade b takes blade b + 1's place
+        let p = blade_mixing(2.0 * std::f64::consts::PI / 3.0);
+        for b in 0..3 {
+            for c in 0..3 {
+                let expected = if c == (b + 1) % 3 { 1.0 } else { 0.0 };
+                assert!((p[b][c] - expected).abs() < 1e-14, "{p:?}");
+            }
+        }
+        let (a, b) = (0.37, -1.21);
+        let s = blade_mixing(a);
+        let st: [[f64; 3]; 3] = std::array::from_fn(|i| std::array::from_fn(|j| s[j][i]));
+        assert!(close(&mul(&s, &st), &identity), "orthogonal");
+        assert!(
+            close(&mul(&s, &blade_mixing(b)), &blade_mixing(a + b)),
+            "a group"
+        );
+        // T(psi + d) = S(d) T(psi) for the orthonormal MBC transformation at any psi
+        let t = |psi: f64| -> [[f64; 3]; 3] {
+            std::array::from_fn(|k| {
+                let pk = psi + 2.0 * std::f64::consts::PI * k as f64 / 3.0;
+                [
+                    1.0 / 3f64.sqrt(),
+                    (2.0 / 3f64).sqrt() * pk.cos(),
+                    (2.0 / 3f64).sqrt() * pk.sin(),
+                ]
+            })
+        };
+        assert!(close(&t(0.8 + a), &mul(&s, &t(0.8))));
     }
 
     #[test]

@@ -105,15 +105,15 @@ fn a_checkpoint_of_another_assembly_is_refused_with_the_difference() {
     let err = loop_assembly(0.01, "filter")
         .restore(b"not a checkpoint")
         .unwrap_err();
-    assert!(err.to_string().contains("FWTCHK03"), "{err}");
+    assert!(err.to_string().contains("FWTCHK04"), "{err}");
 
     // A checkpoint of the earlier format is refused by name, not decoded.
     let mut older = bytes.clone();
-    older[..8].copy_from_slice(b"FWTCHK02");
+    older[..8].copy_from_slice(b"FWTCHK03");
     let err = loop_assembly(0.01, "filter").restore(&older).unwrap_err();
     assert!(
         err.to_string()
-            .contains("format FWTCHK02 and this build reads FWTCHK03"),
+            .contains("format FWTCHK03 and this build reads FWTCHK04"),
         "{err}"
     );
 

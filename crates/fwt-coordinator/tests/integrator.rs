@@ -21,6 +21,7 @@ fn settings(dt: f64, rho: f64, scheme: FirstOrderScheme) -> IntegratorSettings {
         max_iterations: 20,
         max_step_halvings: 0,
         verify_every: 1,
+        rotate_stale_matrix: true,
     }
 }
 

@@ -390,6 +390,11 @@ pub struct IntegratorSection {
     /// Default 4.
     #[serde(default = "default_verify_every")]
     pub verify_every: usize,
+    /// A stale Newton matrix of a turning rotor is used as the matrix of the rotor turned by the
+    /// azimuth change since it was factored (`IntegratorSettings::rotate_stale_matrix`).
+    /// Default true.
+    #[serde(default = "default_true")]
+    pub rotate_stale_matrix: bool,
 }
 
 fn default_halvings() -> usize {
@@ -422,6 +427,7 @@ impl Default for IntegratorSection {
             max_iterations: 20,
             max_step_halvings: 4,
             verify_every: 4,
+            rotate_stale_matrix: true,
         }
     }
 }

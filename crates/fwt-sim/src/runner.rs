@@ -75,6 +75,7 @@ pub fn build_with_output(case: &Case, output_root: &Path) -> Result<Coordinator>
         max_iterations: ig.max_iterations,
         max_step_halvings: ig.max_step_halvings,
         verify_every: ig.verify_every,
+        rotate_stale_matrix: ig.rotate_stale_matrix,
     };
     if let Some(table) = &f.body2d {
         let env2d = fwt_lpv::case::Environment {

@@ -245,7 +245,7 @@ fn checkpoints_survive_mutations() {
             (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
         })
     };
-    assert_eq!(&seed[..8], b"FWTCHK03");
+    assert_eq!(&seed[..8], b"FWTCHK04");
     assert_eq!(seed[8..16], fnv1a(&seed[16..]).to_le_bytes());
     let body = seed[16..].to_vec();
     let r = fuzz(
@@ -254,7 +254,7 @@ fn checkpoints_survive_mutations() {
         std::slice::from_ref(&body),
         &Budget::default(),
         |b, _| {
-            let mut sealed = b"FWTCHK03".to_vec();
+            let mut sealed = b"FWTCHK04".to_vec();
             sealed.extend(fnv1a(b).to_le_bytes());
             sealed.extend_from_slice(b);
             target.borrow_mut().restore(&sealed).is_ok()

@@ -20,9 +20,10 @@ use super::{Coordinator, Factored, SolverStats, StepError};
 /// The first bytes of every checkpoint file, the format's name and version, followed by the
 /// FNV-1a 64-bit hash of the rest (little endian) and the state. Version 02 (17 Dec 2026): the
 /// rotor's memory holds the two angles before the last per node, the radiation history is
-/// longer (the FFT convolution's blocks); a file of another version is refused by name, never
-/// decoded.
-const MAGIC: &[u8; 8] = b"FWTCHK03";
+/// longer (the FFT convolution's blocks). Version 03: the last contraction. Version 04 (18 Dec
+/// 2026): the rotor azimuth each saved Newton matrix was assembled at. A file of another version
+/// is refused by name, never decoded.
+const MAGIC: &[u8; 8] = b"FWTCHK04";
 
 /// FNV-1a, 64 bit: detects a checkpoint file that was truncated, damaged or edited, which would
 /// otherwise resume a silently different run (a flipped byte in an `f64` is another number).
@@ -85,6 +86,8 @@ struct State {
     vectors: Vec<Vec<f64>>,
     lu: Option<Matrix>,
     lu_accelerations: Option<Matrix>,
+    /// The azimuths of `lu` and `lu_accelerations` (rad).
+    lu_azimuths: [f64; 2],
     first_step: bool,
     predictor_history: bool,
     stats: SolverStats,
@@ -170,6 +173,8 @@ impl Coordinator {
             retries: self.retries.clone(),
             vectors,
             lu: self.lu.as_ref().map(|f| Matrix::of(&f.matrix)),
+            lu_azimuths: [&self.lu, &self.lu_accelerations]
+                .map(|f| f.as_ref().map_or(0.0, |f| f.azimuth)),
             lu_accelerations: self
                 .lu_accelerations
                 .as_ref()
@@ -268,8 +273,16 @@ impl Coordinator {
                     .ok_or_else(|| bad("a saved Newton matrix is singular".into())),
             }
         };
-        let lu = refactor(&state.lu)?;
-        let lu_accelerations = refactor(&state.lu_accelerations)?;
+        let mut lu = refactor(&state.lu)?;
+        let mut lu_accelerations = refactor(&state.lu_accelerations)?;
+        for (f, azimuth) in [&mut lu, &mut lu_accelerations]
+            .into_iter()
+            .zip(state.lu_azimuths)
+        {
+            if let Some(f) = f {
+                f.azimuth = azimuth;
+            }
+        }
         let t = state.t0 + state.tick as f64 * self.settings.dt + state.sub_offset;
         for i in 0..self.nodes.len() {
             if let Err(e) = self.nodes[i].sub.restore_state(&state.subsystems[i]) {

@@ -35,7 +35,12 @@
 //! for a subsystem without states (one evaluation per coordinate instead of three), and by
 //! column colouring for a subsystem that declares independent groups
 //! ([`Subsystem::difference_groups`]). It is factored once and reused across steps while the
-//! iteration converges, and refreshed when an iteration contracts poorly. The predictor
+//! iteration converges, and refreshed when an iteration contracts poorly. With a turning rotor
+//! the stale matrix is carried along in multi-blade coordinates: factored at azimuth `psi_0`, it
+//! solves at `psi` as `S(d) J(psi_0) S(d)^T`, `d = psi - psi_0`, `S` mixing each per-blade
+//! unknown triplet between the blades ([`crate::mbc::blade_mixing`],
+//! [`IntegratorSettings::rotate_stale_matrix`]): exact for an isotropic rotor, ten times fewer
+//! refreshes for the flexible one. The predictor
 //! extrapolates the accelerations linearly and the states by the Adams-Bashforth formula of
 //! order two (constant acceleration and explicit Euler after a start or a restart). After at least one update a
 //! step has converged when the scaled residual is below the tolerance, or the last scaled

@@ -112,3 +112,59 @@ fn the_time_domain_limit_cycle_is_at_the_unstable_mode() {
     assert!(std > 2.0, "the platform settled: std {std} deg");
     assert!((1.0 / period - 0.081).abs() < 0.006, "period {period} s");
 }
+
+/// The same interaction on the fully flexible turbine (`campbell_flexible.toml` with the
+/// continuous controller and the run-up of the rigid case; tower, blades, drivetrain torsion):
+/// the tower and blades shift the platform-pitch mode a little and keep the sign change.
+#[test]
+fn the_flexible_turbine_shows_the_same_interaction() {
+    if reference_file("openfast/deck/DISCON.IN").is_none() {
+        return;
+    }
+    let mode = |gain_scale: f64| {
+        let set = [
+            "control.controller=\"continuous_pi\"".to_string(),
+            "control.run_up_gain_scale=[0.25, 240.0]".to_string(),
+            format!("control.gain_scale={gain_scale}"),
+            "simulation.duration=300".to_string(),
+            "rotor.initial_speed=\"12 rpm\"".to_string(),
+            "rotor.pitch=\"8 deg\"".to_string(),
+            "wind.speed=14.0".to_string(),
+        ];
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../cases/nrel5mw_itibarge/campbell_flexible.toml");
+        let case = Case::load(&path, &set).unwrap();
+        let model = linearize_case_mbc(&case, 240.0, 8).unwrap().model;
+        model
+            .modes()
+            .unwrap()
+            .into_iter()
+            .find(|m| m.kind == ModeKind::Oscillatory && m.label == "PtfmPitch")
+            .expect("a platform-pitch mode")
+    };
+    let (frozen, tuned) = (mode(0.0), mode(1.0));
+    eprintln!(
+        "flexible: frozen {:.4} Hz {:.2} %, tuned {:.4} Hz {:.2} %",
+        frozen.natural_freq_hz,
+        100.0 * frozen.damping_ratio,
+        tuned.natural_freq_hz,
+        100.0 * tuned.damping_ratio
+    );
+    // Measured 18 Dec 2026: frozen 0.0847 Hz, +14.3 %; tuned 0.0802 Hz, -7.4 % (rigid:
+    // 0.0870 Hz, +12.5 %; 0.0830 Hz, -6.0 %).
+    assert!(
+        (frozen.damping_ratio - 0.143).abs() < 0.02,
+        "{}",
+        frozen.damping_ratio
+    );
+    assert!(
+        (tuned.damping_ratio + 0.074).abs() < 0.015,
+        "{}",
+        tuned.damping_ratio
+    );
+    assert!(
+        (tuned.natural_freq_hz - 0.0802).abs() < 0.003,
+        "{}",
+        tuned.natural_freq_hz
+    );
+}

@@ -144,6 +144,13 @@ pub struct IntegratorSettings {
     /// rotor in axisymmetric surroundings; without blade triplets or an `Azimuth` coordinate it
     /// does nothing.
     pub rotate_stale_matrix: bool,
+    /// A dense Newton matrix of at least [`SINGLE_PRECISION_MIN_UNKNOWNS`] unknowns is factored
+    /// and solved in single precision (the residual, the unknowns and the convergence test stay
+    /// in double precision, so only the iteration's contraction can change; falls back to double
+    /// precision when an entry is out of `f32` range or a pivot vanishes). The triangular solves
+    /// of the flexible turbine's 633 x 633 matrix are memory-bound: half the bytes, a quarter
+    /// less wall time.
+    pub single_precision_factors: bool,
 }
 
 impl Default for IntegratorSettings {
@@ -157,6 +164,7 @@ impl Default for IntegratorSettings {
             max_step_halvings: 4,
             verify_every: 4,
             rotate_stale_matrix: true,
+            single_precision_factors: true,
         }
     }
 }
@@ -311,6 +319,10 @@ struct Node {
     outputs_used: Vec<bool>,
     /// Per input port: whether some output depends on it directly ([`Subsystem::feedthrough`]).
     input_feeds_outputs: Vec<bool>,
+    /// `Some(false)` once [`Subsystem::jacobians`] has declined: the full-size blocks it would
+    /// be offered (the flexible rotor's 3 MB of `dy/du`) are then not allocated and zeroed again
+    /// at every Newton matrix, only for it to decline. Finite differences are valid either way.
+    analytic_jacobians: Option<bool>,
 }
 
 impl Node {
@@ -749,6 +761,7 @@ impl Coordinator {
                         colouring: None,
                         outputs_used: Vec::new(),
                         input_feeds_outputs: Vec::new(),
+                        analytic_jacobians: None,
                     }
                 },
             )
@@ -1103,7 +1116,7 @@ impl Coordinator {
             g0: vec![0.0; n_x],
             input_nominal: Vec::new(),
         };
-        {
+        if node.analytic_jacobians != Some(false) {
             let mut jac = fwt_core::Jacobians::zeros(n_q, n_x, n_u, n_y);
             let state = StateView {
                 t,
@@ -1117,12 +1130,13 @@ impl Coordinator {
                 .jacobians(&state, PortValues::new(&point.u, &node.u_offsets), &mut jac)
             {
                 Ok(true) => {
+                    node.analytic_jacobians = Some(true);
                     return Ok(NodeLinearization {
                         jac,
                         inputs: InputPartials::Full,
                     });
                 }
-                Ok(false) => {}
+                Ok(false) => node.analytic_jacobians = Some(false),
                 Err(e) => {
                     return Err(StepError::Subsystem {
                         t,
@@ -1479,7 +1493,8 @@ impl Coordinator {
     }
 
     fn factor(&mut self, jac: Mat<f64>, t: f64) -> Result<(), StepError> {
-        let mut lu = Factored::new(jac).ok_or(StepError::Singular { t })?;
+        let mut lu = Factored::new(jac, self.settings.single_precision_factors)
+            .ok_or(StepError::Singular { t })?;
         lu.azimuth = self.rotor_azimuth.map_or(0.0, |k| self.q_new[k]);
         self.lu = Some(lu);
         Ok(())
@@ -2173,6 +2188,8 @@ struct Factored {
 
 enum FactoredKind {
     Dense(PartialPivLu<f64>),
+    /// Single-precision factors and the solve's right-hand side buffer.
+    DenseSingle(PartialPivLu<f32>, std::cell::RefCell<Mat<f32>>),
     Sparse(Box<SparseLu>),
 }
 
@@ -2183,6 +2200,10 @@ struct SparseLu {
     scratch: std::cell::RefCell<faer::dyn_stack::MemBuffer>,
     n: usize,
 }
+
+/// Dense Newton matrices from this many unknowns are factored in single precision when
+/// [`IntegratorSettings::single_precision_factors`] is set.
+pub const SINGLE_PRECISION_MIN_UNKNOWNS: usize = 128;
 
 /// Sparse factorisation from this many unknowns, when at most this fraction is non-zero.
 const SPARSE_MIN_UNKNOWNS: usize = 96;
@@ -2244,8 +2265,9 @@ impl SparseLu {
 }
 
 impl Factored {
-    /// `None` when the matrix is singular (a zero or non-finite pivot).
-    fn new(jac: Mat<f64>) -> Option<Self> {
+    /// `None` when the matrix is singular (a zero or non-finite pivot). `single`: dense factors
+    /// of a large matrix in single precision ([`IntegratorSettings::single_precision_factors`]).
+    fn new(jac: Mat<f64>, single: bool) -> Option<Self> {
         let n = jac.nrows();
         // A structurally or numerically singular sparse factorisation fails; the dense LU decides.
         if n >= SPARSE_MIN_UNKNOWNS
@@ -2256,6 +2278,26 @@ impl Factored {
                 matrix: jac,
                 azimuth: 0.0,
             });
+        }
+        if single && n >= SINGLE_PRECISION_MIN_UNKNOWNS {
+            let in_range = (0..n).all(|c| (0..n).all(|r| jac[(r, c)].abs() < 1e30));
+            if in_range {
+                let lu = Mat::<f32>::from_fn(n, n, |r, c| jac[(r, c)] as f32).partial_piv_lu();
+                let ok = (0..n).all(|i| {
+                    let d = lu.U()[(i, i)];
+                    d.is_finite() && d.abs() > 1e-30
+                });
+                if ok {
+                    return Some(Factored {
+                        kind: FactoredKind::DenseSingle(
+                            lu,
+                            std::cell::RefCell::new(Mat::zeros(n, 1)),
+                        ),
+                        matrix: jac,
+                        azimuth: 0.0,
+                    });
+                }
+            }
         }
         let lu = jac.partial_piv_lu();
         let ok = (0..n).all(|i| {
@@ -2272,6 +2314,7 @@ impl Factored {
     fn dim(&self) -> usize {
         match &self.kind {
             FactoredKind::Dense(lu) => lu.U().nrows(),
+            FactoredKind::DenseSingle(lu, _) => lu.U().nrows(),
             FactoredKind::Sparse(lu) => lu.n,
         }
     }
@@ -2280,6 +2323,17 @@ impl Factored {
     fn solve_in_place(&self, rhs: faer::MatMut<'_, f64>) {
         match &self.kind {
             FactoredKind::Dense(lu) => lu.solve_in_place(rhs),
+            FactoredKind::DenseSingle(lu, buffer) => {
+                let mut rhs = rhs;
+                let mut b = buffer.borrow_mut();
+                for i in 0..rhs.nrows() {
+                    b[(i, 0)] = rhs[(i, 0)] as f32;
+                }
+                lu.solve_in_place(b.as_mut());
+                for i in 0..rhs.nrows() {
+                    rhs[(i, 0)] = f64::from(b[(i, 0)]);
+                }
+            }
             FactoredKind::Sparse(lu) => lu.solve_in_place(rhs),
         }
     }

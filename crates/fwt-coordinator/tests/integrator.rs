@@ -22,6 +22,7 @@ fn settings(dt: f64, rho: f64, scheme: FirstOrderScheme) -> IntegratorSettings {
         max_step_halvings: 0,
         verify_every: 1,
         rotate_stale_matrix: true,
+        single_precision_factors: true,
     }
 }
 

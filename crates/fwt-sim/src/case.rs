@@ -395,6 +395,10 @@ pub struct IntegratorSection {
     /// Default true.
     #[serde(default = "default_true")]
     pub rotate_stale_matrix: bool,
+    /// Dense Newton matrices of 128 unknowns or more factored in single precision
+    /// (`IntegratorSettings::single_precision_factors`). Default true.
+    #[serde(default = "default_true")]
+    pub single_precision_factors: bool,
 }
 
 fn default_halvings() -> usize {
@@ -428,6 +432,7 @@ impl Default for IntegratorSection {
             max_step_halvings: 4,
             verify_every: 4,
             rotate_stale_matrix: true,
+            single_precision_factors: true,
         }
     }
 }

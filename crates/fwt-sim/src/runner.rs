@@ -76,6 +76,7 @@ pub fn build_with_output(case: &Case, output_root: &Path) -> Result<Coordinator>
         max_step_halvings: ig.max_step_halvings,
         verify_every: ig.verify_every,
         rotate_stale_matrix: ig.rotate_stale_matrix,
+        single_precision_factors: ig.single_precision_factors,
     };
     if let Some(table) = &f.body2d {
         let env2d = fwt_lpv::case::Environment {

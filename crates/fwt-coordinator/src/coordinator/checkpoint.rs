@@ -268,7 +268,7 @@ impl Coordinator {
                         m.data.len()
                     )))
                 }
-                Some(m) => Factored::new(m.to_mat())
+                Some(m) => Factored::new(m.to_mat(), self.settings.single_precision_factors)
                     .map(Some)
                     .ok_or_else(|| bad("a saved Newton matrix is singular".into())),
             }

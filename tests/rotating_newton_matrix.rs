@@ -122,3 +122,52 @@ fn the_flexible_turbine_refreshes_its_newton_matrix_far_less_with_the_same_resul
         assert!(worst < bound, "{name}: {worst:e}");
     }
 }
+
+/// `integrator.single_precision_factors` (docs/architecture.md "Single-precision factors"): the
+/// dense Newton matrix in `f32` changes the cost, not the converged steps.
+#[test]
+fn single_precision_factors_leave_the_iterations_and_the_result() {
+    if have_reference("openfast/deck/DISCON.IN").is_none() {
+        return;
+    }
+    let run = |single: bool| {
+        run_case(
+            "nrel5mw_itibarge/full_14mps_steady.toml",
+            &[
+                "simulation.duration=5",
+                &format!("integrator.single_precision_factors={single}"),
+            ],
+        )
+    };
+    let (double, double_summary) = run(false);
+    let (single, single_summary) = run(true);
+    let (a, b) = (
+        double_summary.stats.newton_iterations,
+        single_summary.stats.newton_iterations,
+    );
+    println!("5 s: {a} Newton iterations with f64 factors, {b} with f32");
+    // measured 1335 / 1337 (and 11 650 / 11 642 on 60 s at 8 m/s)
+    assert!((a as f64 - b as f64).abs() <= 0.01 * a as f64, "{a} / {b}");
+    for name in [
+        "PtfmPitch",
+        "RotSpeed",
+        "GenPwr",
+        "OoPDefl1",
+        "TTDspFA",
+        "RootMyc1",
+    ] {
+        let (x, y) = (channel(&double, name), channel(&single, name));
+        let range =
+            x.iter().cloned().fold(f64::MIN, f64::max) - x.iter().cloned().fold(f64::MAX, f64::min);
+        let worst = x
+            .iter()
+            .zip(&y)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max)
+            / range;
+        println!("{name}: max difference {worst:.2e} of the range");
+        // measured 1e-11 to 2.0e-5 (RootMyc1) on 5 s, 2.5e-5 on 60 s at 8 m/s: the Newton
+        // tolerance's level
+        assert!(worst < 1e-4, "{name}: {worst:e}");
+    }
+}

@@ -5,6 +5,20 @@
 use fwt_coordinator::mbc::blade_mixing;
 use fwt_integration_tests::{case_path, channel, have_reference, run_case};
 use fwt_sim::case::Case;
+use fwt_sim::runner::MemorySink;
+
+/// The largest difference of channel `name` between two runs, as a fraction of its range in
+/// the first.
+fn largest_difference(a: &MemorySink, b: &MemorySink, name: &str) -> f64 {
+    let (x, y) = (channel(a, name), channel(b, name));
+    let range =
+        x.iter().cloned().fold(f64::MIN, f64::max) - x.iter().cloned().fold(f64::MAX, f64::min);
+    x.iter()
+        .zip(&y)
+        .map(|(p, q)| (p - q).abs())
+        .fold(0.0, f64::max)
+        / range
+}
 
 /// The case's scaled Newton matrix (chain rule) at t = 0 with blade 1 at `azimuth_deg`, and
 /// the blade triplets.
@@ -107,15 +121,7 @@ fn the_flexible_turbine_refreshes_its_newton_matrix_far_less_with_the_same_resul
         ("RootMyc1", 1e-3),
         ("NacYaw", 1e-2),
     ] {
-        let (x, y) = (channel(&fixed, name), channel(&rotated, name));
-        let range =
-            x.iter().cloned().fold(f64::MIN, f64::max) - x.iter().cloned().fold(f64::MAX, f64::min);
-        let worst = x
-            .iter()
-            .zip(&y)
-            .map(|(p, q)| (p - q).abs())
-            .fold(0.0, f64::max)
-            / range;
+        let worst = largest_difference(&fixed, &rotated, name);
         println!("{name}: max difference {worst:.2e} of the range");
         // measured 1.6e-5 (PtfmPitch, RotSpeed), 8.9e-6 (GenPwr), 1.3e-4 (OoPDefl1), 5.0e-5
         // (TTDspFA), 2.3e-4 (RootMyc1), 2.1e-3 (NacYaw)
@@ -156,15 +162,7 @@ fn single_precision_factors_leave_the_iterations_and_the_result() {
         "TTDspFA",
         "RootMyc1",
     ] {
-        let (x, y) = (channel(&double, name), channel(&single, name));
-        let range =
-            x.iter().cloned().fold(f64::MIN, f64::max) - x.iter().cloned().fold(f64::MAX, f64::min);
-        let worst = x
-            .iter()
-            .zip(&y)
-            .map(|(p, q)| (p - q).abs())
-            .fold(0.0, f64::max)
-            / range;
+        let worst = largest_difference(&double, &single, name);
         println!("{name}: max difference {worst:.2e} of the range");
         // measured 1e-11 to 2.0e-5 (RootMyc1) on 5 s, 2.5e-5 on 60 s at 8 m/s: the Newton
         // tolerance's level

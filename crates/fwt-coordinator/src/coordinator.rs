@@ -1500,11 +1500,15 @@ impl Coordinator {
         Ok(())
     }
 
-    /// Finds the rotor's azimuth coordinate and the per-blade unknown triplets (see
-    /// [`IntegratorSettings::rotate_stale_matrix`]).
-    fn find_blade_triplets(&mut self) {
-        let mut coordinates = Vec::new();
-        let mut states = Vec::new();
+    /// Every coordinate's and state's `(subsystem name, spec)`, in the unknowns' order.
+    #[allow(clippy::type_complexity)]
+    fn variable_specs(
+        &self,
+    ) -> (
+        Vec<(String, fwt_core::VariableSpec)>,
+        Vec<(String, fwt_core::VariableSpec)>,
+    ) {
+        let (mut coordinates, mut states) = (Vec::new(), Vec::new());
         for node in &self.nodes {
             let name = node.sub.name().to_string();
             coordinates.extend(
@@ -1515,6 +1519,13 @@ impl Coordinator {
             );
             states.extend(node.sub.states().iter().map(|v| (name.clone(), v.clone())));
         }
+        (coordinates, states)
+    }
+
+    /// Finds the rotor's azimuth coordinate and the per-blade unknown triplets (see
+    /// [`IntegratorSettings::rotate_stale_matrix`]).
+    fn find_blade_triplets(&mut self) {
+        let (coordinates, states) = self.variable_specs();
         self.rotor_azimuth = coordinates.iter().position(|(_, v)| v.name == "Azimuth");
         let nq = self.n_q;
         let mut triplets = crate::mbc::blade_triplets(&coordinates);
@@ -1739,18 +1750,7 @@ impl Coordinator {
             });
         }
         let block = |m: &Mat<f64>, c0: usize, n: usize| m.subcols(c0, n).to_owned();
-        let mut coordinates = Vec::with_capacity(nq);
-        let mut states = Vec::with_capacity(nx);
-        for node in &self.nodes {
-            let name = node.sub.name().to_string();
-            coordinates.extend(
-                node.sub
-                    .coordinates()
-                    .iter()
-                    .map(|v| (name.clone(), v.clone())),
-            );
-            states.extend(node.sub.states().iter().map(|v| (name.clone(), v.clone())));
-        }
+        let (coordinates, states) = self.variable_specs();
         let step_sampled_memory = self
             .nodes
             .iter()

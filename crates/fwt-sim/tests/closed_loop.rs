@@ -17,11 +17,10 @@ fn case_path() -> PathBuf {
         .join("../../cases/nrel5mw_itibarge/campbell_closed_loop.toml")
 }
 
-/// The oscillatory mode labelled `PtfmPitch` at 14 m/s, linearised at 240 s (the end of the
-/// run-up) over 8 azimuths, with the pitch gains scaled by `gain_scale` after the run-up.
-fn platform_pitch_mode(gain_scale: f64) -> Mode {
-    let set = [format!("control.gain_scale={gain_scale}")];
-    let case = Case::load(&case_path(), &set).unwrap();
+/// The oscillatory mode labelled `PtfmPitch` of a case, linearised at 240 s (the end of the
+/// run-up) over 8 azimuths.
+fn platform_pitch_mode_of(path: &Path, set: &[String]) -> Mode {
+    let case = Case::load(path, set).unwrap();
     let model = linearize_case_mbc(&case, 240.0, 8).unwrap().model;
     model
         .modes()
@@ -29,6 +28,12 @@ fn platform_pitch_mode(gain_scale: f64) -> Mode {
         .into_iter()
         .find(|m| m.kind == ModeKind::Oscillatory && m.label == "PtfmPitch")
         .expect("a platform-pitch mode")
+}
+
+/// The platform-pitch mode of the rigid closed-loop case at 14 m/s, with the pitch gains scaled
+/// by `gain_scale` after the run-up.
+fn platform_pitch_mode(gain_scale: f64) -> Mode {
+    platform_pitch_mode_of(&case_path(), &[format!("control.gain_scale={gain_scale}")])
 }
 
 #[test]
@@ -133,14 +138,7 @@ fn the_flexible_turbine_shows_the_same_interaction() {
         ];
         let path = Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../../cases/nrel5mw_itibarge/campbell_flexible.toml");
-        let case = Case::load(&path, &set).unwrap();
-        let model = linearize_case_mbc(&case, 240.0, 8).unwrap().model;
-        model
-            .modes()
-            .unwrap()
-            .into_iter()
-            .find(|m| m.kind == ModeKind::Oscillatory && m.label == "PtfmPitch")
-            .expect("a platform-pitch mode")
+        platform_pitch_mode_of(&path, &set)
     };
     let (frozen, tuned) = (mode(0.0), mode(1.0));
     eprintln!(

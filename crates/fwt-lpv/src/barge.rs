@@ -85,6 +85,10 @@ pub struct PoseGridSettings {
     /// node gets ten times as many); 0: no tracked family.
     #[serde(default = "default_track_iterations")]
     pub track_iterations: usize,
+    /// Field points (x, z) (m) where the BEM also evaluates the radiation potentials
+    /// (the gray box, [`crate::barge_physical`]); empty for the black box.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sensors: Vec<[f64; 2]>,
 }
 
 fn default_track_iterations() -> usize {
@@ -134,6 +138,7 @@ impl PoseGridSettings {
             order: 8,
             pitch_scaling: 0.1,
             track_iterations: 40,
+            sensors: Vec::new(),
         }
     }
 }
@@ -151,6 +156,11 @@ pub struct PoseSample {
     pub added_mass: Vec<[[f64; 3]; 3]>,
     /// μ_ij(ω) per frequency.
     pub damping: Vec<[[f64; 3]; 3]>,
+    /// Radiation potentials per unit velocity at the settings' sensors, per frequency and
+    /// sensor: re, im of (surge, heave, pitch) (m²/s per m/s or per rad/s); empty without
+    /// sensors.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub potentials: Vec<Vec<[f64; 6]>>,
 }
 
 /// The pose grid: one [`PoseSample`] per node in the flat order of
@@ -188,6 +198,16 @@ pub fn content_key(spec: &BargeSpec, settings: &PoseGridSettings) -> Result<Stri
         &settings.bem,
     ))
     .map_err(|e| LpvError::InvalidInput(format!("settings not serialisable: {e}")))?;
+    // Sensors enter the hash only when there are any, so the black-box keys are unchanged.
+    let text = if settings.sensors.is_empty() {
+        text
+    } else {
+        format!(
+            "{text}{}",
+            serde_json::to_string(&settings.sensors)
+                .map_err(|e| LpvError::InvalidInput(format!("sensors: {e}")))?
+        )
+    };
     Ok(fnv1a64(text.as_bytes()))
 }
 
@@ -228,28 +248,12 @@ pub fn compute_pose_grid(spec: &BargeSpec, settings: &PoseGridSettings) -> Resul
         spec.depth,
         &Method::Bem(settings.bem.clone()),
         &settings.omegas,
-        &[],
+        &settings.sensors,
     );
     let samples = results
         .into_iter()
         .zip(&poses)
-        .map(|(r, p)| {
-            let r = r.map_err(|e| {
-                LpvError::Numerical(format!(
-                    "BEM at xi3 = {} m, xi5 = {:.3} deg: {e}",
-                    p.xi3,
-                    p.xi5.to_degrees()
-                ))
-            })?;
-            Ok(PoseSample {
-                xi3: p.xi3,
-                xi5: p.xi5,
-                buoyancy: r.hydrostatics.buoyancy,
-                stiffness: r.hydrostatics.stiffness,
-                added_mass: r.coefficients.iter().map(|c| c.added_mass).collect(),
-                damping: r.coefficients.iter().map(|c| c.damping).collect(),
-            })
-        })
+        .map(|(r, p)| pose_sample(r, p))
         .collect::<Result<Vec<_>>>()?;
     Ok(PoseGrid {
         key: content_key(spec, settings)?,
@@ -257,6 +261,38 @@ pub fn compute_pose_grid(spec: &BargeSpec, settings: &PoseGridSettings) -> Resul
         settings: settings.clone(),
         samples,
         build_seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// One BEM result reduced to a [`PoseSample`].
+pub(crate) fn pose_sample(
+    r: fwt_bvp2d::error::Result<fwt_bvp2d::sweep::PoseResult>,
+    p: &Pose,
+) -> Result<PoseSample> {
+    let r = r.map_err(|e| {
+        LpvError::Numerical(format!(
+            "BEM at xi3 = {} m, xi5 = {:.3} deg: {e}",
+            p.xi3,
+            p.xi5.to_degrees()
+        ))
+    })?;
+    Ok(PoseSample {
+        xi3: p.xi3,
+        xi5: p.xi5,
+        buoyancy: r.hydrostatics.buoyancy,
+        stiffness: r.hydrostatics.stiffness,
+        added_mass: r.coefficients.iter().map(|c| c.added_mass).collect(),
+        damping: r.coefficients.iter().map(|c| c.damping).collect(),
+        potentials: r
+            .sensors
+            .iter()
+            .map(|per_freq| {
+                per_freq
+                    .iter()
+                    .map(|v| [v[0].re, v[0].im, v[1].re, v[1].im, v[2].re, v[2].im])
+                    .collect()
+            })
+            .collect(),
     })
 }
 
@@ -291,6 +327,7 @@ pub fn pose_grid_cached(
             && g.settings.xi5 == settings.xi5
             && g.settings.omegas == settings.omegas
             && g.settings.bem == settings.bem
+            && g.settings.sensors == settings.sensors
             && g.samples.len() == settings.xi3.len() * settings.xi5.len();
         if same {
             // The identification settings are the caller's.

@@ -95,6 +95,7 @@
 pub mod analysis;
 pub mod balance;
 pub mod barge;
+pub mod barge_physical;
 pub mod body;
 pub mod case;
 pub mod coherence;

@@ -73,6 +73,21 @@ pub struct SensorLayout {
     pub free_surface_scale: f64,
     /// Residual scale of the far-field potential rows (thesis 1.67·10³).
     pub far_field_scale: f64,
+    /// Several input DoFs (the barge: surge, heave, pitch): per-input residual scales, which
+    /// replace `free_surface_scale` and `far_field_scale`. `None`: one input (pitch).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inputs: Option<InputScales>,
+}
+
+/// Residual weights of a model with `m` input DoFs (thesis 4.4.1.3 for the barge). The
+/// residual of output `o` and input `j` is multiplied by `free_surface[j]` (a free-surface
+/// potential), `far_field[j]` (a far-field potential) or `kr[o'] kr[j]` (Kr row o', i.e. the
+/// scaled `S Kr S` with `S = diag(kr)`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InputScales {
+    pub kr: Vec<f64>,
+    pub free_surface: Vec<f64>,
+    pub far_field: Vec<f64>,
 }
 
 impl SensorLayout {
@@ -102,6 +117,7 @@ impl SensorLayout {
             far_field,
             free_surface_scale: 1e3,
             far_field_scale: 1.67e3,
+            inputs: None,
         })
     }
     pub fn n_fs(&self) -> usize {
@@ -114,9 +130,13 @@ impl SensorLayout {
     pub fn n_states(&self) -> usize {
         2 * self.n_fs() + self.n_ff()
     }
+    /// Input DoFs (= rows of Fr): 1 (pitch) or the length of [`InputScales::kr`].
+    pub fn n_inputs(&self) -> usize {
+        self.inputs.as_ref().map_or(1, |s| s.kr.len())
+    }
     /// Outputs `(φ1, φ2, Fr)`.
     pub fn n_outputs(&self) -> usize {
-        self.n_fs() + self.n_ff() + 1
+        self.n_fs() + self.n_ff() + self.n_inputs()
     }
     /// Sensor points in output order (free surface, then far field).
     pub fn points(&self) -> Vec<[f64; 2]> {
@@ -129,9 +149,20 @@ impl SensorLayout {
         let finite = self.free_surface.iter().all(|x| x.is_finite())
             && self.far_field.iter().flatten().all(|x| x.is_finite())
             && self.theta_ref.is_finite();
-        let scales = [self.free_surface_scale, self.far_field_scale]
+        let mut scales = [self.free_surface_scale, self.far_field_scale]
             .iter()
             .all(|s| s.is_finite() && *s > 0.0);
+        if let Some(s) = &self.inputs {
+            let m = s.kr.len();
+            scales &= m >= 1
+                && s.free_surface.len() == m
+                && s.far_field.len() == m
+                && s.kr
+                    .iter()
+                    .chain(&s.free_surface)
+                    .chain(&s.far_field)
+                    .all(|v| v.is_finite() && *v > 0.0);
+        }
         if self.free_surface.is_empty() || !finite || !scales {
             return Err(LpvError::InvalidInput(format!(
                 "sensor layout needs >= 1 free-surface sensor, finite positions and positive scales: {self:?}"
@@ -139,12 +170,45 @@ impl SensorLayout {
         }
         Ok(())
     }
-    /// Residual scale per output.
+    /// Residual scale per output (one input).
     pub fn output_scales(&self) -> Vec<f64> {
         let mut s = vec![self.free_surface_scale; self.n_fs()];
         s.extend(std::iter::repeat_n(self.far_field_scale, self.n_ff()));
         s.push(1.0);
         s
+    }
+    /// Residual weight of output `o`, input `j`, row-major (`l x m`).
+    pub fn weights(&self) -> Vec<f64> {
+        let Some(s) = &self.inputs else {
+            return self.output_scales();
+        };
+        let (f, g, m) = (self.n_fs(), self.n_ff(), self.n_inputs());
+        let mut w = Vec::with_capacity((f + g + m) * m);
+        for o in 0..f + g + m {
+            for j in 0..m {
+                w.push(if o < f {
+                    s.free_surface[j]
+                } else if o < f + g {
+                    s.far_field[j]
+                } else {
+                    s.kr[o - f - g] * s.kr[j]
+                });
+            }
+        }
+        w
+    }
+    /// Output and input scalings of the N4SID identification (separable, unlike
+    /// [`Self::weights`]): inputs `kr[j]`, Kr rows `kr[o']`, potential rows the largest
+    /// `scale[j] / kr[j]` of their group.
+    fn ident_scales(&self) -> (Vec<f64>, Vec<f64>) {
+        let Some(s) = &self.inputs else {
+            return (self.output_scales(), vec![1.0]);
+        };
+        let grp = |v: &[f64]| v.iter().zip(&s.kr).map(|(a, b)| a / b).fold(0.0, f64::max);
+        let mut o = vec![grp(&s.free_surface); self.n_fs()];
+        o.extend(std::iter::repeat_n(grp(&s.far_field), self.n_ff()));
+        o.extend_from_slice(&s.kr);
+        (o, s.kr.clone())
     }
 }
 
@@ -245,7 +309,8 @@ pub fn pose_responses(
 }
 
 /// A model in the physical basis: A (n×n, first block row [0 I 0] implied by the layout), B
-/// (first n_fs entries 0), C3 (the Fr row) and the far-field feedthrough D_Γ.
+/// (n×m row-major, first n_fs rows 0), C3 (the Fr rows, m×n row-major) and the far-field
+/// feedthrough D_Γ (n_ff×m row-major); m = 1 input for the pitching section.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PhysicalModel {
     pub a: Mat<f64>,
@@ -257,24 +322,29 @@ pub struct PhysicalModel {
 impl PhysicalModel {
     /// Number of free parameters for `layout`.
     fn n_params(layout: &SensorLayout) -> usize {
-        let (n, f) = (layout.n_states(), layout.n_fs());
-        (n - f) * n + (n - f) + n + layout.n_ff()
+        let (n, f, m) = (layout.n_states(), layout.n_fs(), layout.n_inputs());
+        (n - f) * n + (n - f) * m + m * n + layout.n_ff() * m
     }
     fn pack(&self, layout: &SensorLayout) -> Vec<f64> {
-        let (n, f) = (layout.n_states(), layout.n_fs());
+        let (n, f, m) = (layout.n_states(), layout.n_fs(), layout.n_inputs());
         let mut p = Vec::with_capacity(Self::n_params(layout));
         for i in f..n {
             for j in 0..n {
                 p.push(self.a[(i, j)]);
             }
         }
-        p.extend_from_slice(&self.b[f..]);
+        p.extend_from_slice(&self.b[f * m..]);
         p.extend_from_slice(&self.c3);
         p.extend_from_slice(&self.d_ff);
         p
     }
     fn unpack(layout: &SensorLayout, p: &[f64]) -> Self {
-        let (n, f, g) = (layout.n_states(), layout.n_fs(), layout.n_ff());
+        let (n, f, g, m) = (
+            layout.n_states(),
+            layout.n_fs(),
+            layout.n_ff(),
+            layout.n_inputs(),
+        );
         let mut a = Mat::<f64>::zeros(n, n);
         for i in 0..f {
             a[(i, f + i)] = 1.0;
@@ -286,33 +356,63 @@ impl PhysicalModel {
                 k += 1;
             }
         }
-        let mut b = vec![0.0; n];
-        b[f..].copy_from_slice(&p[k..k + n - f]);
-        k += n - f;
-        let c3 = p[k..k + n].to_vec();
-        k += n;
-        let d_ff = p[k..k + g].to_vec();
+        let mut b = vec![0.0; n * m];
+        b[f * m..].copy_from_slice(&p[k..k + (n - f) * m]);
+        k += (n - f) * m;
+        let c3 = p[k..k + m * n].to_vec();
+        k += m * n;
+        let d_ff = p[k..k + g * m].to_vec();
         Self { a, b, c3, d_ff }
     }
     /// The full output matrix C_p of Eq. 4.34 (rows φ1, φ2, Fr).
     pub fn c_full(&self, layout: &SensorLayout) -> Mat<f64> {
-        let (n, f, g) = (layout.n_states(), layout.n_fs(), layout.n_ff());
-        let mut c = Mat::<f64>::zeros(f + g + 1, n);
+        let (n, f, g, m) = (
+            layout.n_states(),
+            layout.n_fs(),
+            layout.n_ff(),
+            layout.n_inputs(),
+        );
+        let mut c = Mat::<f64>::zeros(f + g + m, n);
         for i in 0..f {
             c[(i, i)] = 1.0;
         }
         for j in 0..g {
             c[(f + j, 2 * f + j)] = 1.0;
         }
-        for j in 0..n {
-            c[(f + g, j)] = self.c3[j];
+        for r in 0..m {
+            for j in 0..n {
+                c[(f + g + r, j)] = self.c3[r * n + j];
+            }
         }
         c
     }
-    /// `C_p (iωI − A_p)⁻¹ B_p + D` for the outputs (φ1, φ2, Fr).
+    /// `C_p (iωI − A_p)⁻¹ B_p + D` for the outputs (φ1, φ2, Fr), row-major `l x m`.
     pub fn response(&self, layout: &SensorLayout, omega: f64) -> Result<Vec<C64>> {
-        let (r, x) = resolvent(&self.a, &self.b, omega)?;
+        let (r, x) = resolvent(&self.a, &self.b, layout.n_inputs(), omega)?;
         Ok(outputs(self, layout, &r, &x))
+    }
+    /// The model as a state space (outputs φ1, φ2, Fr; D = D_Γ on the far-field rows).
+    pub fn state_space(&self, layout: &SensorLayout) -> Result<StateSpace> {
+        let (n, f, g, m) = (
+            layout.n_states(),
+            layout.n_fs(),
+            layout.n_ff(),
+            layout.n_inputs(),
+        );
+        let d = Mat::from_fn(f + g + m, m, |i, j| {
+            if i >= f && i < f + g {
+                self.d_ff[(i - f) * m + j]
+            } else {
+                0.0
+            }
+        });
+        StateSpace::new(
+            self.a.clone(),
+            Mat::from_fn(n, m, |i, j| self.b[i * m + j]),
+            self.c_full(layout),
+            d,
+        )
+        .map_err(|e| LpvError::Numerical(format!("physical model: {e}")))
     }
     /// Largest real part of the poles.
     pub fn spectral_abscissa(&self) -> Result<f64> {
@@ -327,10 +427,10 @@ fn spectral_abscissa(a: &Mat<f64>) -> Result<f64> {
     Ok(ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max))
 }
 
-/// `R = (iωI − A)⁻¹` and `x = R B`.
-fn resolvent(a: &Mat<f64>, b: &[f64], omega: f64) -> Result<(Mat<C64>, Vec<C64>)> {
+/// `R = (iωI − A)⁻¹` and `X = R B` (n×m row-major).
+fn resolvent(a: &Mat<f64>, b: &[f64], m: usize, omega: f64) -> Result<(Mat<C64>, Vec<C64>)> {
     let n = a.nrows();
-    let m = Mat::<C64>::from_fn(n, n, |i, j| {
+    let mat = Mat::<C64>::from_fn(n, n, |i, j| {
         let d = if i == j {
             C64::new(0.0, omega)
         } else {
@@ -338,7 +438,7 @@ fn resolvent(a: &Mat<f64>, b: &[f64], omega: f64) -> Result<(Mat<C64>, Vec<C64>)
         };
         d - C64::new(a[(i, j)], 0.0)
     });
-    let r = m
+    let r = mat
         .partial_piv_lu()
         .solve(Mat::<C64>::identity(n, n).as_ref());
     if r.col_iter()
@@ -349,27 +449,44 @@ fn resolvent(a: &Mat<f64>, b: &[f64], omega: f64) -> Result<(Mat<C64>, Vec<C64>)
             "iωI − A singular at ω = {omega}"
         )));
     }
-    let x = (0..n)
-        .map(|i| (0..n).map(|j| r[(i, j)] * b[j]).sum())
+    let x = (0..n * m)
+        .map(|e| {
+            let (i, c) = (e / m, e % m);
+            (0..n).map(|j| r[(i, j)] * b[j * m + c]).sum()
+        })
         .collect();
     Ok((r, x))
 }
 
-fn outputs(m: &PhysicalModel, layout: &SensorLayout, _r: &Mat<C64>, x: &[C64]) -> Vec<C64> {
-    let (f, g) = (layout.n_fs(), layout.n_ff());
-    let mut y = Vec::with_capacity(f + g + 1);
+/// Outputs `(φ1, φ2, Fr)` (row-major `l x m`) from `X = R B`.
+fn outputs(md: &PhysicalModel, layout: &SensorLayout, _r: &Mat<C64>, x: &[C64]) -> Vec<C64> {
+    let (f, g, m, n) = (
+        layout.n_fs(),
+        layout.n_ff(),
+        layout.n_inputs(),
+        layout.n_states(),
+    );
+    let mut y = Vec::with_capacity((f + g + m) * m);
     for i in 0..f {
-        y.push(x[i]);
+        for c in 0..m {
+            y.push(x[i * m + c]);
+        }
     }
     for j in 0..g {
-        y.push(x[2 * f + j] + m.d_ff[j]);
+        for c in 0..m {
+            y.push(x[(2 * f + j) * m + c] + md.d_ff[j * m + c]);
+        }
     }
-    y.push(m.c3.iter().zip(x).map(|(c, v)| v * *c).sum());
+    for r in 0..m {
+        for c in 0..m {
+            y.push((0..n).map(|q| x[q * m + c] * md.c3[r * n + q]).sum());
+        }
+    }
     y
 }
 
-/// Weighted residuals `s_o (K_o − G_o)` (real and imaginary parts) and their Jacobian with
-/// respect to the packed parameters (rows: frequency, output, re/im).
+/// Weighted residuals `w_oj (K_oj − G_oj)` (real and imaginary parts) and their Jacobian with
+/// respect to the packed parameters (rows: frequency, output, input, re/im).
 fn residual_jacobian(
     layout: &SensorLayout,
     omegas: &[f64],
@@ -378,11 +495,16 @@ fn residual_jacobian(
     with_jacobian: bool,
 ) -> Result<(Vec<f64>, Mat<f64>)> {
     let model = PhysicalModel::unpack(layout, p);
-    let (n, f, g) = (layout.n_states(), layout.n_fs(), layout.n_ff());
-    let l = f + g + 1;
-    let scales = layout.output_scales();
+    let (n, f, g, m) = (
+        layout.n_states(),
+        layout.n_fs(),
+        layout.n_ff(),
+        layout.n_inputs(),
+    );
+    let l = f + g + m;
+    let scales = layout.weights();
     let np = p.len();
-    let rows = 2 * l * omegas.len();
+    let rows = 2 * l * m * omegas.len();
     let mut res = vec![0.0; rows];
     let mut jac = if with_jacobian {
         Mat::<f64>::zeros(rows, np)
@@ -390,12 +512,12 @@ fn residual_jacobian(
         Mat::<f64>::zeros(0, 0)
     };
     for (k, &w) in omegas.iter().enumerate() {
-        let (r, x) = resolvent(&model.a, &model.b, w)?;
+        let (r, x) = resolvent(&model.a, &model.b, m, w)?;
         let y = outputs(&model, layout, &r, &x);
-        for o in 0..l {
-            let e = (data[k][o] - y[o]) * scales[o];
-            res[2 * (k * l + o)] = e.re;
-            res[2 * (k * l + o) + 1] = e.im;
+        for e in 0..l * m {
+            let v = (data[k][e] - y[e]) * scales[e];
+            res[2 * (k * l * m + e)] = v.re;
+            res[2 * (k * l * m + e) + 1] = v.im;
         }
         if !with_jacobian {
             continue;
@@ -408,44 +530,55 @@ fn residual_jacobian(
                 } else if o < f + g {
                     (0..n).map(|j| r[(2 * f + o - f, j)]).collect()
                 } else {
+                    let c3 = &model.c3[(o - f - g) * n..(o - f - g + 1) * n];
                     (0..n)
-                        .map(|j| (0..n).map(|q| r[(q, j)] * model.c3[q]).sum())
+                        .map(|j| (0..n).map(|q| r[(q, j)] * c3[q]).sum())
                         .collect()
                 }
             })
             .collect();
         for o in 0..l {
-            let s = scales[o];
-            let base = 2 * (k * l + o);
-            let mut col = 0;
-            // dG/dA_ij = (C R)_i (R B)_j; residual = K − G, so the Jacobian is −dG.
-            for i in f..n {
-                for j in 0..n {
-                    let d = -cr[o][i] * x[j] * s;
-                    jac[(base, col)] = d.re;
-                    jac[(base + 1, col)] = d.im;
-                    col += 1;
+            for c in 0..m {
+                let s = scales[o * m + c];
+                let base = 2 * (k * l * m + o * m + c);
+                let mut col = 0;
+                // dG/dA_ij = (C R)_i (R B)_j; residual = K − G, so the Jacobian is −dG.
+                for i in f..n {
+                    for j in 0..n {
+                        let d = -cr[o][i] * x[j * m + c] * s;
+                        jac[(base, col)] = d.re;
+                        jac[(base + 1, col)] = d.im;
+                        col += 1;
+                    }
                 }
-            }
-            for i in f..n {
-                let d = -cr[o][i] * s;
-                jac[(base, col)] = d.re;
-                jac[(base + 1, col)] = d.im;
-                col += 1;
-            }
-            for j in 0..n {
-                if o == f + g {
-                    let d = -x[j] * s;
-                    jac[(base, col)] = d.re;
-                    jac[(base + 1, col)] = d.im;
+                for i in f..n {
+                    for cc in 0..m {
+                        if cc == c {
+                            let d = -cr[o][i] * s;
+                            jac[(base, col)] = d.re;
+                            jac[(base + 1, col)] = d.im;
+                        }
+                        col += 1;
+                    }
                 }
-                col += 1;
-            }
-            for j in 0..g {
-                if o == f + j {
-                    jac[(base, col)] = -s;
+                for rr in 0..m {
+                    for j in 0..n {
+                        if o == f + g + rr {
+                            let d = -x[j * m + c] * s;
+                            jac[(base, col)] = d.re;
+                            jac[(base + 1, col)] = d.im;
+                        }
+                        col += 1;
+                    }
                 }
-                col += 1;
+                for j in 0..g {
+                    for cc in 0..m {
+                        if o == f + j && cc == c {
+                            jac[(base, col)] = -s;
+                        }
+                        col += 1;
+                    }
+                }
             }
         }
     }
@@ -468,6 +601,19 @@ pub struct FitSettings {
     /// sensor potentials are almost uncontrollable) to the neighbour's values, so that A(θ)
     /// varies smoothly between grid nodes. 0 gives Eq. 4.40 as written.
     pub smoothness: f64,
+    /// After a rejected step the radius becomes a quarter of the smaller of the radius and
+    /// the step length (the usual trust-region update). `false` (the pitching section's
+    /// builds): a quarter of the radius, which can stay far above the step when the
+    /// Gauss-Newton step is inside the region, so that all retries repeat the same step.
+    #[serde(default)]
+    pub shrink_to_step: bool,
+    /// Add to the convex step the linearised pole constraints
+    /// `Re λ_k + Re(∂λ_k/∂p · δ) <= −1.5 margin` for every pole with
+    /// `Re λ_k > −pole_band` (`∂λ_k/∂A_ij = w_ki v_jk`, left and right eigenvectors), so a
+    /// pole at the margin is held there to first order while the other parameters move;
+    /// 0 (default): no constraint, unstable steps are only rejected.
+    #[serde(default)]
+    pub pole_band: f64,
 }
 
 impl Default for FitSettings {
@@ -478,6 +624,8 @@ impl Default for FitSettings {
             initial_radius: 0.05,
             tolerance: 1e-7,
             smoothness: 1e-3,
+            shrink_to_step: false,
+            pole_band: 0.0,
         }
     }
 }
@@ -500,18 +648,21 @@ pub struct PoseFit {
     pub kept: bool,
 }
 
-/// Relative errors (Kr, free surface, far field) of `model` against `data`.
+/// Relative errors (Kr, free surface, far field) of `model` against `data`. With several
+/// inputs each entry is weighted by [`SensorLayout::weights`] (Kr: the error of `S Kr S`).
 pub fn fit_errors(
     layout: &SensorLayout,
     model: &PhysicalModel,
     omegas: &[f64],
     data: &[Vec<C64>],
 ) -> Result<[f64; 3]> {
-    let (f, g) = (layout.n_fs(), layout.n_ff());
+    let (f, g, m) = (layout.n_fs(), layout.n_ff(), layout.n_inputs());
+    let w = layout.inputs.as_ref().map(|_| layout.weights());
     let mut acc = [[0.0f64; 2]; 3];
-    for (k, &w) in omegas.iter().enumerate() {
-        let y = model.response(layout, w)?;
-        for o in 0..f + g + 1 {
+    for (k, &om) in omegas.iter().enumerate() {
+        let y = model.response(layout, om)?;
+        for e in 0..(f + g + m) * m {
+            let o = e / m;
             let grp = if o < f {
                 1
             } else if o < f + g {
@@ -519,8 +670,9 @@ pub fn fit_errors(
             } else {
                 0
             };
-            acc[grp][0] += (data[k][o] - y[o]).norm_sqr();
-            acc[grp][1] += data[k][o].norm_sqr();
+            let s2 = w.as_ref().map_or(1.0, |w| w[e] * w[e]);
+            acc[grp][0] += (data[k][e] - y[e]).norm_sqr() * s2;
+            acc[grp][1] += data[k][e].norm_sqr() * s2;
         }
     }
     Ok(acc.map(|a| (a[0] / a[1].max(1e-300)).sqrt()))
@@ -528,7 +680,12 @@ pub fn fit_errors(
 
 /// Trust-region step: `min ‖J δ + r‖²` subject to `‖δ‖ <= radius` (J already column-scaled),
 /// a second-order-cone program solved by clarabel.
-fn trust_region_step(j: &Mat<f64>, r: &[f64], radius: f64) -> Result<Vec<f64>> {
+fn trust_region_step(
+    j: &Mat<f64>,
+    r: &[f64],
+    radius: f64,
+    linear: &[(Vec<f64>, f64)],
+) -> Result<Vec<f64>> {
     let np = j.ncols();
     let jtj = j.transpose() * j;
     let jtr: Vec<f64> = (0..np)
@@ -552,17 +709,31 @@ fn trust_region_step(j: &Mat<f64>, r: &[f64], radius: f64) -> Result<Vec<f64>> {
     }
     let p = CscMatrix::new_from_triplets(np, np, pi, pj, pv);
     let q: Vec<f64> = jtr.iter().map(|v| 2.0 * v / norm).collect();
-    // s = b − A δ = [radius; δ] in the second-order cone.
-    let a = CscMatrix::new_from_triplets(
-        np + 1,
-        np,
-        (1..=np).collect(),
-        (0..np).collect(),
-        vec![-1.0; np],
-    );
-    let mut b = vec![0.0; np + 1];
-    b[0] = radius;
-    let cones: Vec<SupportedConeT<f64>> = vec![SecondOrderConeT(np + 1)];
+    // s = b − A δ: first the linear constraints g·δ <= h (nonnegative cone), then
+    // [radius; δ] in the second-order cone.
+    let nl = linear.len();
+    let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
+    for (row, (g, _)) in linear.iter().enumerate() {
+        for (c, v) in g.iter().enumerate() {
+            if *v != 0.0 {
+                ai.push(row);
+                aj.push(c);
+                av.push(*v);
+            }
+        }
+    }
+    ai.extend((1..=np).map(|i| i + nl));
+    aj.extend(0..np);
+    av.extend(std::iter::repeat_n(-1.0, np));
+    let a = CscMatrix::new_from_triplets(nl + np + 1, np, ai, aj, av);
+    let mut b: Vec<f64> = linear.iter().map(|l| l.1).collect();
+    b.extend(std::iter::repeat_n(0.0, np + 1));
+    b[nl] = radius;
+    let mut cones: Vec<SupportedConeT<f64>> = Vec::new();
+    if nl > 0 {
+        cones.push(clarabel::solver::NonnegativeConeT(nl));
+    }
+    cones.push(SecondOrderConeT(np + 1));
     let settings = DefaultSettingsBuilder::default()
         .verbose(false)
         .max_iter(100)
@@ -572,6 +743,9 @@ fn trust_region_step(j: &Mat<f64>, r: &[f64], radius: f64) -> Result<Vec<f64>> {
     let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
         .map_err(|e| LpvError::Numerical(format!("clarabel setup: {e:?}")))?;
     solver.solve();
+    if std::env::var_os("FWT_GRAY_DEBUG").is_some() {
+        eprintln!("clarabel: {:?}, {} constraints", solver.solution.status, nl);
+    }
     match solver.solution.status {
         // An inexact step is still a candidate: the caller accepts it only if the true cost
         // falls and the model stays stable. It is pulled back into the ball.
@@ -603,12 +777,12 @@ pub fn fit_pose(
     init: &PhysicalModel,
     settings: &FitSettings,
 ) -> Result<(PhysicalModel, PoseFit)> {
-    if data.len() != omegas.len() || data.iter().any(|d| d.len() != layout.n_outputs()) {
+    let lm = layout.n_outputs() * layout.n_inputs();
+    if data.len() != omegas.len() || data.iter().any(|d| d.len() != lm) {
         return Err(LpvError::Dimension(format!(
-            "{} frequencies, {} samples of {} outputs expected",
+            "{} frequencies, {} samples of {lm} outputs x inputs expected",
             omegas.len(),
             data.len(),
-            layout.n_outputs()
         )));
     }
     let margin = settings.stability_margin;
@@ -685,12 +859,22 @@ pub fn fit_pose(
                 .map(|(a, b)| (a * b).powi(2))
                 .sum::<f64>()
                 .sqrt();
-            radius = settings.initial_radius * pn.max(cost.sqrt());
+            radius = if settings.shrink_to_step {
+                // ‖J δ‖ ≈ ‖δ‖ in the scaled variables: no useful step is longer than ‖r‖.
+                settings.initial_radius * cost.sqrt()
+            } else {
+                settings.initial_radius * pn.max(cost.sqrt())
+            };
         }
         let js = Mat::<f64>::from_fn(jac.nrows(), np, |i, c| jac[(i, c)] / s[c]);
+        let linear = if settings.pole_band > 0.0 {
+            pole_constraints(layout, &p, &s, margin, settings.pole_band)?
+        } else {
+            Vec::new()
+        };
         let mut accepted = false;
         for _ in 0..12 {
-            let step = trust_region_step(&js, &r, radius)?;
+            let step = trust_region_step(&js, &r, radius, &linear)?;
             let pred_r: Vec<f64> = (0..js.nrows())
                 .map(|i| r[i] + (0..np).map(|c| js[(i, c)] * step[c]).sum::<f64>())
                 .collect();
@@ -707,7 +891,17 @@ pub fn fit_pose(
                 .map(|x| x < -margin)
                 .unwrap_or(false);
             if !stable {
+                if std::env::var_os("FWT_GRAY_DEBUG").is_some() {
+                    eprintln!(
+                        "reject: radius {radius:.3e} step {step_norm:.3e} abscissa {:?} (now {:?})",
+                        PhysicalModel::unpack(layout, &trial).spectral_abscissa(),
+                        PhysicalModel::unpack(layout, &p).spectral_abscissa()
+                    );
+                }
                 rejected_unstable += 1;
+                if settings.shrink_to_step {
+                    radius = radius.min(step_norm);
+                }
                 radius *= 0.25;
                 continue;
             }
@@ -715,6 +909,12 @@ pub fn fit_pose(
             let (r_new, _) = augment(r_new, None, &trial);
             let cost_new: f64 = r_new.iter().map(|v| v * v).sum();
             let rho = (cost - cost_new) / predicted.max(1e-300);
+            if std::env::var_os("FWT_GRAY_DEBUG").is_some() {
+                eprintln!(
+                    "try: radius {radius:.3e} step {step_norm:.3e} cost {cost:.4e} new {cost_new:.4e} predicted {predicted:.3e} constraints {}",
+                    linear.len()
+                );
+            }
             if rho > 1e-4 && cost_new < cost {
                 let improvement = (cost - cost_new) / cost;
                 p = trial;
@@ -723,7 +923,18 @@ pub fn fit_pose(
                 r = r2;
                 jac = j2.unwrap_or_else(|| Mat::zeros(0, 0));
                 cost = cost_new;
-                if rho > 0.75 && step_norm > 0.9 * radius {
+                if settings.shrink_to_step {
+                    // The radius follows the accepted step, so the region stays active
+                    // (damping the ill-conditioned subproblem) instead of growing unbounded.
+                    radius = radius.min(step_norm)
+                        * if rho > 0.75 {
+                            2.0
+                        } else if rho < 0.25 {
+                            0.5
+                        } else {
+                            1.0
+                        };
+                } else if rho > 0.75 && step_norm > 0.9 * radius {
                     radius *= 2.0;
                 } else if rho < 0.25 {
                     radius *= 0.5;
@@ -734,6 +945,9 @@ pub fn fit_pose(
                 }
                 break;
             }
+            if settings.shrink_to_step {
+                radius = radius.min(step_norm);
+            }
             radius *= 0.25;
         }
         if !accepted {
@@ -741,6 +955,50 @@ pub fn fit_pose(
         }
     }
     finish(layout, omegas, data, p, iterations, rejected_unstable)
+}
+
+/// The linearised pole constraints of [`FitSettings::pole_band`] in the scaled step
+/// variables `δ_s = S δ`: rows `(g, h)` meaning `g · δ_s <= h`.
+fn pole_constraints(
+    layout: &SensorLayout,
+    p: &[f64],
+    s: &[f64],
+    margin: f64,
+    band: f64,
+) -> Result<Vec<(Vec<f64>, f64)>> {
+    let model = PhysicalModel::unpack(layout, p);
+    let (n, f) = (layout.n_states(), layout.n_fs());
+    let e = model
+        .a
+        .eigen()
+        .map_err(|e| LpvError::Numerical(format!("eigen decomposition: {e:?}")))?;
+    let v = Mat::<C64>::from_fn(n, n, |i, j| e.U()[(i, j)]);
+    let w = v
+        .partial_piv_lu()
+        .solve(Mat::<C64>::identity(n, n).as_ref());
+    let mut out = Vec::new();
+    for k in 0..n {
+        let lam = e.S().column_vector()[k];
+        // One row per real pole or complex pair (the conjugate has the same real part).
+        if lam.re <= -band || lam.im < 0.0 || !w[(k, 0)].is_finite() {
+            continue;
+        }
+        let mut g = vec![0.0; p.len()];
+        for i in f..n {
+            for j in 0..n {
+                g[(i - f) * n + j] = (w[(k, i)] * v[(j, k)]).re / s[(i - f) * n + j];
+            }
+        }
+        // To first order the pole goes to at most −1.5 margin (left of it, if it is right
+        // of it now), so the second-order change does not cross −margin.
+        let h = -1.5 * margin - lam.re;
+        // Rows normalised to unit length (the solver's tolerances are absolute).
+        let gn = g.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if gn > 0.0 && gn.is_finite() {
+            out.push((g.iter().map(|x| x / gn).collect(), h / gn));
+        }
+    }
+    Ok(out)
 }
 
 fn finish(
@@ -788,20 +1046,40 @@ pub fn reference_model(
     omegas: &[f64],
     data: &[Vec<C64>],
 ) -> Result<Reference> {
+    reference_model_with_decay(layout, omegas, data, None)
+}
+
+/// [`reference_model`]; if `min_decay` is given and the identified `Â` has a pole with real
+/// part above `−min_decay`, `Â` is replaced by `Â − (abscissa + min_decay) I` (every pole
+/// moved left by the same amount) before T is formed, so that the per-pose fit starts from a
+/// stable model. The platform section needs this: its heave potentials grow like `1/(iω)` at
+/// low frequency (the volume flux of a heaving body carried away by a long wave), which
+/// N4SID identifies as a pole at the origin.
+pub fn reference_model_with_decay(
+    layout: &SensorLayout,
+    omegas: &[f64],
+    data: &[Vec<C64>],
+    min_decay: Option<f64>,
+) -> Result<Reference> {
     layout.validate()?;
-    let (n, f, g) = (layout.n_states(), layout.n_fs(), layout.n_ff());
+    let (n, f, g, mi) = (
+        layout.n_states(),
+        layout.n_fs(),
+        layout.n_ff(),
+        layout.n_inputs(),
+    );
     let l = layout.n_outputs();
-    if data.len() != omegas.len() || data.iter().any(|d| d.len() != l) {
+    if data.len() != omegas.len() || data.iter().any(|d| d.len() != l * mi) {
         return Err(LpvError::Dimension(format!(
-            "{} frequencies, {} samples of {l} outputs expected",
+            "{} frequencies, {} samples of {l} x {mi} outputs x inputs expected",
             omegas.len(),
             data.len()
         )));
     }
-    let scales = layout.output_scales();
+    let (scales, in_scales) = layout.ident_scales();
     let k: Vec<Mat<C64>> = data
         .iter()
-        .map(|d| Mat::from_fn(l, 1, |i, _| d[i] * scales[i]))
+        .map(|d| Mat::from_fn(l, mi, |i, j| d[i * mi + j] * scales[i] * in_scales[j]))
         .collect();
     let resp = FrequencyResponse::new(omegas.to_vec(), k).map_err(|e| LpvError::Ident {
         pitch_deg: layout.theta_ref.to_degrees(),
@@ -814,13 +1092,23 @@ pub fn reference_model(
         source: e,
     })?;
     let inv: Vec<f64> = scales.iter().map(|s| 1.0 / s).collect();
+    let inv_in: Vec<f64> = in_scales.iter().map(|s| 1.0 / s).collect();
     let m = id
         .model
-        .unscaled(&inv, &[1.0])
+        .unscaled(&inv, &inv_in)
         .map_err(|e| LpvError::Ident {
             pitch_deg: layout.theta_ref.to_degrees(),
             source: e,
         })?;
+    let mut m = m;
+    if let Some(d) = min_decay {
+        let sa = spectral_abscissa(&m.a)?;
+        if sa > -d {
+            for i in 0..n {
+                m.a[(i, i)] -= sa + d;
+            }
+        }
+    }
     // T = [C1; C1 A; C2] (Eq. 4.38).
     let c1a = m.c.as_ref().subrows(0, f) * &m.a;
     let t = Mat::<f64>::from_fn(n, n, |i, j| {
@@ -847,20 +1135,28 @@ pub fn reference_model(
     let ap = &t * &m.a * &t_inv;
     let bp = &t * &m.b;
     let cp = &m.c * &t_inv;
-    let bnorm = (0..n).map(|i| m.b[(i, 0)].powi(2)).sum::<f64>().sqrt();
-    let c1b = (0..f).map(|i| bp[(i, 0)].powi(2)).sum::<f64>().sqrt();
+    let bnorm = (0..n * mi)
+        .map(|e| m.b[(e / mi, e % mi)].powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let c1b = (0..f * mi)
+        .map(|e| bp[(e / mi, e % mi)].powi(2))
+        .sum::<f64>()
+        .sqrt();
     let mut physical = PhysicalModel {
         a: ap,
-        b: (0..n).map(|i| bp[(i, 0)]).collect(),
-        c3: (0..n).map(|j| cp[(f + g, j)]).collect(),
-        d_ff: (0..g).map(|j| m.d[(f + j, 0)]).collect(),
+        b: (0..n * mi).map(|e| bp[(e / mi, e % mi)]).collect(),
+        c3: (0..mi * n).map(|e| cp[(f + g + e / n, e % n)]).collect(),
+        d_ff: (0..g * mi).map(|e| m.d[(f + e / mi, e % mi)]).collect(),
     };
     // Impose the structure exactly (it holds up to round-off, except B1).
     for i in 0..f {
         for j in 0..n {
             physical.a[(i, j)] = if j == f + i { 1.0 } else { 0.0 };
         }
-        physical.b[i] = 0.0;
+        for c in 0..mi {
+            physical.b[i * mi + c] = 0.0;
+        }
     }
     Ok(Reference {
         identified: m,
@@ -952,6 +1248,11 @@ pub fn build_family(
 ) -> Result<PhysicalFamily> {
     let start = std::time::Instant::now();
     layout.validate()?;
+    if layout.n_inputs() != 1 {
+        return Err(LpvError::InvalidInput(
+            "build_family is the one-input (pitch) family; see crate::barge_physical".into(),
+        ));
+    }
     if responses.len() < 2 || responses.windows(2).any(|w| !(w[1].pitch > w[0].pitch)) {
         return Err(LpvError::InvalidInput(
             "need at least two pose responses with increasing pitch".into(),
@@ -1132,6 +1433,7 @@ mod tests {
             far_field: vec![[-7.0, -2.0]],
             free_surface_scale: 1e3,
             far_field_scale: 1.67e3,
+            inputs: None,
         }
     }
 

@@ -35,6 +35,7 @@ fn small_settings(spec: &BargeSpec) -> PoseGridSettings {
         order: 6,
         pitch_scaling: 0.1,
         track_iterations: 20,
+        sensors: Vec::new(),
     }
 }
 

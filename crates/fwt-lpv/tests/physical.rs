@@ -98,6 +98,7 @@ fn fit_recovers_a_synthetic_physical_family() {
         far_field: vec![[7.0, -2.0]],
         free_surface_scale: 1e3,
         far_field_scale: 1.67e3,
+        inputs: None,
     };
     let omegas: Vec<f64> = (1..=60).map(|k| 0.2 * k as f64).collect();
     let thetas: Vec<f64> = (0..9).map(|i| -0.2 + 0.05 * i as f64).collect();

@@ -510,6 +510,15 @@ pub struct BargePhysicalModels {
 }
 
 impl BargePhysicalModels {
+    /// The kept models for [`crate::platform::PoseCorrection::with_radiation`].
+    pub fn radiation_grid(&self) -> crate::platform::RadiationGrid {
+        crate::platform::RadiationGrid {
+            xi3: self.family.xi3.clone(),
+            xi5: self.family.xi5.clone(),
+            models: self.family.optimised.clone(),
+        }
+    }
+
     pub fn save(&self, path: &Path) -> Result<()> {
         crate::models::save_json(self, path)
     }

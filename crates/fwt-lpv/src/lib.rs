@@ -42,6 +42,13 @@
 //!   (Eq. 4.1-4.11), a tracked family refined by continuation over the grid (one pole structure
 //!   everywhere), balanced realisations (Eq. 4.15-4.19) with the basis correction (Eq. 4.20-4.21);
 //!   [`barge::BargeModels`] is the model file of `cases/nrel5mw_itibarge/hydro/barge_lpv.json`.
+//! - [`barge_physical`]: the gray box of [`physical`] with three inputs (surge, heave, pitch)
+//!   for the platform section over the (ξ3, ξ5) grid (thesis 4.4.1.3): 4 free-surface and 8
+//!   far-field potential sensors (16 states), the augmented 15 x 3 response with the thesis'
+//!   residual weights, N4SID reference at (0 m, 3 deg), the per-node fits with continuation
+//!   along ξ5 and then ξ3, the kept rectangle of the grid;
+//!   [`barge_physical::BargePhysicalModels`] is `cases/nrel5mw_itibarge/hydro/barge_lpv_physical.json`
+//!   (`[hydro] nonlinear = "lpv_physical"`).
 //! - [`platform`]: the pose-dependent correction around a linear 3D platform model by strip
 //!   scaling with the body length L (thesis 4.4.1.4, Fig. 4.42):
 //!   `ΔF = L[Fb(ξ) − Fb(0) + K0 ξ] − L[λ∞(ξ) − λ∞(0)] ξ̈ − L[Fr(ξ) − Fr,0]`, with Fr by the LPV

@@ -50,16 +50,20 @@ pub enum PlatformVariant {
     LpvRaw,
     /// Plus the LPV radiation on the tracked models (real Jordan form, continuation).
     LpvTracked,
+    /// Plus the LPV radiation of the gray box on the physical basis
+    /// ([`crate::barge_physical`], its own pose grid: [`PoseCorrection::with_radiation`]).
+    LpvPhysical,
 }
 
 impl PlatformVariant {
-    pub const NAMES: [&'static str; 6] = [
+    pub const NAMES: [&'static str; 7] = [
         "partly_nonlinear",
         "nonlinear_conv",
         "lpv_balanced",
         "lpv_raw_jordan",
         "lpv_raw",
         "lpv_tracked",
+        "lpv_physical",
     ];
     pub fn from_name(s: &str) -> Option<Self> {
         Some(match s {
@@ -69,6 +73,7 @@ impl PlatformVariant {
             "lpv_raw_jordan" => Self::LpvRawJordan,
             "lpv_raw" => Self::LpvRaw,
             "lpv_tracked" => Self::LpvTracked,
+            "lpv_physical" => Self::LpvPhysical,
             _ => return None,
         })
     }
@@ -80,12 +85,17 @@ impl PlatformVariant {
             Self::LpvRawJordan => "lpv_raw_jordan",
             Self::LpvRaw => "lpv_raw",
             Self::LpvTracked => "lpv_tracked",
+            Self::LpvPhysical => "lpv_physical",
         }
     }
     fn is_lpv(self) -> bool {
         matches!(
             self,
-            Self::LpvBalanced | Self::LpvRawJordan | Self::LpvRaw | Self::LpvTracked
+            Self::LpvBalanced
+                | Self::LpvRawJordan
+                | Self::LpvRaw
+                | Self::LpvTracked
+                | Self::LpvPhysical
         )
     }
 }
@@ -101,6 +111,15 @@ pub struct PlatformOptions {
     pub dt: f64,
     /// Kernel memory (s) (nonlinear_conv only).
     pub kernel_duration: f64,
+}
+
+/// LPV radiation models on a pose grid of their own (the gray box: its kept rectangle), flat
+/// order ξ3 fastest, per unit length, (surge, heave, pitch).
+#[derive(Clone, Debug, PartialEq)]
+pub struct RadiationGrid {
+    pub xi3: Vec<f64>,
+    pub xi5: Vec<f64>,
+    pub models: Vec<crate::barge::Mimo>,
 }
 
 /// The correction subsystem `hydro_nl`: input `platform_motion`, output `hydro_nl_loads`.
@@ -149,10 +168,74 @@ fn fail(e: LpvError) -> SubsystemError {
 }
 
 impl PoseCorrection {
+    /// Every variant but `lpv_physical`, whose radiation models are not in [`BargeModels`].
     pub fn new(name: &str, models: BargeModels, opts: PlatformOptions) -> Result<Self> {
-        let grid = Grid::new(vec![models.xi3.clone(), models.xi5.clone()])?;
-        let reference = models.reference();
+        Self::build(name, models, None, opts)
+    }
+
+    /// `lpv_physical`: buoyancy and λ∞ from `models`, the radiation from `radiation` (bilinear
+    /// on its own grid, which must contain the equilibrium pose), with the same correction
+    /// scheme as the other LPV variants (pose model minus the frozen equilibrium copy).
+    pub fn with_radiation(
+        name: &str,
+        models: BargeModels,
+        radiation: RadiationGrid,
+        opts: PlatformOptions,
+    ) -> Result<Self> {
+        Self::build(name, models, Some(radiation), opts)
+    }
+
+    fn build(
+        name: &str,
+        models: BargeModels,
+        radiation: Option<RadiationGrid>,
+        opts: PlatformOptions,
+    ) -> Result<Self> {
+        let physical = opts.variant == PlatformVariant::LpvPhysical;
+        if physical != radiation.is_some() {
+            return Err(LpvError::InvalidInput(format!(
+                "variant {}: {}",
+                opts.variant.name(),
+                if physical {
+                    "needs the gray-box radiation models (PoseCorrection::with_radiation)"
+                } else {
+                    "takes its radiation models from the pose-grid file, not from a separate grid"
+                }
+            )));
+        }
+        let mut grid = Grid::new(vec![models.xi3.clone(), models.xi5.clone()])?;
+        let mut reference = models.reference();
         let r = &models.nodes[reference];
+        let mut phys_ref = None;
+        let mut phys_ss = Vec::new();
+        if let Some(rg) = &radiation {
+            let g = Grid::new(vec![rg.xi3.clone(), rg.xi5.clone()])?;
+            let z = g.nearest(&[0.0, 0.0]);
+            let node = g.node(z);
+            if rg.models.len() != g.len() || node[0].abs() > 1e-12 || node[1].abs() > 1e-12 {
+                return Err(LpvError::InvalidInput(format!(
+                    "radiation grid: {} models for {} nodes, nearest node to the equilibrium ({}, {})",
+                    rg.models.len(),
+                    g.len(),
+                    node[0],
+                    node[1]
+                )));
+            }
+            let n0 = rg.models[z].states;
+            if rg
+                .models
+                .iter()
+                .any(|m| m.states != n0 || m.inputs != 3 || m.outputs != 3)
+            {
+                return Err(LpvError::InvalidInput(
+                    "radiation grid: models of different sizes".into(),
+                ));
+            }
+            phys_ss = rg.models.iter().map(|m| m.flat()).collect();
+            phys_ref = Some(rg.models[z].to_model()?);
+            grid = g;
+            reference = z;
+        }
         // Statics on the wide grid if the file has one (basis-free, so usable beyond the
         // radiation models' range), else on the model grid.
         let k0 = r.stiffness;
@@ -211,12 +294,13 @@ impl PoseCorrection {
             }
             PlatformVariant::LpvRaw => models.nodes.iter().map(|n| n.raw.flat()).collect(),
             PlatformVariant::LpvTracked => models.nodes.iter().map(|n| n.tracked.flat()).collect(),
+            PlatformVariant::LpvPhysical => phys_ss,
             _ => Vec::new(),
         };
-        let n = if opts.variant.is_lpv() {
-            r.balanced.states
-        } else {
-            0
+        let n = match &phys_ref {
+            Some(m) => m.n_states(),
+            None if opts.variant.is_lpv() => r.balanced.states,
+            None => 0,
         };
         if opts.variant == PlatformVariant::NonlinearConv
             && (!(opts.dt > 0.0) || !(opts.kernel_duration > opts.dt))
@@ -236,6 +320,9 @@ impl PoseCorrection {
             // Scale of each state: its quasi-static response to 0.1 m/s, 0.01 rad/s (reference
             // model), as fwt-hydro's radiation states.
             let m = match opts.variant {
+                PlatformVariant::LpvPhysical => phys_ref.clone().ok_or_else(|| {
+                    LpvError::InvalidInput("lpv_physical without radiation models".into())
+                })?,
                 PlatformVariant::LpvBalanced => r.balanced.to_model()?,
                 PlatformVariant::LpvRawJordan => r.raw_jordan.to_model()?,
                 PlatformVariant::LpvTracked => r.tracked.to_model()?,

@@ -511,11 +511,16 @@ pub struct HydroSection {
     pub drag_members: Vec<DragMemberSection>,
     /// Geometrically nonlinear hydrodynamics added to the linear model as a pose-dependent
     /// correction (`fwt_lpv::platform`, thesis 4.4): "partly_nonlinear", "nonlinear_conv",
-    /// "lpv_balanced", "lpv_raw_jordan" or "lpv_raw"; default none (the linear model).
+    /// "lpv_balanced", "lpv_tracked", "lpv_raw_jordan", "lpv_raw" or "lpv_physical" (the gray
+    /// box); default none (the linear model).
     pub nonlinear: Option<String>,
     /// Pose-grid model file (`fwt_lpv::barge::BargeModels`) of `nonlinear`; default
     /// `hydro/barge_lpv.json` next to the case.
     pub nonlinear_models: Option<PathBuf>,
+    /// `nonlinear = "lpv_physical"` only: the gray-box radiation models
+    /// (`fwt_lpv::barge_physical::BargePhysicalModels`); default
+    /// `hydro/barge_lpv_physical.json` next to the case.
+    pub nonlinear_physical_models: Option<PathBuf>,
     /// Add the velocity-squared force of the pose-dependent added mass; default false.
     #[serde(default)]
     pub nonlinear_velocity_terms: bool,
@@ -1218,13 +1223,6 @@ impl Case {
                 finite(path, "hydro.centre_of_buoyancy_xy", v)?;
             }
             if let Some(v) = &h.nonlinear {
-                if v == "lpv_physical" {
-                    return Err(err(
-                        path,
-                        "hydro.nonlinear",
-                        "`lpv_physical` (gray box, physical basis) is not available for the platform: its 3x3 models are not built (docs/hydro.md, \"Geometrically nonlinear hydrodynamics\")",
-                    ));
-                }
                 if !fwt_lpv::platform::PlatformVariant::NAMES.contains(&v.as_str()) {
                     return Err(err(
                         path,

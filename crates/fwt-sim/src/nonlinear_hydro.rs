@@ -2,10 +2,13 @@
 //! (thesis 4.4) as one more platform load beside the linear `hydro` subsystem. The model file
 //! (`hydro.nonlinear_models`, default `hydro/barge_lpv.json`) is built by
 //! `cargo run --release -p fwt-lpv --example build_itibarge`; its water density, gravity and
-//! depth must equal the case's.
+//! depth must equal the case's. `lpv_physical` takes its radiation models from
+//! `hydro.nonlinear_physical_models` (default `hydro/barge_lpv_physical.json`, example
+//! `build_itibarge_physical`), built for the same section.
 
 use anyhow::{Context, Result, bail};
 use fwt_lpv::barge::BargeModels;
+use fwt_lpv::barge_physical::BargePhysicalModels;
 use fwt_lpv::grid::OutOfGrid;
 use fwt_lpv::platform::{PlatformOptions, PlatformVariant, PoseCorrection};
 
@@ -77,8 +80,26 @@ pub fn add(
         dt: case.dt,
         kernel_duration,
     };
-    let sub = PoseCorrection::new(NAME, models, opts)
-        .with_context(|| format!("hydro.nonlinear = {name} ({})", path.display()))?;
+    let sub = if variant == PlatformVariant::LpvPhysical {
+        let ppath = case.resolve(
+            h.nonlinear_physical_models
+                .as_deref()
+                .unwrap_or(std::path::Path::new("hydro/barge_lpv_physical.json")),
+        );
+        let phys = BargePhysicalModels::load(&ppath).context("hydro.nonlinear_physical_models")?;
+        if phys.spec != models.spec {
+            bail!(
+                "the gray-box models of {} were built for another section than {}",
+                ppath.display(),
+                path.display()
+            );
+        }
+        PoseCorrection::with_radiation(NAME, models, phys.radiation_grid(), opts)
+            .with_context(|| format!("hydro.nonlinear = {name} ({})", ppath.display()))?
+    } else {
+        PoseCorrection::new(NAME, models, opts)
+            .with_context(|| format!("hydro.nonlinear = {name} ({})", path.display()))?
+    };
     b.add(Box::new(sub));
     b.connect(motion, &format!("{NAME}.platform_motion"));
     Ok(Some((

@@ -36,11 +36,13 @@ displaced_volume = 6000.0
 radiation = "convolution"
 kernel_t_max = 60.0
 nonlinear_models = {models:?}
+nonlinear_physical_models = {physical:?}
 {extra}
 "#,
         structure = c.join("structure.toml"),
         barge = c.join("hydro/Barge"),
         models = c.join("hydro/barge_lpv.json"),
+        physical = c.join("hydro/barge_lpv_physical.json"),
     );
     let path = dir.join("case.toml");
     std::fs::write(&path, text).unwrap();
@@ -66,6 +68,7 @@ fn held_at_the_equilibrium_pose_the_run_equals_the_linear_model_exactly() {
     let linear = run(&path, &["simulation.duration=10"]);
     for v in [
         "lpv_balanced",
+        "lpv_physical",
         "nonlinear_conv",
         "lpv_raw_jordan",
         "partly_nonlinear",
@@ -153,11 +156,23 @@ fn unknown_unavailable_and_mismatched_models_are_refused() {
         m.contains("hydro.nonlinear") && m.contains("lpv_balanced"),
         "{m}"
     );
-    let m = msg(&["hydro.nonlinear=lpv_physical"]);
+    let m = msg(&[
+        "hydro.nonlinear=lpv_physical",
+        "hydro.nonlinear_physical_models=\"/nonexistent/barge_lpv_physical.json\"",
+    ]);
     assert!(
-        m.contains("lpv_physical") && m.contains("not available"),
+        m.contains("hydro.nonlinear_physical_models") && m.contains("nonexistent"),
         "{m}"
     );
+    // The black-box file is not a gray-box file.
+    let m = msg(&[
+        "hydro.nonlinear=lpv_physical",
+        &format!(
+            "hydro.nonlinear_physical_models={:?}",
+            cases_dir().join("hydro/barge_lpv.json")
+        ),
+    ]);
+    assert!(m.contains("not a barge gray-box model file"), "{m}");
     let m = msg(&[
         "hydro.nonlinear=lpv_balanced",
         "environment.water_density=1000",

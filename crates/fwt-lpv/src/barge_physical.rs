@@ -4,7 +4,7 @@
 //!
 //! * Sensors: `N1 = 4` free-surface sensors at x = ±24, ±28 m and `N2 = 8` far-field sensors at
 //!   z = −50, −60, −70, −80 m on x = ±[`FAR_FIELD_X`] (the thesis: ±200 m, where its BEM
-//!   domain ended; ours ends 5 m beyond the wetted body, |x| <= 25.5 m over the grid, so the
+//!   domain ended; ours ends 5 m beyond the wetted body, |x| <= 25.7 m over the grid, so the
 //!   far-field sensors sit in the eigenfunction-expansion region just outside it), so
 //!   `n = 2 N1 + N2 = 16` states. The states are the total potentials
 //!   `φ(x_s) = Σ_j φ_j(x_s) ξ̇_j` at the sensors (and the rates of the free-surface ones).
@@ -42,7 +42,7 @@ use fwt_ident::{C64, StateSpace};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// Horizontal position (m) of the far-field sensors (±): 4.5 m beyond the largest BEM
+/// Horizontal position (m) of the far-field sensors (±): at least 4.3 m beyond the largest BEM
 /// truncation boundary of the grid (ξ5 = ±8 deg), always in the eigenfunction-expansion region.
 pub const FAR_FIELD_X: f64 = 30.0;
 

@@ -40,6 +40,14 @@
 //!
 //! Residual scaling: the potential rows are multiplied by `potential_scale` (thesis: 10³ on the
 //! free surface and 1.67·10³ in the far field) so that they weigh like Kr (N m s/rad per m).
+//!
+//! **Several inputs** ([`SensorLayout::inputs`], the platform section of
+//! [`crate::barge_physical`]): with m input DoFs the states are the total potentials
+//! `Σ_j φ_j ξ̇_j`, B is n×m, the Fr rows C3 are m×n and D_Γ is n_ff×m (row-major, so m = 1 is the
+//! layout above); the residual of every (output, input) pair has its own weight
+//! ([`SensorLayout::weights`]). Opt-in safeguards of [`FitSettings`] for that case:
+//! `shrink_to_step` and `pole_band` (a linearised pole constraint inside the convex step), and
+//! [`reference_model_with_decay`].
 
 use crate::error::{LpvError, Result};
 use crate::local::{CylinderSpec, LocalSettings, MatrixTriple};
@@ -743,9 +751,6 @@ fn trust_region_step(
     let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
         .map_err(|e| LpvError::Numerical(format!("clarabel setup: {e:?}")))?;
     solver.solve();
-    if std::env::var_os("FWT_GRAY_DEBUG").is_some() {
-        eprintln!("clarabel: {:?}, {} constraints", solver.solution.status, nl);
-    }
     match solver.solution.status {
         // An inexact step is still a candidate: the caller accepts it only if the true cost
         // falls and the model stays stable. It is pulled back into the ball.
@@ -891,13 +896,6 @@ pub fn fit_pose(
                 .map(|x| x < -margin)
                 .unwrap_or(false);
             if !stable {
-                if std::env::var_os("FWT_GRAY_DEBUG").is_some() {
-                    eprintln!(
-                        "reject: radius {radius:.3e} step {step_norm:.3e} abscissa {:?} (now {:?})",
-                        PhysicalModel::unpack(layout, &trial).spectral_abscissa(),
-                        PhysicalModel::unpack(layout, &p).spectral_abscissa()
-                    );
-                }
                 rejected_unstable += 1;
                 if settings.shrink_to_step {
                     radius = radius.min(step_norm);
@@ -909,12 +907,6 @@ pub fn fit_pose(
             let (r_new, _) = augment(r_new, None, &trial);
             let cost_new: f64 = r_new.iter().map(|v| v * v).sum();
             let rho = (cost - cost_new) / predicted.max(1e-300);
-            if std::env::var_os("FWT_GRAY_DEBUG").is_some() {
-                eprintln!(
-                    "try: radius {radius:.3e} step {step_norm:.3e} cost {cost:.4e} new {cost_new:.4e} predicted {predicted:.3e} constraints {}",
-                    linear.len()
-                );
-            }
             if rho > 1e-4 && cost_new < cost {
                 let improvement = (cost - cost_new) / cost;
                 p = trial;

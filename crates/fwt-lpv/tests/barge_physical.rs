@@ -3,6 +3,8 @@
 //! Eq. 4.40 with the one T, stability at every kept node and every cell midpoint, the fit
 //! errors against the BEM data recomputed here at a few nodes, the kept range.
 
+#![allow(clippy::needless_range_loop)] // index loops over the 3x3 DoF pairs
+
 use faer::Mat;
 use fwt_lpv::barge::{BargeModels, lambda_inf};
 use fwt_lpv::barge_physical::{BargePhysicalModels, augmented, pose_at, thesis_layout};

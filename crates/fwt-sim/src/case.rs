@@ -1222,17 +1222,17 @@ impl Case {
             for v in h.centre_of_buoyancy_xy {
                 finite(path, "hydro.centre_of_buoyancy_xy", v)?;
             }
-            if let Some(v) = &h.nonlinear {
-                if !fwt_lpv::platform::PlatformVariant::NAMES.contains(&v.as_str()) {
-                    return Err(err(
-                        path,
-                        "hydro.nonlinear",
-                        format!(
-                            "unknown model `{v}`: expected one of {}",
-                            fwt_lpv::platform::PlatformVariant::NAMES.join(", ")
-                        ),
-                    ));
-                }
+            if let Some(v) = &h.nonlinear
+                && !fwt_lpv::platform::PlatformVariant::NAMES.contains(&v.as_str())
+            {
+                return Err(err(
+                    path,
+                    "hydro.nonlinear",
+                    format!(
+                        "unknown model `{v}`: expected one of {}",
+                        fwt_lpv::platform::PlatformVariant::NAMES.join(", ")
+                    ),
+                ));
             }
             if let Some(v) = h
                 .nonlinear_out_of_grid

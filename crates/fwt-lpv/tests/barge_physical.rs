@@ -203,3 +203,72 @@ fn stored_models_reproduce_the_bem_radiation_at_kept_nodes() {
         assert!(e <= f.settings.max_kr_error);
     }
 }
+
+#[test]
+fn platform_hookup_refuses_mismatched_variants_grids_and_sensors() {
+    use fwt_lpv::grid::OutOfGrid;
+    use fwt_lpv::platform::{PlatformOptions, PlatformVariant, PoseCorrection};
+    let bb = BargeModels::load(&hydro_dir().join("barge_lpv.json")).unwrap();
+    let opts = |variant| PlatformOptions {
+        variant,
+        policy: OutOfGrid::Clamp,
+        velocity_terms: false,
+        dt: 0.0125,
+        kernel_duration: 60.0,
+    };
+    let rg = models().radiation_grid();
+    assert!(PoseCorrection::new("nl", bb.clone(), opts(PlatformVariant::LpvPhysical)).is_err());
+    assert!(
+        PoseCorrection::with_radiation(
+            "nl",
+            bb.clone(),
+            rg.clone(),
+            opts(PlatformVariant::LpvBalanced)
+        )
+        .is_err()
+    );
+    // A grid without the equilibrium node, and one with a model missing.
+    let mut shifted = rg.clone();
+    shifted.xi3.iter_mut().for_each(|v| *v += 0.1);
+    let mut short = rg.clone();
+    short.models.pop();
+    for bad in [shifted, short] {
+        assert!(
+            PoseCorrection::with_radiation(
+                "nl",
+                bb.clone(),
+                bad,
+                opts(PlatformVariant::LpvPhysical)
+            )
+            .is_err()
+        );
+    }
+    let ok = PoseCorrection::with_radiation("nl", bb, rg, opts(PlatformVariant::LpvPhysical));
+    assert!(ok.is_ok());
+    // Sensors other than the layout's are refused by the augmented response.
+    let pm = models();
+    let sample = pose_at(&pm.spec, &pm.settings, 0.0, 0.0, &pm.settings.omegas[..2]).unwrap();
+    let mut other = pm.settings.sensors.clone();
+    other.swap(0, 1);
+    let linf = [[0.0; 3]; 3];
+    assert!(
+        augmented(
+            &sample,
+            &other,
+            &pm.family.layout,
+            &pm.settings.omegas[..2],
+            &linf
+        )
+        .is_err()
+    );
+    assert!(
+        augmented(
+            &sample,
+            &pm.settings.sensors,
+            &pm.family.layout,
+            &pm.settings.omegas[..2],
+            &linf
+        )
+        .is_ok()
+    );
+}

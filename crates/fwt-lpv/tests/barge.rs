@@ -223,7 +223,18 @@ fn correction_is_exactly_zero_at_the_equilibrium_pose() {
     let (_, m, _) = small();
     for name in PlatformVariant::NAMES {
         let variant = PlatformVariant::from_name(name).unwrap();
-        let mut sub = PoseCorrection::new("nl", m.clone(), opts(variant)).unwrap();
+        let mut sub = if variant == PlatformVariant::LpvPhysical {
+            // The gray box's own grid: here the small grid's tracked models stand in for it
+            // (the property is that of the correction scheme, not of the models).
+            let rg = fwt_lpv::platform::RadiationGrid {
+                xi3: m.xi3.clone(),
+                xi5: m.xi5.clone(),
+                models: m.nodes.iter().map(|nd| nd.tracked.clone()).collect(),
+            };
+            PoseCorrection::with_radiation("nl", m.clone(), rg, opts(variant)).unwrap()
+        } else {
+            PoseCorrection::new("nl", m.clone(), opts(variant)).unwrap()
+        };
         let n = sub.states().len();
         let mut x = vec![0.0; n];
         let off = [0, MOTION_LEN];

@@ -13,7 +13,8 @@
 //! is the 2D hydrostatic stiffness at the equilibrium pose, `Fr,0` the 2D radiation of the
 //! equilibrium model driven by the same velocities, and `Fr(t; ξ)` the pose-dependent one:
 //! the LPV state space `ẋ = A(ξ) x + B(ξ) ξ̇, Fr = C(ξ) x` (Eq. 4.44, matrices interpolated
-//! bilinearly in (ξ3, ξ5)) or the convolution with the interpolated kernel
+//! bilinearly in (ξ3, ξ5); for `lpv_physical` the gray box of [`crate::barge_physical`] on its
+//! own kept grid, [`PoseCorrection::with_radiation`]) or the convolution with the interpolated kernel
 //! `Fr = ∫ k(t − τ; ξ(t)) ξ̇(τ) dτ` (Eq. 4.43, the basis-free benchmark). The added
 //! `Q_v` is the velocity-squared force a pose-dependent added mass implies through the
 //! Lagrangian of the fluid's kinetic energy `T = ½ ξ̇ᵀ M(ξ) ξ̇` (absent from the thesis'
@@ -225,10 +226,10 @@ impl PoseCorrection {
             if rg
                 .models
                 .iter()
-                .any(|m| m.states != n0 || m.inputs != 3 || m.outputs != 3)
+                .any(|m| m.states != n0 || m.inputs != 3 || m.outputs != 3 || m.to_model().is_err())
             {
                 return Err(LpvError::InvalidInput(
-                    "radiation grid: models of different sizes".into(),
+                    "radiation grid: models of different sizes or inconsistent matrices".into(),
                 ));
             }
             phys_ss = rg.models.iter().map(|m| m.flat()).collect();

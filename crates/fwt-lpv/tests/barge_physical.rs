@@ -272,3 +272,59 @@ fn platform_hookup_refuses_mismatched_variants_grids_and_sensors() {
         .is_ok()
     );
 }
+
+/// Held-out interpolation (as docs/hydro.md's table for the black boxes): every interior kept
+/// node's model against the midpoint blend of its two neighbours along one axis, relative FRF
+/// error of S Kr S over the grid frequencies. Small values mean the one-T bases are coherent
+/// (the state basis does not turn between nodes).
+#[test]
+fn held_out_nodes_are_reproduced_by_interpolating_their_neighbours() {
+    let pm = models();
+    let f = &pm.family;
+    let (n3, n5) = (f.xi3.len(), f.xi5.len());
+    let s = [1.0, 1.0, 0.1];
+    let err = |a: &fwt_ident::StateSpace, b: &fwt_ident::StateSpace| {
+        let (mut num, mut den) = (0.0, 0.0);
+        for &w in &pm.settings.omegas {
+            let (ha, hb) = (a.freq_response(w), b.freq_response(w));
+            for r in 0..3 {
+                for c in 0..3 {
+                    num += ((ha[(r, c)] - hb[(r, c)]) * (s[r] * s[c])).norm_sqr();
+                    den += (hb[(r, c)] * (s[r] * s[c])).norm_sqr();
+                }
+            }
+        }
+        (num / den).sqrt()
+    };
+    let mut errs = Vec::new();
+    for k in 0..f.optimised.len() {
+        let (i, j) = (k % n3, k / n3);
+        for (a, b) in [
+            (i > 0 && i + 1 < n3).then(|| (k - 1, k + 1)),
+            (j > 0 && j + 1 < n5).then(|| (k - n3, k + n3)),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            let (ma, mb) = (&f.optimised[a], &f.optimised[b]);
+            let mut mid = ma.clone();
+            mid.a = ma.a.iter().zip(&mb.a).map(|(x, y)| 0.5 * (x + y)).collect();
+            mid.b = ma.b.iter().zip(&mb.b).map(|(x, y)| 0.5 * (x + y)).collect();
+            mid.c = ma.c.iter().zip(&mb.c).map(|(x, y)| 0.5 * (x + y)).collect();
+            errs.push(err(
+                &mid.to_model().unwrap(),
+                &f.optimised[k].to_model().unwrap(),
+            ));
+        }
+    }
+    errs.sort_by(f64::total_cmp);
+    let (med, max) = (errs[errs.len() / 2], errs[errs.len() - 1]);
+    let above = errs.iter().filter(|e| **e > 0.1).count();
+    println!(
+        "held-out: {} cases, median {med:.4}, max {max:.4}, above 10 %: {above}",
+        errs.len()
+    );
+    // Measured (shipped file): 358 cases, median 0.0031, max 0.0235; bounds 3x. (Black boxes:
+    // balanced 0.0027 / 0.162, tracked 0.0050 / 0.099.)
+    assert!(med < 0.01 && max < 0.07, "median {med}, max {max}");
+}

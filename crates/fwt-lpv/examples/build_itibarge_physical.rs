@@ -8,7 +8,7 @@
 //! defaults: 0.2 m, 1 deg (the grid of barge_lpv.json),
 //! cases/nrel5mw_itibarge/hydro/barge_lpv_physical.json, target/fwt-cache.
 //! `--probe`: time one pose of the BEM, the reference identification and the reference fit,
-//! then stop. Environment: FWT_GRAY_BETA (smoothness β, default 1e-3), FWT_GRAY_ITER
+//! then stop. Environment: FWT_GRAY_BETA (smoothness β, default 0), FWT_GRAY_ITER
 //! (iterations per node, default 60).
 use fwt_lpv::barge::{BargeSpec, lambda_inf, pose_grid_cached};
 use fwt_lpv::barge_physical::{

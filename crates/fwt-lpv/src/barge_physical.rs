@@ -169,7 +169,8 @@ pub struct GridFamilySettings {
 
 impl GridFamilySettings {
     /// Thesis 4.4.1.3: reference (0 m, 3 deg), 240 frequencies 0.0125..3 rad/s for N4SID;
-    /// Kr error bound 0.2 as for the pitching section.
+    /// Kr error bound 0.2 as for the pitching section; no smoothness penalty; stability
+    /// margin 1e-3 rad/s with the linearised pole constraint; 40 iterations per node.
     pub fn thesis() -> Self {
         Self {
             fit: FitSettings {
@@ -178,6 +179,10 @@ impl GridFamilySettings {
                 stability_margin: 1e-3,
                 max_iterations: 40,
                 initial_radius: 1.0,
+                // Eq. 4.40 as written: on this grid the penalty of the pitching section is
+                // not needed (docs/hydro.md: β = 1e-3 gave the same fits and a less smooth
+                // family).
+                smoothness: 0.0,
                 ..FitSettings::default()
             },
             max_kr_error: 0.2,

@@ -324,7 +324,7 @@ fn held_out_nodes_are_reproduced_by_interpolating_their_neighbours() {
         "held-out: {} cases, median {med:.4}, max {max:.4}, above 10 %: {above}",
         errs.len()
     );
-    // Measured (shipped file): 358 cases, median 0.0031, max 0.0235; bounds 3x. (Black boxes:
-    // balanced 0.0027 / 0.162, tracked 0.0050 / 0.099.)
-    assert!(med < 0.01 && max < 0.07, "median {med}, max {max}");
+    // Measured (shipped file): 358 cases, median 0.0030, max 0.0138; bounds about 3x. (Black
+    // boxes: balanced 0.0027 / 0.162, tracked 0.0050 / 0.099.)
+    assert!(med < 0.01 && max < 0.045, "median {med}, max {max}");
 }

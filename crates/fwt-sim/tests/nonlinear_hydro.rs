@@ -106,7 +106,7 @@ fn rms_diff(a: &[f64], b: &[f64]) -> f64 {
 /// thesis grid): nonlinear_conv 7.3x, lpv_tracked 14.1x, lpv_balanced 0.52x (11.2 / 13.0 /
 /// 0.45 with the statics on the 0.2 m / 1 deg grid): the balanced basis turns quickly near
 /// ξ5 = 0, where heave decouples (docs/hydro.md); the test records that. The gray box
-/// (lpv_physical, 16 states): 8.16x.
+/// (lpv_physical, 16 states): 8.48x.
 #[test]
 fn free_decay_difference_to_linear_vanishes_with_the_amplitude() {
     let path = scratch("decay", "");
@@ -134,7 +134,7 @@ fn free_decay_difference_to_linear_vanishes_with_the_amplitude() {
     // target 4..16 (quadratic..cubic leading term); no convergence: about 1.
     assert!(conv > 3.5 && conv < 20.0, "nonlinear_conv: {conv}");
     assert!(tracked > 3.5 && tracked < 20.0, "lpv_tracked: {tracked}");
-    // The gray box (measured 8.16): its one T basis interpolates coherently through ξ5 = 0.
+    // The gray box (measured 8.48): its one T basis interpolates coherently through ξ5 = 0.
     assert!(
         physical > 3.5 && physical < 20.0,
         "lpv_physical: {physical}"

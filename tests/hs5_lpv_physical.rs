@@ -2,7 +2,9 @@
 //! Fig. 4.44): the gray-box LPV radiation (`lpv_physical`) and the balanced black box
 //! (`lpv_balanced`) against the basis-free nonlinear convolution in heave and pitch (issue
 //! target: NRMSE within 5 %). Needs the wave record and the mooring file of `../shared`; a
-//! missing input fails under `FWT_REQUIRE_REFERENCE=1` or `CI=true`. About 30 s (release).
+//! missing input fails under `FWT_REQUIRE_REFERENCE=1` or `CI=true`. About 17 s (release).
+//! Measured: lpv_physical 0.176 / 0.0134 / 0.0217, lpv_balanced 0.261 / 0.0213 / 0.0182
+//! (surge, heave, pitch).
 
 use fwt_core::metrics::nrmse;
 use fwt_integration_tests::{channel, run_case};

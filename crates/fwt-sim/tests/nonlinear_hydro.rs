@@ -36,11 +36,13 @@ displaced_volume = 6000.0
 radiation = "convolution"
 kernel_t_max = 60.0
 nonlinear_models = {models:?}
+nonlinear_physical_models = {physical:?}
 {extra}
 "#,
         structure = c.join("structure.toml"),
         barge = c.join("hydro/Barge"),
         models = c.join("hydro/barge_lpv.json"),
+        physical = c.join("hydro/barge_lpv_physical.json"),
     );
     let path = dir.join("case.toml");
     std::fs::write(&path, text).unwrap();
@@ -66,6 +68,7 @@ fn held_at_the_equilibrium_pose_the_run_equals_the_linear_model_exactly() {
     let linear = run(&path, &["simulation.duration=10"]);
     for v in [
         "lpv_balanced",
+        "lpv_physical",
         "nonlinear_conv",
         "lpv_raw_jordan",
         "partly_nonlinear",
@@ -102,7 +105,8 @@ fn rms_diff(a: &[f64], b: &[f64]) -> f64 {
 /// vanish with the motion about 1x. Measured (30 s, shipped file with Fb and λ∞ on the full
 /// thesis grid): nonlinear_conv 7.3x, lpv_tracked 14.1x, lpv_balanced 0.52x (11.2 / 13.0 /
 /// 0.45 with the statics on the 0.2 m / 1 deg grid): the balanced basis turns quickly near
-/// ξ5 = 0, where heave decouples (docs/hydro.md); the test records that.
+/// ξ5 = 0, where heave decouples (docs/hydro.md); the test records that. The gray box
+/// (lpv_physical, 16 states): 8.48x.
 #[test]
 fn free_decay_difference_to_linear_vanishes_with_the_amplitude() {
     let path = scratch("decay", "");
@@ -123,12 +127,18 @@ fn free_decay_difference_to_linear_vanishes_with_the_amplitude() {
     let conv = ratio("nonlinear_conv");
     let tracked = ratio("lpv_tracked");
     let balanced = ratio("lpv_balanced");
+    let physical = ratio("lpv_physical");
     eprintln!(
-        "difference ratio 2 deg / 0.5 deg: conv {conv:.2}, tracked {tracked:.2}, balanced {balanced:.2}"
+        "difference ratio 2 deg / 0.5 deg: conv {conv:.2}, tracked {tracked:.2}, balanced {balanced:.2}, physical {physical:.2}"
     );
     // target 4..16 (quadratic..cubic leading term); no convergence: about 1.
     assert!(conv > 3.5 && conv < 20.0, "nonlinear_conv: {conv}");
     assert!(tracked > 3.5 && tracked < 20.0, "lpv_tracked: {tracked}");
+    // The gray box (measured 8.48): its one T basis interpolates coherently through ξ5 = 0.
+    assert!(
+        physical > 3.5 && physical < 20.0,
+        "lpv_physical: {physical}"
+    );
     assert!(
         balanced < 2.0,
         "lpv_balanced now converges ({balanced}): update docs/hydro.md"
@@ -153,11 +163,23 @@ fn unknown_unavailable_and_mismatched_models_are_refused() {
         m.contains("hydro.nonlinear") && m.contains("lpv_balanced"),
         "{m}"
     );
-    let m = msg(&["hydro.nonlinear=lpv_physical"]);
+    let m = msg(&[
+        "hydro.nonlinear=lpv_physical",
+        "hydro.nonlinear_physical_models=\"/nonexistent/barge_lpv_physical.json\"",
+    ]);
     assert!(
-        m.contains("lpv_physical") && m.contains("not available"),
+        m.contains("hydro.nonlinear_physical_models") && m.contains("nonexistent"),
         "{m}"
     );
+    // The black-box file is not a gray-box file.
+    let m = msg(&[
+        "hydro.nonlinear=lpv_physical",
+        &format!(
+            "hydro.nonlinear_physical_models={:?}",
+            cases_dir().join("hydro/barge_lpv.json")
+        ),
+    ]);
+    assert!(m.contains("not a barge gray-box model file"), "{m}");
     let m = msg(&[
         "hydro.nonlinear=lpv_balanced",
         "environment.water_density=1000",

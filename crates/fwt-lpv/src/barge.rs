@@ -319,9 +319,7 @@ pub fn pose_grid_cached(
         message,
     };
     if path.exists() {
-        let text = std::fs::read_to_string(&path).map_err(|e| file_err(e.to_string()))?;
-        let g: PoseGrid = serde_json::from_str(&text)
-            .map_err(|e| file_err(format!("not a pose-grid cache file: {e}")))?;
+        let g: PoseGrid = crate::models::load_json(&path, "pose-grid cache")?;
         let same = g.spec == *spec
             && g.settings.xi3 == settings.xi3
             && g.settings.xi5 == settings.xi5
@@ -782,9 +780,7 @@ impl BargeModels {
             path: path.display().to_string(),
             message,
         };
-        let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
-        let m: Self =
-            serde_json::from_str(&text).map_err(|e| err(format!("not a barge model file: {e}")))?;
+        let m: Self = crate::models::load_json(path, "barge model")?;
         check_axis("xi3", &m.xi3).map_err(|e| err(e.to_string()))?;
         check_axis("xi5", &m.xi5).map_err(|e| err(e.to_string()))?;
         if m.nodes.len() != m.xi3.len() * m.xi5.len() {

@@ -534,9 +534,7 @@ impl BargePhysicalModels {
             path: path.display().to_string(),
             message,
         };
-        let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
-        let m: Self = serde_json::from_str(&text)
-            .map_err(|e| bad(format!("not a barge gray-box model file: {e}")))?;
+        let m: Self = crate::models::load_json(path, "barge gray-box model")?;
         let f = &m.family;
         let n = f.n_states();
         Grid::new(vec![f.xi3.clone(), f.xi5.clone()]).map_err(|e| bad(e.to_string()))?;

@@ -190,14 +190,7 @@ impl GridModels {
 
     /// Reads models written by [`GridModels::save`].
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| LpvError::File {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
-        let m: Self = serde_json::from_str(&text).map_err(|e| LpvError::File {
-            path: path.display().to_string(),
-            message: format!("not a grid-model file: {e}"),
-        })?;
+        let m: Self = load_json(path, "grid-model")?;
         if m.pitches.len() != m.locals.len()
             || m.pitches.len() != m.balanced.len()
             || m.pitches.len() < 2
@@ -212,6 +205,17 @@ impl GridModels {
 }
 
 /// Writes `value` as JSON to `path`; errors name the file.
+/// Reads a JSON model or cache file: an unreadable file names its I/O error, one that does not
+/// parse says it is not a `what` file.
+pub(crate) fn load_json<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> Result<T> {
+    let file_error = |message: String| LpvError::File {
+        path: path.display().to_string(),
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| file_error(e.to_string()))?;
+    serde_json::from_str(&text).map_err(|e| file_error(format!("not a {what} file: {e}")))
+}
+
 pub(crate) fn save_json(value: &impl Serialize, path: &Path) -> Result<()> {
     let file_error = |message: String| LpvError::File {
         path: path.display().to_string(),

@@ -1394,9 +1394,7 @@ impl PhysicalModels {
             path: path.display().to_string(),
             message,
         };
-        let text = std::fs::read_to_string(path).map_err(|e| bad(e.to_string()))?;
-        let m: Self = serde_json::from_str(&text)
-            .map_err(|e| bad(format!("not a gray-box model file: {e}")))?;
+        let m: Self = crate::models::load_json(path, "gray-box model")?;
         for f in &m.families {
             let n = f.n_states();
             if f.pitches.len() < 2

@@ -1559,21 +1559,6 @@ impl Coordinator {
         &self.blade_triplets
     }
 
-    /// `v <- S v` (or `S^T v`) on every blade triplet inside the first `n` unknowns.
-    fn mix_blades(&self, s: &[[f64; 3]; 3], transpose: bool, v: &mut Mat<f64>, n: usize) {
-        for t in &self.blade_triplets {
-            if t.iter().any(|&i| i >= n) {
-                continue;
-            }
-            let old = [v[(t[0], 0)], v[(t[1], 0)], v[(t[2], 0)]];
-            for b in 0..3 {
-                v[(t[b], 0)] = (0..3)
-                    .map(|c| if transpose { s[c][b] } else { s[b][c] } * old[c])
-                    .sum();
-            }
-        }
-    }
-
     /// The scaled Newton matrix by finite differences of the whole residual (one evaluation per
     /// unknown), at the start of the next step from the current state: a check of the
     /// chain-rule assembly used by the integrator. Returns `(chain_rule, finite_difference)`.
@@ -1878,15 +1863,13 @@ impl Coordinator {
             // A turning rotor's stale matrix: J(psi) = S J(psi_0) S^T, so
             // dz = S J(psi_0)^-1 S^T rhs.
             let rotation = self.stale_rotation(lu);
-            let mut rhs = std::mem::replace(&mut self.rhs, Mat::zeros(0, 0));
             if let Some(s) = &rotation {
-                self.mix_blades(s, true, &mut rhs, n_active);
+                mix_blades(&self.blade_triplets, s, true, &mut self.rhs, n_active);
             }
-            lu.solve_in_place(rhs.as_mut().subrows_mut(0, n_active));
+            lu.solve_in_place(self.rhs.as_mut().subrows_mut(0, n_active));
             if let Some(s) = &rotation {
-                self.mix_blades(s, false, &mut rhs, n_active);
+                mix_blades(&self.blade_triplets, s, false, &mut self.rhs, n_active);
             }
-            self.rhs = rhs;
             let dz = &self.rhs;
             let mut dz_norm = 0.0f64;
             for j in 0..n_active {
@@ -2168,6 +2151,27 @@ impl Coordinator {
         let n = values.len();
         values[n - 2] = self.last_iterations as f64;
         values[n - 1] = self.last_substeps as f64;
+    }
+}
+
+/// `v <- S v` (or `S^T v`) on every blade triplet inside the first `n` unknowns.
+fn mix_blades(
+    triplets: &[[usize; 3]],
+    s: &[[f64; 3]; 3],
+    transpose: bool,
+    v: &mut Mat<f64>,
+    n: usize,
+) {
+    for t in triplets {
+        if t.iter().any(|&i| i >= n) {
+            continue;
+        }
+        let old = [v[(t[0], 0)], v[(t[1], 0)], v[(t[2], 0)]];
+        for b in 0..3 {
+            v[(t[b], 0)] = (0..3)
+                .map(|c| if transpose { s[c][b] } else { s[b][c] } * old[c])
+                .sum();
+        }
     }
 }
 

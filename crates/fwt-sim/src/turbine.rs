@@ -262,15 +262,15 @@ pub fn add_turbine(
     } else {
         None
     };
-    let yaw_bearing = match f.tower.as_ref() {
-        Some(t) if t.yaw_stiffness.is_some() => {
+    let yaw_bearing = match f.tower.as_ref().map(|t| (t, t.yaw_stiffness)) {
+        Some((t, Some(stiffness))) => {
             if tower.is_none() {
                 bail!(
                     "tower.yaw_stiffness: the yaw bearing is a DoF of the flexible tower's top; with tower.model = \"rigid\" leave the tower's yaw keys out (the bearing is then rigid)"
                 );
             }
             Some(fwt_struct::YawBearing {
-                stiffness: t.yaw_stiffness.unwrap_or_default(),
+                stiffness,
                 damping: t.yaw_damping.unwrap_or(0.0),
                 neutral: si(
                     &t.yaw_neutral,
@@ -288,7 +288,7 @@ pub fn add_turbine(
                 )?,
             })
         }
-        Some(t)
+        Some((t, None))
             if t.yaw_damping.is_some() || t.yaw_neutral.is_some() || t.initial_yaw.is_some() =>
         {
             bail!(

@@ -822,11 +822,11 @@ impl RigidTurbine {
         }
     }
 
-    /// Index of the yaw coordinate (after the tower's), with a yaw bearing.
-    fn yaw_index(&self) -> Option<usize> {
-        self.settings.yaw_bearing.map(|_| {
+    /// The yaw bearing and the index of its coordinate (after the tower's).
+    fn yaw(&self) -> Option<(YawBearing, usize)> {
+        self.settings.yaw_bearing.map(|y| {
             let (o, n) = self.tower_slice();
-            o + n
+            (y, o + n)
         })
     }
 
@@ -835,7 +835,7 @@ impl RigidTurbine {
     /// `R Rz(yaw)`, `omega + yaw' z`, `alpha + yaw'' z + omega x yaw' z`; the origin's motion
     /// is the carried base's. Without a yaw bearing `m` itself.
     fn yawed(&self, m: &RigidMotion, q: &[f64], qd: &[f64], qdd: &[f64]) -> RigidMotion {
-        let Some(k) = self.yaw_index() else {
+        let Some((_, k)) = self.yaw() else {
             return *m;
         };
         let z = m.orientation * Vector3::z();
@@ -1173,7 +1173,7 @@ impl RigidTurbine {
         let (pass, platform, base, rotor, yaw_moment) =
             self.tower_pass(tower, t, s, aero, &mut r[o..o + n]);
         // The bearing supplies the axial moment -k (yaw - neutral) - c yaw'.
-        if let (Some(y), Some(k)) = (self.settings.yaw_bearing, self.yaw_index()) {
+        if let Some((y, k)) = self.yaw() {
             r[k] = yaw_moment + y.stiffness * (s.q[k] - y.neutral) + y.damping * s.qd[k];
         }
         if self.base_free() {
@@ -1201,7 +1201,7 @@ impl RigidTurbine {
         let mut scratch = vec![0.0; self.tower_slice().1];
         let (pass, platform, _, _, _) =
             self.tower_pass(tower, t, s, &self.aero(inputs), &mut scratch);
-        let yaw = self.yaw_index().map_or(0.0, |k| s.q[k]);
+        let yaw = self.yaw().map_or(0.0, |(_, k)| s.q[k]);
         tower.write_channels(&platform.motion(), &pass, yaw, v);
     }
 
@@ -1258,7 +1258,7 @@ impl RigidTurbine {
             ));
             report.dissipation("drivetrain_damper", -d.damping * rate * rate);
         }
-        if let (Some(y), Some(k)) = (self.settings.yaw_bearing, self.yaw_index()) {
+        if let Some((y, k)) = self.yaw() {
             let turn = s.q[k] - y.neutral;
             report
                 .stored
@@ -1443,14 +1443,14 @@ impl Subsystem for RigidTurbine {
             q[..6].copy_from_slice(&self.settings.initial_pose);
             qd[..6].copy_from_slice(&self.settings.initial_rates);
         }
-        if let (Some(y), Some(k)) = (self.settings.yaw_bearing, self.yaw_index()) {
+        if let Some((y, k)) = self.yaw() {
             q[k] = y.initial;
             qd[k] = 0.0;
         }
         if let RotorSpeed::Free { initial } = self.settings.rotor_speed {
             let first = if self.base_free() { 6 } else { 0 }
                 + self.tower_slice().1
-                + usize::from(self.yaw_index().is_some());
+                + usize::from(self.yaw().is_some());
             // The generator (with torsion) starts untwisted at the rotor's angle and speed.
             for k in first..q.len() {
                 q[k] = self.settings.initial_azimuth;
